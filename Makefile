@@ -1,0 +1,32 @@
+# Every target builds .venv from nothing when it is missing or pyproject.toml changed.
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: run test lint bench clean
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -e '.[dev,plot]'
+	@touch $(STAMP)
+
+run: $(STAMP)
+	$(BIN)/rbt run scenarios/case2.json --snapshots out/snapshots
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check rbt_cli tests
+	$(BIN)/ruff format --check rbt_cli tests
+	$(BIN)/mypy
+
+bench: $(STAMP)
+	@mkdir -p bench
+	$(BIN)/rbt bench case1 case2 --boxes 3 4 5 6 --format json > bench/results.json
+	$(BIN)/rbt bench case1 case2 --boxes 3 4 5 6 --plot bench/scaling.png
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

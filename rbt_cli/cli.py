@@ -1,0 +1,46 @@
+"""The ``rbt`` command line. Only wiring: each command lives in ``rbt_cli.commands``."""
+
+from __future__ import annotations
+
+import typer
+
+from rbt_cli import __version__
+
+app = typer.Typer(
+    name="rbt",
+    help=(
+        "Reconfigurable Behavior Trees: validate an LTM of JSON subtrees, show the trees it instantiates, "
+        "run a sorting task on a headless Franka Panda, and benchmark RBTs against standard BTs."
+    ),
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"rbt {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version."),
+) -> None:
+    """Reconfigurable Behavior Trees."""
+
+
+def _register() -> None:
+    from rbt_cli.commands import bench, ltm, run, schema, show, validate
+
+    for module in (validate, schema, show, run, bench, ltm):
+        module.register(app)
+
+
+_register()
+
+
+def main() -> None:
+    app()

@@ -1,0 +1,80 @@
+"""What every command shares: the error edge, stderr console, and path defaults."""
+
+from __future__ import annotations
+
+import functools
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+import typer
+from rich.console import Console
+
+from rbt_cli.errors import RbtError
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+def print_error(error: RbtError) -> None:
+    for p in error.problems:
+        err_console.print(f"[bold red]error:[/] {p.render()}", markup=True, highlight=False, emoji=False)
+    if error.hint:
+        err_console.print(f"[dim]hint: {error.hint}[/]")
+
+
+def guarded(func: F) -> F:
+    """Turn RbtError into located one-line messages and an exit code; never show a traceback.
+
+    Set RBT_DEBUG=1 to see the traceback of an unexpected error.
+    """
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return func(*args, **kwargs)
+        except RbtError as e:
+            print_error(e)
+            raise typer.Exit(e.exit_code) from None
+        except KeyboardInterrupt:
+            err_console.print("interrupted")
+            raise typer.Exit(130) from None
+        except (typer.Exit, typer.Abort, SystemExit):
+            raise
+        except Exception as e:  # a bug: say so plainly, keep the traceback for RBT_DEBUG=1
+            if os.environ.get("RBT_DEBUG"):
+                raise
+            err_console.print(
+                f"[bold red]internal error:[/] {type(e).__name__}: {e}\n"
+                "[dim]This is a bug in rbt. Re-run with RBT_DEBUG=1 for the traceback.[/]"
+            )
+            raise typer.Exit(1) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def stdout_is_tty() -> bool:
+    return sys.stdout.isatty()
+
+
+def package_data(kind: str) -> Path:
+    """The packaged copy of the shipped ``ltm`` or ``scenarios`` folder."""
+    from importlib import resources
+
+    try:
+        return Path(str(resources.files(f"rbt_cli.data.{kind}")))
+    except ModuleNotFoundError:  # an editable install: the folders sit at the top of the checkout
+        return Path(__file__).resolve().parents[2] / kind
+
+
+def default_ltm(explicit: str | Path | None) -> Path:
+    """An explicit path wins; otherwise ``./ltm`` if present; otherwise the packaged copy."""
+    if explicit is not None:
+        return Path(explicit)
+    here = Path("ltm")
+    if here.is_dir():
+        return here
+    return package_data("ltm")

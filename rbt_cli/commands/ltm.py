@@ -1,0 +1,9 @@
+"""`rbt ltm` (not built yet)."""
+
+from __future__ import annotations
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    pass

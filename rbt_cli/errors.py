@@ -1,0 +1,99 @@
+"""One error family for the whole tool. Every problem carries where it is: file, node and JSON path.
+
+The CLI catches :class:`RbtError` at its edge, prints each :class:`Problem` on one line to stderr and
+exits 1. Nothing else should reach a user as a traceback.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+
+def escape(text: str) -> str:
+    """Render a user-supplied name or path with control characters (and lone surrogates) escaped."""
+    out = []
+    for ch in text:
+        code = ord(ch)
+        if code < 0x20 or code == 0x7F or 0x80 <= code < 0xA0 or 0xD800 <= code <= 0xDFFF:
+            out.append(f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}")
+        else:
+            out.append(ch)
+    return "".join(out)
+
+
+@dataclass(frozen=True, order=True)
+class Problem:
+    """One located problem. ``node`` is a node name, or ``#index`` when the node has no usable name.
+
+    ``path`` is a JSON-pointer-like path inside the node (``children[1]``, ``params[2]``), or ``""``.
+    """
+
+    file: str
+    node: str = ""
+    path: str = ""
+    message: str = ""
+    severity: str = field(default="error", compare=False)
+
+    def render(self) -> str:
+        parts = [escape(self.file)] if self.file else []
+        if self.node:
+            parts.append(f"node {escape_quoted(self.node)}")
+        if self.path:
+            parts.append(escape(self.path))
+        head = ": ".join(parts)
+        return f"{head}: {self.message}" if head else self.message
+
+    def as_dict(self) -> dict[str, str]:
+        return {"file": self.file, "node": self.node, "path": self.path, "message": self.message}
+
+
+def escape_quoted(name: str) -> str:
+    """``'name'`` for names, but ``#3`` (an element index) stays bare."""
+    if name.startswith("#") and name[1:].isdigit():
+        return name
+    return f"'{escape(name)}'"
+
+
+class RbtError(Exception):
+    """Base of every error the tool raises on purpose. Holds one or more located problems."""
+
+    exit_code = 1
+
+    def __init__(self, problems: Problem | str | Sequence[Problem], *, hint: str | None = None) -> None:
+        if isinstance(problems, str):
+            problems = [Problem(file="", message=problems)]
+        elif isinstance(problems, Problem):
+            problems = [problems]
+        self.problems: tuple[Problem, ...] = tuple(sorted(problems))
+        self.hint = hint
+        super().__init__("\n".join(p.render() for p in self.problems))
+
+
+class LtmError(RbtError):
+    """The LTM (a folder or a database) is unreadable or invalid."""
+
+
+class ScenarioError(RbtError):
+    """A scenario file is unreadable or invalid, or names things that do not exist."""
+
+
+class InstantiationError(RbtError):
+    """A task cannot be turned into a tree: unbound placeholder, unknown leaf, node limit exceeded."""
+
+
+class RunError(RbtError):
+    """A run could not start or was aborted by a fault outside the tree (e.g. the simulator)."""
+
+
+class UsageError(RbtError):
+    """Bad command-line usage that typer cannot see (e.g. a malformed --bind). Exit code 2."""
+
+    exit_code = 2
+
+
+def collect(problems: Iterable[Problem], error: type[RbtError] = LtmError) -> None:
+    """Raise ``error`` with every problem at once, if there are any (errors only, not warnings)."""
+    errors = [p for p in problems if p.severity == "error"]
+    if errors:
+        raise error(errors)
