@@ -1,9 +1,116 @@
-"""`rbt run` (not built yet)."""
+"""``rbt run SCENARIO``: run a sorting scenario in the simulator (default) or in instant mode."""
 
 from __future__ import annotations
 
+import json
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
 import typer
+from rich.console import Console
+
+from rbt_cli.commands._common import err_console, guarded
+
+
+class ModeChoice(str, Enum):
+    instant = "instant"
+    sim = "sim"
+
+
+class PolicyChoice(str, Enum):
+    hysteresis = "hysteresis"
+    always = "always"
+    never = "never"
+
+
+class OutputFormat(str, Enum):
+    text = "text"
+    json = "json"
 
 
 def register(app: typer.Typer) -> None:
-    pass
+    app.command("run")(run)
+
+
+@guarded
+def run(
+    scenario: Path = typer.Argument(..., help="Scenario JSON file, e.g. scenarios/case2.json.", show_default=False),
+    mode: ModeChoice = typer.Option(ModeChoice.sim, "--mode", "-m", help="sim: pybullet physics; instant: "
+                                    "every action succeeds at once (the paper's timing protocol)."),
+    seed: int | None = typer.Option(None, "--seed", help="Override the scenario's seed (random box poses)."),
+    ltm: Path | None = typer.Option(None, "--ltm", help="Use this LTM instead of the scenario's."),
+    trace: Path | None = typer.Option(None, "--trace", help="Write every tick record as JSON Lines here."),
+    snapshots: Path | None = typer.Option(None, "--snapshots", help="Write PNGs of the scene here (sim only): "
+                                          "initial, final, and one per event."),
+    output: OutputFormat = typer.Option(OutputFormat.text, "--format", "-f", help="text: trace and tables; "
+                                        "json: one summary object on stdout."),
+    verbose: bool = typer.Option(False, "--verbose", "-v", help="Print every tick, not only ticks with events."),
+    max_ticks: int | None = typer.Option(None, "--max-ticks", min=1, help="Tick budget (overrides the scenario)."),
+    preemption: PolicyChoice | None = typer.Option(None, "--preemption", help="Override the preemption policy."),
+    plugin: list[str] = typer.Option([], "--plugin", help="Import MODULE and call its register(registry) "
+                                     "to add actions and conditions. Repeatable."),
+) -> None:
+    """Run a scenario and print its tick trace, then subtask and timing tables.
+
+    Examples:
+
+      rbt run scenarios/case2.json                  # the Panda sorts three boxes, closest first
+
+      rbt run scenarios/case1.json --mode instant   # the paper's protocol: actions succeed at once
+
+      rbt run scenarios/disturbance.json --trace out/run.jsonl --snapshots out/shots
+
+    Exit status: 0 when the goal is reached, 1 otherwise (deadlock, failure, budget, invalid input),
+    130 when interrupted with Ctrl-C.
+    """
+    from rbt_cli.report import outcome_line, summary_tables, trace_line
+    from rbt_cli.run import RunOptions, run_scenario
+    from rbt_cli.scenario import load_scenario
+
+    sc, index = load_scenario(scenario, seed=seed, ltm_override=ltm)
+    if snapshots is not None and mode is ModeChoice.sim:
+        snapshots.mkdir(parents=True, exist_ok=True)
+    if trace is not None and trace.parent != Path(""):
+        trace.parent.mkdir(parents=True, exist_ok=True)
+    out = Console(highlight=False, soft_wrap=True)
+    text = output is OutputFormat.text
+    progress = err_console.status("starting", spinner="dots") if mode is ModeChoice.sim else None
+    placed_keys = [f"{n} placed" for n in sc.world.names]
+
+    def on_tick(rec: Any, rbt: Any) -> None:
+        if text:
+            line = trace_line(rec, verbose=verbose)
+            if line:
+                out.print(line)
+        if progress is not None and rec.tick % 15 == 0:
+            placed = sum(1 for k in placed_keys if rbt.bb.conditions.get(k))
+            progress.update(f"t={rec.time:6.1f} s  placed {placed}/{len(placed_keys)}  running: {rec.loaded or '-'}")
+
+    def on_event(label: str, world: Any) -> None:
+        if snapshots is not None and hasattr(world, "render"):
+            world.render(snapshots / f"{label}.png")
+
+    opts = RunOptions(
+        mode=mode.value,  # type: ignore[arg-type]
+        max_ticks=max_ticks,
+        trace=trace,
+        snapshots=snapshots,
+        plugins=tuple(plugin),
+        preemption=preemption.value if preemption else None,
+    )
+    if progress is not None and err_console.is_terminal:
+        with progress:
+            result = run_scenario(sc, index, opts, on_tick=on_tick, on_event=on_event)
+    else:
+        result = run_scenario(sc, index, opts, on_tick=on_tick, on_event=on_event)
+    if text:
+        summary_tables(result, out)
+        out.print(outcome_line(result))
+        if snapshots is not None and mode is ModeChoice.sim:
+            out.print(f"[dim]snapshots in {snapshots}/[/]")
+    else:
+        typer.echo(json.dumps(result.summary(), indent=2))
+    if result.outcome == "interrupted":
+        raise typer.Exit(130)
+    raise typer.Exit(0 if result.goal_reached else 1)

@@ -1,0 +1,99 @@
+"""Rendering: trace lines, summary tables, trees and progress. The only library module importing rich."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+from rbt_cli.errors import escape
+from rbt_cli.run import RunResult, TickRecord
+
+
+def _event_text(e: dict[str, Any]) -> str:
+    kind = e["kind"]
+    sub = escape(e.get("subtask", ""))
+    if kind == "loaded":
+        return f"[green]load[/] {sub} ({e['nodes']} nodes)"
+    if kind == "preempted":
+        return f"[yellow]preempt[/] {sub} for {escape(e['by'])}"
+    if kind == "postcondition":
+        mark = "[green]true[/]" if e["value"] else "[red]false[/]"
+        return f"{escape(e['condition'])} -> {mark}"
+    if kind == "disturbance":
+        where = f" to [{', '.join(f'{v:.3f}' for v in e['to'])}]" if e.get("to") else " back to the table"
+        return f"[magenta]disturbance[/]: {e['action']} {escape(e['object'])}{where}"
+    if kind == "deadlock":
+        return "[red]deadlock[/]"
+    if kind == "failed":
+        return f"[red]failed[/] {sub}: {escape(e.get('reason', ''))}"
+    if kind == "retry":
+        return f"[yellow]retry[/] {sub} ({e['retries_left']} left): {escape(e.get('reason', ''))}"
+    if kind == "goal":
+        return "[bold green]goal reached[/]"
+    return kind
+
+
+def trace_line(rec: TickRecord, *, verbose: bool = False) -> str | None:
+    """A compact line for a tick with events; every tick when ``verbose``. None: nothing to print."""
+    if not rec.events and not verbose:
+        return None
+    head = f"[dim]tick {rec.tick:>5}  t={rec.time:7.2f}s[/]  {rec.status:<7}"
+    body = "; ".join(_event_text(e) for e in rec.events)
+    if verbose:
+        prios = " ".join(
+            f"{escape(k)}={'-' if v is None else f'{v:.3f}'}" for k, v in rec.priorities.items()
+        )
+        body = (body + "  " if body else "") + f"[dim]{rec.nodes} nodes  {rec.tick_ns / 1000:.1f} µs  {prios}[/]"
+    return f"{head} {body}"
+
+
+def _ms(ns: float) -> str:
+    return f"{ns / 1e6:.3f}"
+
+
+def summary_tables(result: RunResult, console: Console) -> None:
+    subs = Table(title="Subtasks", title_justify="left")
+    for col in ("subtask", "object", "loads", "start (s)", "end (s)", "preemptions"):
+        subs.add_column(col, justify="left" if col in ("subtask", "object") else "right")
+    for s in result.subtasks:
+        subs.add_row(
+            escape(s.name),
+            escape(s.object),
+            str(s.loads),
+            "-" if s.start is None else f"{s.start:.2f}",
+            "-" if s.end is None else f"{s.end:.2f}",
+            str(s.preemptions),
+        )
+    console.print(subs)
+    summary = result.summary()
+    timing = Table(title="Timing", title_justify="left")
+    timing.add_column("measure")
+    timing.add_column("value", justify="right")
+    timing.add_row("ticks", str(result.ticks))
+    timing.add_row("total tick compute (ms)", f"{result.tick_time_ms:.3f}")
+    timing.add_row("median tick (ms)", f"{summary['tick_ms']['median']:.4f}")
+    timing.add_row("p99 tick (ms)", f"{summary['tick_ms']['p99']:.4f}")
+    timing.add_row("instantiating (ms)", f"{result.instantiation_ns / 1e6:.3f}")
+    timing.add_row("nodes min / max", f"{result.nodes_min} / {result.nodes_max}")
+    if result.mode == "sim":
+        timing.add_row("physics (s, wall)", f"{result.physics_s:.3f}")
+        timing.add_row("sim time (s)", f"{result.sim_time_s:.2f}")
+        timing.add_row("wall time (s, no rendering)", f"{result.wall_time_s:.3f}")
+        rtf = result.sim_time_s / result.wall_time_s if result.wall_time_s else 0.0
+        timing.add_row("real-time factor", f"{rtf:.1f}x")
+    console.print(timing)
+    if result.mode == "sim" and result.boxes:
+        boxes = Table(title="Boxes", title_justify="left")
+        for col in ("box", "position (m)", "placed"):
+            boxes.add_column(col)
+        for name, b in result.boxes.items():
+            pos = ", ".join(f"{v:.3f}" for v in b["position"])
+            boxes.add_row(escape(name), f"[{pos}]", "[green]yes[/]" if b["placed"] else "[red]no[/]")
+        console.print(boxes)
+
+
+def outcome_line(result: RunResult) -> str:
+    colour = "green" if result.goal_reached else "red"
+    return f"[bold {colour}]{result.outcome}[/]: {escape(result.message)}"

@@ -1,0 +1,375 @@
+"""Running a scenario: the tick loop, tick records, termination, and the summary. Returns plain data.
+
+One tick: sense the world into the blackboard, fire due disturbances (and re-sense), tick the tree
+(timed), record, step the world. The run ends on the goal, a deadlock, a failed subtree (after its
+retries), or the tick / sim-time budget; Ctrl-C halts the tree and the arm and ends it as interrupted.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import IO, Any, Literal
+
+from py_trees.common import Status
+
+from rbt_cli.errors import RunError
+from rbt_cli.ltm.model import LtmIndex
+from rbt_cli.scenario_model import Scenario
+from rbt_cli.tree.rbt import Event, Rbt
+from rbt_cli.tree.registry import LeafRegistry
+from rbt_cli.world import Disturbance, World
+
+Mode = Literal["instant", "sim"]
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class TickRecord:
+    """What one tick did. Plain data: rendering lives in ``rbt_cli.report``. ``tick_ns`` is the only
+    timing field (the tree tick alone, sensing and physics excluded)."""
+
+    tick: int
+    time: float
+    status: str
+    loaded: str | None
+    priorities: dict[str, float | None]
+    events: list[dict[str, Any]]
+    nodes: int
+    tick_ns: int
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass
+class SubtaskSummary:
+    name: str
+    object: str
+    loads: int = 0
+    start: float | None = None
+    end: float | None = None
+    preemptions: int = 0
+    ends: int = field(default=0, repr=False)
+
+
+@dataclass
+class RunResult:
+    scenario: str
+    mode: str
+    outcome: Literal["goal", "deadlock", "failed", "budget", "interrupted"]
+    message: str
+    ticks: int
+    records: list[TickRecord]
+    order: list[str]
+    preemptions: int
+    nodes_min: int
+    nodes_max: int
+    tick_ns: list[int]
+    instantiation_ns: int
+    sim_time_s: float
+    wall_time_s: float
+    physics_s: float
+    render_s: float
+    subtasks: list[SubtaskSummary]
+    boxes: dict[str, dict[str, Any]] = field(default_factory=dict)
+    world_stats: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def goal_reached(self) -> bool:
+        return self.outcome == "goal"
+
+    @property
+    def tick_time_ms(self) -> float:
+        return sum(self.tick_ns) / 1e6
+
+    def summary(self) -> dict[str, Any]:
+        """The ``--format json`` summary (documented in README "Output formats"; keep it stable)."""
+        ns = sorted(self.tick_ns) or [0]
+        p99 = ns[min(len(ns) - 1, int(round(0.99 * (len(ns) - 1))))]
+        out: dict[str, Any] = {
+            "format_version": FORMAT_VERSION,
+            "scenario": self.scenario,
+            "mode": self.mode,
+            "goal_reached": self.goal_reached,
+            "outcome": self.outcome,
+            "message": self.message,
+            "ticks": self.ticks,
+            "order": self.order,
+            "preemptions": self.preemptions,
+            "tick_time_ms": round(self.tick_time_ms, 6),
+            "tick_ms": {"median": statistics.median(ns) / 1e6, "p99": p99 / 1e6},
+            "instantiation_ms": self.instantiation_ns / 1e6,
+            "nodes": {"min": self.nodes_min, "max": self.nodes_max},
+            "subtasks": [
+                {"name": s.name, "object": s.object, "loads": s.loads, "start": s.start, "end": s.end,
+                 "preemptions": s.preemptions}
+                for s in self.subtasks
+            ],
+        }
+        if self.mode == "sim":
+            out.update(
+                {
+                    "boxes": self.boxes,
+                    "sim_time_s": round(self.sim_time_s, 6),
+                    "wall_time_s": round(self.wall_time_s, 6),
+                    "physics_time_s": round(self.physics_s, 6),
+                    "realtime_factor": round(self.sim_time_s / self.wall_time_s, 3) if self.wall_time_s else None,
+                    "world_time_s": self.world_stats,
+                }
+            )
+        return out
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    mode: Mode = "sim"
+    max_ticks: int | None = None
+    max_sim_time: float | None = None
+    trace: Path | None = None
+    snapshots: Path | None = None
+    plugins: tuple[str, ...] = ()
+    preemption: str | None = None  # override the scenario's policy
+
+
+def make_world(scenario: Scenario, mode: Mode) -> World:
+    if mode == "instant":
+        from rbt_cli.instant import InstantWorld
+
+        return InstantWorld(scenario.world)
+    try:
+        from rbt_cli.sim.world import PandaWorld
+    except ImportError as e:
+        raise RunError(f"the simulator is not available: {e}") from None
+    return PandaWorld(scenario.world)
+
+
+class _Disturber:
+    """Fires each disturbance once: at its sim time, or ``delay`` s after its condition first holds."""
+
+    def __init__(self, disturbances: tuple[Disturbance, ...]) -> None:
+        self.pending = list(disturbances)
+        self.armed: dict[int, float] = {}
+
+    def due(self, now: float, conditions: dict[str, bool]) -> list[Disturbance]:
+        fired = []
+        for i, d in enumerate(self.pending):
+            if d.at is not None and now + 1e-9 >= d.at:
+                fired.append(d)
+            elif d.when is not None and conditions.get(d.when):
+                self.armed.setdefault(i, now)
+                if now + 1e-9 >= self.armed[i] + d.delay:
+                    fired.append(d)
+        if fired:
+            keep = [(i, d) for i, d in enumerate(self.pending) if d not in fired]
+            self.armed = {j: self.armed[i] for j, (i, _) in enumerate(keep) if i in self.armed}
+            self.pending = [d for _, d in keep]
+        return fired
+
+
+@contextmanager
+def _trace_writer(path: Path | None) -> Iterator[Callable[[TickRecord], None]]:
+    if path is None:
+        yield lambda r: None
+        return
+    try:
+        f: IO[str] = open(path, "w", encoding="utf-8")  # noqa: SIM115 -- closed below, flushed per tick
+    except OSError as e:
+        raise RunError(f"cannot write the trace '{path}': {e.strerror}") from None
+
+    def write(r: TickRecord) -> None:
+        f.write(json.dumps(r.as_dict(), separators=(",", ":")) + "\n")
+        f.flush()  # a crash loses nothing already ticked
+
+    try:
+        yield write
+    finally:
+        f.close()
+
+
+def run_scenario(
+    scenario: Scenario,
+    index: LtmIndex,
+    options: RunOptions = RunOptions(),
+    *,
+    on_tick: Callable[[TickRecord, Rbt], None] | None = None,
+    on_event: Callable[[str, World], None] | None = None,
+    registry: LeafRegistry | None = None,
+) -> RunResult:
+    """Run ``scenario`` to its end and return the result. ``on_tick`` sees every record (live view);
+    ``on_event`` is called with a label when a snapshot-worthy event happens (initial/final/events)."""
+    from dataclasses import replace
+
+    preemption = scenario.preemption
+    if options.preemption is not None:
+        preemption = replace(preemption, policy=options.preemption)  # type: ignore[arg-type]
+    world = make_world(scenario, options.mode)
+    try:
+        if registry is None:
+            from rbt_cli.tree.rbt import PRIORITY_FUNCTIONS, builtin_registry
+            from rbt_cli.tree.registry import load_plugins
+
+            registry = builtin_registry(preemption, PRIORITY_FUNCTIONS.get(scenario.priority, PRIORITY_FUNCTIONS["eps"]))
+            load_plugins(registry, options.plugins)
+        rbt = Rbt(index, scenario.task, scenario.subtasks, world, mode=options.mode, registry=registry,
+                  preemption=preemption, priority=scenario.priority)
+        with _trace_writer(options.trace) as write:
+            return _loop(scenario, options, world, rbt, write, on_tick, on_event)
+    finally:
+        world.close()
+
+
+def _loop(
+    scenario: Scenario,
+    options: RunOptions,
+    world: World,
+    rbt: Rbt,
+    write: Callable[[TickRecord], None],
+    on_tick: Callable[[TickRecord, Rbt], None] | None,
+    on_event: Callable[[str, World], None] | None,
+) -> RunResult:
+    max_ticks = options.max_ticks or scenario.budget.ticks
+    max_time = options.max_sim_time or scenario.budget.sim_time_s
+    ctx, bb = rbt.ctx, rbt.bb
+    disturber = _Disturber(scenario.disturbances)
+    summaries = {st.name: SubtaskSummary(st.name, st.spec.bound_object) for st in ctx.subtasks}
+    post_keys = sorted({k for st in ctx.subtasks for k in st.post})
+    previous_post: dict[str, bool] = {}
+    records: list[TickRecord] = []
+    order: list[str] = []
+    tick_ns: list[int] = []
+    preemptions = 0
+    outcome: Literal["goal", "deadlock", "failed", "budget", "interrupted"] = "budget"
+    message = ""
+    physics_s = 0.0
+    perf = time.perf_counter_ns
+    wall0 = time.perf_counter()
+    render_s = 0.0
+
+    def snapshot(label: str) -> None:
+        nonlocal render_s
+        if on_event is not None:
+            t = time.perf_counter()
+            on_event(label, world)
+            render_s += time.perf_counter() - t
+
+    snapshot("initial")
+    tick = 0
+    try:
+        while True:
+            tick += 1
+            rbt.sense()
+            fired = disturber.due(bb.time, bb.conditions)
+            for d in fired:
+                world.disturb(d)
+                ctx.events.append(Event("disturbance", detail={"action": d.kind, "object": d.object,
+                                                               "to": list(d.to) if d.to else None,
+                                                               "label": d.label}))
+            if fired:
+                rbt.sense()
+            for k in post_keys:
+                v = bb.conditions.get(k, False)
+                if k in previous_post and previous_post[k] != v:
+                    ctx.events.append(Event("postcondition", detail={"condition": k, "value": v}))
+                previous_post[k] = v
+            t0 = perf()
+            status = rbt.tick()
+            dt = perf() - t0
+            tick_ns.append(dt)
+            events = ctx.events
+            ctx.events = []
+            for e in events:
+                if e.kind == "loaded":
+                    order.append(e.detail["object"])
+                    s = summaries[e.subtask]
+                    s.loads += 1
+                    if s.start is None:
+                        s.start = bb.time
+                elif e.kind == "preempted":
+                    preemptions += 1
+                    summaries[e.subtask].preemptions += 1
+            if any(e.kind == "postcondition" for e in events):
+                for st in ctx.subtasks:  # a subtask ends (again) when its postconditions come to hold
+                    s = summaries[st.name]
+                    if s.start is not None and all(bb.conditions.get(k, False) for k in st.post):
+                        if s.end is None or s.loads > s.ends:
+                            s.end, s.ends = bb.time, s.loads
+            done = status == Status.SUCCESS
+            deadlock = next((e for e in events if e.kind == "deadlock"), None)
+            if status == Status.FAILURE:
+                failed = ctx.loaded
+                if failed is not None and failed.retries_left > 0:
+                    failed.retries_left -= 1
+                    ctx.force_reload = True
+                    events.append(Event("retry", failed.name, {"reason": ctx.last_failure,
+                                                              "retries_left": failed.retries_left}))
+                else:
+                    name = failed.name if failed else "the tree"
+                    message = f"subtask '{name}' failed: {ctx.last_failure or 'a subtree returned FAILURE'}"
+                    events.append(Event("failed", failed.name if failed else "", {"reason": ctx.last_failure}))
+                    outcome = "failed"
+            if done:
+                events.append(Event("goal"))
+                outcome, message = "goal", f"goal reached after {tick} ticks"
+            elif deadlock is not None:
+                outcome = "deadlock"
+                unmet = deadlock.detail["unmet"]
+                parts = [f"'{n}' needs {', '.join(repr(u) for u in us)}" for n, us in unmet.items() if us]
+                message = "deadlock: no subtask is active and the goal is not reached" + (
+                    "; " + "; ".join(parts) if parts else "")
+            rec = TickRecord(tick, round(bb.time, 6), status.value, ctx.loaded.name if ctx.loaded else None,
+                             dict(bb.priorities), [e.as_dict() for e in events], ctx.nodes, dt)
+            records.append(rec)
+            write(rec)
+            if on_tick is not None:
+                on_tick(rec, rbt)
+            if any(e["kind"] in ("loaded", "preempted", "disturbance") for e in rec.events):
+                snapshot(f"tick{tick:05d}")
+            if done or outcome in ("failed", "deadlock"):
+                break
+            if tick >= max_ticks or bb.time >= max_time:
+                outcome = "budget"
+                message = f"budget exhausted after {tick} ticks ({bb.time:.1f} s of sim time) without reaching the goal"
+                break
+            t1 = time.perf_counter()
+            world.step()
+            physics_s += time.perf_counter() - t1
+    except KeyboardInterrupt:
+        rbt.stop()
+        world.halt()
+        outcome, message = "interrupted", f"interrupted at tick {tick}"
+    snapshot("final")
+    wall = time.perf_counter() - wall0 - render_s
+    # "Nodes" of a run: the whole executable tree, counted at every tick after the first load.
+    first_load = next((i for i, r in enumerate(records) if r.loaded is not None), None)
+    counted = [r.nodes for r in records[first_load:]] if first_load is not None else [ctx.nodes]
+    positions = world.positions()
+    obs = world.sense()
+    boxes = {n: {"position": [round(v, 4) for v in p], "placed": bool(obs.placed.get(n))} for n, p in positions.items()}
+    stats = getattr(world, "stats", None)
+    return RunResult(
+        scenario=str(scenario.path),
+        mode=options.mode,
+        outcome=outcome,
+        message=message,
+        ticks=tick,
+        records=records,
+        order=order,
+        preemptions=preemptions,
+        nodes_min=min(counted),
+        nodes_max=max(counted),
+        tick_ns=tick_ns,
+        instantiation_ns=ctx.instantiation_ns,
+        sim_time_s=bb.time,
+        wall_time_s=wall,
+        physics_s=physics_s,
+        render_s=render_s,
+        subtasks=list(summaries.values()),
+        boxes=boxes,
+        world_stats=dict(stats() if callable(stats) else (stats or {})),
+    )
