@@ -1,0 +1,273 @@
+"""The Franka Panda of ``pybullet_data/franka_panda/panda.urdf``: constants and a Cartesian arm controller.
+
+Joint indices of that URDF: 0-6 the arm's revolute joints, 7 and 8 fixed (flange, hand), 9 and 10 the
+prismatic fingers (0-0.04 m each; the URDF's ``mimic`` is ignored by pybullet, so both are driven
+alike), 11 the fixed ``panda_grasptarget`` between the fingertips. Link indices equal joint indices.
+Indices are looked up by name at load time and checked against these.
+
+:class:`PandaArm` moves the grasp point along straight Cartesian segments at a bounded speed: once per
+tick (never per physics step, to keep IK cheap) it advances a waypoint toward the goal, solves IK for
+it with a fixed top-down gripper orientation, and sends position targets to the joint motors. The arm
+is only ever moved by its motors; joints are reset only once, at construction.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+URDF = "franka_panda/panda.urdf"
+
+ARM_JOINTS: tuple[int, ...] = (0, 1, 2, 3, 4, 5, 6)
+FINGER_JOINTS: tuple[int, int] = (9, 10)
+HAND_LINK_NAME = "panda_hand"
+FINGER_LINK_NAMES = ("panda_leftfinger", "panda_rightfinger")
+GRASP_LINK_NAME = "panda_grasptarget"
+HAND_LINK = 8
+GRASP_LINK = 11
+
+# From the URDF (<limit>): radians, N·m, rad/s.
+ARM_LOWER = (-2.9671, -1.8326, -2.9671, -3.1416, -2.9671, -0.0873, -2.9671)
+ARM_UPPER = (2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671)
+ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
+FINGER_LOWER, FINGER_UPPER = 0.0, 0.04
+FINGER_OPEN = 0.04  # metres per finger: an 8 cm opening for a 5 cm box
+FINGER_CLOSED = 0.0
+FINGER_FORCE = 20.0  # N, the URDF's effort limit
+
+# The usual "ready" configuration: elbow up, hand above the table pointing down. The arm starts from
+# it. IK is pybullet's damped least squares seeded with the current joints, which keeps each solution
+# close to the last; its null-space variant (restPoses) was tried and left a 2-6 mm bias at the goal.
+REST_POSE = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
+
+TRAVEL_SPEED = 0.5  # m/s of the Cartesian waypoint in free space
+APPROACH_SPEED = 0.2  # m/s near a box
+TOUCH_SPEED = 0.1  # m/s for the last centimetres before a held box touches down
+YAW_SPEED = 2.0  # rad/s of the gripper's yaw waypoint
+# Stiffer than pybullet's default position gain (0.1), so the hand tracks a moving waypoint within a
+# few millimetres; the motors are still force-limited to the URDF's efforts.
+POSITION_GAIN = 0.3
+FINGER_GAIN = 0.2
+
+
+def down_orientation(p: Any, yaw: float) -> tuple[float, float, float, float]:
+    """The quaternion of a gripper pointing straight down, fingers closing along ``yaw`` + 90°."""
+    q = p.getQuaternionFromEuler((math.pi, 0.0, yaw))
+    return (q[0], q[1], q[2], q[3])
+
+
+def grasp_yaw(box_yaw: float) -> float:
+    """The gripper yaw in [-pi/4, pi/4] that closes on two opposite faces of a box at ``box_yaw``."""
+    quarter = math.pi / 2
+    return (box_yaw + quarter / 2) % quarter - quarter / 2
+
+
+@dataclass
+class Timing:
+    """Cumulative wall seconds spent in pybullet calls, by kind (see ``PandaWorld.stats``)."""
+
+    physics_s: float = 0.0
+    ik_s: float = 0.0
+    sense_s: float = 0.0
+    render_s: float = 0.0
+    physics_steps: int = 0
+    ticks: int = 0
+
+
+class PandaArm:
+    """A fixed-base Panda in client ``p``: Cartesian waypoint motion and finger commands.
+
+    ``move_to`` sets a goal; :meth:`update` (once per tick) advances the waypoint and commands the motors.
+    """
+
+    def __init__(self, p: Any, body: int, tick_period: float, timing: Timing) -> None:
+        self._p = p
+        self.body = body
+        self._dt = tick_period
+        self._timing = timing
+        names = {p.getJointInfo(body, j)[12].decode(): j for j in range(p.getNumJoints(body))}
+        expected = {
+            HAND_LINK_NAME: HAND_LINK,
+            GRASP_LINK_NAME: GRASP_LINK,
+            FINGER_LINK_NAMES[0]: FINGER_JOINTS[0],
+            FINGER_LINK_NAMES[1]: FINGER_JOINTS[1],
+        }
+        for name, index in expected.items():
+            if names.get(name) != index:
+                raise RuntimeError(f"{URDF}: link {name!r} is at index {names.get(name)}, expected {index}")
+        self.hand_link = HAND_LINK
+        self.grasp_link = GRASP_LINK
+        self.finger_links = FINGER_JOINTS
+        self._goal: tuple[float, float, float] | None = None
+        self._goal_yaw = 0.0
+        self._speed = TRAVEL_SPEED
+        self._waypoint = (0.0, 0.0, 0.0)
+        self._yaw = 0.0
+        self._finger_target = FINGER_OPEN
+        self._joint_targets: list[float] = list(REST_POSE)
+
+    # -- construction ------------------------------------------------------------------------------
+
+    def reset_to(self, position: Sequence[float], yaw: float = 0.0) -> None:
+        """Place the arm (by joint reset, construction only) with its grasp point at ``position``."""
+        p, body = self._p, self.body
+        for j, rest in zip(ARM_JOINTS, REST_POSE, strict=True):
+            p.resetJointState(body, j, rest)
+        for j in FINGER_JOINTS:
+            p.resetJointState(body, j, FINGER_OPEN)
+        target = (float(position[0]), float(position[1]), float(position[2]))
+        orientation = down_orientation(p, yaw)
+        # IK starts from the current joints; a few reset-and-solve rounds converge from the rest pose.
+        for _ in range(8):
+            solution = self._ik(target, orientation)
+            for j, value in zip(ARM_JOINTS, solution, strict=True):
+                p.resetJointState(body, j, value)
+        self._joint_targets = [p.getJointState(body, j)[0] for j in ARM_JOINTS]
+        self._waypoint = target
+        self._yaw = yaw
+        self._goal = None
+        self._goal_yaw = yaw
+        self._finger_target = FINGER_OPEN
+        self._command()
+
+    # -- state -------------------------------------------------------------------------------------
+
+    def grasp_pose(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+        """World position and orientation of the grasp point between the fingertips."""
+        state = self._p.getLinkState(self.body, self.grasp_link, computeForwardKinematics=1)
+        pos, orn = state[4], state[5]
+        return (pos[0], pos[1], pos[2]), (orn[0], orn[1], orn[2], orn[3])
+
+    def grasp_position(self) -> tuple[float, float, float]:
+        return self.grasp_pose()[0]
+
+    def joint_positions(self) -> list[float]:
+        return [s[0] for s in self._p.getJointStates(self.body, ARM_JOINTS)]
+
+    def joint_velocities(self) -> list[float]:
+        return [s[1] for s in self._p.getJointStates(self.body, ARM_JOINTS)]
+
+    def finger_positions(self) -> tuple[float, float]:
+        a, b = self._p.getJointStates(self.body, FINGER_JOINTS)
+        return a[0], b[0]
+
+    @property
+    def goal(self) -> tuple[float, float, float] | None:
+        return self._goal
+
+    @property
+    def yaw(self) -> float:
+        return self._yaw
+
+    @property
+    def waypoint(self) -> tuple[float, float, float]:
+        return self._waypoint
+
+    def waypoint_at_goal(self) -> bool:
+        """The interpolated waypoint (position and yaw) has reached the goal, to within 0.1 mm / 0.001 rad.
+
+        Not exact equality: a goal that tracks a box is re-set every tick, a hair off the last one.
+        """
+        if self._goal is None:
+            return True
+        return math.dist(self._waypoint, self._goal) <= 1e-4 and abs(self._yaw - self._goal_yaw) <= 1e-3
+
+    def error_to_goal(self) -> float:
+        """Distance (m) from the actual grasp point to the goal (or to the held waypoint)."""
+        return math.dist(self.grasp_position(), self._goal if self._goal is not None else self._waypoint)
+
+    # -- commands ----------------------------------------------------------------------------------
+
+    def move_to(self, goal: Sequence[float], yaw: float | None = None, speed: float = TRAVEL_SPEED) -> None:
+        """Head for ``goal`` along a straight line at ``speed`` m/s, from where the waypoint is now."""
+        self._goal = (float(goal[0]), float(goal[1]), float(goal[2]))
+        if yaw is not None:
+            self._goal_yaw = yaw
+        self._speed = speed
+
+    def rebase(self) -> None:
+        """Restart interpolation from the actual grasp point (for a new skill); joints keep their targets."""
+        self._waypoint = self.grasp_position()
+        self._goal = None
+        self._goal_yaw = self._yaw
+
+    def hold(self) -> None:
+        """Stop where the arm is now: hold the current joint positions and drop the goal."""
+        self._joint_targets = self.joint_positions()
+        self._goal = None
+        self._waypoint = self.grasp_position()
+        self._goal_yaw = self._yaw
+        self._command()
+
+    def open_fingers(self) -> None:
+        self._finger_target = FINGER_OPEN
+        self._command_fingers()
+
+    def close_fingers(self) -> None:
+        self._finger_target = FINGER_CLOSED
+        self._command_fingers()
+
+    @property
+    def fingers_closing(self) -> bool:
+        return self._finger_target == FINGER_CLOSED
+
+    def update(self) -> None:
+        """Once per tick: advance the waypoint toward the goal, solve IK for it and command the joints."""
+        if self._goal is None:
+            return
+        step = self._speed * self._dt
+        delta = [g - w for g, w in zip(self._goal, self._waypoint, strict=True)]
+        remaining = math.sqrt(sum(d * d for d in delta))
+        if remaining <= step:
+            self._waypoint = self._goal
+        else:
+            f = step / remaining
+            self._waypoint = (
+                self._waypoint[0] + delta[0] * f,
+                self._waypoint[1] + delta[1] * f,
+                self._waypoint[2] + delta[2] * f,
+            )
+        yaw_step = YAW_SPEED * self._dt
+        dyaw = self._goal_yaw - self._yaw
+        self._yaw = self._goal_yaw if abs(dyaw) <= yaw_step else self._yaw + math.copysign(yaw_step, dyaw)
+        self._joint_targets = self._ik(self._waypoint, down_orientation(self._p, self._yaw))
+        self._command()
+
+    # -- internals ---------------------------------------------------------------------------------
+
+    def _ik(self, position: Sequence[float], orientation: Sequence[float]) -> list[float]:
+        start = time.perf_counter()
+        q = self._p.calculateInverseKinematics(
+            self.body,
+            self.grasp_link,
+            position,
+            orientation,
+            maxNumIterations=30,
+            residualThreshold=1e-4,
+        )
+        self._timing.ik_s += time.perf_counter() - start
+        return [min(max(v, lo), hi) for v, lo, hi in zip(q[:7], ARM_LOWER, ARM_UPPER, strict=True)]
+
+    def _command(self) -> None:
+        self._p.setJointMotorControlArray(
+            self.body,
+            ARM_JOINTS,
+            self._p.POSITION_CONTROL,
+            targetPositions=self._joint_targets,
+            forces=ARM_FORCES,
+            positionGains=[POSITION_GAIN] * len(ARM_JOINTS),
+        )
+        self._command_fingers()
+
+    def _command_fingers(self) -> None:
+        self._p.setJointMotorControlArray(
+            self.body,
+            FINGER_JOINTS,
+            self._p.POSITION_CONTROL,
+            targetPositions=[self._finger_target] * 2,
+            forces=[FINGER_FORCE] * 2,
+            positionGains=[FINGER_GAIN] * 2,
+        )
