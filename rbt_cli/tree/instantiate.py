@@ -229,6 +229,13 @@ class Instantiator:
                     f"'{schema.name}' takes {', '.join(self.parameters(task)) or 'no parameters'}",
                 )
             )
+        missing = [p for p in self.parameters(task) if p not in bindings]
+        if missing and not self.partial:
+            names = ", ".join("{" + p + "}" for p in missing)
+            example = " ".join(f"--bind {p}=..." for p in missing)
+            raise InstantiationError(
+                Problem(self.index.source, task, "", f"placeholder {names} is not bound (bind it, e.g. {example})")
+            )
 
     def parameters(self, task: str) -> tuple[str, ...]:
         """The placeholders a task uses that its caller must bind, in order of appearance (memoised)."""

@@ -8,7 +8,7 @@ state is reset every tick, which a memoryless fallback does by itself).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -114,7 +114,27 @@ class RunContext:
 # -- leaves ------------------------------------------------------------------------------------------------
 
 
-class BlackboardCondition(Behaviour):
+class LeanBehaviour(Behaviour):
+    """A py_trees leaf with the same tick/stop semantics as ``Behaviour``, minus per-tick overhead that
+    a leaf of ours never needs: debug-log f-strings formatted on every tick and stop (even with logging
+    off), ``list(Status)`` rebuilt on every tick to validate ``update()``'s result, and a fresh
+    generator allocated on every stop. Measured: about a third of a cheap leaf's tick."""
+
+    def tick(self) -> Iterator[Behaviour]:
+        if self.status != Status.RUNNING:
+            self.initialise()
+        new_status = self.update()
+        if new_status != Status.RUNNING:
+            self.terminate(new_status)
+        self.status = new_status
+        yield self
+
+    def stop(self, new_status: Status = Status.INVALID) -> None:
+        self.terminate(new_status)
+        self.status = new_status
+
+
+class BlackboardCondition(LeanBehaviour):
     """SUCCESS when ``bb.conditions[key]`` is true, else FAILURE. Reads one key; writes nothing."""
 
     def __init__(self, key: str, bb: Blackboard) -> None:
@@ -126,7 +146,7 @@ class BlackboardCondition(Behaviour):
         return Status.SUCCESS if self.conditions.get(self.key) else Status.FAILURE
 
 
-class FlagCondition(Behaviour):
+class FlagCondition(LeanBehaviour):
     """SUCCESS when ``getattr(bb, attr)`` is true. Reads ``bb.<attr>``."""
 
     def __init__(self, name: str, bb: Blackboard, attr: str) -> None:
@@ -138,7 +158,7 @@ class FlagCondition(Behaviour):
         return Status.SUCCESS if getattr(self.bb, self.attr) else Status.FAILURE
 
 
-class GoalReached(Behaviour):
+class GoalReached(LeanBehaviour):
     """``goal reached``: SUCCESS when every subtask's postconditions hold. Reads ``bb.conditions``."""
 
     def __init__(self, name: str, ctx: RunContext) -> None:
@@ -154,7 +174,7 @@ class GoalReached(Behaviour):
         return Status.SUCCESS
 
 
-class InitializeBlackboard(Behaviour):
+class InitializeBlackboard(LeanBehaviour):
     """``initialize blackboard``: clears priorities and flags, sets ``bb.initialized``. SUCCESS."""
 
     def __init__(self, name: str, ctx: RunContext) -> None:
@@ -170,7 +190,7 @@ class InitializeBlackboard(Behaviour):
         return Status.SUCCESS
 
 
-class Emphasizer(Behaviour):
+class Emphasizer(LeanBehaviour):
     """``handle priority``: always RUNNING. Each tick: a subtask is active when all its preconditions
     hold and not all its postconditions do; an active subtask's priority is f(theta); the winner is the
     highest priority, ties broken by raw theta (closest first), then by declaration order. Sets
@@ -242,7 +262,7 @@ class Emphasizer(Behaviour):
         return (prios[best.name] or 0.0) - (prios[loaded.name] or 0.0) > policy.margin
 
 
-class LoadSubtree(Behaviour):
+class LoadSubtree(LeanBehaviour):
     """``load subtree`` (the Instantiator): preempts the running subtree (its running leaves get
     ``terminate``, so a moving arm is halted), deallocates it, builds the winner from its compiled plan
     into the ``execute subtree`` slot, clears ``bb.priority_changed``. SUCCESS; FAILURE if no winner."""
@@ -280,14 +300,14 @@ class LoadSubtree(Behaviour):
         return Status.SUCCESS
 
 
-class EmptySlot(Behaviour):
+class EmptySlot(LeanBehaviour):
     """``execute subtree`` before anything is loaded: RUNNING (waiting for the Instantiator)."""
 
     def update(self) -> Status:
         return Status.RUNNING
 
 
-class SkillAction(Behaviour):
+class SkillAction(LeanBehaviour):
     """A domain action driving a :class:`~rbt_cli.world.Skill`: ``start`` on initialise, ``poll`` every
     tick (RUNNING / SUCCESS / FAILURE), ``cancel`` when interrupted. The failure reason goes to
     ``feedback_message`` and ``ctx.last_failure``."""
@@ -356,7 +376,7 @@ def _slot(ctx: RunContext, label: str) -> Behaviour:
     return slot
 
 
-class DistanceGuard(Behaviour):
+class DistanceGuard(LeanBehaviour):
     """``d(a) <= d(b)``: SUCCESS when the gripper is at least as close to ``a`` as to ``b`` (sensed)."""
 
     def __init__(self, name: str, bb: Blackboard, a: str, b: str) -> None:
@@ -374,6 +394,8 @@ class DistanceGuard(Behaviour):
 
 class Rbt:
     """A Reconfigurable Behavior Tree for one scenario and world. Build once, then :meth:`tick`.
+
+    ``task`` is normally ``rbt_root``; a task with no ``A(execute subtree)`` slot runs as a standard BT.
 
     Every subtask is compiled at construction (unknown actions, unbound placeholders and unknown
     conditions are errors now, not at tick time); a load only builds fresh objects from a plan.
@@ -412,11 +434,10 @@ class Rbt:
             raise InstantiationError(problems)
         static = inst.compile(task)
         self.root = static.build()
-        if self.ctx.slot is None:
-            raise InstantiationError(
-                Problem(index.source, task, "", "task has no 'A(execute subtree)' slot for the Instantiator")
-            )
-        self.ctx.static_nodes = static.nodes - 1
+        # A task without an 'A(execute subtree)' slot is a standard BT (the baselines): it runs the same
+        # way, with the same leaves and sensing, but nothing is ever loaded into it.
+        self.reconfigurable = self.ctx.slot is not None
+        self.ctx.static_nodes = static.nodes - 1 if self.reconfigurable else static.nodes
         self.ctx.nodes = static.nodes
 
     def _resolve(self, kind: LeafKind, label: str) -> Callable[[], Behaviour]:
