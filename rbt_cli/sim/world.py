@@ -39,7 +39,7 @@ import contextlib
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from types import TracebackType
 from typing import Any, Literal
@@ -82,6 +82,18 @@ class SimStats:
     physics_steps: int
     ticks: int
     sim_time_s: float
+
+    def as_dict(self) -> dict[str, float]:
+        return {name: float(getattr(self, name)) for name in self.keys()}
+
+    # keys() and [] make ``dict(world.stats)`` work too, for callers that treat stats as a mapping.
+    def keys(self) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(self))
+
+    def __getitem__(self, name: str) -> float:
+        if name not in self.keys():
+            raise KeyError(name)
+        return float(getattr(self, name))
 
 
 @dataclass
