@@ -288,6 +288,7 @@ class _Builder:
             template = s["template"]
             bindings = {k: str(v) for k, v in s.get("bind", {}).items()}
             post_default: list[str] = []
+            template_ok = inst is not None and template in index.nodes  # type: ignore[union-attr]
             if inst is not None:
                 if template not in index.nodes:  # type: ignore[union-attr]
                     import difflib
@@ -310,7 +311,7 @@ class _Builder:
                         post_default = []
             pre = list(s.get("pre", []))
             post = list(s.get("post", post_default))
-            if not post:
+            if not post and template_ok:  # an unknown template is reported already; no follow-on error
                 self.err(name, f"{where}.post", "a subtask needs postconditions (none given, and its template root has no goals)")
             for field_name, labels in (("pre", pre), ("post", post)):
                 for j, lbl in enumerate(labels):

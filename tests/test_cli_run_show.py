@@ -1,0 +1,130 @@
+"""`rbt run` (instant mode) and `rbt show` through the CLI: output, JSON shapes and exit codes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from rbt_cli.cli import app
+
+ROOT = Path(__file__).resolve().parents[1]
+runner = CliRunner()
+
+
+def test_run_instant_json_summary() -> None:
+    result = runner.invoke(app, ["run", str(ROOT / "scenarios/case1.json"), "--mode", "instant", "--format", "json"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["format_version"] == 1
+    assert doc["goal_reached"] is True
+    assert doc["ticks"] == 7
+    assert doc["order"] == ["b_box", "g_box", "r_box"]
+    assert doc["preemptions"] == 0
+    assert doc["nodes"] == {"min": 19, "max": 22}
+    assert doc["mode"] == "instant"
+    assert doc["scenario"].endswith("case1.json")
+    assert isinstance(doc["tick_time_ms"], float)
+    assert [s["name"] for s in doc["subtasks"]] == ["sort b_box", "sort g_box", "sort r_box"]
+
+
+def test_run_text_trace_and_tables() -> None:
+    result = runner.invoke(app, ["run", str(ROOT / "scenarios/case1.json"), "--mode", "instant"])
+    assert result.exit_code == 0, result.output
+    lines = result.stdout.splitlines()
+    assert lines[0].startswith("tick     1  t=   0.00s  RUNNING load sort b_box (19 nodes)")
+    assert any("load sort r_box (22 nodes)" in line for line in lines)
+    assert "Subtasks" in result.stdout and "Timing" in result.stdout
+    assert lines[-1] == "goal: goal reached after 7 ticks"
+
+
+def test_run_writes_a_jsonl_trace(tmp_path: Path) -> None:
+    trace = tmp_path / "out" / "t.jsonl"
+    result = runner.invoke(app, ["run", str(ROOT / "scenarios/case2.json"), "-m", "instant", "--trace", str(trace)])
+    assert result.exit_code == 0, result.output
+    records = [json.loads(x) for x in trace.read_text().splitlines()]
+    assert [r["tick"] for r in records] == list(range(1, 8))
+    assert set(records[0]) == {"tick", "time", "status", "loaded", "priorities", "events", "nodes", "tick_ns"}
+
+
+def test_run_deadlock_exits_1(tmp_path: Path) -> None:
+    doc = json.loads((ROOT / "scenarios/case1.json").read_text())
+    doc["ltm"] = str(ROOT / "ltm")
+    doc["subtasks"][0]["pre"] = ["r_box placed"]
+    path = tmp_path / "dead.json"
+    path.write_text(json.dumps(doc))
+    result = runner.invoke(app, ["run", str(path), "-m", "instant"])
+    assert result.exit_code == 1, result.output
+    assert result.stdout.splitlines()[-1].startswith("deadlock: deadlock: no subtask is active")
+
+
+def test_run_bad_scenario_names_every_problem(tmp_path: Path) -> None:
+    doc = json.loads((ROOT / "scenarios/case1.json").read_text())
+    doc["ltm"] = str(ROOT / "ltm")
+    doc["world"]["objects"][1]["position"] = [3.0, 0.0, 0.025]  # out of reach
+    doc["world"]["objects"][2]["target"] = doc["world"]["objects"][0]["target"]  # shared target
+    doc["subtasks"][1]["template"] = "sort_bx_root"
+    doc["subtasks"][2]["chidren"] = []
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(doc))
+    result = runner.invoke(app, ["run", str(path), "-m", "instant"])
+    assert result.exit_code == 1, result.output
+    assert "Traceback" not in result.output
+    # the schema error comes first and alone: semantic checks need a schema-valid document
+    assert result.stderr.strip() == (
+        f"error: {path}: node 'sort r_box': subtasks[2]: unknown field 'chidren'"
+    )
+    del doc["subtasks"][2]["chidren"]
+    path.write_text(json.dumps(doc))
+    result = runner.invoke(app, ["run", str(path), "-m", "instant"])
+    assert result.exit_code == 1, result.output
+    assert result.stderr.splitlines() == [
+        f"error: {path}: node 'g_box': world.objects[1].position: [3.000, 0.000, 0.025] is beyond the "
+        "Panda's reach from its base at [0.000, 0.000, 0.000]",
+        f"error: {path}: node 'r_box': world.objects[2].target: shares its target with 'b_box' "
+        "([0.400, -0.380, 0.035]); each box needs its own spot",
+        f"error: {path}: node 'sort g_box': subtasks[1].template: no template 'sort_bx_root' in the LTM "
+        "(did you mean 'sort_box_root'?)",
+    ]
+
+
+def test_run_missing_ltm_and_scenario(tmp_path: Path) -> None:
+    doc = json.loads((ROOT / "scenarios/case1.json").read_text())
+    doc["ltm"] = "nowhere"
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    result = runner.invoke(app, ["run", str(path), "-m", "instant"])
+    assert result.exit_code == 1
+    assert f"error: {path}: ltm: the LTM '{tmp_path / 'nowhere'}' does not exist" in result.stderr
+    result = runner.invoke(app, ["run", str(tmp_path / "none.json"), "-m", "instant"])
+    assert result.exit_code == 1
+    assert result.stderr.strip() == f"error: {tmp_path / 'none.json'}: does not exist"
+
+
+def test_run_usage_errors_exit_2() -> None:
+    assert runner.invoke(app, ["run"]).exit_code == 2
+    assert runner.invoke(app, ["run", "x.json", "--mode", "warp"]).exit_code == 2
+    assert runner.invoke(app, ["run", "x.json", "--bogus"]).exit_code == 2
+
+
+def test_show_counts_and_bindings() -> None:
+    result = runner.invoke(app, ["show", "rbt_root", "--ltm", str(ROOT / "ltm")])
+    assert result.exit_code == 0, result.output
+    assert result.stdout.splitlines()[-1] == "13 nodes"
+    result = runner.invoke(app, ["show", "sort_box_root", "--ltm", str(ROOT / "ltm"), "--bind", "box=b_box"])
+    assert result.exit_code == 0, result.output
+    assert "--> b_box placed" in result.stdout
+    assert result.stdout.splitlines()[-1] == "7 nodes"
+    result = runner.invoke(app, ["show", "sort_box_root", "--ltm", str(ROOT / "ltm"), "-f", "json"])
+    doc = json.loads(result.stdout)
+    assert doc["nodes"] == 7 and doc["tree"]["children"][0] == {"name": "{box} placed", "type": "condition"}
+
+
+def test_show_errors() -> None:
+    result = runner.invoke(app, ["show", "rbt_rot", "--ltm", str(ROOT / "ltm")])
+    assert result.exit_code == 1
+    assert "no task or node named 'rbt_rot' in the LTM (did you mean 'rbt_root'?)" in result.stderr
+    result = runner.invoke(app, ["show", "sort_box_root", "--ltm", str(ROOT / "ltm"), "--bind", "box"])
+    assert result.exit_code == 2
+    assert "--bind expects key=value, got 'box'" in result.stderr
