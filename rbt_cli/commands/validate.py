@@ -1,9 +1,167 @@
-"""`rbt validate` (not built yet)."""
+"""`rbt validate PATH [--format text|json]`: check an LTM (or a scenario file) and report every problem."""
 
 from __future__ import annotations
 
+import importlib
+import json
+import sys
+from enum import Enum
+from pathlib import Path
+from typing import Annotated, Any, Protocol
+
 import typer
+
+from rbt_cli.commands._common import guarded
+from rbt_cli.errors import LtmError, Problem, ScenarioError, escape
+from rbt_cli.ltm.source import display_folder
+
+
+class OutputFormat(str, Enum):
+    text = "text"
+    json = "json"
+
+
+class Report(Protocol):
+    """What validate renders: an LTM report, or a scenario report of the same shape."""
+
+    @property
+    def errors(self) -> list[Problem]: ...
+
+    @property
+    def warnings(self) -> list[Problem]: ...
+
+
+def _looks_like_ltm_file(path: Path) -> bool:
+    """A node object, or an array of them: someone passed one LTM file instead of its folder."""
+    from rbt_cli.ltm.jsontext import parse_document
+    from rbt_cli.ltm.source import read_regular_file
+
+    doc = read_regular_file(path, str(path))
+    if doc.data is None:
+        return False
+    parsed = parse_document(doc.name, doc.data)
+    value: Any = parsed.value
+    items = value if isinstance(value, list) else [value]
+    return bool(items) and all(isinstance(v, dict) and "children" in v and "type" in v for v in items)
+
+
+def _check(path: Path) -> tuple[Report, str]:
+    """Check ``path`` and say how to show it: a scenario for a ``.json`` file, else an LTM."""
+    if path.suffix == ".json" and path.is_file():
+        if _looks_like_ltm_file(path):
+            folder = display_folder(path.parent)
+            raise LtmError(
+                Problem(str(path), message="is an LTM file; an LTM is a whole folder of them"),
+                hint=f"validate the folder: rbt validate {folder}",
+            )
+        try:
+            scenario = importlib.import_module("rbt_cli.scenario")
+        except ModuleNotFoundError as e:
+            if e.name != "rbt_cli.scenario":
+                raise
+            raise ScenarioError(
+                Problem(str(path), message="checking scenario files is not supported yet")
+            ) from None
+        report: Report = scenario.check_scenario(path)
+        return report, str(path)
+    from rbt_cli.ltm.loader import check_ltm
+
+    ltm = check_ltm(path)
+    return ltm, ltm.source or str(path)
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
+def _summary(report: Report, shown: str) -> str:
+    files: int | None = getattr(report, "files", None)
+    nodes: int | None = getattr(report, "nodes", None)
+    tasks: list[str] = list(getattr(report, "tasks", []))
+    head = escape(shown)
+    if report.errors:
+        counts = _plural(len(report.errors), "error")
+        if report.warnings:
+            counts += ", " + _plural(len(report.warnings), "warning")
+        where = f" in {_plural(files, 'file')}" if files else ""
+        return f"{head}: {counts}{where}"
+    parts = []
+    if files is not None:
+        parts.append(_plural(files, "file"))
+    if nodes is not None:
+        parts.append(_plural(nodes, "node"))
+    if tasks or files is not None:
+        names = f" ({', '.join(escape(t) for t in tasks)})" if tasks else ""
+        parts.append(_plural(len(tasks), "task") + names)
+    state = "valid" if not report.warnings else f"valid, {_plural(len(report.warnings), 'warning')}"
+    return f"{head}: {state}" + (" — " + ", ".join(parts) if parts else "")
+
+
+def _printable(text: str) -> str:
+    """Keep output writable on any terminal encoding (names may hold any character)."""
+    encoding = getattr(sys.stdout, "encoding", None) or "utf-8"
+    return text.encode(encoding, "backslashreplace").decode(encoding)
+
+
+def _as_json(report: Report) -> str:
+    document = {
+        "valid": not report.errors,
+        "files": getattr(report, "files", 0),
+        "nodes": getattr(report, "nodes", 0),
+        "tasks": list(getattr(report, "tasks", [])),
+        "errors": [p.as_dict() for p in report.errors],
+        "warnings": [p.as_dict() for p in report.warnings],
+    }
+    # ensure_ascii: a name may hold a lone surrogate, which no encoding can write raw
+    return json.dumps(document, indent=2)
 
 
 def register(app: typer.Typer) -> None:
-    pass
+    @app.command("validate")
+    @guarded
+    def validate(
+        path: Annotated[
+            Path,
+            typer.Argument(
+                help="An LTM folder of *.json files, or a scenario .json file.",
+                metavar="PATH",
+                show_default=False,
+            ),
+        ],
+        output: Annotated[
+            OutputFormat,
+            typer.Option("--format", "-f", help="text: one line per problem; json: one document."),
+        ] = OutputFormat.text,
+    ) -> None:
+        """Check an LTM folder (or a scenario file) and report every problem, one line each.
+
+        An LTM is a folder of JSON files, each holding one node object or an array of them:
+
+            [{"name": "sort_box_root", "type": "fallback",
+              "children": ["sort_box_sequence"], "params": ["G_11", "{box} placed"]}]
+
+        Each line names the file, the node and the JSON path, e.g.
+
+            ltm/tree.json: node 'fallback_1': children[1]: 'ghost' is not defined
+
+        Examples:
+
+            rbt validate ltm/
+
+            rbt validate ltm/ --format json
+
+            rbt validate scenarios/case1.json
+
+        Exit status: 0 valid (warnings allowed), 1 invalid, 2 bad usage.
+        """
+        report, shown = _check(path)
+        if output is OutputFormat.json:
+            typer.echo(_as_json(report))
+        else:
+            for problem in report.errors:
+                typer.echo(_printable(problem.render()))
+            for problem in report.warnings:
+                typer.echo(_printable(f"warning: {problem.render()}"))
+            typer.echo(_printable(_summary(report, shown)))
+        if report.errors:
+            raise typer.Exit(1)
