@@ -22,7 +22,7 @@ from rbt_cli.world import ObjectConfig, WorldConfig
 BOX_MASS = 0.1  # kg
 BOX_FRICTION = 1.0
 TABLE_THICKNESS = 0.04
-TABLE_MARGIN = 0.25
+TABLE_MARGIN = 0.2
 LEG_LENGTH = 0.72
 STORAGE_MARGIN = 0.05  # beyond each target's edge
 MARKER_SCALE = 1.4  # a marker is this much wider than its box, so it still shows around a placed box
@@ -175,10 +175,15 @@ def _marker(p: Any, o: ObjectConfig, surface: float) -> int:
 def camera_matrices(
     p: Any, config: WorldConfig, width: int, height: int
 ) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """View and projection matrices of a camera in front of the table, to the robot's left, looking down."""
+    """View and projection matrices of a camera in front of the table on the storage side, looking down.
+
+    Placed relative to the robot base so that the whole arm (up to ~1 m), the boxes and the storage area
+    with its markers are in view for the default layouts.
+    """
     bx, by, _ = config.robot_base
-    target = (bx + 0.42, by - 0.06, config.table_height + 0.08)
-    eye = (bx + 1.45, by + 0.75, config.table_height + 0.95)
+    top = config.table_height
+    target = (bx + 0.30, by - 0.04, top + 0.26)
+    eye = (bx + 1.35, by - 0.90, top + 1.20)
     view = p.computeViewMatrix(cameraEyePosition=eye, cameraTargetPosition=target, cameraUpVector=(0, 0, 1))
     projection = p.computeProjectionMatrixFOV(fov=45.0, aspect=width / height, nearVal=0.05, farVal=6.0)
     return tuple(view), tuple(projection)

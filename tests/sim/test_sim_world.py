@@ -1,0 +1,245 @@
+"""The pybullet Panda world: skills, sensing, disturbances, failures, rendering, lifetime."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from rbt_cli.sim.layout import default_config
+from rbt_cli.world import Disturbance, SkillState, WorldConfig
+
+pytestmark = pytest.mark.sim
+
+SUCCEEDED = SkillState.SUCCEEDED
+FAILED = SkillState.FAILED
+
+
+def _pick_and_place(world: Any, drive: Any, name: str) -> list[Any]:
+    status, picking = drive(world, world.skill("pick", name))
+    assert status.state is SUCCEEDED, status.reason
+    status, placing = drive(world, world.skill("place", name))
+    assert status.state is SUCCEEDED, status.reason
+    return picking + placing
+
+
+def test_pick_then_place_one_box(make_world: Any, drive: Any) -> None:
+    world = make_world()
+    status, picking = drive(world, world.skill("pick", "g_box"))
+    assert status.state is SUCCEEDED, status.reason
+    # Pick succeeds on exactly the tick the world senses the box as picked, never before.
+    assert picking[-1].picked["g_box"] and not any(o.picked["g_box"] for o in picking[:-1])
+    assert picking[-1].holding == "g_box"
+    assert picking[-1].distances["g_box"] < 0.01
+
+    status, placing = drive(world, world.skill("place", "g_box"))
+    assert status.state is SUCCEEDED, status.reason
+    # No tick of the place has the box neither picked nor placed (a memoryless tree would restart pick).
+    assert all(o.picked["g_box"] or o.placed["g_box"] for o in placing)
+    last = world.sense()
+    assert last.placed["g_box"] and not last.picked["g_box"] and last.holding is None
+    assert not last.placed["r_box"] and not last.placed["b_box"]
+    x, y, z = world.positions()["g_box"]
+    tx, ty, tz = world.config.object("g_box").target
+    assert math.hypot(x - tx, y - ty) <= world.config.place_tolerance
+    assert z == pytest.approx(tz, abs=0.003)
+
+
+def test_three_boxes_end_placed(make_world: Any, drive: Any) -> None:
+    world = make_world()
+    for name in ("b_box", "g_box", "r_box"):
+        _pick_and_place(world, drive, name)
+    obs = world.sense()
+    assert all(obs.placed.values()) and not any(obs.picked.values())
+    for name, (x, y, _) in world.positions().items():
+        tx, ty, _ = world.config.object(name).target
+        assert math.hypot(x - tx, y - ty) <= world.config.place_tolerance
+    stats = world.stats
+    assert stats.ticks > 0 and stats.physics_steps == 8 * stats.ticks
+    assert stats.sim_time_s == pytest.approx(world.time)
+    assert dict(stats) == stats.as_dict()
+
+
+def test_same_config_same_observations(make_world: Any, drive: Any) -> None:
+    config = replace(default_config(), seed=5)
+    runs = [_pick_and_place(make_world(config), drive, "r_box") for _ in range(2)]
+    assert runs[0] == runs[1]
+
+
+def test_cancel_holds_the_arm_and_keeps_the_box(make_world: Any, drive: Any) -> None:
+    world = make_world()
+    status, _ = drive(world, world.skill("pick", "g_box"))
+    assert status.state is SUCCEEDED
+    place = world.skill("place", "g_box")
+    place.start()
+    for _ in range(15):  # well into the move toward the storage area
+        world.sense()
+        place.poll()
+        world.step()
+    assert max(abs(v) for v in world.joint_velocities()) > 0.05
+    place.cancel()
+    for _ in range(6):
+        world.step()
+    held_at = world.gripper_position()
+    for _ in range(4):
+        world.step()
+    assert max(abs(v) for v in world.joint_velocities()) < 0.01
+    assert math.dist(held_at, world.gripper_position()) < 0.002
+    assert world.sense().holding == "g_box" and world.sense().picked["g_box"]
+    assert place.poll().state is FAILED
+
+
+def test_knock_makes_placed_false(make_world: Any, drive: Any) -> None:
+    world = make_world()
+    _pick_and_place(world, drive, "b_box")
+    assert world.sense().placed["b_box"]
+    world.disturb(Disturbance("knock", "b_box"))
+    obs = world.sense()
+    assert not obs.placed["b_box"] and not obs.picked["b_box"]
+    assert world.positions()["b_box"] == pytest.approx(world.config.object("b_box").position, abs=1e-6)
+    world.step()
+    assert not world.sense().placed["b_box"]
+
+
+def test_moving_a_held_box_releases_it(make_world: Any, drive: Any) -> None:
+    world = make_world()
+    status, _ = drive(world, world.skill("pick", "r_box"))
+    assert status.state is SUCCEEDED
+    place = world.skill("place", "r_box")
+    place.start()
+    world.disturb(Disturbance("move", "r_box", to=(0.45, 0.2, 0.025)))
+    obs = world.sense()
+    assert obs.holding is None and not obs.picked["r_box"]
+    assert place.poll() == replace(place.poll(), state=FAILED)
+    assert place.poll().reason == "box taken from the gripper"
+
+
+def test_picking_another_box_drops_the_held_one(make_world: Any, drive: Any) -> None:
+    world = make_world()
+    status, _ = drive(world, world.skill("pick", "g_box"))
+    assert status.state is SUCCEEDED
+    status, _ = drive(world, world.skill("pick", "b_box"))
+    assert status.state is SUCCEEDED, status.reason
+    obs = world.sense()
+    assert obs.holding == "b_box" and obs.picked["b_box"] and not obs.picked["g_box"]
+
+
+def _far_box_config() -> WorldConfig:
+    config = default_config()
+    far = replace(config.objects[0], position=(0.97, 0.0, 0.025))
+    return replace(config, objects=(far, *config.objects[1:]))
+
+
+def test_box_out_of_reach_is_unreachable(make_world: Any, drive: Any) -> None:
+    world = make_world(_far_box_config())
+    status, _ = drive(world, world.skill("pick", "r_box"))
+    assert (status.state, status.reason) == (FAILED, "unreachable")
+
+
+def test_ik_that_cannot_converge_is_unreachable(
+    make_world: Any, drive: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Without the geometric pre-check, the arm tries, IK falls short, and the error check catches it.
+    from rbt_cli.sim import skills
+
+    monkeypatch.setattr(skills, "reachable", lambda point, base: True)
+    world = make_world(_far_box_config())
+    status, _ = drive(world, world.skill("pick", "r_box"))
+    assert (status.state, status.reason) == (FAILED, "unreachable")
+    assert max(abs(v) for v in world.joint_velocities()) < 0.05
+
+
+def test_place_without_the_box_fails(make_world: Any, drive: Any) -> None:
+    world = make_world()
+    status, _ = drive(world, world.skill("place", "r_box"))
+    assert (status.state, status.reason) == (FAILED, "not holding r_box")
+
+
+def test_timeout_on_sim_time(make_world: Any, drive: Any) -> None:
+    world = make_world(skill_timeout_s=0.5)
+    status, _ = drive(world, world.skill("pick", "r_box"))
+    assert (status.state, status.reason) == (FAILED, "timeout after 0.5 s")
+
+
+def test_slipping_grasp_is_reported(make_world: Any, drive: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+    world = make_world()
+    status, _ = drive(world, world.skill("pick", "g_box"))
+    assert status.state is SUCCEEDED
+    place = world.skill("place", "g_box")
+    place.start()
+    # A failing gripper: the fingers open while the world still commands them closed.
+    p, arm = world._p, world.arm
+
+    def fingers_fail() -> None:
+        p.setJointMotorControlArray(arm.body, [9, 10], p.POSITION_CONTROL, targetPositions=[0.04, 0.04])
+
+    monkeypatch.setattr(arm, "_command_fingers", fingers_fail)
+    fingers_fail()
+    for _ in range(10):
+        world.sense()
+        if place.poll().state is not SkillState.RUNNING:
+            break
+        world.step()
+    assert (place.poll().state, place.poll().reason) == (FAILED, "grasp slipped")
+    assert world.sense().holding is None
+
+
+def test_render_writes_a_png(make_world: Any, tmp_path: Path, png_info: Any) -> None:
+    world = make_world()
+    path = world.render(tmp_path / "snap.png", width=160, height=120)
+    width, height, color, raw = png_info(path.read_bytes())
+    assert (width, height, color) == (160, 120, 2)
+    assert len(set(raw[1 : 1 + 160 * 3])) > 1 or len(set(raw)) > 10  # not a blank image
+    assert world.stats.render_s > 0 and world.stats.physics_s == 0
+
+
+def test_invalid_config_names_the_field() -> None:
+    from rbt_cli.sim.world import PandaWorld, SimError
+
+    config = default_config()
+    bad = replace(config.objects[1], target=(0.5, math.nan, 0.035))
+    with pytest.raises(SimError, match=r"objects\[1\]\.target"):
+        PandaWorld(replace(config, objects=(config.objects[0], bad, config.objects[2])))
+    with pytest.raises(SimError, match="tick_hz"):
+        PandaWorld(replace(config, tick_hz=70.0))
+
+
+def test_close_is_idempotent_and_construction_errors_disconnect(monkeypatch: pytest.MonkeyPatch) -> None:
+    import pybullet
+
+    from rbt_cli.sim import scene
+    from rbt_cli.sim.world import PandaWorld, SimError
+
+    def connected() -> set[int]:
+        return {i for i in range(64) if pybullet.isConnected(physicsClientId=i)}
+
+    before = connected()
+    with PandaWorld(default_config()) as world:
+        assert len(connected()) == len(before) + 1
+    world.close()
+    assert connected() == before
+    with pytest.raises(SimError, match="closed"):
+        world.sense()
+
+    def broken(*args: object) -> None:
+        raise RuntimeError("scene failed")
+
+    monkeypatch.setattr(scene, "build", broken)
+    with pytest.raises(RuntimeError, match="scene failed"):
+        PandaWorld(default_config())
+    assert connected() == before
+
+
+def test_no_banner_on_stdout_or_stderr() -> None:
+    code = (
+        "from rbt_cli.sim.world import PandaWorld\n"
+        "from rbt_cli.sim.layout import default_config\n"
+        "PandaWorld(default_config()).close()\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert (out.stdout, out.stderr) == ("", "")
