@@ -1,0 +1,5 @@
+"""``python -m rbt_cli`` is the ``rbt`` command."""
+
+from rbt_cli.cli import main
+
+main()

@@ -1,0 +1,62 @@
+"""Plugins add actions; Ctrl-C halts the tree, flushes the trace, prints the summary and exits 130."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from rbt_cli.cli import app
+
+ROOT = Path(__file__).resolve().parents[1]
+PLUGINS = Path(__file__).parent / "plugins"
+
+
+def env() -> dict[str, str]:
+    e = dict(os.environ)
+    e["PYTHONPATH"] = os.pathsep.join([str(PLUGINS), e.get("PYTHONPATH", "")])
+    return e
+
+
+def test_a_plugin_replaces_an_action(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    monkeypatch.syspath_prepend(str(PLUGINS))
+    result = CliRunner().invoke(app, ["run", str(ROOT / "scenarios/case1.json"), "-m", "instant",
+                                      "--plugin", "forever_plugin", "--max-ticks", "50", "-f", "json"])
+    assert result.exit_code == 1, result.output
+    doc = json.loads(result.stdout)
+    assert doc["outcome"] == "budget" and doc["ticks"] == 50
+    assert doc["order"] == ["b_box"]  # pick b_box never finishes
+
+
+def test_a_missing_plugin_is_a_clear_error() -> None:
+    result = CliRunner().invoke(app, ["run", str(ROOT / "scenarios/case1.json"), "-m", "instant",
+                                      "--plugin", "no_such_plugin_xyz"])
+    assert result.exit_code == 1
+    assert result.stderr.strip() == (
+        "error: plugin 'no_such_plugin_xyz' could not be loaded: "
+        "ModuleNotFoundError: No module named 'no_such_plugin_xyz'"
+    )
+
+
+def test_ctrl_c_halts_flushes_and_exits_130(tmp_path: Path) -> None:
+    trace = tmp_path / "t.jsonl"
+    cmd = [sys.executable, "-m", "rbt_cli", "run", str(ROOT / "scenarios/case1.json"), "-m", "instant",
+           "--plugin", "forever_plugin", "--max-ticks", "100000000", "--trace", str(trace)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env(), cwd=ROOT)
+    deadline = time.monotonic() + 60
+    while (not trace.exists() or trace.stat().st_size < 10_000) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, (out, err)
+    assert "Traceback" not in out + err
+    lines = trace.read_text().splitlines()
+    assert lines and json.loads(lines[-1])["tick"] == len(lines)  # every record written whole
+    assert "Subtasks" in out and "Timing" in out
+    assert out.strip().splitlines()[-1].startswith("interrupted: interrupted at tick ")
