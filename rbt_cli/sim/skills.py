@@ -341,3 +341,24 @@ class PlaceSkill(_ArmSkill):
         if move is _Move.UNREACHABLE:
             return self._fail("unreachable")
         return RUNNING
+
+
+class RetreatSkill(_ArmSkill):
+    """``retreat``: rise straight up to the travel height; succeeds there. Holds or releases nothing.
+
+    Not a task action: it clears the view before a final snapshot, since the tree cancels ``place``
+    (and its own retreat) on the very tick ``placed`` comes true, leaving the open hand around the box.
+    """
+
+    verb = "retreat"
+
+    def _begin(self) -> None:
+        self._enter(_Phase.RETREAT)
+
+    def _advance(self) -> SkillStatus:
+        move = self._rise()
+        if move is _Move.ARRIVED:
+            return self._succeed()
+        if move is _Move.UNREACHABLE:
+            return self._fail("unreachable")
+        return RUNNING

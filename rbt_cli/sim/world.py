@@ -171,8 +171,8 @@ class PandaWorld:
     """A headless pybullet world with its own DIRECT client: the Panda, a table, boxes and their targets.
 
     Use as a context manager, or call :meth:`close` (idempotent). Extra attributes beyond
-    :class:`rbt_cli.world.World`: :attr:`stats`, :meth:`render`, :meth:`joint_velocities`,
-    :meth:`gripper_position`, :meth:`box_pose`, :attr:`scene`.
+    :class:`rbt_cli.world.World`: :attr:`stats`, :meth:`render`, :meth:`retreat`, :meth:`joint_velocities`,
+    :meth:`gripper_position`, :meth:`box_pose`, :attr:`scene`, :attr:`arm`.
 
     Raises :class:`SimError` (naming the field) for an invalid configuration, before connecting.
     """
@@ -298,6 +298,16 @@ class PandaWorld:
         if verb == "place":
             return PlaceSkill(self, obj)
         raise SimError(f"unknown skill {verb!r}; expected 'pick' or 'place'")
+
+    def retreat(self) -> Skill:
+        """A skill that lifts the gripper straight up to the travel height (e.g. before a final snapshot).
+
+        Driven like the others (start, poll per tick, step); see :class:`rbt_cli.sim.skills.RetreatSkill`.
+        """
+        from rbt_cli.sim.skills import RetreatSkill
+
+        self._client()
+        return RetreatSkill(self, "")
 
     def disturb(self, disturbance: Disturbance) -> None:
         """Apply a person's action: ``move`` puts a box at ``to``; ``knock`` at ``to`` or its initial pose.

@@ -243,3 +243,34 @@ def test_no_banner_on_stdout_or_stderr() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert (out.stdout, out.stderr) == ("", "")
+
+
+def test_retreat_clears_the_hand_after_a_cancelled_place(make_world: Any, drive: Any) -> None:
+    world = make_world()
+    status, _ = drive(world, world.skill("pick", "r_box"))
+    assert status.state is SUCCEEDED
+    place = world.skill("place", "r_box")
+    place.start()
+    while not world.sense().placed["r_box"]:  # as the tree does: cancel on the tick the goal holds
+        place.poll()
+        world.step()
+    place.cancel()
+    low = world.gripper_position()[2]
+    status, _ = drive(world, world.retreat())
+    assert status.state is SUCCEEDED, status.reason
+    assert world.gripper_position()[2] > low + 0.1
+    assert world.sense().placed["r_box"]
+
+
+def test_a_box_moved_during_the_descent_is_followed(make_world: Any, drive: Any) -> None:
+    world = make_world()
+    pick = world.skill("pick", "g_box")
+    pick.start()
+    while pick.phase != "descend":  # type: ignore[attr-defined]
+        world.sense()
+        pick.poll()
+        world.step()
+    world.disturb(Disturbance("move", "g_box", to=(0.45, 0.12, 0.025)))
+    status, _ = drive(world, pick)
+    assert status.state is SUCCEEDED, status.reason
+    assert world.sense().picked["g_box"]
