@@ -27,7 +27,7 @@ from py_trees.common import ParallelPolicy, Status
 from rbt_cli.errors import InstantiationError, Problem
 from rbt_cli.ltm.model import ActionRef, DecoratorSpec, LtmIndex, NodeRef, NodeSchema
 from rbt_cli.ltm.template import placeholders, substitute, substitute_partial
-from rbt_cli.tree.nodes import ParallelAtLeast, SimTimeout
+from rbt_cli.tree.nodes import LeanSelector, LeanSequence, ParallelAtLeast, SimTimeout
 
 #: The one node limit of the whole tool: no instantiated tree may exceed it. Well above the 34,567 nodes
 #: of the 6-object case-2 baseline BT, and small enough that building the tree stays well under a second.
@@ -60,9 +60,9 @@ class PlanNode:
             return self.factory()
         kids = [c.build() for c in self.children]
         if self.kind == "sequence":
-            return py_trees.composites.Sequence(self.name, memory=False, children=kids)
+            return LeanSequence(self.name, kids)
         if self.kind == "fallback":
-            return py_trees.composites.Selector(self.name, memory=False, children=kids)
+            return LeanSelector(self.name, kids)
         if self.kind == "parallel":
             return _parallel(self.name, self.policy, kids)
         return _decorator(self.name, self.decorator, kids[0], self.clock)

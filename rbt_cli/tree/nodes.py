@@ -1,12 +1,98 @@
-"""Composites and decorators that py_trees lacks: Table I's parallel "M" policy, and a sim-time timeout."""
+"""Composites and decorators that py_trees lacks (Table I's parallel "M" policy, a sim-time timeout),
+and cheap construction for the nodes the Instantiator builds at every reconfiguration.
+
+Why cheap construction: ``py_trees.behaviour.Behaviour.__init__`` gives every node a ``uuid.uuid4()``,
+which reads ``os.urandom`` -- about 2.3 µs of a node's 3 µs construction here, so building the 7-node
+sort-box subtree cost about as much as a whole tick. :func:`init_behaviour` does exactly what
+``Behaviour.__init__`` does, with a process-unique id instead (a real ``uuid.UUID``: a random
+per-process prefix and a counter). It checks once, at import, that py_trees' constructor still sets the
+attributes it knows, and otherwise falls back to calling it.
+"""
 
 from __future__ import annotations
 
+import itertools
+import uuid
 from collections.abc import Callable, Iterator, Sequence
 
 import py_trees
 from py_trees.behaviour import Behaviour
-from py_trees.common import Status
+from py_trees.common import BlackBoxLevel, Status
+
+_KNOWN_ATTRS = frozenset(
+    {"id", "name", "blackboards", "qualified_name", "status", "iterator", "parent", "children", "logger",
+     "feedback_message", "blackbox_level"}
+)  # fmt: skip
+
+
+class _Probe(Behaviour):
+    def update(self) -> Status:
+        return Status.INVALID
+
+
+_FAST = frozenset(vars(_Probe("probe"))) == _KNOWN_ATTRS
+_ID_PREFIX = uuid.uuid4().int & ~((1 << 64) - 1)
+_ids = itertools.count(1)
+_new, _set, _safe = object.__new__, object.__setattr__, uuid.SafeUUID.unknown
+# py_trees' Logger only holds the node name as a prefix; nodes of the same name can share one.
+_loggers: dict[str, py_trees.logging.Logger] = {}
+
+
+def _next_id() -> uuid.UUID:
+    u = _new(uuid.UUID)
+    _set(u, "int", _ID_PREFIX | next(_ids))
+    _set(u, "is_safe", _safe)
+    return u
+
+
+def init_behaviour(self: Behaviour, name: str) -> None:
+    """``Behaviour.__init__(self, name)`` without the uuid4 system call (see the module docstring)."""
+    if not _FAST:
+        Behaviour.__init__(self, name)
+        return
+    self.id = _next_id()
+    self.name = name
+    self.blackboards = []
+    self.qualified_name = f"{self.__class__.__qualname__}/{name}"
+    self.status = Status.INVALID
+    self.iterator = self.tick()
+    self.parent = None
+    self.children = []
+    logger = _loggers.get(name)
+    if logger is None:
+        logger = _loggers[name] = py_trees.logging.Logger(name)
+    self.logger = logger
+    self.feedback_message = ""
+    self.blackbox_level = BlackBoxLevel.NOT_A_BLACKBOX
+
+
+def _init_composite(self: py_trees.composites.Composite, name: str, children: Sequence[Behaviour]) -> None:
+    init_behaviour(self, name)
+    for child in children:
+        self.add_child(child)
+    self.current_child = None
+
+
+class LeanSequence(py_trees.composites.Sequence):
+    """A memoryless py_trees ``Sequence`` (same class, same tick), built cheaply."""
+
+    def __init__(self, name: str, children: Sequence[Behaviour] = ()) -> None:
+        if not _FAST:
+            super().__init__(name, memory=False, children=list(children))
+            return
+        _init_composite(self, name, children)
+        self.memory = False
+
+
+class LeanSelector(py_trees.composites.Selector):
+    """A memoryless py_trees ``Selector`` (fallback; same class, same tick), built cheaply."""
+
+    def __init__(self, name: str, children: Sequence[Behaviour] = ()) -> None:
+        if not _FAST:
+            super().__init__(name, memory=False, children=list(children))
+            return
+        _init_composite(self, name, children)
+        self.memory = False
 
 
 class ParallelAtLeast(py_trees.composites.Composite):

@@ -20,6 +20,7 @@ from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.scenario_model import Preemption, Stimulus, SubtaskSpec
 from rbt_cli.tree.blackboard import Blackboard, Sensors, distance_key
 from rbt_cli.tree.instantiate import Instantiator, LeafKind, Plan, PlanNode
+from rbt_cli.tree.nodes import init_behaviour
 from rbt_cli.tree.registry import LeafRegistry
 from rbt_cli.world import SkillState, World
 
@@ -118,7 +119,11 @@ class LeanBehaviour(Behaviour):
     """A py_trees leaf with the same tick/stop semantics as ``Behaviour``, minus per-tick overhead that
     a leaf of ours never needs: debug-log f-strings formatted on every tick and stop (even with logging
     off), ``list(Status)`` rebuilt on every tick to validate ``update()``'s result, and a fresh
-    generator allocated on every stop. Measured: about a third of a cheap leaf's tick."""
+    generator allocated on every stop. Measured: about a third of a cheap leaf's tick. It is also built
+    without py_trees' per-node ``uuid4`` (see :func:`rbt_cli.tree.nodes.init_behaviour`)."""
+
+    def __init__(self, name: str) -> None:
+        init_behaviour(self, name)
 
     def tick(self) -> Iterator[Behaviour]:
         if self.status != Status.RUNNING:
