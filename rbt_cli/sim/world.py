@@ -214,6 +214,15 @@ class PandaWorld:
             self.scene = scene.build(p, data.getDataPath(), self.config)
         self.arm = panda.PandaArm(p, self.scene.robot, self._tick_period, self._timing)
         self.arm.reset_to(self.config.gripper_start)
+        error = self.arm.error_to_goal()
+        if error > 0.02:
+            raise SimError(
+                Problem(
+                    file="",
+                    path="gripper_start",
+                    message=f"out of the arm's reach (IK misses it by {error:.2f} m)",
+                )
+            )
         self._boxes = {
             o.name: _Box(o.name, self.scene.boxes[o.name], o.size, o.target, o.position, o.yaw)
             for o in self.config.objects
@@ -285,7 +294,7 @@ class PandaWorld:
         self._ticks += 1
         self._timing.physics_steps = self._physics_steps
         self._timing.ticks = self._ticks
-        self._refresh()
+        self._refresh(tick=True)
 
     def skill(self, verb: Literal["pick", "place"], obj: str) -> Skill:
         """A new ``pick`` or ``place`` skill for box ``obj`` (see :mod:`rbt_cli.sim.skills`)."""
@@ -336,6 +345,8 @@ class PandaWorld:
             self.arm.open_fingers()
         p.resetBasePositionAndOrientation(box.body, to, p.getQuaternionFromEuler((0.0, 0.0, yaw)))
         p.resetBaseVelocity(box.body, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        # Contact points are otherwise those of the last step, from before the box was moved.
+        p.performCollisionDetection()
         self._refresh()
 
     def halt(self) -> None:
@@ -473,8 +484,11 @@ class PandaWorld:
         self._grasp = _Grasp(box.name, constraint, offset)
         self._slipped.discard(box.name)
 
-    def _refresh(self) -> None:
-        """Read the world after a step or a change: contacts, the grasp model, picked and placed."""
+    def _refresh(self, *, tick: bool = False) -> None:
+        """Read the world after a step (``tick``) or a change: contacts, the grasp model, picked, placed.
+
+        The grasp model (attach, slip) advances only on ticks, so its slip count is in ticks.
+        """
         start = time.perf_counter()
         p = self._client()
         robot = self.arm.body
@@ -491,7 +505,8 @@ class PandaWorld:
             b.orientation = (orn[0], orn[1], orn[2], orn[3])
             b.spin = math.sqrt(ang[0] ** 2 + ang[1] ** 2 + ang[2] ** 2)
 
-        self._update_grasp()
+        if tick:
+            self._update_grasp()
 
         for b in self._boxes.values():
             held = self._grasp is not None and self._grasp.name == b.name

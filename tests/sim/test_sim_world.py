@@ -207,6 +207,8 @@ def test_invalid_config_names_the_field() -> None:
         PandaWorld(replace(config, objects=(config.objects[0], bad, config.objects[2])))
     with pytest.raises(SimError, match="tick_hz"):
         PandaWorld(replace(config, tick_hz=70.0))
+    with pytest.raises(SimError, match="gripper_start: out of the arm's reach"):
+        PandaWorld(replace(config, gripper_start=(1.5, 0.0, 0.5)))
 
 
 def test_close_is_idempotent_and_construction_errors_disconnect(monkeypatch: pytest.MonkeyPatch) -> None:
