@@ -303,7 +303,11 @@ class _Checker:
                     hints[target] = did_you_mean(target, names)
                 else:
                     hints[target] = ""
-            f.error(f"children[{pos}]", f"{quote(target)} is not defined{hints[target]}")
+            hint = hints[target]
+            if not hint and target.startswith("A("):
+                # Any string that is not A(...) names a node (SPEC §1); most likely a ')' is missing.
+                hint = " (an action is written A(label), ending with ')')"
+            f.error(f"children[{pos}]", f"{quote(target)} is not defined{hint}")
 
     def _cycle(
         self,
@@ -317,7 +321,9 @@ class _Checker:
         if closing is None:  # cannot happen: every edge of succ was recorded; stay total anyway
             return
         f, pos = closing
-        text = " -> ".join(quote(n) for n in cycle)
+        text = abbreviate(cycle, quote)
+        if len(cycle) > 10:
+            text += f" ({len(cycle) - 1} nodes)"
         f.error(
             f"children[{pos}]", f"cycle: {text} (a node must not contain itself, directly or through others)"
         )

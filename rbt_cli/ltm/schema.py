@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import json
+import re
 from collections.abc import Iterable, Sequence
 from importlib import resources
 from typing import Any
@@ -54,6 +55,66 @@ def _node_validator() -> Any:
     )
 
 
+_ARGLESS = ("inverter", "success_is_failure", "failure_is_success")
+
+
+def _strings(value: object, *, non_empty: bool) -> bool:
+    return isinstance(value, list) and all(isinstance(v, str) and (v or not non_empty) for v in value)
+
+
+def _positive_int(value: object) -> bool:
+    return type(value) is int and value >= 1
+
+
+def _decorator_ok(value: object) -> bool:
+    if isinstance(value, str):
+        return value in _ARGLESS
+    if not isinstance(value, dict):
+        return False
+    kind = value.get("kind")
+    if kind in _ARGLESS:
+        return len(value) == 1
+    if kind == "retry":
+        return len(value) == 2 and _positive_int(value.get("attempts"))
+    if kind == "timeout":
+        seconds = value.get("seconds")
+        return len(value) == 2 and type(seconds) in (int, float) and seconds > 0  # type: ignore[operator]
+    return False
+
+
+@functools.cache
+def _name_pattern() -> re.Pattern[str]:
+    pattern: str = file_schema()["$defs"]["node"]["properties"]["name"]["pattern"]
+    return re.compile(pattern)
+
+
+def surely_valid(node: dict[str, Any]) -> bool:
+    """A quick check that says ``True`` only for nodes the schema certainly accepts.
+
+    jsonschema costs about 0.3 ms a node; this keeps a 10,000-node LTM fast. It may say ``False``
+    for a valid node (then the real validator decides), never ``True`` for an invalid one: a
+    property test holds it to that.
+    """
+    if not all(k in NODE_FIELDS for k in node) or not all(k in node for k in REQUIRED_FIELDS):
+        return False
+    name, kind, children = node["name"], node["type"], node["children"]
+    if not (isinstance(name, str) and name and _name_pattern().search(name)):
+        return False
+    if kind not in NODE_TYPES or not (_strings(children, non_empty=True) and children):
+        return False
+    if "params" in node and not _strings(node["params"], non_empty=False):
+        return False
+    if "description" in node and not isinstance(node["description"], str):
+        return False
+    if "policy" in node and not (
+        kind == "parallel" and (node["policy"] in ("all", "one") or _positive_int(node["policy"]))
+    ):
+        return False
+    if kind == "decorator":
+        return "decorator" in node and len(children) == 1 and _decorator_ok(node["decorator"])
+    return "decorator" not in node
+
+
 def json_path(parts: Iterable[str | int]) -> str:
     """``children[1]``, ``decorator.kind``: a JSON path inside a node."""
     out = ""
@@ -94,6 +155,8 @@ def _enum_message(value: object) -> str:
 
 def schema_problems(node: dict[str, Any]) -> list[tuple[str, str]]:
     """``(path, message)`` for every schema violation of one node object, in a stable order."""
+    if surely_valid(node):
+        return []
     validator = _node_validator()
     if validator.is_valid(node):
         return []

@@ -193,39 +193,41 @@ def _check_params(facts: NodeFacts, params: list[str]) -> None:
             )
             continue
         seen[key] = k
-        where = f"params[{k + 1}]"
-        if not label.strip():
-            facts.error(where, f"the label of {quote(id_text)} must not be blank")
+        stripped = label.strip()
+        if not stripped:
+            facts.error(f"params[{k + 1}]", f"the label of {quote(id_text)} must not be blank")
             continue
         errors, warnings = text_problems(label, "label")
-        for message in errors:
-            facts.error(where, message)
-        for message in warnings:
-            facts.warn(where, message)
-        if label != label.strip():
-            facts.warn(where, "label has leading or trailing white space (labels are compared exactly)")
-        if errors:
-            continue
-        facts.placeholders.update(placeholders(label))
+        if errors or warnings or stripped != label:
+            where = f"params[{k + 1}]"
+            for message in errors:
+                facts.error(where, message)
+            for message in warnings:
+                facts.warn(where, message)
+            if stripped != label:
+                facts.warn(where, "label has leading or trailing white space (labels are compared exactly)")
+            if errors:
+                continue
+        if "{" in label:
+            facts.placeholders.update(placeholders(label))
         conditions.setdefault((cid.kind, cid.child), []).append((cid.j, label))
 
+    pre: list[tuple[str, ...]] = [()] * (n or 0)
+    post: list[tuple[str, ...]] = [()] * (n or 0)
     for (kind, child), items in sorted(conditions.items()):
         items.sort()
         numbers = [j for j, _ in items]
-        if numbers != list(range(1, len(numbers) + 1)):
+        if numbers[-1] != len(numbers):  # j values are unique, so this means a gap
             what = "preconditions" if kind == "C" else "postconditions"
             facts.warn(
                 "params",
                 f"{what} of child {child} are numbered {', '.join(map(str, numbers))}: "
                 "they are taken in order of j, so the gap only hides a missing condition",
             )
+        if n is not None:
+            (pre if kind == "C" else post)[child - 1] = tuple(label for _, label in items)
     if n is not None:
-        facts.pre = tuple(
-            tuple(lbl for _, lbl in sorted(conditions.get(("C", i), ()))) for i in range(1, n + 1)
-        )
-        facts.post = tuple(
-            tuple(lbl for _, lbl in sorted(conditions.get(("G", i), ()))) for i in range(1, n + 1)
-        )
+        facts.pre, facts.post = tuple(pre), tuple(post)
 
 
 def _check_policy(facts: NodeFacts, raw: dict[str, Any]) -> None:

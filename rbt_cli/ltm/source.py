@@ -73,8 +73,9 @@ def _kind(mode: int) -> str:
     return "not a regular file"
 
 
-def _too_big(size: int) -> str:
-    return f"is {size:,} bytes, over the 10 MiB limit for an LTM file; refused unread"
+def _too_big(size: int, limit: int) -> str:
+    shown = "10 MiB" if limit == MAX_FILE_BYTES else f"{limit:,}-byte"
+    return f"is {size:,} bytes, over the {shown} limit for an LTM file; refused unread"
 
 
 class FolderSource:
@@ -136,7 +137,7 @@ def read_regular_file(
     if not stat.S_ISREG(st.st_mode):
         return refused(f"is {_kind(st.st_mode)}, not a regular file; refused unread")
     if st.st_size > max_bytes:
-        return refused(_too_big(st.st_size))
+        return refused(_too_big(st.st_size, max_bytes))
     try:
         fd = os.open(path, _OPEN_FLAGS)
     except OSError as e:
@@ -147,7 +148,7 @@ def read_regular_file(
         if not stat.S_ISREG(now.st_mode):
             return refused(f"is {_kind(now.st_mode)}, not a regular file; refused unread")
         if now.st_size > max_bytes:
-            return refused(_too_big(now.st_size))
+            return refused(_too_big(now.st_size, max_bytes))
         chunks: list[bytes] = []
         total = 0
         while True:
@@ -157,7 +158,7 @@ def read_regular_file(
             chunks.append(chunk)
             total += len(chunk)
             if total > max_bytes:  # it grew while being read
-                return refused(_too_big(total))
+                return refused(_too_big(total, max_bytes))
     except OSError as e:
         return refused(f"cannot be read: {e.strerror}")
     finally:

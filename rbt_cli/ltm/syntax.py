@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import difflib
 import re
-import unicodedata
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -63,27 +62,27 @@ def is_root(name: str) -> bool:
 # -- names ---------------------------------------------------------------------------------------
 
 
-def _is_control(ch: str) -> bool:
-    return unicodedata.category(ch) == "Cc"
-
-
-def _is_surrogate(ch: str) -> bool:
-    return 0xD800 <= ord(ch) <= 0xDFFF
+_CONTROL = re.compile("[\x00-\x1f\x7f-\x9f]")  # exactly Unicode category Cc
+_SURROGATE = re.compile("[\ud800-\udfff]")
+# Names most LTMs use (words joined by _ - . or one space): no rule can fail for them.
+_PLAIN_NAME = re.compile(r"[A-Za-z0-9_\-]+(?:[ .][A-Za-z0-9_\-]+)*\Z")
 
 
 def name_problems(name: str) -> list[str]:
     """Every rule a node name breaks (SPEC §1), one message each; ``[]`` for a good name."""
+    if _PLAIN_NAME.match(name):
+        return []
     if name == "":
         return ["name must not be empty"]
     out: list[str] = []
     if name != name.strip():
         out.append("name has leading or trailing white space")
-    control = next((ch for ch in name if _is_control(ch)), None)
+    control = _CONTROL.search(name)
     if control is not None:
-        out.append(f"name contains a control character ({escape(control)})")
-    surrogate = next((ch for ch in name if _is_surrogate(ch)), None)
+        out.append(f"name contains a control character ({escape(control.group())})")
+    surrogate = _SURROGATE.search(name)
     if surrogate is not None:
-        out.append(f"name contains a lone surrogate ({escape(surrogate)})")
+        out.append(f"name contains a lone surrogate ({escape(surrogate.group())})")
     for bad in ("/", "\\", ".."):
         if bad in name:
             out.append(f"name must not contain '{bad}'")
@@ -136,14 +135,14 @@ def brace_problems(text: str) -> list[str]:
 
 def text_problems(text: str, what: str) -> tuple[list[str], list[str]]:
     """(errors, warnings) for a label that will become a tree node: braces, surrogates, controls."""
-    errors = brace_problems(text)
+    errors = brace_problems(text) if ("{" in text or "}" in text) else []
     warnings: list[str] = []
-    surrogate = next((ch for ch in text if _is_surrogate(ch)), None)
+    surrogate = _SURROGATE.search(text)
     if surrogate is not None:
-        errors.append(f"{what} contains a lone surrogate ({escape(surrogate)}), which cannot be printed")
-    control = next((ch for ch in text if _is_control(ch)), None)
+        errors.append(f"{what} contains a lone surrogate ({escape(surrogate.group())}), which cannot be printed")
+    control = _CONTROL.search(text)
     if control is not None:
-        warnings.append(f"{what} contains a control character ({escape(control)})")
+        warnings.append(f"{what} contains a control character ({escape(control.group())})")
     return errors, warnings
 
 
@@ -230,8 +229,6 @@ def read_child(text: str) -> ChildParse:
         return _action(text)
     if text != text.strip():
         return ChildParse(None, (f"child reference {quote(text)} has leading or trailing white space",))
-    if text.startswith("A("):
-        return ChildParse(None, (f"{quote(text)} starts like an action but does not end with ')'",))
     brace = text.find("{")
     if brace == -1:
         if "}" in text:
@@ -297,6 +294,7 @@ class ConditionId:
         return f"{self.kind}_{self.child}_{self.j}"
 
 
+_COMPACT_FAST = re.compile(r"([CG])_([1-9])([1-9])\Z")
 _COMPACT = re.compile(r"([CG])_([0-9]+)\Z")
 _SPLIT = re.compile(r"([CG])_([0-9]+)_([0-9]+)\Z")
 _MAX_INDEX_DIGITS = 6  # no node has a million children; keeps int() away from huge strings
@@ -317,6 +315,10 @@ def _or_list(items: Sequence[str]) -> str:
 
 def read_condition_id(text: str) -> ConditionId | str:
     """A :class:`ConditionId`, or the message saying why ``text`` is not one."""
+    m = _COMPACT_FAST.match(text)
+    if m is not None:  # the common case, C_ij with digits 1-9
+        kind, i, j = m.groups()
+        return ConditionId("C" if kind == "C" else "G", int(i), int(j))
     shown = quote(text)
     m = _SPLIT.match(text)
     if m is not None:
