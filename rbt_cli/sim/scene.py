@@ -175,15 +175,16 @@ def _marker(p: Any, o: ObjectConfig, surface: float) -> int:
 def camera_matrices(
     p: Any, config: WorldConfig, width: int, height: int
 ) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """View and projection matrices of a camera in front of the table on the storage side, looking down.
+    """View and projection matrices of a camera on the storage side of the table, looking down at it.
 
     Placed relative to the robot base so that the whole arm (up to ~1 m), the boxes and the storage area
-    with its markers are in view for the default layouts.
+    are in view for the default layouts. It looks across the row of targets rather than along it, so
+    the hand over one target (where the tree leaves it once the last box is placed) hides no other box.
     """
     bx, by, _ = config.robot_base
     top = config.table_height
-    target = (bx + 0.30, by - 0.04, top + 0.26)
-    eye = (bx + 1.35, by - 0.90, top + 1.20)
+    target = (bx + 0.36, by - 0.06, top + 0.24)
+    eye = (bx + 0.72, by - 1.32, top + 1.05)
     view = p.computeViewMatrix(cameraEyePosition=eye, cameraTargetPosition=target, cameraUpVector=(0, 0, 1))
     projection = p.computeProjectionMatrixFOV(fov=45.0, aspect=width / height, nearVal=0.05, farVal=6.0)
     return tuple(view), tuple(projection)

@@ -57,9 +57,9 @@ PLACE_HEIGHT_TOLERANCE = 0.005  # m between a box's centre height and its target
 UPRIGHT_COS = math.cos(math.radians(10.0))  # a box tilted more than this is not "placed"
 SLIP_TICKS = 2  # ticks without contact on one finger before a held box counts as slipped
 CONSTRAINT_FORCE = 200.0  # N, the fixed grasp constraint's strength
-SOLVER_ITERATIONS = (
-    20  # pybullet's default is 50; 20 holds a fixed-base arm and a 0.1 kg box, in half the time
-)
+# pybullet's default is 50 solver iterations; 20 holds a fixed-base arm and a 0.1 kg box as well, in
+# about half the physics time (20/20 seeds sorted either way).
+SOLVER_ITERATIONS = 20
 
 
 class SimError(RbtError):
