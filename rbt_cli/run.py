@@ -107,8 +107,8 @@ class RunResult:
             "instantiation_ms": self.instantiation_ns / 1e6,
             "nodes": {"min": self.nodes_min, "max": self.nodes_max},
             "subtasks": [
-                {"name": s.name, "object": s.object, "loads": s.loads, "start": s.start, "end": s.end,
-                 "preemptions": s.preemptions}
+                {"name": s.name, "object": s.object, "loads": s.loads, "start": _round(s.start),
+                 "end": _round(s.end), "preemptions": s.preemptions}
                 for s in self.subtasks
             ],
         }
@@ -124,6 +124,10 @@ class RunResult:
                 }
             )
         return out
+
+
+def _round(t: float | None) -> float | None:
+    return None if t is None else round(t, 6)
 
 
 @dataclass(frozen=True)
@@ -347,6 +351,8 @@ def _loop(
     wall = time.perf_counter() - wall0 - render_s
     # "Nodes" of a run: the whole executable tree, counted at every tick after the first load.
     first_load = next((i for i, r in enumerate(records) if r.loaded is not None), None)
+    if not rbt.reconfigurable:
+        first_load = 0
     counted = [r.nodes for r in records[first_load:]] if first_load is not None else [ctx.nodes]
     positions = world.positions()
     obs = world.sense()
