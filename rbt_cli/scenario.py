@@ -20,6 +20,7 @@ from rbt_cli.errors import Problem, ScenarioError
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.ltm.template import placeholders, substitute
 from rbt_cli.scenario_model import Budget, Preemption, Scenario, Stimulus, SubtaskSpec
+from rbt_cli.sim.layout import random_layout, reachable
 from rbt_cli.world import Disturbance, ObjectConfig, Region, WorldConfig
 
 SCHEMA_FILE = Path(__file__).parent / "schemas" / "scenario.schema.json"
@@ -37,11 +38,6 @@ COLORS: dict[str, tuple[float, float, float, float]] = {
     "white": (0.95, 0.95, 0.95, 1.0),
     "black": (0.1, 0.1, 0.1, 1.0),
 }
-
-#: Conservative reach of the Panda from its shoulder (0.333 m above the base): 0.855 m nominal.
-PANDA_REACH = 0.8
-PANDA_SHOULDER = 0.333
-
 
 @cache
 def scenario_schema() -> dict[str, Any]:
@@ -82,13 +78,6 @@ def _strict_load(path: Path) -> tuple[Any, list[Problem]]:
     from rbt_cli.jsonio import read_json
 
     return read_json(path, max_bytes=MAX_BYTES)
-
-
-def reachable(point: tuple[float, float, float], base: tuple[float, float, float]) -> bool:
-    """Within the Panda's (conservative) reach from its shoulder, and not inside its own base."""
-    shoulder = (base[0], base[1], base[2] + PANDA_SHOULDER)
-    horizontal = math.hypot(point[0] - base[0], point[1] - base[1])
-    return math.dist(point, shoulder) <= PANDA_REACH and horizontal >= 0.2
 
 
 def check_scenario(
@@ -216,8 +205,13 @@ class _Builder:
                 self.err("", "world.region", "objects with \"position\": \"random\" need a world.region")
             else:
                 reg = Region(tuple(region["low"]), tuple(region["high"]))  # type: ignore[arg-type]
-                fixed = [tuple(o["position"]) for o in raw if o.get("position") != "random"]
-                drawn = _random_positions(reg, len(randoms), seed, table_h, fixed)
+                names = [raw[i]["name"] for i in randoms]
+                try:
+                    poses = random_layout(reg, names, seed, base=base, table_height=table_h)  # type: ignore[arg-type]
+                except ValueError as e:
+                    self.err("", "world.region", f"cannot place {len(names)} boxes in the region: {e}")
+                else:
+                    drawn = [poses[n].position for n in names]
         names_seen: dict[str, int] = {}
         for i, o in enumerate(raw):
             name = o["name"]
@@ -384,25 +378,3 @@ class _Builder:
 
 def _fmt(p: tuple[float, ...]) -> str:
     return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
-
-
-def _random_positions(
-    region: Region, n: int, seed: int, table_h: float, fixed: list[Any], size: float = 0.05
-) -> list[tuple[float, float, float]]:
-    """Deterministic per seed: rejection-sample ``n`` xy positions in the region, 10 cm apart."""
-    import random
-
-    rng = random.Random(seed)
-    out: list[tuple[float, float, float]] = []
-    taken = [tuple(p[:2]) for p in fixed]
-    for _ in range(n):
-        for _attempt in range(1000):
-            x = rng.uniform(region.low[0], region.high[0])
-            y = rng.uniform(region.low[1], region.high[1])
-            if all(math.dist((x, y), q) >= 0.1 for q in taken):
-                break
-        taken.append((x, y))
-        out.append((round(x, 4), round(y, 4), table_h + size / 2))
-    return out
-
-

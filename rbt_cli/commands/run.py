@@ -29,6 +29,18 @@ class OutputFormat(str, Enum):
     json = "json"
 
 
+def _retreat(world: Any, max_ticks: int = 90) -> None:
+    """Drive the world's retreat skill (start, poll, step) for at most ``max_ticks`` ticks."""
+    from rbt_cli.world import SkillState
+
+    skill = world.retreat()
+    skill.start()
+    for _ in range(max_ticks):
+        if skill.poll().state is not SkillState.RUNNING:
+            return
+        world.step()
+
+
 def register(app: typer.Typer) -> None:
     app.command("run")(run)
 
@@ -88,8 +100,11 @@ def run(
             progress.update(f"t={rec.time:6.1f} s  placed {placed}/{len(placed_keys)}  running: {rec.loaded or '-'}")
 
     def on_event(label: str, world: Any) -> None:
-        if snapshots is not None and hasattr(world, "render"):
-            world.render(snapshots / f"{label}.png")
+        if snapshots is None or not hasattr(world, "render"):
+            return
+        if label == "final" and hasattr(world, "retreat"):
+            _retreat(world)  # lift the hand off the last box so the final picture shows every box
+        world.render(snapshots / f"{label}.png")
 
     opts = RunOptions(
         mode=mode.value,  # type: ignore[arg-type]
