@@ -75,9 +75,15 @@ def _json_path(parts: Any) -> str:
 
 
 def _strict_load(path: Path) -> tuple[Any, list[Problem]]:
-    from rbt_cli.jsonio import read_json
+    """Read and parse strictly, with the LTM's own file-safety and JSON rules."""
+    from rbt_cli.ltm.jsontext import parse_document
+    from rbt_cli.ltm.source import read_regular_file
 
-    return read_json(path, max_bytes=MAX_BYTES)
+    doc = read_regular_file(path, str(path), max_bytes=MAX_BYTES)
+    if doc.data is None:
+        return None, [doc.problem] if doc.problem else [Problem(str(path), message="cannot be read")]
+    parsed = parse_document(str(path), doc.data)
+    return parsed.value, list(parsed.problems)
 
 
 def check_scenario(
