@@ -49,6 +49,7 @@ class _Hold(InstantWorld):
             def start(self) -> None: ...
             def poll(self) -> Any:
                 return RUNNING
+
             def cancel(self) -> None: ...
 
         return S()
@@ -67,8 +68,18 @@ def static_tree(leaf: Callable[[str, Status], py_trees.behaviour.Behaviour]) -> 
     """The RBT's shape with sort-box loaded (19 nodes), as a plain static tree, in the same state as
     a running case-2 tick: goal false, blackboard initialised, no priority change, pick running."""
     S, F, R = Status.SUCCESS, Status.FAILURE, Status.RUNNING
-    sort = Selector("sort_box_root", False, [leaf("placed", F), Sequence("seq", False, [
-        Selector("pick goal", False, [leaf("picked", F), leaf("pick", R)]), leaf("place", R)])])
+    sort = Selector(
+        "sort_box_root",
+        False,
+        [
+            leaf("placed", F),
+            Sequence(
+                "seq",
+                False,
+                [Selector("pick goal", False, [leaf("picked", F), leaf("pick", R)]), leaf("place", R)],
+            ),
+        ],
+    )
     return Selector("rbt_root", False, [leaf("goal reached", F), Sequence("sequence_1", False, [
         Selector("init goal", False, [leaf("bb initialized", S), leaf("init", S)]),
         Parallel("parallel_1", ParallelPolicy.SuccessOnAll(synchronise=False), [leaf("handle priority", R),
@@ -120,8 +131,11 @@ def main() -> None:
     results["rbt_over_plain"] = results["rbt_tick_ns"] / results["plain_py_trees_tick_ns"]
     results["rbt_over_static_lean"] = results["rbt_tick_ns"] / results["static_lean_leaves_tick_ns"]
     results["reconfiguration_over_rbt_tick"] = results["reconfiguration_ns"] / results["rbt_tick_ns"]
-    results["machine"] = {"python": platform.python_version(), "py_trees": py_trees.version.__version__,
-                          "processor": platform.processor() or platform.machine()}
+    results["machine"] = {
+        "python": platform.python_version(),
+        "py_trees": py_trees.version.__version__,
+        "processor": platform.processor() or platform.machine(),
+    }
     print(json.dumps(results, indent=2))
 
 

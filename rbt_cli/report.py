@@ -42,10 +42,10 @@ def trace_line(rec: TickRecord, *, verbose: bool = False) -> str | None:
     head = f"[dim]tick {rec.tick:>5}  t={rec.time:7.2f}s[/]  {rec.status:<7}"
     body = "; ".join(_event_text(e) for e in rec.events)
     if verbose:
-        prios = " ".join(
-            f"{escape(k)}={'-' if v is None else f'{v:.3f}'}" for k, v in rec.priorities.items()
-        )
-        body = (body + "  " if body else "") + f"[dim]{rec.nodes} nodes  {rec.tick_ns / 1000:.1f} µs  {prios}[/]"
+        prios = " ".join(f"{escape(k)}={'-' if v is None else f'{v:.3f}'}" for k, v in rec.priorities.items())
+        body = (
+            body + "  " if body else ""
+        ) + f"[dim]{rec.nodes} nodes  {rec.tick_ns / 1000:.1f} µs  {prios}[/]"
     return f"{head} {body}"
 
 

@@ -26,6 +26,7 @@ from rbt_cli.tree.registry import LeafRegistry
 from rbt_cli.world import Disturbance, World
 
 Mode = Literal["instant", "sim"]
+Outcome = Literal["goal", "deadlock", "failed", "budget", "interrupted"]
 FORMAT_VERSION = 1
 
 
@@ -62,7 +63,7 @@ class SubtaskSummary:
 class RunResult:
     scenario: str
     mode: str
-    outcome: Literal["goal", "deadlock", "failed", "budget", "interrupted"]
+    outcome: Outcome
     message: str
     ticks: int
     records: list[TickRecord]
@@ -91,7 +92,7 @@ class RunResult:
     def summary(self) -> dict[str, Any]:
         """The ``--format json`` summary (documented in README "Output formats"; keep it stable)."""
         ns = sorted(self.tick_ns) or [0]
-        p99 = ns[min(len(ns) - 1, int(round(0.99 * (len(ns) - 1))))]
+        p99 = ns[min(len(ns) - 1, round(0.99 * (len(ns) - 1)))]
         out: dict[str, Any] = {
             "format_version": FORMAT_VERSION,
             "scenario": self.scenario,
@@ -107,8 +108,14 @@ class RunResult:
             "instantiation_ms": self.instantiation_ns / 1e6,
             "nodes": {"min": self.nodes_min, "max": self.nodes_max},
             "subtasks": [
-                {"name": s.name, "object": s.object, "loads": s.loads, "start": _round(s.start),
-                 "end": _round(s.end), "preemptions": s.preemptions}
+                {
+                    "name": s.name,
+                    "object": s.object,
+                    "loads": s.loads,
+                    "start": _round(s.start),
+                    "end": _round(s.end),
+                    "preemptions": s.preemptions,
+                }
                 for s in self.subtasks
             ],
         }
@@ -119,7 +126,9 @@ class RunResult:
                     "sim_time_s": round(self.sim_time_s, 6),
                     "wall_time_s": round(self.wall_time_s, 6),
                     "physics_time_s": round(self.physics_s, 6),
-                    "realtime_factor": round(self.sim_time_s / self.wall_time_s, 3) if self.wall_time_s else None,
+                    "realtime_factor": round(self.sim_time_s / self.wall_time_s, 3)
+                    if self.wall_time_s
+                    else None,
                     "world_time_s": self.world_stats,
                 }
             )
@@ -218,14 +227,167 @@ def run_scenario(
             from rbt_cli.tree.rbt import PRIORITY_FUNCTIONS, builtin_registry
             from rbt_cli.tree.registry import load_plugins
 
-            registry = builtin_registry(preemption, PRIORITY_FUNCTIONS.get(scenario.priority, PRIORITY_FUNCTIONS["eps"]))
+            registry = builtin_registry(
+                preemption, PRIORITY_FUNCTIONS.get(scenario.priority, PRIORITY_FUNCTIONS["eps"])
+            )
             load_plugins(registry, options.plugins)
-        rbt = Rbt(index, scenario.task, scenario.subtasks, world, mode=options.mode, registry=registry,
-                  preemption=preemption, priority=scenario.priority)
+        rbt = Rbt(
+            index,
+            scenario.task,
+            scenario.subtasks,
+            world,
+            mode=options.mode,
+            registry=registry,
+            preemption=preemption,
+            priority=scenario.priority,
+        )
         with _trace_writer(options.trace) as write:
             return _loop(scenario, options, world, rbt, write, on_tick, on_event)
     finally:
         world.close()
+
+
+class _Loop:
+    """One run's tick loop and its bookkeeping (see the module docstring for the order of a tick)."""
+
+    def __init__(self, scenario: Scenario, options: RunOptions, world: World, rbt: Rbt) -> None:
+        self.world, self.rbt, self.ctx, self.bb = world, rbt, rbt.ctx, rbt.bb
+        self.max_ticks = options.max_ticks or scenario.budget.ticks
+        self.max_time = options.max_sim_time or scenario.budget.sim_time_s
+        self.disturber = _Disturber(scenario.disturbances)
+        self.summaries = {st.name: SubtaskSummary(st.name, st.spec.bound_object) for st in self.ctx.subtasks}
+        self.post_keys = sorted({k for st in self.ctx.subtasks for k in st.post})
+        self.previous_post: dict[str, bool] = {}
+        self.records: list[TickRecord] = []
+        self.order: list[str] = []
+        self.tick_ns: list[int] = []
+        self.preemptions = 0
+        self.outcome: Outcome = "budget"
+        self.message = ""
+        self.physics_s = 0.0
+        self.render_s = 0.0
+
+    def sense(self) -> None:
+        """Sense, fire due disturbances (then sense again), and note postconditions that changed."""
+        rbt, bb, ctx = self.rbt, self.bb, self.ctx
+        rbt.sense()
+        fired = self.disturber.due(bb.time, bb.conditions)
+        for d in fired:
+            self.world.disturb(d)
+            detail = {
+                "action": d.kind,
+                "object": d.object,
+                "to": list(d.to) if d.to else None,
+                "label": d.label,
+            }
+            ctx.events.append(Event("disturbance", detail=detail))
+        if fired:
+            rbt.sense()
+        for k in self.post_keys:
+            v = bb.conditions.get(k, False)
+            if k in self.previous_post and self.previous_post[k] != v:
+                ctx.events.append(Event("postcondition", detail={"condition": k, "value": v}))
+            self.previous_post[k] = v
+
+    def account(self, events: list[Event]) -> None:
+        """Update the load order, preemption counts and subtask start/end times from a tick's events."""
+        bb = self.bb
+        for e in events:
+            if e.kind == "loaded":
+                self.order.append(e.detail["object"])
+                s = self.summaries[e.subtask]
+                s.loads += 1
+                if s.start is None:
+                    s.start = bb.time
+            elif e.kind == "preempted":
+                self.preemptions += 1
+                self.summaries[e.subtask].preemptions += 1
+        if any(e.kind == "postcondition" for e in events):
+            for st in self.ctx.subtasks:  # a subtask ends (again) when its postconditions come to hold
+                s = self.summaries[st.name]
+                done = s.start is not None and all(bb.conditions.get(k, False) for k in st.post)
+                if done and (s.end is None or s.loads > s.ends):
+                    s.end, s.ends = bb.time, s.loads
+
+    def judge(self, tick: int, status: Status, events: list[Event]) -> bool:
+        """Decide whether the run ends at this tick (goal, deadlock, failure); handle retries."""
+        ctx = self.ctx
+        if status == Status.SUCCESS:
+            events.append(Event("goal"))
+            self.outcome, self.message = "goal", f"goal reached after {tick} ticks"
+            return True
+        if status == Status.FAILURE:
+            failed = ctx.loaded
+            if failed is not None and failed.retries_left > 0:
+                failed.retries_left -= 1
+                ctx.force_reload = True
+                detail = {"reason": ctx.last_failure, "retries_left": failed.retries_left}
+                events.append(Event("retry", failed.name, detail))
+            else:
+                name = failed.name if failed else "the tree"
+                self.message = f"subtask '{name}' failed: {ctx.last_failure or 'a subtree returned FAILURE'}"
+                events.append(Event("failed", failed.name if failed else "", {"reason": ctx.last_failure}))
+                self.outcome = "failed"
+                return True
+        deadlock = next((e for e in events if e.kind == "deadlock"), None)
+        if deadlock is not None:
+            unmet = deadlock.detail["unmet"]
+            parts = [f"'{n}' needs {', '.join(repr(u) for u in us)}" for n, us in unmet.items() if us]
+            self.outcome = "deadlock"
+            self.message = "deadlock: no subtask is active and the goal is not reached" + (
+                "; " + "; ".join(parts) if parts else ""
+            )
+            return True
+        return False
+
+    def run(
+        self,
+        write: Callable[[TickRecord], None],
+        on_tick: Callable[[TickRecord, Rbt], None] | None,
+        snapshot: Callable[[str], None],
+    ) -> int:
+        """Tick until the run ends; return the number of ticks."""
+        rbt, ctx, bb, perf = self.rbt, self.ctx, self.bb, time.perf_counter_ns
+        tick = 0
+        try:
+            while True:
+                tick += 1
+                self.sense()
+                t0 = perf()
+                status = rbt.tick()
+                dt = perf() - t0
+                self.tick_ns.append(dt)
+                events, ctx.events = ctx.events, []
+                self.account(events)
+                ended = self.judge(tick, status, events)
+                loaded = ctx.loaded.name if ctx.loaded else None
+                rec = TickRecord(
+                    tick, round(bb.time, 6), status.value, loaded, dict(bb.priorities),
+                    [e.as_dict() for e in events], ctx.nodes, dt,
+                )  # fmt: skip
+                self.records.append(rec)
+                write(rec)
+                if on_tick is not None:
+                    on_tick(rec, rbt)
+                if any(e.kind in ("loaded", "preempted", "disturbance") for e in events):
+                    snapshot(f"tick{tick:05d}")
+                if ended:
+                    break
+                if tick >= self.max_ticks or bb.time >= self.max_time:
+                    self.outcome = "budget"
+                    self.message = (
+                        f"budget exhausted after {tick} ticks ({bb.time:.1f} s of sim time) "
+                        "without reaching the goal"
+                    )
+                    break
+                t1 = time.perf_counter()
+                self.world.step()
+                self.physics_s += time.perf_counter() - t1
+        except KeyboardInterrupt:
+            rbt.stop()
+            self.world.halt()
+            self.outcome, self.message = "interrupted", f"interrupted at tick {tick}"
+        return tick
 
 
 def _loop(
@@ -237,145 +399,48 @@ def _loop(
     on_tick: Callable[[TickRecord, Rbt], None] | None,
     on_event: Callable[[str, World], None] | None,
 ) -> RunResult:
-    max_ticks = options.max_ticks or scenario.budget.ticks
-    max_time = options.max_sim_time or scenario.budget.sim_time_s
-    ctx, bb = rbt.ctx, rbt.bb
-    disturber = _Disturber(scenario.disturbances)
-    summaries = {st.name: SubtaskSummary(st.name, st.spec.bound_object) for st in ctx.subtasks}
-    post_keys = sorted({k for st in ctx.subtasks for k in st.post})
-    previous_post: dict[str, bool] = {}
-    records: list[TickRecord] = []
-    order: list[str] = []
-    tick_ns: list[int] = []
-    preemptions = 0
-    outcome: Literal["goal", "deadlock", "failed", "budget", "interrupted"] = "budget"
-    message = ""
-    physics_s = 0.0
-    perf = time.perf_counter_ns
+    loop = _Loop(scenario, options, world, rbt)
     wall0 = time.perf_counter()
-    render_s = 0.0
 
     def snapshot(label: str) -> None:
-        nonlocal render_s
         if on_event is not None:
             t = time.perf_counter()
             on_event(label, world)
-            render_s += time.perf_counter() - t
+            loop.render_s += time.perf_counter() - t
 
     snapshot("initial")
-    tick = 0
-    try:
-        while True:
-            tick += 1
-            rbt.sense()
-            fired = disturber.due(bb.time, bb.conditions)
-            for d in fired:
-                world.disturb(d)
-                ctx.events.append(Event("disturbance", detail={"action": d.kind, "object": d.object,
-                                                               "to": list(d.to) if d.to else None,
-                                                               "label": d.label}))
-            if fired:
-                rbt.sense()
-            for k in post_keys:
-                v = bb.conditions.get(k, False)
-                if k in previous_post and previous_post[k] != v:
-                    ctx.events.append(Event("postcondition", detail={"condition": k, "value": v}))
-                previous_post[k] = v
-            t0 = perf()
-            status = rbt.tick()
-            dt = perf() - t0
-            tick_ns.append(dt)
-            events = ctx.events
-            ctx.events = []
-            for e in events:
-                if e.kind == "loaded":
-                    order.append(e.detail["object"])
-                    s = summaries[e.subtask]
-                    s.loads += 1
-                    if s.start is None:
-                        s.start = bb.time
-                elif e.kind == "preempted":
-                    preemptions += 1
-                    summaries[e.subtask].preemptions += 1
-            if any(e.kind == "postcondition" for e in events):
-                for st in ctx.subtasks:  # a subtask ends (again) when its postconditions come to hold
-                    s = summaries[st.name]
-                    if s.start is not None and all(bb.conditions.get(k, False) for k in st.post):
-                        if s.end is None or s.loads > s.ends:
-                            s.end, s.ends = bb.time, s.loads
-            done = status == Status.SUCCESS
-            deadlock = next((e for e in events if e.kind == "deadlock"), None)
-            if status == Status.FAILURE:
-                failed = ctx.loaded
-                if failed is not None and failed.retries_left > 0:
-                    failed.retries_left -= 1
-                    ctx.force_reload = True
-                    events.append(Event("retry", failed.name, {"reason": ctx.last_failure,
-                                                              "retries_left": failed.retries_left}))
-                else:
-                    name = failed.name if failed else "the tree"
-                    message = f"subtask '{name}' failed: {ctx.last_failure or 'a subtree returned FAILURE'}"
-                    events.append(Event("failed", failed.name if failed else "", {"reason": ctx.last_failure}))
-                    outcome = "failed"
-            if done:
-                events.append(Event("goal"))
-                outcome, message = "goal", f"goal reached after {tick} ticks"
-            elif deadlock is not None:
-                outcome = "deadlock"
-                unmet = deadlock.detail["unmet"]
-                parts = [f"'{n}' needs {', '.join(repr(u) for u in us)}" for n, us in unmet.items() if us]
-                message = "deadlock: no subtask is active and the goal is not reached" + (
-                    "; " + "; ".join(parts) if parts else "")
-            rec = TickRecord(tick, round(bb.time, 6), status.value, ctx.loaded.name if ctx.loaded else None,
-                             dict(bb.priorities), [e.as_dict() for e in events], ctx.nodes, dt)
-            records.append(rec)
-            write(rec)
-            if on_tick is not None:
-                on_tick(rec, rbt)
-            if any(e["kind"] in ("loaded", "preempted", "disturbance") for e in rec.events):
-                snapshot(f"tick{tick:05d}")
-            if done or outcome in ("failed", "deadlock"):
-                break
-            if tick >= max_ticks or bb.time >= max_time:
-                outcome = "budget"
-                message = f"budget exhausted after {tick} ticks ({bb.time:.1f} s of sim time) without reaching the goal"
-                break
-            t1 = time.perf_counter()
-            world.step()
-            physics_s += time.perf_counter() - t1
-    except KeyboardInterrupt:
-        rbt.stop()
-        world.halt()
-        outcome, message = "interrupted", f"interrupted at tick {tick}"
+    ticks = loop.run(write, on_tick, snapshot)
     snapshot("final")
-    wall = time.perf_counter() - wall0 - render_s
-    # "Nodes" of a run: the whole executable tree, counted at every tick after the first load.
-    first_load = next((i for i, r in enumerate(records) if r.loaded is not None), None)
-    if not rbt.reconfigurable:
-        first_load = 0
-    counted = [r.nodes for r in records[first_load:]] if first_load is not None else [ctx.nodes]
-    positions = world.positions()
+    wall = time.perf_counter() - wall0 - loop.render_s
+    # "Nodes" of a run: the whole executable tree, counted at every tick after the first load (a
+    # baseline BT loads nothing: every tick counts).
+    records = loop.records
+    first = 0 if not rbt.reconfigurable else next((i for i, r in enumerate(records) if r.loaded), None)
+    counted = [r.nodes for r in records[first:]] if first is not None else [rbt.ctx.nodes]
     obs = world.sense()
-    boxes = {n: {"position": [round(v, 4) for v in p], "placed": bool(obs.placed.get(n))} for n, p in positions.items()}
+    boxes = {
+        n: {"position": [round(v, 4) for v in p], "placed": bool(obs.placed.get(n))}
+        for n, p in world.positions().items()
+    }
     stats = getattr(world, "stats", None)
     return RunResult(
         scenario=str(scenario.path),
         mode=options.mode,
-        outcome=outcome,
-        message=message,
-        ticks=tick,
+        outcome=loop.outcome,
+        message=loop.message,
+        ticks=ticks,
         records=records,
-        order=order,
-        preemptions=preemptions,
+        order=loop.order,
+        preemptions=loop.preemptions,
         nodes_min=min(counted),
         nodes_max=max(counted),
-        tick_ns=tick_ns,
-        instantiation_ns=ctx.instantiation_ns,
-        sim_time_s=bb.time,
+        tick_ns=loop.tick_ns,
+        instantiation_ns=rbt.ctx.instantiation_ns,
+        sim_time_s=rbt.bb.time,
         wall_time_s=wall,
-        physics_s=physics_s,
-        render_s=render_s,
-        subtasks=list(summaries.values()),
+        physics_s=loop.physics_s,
+        render_s=loop.render_s,
+        subtasks=list(loop.summaries.values()),
         boxes=boxes,
         world_stats=dict(stats() if callable(stats) else (stats or {})),
     )

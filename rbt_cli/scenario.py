@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -18,7 +17,7 @@ from typing import Any
 
 from rbt_cli.errors import Problem, ScenarioError
 from rbt_cli.ltm.model import LtmIndex
-from rbt_cli.ltm.template import placeholders, substitute
+from rbt_cli.ltm.template import substitute
 from rbt_cli.scenario_model import Budget, Preemption, Scenario, Stimulus, SubtaskSpec
 from rbt_cli.sim.layout import random_layout, reachable
 from rbt_cli.world import Disturbance, ObjectConfig, Region, WorldConfig
@@ -38,6 +37,7 @@ COLORS: dict[str, tuple[float, float, float, float]] = {
     "white": (0.95, 0.95, 0.95, 1.0),
     "black": (0.1, 0.1, 0.1, 1.0),
 }
+
 
 @cache
 def scenario_schema() -> dict[str, Any]:
@@ -102,8 +102,11 @@ def check_scenario(
         return report
     errs = sorted(_validator().iter_errors(data), key=lambda e: (list(e.absolute_path), e.message))
     for e in errs:
-        report.errors.append(Problem(shown, _node_of(data, list(e.absolute_path)), _json_path(e.absolute_path),
-                                     _schema_message(e)))
+        report.errors.append(
+            Problem(
+                shown, _node_of(data, list(e.absolute_path)), _json_path(e.absolute_path), _schema_message(e)
+            )
+        )
     if report.errors:
         return report
     b = _Builder(shown, path, data, seed, ltm_override)
@@ -117,7 +120,9 @@ def check_scenario(
     return report
 
 
-def load_scenario(path: str | Path, *, seed: int | None = None, ltm_override: str | Path | None = None) -> tuple[Scenario, LtmIndex]:
+def load_scenario(
+    path: str | Path, *, seed: int | None = None, ltm_override: str | Path | None = None
+) -> tuple[Scenario, LtmIndex]:
     """Load and check a scenario; raise ScenarioError (or LtmError) with every problem."""
     report = check_scenario(path, seed=seed, ltm_override=ltm_override)
     if report.errors or report.scenario is None or report.index is None:
@@ -159,7 +164,9 @@ def _schema_message(e: Any) -> str:
 class _Builder:
     """Turns checked-against-schema JSON into a :class:`Scenario`, collecting every semantic problem."""
 
-    def __init__(self, shown: str, path: Path, data: dict[str, Any], seed: int | None, ltm: str | Path | None):
+    def __init__(
+        self, shown: str, path: Path, data: dict[str, Any], seed: int | None, ltm: str | Path | None
+    ):
         self.shown, self.path, self.data = shown, path, data
         self.seed_override, self.ltm_override = seed, ltm
         self.errors: list[Problem] = []
@@ -176,7 +183,11 @@ class _Builder:
         if self.ltm_override is not None:
             return Path(self.ltm_override)
         if "ltm" in self.data:
-            return (self.path.parent / self.data["ltm"]).resolve() if not Path(self.data["ltm"]).is_absolute() else Path(self.data["ltm"])
+            return (
+                (self.path.parent / self.data["ltm"]).resolve()
+                if not Path(self.data["ltm"]).is_absolute()
+                else Path(self.data["ltm"])
+            )
         return default_ltm(None)
 
     def _load_ltm(self, ltm: Path) -> LtmIndex | None:
@@ -187,7 +198,9 @@ class _Builder:
             return None
         rep = check_ltm(ltm)
         if rep.errors or rep.index is None:
-            self.err("", "ltm", f"the LTM '{ltm}' is invalid ({len(rep.errors)} errors; run: rbt validate {ltm})")
+            self.err(
+                "", "ltm", f"the LTM '{ltm}' is invalid ({len(rep.errors)} errors; run: rbt validate {ltm})"
+            )
             self.errors.extend(rep.errors)
             return None
         return rep.index
@@ -208,7 +221,7 @@ class _Builder:
         if randoms:
             region = w.get("region")
             if region is None:
-                self.err("", "world.region", "objects with \"position\": \"random\" need a world.region")
+                self.err("", "world.region", 'objects with "position": "random" need a world.region')
             else:
                 reg = Region(tuple(region["low"]), tuple(region["high"]))  # type: ignore[arg-type]
                 names = [raw[i]["name"] for i in randoms]
@@ -223,17 +236,31 @@ class _Builder:
             name = o["name"]
             where = f"world.objects[{i}]"
             if name in names_seen:
-                self.err(name, f"{where}.name", f"object name '{name}' is already used by world.objects[{names_seen[name]}]")
+                self.err(
+                    name,
+                    f"{where}.name",
+                    f"object name '{name}' is already used by world.objects[{names_seen[name]}]",
+                )
             names_seen.setdefault(name, i)
             size = float(o.get("size", 0.05))
             pos = drawn[randoms.index(i)] if i in randoms and drawn else o["position"]
             if pos == "random":
                 pos = (0.0, 0.0, table_h + size / 2)
             color = o.get("color", "white")
-            rgba = COLORS[color] if isinstance(color, str) else tuple(color) + ((1.0,) if len(color) == 3 else ())
+            rgba = (
+                COLORS[color]
+                if isinstance(color, str)
+                else tuple(color) + ((1.0,) if len(color) == 3 else ())
+            )
             objects.append(
-                ObjectConfig(name, rgba, tuple(float(v) for v in pos), tuple(float(v) for v in o["target"]),  # type: ignore[arg-type]
-                             float(o.get("yaw", 0.0)), size)
+                ObjectConfig(
+                    name,
+                    rgba,
+                    tuple(float(v) for v in pos),
+                    tuple(float(v) for v in o["target"]),  # type: ignore[arg-type]
+                    float(o.get("yaw", 0.0)),
+                    size,
+                )
             )
         cfg = WorldConfig(
             objects=tuple(objects),
@@ -251,23 +278,38 @@ class _Builder:
 
     def _check_world(self, cfg: WorldConfig) -> None:
         if cfg.physics_hz < cfg.tick_hz:
-            self.err("", "world.tick_hz", f"tick rate {cfg.tick_hz:g} Hz exceeds the physics rate {cfg.physics_hz:g} Hz")
+            self.err(
+                "",
+                "world.tick_hz",
+                f"tick rate {cfg.tick_hz:g} Hz exceeds the physics rate {cfg.physics_hz:g} Hz",
+            )
         objs = cfg.objects
         for i, o in enumerate(objs):
             for field_name, p in (("position", o.position), ("target", o.target)):
                 if not all(math.isfinite(v) for v in p):
                     self.err(o.name, f"world.objects[{i}].{field_name}", "is not a finite [x, y, z]")
                 elif not reachable(p, cfg.robot_base):
-                    self.err(o.name, f"world.objects[{i}].{field_name}",
-                             f"{_fmt(p)} is beyond the Panda's reach from its base at {_fmt(cfg.robot_base)}")
+                    self.err(
+                        o.name,
+                        f"world.objects[{i}].{field_name}",
+                        f"{_fmt(p)} is beyond the Panda's reach from its base at {_fmt(cfg.robot_base)}",
+                    )
             for j in range(i):
                 q = objs[j]
                 gap = (o.size + q.size) / 2 * math.sqrt(2)
-                if math.dist(o.position[:2], q.position[:2]) < gap and abs(o.position[2] - q.position[2]) < (o.size + q.size) / 2:
-                    self.err(o.name, f"world.objects[{i}].position", f"overlaps '{q.name}' at {_fmt(q.position)}")
+                if (
+                    math.dist(o.position[:2], q.position[:2]) < gap
+                    and abs(o.position[2] - q.position[2]) < (o.size + q.size) / 2
+                ):
+                    self.err(
+                        o.name, f"world.objects[{i}].position", f"overlaps '{q.name}' at {_fmt(q.position)}"
+                    )
                 if math.dist(o.target, q.target) < (o.size + q.size) / 2:
-                    self.err(o.name, f"world.objects[{i}].target",
-                             f"shares its target with '{q.name}' ({_fmt(q.target)}); each box needs its own spot")
+                    self.err(
+                        o.name,
+                        f"world.objects[{i}].target",
+                        f"shares its target with '{q.name}' ({_fmt(q.target)}); each box needs its own spot",
+                    )
 
     # -- subtasks -----------------------------------------------------------------------------------
     def _subtasks(self, index: LtmIndex | None, cfg: WorldConfig) -> tuple[SubtaskSpec, ...]:
@@ -283,7 +325,9 @@ class _Builder:
             name = s["name"]
             where = f"subtasks[{i}]"
             if name in seen:
-                self.err(name, f"{where}.name", f"subtask name '{name}' is already used by subtasks[{seen[name]}]")
+                self.err(
+                    name, f"{where}.name", f"subtask name '{name}' is already used by subtasks[{seen[name]}]"
+                )
             seen.setdefault(name, i)
             template = s["template"]
             bindings = {k: str(v) for k, v in s.get("bind", {}).items()}
@@ -294,16 +338,24 @@ class _Builder:
                     import difflib
 
                     close = difflib.get_close_matches(template, list(index.nodes), n=1)  # type: ignore[union-attr]
-                    self.err(name, f"{where}.template", f"no template '{template}' in the LTM" +
-                             (f" (did you mean '{close[0]}'?)" if close else ""))
+                    self.err(
+                        name,
+                        f"{where}.template",
+                        f"no template '{template}' in the LTM"
+                        + (f" (did you mean '{close[0]}'?)" if close else ""),
+                    )
                 else:
                     params = inst.parameters(template)
                     for p in params:
                         if p not in bindings:
-                            self.err(name, f"{where}.bind", f"template '{template}' needs a binding for {{{p}}}")
+                            self.err(
+                                name, f"{where}.bind", f"template '{template}' needs a binding for {{{p}}}"
+                            )
                     for k in bindings:
                         if k not in params:
-                            self.err(name, f"{where}.bind.{k}", f"template '{template}' has no placeholder {{{k}}}")
+                            self.err(
+                                name, f"{where}.bind.{k}", f"template '{template}' has no placeholder {{{k}}}"
+                            )
                     root = index.nodes[template]  # type: ignore[union-attr]
                     try:
                         post_default = [substitute(lbl, bindings) for group in root.post for lbl in group]
@@ -312,27 +364,55 @@ class _Builder:
             pre = list(s.get("pre", []))
             post = list(s.get("post", post_default))
             if not post and template_ok:  # an unknown template is reported already; no follow-on error
-                self.err(name, f"{where}.post", "a subtask needs postconditions (none given, and its template root has no goals)")
+                self.err(
+                    name,
+                    f"{where}.post",
+                    "a subtask needs postconditions (none given, and its template root has no goals)",
+                )
             for field_name, labels in (("pre", pre), ("post", post)):
                 for j, lbl in enumerate(labels):
                     if lbl not in keys:
                         import difflib
 
                         close = difflib.get_close_matches(lbl, sorted(keys), n=1)
-                        self.err(name, f"{where}.{field_name}[{j}]", f"'{lbl}' is not a sensed condition" +
-                                 (f" (did you mean '{close[0]}'?)" if close else f" (known: {', '.join(sorted(keys))})"))
+                        self.err(
+                            name,
+                            f"{where}.{field_name}[{j}]",
+                            f"'{lbl}' is not a sensed condition"
+                            + (
+                                f" (did you mean '{close[0]}'?)"
+                                if close
+                                else f" (known: {', '.join(sorted(keys))})"
+                            ),
+                        )
             st = s.get("stimulus", {})
             default_obj = next(iter(bindings.values()), "") if len(bindings) == 1 else ""
             obj = st.get("object", default_obj)
             kind = st.get("kind", "gripper_distance")
             if kind == "gripper_distance" and obj not in names:
-                self.err(name, f"{where}.stimulus.object", f"no object '{obj}' in the world" if obj else
-                         "the stimulus needs an object (the template has several bindings)")
+                self.err(
+                    name,
+                    f"{where}.stimulus.object",
+                    f"no object '{obj}' in the world"
+                    if obj
+                    else "the stimulus needs an object (the template has several bindings)",
+                )
             tmin, tmax = float(st.get("theta_min", 0.05)), float(st.get("theta_max", 1.0))
             if not tmin < tmax:
-                self.err(name, f"{where}.stimulus", f"theta_min ({tmin:g}) must be below theta_max ({tmax:g})")
-            out.append(SubtaskSpec(name, template, tuple(bindings.items()), tuple(pre), tuple(post),
-                                   Stimulus(kind, obj, tmin, tmax), int(s.get("retries", 0))))
+                self.err(
+                    name, f"{where}.stimulus", f"theta_min ({tmin:g}) must be below theta_max ({tmax:g})"
+                )
+            out.append(
+                SubtaskSpec(
+                    name,
+                    template,
+                    tuple(bindings.items()),
+                    tuple(pre),
+                    tuple(post),
+                    Stimulus(kind, obj, tmin, tmax),
+                    int(s.get("retries", 0)),
+                )
+            )
         return tuple(out)
 
     def _disturbances(self, cfg: WorldConfig) -> tuple[Disturbance, ...]:
@@ -349,9 +429,20 @@ class _Builder:
                 self.err("", f"{where}.when", f"'{d['when']}' is not a sensed condition")
             to = tuple(float(v) for v in d["to"]) if "to" in d else None
             if to is not None and not reachable(to, cfg.robot_base):  # type: ignore[arg-type]
-                self.warnings.append(Problem(self.shown, "", f"{where}.to", f"{_fmt(to)} is beyond the Panda's reach"))  # type: ignore[arg-type]
-            out.append(Disturbance(kind, obj, to, d.get("at"), d.get("when"), float(d.get("delay", 0.0)),  # type: ignore[arg-type]
-                                   d.get("label", "")))
+                self.warnings.append(
+                    Problem(self.shown, "", f"{where}.to", f"{_fmt(to)} is beyond the Panda's reach")
+                )  # type: ignore[arg-type]
+            out.append(
+                Disturbance(
+                    kind,
+                    obj,
+                    to,
+                    d.get("at"),
+                    d.get("when"),
+                    float(d.get("delay", 0.0)),  # type: ignore[arg-type]
+                    d.get("label", ""),
+                )
+            )
         return tuple(out)
 
     def build(self) -> Scenario | None:
@@ -373,8 +464,11 @@ class _Builder:
             world=cfg,
             subtasks=subtasks,
             priority=self.data.get("priority", {}).get("function", "eps"),
-            preemption=Preemption(pre.get("policy", "hysteresis"), float(pre.get("margin", 0.1)),
-                                  bool(pre.get("while_holding", False))),
+            preemption=Preemption(
+                pre.get("policy", "hysteresis"),
+                float(pre.get("margin", 0.1)),
+                bool(pre.get("while_holding", False)),
+            ),
             budget=Budget(int(budget.get("ticks", 20_000)), float(budget.get("sim_time_s", 600.0))),
             disturbances=disturbances,
             description=self.data.get("description", ""),

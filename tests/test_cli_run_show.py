@@ -14,7 +14,9 @@ runner = CliRunner()
 
 
 def test_run_instant_json_summary() -> None:
-    result = runner.invoke(app, ["run", str(ROOT / "scenarios/case1.json"), "--mode", "instant", "--format", "json"])
+    result = runner.invoke(
+        app, ["run", str(ROOT / "scenarios/case1.json"), "--mode", "instant", "--format", "json"]
+    )
     assert result.exit_code == 0, result.output
     doc = json.loads(result.stdout)
     assert doc["format_version"] == 1
@@ -41,7 +43,9 @@ def test_run_text_trace_and_tables() -> None:
 
 def test_run_writes_a_jsonl_trace(tmp_path: Path) -> None:
     trace = tmp_path / "out" / "t.jsonl"
-    result = runner.invoke(app, ["run", str(ROOT / "scenarios/case2.json"), "-m", "instant", "--trace", str(trace)])
+    result = runner.invoke(
+        app, ["run", str(ROOT / "scenarios/case2.json"), "-m", "instant", "--trace", str(trace)]
+    )
     assert result.exit_code == 0, result.output
     records = [json.loads(x) for x in trace.read_text().splitlines()]
     assert [r["tick"] for r in records] == list(range(1, 8))

@@ -149,7 +149,7 @@ def test_shared_subtrees_are_instantiated_afresh_and_counted_without_expansion(t
     msg = e.value.problems[0].message
     assert msg.startswith("the instantiated tree would have ")
     assert msg.endswith(f"nodes, over the limit of {NODE_LIMIT:,}")
-    assert inst.size("n30") == 2 ** 11 - 1 + 2 ** 10  # 10 levels of binary sharing, then n40 (2 nodes)
+    assert inst.size("n30") == 2**11 - 1 + 2**10  # 10 levels of binary sharing, then n40 (2 nodes)
 
 
 def test_reference_bindings_specialise_a_shared_template(tmp_path: Path, shipped_index) -> None:  # type: ignore[no-untyped-def]

@@ -26,8 +26,21 @@ def env() -> dict[str, str]:
 
 def test_a_plugin_replaces_an_action(monkeypatch) -> None:  # type: ignore[no-untyped-def]
     monkeypatch.syspath_prepend(str(PLUGINS))
-    result = CliRunner().invoke(app, ["run", str(ROOT / "scenarios/case1.json"), "-m", "instant",
-                                      "--plugin", "forever_plugin", "--max-ticks", "50", "-f", "json"])
+    result = CliRunner().invoke(
+        app,
+        [
+            "run",
+            str(ROOT / "scenarios/case1.json"),
+            "-m",
+            "instant",
+            "--plugin",
+            "forever_plugin",
+            "--max-ticks",
+            "50",
+            "-f",
+            "json",
+        ],
+    )
     assert result.exit_code == 1, result.output
     doc = json.loads(result.stdout)
     assert doc["outcome"] == "budget" and doc["ticks"] == 50
@@ -35,8 +48,9 @@ def test_a_plugin_replaces_an_action(monkeypatch) -> None:  # type: ignore[no-un
 
 
 def test_a_missing_plugin_is_a_clear_error() -> None:
-    result = CliRunner().invoke(app, ["run", str(ROOT / "scenarios/case1.json"), "-m", "instant",
-                                      "--plugin", "no_such_plugin_xyz"])
+    result = CliRunner().invoke(
+        app, ["run", str(ROOT / "scenarios/case1.json"), "-m", "instant", "--plugin", "no_such_plugin_xyz"]
+    )
     assert result.exit_code == 1
     assert result.stderr.strip() == (
         "error: plugin 'no_such_plugin_xyz' could not be loaded: "
@@ -46,9 +60,24 @@ def test_a_missing_plugin_is_a_clear_error() -> None:
 
 def test_ctrl_c_halts_flushes_and_exits_130(tmp_path: Path) -> None:
     trace = tmp_path / "t.jsonl"
-    cmd = [sys.executable, "-m", "rbt_cli", "run", str(ROOT / "scenarios/case1.json"), "-m", "instant",
-           "--plugin", "forever_plugin", "--max-ticks", "100000000", "--trace", str(trace)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env(), cwd=ROOT)
+    cmd = [
+        sys.executable,
+        "-m",
+        "rbt_cli",
+        "run",
+        str(ROOT / "scenarios/case1.json"),
+        "-m",
+        "instant",
+        "--plugin",
+        "forever_plugin",
+        "--max-ticks",
+        "100000000",
+        "--trace",
+        str(trace),
+    ]
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env(), cwd=ROOT
+    )
     deadline = time.monotonic() + 60
     while (not trace.exists() or trace.stat().st_size < 10_000) and time.monotonic() < deadline:
         time.sleep(0.05)

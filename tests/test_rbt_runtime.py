@@ -12,7 +12,7 @@ import pytest
 from rbt_cli.instant import InstantWorld
 from rbt_cli.run import RunOptions, RunResult, run_scenario
 from rbt_cli.scenario_model import Preemption, Scenario
-from rbt_cli.world import RUNNING, SUCCEEDED, Disturbance, SkillStatus, SkillState
+from rbt_cli.world import RUNNING, SUCCEEDED, Disturbance, SkillState, SkillStatus
 
 
 def run(scenario: Scenario, index: Any, **kw: Any) -> RunResult:
@@ -47,8 +47,12 @@ def test_working_memory_node_count_matches_the_tree(load_shipped) -> None:  # ty
 
     sc, index = load_shipped("case1")
     seen: list[tuple[int, int]] = []
-    run_scenario(sc, index, RunOptions(mode="instant"), on_tick=lambda rec, rbt: seen.append(
-        (rec.nodes, count_nodes(rbt.root))))
+    run_scenario(
+        sc,
+        index,
+        RunOptions(mode="instant"),
+        on_tick=lambda rec, rbt: seen.append((rec.nodes, count_nodes(rbt.root))),
+    )
     assert seen and all(a == b for a, b in seen), seen
 
 
@@ -85,7 +89,11 @@ def test_a_knocked_off_box_makes_its_subtree_active_again(load_shipped) -> None:
     knock = Disturbance("knock", "b_box", None, when="g_box placed")
     r = run(replace(sc, disturbances=(knock,)), index)
     assert r.outcome == "goal"
-    assert r.order == ["b_box", "g_box", "b_box", "g_box", "r_box"] or r.order[:3] == ["b_box", "g_box", "b_box"]
+    assert r.order == ["b_box", "g_box", "b_box", "g_box", "r_box"] or r.order[:3] == [
+        "b_box",
+        "g_box",
+        "b_box",
+    ]
     flips = [(e["condition"], e["value"]) for _, e in events(r, "postcondition")]
     assert ("b_box placed", False) in flips
     assert flips.count(("b_box placed", True)) == 2
@@ -140,7 +148,9 @@ class SlowWorld(InstantWorld):
         return _SlowSkill(self, verb, obj)
 
 
-def run_slow(sc: Scenario, index: Any, policy: str, monkeypatch: pytest.MonkeyPatch) -> tuple[RunResult, SlowWorld]:
+def run_slow(
+    sc: Scenario, index: Any, policy: str, monkeypatch: pytest.MonkeyPatch
+) -> tuple[RunResult, SlowWorld]:
     worlds: list[SlowWorld] = []
 
     def make(scenario: Scenario, mode: str) -> SlowWorld:
@@ -201,7 +211,9 @@ def test_a_failed_subtask_fails_the_run_with_its_reason(load_shipped, monkeypatc
                 def start(self) -> None: ...
                 def poll(self) -> SkillStatus:
                     return SkillStatus(SkillState.FAILED, "grasp slipped")
+
                 def cancel(self) -> None: ...
+
             return S() if verb == "pick" else super().skill(verb, obj)
 
     monkeypatch.setattr("rbt_cli.run.make_world", lambda s, m: Broken(s.world))

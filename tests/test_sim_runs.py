@@ -19,7 +19,9 @@ def sim_run(load_shipped: Any, name: str, **kw: Any) -> tuple[RunResult, Any, li
     def on_tick(rec: Any, rbt: Any) -> None:
         for e in rec.events:
             if e["kind"] == "loaded":
-                active = {st.spec.bound_object for st in rbt.ctx.subtasks if rec.priorities[st.name] is not None}
+                active = {
+                    st.spec.bound_object for st in rbt.ctx.subtasks if rec.priorities[st.name] is not None
+                }
                 dist = {o: rbt.bb.sensed[f"distance {o}"] for o in active}
                 decisions.append({"tick": rec.tick, "loaded": e["object"], "distances": dist})
 
@@ -53,7 +55,7 @@ def test_case2_takes_the_closest_box_at_every_decision(load_shipped) -> None:  #
 
 
 def test_disturbance_reprioritises_and_preempts(load_shipped) -> None:  # type: ignore[no-untyped-def]
-    r, sc, decisions = sim_run(load_shipped, "disturbance")
+    r, sc, _ = sim_run(load_shipped, "disturbance")
     assert r.outcome == "goal", r.message
     kinds = [[e["kind"] for e in rec.events] for rec in r.records]
     tick = next(i for i, k in enumerate(kinds) if "disturbance" in k)
@@ -76,6 +78,8 @@ def test_knocked_off_box_is_sorted_a_second_time(load_shipped) -> None:  # type:
 def test_same_seed_same_sim_trace(load_shipped) -> None:  # type: ignore[no-untyped-def]
     a, _, _ = sim_run(load_shipped, "case2", max_ticks=150)
     b, _, _ = sim_run(load_shipped, "case2", max_ticks=150)
-    strip = [[{k: v for k, v in rec.as_dict().items() if k != "tick_ns"} for rec in r.records] for r in (a, b)]
+    strip = [
+        [{k: v for k, v in rec.as_dict().items() if k != "tick_ns"} for rec in r.records] for r in (a, b)
+    ]
     assert strip[0] == strip[1]
     assert a.boxes == b.boxes

@@ -47,21 +47,43 @@ def register(app: typer.Typer) -> None:
 
 @guarded
 def run(
-    scenario: Path = typer.Argument(..., help="Scenario JSON file, e.g. scenarios/case2.json.", show_default=False),
-    mode: ModeChoice = typer.Option(ModeChoice.sim, "--mode", "-m", help="sim: pybullet physics; instant: "
-                                    "every action succeeds at once (the paper's timing protocol)."),
+    scenario: Path = typer.Argument(
+        ..., help="Scenario JSON file, e.g. scenarios/case2.json.", show_default=False
+    ),
+    mode: ModeChoice = typer.Option(
+        ModeChoice.sim,
+        "--mode",
+        "-m",
+        help="sim: pybullet physics; instant: every action succeeds at once (the paper's timing protocol).",
+    ),
     seed: int | None = typer.Option(None, "--seed", help="Override the scenario's seed (random box poses)."),
     ltm: Path | None = typer.Option(None, "--ltm", help="Use this LTM instead of the scenario's."),
     trace: Path | None = typer.Option(None, "--trace", help="Write every tick record as JSON Lines here."),
-    snapshots: Path | None = typer.Option(None, "--snapshots", help="Write PNGs of the scene here (sim only): "
-                                          "initial, final, and one per event."),
-    output: OutputFormat = typer.Option(OutputFormat.text, "--format", "-f", help="text: trace and tables; "
-                                        "json: one summary object on stdout."),
-    verbose: bool = typer.Option(False, "--verbose", "-v", help="Print every tick, not only ticks with events."),
-    max_ticks: int | None = typer.Option(None, "--max-ticks", min=1, help="Tick budget (overrides the scenario)."),
-    preemption: PolicyChoice | None = typer.Option(None, "--preemption", help="Override the preemption policy."),
-    plugin: list[str] = typer.Option([], "--plugin", help="Import MODULE and call its register(registry) "
-                                     "to add actions and conditions. Repeatable."),
+    snapshots: Path | None = typer.Option(
+        None,
+        "--snapshots",
+        help="Write PNGs of the scene here (sim only): initial, final, and one per event.",
+    ),
+    output: OutputFormat = typer.Option(
+        OutputFormat.text,
+        "--format",
+        "-f",
+        help="text: trace and tables; json: one summary object on stdout.",
+    ),
+    verbose: bool = typer.Option(
+        False, "--verbose", "-v", help="Print every tick, not only ticks with events."
+    ),
+    max_ticks: int | None = typer.Option(
+        None, "--max-ticks", min=1, help="Tick budget (overrides the scenario)."
+    ),
+    preemption: PolicyChoice | None = typer.Option(
+        None, "--preemption", help="Override the preemption policy."
+    ),
+    plugin: list[str] = typer.Option(
+        [],
+        "--plugin",
+        help="Import MODULE and call its register(registry) to add actions and conditions. Repeatable.",
+    ),
 ) -> None:
     """Run a scenario and print its tick trace, then subtask and timing tables.
 
@@ -97,7 +119,9 @@ def run(
                 out.print(line)
         if progress is not None and rec.tick % 15 == 0:
             placed = sum(1 for k in placed_keys if rbt.bb.conditions.get(k))
-            progress.update(f"t={rec.time:6.1f} s  placed {placed}/{len(placed_keys)}  running: {rec.loaded or '-'}")
+            progress.update(
+                f"t={rec.time:6.1f} s  placed {placed}/{len(placed_keys)}  running: {rec.loaded or '-'}"
+            )
 
     def on_event(label: str, world: Any) -> None:
         if snapshots is None or not hasattr(world, "render"):

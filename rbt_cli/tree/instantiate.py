@@ -234,7 +234,9 @@ class Instantiator:
             names = ", ".join("{" + p + "}" for p in missing)
             example = " ".join(f"--bind {p}=..." for p in missing)
             raise InstantiationError(
-                Problem(self.index.source, task, "", f"placeholder {names} is not bound (bind it, e.g. {example})")
+                Problem(
+                    self.index.source, task, "", f"placeholder {names} is not bound (bind it, e.g. {example})"
+                )
             )
 
     def parameters(self, task: str) -> tuple[str, ...]:
@@ -276,7 +278,9 @@ class Instantiator:
     def _leaf(self, kind: LeafKind, label: str) -> PlanNode:
         return PlanNode(kind, label, factory=self.resolver(kind, label))
 
-    def _conditions(self, labels: tuple[str, ...], bindings: Mapping[str, str], where: NodeSchema) -> list[PlanNode]:
+    def _conditions(
+        self, labels: tuple[str, ...], bindings: Mapping[str, str], where: NodeSchema
+    ) -> list[PlanNode]:
         return [self._leaf("condition", self._bind(lbl, bindings, where)) for lbl in labels]
 
     def _compile_node(self, schema: NodeSchema, bindings: Mapping[str, str]) -> PlanNode:

@@ -371,7 +371,9 @@ def builtin_registry(policy: Preemption, priority: PriorityFunction) -> LeafRegi
     def nearer_check(ctx: RunContext, a: str, b: str) -> str | None:
         return known_object(ctx, a) or known_object(ctx, b)
 
-    reg.condition("d({a}) <= d({b})", lambda ctx, label, a, b: DistanceGuard(label, ctx.bb, a, b), nearer_check)
+    reg.condition(
+        "d({a}) <= d({b})", lambda ctx, label, a, b: DistanceGuard(label, ctx.bb, a, b), nearer_check
+    )
     return reg
 
 
@@ -433,8 +435,10 @@ class Rbt:
             try:
                 self.ctx.subtasks.append(self._compile_subtask(inst, spec, i))
             except InstantiationError as e:
-                problems.extend(Problem(p.file, p.node or spec.name, p.path or f"subtasks[{i}]", p.message)
-                                for p in e.problems)
+                problems.extend(
+                    Problem(p.file, p.node or spec.name, p.path or f"subtasks[{i}]", p.message)
+                    for p in e.problems
+                )
         if problems:
             raise InstantiationError(problems)
         static = inst.compile(task)
@@ -475,4 +479,3 @@ class Rbt:
     def stop(self) -> None:
         """Halt the tree: every running leaf gets ``terminate`` (skills cancel, the arm halts)."""
         self.root.stop(Status.INVALID)
-

@@ -24,8 +24,8 @@ from rbt_cli.errors import InstantiationError, Problem, RunError
 from rbt_cli.ltm.template import PLACEHOLDER
 
 if TYPE_CHECKING:
-    from rbt_cli.tree.rbt import RunContext
     from rbt_cli.tree.instantiate import LeafFactory, LeafKind
+    from rbt_cli.tree.rbt import RunContext
 
 #: builder(ctx, label, **params) -> a fresh behaviour
 Builder = Callable[..., Behaviour]
@@ -69,7 +69,9 @@ class LeafRegistry:
     def action(self, pattern: str, builder: Builder, check: Callable[..., str | None] | None = None) -> None:
         self.add("action", pattern, builder, check)
 
-    def condition(self, pattern: str, builder: Builder, check: Callable[..., str | None] | None = None) -> None:
+    def condition(
+        self, pattern: str, builder: Builder, check: Callable[..., str | None] | None = None
+    ) -> None:
         self.add("condition", pattern, builder, check)
 
     def patterns(self, kind: LeafKind) -> list[str]:
@@ -99,7 +101,9 @@ class LeafRegistry:
         )
 
 
-def load_plugins(registry: LeafRegistry, modules: Iterable[str] = (), *, entry_points: bool = True) -> list[str]:
+def load_plugins(
+    registry: LeafRegistry, modules: Iterable[str] = (), *, entry_points: bool = True
+) -> list[str]:
     """Let plugins add to ``registry``: every ``rbt.plugins`` entry point, then each ``--plugin`` module.
     Returns the names loaded. A plugin that fails to import is a RunError naming it."""
     loaded: list[str] = []

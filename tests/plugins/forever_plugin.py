@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 from py_trees.common import Status
 
 from rbt_cli.tree.rbt import LeanBehaviour
@@ -27,5 +25,3 @@ class _Const(LeanBehaviour):
 
     def update(self) -> Status:
         return Status.SUCCESS if self.value else Status.FAILURE
-
-
