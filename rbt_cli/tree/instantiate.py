@@ -271,7 +271,8 @@ class Instantiator:
                     where.location.file or self.index.source,
                     where.name,
                     "",
-                    f"placeholder {{{e.args[0]}}} in '{text}' is not bound (bind it, e.g. --bind {e.args[0]}=...)",
+                    f"placeholder {{{e.args[0]}}} in '{text}' is not bound "
+                    f"(bind it, e.g. --bind {e.args[0]}=...)",
                 )
             ) from None
 
