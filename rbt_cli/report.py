@@ -12,7 +12,7 @@ from rbt_cli.run import RunResult, TickRecord
 
 
 def _event_text(e: dict[str, Any]) -> str:
-    kind = e["kind"]
+    kind = str(e["kind"])
     sub = escape(e.get("subtask", ""))
     if kind == "loaded":
         return f"[green]load[/] {sub} ({e['nodes']} nodes)"

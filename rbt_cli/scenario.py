@@ -13,14 +13,14 @@ import math
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from rbt_cli.errors import Problem, ScenarioError
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.ltm.template import substitute
 from rbt_cli.scenario_model import Budget, Preemption, Scenario, Stimulus, SubtaskSpec
 from rbt_cli.sim.layout import random_layout, reachable
-from rbt_cli.world import Disturbance, ObjectConfig, Region, WorldConfig
+from rbt_cli.world import Disturbance, ObjectConfig, Region, Vec3, WorldConfig
 
 SCHEMA_FILE = Path(__file__).parent / "schemas" / "scenario.schema.json"
 MAX_BYTES = 10 * 1024 * 1024
@@ -155,10 +155,18 @@ def _schema_message(e: Any) -> str:
                 continue
             close = difflib.get_close_matches(x, allowed, n=1)
             msgs.append(f"unknown field '{x}'" + (f" (did you mean '{close[0]}'?)" if close else ""))
-        return "; ".join(msgs) or e.message
+        return "; ".join(msgs) or str(e.message)
     if e.validator == "required":
-        return e.message.replace("is a required property", "is required")
+        return str(e.message).replace("is a required property", "is required")
     return str(e.message)
+
+
+def _vec3(v: Any) -> Vec3:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _rgba(v: Any) -> tuple[float, float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]), float(v[3]) if len(v) > 3 else 1.0)
 
 
 class _Builder:
@@ -209,7 +217,7 @@ class _Builder:
     def _world(self) -> tuple[WorldConfig, tuple[str, ...]]:
         w = self.data.get("world", {})
         seed = self.seed_override if self.seed_override is not None else int(w.get("seed", 0))
-        base = tuple(w.get("robot", {}).get("base", [0.0, 0.0, 0.0]))
+        base = _vec3(w.get("robot", {}).get("base", [0.0, 0.0, 0.0]))
         table_h = float(w.get("table_height", 0.0))
         objects: list[ObjectConfig] = []
         randoms: list[int] = []
@@ -223,10 +231,10 @@ class _Builder:
             if region is None:
                 self.err("", "world.region", 'objects with "position": "random" need a world.region')
             else:
-                reg = Region(tuple(region["low"]), tuple(region["high"]))  # type: ignore[arg-type]
+                reg = Region((region["low"][0], region["low"][1]), (region["high"][0], region["high"][1]))
                 names = [raw[i]["name"] for i in randoms]
                 try:
-                    poses = random_layout(reg, names, seed, base=base, table_height=table_h)  # type: ignore[arg-type]
+                    poses = random_layout(reg, names, seed, base=base, table_height=table_h)
                 except ValueError as e:
                     self.err("", "world.region", f"cannot place {len(names)} boxes in the region: {e}")
                 else:
@@ -247,25 +255,14 @@ class _Builder:
             if pos == "random":
                 pos = (0.0, 0.0, table_h + size / 2)
             color = o.get("color", "white")
-            rgba = (
-                COLORS[color]
-                if isinstance(color, str)
-                else tuple(color) + ((1.0,) if len(color) == 3 else ())
-            )
+            rgba = COLORS[color] if isinstance(color, str) else _rgba(color)
             objects.append(
-                ObjectConfig(
-                    name,
-                    rgba,
-                    tuple(float(v) for v in pos),
-                    tuple(float(v) for v in o["target"]),  # type: ignore[arg-type]
-                    float(o.get("yaw", 0.0)),
-                    size,
-                )
+                ObjectConfig(name, rgba, _vec3(pos), _vec3(o["target"]), float(o.get("yaw", 0.0)), size)
             )
         cfg = WorldConfig(
             objects=tuple(objects),
-            robot_base=base,  # type: ignore[arg-type]
-            gripper_start=tuple(w.get("gripper_start", [0.3, 0.0, table_h + 0.45])),  # type: ignore[arg-type]
+            robot_base=base,
+            gripper_start=_vec3(w.get("gripper_start", [0.3, 0.0, table_h + 0.45])),
             physics_hz=float(w.get("physics_hz", 240.0)),
             tick_hz=float(w.get("tick_hz", 30.0)),
             seed=seed,
@@ -427,22 +424,14 @@ class _Builder:
                 self.err("", f"{where}.{kind}", f"no object '{obj}' in the world")
             if "when" in d and d["when"] not in keys:
                 self.err("", f"{where}.when", f"'{d['when']}' is not a sensed condition")
-            to = tuple(float(v) for v in d["to"]) if "to" in d else None
-            if to is not None and not reachable(to, cfg.robot_base):  # type: ignore[arg-type]
+            to = _vec3(d["to"]) if "to" in d else None
+            if to is not None and not reachable(to, cfg.robot_base):
                 self.warnings.append(
                     Problem(self.shown, "", f"{where}.to", f"{_fmt(to)} is beyond the Panda's reach")
-                )  # type: ignore[arg-type]
-            out.append(
-                Disturbance(
-                    kind,
-                    obj,
-                    to,
-                    d.get("at"),
-                    d.get("when"),
-                    float(d.get("delay", 0.0)),  # type: ignore[arg-type]
-                    d.get("label", ""),
                 )
-            )
+            action: Literal["move", "knock"] = "move" if kind == "move" else "knock"
+            delay = float(d.get("delay", 0.0))
+            out.append(Disturbance(action, obj, to, d.get("at"), d.get("when"), delay, d.get("label", "")))
         return tuple(out)
 
     def build(self) -> Scenario | None:

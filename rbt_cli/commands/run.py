@@ -131,7 +131,7 @@ def run(
         world.render(snapshots / f"{label}.png")
 
     opts = RunOptions(
-        mode=mode.value,  # type: ignore[arg-type]
+        mode=mode.value,
         max_ticks=max_ticks,
         trace=trace,
         snapshots=snapshots,

@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import py_trees
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
@@ -291,7 +292,7 @@ class LoadSubtree(LeanBehaviour):
             old.stop(Status.INVALID)
         new = winner.plan.build()
         parent = old.parent
-        if parent is None:
+        if not isinstance(parent, py_trees.composites.Composite):
             raise InstantiationError("the execute-subtree slot has no parent; is it the task's root?")
         parent.replace_child(old, new)
         ctx.slot, ctx.loaded = new, winner

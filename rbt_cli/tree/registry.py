@@ -11,6 +11,7 @@ the command line with ``--plugin module`` or declared under the ``rbt.plugins`` 
 from __future__ import annotations
 
 import difflib
+import functools
 import importlib
 import re
 from collections.abc import Callable, Iterable
@@ -112,7 +113,7 @@ def load_plugins(
         for ep in metadata.entry_points(group="rbt.plugins"):
             targets.append((ep.name, ep.load))
     for name in modules:
-        targets.append((name, lambda name=name: importlib.import_module(name)))
+        targets.append((name, functools.partial(importlib.import_module, name)))
     for name, load in targets:
         try:
             obj = load()
