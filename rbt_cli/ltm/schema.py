@@ -157,8 +157,8 @@ def schema_problems(node: dict[str, Any]) -> list[tuple[str, str]]:
     """``(path, message)`` for every schema violation of one node object, in a stable order."""
     if surely_valid(node):
         return []
-    validator = _node_validator()
-    if validator.is_valid(node):
+    errors = sorted(_node_validator().iter_errors(node), key=lambda e: json_path(e.absolute_path))
+    if not errors:
         return []
     out: list[tuple[str, str]] = []
     unknown = [k for k in node if k not in NODE_FIELDS]
@@ -169,7 +169,7 @@ def schema_problems(node: dict[str, Any]) -> list[tuple[str, str]]:
             typo = [u for u in unknown if did_you_mean(u, [key])]
             tail = f" ({quote(typo[0])} looks like a typo for it)" if typo else ""
             out.append(("", f"missing required field {quote(key)}{tail}"))
-    for error in sorted(validator.iter_errors(node), key=lambda e: json_path(e.absolute_path)):
+    for error in errors:
         message = _map_error(error, node)
         if message is not None:
             out.append((json_path(error.absolute_path), message))

@@ -139,7 +139,9 @@ def text_problems(text: str, what: str) -> tuple[list[str], list[str]]:
     warnings: list[str] = []
     surrogate = _SURROGATE.search(text)
     if surrogate is not None:
-        errors.append(f"{what} contains a lone surrogate ({escape(surrogate.group())}), which cannot be printed")
+        errors.append(
+            f"{what} contains a lone surrogate ({escape(surrogate.group())}), which cannot be printed"
+        )
     control = _CONTROL.search(text)
     if control is not None:
         warnings.append(f"{what} contains a control character ({escape(control.group())})")
