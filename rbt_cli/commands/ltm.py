@@ -1,9 +1,116 @@
-"""`rbt ltm` (not built yet)."""
+"""``rbt ltm ...``: move an LTM between stores -- folders, SQLite databases, BehaviorTree.CPP XML."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
+
+from rbt_cli.commands._common import err_console, guarded
+
+ltm_app = typer.Typer(
+    name="ltm",
+    help="Move an LTM between a folder of JSON files, an SQLite database and BehaviorTree.CPP XML.",
+    no_args_is_help=True,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
 
 
 def register(app: typer.Typer) -> None:
-    pass
+    app.add_typer(ltm_app, name="ltm")
+
+
+@ltm_app.command("import")
+@guarded
+def import_(
+    folder: Path = typer.Argument(..., help="LTM folder of *.json files, e.g. ltm/.", show_default=False),
+    database: Path = typer.Argument(
+        ..., help="SQLite file to create or replace, e.g. ltm.sqlite.", show_default=False
+    ),
+) -> None:
+    """Check an LTM folder like `rbt validate` does, then store it in an SQLite database.
+
+    One transaction replaces the database's whole content: a failed import changes nothing.
+    Every --ltm option then accepts the .sqlite file.
+
+    Examples:
+
+      rbt ltm import ltm/ ltm.sqlite
+
+      rbt show rbt_root --ltm ltm.sqlite
+    """
+    from rbt_cli.ltm.sqlite_source import import_folder
+
+    summary = import_folder(folder, database)
+    again = f", replacing {summary.replaced} document(s)" if summary.replaced else ""
+    typer.echo(
+        f"{database}: imported {summary.documents} document(s) from {folder} — {summary.nodes} nodes, "
+        f"{len(summary.tasks)} task(s) ({', '.join(summary.tasks)}){again}"
+    )
+
+
+@ltm_app.command("export")
+@guarded
+def export(
+    database: Path = typer.Argument(..., help="SQLite LTM, e.g. ltm.sqlite.", show_default=False),
+    folder: Path = typer.Argument(
+        ..., help="Folder to write the *.json files into (created if missing).", show_default=False
+    ),
+    force: bool = typer.Option(False, "--force", help="Overwrite files that already exist."),
+) -> None:
+    """Write every document of an SQLite LTM back as the JSON file it was imported from.
+
+    Refuses to overwrite existing files unless --force; then nothing is written.
+
+    Examples:
+
+      rbt ltm export ltm.sqlite out/ltm
+
+      rbt validate out/ltm
+    """
+    from rbt_cli.interop.folder import write_documents
+    from rbt_cli.ltm.sqlite_source import SqliteSource
+
+    docs = SqliteSource(database).raw()
+    written = write_documents(folder, docs, force=force)
+    typer.echo(f"{folder}: wrote {len(written)} file(s) from {database}")
+
+
+@ltm_app.command("import-btcpp")
+@guarded
+def import_btcpp(
+    xml_file: Path = typer.Argument(
+        ..., metavar="FILE.xml", help="BehaviorTree.CPP v4 XML file.", show_default=False
+    ),
+    folder: Path = typer.Argument(
+        ..., metavar="OUT_DIR", help="Folder to write the LTM JSON files into.", show_default=False
+    ),
+    force: bool = typer.Option(False, "--force", help="Overwrite files that already exist."),
+) -> None:
+    """Turn BehaviorTree.CPP v4 XML into LTM JSON files: one file per <BehaviorTree>, one task each.
+
+    Reads Sequence/ReactiveSequence, Fallback/ReactiveFallback, Parallel, Inverter,
+    RetryUntilSuccessful, Timeout, ForceSuccess/ForceFailure, SubTree, Action/Condition leaves and
+    leaves declared in <TreeNodesModel>; conditions become the pre/postconditions of the child they
+    guard. Anything else is refused with its line. The result is validated before it is written.
+
+    Examples:
+
+      rbt show sort_box_root --bind box=b_box -f btcpp -o sort.xml
+
+      rbt ltm import-btcpp sort.xml out/imported && rbt show sort_box_root --ltm out/imported
+    """
+    from rbt_cli.errors import LtmError
+    from rbt_cli.interop.btcpp import import_btcpp as convert
+    from rbt_cli.interop.folder import write_documents
+    from rbt_cli.ltm.source import display_folder, read_regular_file
+
+    doc = read_regular_file(xml_file, str(xml_file))
+    if doc.data is None:
+        raise LtmError(doc.problem or str(xml_file))
+    result = convert(doc.data, str(xml_file), display_folder(folder))
+    for w in result.warnings:
+        err_console.print(f"[yellow]warning:[/] {w.render()}", markup=True, highlight=False)
+    written = write_documents(folder, result.documents, force=force)
+    tasks = ", ".join(f"{t} ({n} nodes)" for t, n in result.tasks)
+    typer.echo(f"{folder}: wrote {len(written)} file(s) from {xml_file} — task(s): {tasks}")

@@ -1,21 +1,27 @@
-"""``rbt show TASK``: print the tree an LTM task instantiates (Algorithm 1) and its node count."""
+"""``rbt show TASK``: print the tree an LTM task instantiates (Algorithm 1) and its node count, or export it
+as BehaviorTree.CPP v4 XML, or draw it (DOT, SVG, PNG), optionally coloured by one tick of a trace."""
 
 from __future__ import annotations
 
 import json
+import sys
 from enum import Enum
 from pathlib import Path
 from typing import Any
 
 import typer
 
-from rbt_cli.commands._common import default_ltm, guarded
-from rbt_cli.errors import UsageError
+from rbt_cli.commands._common import default_ltm, err_console, guarded, stdout_is_tty
+from rbt_cli.errors import Problem, RbtError, UsageError
 
 
 class ShowFormat(str, Enum):
     unicode = "unicode"
     json = "json"
+    btcpp = "btcpp"
+    dot = "dot"
+    svg = "svg"
+    png = "png"
 
 
 def register(app: typer.Typer) -> None:
@@ -42,12 +48,36 @@ def plan_json(node: Any) -> dict[str, Any]:
 
 @guarded
 def show(
-    task: str = typer.Argument(..., help="Task to instantiate: a root of the LTM, e.g. rbt_root.", show_default=False),
-    ltm: Path | None = typer.Option(None, "--ltm", help="LTM folder (default: ./ltm, else the packaged one)."),
-    bind: list[str] = typer.Option([], "--bind", "-b", help="Bind a template placeholder: key=value. Repeatable."),
-    output: ShowFormat = typer.Option(ShowFormat.unicode, "--format", "-f", help="unicode tree or json."),
+    task: str = typer.Argument(
+        ..., help="Task to instantiate: a root of the LTM, e.g. rbt_root.", show_default=False
+    ),
+    ltm: Path | None = typer.Option(
+        None, "--ltm", help="LTM folder or .sqlite file (default: ./ltm, else the packaged one)."
+    ),
+    bind: list[str] = typer.Option(
+        [], "--bind", "-b", help="Bind a template placeholder: key=value. Repeatable."
+    ),
+    fmt: ShowFormat = typer.Option(
+        ShowFormat.unicode,
+        "--format",
+        "-f",
+        help="unicode tree, json, btcpp (BehaviorTree.CPP v4 XML), dot (graphviz text), svg or png "
+        "(svg/png need graphviz's dot program).",
+    ),
+    output: Path | None = typer.Option(None, "--output", "-o", help="Write to FILE instead of stdout."),
+    trace: Path | None = typer.Option(
+        None,
+        "--trace",
+        help="dot/svg/png: colour the tree by a tick of this JSON Lines trace (rbt run --trace).",
+    ),
+    tick: int | None = typer.Option(None, "--tick", min=1, help="The tick of --trace to draw."),
+    scenario: Path | None = typer.Option(
+        None,
+        "--scenario",
+        help="With --trace: the scenario the trace ran, to draw the loaded subtask's tree.",
+    ),
 ) -> None:
-    """Print the instantiated tree of TASK and its node count.
+    """Print the instantiated tree of TASK and its node count, export it, or draw it.
 
     Placeholders you do not bind are printed as they are ({box}).
 
@@ -56,22 +86,117 @@ def show(
       rbt show rbt_root                           # the generic RBT: 13 nodes
 
       rbt show sort_box_root --bind box=b_box     # the sort-box subtree: 7 nodes
-    """
-    import py_trees
 
+      rbt show sort_box_root -b box=b_box -f btcpp -o sort_b_box.xml   # for BehaviorTree.CPP / Groot2
+
+      rbt show rbt_root -f png -o rbt.png         # a picture (needs graphviz: apt-get install graphviz)
+
+      rbt show rbt_root -f png --trace out/case1.jsonl --tick 4 --scenario scenarios/case1.json -o tick4.png
+    """
     from rbt_cli.ltm.loader import load_ltm
     from rbt_cli.tree.instantiate import Instantiator
 
     bindings = parse_bindings(bind)
-    index = load_ltm(default_ltm(ltm))
+    if (trace is None) != (tick is None):
+        raise UsageError("--trace and --tick go together: give both, e.g. --trace out/run.jsonl --tick 4")
+    if trace is not None and fmt not in (ShowFormat.dot, ShowFormat.svg, ShowFormat.png):
+        raise UsageError(f"--trace colours a picture: use it with --format dot, svg or png, not {fmt.value}")
+    if scenario is not None and trace is None:
+        raise UsageError("--scenario is for drawing a trace: give --trace FILE --tick N too")
+    ltm_path = default_ltm(ltm)
+    index = load_ltm(ltm_path)
     inst = Instantiator(index, partial=True)
     plan = inst.compile(task, bindings)
-    if output is ShowFormat.json:
-        doc = {"format_version": 1, "task": task, "bindings": bindings, "nodes": plan.nodes,
-               "tree": plan_json(plan.root)}
-        typer.echo(json.dumps(doc, indent=2, ensure_ascii=False))
+    if fmt is ShowFormat.json:
+        doc = {
+            "format_version": 1,
+            "task": task,
+            "bindings": bindings,
+            "nodes": plan.nodes,
+            "tree": plan_json(plan.root),
+        }
+        _emit(json.dumps(doc, indent=2, ensure_ascii=False) + "\n", output)
         return
-    typer.echo(py_trees.display.unicode_tree(plan.build()).rstrip())
+    if fmt is ShowFormat.btcpp:
+        from rbt_cli.interop.btcpp import export_btcpp
+
+        command = " ".join(["rbt show", task, *(f"--bind {k}={v}" for k, v in bindings.items())])
+        _emit(export_btcpp(plan, command=command).text, output)
+        return
+    if fmt in (ShowFormat.dot, ShowFormat.svg, ShowFormat.png):
+        _picture(task, index, plan, bindings, fmt, output, trace, tick, scenario, ltm_path)
+        return
+    import py_trees
+
+    text = py_trees.display.unicode_tree(plan.build()).rstrip()
     unbound = [p for p in inst.parameters(task) if p not in bindings]
     note = f" (unbound: {', '.join('{' + p + '}' for p in unbound)})" if unbound else ""
-    typer.echo(f"{plan.nodes} nodes{note}")
+    _emit(f"{text}\n{plan.nodes} nodes{note}\n", output)
+
+
+def _emit(data: str | bytes, output: Path | None) -> None:
+    """Write ``data`` to ``output``, or to stdout (binary data only when stdout is not a terminal)."""
+    if output is not None:
+        try:
+            if isinstance(data, bytes):
+                output.write_bytes(data)
+            else:
+                output.write_text(data, encoding="utf-8")
+        except OSError as e:
+            raise RbtError(Problem(str(output), message=f"cannot be written: {e.strerror}")) from None
+        return
+    if isinstance(data, str):
+        typer.echo(data, nl=False)
+        return
+    if stdout_is_tty():
+        raise UsageError("a PNG is binary: write it to a file with --output FILE (or redirect stdout)")
+    sys.stdout.buffer.write(data)
+    sys.stdout.buffer.flush()
+
+
+def _picture(
+    task: str,
+    index: Any,
+    plan: Any,
+    bindings: dict[str, str],
+    fmt: ShowFormat,
+    output: Path | None,
+    trace: Path | None,
+    tick: int | None,
+    scenario: Path | None,
+    ltm_path: Path,
+) -> None:
+    from rbt_cli.interop.dot import Colouring, render, to_dot
+
+    root, colouring, title = plan.root, Colouring(), f"{task}: {plan.nodes} nodes"
+    if trace is not None and tick is not None:
+        from rbt_cli.interop.statuses import read_tick, tick_view
+
+        record = read_tick(trace, tick)
+        plans = _subtask_plans(scenario, ltm_path) if scenario is not None else None
+        view = tick_view(index, task, record, bindings=bindings, subtask_plans=plans)
+        for w in view.warnings:
+            err_console.print(f"[yellow]warning:[/] {w}", markup=True, highlight=False)
+        root, colouring, title = view.root, view.colouring, view.title
+    text = to_dot(root, colouring, title=title)
+    if fmt is ShowFormat.dot:
+        _emit(text, output)
+        return
+    _emit(render(text, "svg" if fmt is ShowFormat.svg else "png", source=task), output)
+
+
+def _subtask_plans(scenario: Path, ltm_path: Path) -> dict[str, Any]:
+    """The plan of every subtask of ``scenario``, built the way ``rbt run`` builds them (instant world)."""
+    from rbt_cli.instant import InstantWorld
+    from rbt_cli.scenario import load_scenario
+    from rbt_cli.tree.rbt import Rbt
+
+    sc, index = load_scenario(scenario, ltm_override=ltm_path)
+    world = InstantWorld(sc.world)
+    try:
+        rbt = Rbt(
+            index, sc.task, sc.subtasks, world, mode="instant", preemption=sc.preemption, priority=sc.priority
+        )
+        return {st.name: st.plan for st in rbt.ctx.subtasks}
+    finally:
+        world.close()

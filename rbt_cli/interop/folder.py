@@ -1,0 +1,50 @@
+"""Writing LTM documents into a folder: every file or none of them, and no overwriting unless asked."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+
+from rbt_cli.errors import LtmError, Problem
+
+
+def write_documents(
+    folder: str | os.PathLike[str], documents: Mapping[str, bytes], *, force: bool = False
+) -> list[Path]:
+    """Write ``{file name: bytes}`` into ``folder`` (created when missing); returns the paths written.
+
+    Refuses, before writing anything, when a file already exists and ``force`` is false, or when a name
+    is not a plain file name. Each file is written to a temporary name and renamed into place.
+    """
+    target = Path(folder)
+    shown = os.fspath(folder)
+    if target.exists() and not target.is_dir():
+        raise LtmError(Problem(shown, message="exists and is not a folder"))
+    bad = [n for n in documents if not n or n != os.path.basename(n) or n in (".", "..")]
+    if bad:
+        raise LtmError(Problem(shown, message=f"refusing to write {bad[0]!r}: not a plain file name"))
+    existing = sorted(n for n in documents if (target / n).exists() or (target / n).is_symlink())
+    if existing and not force:
+        names = ", ".join(existing[:5]) + (f" and {len(existing) - 5} more" if len(existing) > 5 else "")
+        raise LtmError(
+            Problem(shown, message=f"already holds {names}; nothing was written"),
+            hint="pass --force to overwrite, or choose another folder",
+        )
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise LtmError(Problem(shown, message=f"cannot be created: {e.strerror}")) from None
+    written: list[Path] = []
+    for name, data in sorted(documents.items()):
+        path = target / name
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=target)
+            with os.fdopen(fd, "wb") as f:
+                f.write(data)
+            os.replace(tmp, path)
+        except OSError as e:
+            raise LtmError(Problem(str(path), message=f"cannot be written: {e.strerror}")) from None
+        written.append(path)
+    return written

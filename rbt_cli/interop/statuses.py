@@ -1,0 +1,271 @@
+"""Per-node statuses: snapshots of a live py_trees tree, the trace records that carry them, and reading
+one tick of a JSON Lines trace back.
+
+A trace record of ``rbt run --trace`` holds one tick's summary (``tick``, ``time``, ``status``, ``loaded``,
+``priorities``, ``events``, ``nodes``, ``tick_ns``), not the status of every node. The optional field
+``statuses`` adds that: ``{path: status}`` for every node whose status is not ``INVALID`` after the
+tick, where a path is the node's position as dotted child indices from the root (``"0"`` is the root,
+``"0.1"`` its second child, ``"0.1.0"`` that one's first child). Paths follow the child order of the
+instantiated plan, so a renderer that rebuilds the same tree finds each node again.
+
+``rbt run`` does not write ``statuses`` (yet); :func:`record_statuses` runs a scenario through
+:func:`rbt_cli.run.run_scenario`'s ``on_tick`` hook and writes a trace that does, one record per tick,
+the same records plus ``statuses``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any, Literal
+
+from rbt_cli.errors import Problem, RbtError
+from rbt_cli.interop.dot import Colouring
+from rbt_cli.ltm.model import LtmIndex
+from rbt_cli.tree.instantiate import PlanNode
+
+if TYPE_CHECKING:
+    from py_trees.behaviour import Behaviour
+
+STATUSES = ("SUCCESS", "FAILURE", "RUNNING", "INVALID")
+MAX_TRACE_LINE = 16 * 1024 * 1024  # one record; a tree of 100,000 nodes stays well below
+
+
+class TraceError(RbtError):
+    """A trace file is unreadable, or has no usable record at the tick asked for."""
+
+
+def snapshot(root: Behaviour) -> dict[str, str]:
+    """``{path: status}`` of every node of the tree under ``root`` whose status is not INVALID."""
+    out: dict[str, str] = {}
+    stack: list[tuple[Behaviour, str]] = [(root, "0")]
+    while stack:
+        node, path = stack.pop()
+        value = node.status.value
+        if value != "INVALID":
+            out[path] = value
+        stack.extend((child, f"{path}.{i}") for i, child in enumerate(node.children))
+    return dict(sorted(out.items(), key=lambda kv: [int(p) for p in kv[0].split(".")]))
+
+
+def read_tick(path: str | os.PathLike[str], tick: int) -> dict[str, Any]:
+    """The record of ``tick`` in the JSON Lines trace at ``path``; :class:`TraceError` names the line."""
+    shown = os.fspath(path)
+    seen: list[int] = []
+    try:
+        f: IO[bytes] = open(path, "rb")  # noqa: SIM115 -- closed below
+    except FileNotFoundError:
+        raise TraceError(Problem(shown, message="does not exist")) from None
+    except OSError as e:
+        raise TraceError(Problem(shown, message=f"cannot be read: {e.strerror}")) from None
+    with f:
+        for number, raw in enumerate(_lines(f, shown), start=1):
+            if not raw.strip():
+                continue
+            try:
+                record = json.loads(raw)
+            except (ValueError, UnicodeDecodeError) as e:
+                raise TraceError(
+                    Problem(shown, path=f"line {number}", message=f"is not a JSON trace record: {e}")
+                ) from None
+            if not isinstance(record, dict) or not isinstance(record.get("tick"), int):
+                raise TraceError(
+                    Problem(shown, path=f"line {number}", message="is not a trace record (no integer 'tick')")
+                )
+            if record["tick"] == tick:
+                _check_record(record, shown, number)
+                return record
+            seen.append(record["tick"])
+    if not seen:
+        raise TraceError(Problem(shown, message="holds no trace records"))
+    raise TraceError(
+        Problem(shown, message=f"has no record of tick {tick} (it holds ticks {min(seen)} to {max(seen)})")
+    )
+
+
+def _lines(f: IO[bytes], shown: str) -> Iterator[bytes]:
+    while True:
+        line = f.readline(MAX_TRACE_LINE + 1)
+        if not line:
+            return
+        if len(line) > MAX_TRACE_LINE:
+            raise TraceError(Problem(shown, message=f"has a line over {MAX_TRACE_LINE:,} bytes"))
+        yield line
+
+
+def _check_record(record: Mapping[str, Any], shown: str, number: int) -> None:
+    def bad(message: str) -> TraceError:
+        return TraceError(Problem(shown, path=f"line {number}", message=message))
+
+    if record.get("status") not in STATUSES:
+        raise bad(f"status {record.get('status')!r} is not one of {', '.join(STATUSES)}")
+    loaded = record.get("loaded")
+    if loaded is not None and not isinstance(loaded, str):
+        raise bad("'loaded' must be a subtask name or null")
+    statuses = record.get("statuses")
+    if statuses is None:
+        return
+    if not isinstance(statuses, dict):
+        raise bad("'statuses' must be an object {path: status}")
+    for key, value in statuses.items():
+        if not all(part.isdigit() for part in key.split(".")) or value not in STATUSES:
+            raise bad(
+                f"'statuses' entry {key!r}: {value!r} is not 'dotted.path': SUCCESS|FAILURE|RUNNING|INVALID"
+            )
+
+
+def record_statuses(
+    scenario: str | Path, out: str | Path, *, mode: Literal["instant", "sim"] = "instant"
+) -> int:
+    """Run ``scenario`` and write its trace to ``out`` with a ``statuses`` field in every record.
+
+    Returns the number of ticks. This is what ``rbt run --trace`` would write with per-node statuses.
+    """
+    from rbt_cli.run import RunOptions, TickRecord, run_scenario
+    from rbt_cli.scenario import load_scenario
+    from rbt_cli.tree.rbt import Rbt
+
+    sc, index = load_scenario(scenario)
+    target = Path(out)
+    if target.parent != Path(""):
+        target.parent.mkdir(parents=True, exist_ok=True)
+    lines: list[str] = []
+
+    def on_tick(record: TickRecord, rbt: Rbt) -> None:
+        doc = record.as_dict()
+        doc["statuses"] = snapshot(rbt.root)
+        lines.append(json.dumps(doc, separators=(",", ":")))
+
+    result = run_scenario(sc, index, RunOptions(mode=mode), on_tick=on_tick)
+    try:
+        target.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    except OSError as e:
+        raise TraceError(Problem(str(target), message=f"cannot be written: {e.strerror}")) from None
+    return result.ticks
+
+
+# -- one tick of a trace as a picture ---------------------------------------------------------------------
+
+#: The leaf that is the Instantiator's slot in the generic RBT (``A(execute subtree)``, SPEC §3).
+SLOT_LABEL = "execute subtree"
+
+
+def find_slot(root: PlanNode) -> str | None:
+    """The dotted path of the first ``A(execute subtree)`` leaf under ``root``, or None."""
+    stack: list[tuple[PlanNode, str]] = [(root, "0")]
+    while stack:
+        node, path = stack.pop()
+        if node.kind == "action" and node.name == SLOT_LABEL:
+            return path
+        stack.extend((c, f"{path}.{i}") for i, c in reversed(list(enumerate(node.children))))
+    return None
+
+
+def replace_at(root: PlanNode, path: str, new: PlanNode) -> PlanNode:
+    """A copy of ``root`` with the node at ``path`` replaced by ``new``."""
+    from dataclasses import replace
+
+    steps = [int(p) for p in path.split(".")[1:]]
+    chain = [root]
+    for i in steps:
+        chain.append(chain[-1].children[i])
+    node = new
+    for parent, i in zip(reversed(chain[:-1]), reversed(steps), strict=True):
+        kids = list(parent.children)
+        kids[i] = node
+        node = replace(parent, children=tuple(kids))
+    return node
+
+
+def count(root: PlanNode) -> int:
+    """Nodes under ``root``, itself included."""
+    total, stack = 0, [root]
+    while stack:
+        node = stack.pop()
+        total += 1
+        stack.extend(node.children)
+    return total
+
+
+@dataclass(frozen=True)
+class TickView:
+    """The tree at one tick of a trace, ready to draw, and what could not be matched."""
+
+    root: PlanNode
+    colouring: Colouring
+    title: str
+    warnings: tuple[str, ...] = ()
+
+
+def _event_text(e: Mapping[str, Any]) -> str:
+    kind, sub = e.get("kind", "?"), e.get("subtask", "")
+    if kind == "loaded":
+        return f"loaded {sub} ({e.get('nodes', '?')} nodes)"
+    if kind == "preempted":
+        return f"preempted {sub} for {e.get('by', '?')}"
+    if kind == "postcondition":
+        return f"'{e.get('condition', '?')}' became {str(e.get('value')).lower()}"
+    if kind == "disturbance":
+        return f"disturbance: {e.get('action', '?')} {e.get('object', '')}".rstrip()
+    if kind == "goal":
+        return "goal reached"
+    return f"{kind} {sub}".rstrip()
+
+
+def tick_view(
+    index: LtmIndex,
+    task: str,
+    record: Mapping[str, Any],
+    *,
+    bindings: Mapping[str, str] | None = None,
+    subtask_plans: Mapping[str, PlanNode] | None = None,
+) -> TickView:
+    """The tree of ``task`` at the tick of ``record``: the loaded subtask's plan in the slot (when
+    ``subtask_plans`` holds it; else a stand-in leaf naming it), coloured by the record's statuses, or
+    by the root's status alone when the record has none."""
+    from rbt_cli.tree.instantiate import Instantiator
+
+    static = Instantiator(index, partial=True).compile(task, bindings)
+    root = static.root
+    slot = find_slot(root)
+    loaded = record.get("loaded")
+    warnings: list[str] = []
+    dynamic, label = None, ""
+    if slot is not None and loaded is not None:
+        plan = (subtask_plans or {}).get(loaded)
+        if plan is None:
+            size = int(record.get("nodes", 0)) - (static.nodes - 1)
+            plan = PlanNode("action", f"{loaded}: {size} nodes (pass --scenario to draw them)")
+            if subtask_plans is not None:
+                warnings.append(f"the scenario has no subtask '{loaded}'")
+        root = replace_at(root, slot, plan)
+        dynamic, label = slot, f"dynamically allocated: {loaded}"
+        if subtask_plans and loaded in subtask_plans and count(root) != record.get("nodes"):
+            warnings.append(
+                f"the trace says {record.get('nodes')} nodes at this tick, the rebuilt tree has "
+                f"{count(root)}: was it recorded with another LTM or scenario?"
+            )
+    statuses = record.get("statuses")
+    caption = [
+        f"tick {record['tick']} · t = {float(record.get('time', 0.0)):.2f} s · root {record['status']}"
+    ]
+    events = [_event_text(e) for e in record.get("events", []) if isinstance(e, dict)]
+    if events:
+        caption.append("events: " + "; ".join(events))
+    prios = record.get("priorities") or {}
+    if isinstance(prios, dict) and prios:
+        shown = ", ".join(f"{k} {'–' if v is None else f'{float(v):.2f}'}" for k, v in prios.items())
+        caption.append(f"priorities: {shown}")
+    if statuses is None:
+        caption.append("this trace records no per-node statuses: only the root is coloured")
+    colouring = Colouring(
+        statuses=statuses,
+        root_status=str(record["status"]),
+        dynamic=dynamic,
+        dynamic_label=label,
+        caption=tuple(caption),
+    )
+    return TickView(root, colouring, f"{task} at tick {record['tick']}", tuple(warnings))
