@@ -13,7 +13,9 @@ import typer
 
 from rbt_cli.commands._common import guarded
 from rbt_cli.errors import LtmError, Problem, ScenarioError, escape
-from rbt_cli.ltm.source import display_folder
+from rbt_cli.ltm.jsontext import parse_document
+from rbt_cli.ltm.loader import check_ltm
+from rbt_cli.ltm.source import display_folder, read_regular_file
 
 
 class OutputFormat(str, Enum):
@@ -33,9 +35,6 @@ class Report(Protocol):
 
 def _looks_like_ltm_file(path: Path) -> bool:
     """A node object, or an array of them: someone passed one LTM file instead of its folder."""
-    from rbt_cli.ltm.jsontext import parse_document
-    from rbt_cli.ltm.source import read_regular_file
-
     doc = read_regular_file(path, str(path))
     if doc.data is None:
         return False
@@ -64,8 +63,6 @@ def _check(path: Path) -> tuple[Report, str]:
             ) from None
         report: Report = scenario.check_scenario(path)
         return report, str(path)
-    from rbt_cli.ltm.loader import check_ltm
-
     ltm = check_ltm(path)
     return ltm, ltm.source or str(path)
 
