@@ -269,3 +269,31 @@ def tick_view(
         caption=tuple(caption),
     )
     return TickView(root, colouring, f"{task} at tick {record['tick']}", tuple(warnings))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m rbt_cli.interop.statuses SCENARIO OUT.jsonl [--mode instant|sim]``: a status trace."""
+    import argparse
+
+    from rbt_cli.commands._common import print_error
+
+    parser = argparse.ArgumentParser(
+        prog="python -m rbt_cli.interop.statuses",
+        description="Run a scenario and write its JSON Lines trace with per-node statuses in every record "
+        "(for rbt show --trace ... --format png).",
+    )
+    parser.add_argument("scenario")
+    parser.add_argument("out")
+    parser.add_argument("--mode", choices=("instant", "sim"), default="instant")
+    args = parser.parse_args(argv)
+    try:
+        ticks = record_statuses(args.scenario, args.out, mode=args.mode)
+    except RbtError as e:
+        print_error(e)
+        return e.exit_code
+    print(f"{args.out}: {ticks} ticks with per-node statuses")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
