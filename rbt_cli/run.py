@@ -43,9 +43,14 @@ class TickRecord:
     events: list[dict[str, Any]]
     nodes: int
     tick_ns: int
+    # {dotted child-index path: status} of every node not INVALID after the tick (--trace-statuses)
+    statuses: dict[str, str] | None = None
 
     def as_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        out = asdict(self)
+        if self.statuses is None:
+            del out["statuses"]
+        return out
 
 
 @dataclass
@@ -147,6 +152,7 @@ class RunOptions:
     trace: Path | None = None
     snapshots: Path | None = None
     plugins: tuple[str, ...] = ()
+    trace_statuses: bool = False  # record every node's status in each TickRecord (for tree pictures)
     preemption: str | None = None  # override the scenario's policy
 
 
@@ -266,6 +272,11 @@ class _Loop:
         self.message = ""
         self.physics_s = 0.0
         self.render_s = 0.0
+        self.statuses: Callable[[Any], dict[str, str]] | None = None
+        if options.trace_statuses:
+            from rbt_cli.interop.statuses import snapshot
+
+            self.statuses = snapshot
 
     def sense(self) -> None:
         """Sense, fire due disturbances (then sense again), and note postconditions that changed."""
@@ -364,6 +375,7 @@ class _Loop:
                 rec = TickRecord(
                     tick, round(bb.time, 6), status.value, loaded, dict(bb.priorities),
                     [e.as_dict() for e in events], ctx.nodes, dt,
+                    self.statuses(rbt.root) if self.statuses else None,
                 )  # fmt: skip
                 self.records.append(rec)
                 write(rec)

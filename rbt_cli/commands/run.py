@@ -11,6 +11,7 @@ import typer
 from rich.console import Console
 
 from rbt_cli.commands._common import err_console, guarded
+from rbt_cli.errors import UsageError
 
 
 class ModeChoice(str, Enum):
@@ -57,8 +58,16 @@ def run(
         help="sim: pybullet physics; instant: every action succeeds at once (the paper's timing protocol).",
     ),
     seed: int | None = typer.Option(None, "--seed", help="Override the scenario's seed (random box poses)."),
-    ltm: Path | None = typer.Option(None, "--ltm", help="Use this LTM instead of the scenario's."),
+    ltm: Path | None = typer.Option(
+        None, "--ltm", help="Use this LTM (a folder or a .sqlite file) instead of the scenario's."
+    ),
     trace: Path | None = typer.Option(None, "--trace", help="Write every tick record as JSON Lines here."),
+    trace_statuses: bool = typer.Option(
+        False,
+        "--trace-statuses",
+        help="Also record every node's status in each trace record (for "
+        "rbt show --trace FILE --tick N --format png). Needs --trace.",
+    ),
     snapshots: Path | None = typer.Option(
         None,
         "--snapshots",
@@ -102,6 +111,8 @@ def run(
     from rbt_cli.run import RunOptions, run_scenario
     from rbt_cli.scenario import load_scenario
 
+    if trace_statuses and trace is None:
+        raise UsageError("--trace-statuses needs --trace FILE.jsonl")
     sc, index = load_scenario(scenario, seed=seed, ltm_override=ltm)
     if snapshots is not None and mode is ModeChoice.sim:
         snapshots.mkdir(parents=True, exist_ok=True)
@@ -134,6 +145,7 @@ def run(
         mode=mode.value,
         max_ticks=max_ticks,
         trace=trace,
+        trace_statuses=trace_statuses,
         snapshots=snapshots,
         plugins=tuple(plugin),
         preemption=preemption.value if preemption else None,

@@ -8,9 +8,8 @@ tick, where a path is the node's position as dotted child indices from the root 
 ``"0.1"`` its second child, ``"0.1.0"`` that one's first child). Paths follow the child order of the
 instantiated plan, so a renderer that rebuilds the same tree finds each node again.
 
-``rbt run`` does not write ``statuses`` (yet); :func:`record_statuses` runs a scenario through
-:func:`rbt_cli.run.run_scenario`'s ``on_tick`` hook and writes a trace that does, one record per tick,
-the same records plus ``statuses``.
+``rbt run --trace FILE.jsonl --trace-statuses`` writes it (``RunOptions.trace_statuses``), using
+:func:`snapshot` after each tick has been timed.
 """
 
 from __future__ import annotations
@@ -19,8 +18,7 @@ import json
 import os
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
-from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any, Literal
+from typing import IO, TYPE_CHECKING, Any
 
 from rbt_cli.errors import Problem, RbtError
 from rbt_cli.interop.dot import Colouring
@@ -115,36 +113,6 @@ def _check_record(record: Mapping[str, Any], shown: str, number: int) -> None:
             raise bad(
                 f"'statuses' entry {key!r}: {value!r} is not 'dotted.path': SUCCESS|FAILURE|RUNNING|INVALID"
             )
-
-
-def record_statuses(
-    scenario: str | Path, out: str | Path, *, mode: Literal["instant", "sim"] = "instant"
-) -> int:
-    """Run ``scenario`` and write its trace to ``out`` with a ``statuses`` field in every record.
-
-    Returns the number of ticks. This is what ``rbt run --trace`` would write with per-node statuses.
-    """
-    from rbt_cli.run import RunOptions, TickRecord, run_scenario
-    from rbt_cli.scenario import load_scenario
-    from rbt_cli.tree.rbt import Rbt
-
-    sc, index = load_scenario(scenario)
-    target = Path(out)
-    if target.parent != Path(""):
-        target.parent.mkdir(parents=True, exist_ok=True)
-    lines: list[str] = []
-
-    def on_tick(record: TickRecord, rbt: Rbt) -> None:
-        doc = record.as_dict()
-        doc["statuses"] = snapshot(rbt.root)
-        lines.append(json.dumps(doc, separators=(",", ":")))
-
-    result = run_scenario(sc, index, RunOptions(mode=mode), on_tick=on_tick)
-    try:
-        target.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    except OSError as e:
-        raise TraceError(Problem(str(target), message=f"cannot be written: {e.strerror}")) from None
-    return result.ticks
 
 
 # -- one tick of a trace as a picture ---------------------------------------------------------------------
@@ -269,31 +237,3 @@ def tick_view(
         caption=tuple(caption),
     )
     return TickView(root, colouring, f"{task} at tick {record['tick']}", tuple(warnings))
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m rbt_cli.interop.statuses SCENARIO OUT.jsonl [--mode instant|sim]``: a status trace."""
-    import argparse
-
-    from rbt_cli.commands._common import print_error
-
-    parser = argparse.ArgumentParser(
-        prog="python -m rbt_cli.interop.statuses",
-        description="Run a scenario and write its JSON Lines trace with per-node statuses in every record "
-        "(for rbt show --trace ... --format png).",
-    )
-    parser.add_argument("scenario")
-    parser.add_argument("out")
-    parser.add_argument("--mode", choices=("instant", "sim"), default="instant")
-    args = parser.parse_args(argv)
-    try:
-        ticks = record_statuses(args.scenario, args.out, mode=args.mode)
-    except RbtError as e:
-        print_error(e)
-        return e.exit_code
-    print(f"{args.out}: {ticks} ticks with per-node statuses")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

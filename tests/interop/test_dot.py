@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 from rbt_cli.cli import app
 from rbt_cli.interop import dot as dot_module
 from rbt_cli.interop.dot import FILL, UNKNOWN, to_dot
-from rbt_cli.interop.statuses import TraceError, read_tick, record_statuses, tick_view
+from rbt_cli.interop.statuses import TraceError, read_tick, tick_view
 from rbt_cli.ltm.loader import load_ltm
 from rbt_cli.tree.instantiate import Instantiator
 
@@ -30,7 +30,12 @@ def nodes(text: str) -> dict[str, str]:
 @pytest.fixture(scope="module")
 def status_trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("trace") / "case1.jsonl"
-    assert record_statuses(ROOT / "scenarios/case1.json", out) == 7
+    result = runner.invoke(
+        app,
+        ["run", str(ROOT / "scenarios/case1.json"), "-m", "instant", "--trace", str(out), "--trace-statuses"],
+    )
+    assert result.exit_code == 0, result.output
+    assert len(out.read_text().splitlines()) == 7
     return out
 
 
