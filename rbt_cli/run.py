@@ -272,7 +272,7 @@ class _Loop:
         self.message = ""
         self.physics_s = 0.0
         self.render_s = 0.0
-        self.statuses: Callable[[Any], dict[str, str]] | None = None
+        self.statuses: Callable[[Any, set[int] | None], dict[str, str]] | None = None
         if options.trace_statuses:
             from rbt_cli.interop.statuses import snapshot
 
@@ -364,8 +364,12 @@ class _Loop:
             while True:
                 tick += 1
                 self.sense()
+                visited: set[int] | None = None
                 t0 = perf()
-                status = rbt.tick()
+                if self.statuses is None:
+                    status = rbt.tick()
+                else:  # collecting visited nodes costs a little tick time; only with --trace-statuses
+                    status, visited = rbt.tick_visiting()
                 dt = perf() - t0
                 self.tick_ns.append(dt)
                 events, ctx.events = ctx.events, []
@@ -375,7 +379,7 @@ class _Loop:
                 rec = TickRecord(
                     tick, round(bb.time, 6), status.value, loaded, dict(bb.priorities),
                     [e.as_dict() for e in events], ctx.nodes, dt,
-                    self.statuses(rbt.root) if self.statuses else None,
+                    self.statuses(rbt.root, visited) if self.statuses else None,
                 )  # fmt: skip
                 self.records.append(rec)
                 write(rec)

@@ -277,3 +277,15 @@ def test_unknown_action_is_an_error_at_load_time(load_shipped, tmp_path: Path) -
         "unknown action 'plaec g_box' in mode 'instant' (did you mean 'place {obj}'?)",
         "unknown action 'plaec r_box' in mode 'instant' (did you mean 'place {obj}'?)",
     ]
+
+
+def test_trace_statuses_hold_only_the_nodes_this_tick_visited(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    sc, index = load_shipped("case1")
+    r = run(sc, index, trace_statuses=True)
+    init_action, load_action = "0.1.0.1", "0.1.1.1.0.1"  # under sequence_1 / fallback_1's first child
+    assert r.records[0].statuses is not None
+    assert r.records[0].statuses[init_action] == "SUCCESS"  # tick 1 initialises the blackboard
+    assert r.records[0].statuses[load_action] == "SUCCESS"  # and loads sort b_box
+    assert init_action not in (r.records[3].statuses or {})  # tick 4 does neither
+    assert load_action not in (r.records[3].statuses or {})
+    assert r.records[3].statuses["0.1.1.1.1"] == "SUCCESS"  # the loaded subtree ran to SUCCESS

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Iterator, Mapping
+from collections.abc import Collection, Iterator, Mapping
 from dataclasses import dataclass
 from typing import IO, TYPE_CHECKING, Any
 
@@ -36,14 +36,17 @@ class TraceError(RbtError):
     """A trace file is unreadable, or has no usable record at the tick asked for."""
 
 
-def snapshot(root: Behaviour) -> dict[str, str]:
-    """``{path: status}`` of every node of the tree under ``root`` whose status is not INVALID."""
+def snapshot(root: Behaviour, visited: Collection[int] | None = None) -> dict[str, str]:
+    """``{path: status}`` of every node of the tree under ``root`` whose status is not INVALID.
+
+    With ``visited`` (the ``id()`` of each node the tick visited), only those: py_trees keeps the last
+    status of a node that this tick did not reach, which would show stale results as current."""
     out: dict[str, str] = {}
     stack: list[tuple[Behaviour, str]] = [(root, "0")]
     while stack:
         node, path = stack.pop()
         value = node.status.value
-        if value != "INVALID":
+        if value != "INVALID" and (visited is None or id(node) in visited):
             out[path] = value
         stack.extend((child, f"{path}.{i}") for i, child in enumerate(node.children))
     return dict(sorted(out.items(), key=lambda kv: [int(p) for p in kv[0].split(".")]))

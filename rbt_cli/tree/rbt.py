@@ -477,6 +477,11 @@ class Rbt:
         self.root.tick_once()
         return self.root.status
 
+    def tick_visiting(self) -> tuple[Status, set[int]]:
+        """Like :meth:`tick`, and also return the ``id()`` of every node the tick visited."""
+        visited = {id(node) for node in self.root.tick()}
+        return self.root.status, visited
+
     def stop(self) -> None:
         """Halt the tree: every running leaf gets ``terminate`` (skills cancel, the arm halts)."""
         self.root.stop(Status.INVALID)
