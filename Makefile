@@ -23,10 +23,12 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check rbt_cli tests
 	$(BIN)/mypy
 
+# Table I and the instant-mode sweep (the BT stops at the node limit; the RBT goes on to 1,000 boxes),
+# then the same trees in the simulator with a 20-layout success-rate sweep. About 6 minutes on 2 cores.
 bench: $(STAMP)
 	@mkdir -p bench
-	$(BIN)/rbt bench case1 case2 --boxes 3 4 5 6 --format json > bench/results.json
-	$(BIN)/rbt bench case1 case2 --boxes 3 4 5 6 --plot bench/scaling.png
+	$(BIN)/rbt bench case1 case2 --boxes 3 4 5 6 7 10 30 100 300 1000 --format json --plot bench/scaling.png > bench/results.json
+	$(BIN)/rbt bench case1 case2 --mode sim --boxes 3 4 5 --seeds 20 --jobs 2 --format json > bench/sim.json
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -12,7 +12,7 @@ Protocols (``mode``):
   are reported beside it.
 
 Every repetition builds a fresh tree and world (``run_scenario``), after one untimed warm-up run per
-configuration in instant mode. Repetitions of the configurations compared with each other (same number
+configuration. Repetitions of the configurations compared with each other (same number
 of objects) are interleaved, so a slow phase of the machine hits all of them alike. Timing is always
 measured sequentially in this process; only ``seeds`` runs (success rates) go to worker processes.
 
@@ -384,7 +384,7 @@ def machine_info() -> dict[str, Any]:
 
 # -- running -----------------------------------------------------------------------------------------------
 
-#: progress(label, done, total): called after every run (``total`` may grow once warm-ups are timed).
+#: progress(label, done, total): called after every run (``total`` shrinks once warm-ups show slow runs).
 Progress = Callable[[str, int, int], None]
 
 
@@ -488,20 +488,17 @@ def run_bench(options: BenchOptions, progress: Progress | None = None) -> BenchR
                 sc = scenario(method, case, n, mode=options.mode)
                 group.append(_Config(row, sc, index, options.repeat or DEFAULT_REPEAT[options.mode]))
         total += len(group) * (1 + (options.repeat or DEFAULT_REPEAT[options.mode]))
-        if options.mode == "instant":  # warm-up: untimed, and it tells how long a run takes
-            for cfg in group:
-                gc.collect()
-                t0 = time.perf_counter()
-                _one_run(cfg, options.mode)
-                wall = time.perf_counter() - t0
-                if options.repeat is None:
-                    capped = max(MIN_REPEAT, min(cfg.repeat, int(TIME_BUDGET_S / max(wall, 1e-9))))
-                    total -= cfg.repeat - capped
-                    cfg.repeat = capped
-                done += 1
-                report(f"warm-up {_label(cfg.row)}")
-        else:
-            total -= len(group)
+        for cfg in group:  # warm-up: untimed (first-use costs stay out), and it tells how long a run takes
+            gc.collect()
+            t0 = time.perf_counter()
+            _one_run(cfg, options.mode)
+            wall = time.perf_counter() - t0
+            if options.repeat is None:
+                capped = max(MIN_REPEAT, min(cfg.repeat, int(TIME_BUDGET_S / max(wall, 1e-9))))
+                total -= cfg.repeat - capped
+                cfg.repeat = capped
+            done += 1
+            report(f"warm-up {_label(cfg.row)}")
         for k in range(max((c.repeat for c in group), default=0)):
             for cfg in group:
                 if k < cfg.repeat:

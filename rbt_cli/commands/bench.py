@@ -90,11 +90,13 @@ def _progress_bar(enabled: bool) -> Iterator[Progress | None]:
         TimeElapsedColumn(),
         console=err_console,
         transient=True,
+        auto_refresh=False,  # no refresh thread competing with the timed ticks: redraw between runs only
     )
     task = bar.add_task("starting", total=None)
 
     def update(label: str, done: int, total: int) -> None:
         bar.update(task, description=label, completed=done, total=total)
+        bar.refresh()
 
     with bar:
         yield update
