@@ -113,8 +113,9 @@ def layout(n: int, seed: int | None = None) -> tuple[ObjectConfig, ...]:
     """The boxes of an N-object bench scene.
 
     ``seed=None``: the paper's layout for N = 3, else a grid on the table; targets on a grid in the
-    storage area (the paper's for N = 3). ``seed`` >= 1: positions drawn at random on the table (the
-    targets stay), for success-rate sweeps.
+    storage area (the paper's for N = 3). With a ``seed``, positions are drawn at random on the table
+    (the targets stay), for success-rate sweeps: for 3 boxes, the layout ``rbt run
+    scenarios/case2.json --seed SEED`` uses.
     """
     names = baselines.box_names(n)
     if n == PAPER_BOXES:
@@ -392,7 +393,7 @@ Progress = Callable[[str, int, int], None]
 class BenchOptions:
     """What to measure. ``repeat=None``: :data:`DEFAULT_REPEAT` for the mode, capped by
     :data:`TIME_BUDGET_S` per configuration for slow runs. ``seeds``: also run each configuration on
-    that many random layouts (seeds 1..N), spread over ``jobs`` processes, for success rates."""
+    that many random layouts (seeds 0..N-1), spread over ``jobs`` processes, for success rates."""
 
     cases: tuple[Case, ...] = CASES
     methods: tuple[Method, ...] = METHODS
@@ -553,7 +554,7 @@ def _sweep_seeds(options: BenchOptions, rows: list[Row], progress: Progress | No
             "ltm": str(options.ltm),
         }
         for r in targets
-        for s in range(1, options.seeds + 1)
+        for s in range(options.seeds)
     ]
     results: list[dict[str, Any]] = []
     if options.jobs == 1:
@@ -660,7 +661,7 @@ def plot(report: BenchReport, path: Path) -> None:
     machine = report.machine
     where = ", ".join(
         (
-            str(machine.get("cpu", "?")),
+            f"{machine.get('cpu', '?')}, {machine.get('cores', '?')} cores",
             f"Python {machine.get('python', '?')}",
             f"py_trees {machine.get('py_trees', '?')}",
         )

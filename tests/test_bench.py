@@ -78,6 +78,11 @@ def test_seeded_layouts_are_deterministic_and_keep_the_targets() -> None:
     assert [o.target for o in a] == [o.target for o in bench.layout(3)]
 
 
+def test_seeded_layout_is_the_one_rbt_run_draws_for_the_same_seed(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    sc, _ = load_shipped("case2", seed=3)
+    assert [o.position for o in bench.layout(3, seed=3)] == [o.position for o in sc.world.objects]
+
+
 def test_case1_chains_preconditions_and_case2_has_none() -> None:
     one = bench.scenario("RBT", 1, 4)
     assert [s.pre for s in one.subtasks] == [

@@ -163,8 +163,8 @@ def bench(
         typer.Option(
             "--seeds",
             min=0,
-            help="Also run every configuration on this many random layouts (seeds 1..N) and report the "
-            "success rate: a robustness sweep for sim mode. Not timed.",
+            help="Also run every configuration on this many random layouts (seeds 0..N-1, as with rbt run "
+            "--seed) and report the success rate: a robustness sweep for sim mode. Not timed.",
         ),
     ] = 0,
     jobs: Annotated[
