@@ -168,3 +168,21 @@ def test_reference_bindings_specialise_a_shared_template(tmp_path: Path, shipped
     assert first.children[0].name == "b_box placed"
     assert second.children[0].name == "g_box placed"
     assert plan.nodes == 15
+
+
+def test_cheap_construction_matches_py_trees_own(shipped_index, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    import py_trees
+
+    from rbt_cli.tree import nodes
+
+    plan = Instantiator(shipped_index).compile("sort_box_root", {"box": "b_box"})
+    fast = plan.build()
+    monkeypatch.setattr(nodes, "_FAST", False)  # as if py_trees' constructor had changed
+    slow = plan.build()
+    for a, b in zip(fast.iterate(), slow.iterate(), strict=True):
+        assert type(a) is type(b) and a.name == b.name
+        assert set(vars(a)) == set(vars(b))
+        assert isinstance(a.id, type(b.id))
+    ids = [n.id for n in fast.iterate()] + [n.id for n in plan.build().iterate()]
+    assert len(set(ids)) == len(ids) == 14  # ids stay unique across builds
+    assert isinstance(fast, py_trees.composites.Selector) and fast.memory is False

@@ -73,26 +73,23 @@ def _init_composite(self: py_trees.composites.Composite, name: str, children: Se
     self.current_child = None
 
 
-class LeanSequence(py_trees.composites.Sequence):
-    """A memoryless py_trees ``Sequence`` (same class, same tick), built cheaply."""
+class _Memoryless:
+    """Mixin: a memoryless py_trees composite (same class, same tick), built cheaply."""
 
     def __init__(self, name: str, children: Sequence[Behaviour] = ()) -> None:
         if not _FAST:
-            super().__init__(name, memory=False, children=list(children))
+            super().__init__(name, memory=False, children=list(children))  # type: ignore[call-arg]
             return
-        _init_composite(self, name, children)
+        _init_composite(self, name, children)  # type: ignore[arg-type]
         self.memory = False
 
 
-class LeanSelector(py_trees.composites.Selector):
-    """A memoryless py_trees ``Selector`` (fallback; same class, same tick), built cheaply."""
+class LeanSequence(_Memoryless, py_trees.composites.Sequence):
+    """A memoryless ``py_trees.composites.Sequence``."""
 
-    def __init__(self, name: str, children: Sequence[Behaviour] = ()) -> None:
-        if not _FAST:
-            super().__init__(name, memory=False, children=list(children))
-            return
-        _init_composite(self, name, children)
-        self.memory = False
+
+class LeanSelector(_Memoryless, py_trees.composites.Selector):
+    """A memoryless ``py_trees.composites.Selector`` (a fallback)."""
 
 
 class ParallelAtLeast(py_trees.composites.Composite):
