@@ -64,10 +64,10 @@ def package_data(kind: str) -> Path:
     """The packaged copy of the shipped ``ltm`` or ``scenarios`` folder."""
     from importlib import resources
 
-    try:
-        return Path(str(resources.files(f"rbt_cli.data.{kind}")))
-    except ModuleNotFoundError:  # an editable install: the folders sit at the top of the checkout
-        return Path(__file__).resolve().parents[2] / kind
+    packaged = Path(str(resources.files("rbt_cli.data"))) / kind
+    if packaged.is_dir():
+        return packaged
+    return Path(__file__).resolve().parents[2] / kind  # an editable install: the checkout's own folder
 
 
 def default_ltm(explicit: str | Path | None) -> Path:
