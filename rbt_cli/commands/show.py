@@ -91,6 +91,8 @@ def show(
 
       rbt show rbt_root -f png -o rbt.png         # a picture (needs graphviz: apt-get install graphviz)
 
+      rbt run scenarios/case1.json -m instant --trace out/case1.jsonl --trace-statuses
+
       rbt show rbt_root -f png --trace out/case1.jsonl --tick 4 --scenario scenarios/case1.json -o tick4.png
     """
     from rbt_cli.ltm.loader import load_ltm
