@@ -6,6 +6,7 @@ exits 1. Nothing else should reach a user as a traceback.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
@@ -22,7 +23,15 @@ def escape(text: str) -> str:
     return "".join(out)
 
 
-@dataclass(frozen=True, order=True)
+def _natural(text: str) -> tuple[tuple[int, int | str], ...]:
+    """Sort key that orders digit runs as numbers: ``children[2]`` before ``children[10]``."""
+    return tuple((0, int(t)) if t.isascii() and t.isdigit() else (1, t) for t in _DIGITS.split(text) if t)
+
+
+_DIGITS = re.compile(r"([0-9]+)")
+
+
+@dataclass(frozen=True)
 class Problem:
     """One located problem. ``node`` is a node name, or ``#index`` when the node has no usable name.
 
@@ -34,6 +43,12 @@ class Problem:
     path: str = ""
     message: str = ""
     severity: str = field(default="error", compare=False)
+
+    def sort_key(self) -> tuple[tuple[tuple[int, int | str], ...], ...]:
+        return (_natural(self.file), _natural(self.node), _natural(self.path), _natural(self.message))
+
+    def __lt__(self, other: Problem) -> bool:
+        return self.sort_key() < other.sort_key()
 
     def render(self) -> str:
         parts = [escape(self.file)] if self.file else []

@@ -132,3 +132,11 @@ def test_show_errors() -> None:
     result = runner.invoke(app, ["show", "sort_box_root", "--ltm", str(ROOT / "ltm"), "--bind", "box"])
     assert result.exit_code == 2
     assert "--bind expects key=value, got 'box'" in result.stderr
+
+
+def test_problems_sort_numbers_as_numbers() -> None:
+    from rbt_cli.errors import Problem
+
+    paths = ["children[10]", "children[2]", "line 10, column 1", "line 9, column 3"]
+    ordered = [p.path for p in sorted(Problem("f.json", "n", path, "m") for path in paths)]
+    assert ordered == ["children[2]", "children[10]", "line 9, column 3", "line 10, column 1"]
