@@ -100,7 +100,7 @@ def check_scenario(
     if problems:
         report.errors.extend(problems)
         return report
-    errs = sorted(_validator().iter_errors(data), key=lambda e: (list(e.absolute_path), e.message))
+    errs = sorted(_validator().iter_errors(data), key=lambda e: (_json_path(e.absolute_path), e.message))
     for e in errs:
         report.errors.append(
             Problem(
@@ -114,10 +114,45 @@ def check_scenario(
     report.errors.extend(b.errors)
     report.warnings.extend(b.warnings)
     report.index = b.index
+    if not report.errors and scenario is not None and b.index is not None:
+        report.errors.extend(_dry_compile(scenario, b.index))
     if not report.errors:
         report.scenario = scenario
     report.errors.sort()
     return report
+
+
+def _dry_compile(scenario: Scenario, index: LtmIndex) -> list[Problem]:
+    """Compile the task and every subtask against the leaf registry (with the instant world: no
+    physics), so an unknown action, condition or priority function is found before anything runs."""
+    from rbt_cli.errors import RbtError
+    from rbt_cli.instant import InstantWorld
+    from rbt_cli.tree.rbt import PRIORITY_FUNCTIONS, STIMULI, Rbt, builtin_registry
+    from rbt_cli.tree.registry import load_plugins
+
+    shown = str(scenario.path)
+    try:
+        priority = PRIORITY_FUNCTIONS.get(scenario.priority, PRIORITY_FUNCTIONS["eps"])
+        registry = builtin_registry(scenario.preemption, priority)
+        load_plugins(registry)  # plugins may add priority functions and stimuli too
+        problems = []
+        if scenario.priority not in PRIORITY_FUNCTIONS:
+            known = ", ".join(sorted(PRIORITY_FUNCTIONS))
+            message = f"unknown priority function '{scenario.priority}' (known: {known})"
+            problems.append(Problem(shown, "", "priority.function", message))
+        for i, st in enumerate(scenario.subtasks):
+            if st.stimulus.kind not in STIMULI:
+                known = ", ".join(sorted(STIMULI))
+                message = f"unknown stimulus '{st.stimulus.kind}' (known: {known})"
+                problems.append(Problem(shown, st.name, f"subtasks[{i}].stimulus.kind", message))
+        if problems:
+            return problems
+        world = InstantWorld(scenario.world)
+        Rbt(index, scenario.task, scenario.subtasks, world, mode="instant", registry=registry,
+            preemption=scenario.preemption, priority=scenario.priority)  # fmt: skip
+    except RbtError as e:
+        return list(e.problems)
+    return []
 
 
 def load_scenario(

@@ -140,3 +140,32 @@ def test_problems_sort_numbers_as_numbers() -> None:
     paths = ["children[10]", "children[2]", "line 10, column 1", "line 9, column 3"]
     ordered = [p.path for p in sorted(Problem("f.json", "n", path, "m") for path in paths)]
     assert ordered == ["children[2]", "children[10]", "line 9, column 3", "line 10, column 1"]
+
+
+def test_validate_a_scenario_compiles_its_leaves_and_names_where(tmp_path: Path) -> None:
+    ltm = tmp_path / "ltm"
+    ltm.mkdir()
+    (ltm / "rbt.json").write_bytes((ROOT / "ltm/rbt.json").read_bytes())
+    text = (ROOT / "ltm/sort_box.json").read_text().replace("A(place {box})", "A(plaec {box})")
+    (ltm / "sort_box.json").write_text(text)
+    doc = json.loads((ROOT / "scenarios/case1.json").read_text())
+    doc["ltm"] = "ltm"
+    doc["priority"] = {"function": "epss"}
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 1, result.output
+    assert result.stdout.splitlines() == [
+        f"{path}: priority.function: unknown priority function 'epss' (known: eps)",
+        f"{path}: 1 error",
+    ]
+    del doc["priority"]
+    path.write_text(json.dumps(doc))
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 1, result.output
+    lines = result.stdout.splitlines()
+    assert lines[0] == (
+        f"{ltm}/sort_box.json: node 'sort_box_sequence': children[1]: "
+        "unknown action 'plaec b_box' in mode 'instant' (did you mean 'place {obj}'?)"
+    )
+    assert lines[-1] == f"{path}: 3 errors"

@@ -276,19 +276,27 @@ class Instantiator:
                 )
             ) from None
 
-    def _leaf(self, kind: LeafKind, label: str) -> PlanNode:
-        return PlanNode(kind, label, factory=self.resolver(kind, label))
+    def _leaf(self, kind: LeafKind, label: str, where: NodeSchema, path: str) -> PlanNode:
+        try:
+            factory = self.resolver(kind, label)
+        except InstantiationError as e:  # point at the LTM node and field that holds the leaf
+            file = where.location.file or self.index.source
+            raise InstantiationError(
+                [Problem(file, where.name, path, p.message) for p in e.problems]
+            ) from None
+        return PlanNode(kind, label, factory=factory)
 
     def _conditions(
-        self, labels: tuple[str, ...], bindings: Mapping[str, str], where: NodeSchema
+        self, labels: tuple[str, ...], bindings: Mapping[str, str], where: NodeSchema, child: int, kind: str
     ) -> list[PlanNode]:
-        return [self._leaf("condition", self._bind(lbl, bindings, where)) for lbl in labels]
+        path = f"params ({kind}_{child + 1}*)"
+        return [self._leaf("condition", self._bind(lbl, bindings, where), where, path) for lbl in labels]
 
     def _compile_node(self, schema: NodeSchema, bindings: Mapping[str, str]) -> PlanNode:
         kids: list[PlanNode] = []
         for i, child in enumerate(schema.children):
             if isinstance(child, ActionRef):
-                x = self._leaf("action", self._bind(child.label, bindings, schema))
+                x = self._leaf("action", self._bind(child.label, bindings, schema), schema, f"children[{i}]")
             else:
                 inner = {k: self._bind(v, bindings, schema) for k, v in child.bindings}
                 # a reference passes its own bindings, plus the caller's for names it leaves unbound
@@ -297,13 +305,13 @@ class Instantiator:
             pre, post = schema.pre[i], schema.post[i]
             group = [x]
             if pre:
-                conds = self._conditions(pre, bindings, schema)
+                conds = self._conditions(pre, bindings, schema, i, "C")
                 if schema.type == "sequence" and not post:
                     group = [*conds, x]  # spliced into the sequence parent
                 else:
                     group = [PlanNode("sequence", f"{x.name} preconditions", (*conds, x))]
             if post:  # (a spliced precondition group never has postconditions: group is one node here)
-                goals = self._conditions(post, bindings, schema)
+                goals = self._conditions(post, bindings, schema, i, "G")
                 goal = goals[0] if len(goals) == 1 else PlanNode("sequence", "goals", tuple(goals))
                 if schema.type == "fallback":
                     group = [goal, group[0]]  # spliced into the fallback parent
