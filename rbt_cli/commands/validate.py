@@ -33,6 +33,10 @@ class Report(Protocol):
     def warnings(self) -> list[Problem]: ...
 
 
+#: The one-line summary names at most this many tasks (--format json lists them all).
+MAX_TASKS_SHOWN = 8
+
+
 def _looks_like_ltm_file(path: Path) -> bool:
     """A node object, or an array of them: someone passed one LTM file instead of its folder."""
     doc = read_regular_file(path, str(path))
@@ -88,7 +92,9 @@ def _summary(report: Report, shown: str) -> str:
     if nodes is not None:
         parts.append(_plural(nodes, "node"))
     if tasks or files is not None:
-        names = f" ({', '.join(escape(t) for t in tasks)})" if tasks else ""
+        shown = ", ".join(escape(t) for t in tasks[:MAX_TASKS_SHOWN])
+        more = f", and {len(tasks) - MAX_TASKS_SHOWN} more" if len(tasks) > MAX_TASKS_SHOWN else ""
+        names = f" ({shown}{more})" if tasks else ""
         parts.append(_plural(len(tasks), "task") + names)
     state = "valid" if not report.warnings else f"valid, {_plural(len(report.warnings), 'warning')}"
     return f"{head}: {state}" + (" — " + ", ".join(parts) if parts else "")
