@@ -230,13 +230,9 @@ def run_scenario(
     world = make_world(scenario, options.mode)
     try:
         if registry is None:
-            from rbt_cli.tree.rbt import PRIORITY_FUNCTIONS, builtin_registry
-            from rbt_cli.tree.registry import load_plugins
+            from rbt_cli.tree.rbt import make_registry
 
-            registry = builtin_registry(
-                preemption, PRIORITY_FUNCTIONS.get(scenario.priority, PRIORITY_FUNCTIONS["eps"])
-            )
-            load_plugins(registry, options.plugins)
+            registry = make_registry(preemption, scenario.priority, options.plugins, where=str(scenario.path))
         rbt = Rbt(
             index,
             scenario.task,

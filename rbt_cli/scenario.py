@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -91,8 +92,10 @@ def check_scenario(
     *,
     seed: int | None = None,
     ltm_override: str | Path | None = None,
+    plugins: Sequence[str] = (),
 ) -> ScenarioReport:
-    """Check a scenario file and its LTM. Runs nothing."""
+    """Check a scenario file and its LTM, and compile its task and subtasks against the leaf registry
+    (built-ins, entry-point plugins and ``plugins`` modules). Runs nothing."""
     path = Path(path)
     shown = str(path)
     report = ScenarioReport(shown, None, None)
@@ -115,34 +118,28 @@ def check_scenario(
     report.warnings.extend(b.warnings)
     report.index = b.index
     if not report.errors and scenario is not None and b.index is not None:
-        report.errors.extend(_dry_compile(scenario, b.index))
+        report.errors.extend(_dry_compile(scenario, b.index, plugins))
     if not report.errors:
         report.scenario = scenario
     report.errors.sort()
     return report
 
 
-def _dry_compile(scenario: Scenario, index: LtmIndex) -> list[Problem]:
+def _dry_compile(scenario: Scenario, index: LtmIndex, plugins: Sequence[str]) -> list[Problem]:
     """Compile the task and every subtask against the leaf registry (with the instant world: no
     physics), so an unknown action, condition or priority function is found before anything runs."""
     from rbt_cli.errors import RbtError
     from rbt_cli.instant import InstantWorld
-    from rbt_cli.tree.rbt import PRIORITY_FUNCTIONS, STIMULI, Rbt, builtin_registry
-    from rbt_cli.tree.registry import load_plugins
+    from rbt_cli.tree.rbt import Rbt, make_registry
 
     shown = str(scenario.path)
     try:
-        priority = PRIORITY_FUNCTIONS.get(scenario.priority, PRIORITY_FUNCTIONS["eps"])
-        registry = builtin_registry(scenario.preemption, priority)
-        load_plugins(registry)  # plugins may add priority functions and stimuli too
+        # plugins first: they may add actions, conditions, priority functions and stimuli
+        registry = make_registry(scenario.preemption, scenario.priority, plugins, where=shown)
         problems = []
-        if scenario.priority not in PRIORITY_FUNCTIONS:
-            known = ", ".join(sorted(PRIORITY_FUNCTIONS))
-            message = f"unknown priority function '{scenario.priority}' (known: {known})"
-            problems.append(Problem(shown, "", "priority.function", message))
         for i, st in enumerate(scenario.subtasks):
-            if st.stimulus.kind not in STIMULI:
-                known = ", ".join(sorted(STIMULI))
+            if st.stimulus.kind not in registry.stimuli:
+                known = ", ".join(sorted(registry.stimuli))
                 message = f"unknown stimulus '{st.stimulus.kind}' (known: {known})"
                 problems.append(Problem(shown, st.name, f"subtasks[{i}].stimulus.kind", message))
         if problems:
@@ -156,10 +153,14 @@ def _dry_compile(scenario: Scenario, index: LtmIndex) -> list[Problem]:
 
 
 def load_scenario(
-    path: str | Path, *, seed: int | None = None, ltm_override: str | Path | None = None
+    path: str | Path,
+    *,
+    seed: int | None = None,
+    ltm_override: str | Path | None = None,
+    plugins: Sequence[str] = (),
 ) -> tuple[Scenario, LtmIndex]:
     """Load and check a scenario; raise ScenarioError (or LtmError) with every problem."""
-    report = check_scenario(path, seed=seed, ltm_override=ltm_override)
+    report = check_scenario(path, seed=seed, ltm_override=ltm_override, plugins=plugins)
     if report.errors or report.scenario is None or report.index is None:
         raise ScenarioError(report.errors or [Problem(str(path), message="invalid scenario")])
     return report.scenario, report.index

@@ -97,7 +97,7 @@ def test_json_format(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     result = runner.invoke(app, ["validate", "ltm/", "--format", "json"])
     assert result.exit_code == 1, result.output
     doc = json.loads(result.stdout)
-    assert list(doc) == ["valid", "files", "nodes", "tasks", "errors", "warnings"]
+    assert list(doc) == ["format_version", "valid", "files", "nodes", "tasks", "errors", "warnings"]
     assert doc["valid"] is False and doc["files"] == 1 and doc["nodes"] == 4 and doc["tasks"] == ["t_root"]
     assert doc["errors"][0] == {
         "file": "ltm/tree.json",
@@ -113,6 +113,7 @@ def test_json_format_of_a_valid_ltm(tmp_path: Path) -> None:
     result = runner.invoke(app, ["validate", str(folder), "-f", "json"])
     assert result.exit_code == 0, result.output
     assert json.loads(result.stdout) == {
+        "format_version": 1,
         "valid": True,
         "files": 2,
         "nodes": 3,
@@ -199,7 +200,7 @@ def test_a_scenario_file_goes_to_the_scenario_checker(
     scenario.write_text('{"ltm": "ltm"}')
     seen: list[Path] = []
 
-    def check_scenario(path: Path) -> Any:
+    def check_scenario(path: Path, **_: Any) -> Any:
         seen.append(path)
         return types.SimpleNamespace(
             errors=[Problem(str(path), "", "objects[0]", "bad box")], warnings=[], files=1

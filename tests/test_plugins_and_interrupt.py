@@ -89,3 +89,21 @@ def test_ctrl_c_halts_flushes_and_exits_130(tmp_path: Path) -> None:
     assert lines and json.loads(lines[-1])["tick"] == len(lines)  # every record written whole
     assert "Subtasks" in out and "Timing" in out
     assert out.strip().splitlines()[-1].startswith("interrupted: interrupted at tick ")
+
+
+def test_a_plugin_adds_a_priority_function_for_validate_and_run(monkeypatch, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    monkeypatch.syspath_prepend(str(PLUGINS))
+    doc = json.loads((ROOT / "scenarios/case2.json").read_text())
+    doc["ltm"] = str(ROOT / "ltm")
+    doc["priority"] = {"function": "step"}
+    path = tmp_path / "step.json"
+    path.write_text(json.dumps(doc))
+    runner = CliRunner()
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 1
+    assert "priority.function: unknown priority function 'step' (known: eps" in result.stdout
+    result = runner.invoke(app, ["validate", str(path), "--plugin", "step_plugin"])
+    assert result.exit_code == 0, result.output
+    result = runner.invoke(app, ["run", str(path), "-m", "instant", "--plugin", "step_plugin", "-f", "json"])
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout)["goal_reached"] is True

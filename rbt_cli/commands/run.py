@@ -113,7 +113,7 @@ def run(
 
     if trace_statuses and trace is None:
         raise UsageError("--trace-statuses needs --trace FILE.jsonl")
-    sc, index = load_scenario(scenario, seed=seed, ltm_override=ltm)
+    sc, index = load_scenario(scenario, seed=seed, ltm_override=ltm, plugins=tuple(plugin))
     if snapshots is not None and mode is ModeChoice.sim:
         snapshots.mkdir(parents=True, exist_ok=True)
     if trace is not None and trace.parent != Path(""):

@@ -48,7 +48,7 @@ def _looks_like_ltm_file(path: Path) -> bool:
     return bool(items) and all(isinstance(v, dict) and "children" in v and "type" in v for v in items)
 
 
-def _check(path: Path) -> tuple[Report, str]:
+def _check(path: Path, plugins: tuple[str, ...] = ()) -> tuple[Report, str]:
     """Check ``path`` and say how to show it: a scenario for a ``.json`` file, else an LTM."""
     if path.suffix == ".json" and path.is_file():
         if _looks_like_ltm_file(path):
@@ -65,7 +65,7 @@ def _check(path: Path) -> tuple[Report, str]:
             raise ScenarioError(
                 Problem(str(path), message="checking scenario files is not supported yet")
             ) from None
-        report: Report = scenario.check_scenario(path)
+        report: Report = scenario.check_scenario(path, plugins=plugins)
         return report, str(path)
     ltm = check_ltm(path)
     return ltm, ltm.source or str(path)
@@ -108,6 +108,7 @@ def _printable(text: str) -> str:
 
 def _as_json(report: Report) -> str:
     document = {
+        "format_version": 1,
         "valid": not report.errors,
         "files": getattr(report, "files", 0),
         "nodes": getattr(report, "nodes", 0),
@@ -135,6 +136,12 @@ def register(app: typer.Typer) -> None:
             OutputFormat,
             typer.Option("--format", "-f", help="text: one line per problem; json: one document."),
         ] = OutputFormat.text,
+        plugin: Annotated[
+            list[str],
+            typer.Option(
+                "--plugin", help="For a scenario: import MODULE first, so its actions count. Repeatable."
+            ),
+        ] = [],  # noqa: B006 -- typer reads the default; it is never mutated
     ) -> None:
         """Check an LTM folder (or a scenario file) and report every problem, one line each.
 
@@ -157,7 +164,7 @@ def register(app: typer.Typer) -> None:
 
         Exit status: 0 valid (warnings allowed), 1 invalid, 2 bad usage.
         """
-        report, shown = _check(path)
+        report, shown = _check(path, tuple(plugin))
         if output is OutputFormat.json:
             typer.echo(_as_json(report))
         else:

@@ -38,7 +38,6 @@ def eps(theta: float, theta_min: float, theta_max: float) -> float:
 
 
 PriorityFunction = Callable[[float, float, float], float]
-PRIORITY_FUNCTIONS: dict[str, PriorityFunction] = {"eps": eps}
 
 #: stimulus kind -> (blackboard, spec) -> theta. Built once per subtask; called every tick.
 StimulusFactory = Callable[[Stimulus], Callable[[Blackboard], float]]
@@ -53,7 +52,15 @@ def _constant(spec: Stimulus) -> Callable[[Blackboard], float]:
     return lambda bb: spec.theta_max
 
 
-STIMULI: dict[str, StimulusFactory] = {"gripper_distance": _gripper_distance, "none": _constant}
+def resolve_priority(registry: LeafRegistry, name: str, where: str = "") -> PriorityFunction:
+    """The priority function ``name`` registered in ``registry``, or a located error."""
+    try:
+        return registry.priorities[name]
+    except KeyError:
+        known = ", ".join(sorted(registry.priorities))
+        raise InstantiationError(
+            Problem(where, "", "priority.function", f"unknown priority function '{name}' (known: {known})")
+        ) from None
 
 
 # -- run context -------------------------------------------------------------------------------------------
@@ -360,15 +367,35 @@ class SkillAction(LeanBehaviour):
 # -- registries --------------------------------------------------------------------------------------------
 
 
-def builtin_registry(policy: Preemption, priority: PriorityFunction) -> LeafRegistry:
+def make_registry(
+    policy: Preemption, priority: str = "eps", plugins: Sequence[str] = (), *, where: str = ""
+) -> LeafRegistry:
+    """The built-in leaves, then every plugin (entry points, then ``plugins`` modules), with the
+    priority function resolved after the plugins, which may add one. ``where``: the scenario file,
+    for errors."""
+    from rbt_cli.tree.registry import load_plugins
+
+    reg = builtin_registry(policy)
+    load_plugins(reg, plugins)
+    f = resolve_priority(reg, priority, where)
+    reg.action("handle priority", lambda ctx, label: Emphasizer(label, ctx, policy, f))
+    return reg
+
+
+def builtin_registry(policy: Preemption, priority: str = "eps") -> LeafRegistry:
     """The RBT's own leaves (the generic RBT of Listing 1) plus the sorting domain: pick/place skills,
-    ``{obj} picked``/``{obj} placed`` (sensed keys) and the baseline's distance guards."""
+    ``{obj} picked``/``{obj} placed`` (sensed keys) and the baseline's distance guards; the ``eps``
+    priority function and the ``gripper_distance`` stimulus. No plugins: see :func:`make_registry`."""
     reg = LeafRegistry()
+    reg.priority("eps", eps)
+    reg.stimulus("gripper_distance", _gripper_distance)
+    reg.stimulus("none", _constant)
+    f = resolve_priority(reg, priority)
     reg.condition("goal reached", lambda ctx, label: GoalReached(label, ctx))
     reg.condition("blackboard initialized", lambda ctx, label: FlagCondition(label, ctx.bb, "initialized"))
     reg.condition("priority changed", lambda ctx, label: FlagCondition(label, ctx.bb, "priority_changed"))
     reg.action("initialize blackboard", lambda ctx, label: InitializeBlackboard(label, ctx))
-    reg.action("handle priority", lambda ctx, label: Emphasizer(label, ctx, policy, priority))
+    reg.action("handle priority", lambda ctx, label: Emphasizer(label, ctx, policy, f))
     reg.action("load subtree", lambda ctx, label: LoadSubtree(label, ctx))
     reg.action("execute subtree", _slot)
 
@@ -435,15 +462,11 @@ class Rbt:
         preemption: Preemption = Preemption(),
         priority: str = "eps",
     ) -> None:
-        if priority not in PRIORITY_FUNCTIONS:
-            raise InstantiationError(
-                f"unknown priority function '{priority}' (known: {', '.join(sorted(PRIORITY_FUNCTIONS))})"
-            )
         self.world = world
         self.sensors = Sensors(world.config.names)
         self.bb = Blackboard()
         self.ctx = RunContext(self.bb, world, mode, index.source, self.sensors.condition_keys)
-        self.registry = registry or builtin_registry(preemption, PRIORITY_FUNCTIONS[priority])
+        self.registry = registry or make_registry(preemption, priority)
         inst = Instantiator(index, self._resolve, clock=lambda: world.time)
         problems: list[Problem] = []
         for i, spec in enumerate(subtasks):
@@ -456,8 +479,19 @@ class Rbt:
                 )
         if problems:
             raise InstantiationError(problems)
-        static = inst.compile(task)
+        try:
+            static = inst.compile(task)
+        except InstantiationError as e:  # the task itself: point at the scenario's "task" field
+            raise InstantiationError(
+                [Problem(p.file, p.node, p.path or "task", p.message) for p in e.problems]
+            ) from None
         self.root = static.build()
+        slot_parent = self.ctx.slot.parent if self.ctx.slot is not None else None
+        if self.ctx.slot is not None and not isinstance(slot_parent, py_trees.composites.Composite):
+            raise InstantiationError(
+                Problem(index.source, task, "task", "the 'A(execute subtree)' slot must be the child of a "
+                        "sequence, fallback or parallel, so the Instantiator can replace it")
+            )  # fmt: skip
         # A task without an 'A(execute subtree)' slot is a standard BT (the baselines): it runs the same
         # way, with the same leaves and sensing, but nothing is ever loaded into it.
         self.reconfigurable = self.ctx.slot is not None
@@ -476,11 +510,18 @@ class Rbt:
             conds = tuple(PlanNode("condition", c, factory=self._resolve("condition", c)) for c in spec.pre)
             root = PlanNode("sequence", f"{spec.name} preconditions", (*conds, root))
             nodes += 1 + len(conds)
-        if spec.stimulus.kind not in STIMULI:
+        stimuli = self.registry.stimuli
+        if spec.stimulus.kind not in stimuli:
+            known = ", ".join(sorted(stimuli))
             raise InstantiationError(
-                f"unknown stimulus '{spec.stimulus.kind}' (known: {', '.join(sorted(STIMULI))})"
+                Problem(
+                    "",
+                    spec.name,
+                    "stimulus.kind",
+                    f"unknown stimulus '{spec.stimulus.kind}' (known: {known})",
+                )
             )
-        theta = STIMULI[spec.stimulus.kind](spec.stimulus)
+        theta = stimuli[spec.stimulus.kind](spec.stimulus)
         s = spec.stimulus
         return SubtaskState(
             spec, i, root, nodes, theta, spec.pre, spec.post, spec.retries, s.theta_min, s.theta_max

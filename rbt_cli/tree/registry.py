@@ -57,6 +57,18 @@ class LeafRegistry:
 
     def __init__(self) -> None:
         self._entries: dict[str, list[Entry]] = {"action": [], "condition": []}
+        #: priority function name -> f(theta, theta_min, theta_max) in [0, 1] (scenario "priority")
+        self.priorities: dict[str, Callable[[float, float, float], float]] = {}
+        #: stimulus kind -> (Stimulus spec) -> (blackboard) -> theta (scenario "stimulus.kind")
+        self.stimuli: dict[str, Callable[..., Callable[..., float]]] = {}
+
+    def priority(self, name: str, function: Callable[[float, float, float], float]) -> None:
+        """Register a priority function: ``f(theta, theta_min, theta_max) -> [0, 1]``."""
+        self.priorities[name] = function
+
+    def stimulus(self, kind: str, factory: Callable[..., Callable[..., float]]) -> None:
+        """Register a stimulus: ``factory(spec) -> (lambda blackboard: theta)``, built once per subtask."""
+        self.stimuli[kind] = factory
 
     def add(
         self,

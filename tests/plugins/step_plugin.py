@@ -1,0 +1,14 @@
+"""A test plugin that adds (not replaces): a priority function and a condition."""
+
+from __future__ import annotations
+
+from rbt_cli.tree.registry import LeafRegistry
+
+
+def step(theta: float, theta_min: float, theta_max: float) -> float:
+    """1 within reach, else 0."""
+    return 1.0 if theta < theta_max else 0.0
+
+
+def register(registry: LeafRegistry) -> None:
+    registry.priority("step", step)
