@@ -11,27 +11,32 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from rbt_cli.world import SUCCEEDED, Disturbance, Observation, SkillStatus, Vec3, WorldConfig
+from rbt_cli.world import SUCCEEDED, Disturbance, Observation, SkillState, SkillStatus, Vec3, WorldConfig
 
 
 class _InstantSkill:
+    """Acts at ``start`` and reports at the first ``poll``: SUCCEEDED, or FAILED for a place of a box
+    that is not held (as in the simulator)."""
+
     def __init__(self, world: InstantWorld, verb: Literal["pick", "place"], obj: str) -> None:
         self.world, self.verb, self.obj = world, verb, obj
+        self.status = SUCCEEDED
 
     def start(self) -> None:
         w = self.world
         if self.verb == "pick":
             w.holding = self.obj
             w.gripper = w.boxes[self.obj]
+        elif w.holding != self.obj:
+            self.status = SkillStatus(SkillState.FAILED, f"not holding {self.obj}")
         else:
             target = w.targets[self.obj]
             w.boxes[self.obj] = target
             w.gripper = target
-            if w.holding == self.obj:
-                w.holding = None
+            w.holding = None
 
     def poll(self) -> SkillStatus:
-        return SUCCEEDED
+        return self.status
 
     def cancel(self) -> None:
         pass

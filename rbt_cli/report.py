@@ -78,7 +78,10 @@ def summary_tables(result: RunResult, console: Console) -> None:
     timing.add_row("instantiating (ms)", f"{result.instantiation_ns / 1e6:.3f}")
     timing.add_row("nodes min / max", f"{result.nodes_min} / {result.nodes_max}")
     if result.mode == "sim":
-        timing.add_row("physics (s, wall)", f"{result.physics_s:.3f}")
+        stats = result.world_stats
+        timing.add_row("physics (s, wall)", f"{stats.get('physics_s', result.physics_s):.3f}")
+        if "ik_s" in stats:
+            timing.add_row("IK (s, wall)", f"{stats['ik_s']:.3f}")
         timing.add_row("sim time (s)", f"{result.sim_time_s:.2f}")
         timing.add_row("wall time (s, no rendering)", f"{result.wall_time_s:.3f}")
         rtf = result.sim_time_s / result.wall_time_s if result.wall_time_s else 0.0

@@ -18,7 +18,7 @@ from typing import IO, Any, Literal
 
 from py_trees.common import Status
 
-from rbt_cli.errors import RunError
+from rbt_cli.errors import Problem, RbtError, RunError
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.scenario_model import Scenario
 from rbt_cli.tree.rbt import Event, Rbt
@@ -130,7 +130,8 @@ class RunResult:
                     "boxes": self.boxes,
                     "sim_time_s": round(self.sim_time_s, 6),
                     "wall_time_s": round(self.wall_time_s, 6),
-                    "physics_time_s": round(self.physics_s, 6),
+                    "physics_time_s": round(self.world_stats.get("physics_s", self.physics_s), 6),
+                    "step_time_s": round(self.physics_s, 6),  # all of world.step(): physics, IK, sensing
                     "realtime_factor": round(self.sim_time_s / self.wall_time_s, 3)
                     if self.wall_time_s
                     else None,
@@ -165,7 +166,16 @@ def make_world(scenario: Scenario, mode: Mode) -> World:
         from rbt_cli.sim.world import PandaWorld
     except ImportError as e:
         raise RunError(f"the simulator is not available: {e}") from None
-    return PandaWorld(scenario.world)
+    try:
+        return PandaWorld(scenario.world)
+    except RbtError as e:  # the world's own config checks: point into the scenario's "world"
+        shown = str(scenario.path)
+        raise RunError(
+            [
+                Problem(p.file or shown, p.node, f"world.{p.path}" if p.path else "world", p.message)
+                for p in e.problems
+            ]
+        ) from None
 
 
 class _Disturber:
@@ -178,12 +188,14 @@ class _Disturber:
     def due(self, now: float, conditions: dict[str, bool]) -> list[Disturbance]:
         fired = []
         for i, d in enumerate(self.pending):
-            if d.at is not None and now + 1e-9 >= d.at:
-                fired.append(d)
-            elif d.when is not None and conditions.get(d.when):
-                self.armed.setdefault(i, now)
-                if now + 1e-9 >= self.armed[i] + d.delay:
+            if d.at is not None:
+                if now + 1e-9 >= d.at:
                     fired.append(d)
+                continue
+            if i not in self.armed and d.when is not None and conditions.get(d.when):
+                self.armed[i] = now  # the condition first holds: the delay runs from here
+            if i in self.armed and now + 1e-9 >= self.armed[i] + d.delay:
+                fired.append(d)
         if fired:
             keep = [(i, d) for i, d in enumerate(self.pending) if d not in fired]
             self.armed = {j: self.armed[i] for j, (i, _) in enumerate(keep) if i in self.armed}
@@ -199,7 +211,7 @@ def _trace_writer(path: Path | None) -> Iterator[Callable[[TickRecord], None]]:
     try:
         f: IO[str] = open(path, "w", encoding="utf-8")  # noqa: SIM115 -- closed below, flushed per tick
     except OSError as e:
-        raise RunError(f"cannot write the trace '{path}': {e.strerror}") from None
+        raise RunError(Problem(str(path), message=f"cannot write the trace: {e.strerror}")) from None
 
     def write(r: TickRecord) -> None:
         f.write(json.dumps(r.as_dict(), separators=(",", ":")) + "\n")
@@ -399,6 +411,7 @@ class _Loop:
             rbt.stop()
             self.world.halt()
             self.outcome, self.message = "interrupted", f"interrupted at tick {tick}"
+            return len(self.records)  # the interrupted tick left no record
         return tick
 
 
@@ -422,13 +435,14 @@ def _loop(
 
     snapshot("initial")
     ticks = loop.run(write, on_tick, snapshot)
-    snapshot("final")
+    if loop.outcome != "interrupted":  # after Ctrl-C: no more motion, no more rendering
+        snapshot("final")
     wall = time.perf_counter() - wall0 - loop.render_s
     # "Nodes" of a run: the whole executable tree, counted at every tick after the first load (a
     # baseline BT loads nothing: every tick counts).
     records = loop.records
     first = 0 if not rbt.reconfigurable else next((i for i, r in enumerate(records) if r.loaded), None)
-    counted = [r.nodes for r in records[first:]] if first is not None else [rbt.ctx.nodes]
+    counted = ([r.nodes for r in records[first:]] if first is not None else []) or [rbt.ctx.nodes]
     obs = world.sense()
     boxes = {
         n: {"position": [round(v, 4) for v in p], "placed": bool(obs.placed.get(n))}

@@ -310,11 +310,14 @@ class _Builder:
         return cfg, tuple(raw[i]["name"] for i in randoms)
 
     def _check_world(self, cfg: WorldConfig) -> None:
-        if cfg.physics_hz < cfg.tick_hz:
+        ratio = cfg.physics_hz / cfg.tick_hz
+        if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:  # one tick is a whole number of physics steps
+            message = f"physics_hz / tick_hz must be a whole number >= 1, got {ratio:g}"
+            self.err("", "world.tick_hz", f"{message} ({cfg.physics_hz:g} / {cfg.tick_hz:g} Hz)")
+        if not reachable(cfg.gripper_start, cfg.robot_base):
+            where = f"from its base at {_fmt(cfg.robot_base)}"
             self.err(
-                "",
-                "world.tick_hz",
-                f"tick rate {cfg.tick_hz:g} Hz exceeds the physics rate {cfg.physics_hz:g} Hz",
+                "", "world.gripper_start", f"{_fmt(cfg.gripper_start)} is beyond the Panda's reach {where}"
             )
         objs = cfg.objects
         for i, o in enumerate(objs):

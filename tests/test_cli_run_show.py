@@ -169,3 +169,31 @@ def test_validate_a_scenario_compiles_its_leaves_and_names_where(tmp_path: Path)
         "unknown action 'plaec b_box' in mode 'instant' (did you mean 'place {obj}'?)"
     )
     assert lines[-1] == f"{path}: 3 errors"
+
+
+def test_run_refuses_an_output_folder_it_cannot_create(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    result = runner.invoke(
+        app, ["run", str(ROOT / "scenarios/case1.json"), "-m", "instant", "--trace", str(blocker / "t.jsonl")]
+    )
+    assert result.exit_code == 2, result.output
+    assert f"--trace: cannot create the folder '{blocker}'" in result.stderr
+    assert "internal error" not in result.output
+
+
+def test_validate_checks_tick_rate_and_gripper_start(tmp_path: Path) -> None:
+    doc = json.loads((ROOT / "scenarios/case1.json").read_text())
+    doc["ltm"] = str(ROOT / "ltm")
+    doc["world"]["tick_hz"] = 7
+    doc["world"]["gripper_start"] = [1.5, 0.0, 0.4]
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 1
+    assert result.stdout.splitlines() == [
+        f"{path}: world.gripper_start: [1.500, 0.000, 0.400] is beyond the Panda's reach from its base "
+        "at [0.000, 0.000, 0.000]",
+        f"{path}: world.tick_hz: physics_hz / tick_hz must be a whole number >= 1, got 34.2857 (240 / 7 Hz)",
+        f"{path}: 2 errors",
+    ]

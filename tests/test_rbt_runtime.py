@@ -289,3 +289,23 @@ def test_trace_statuses_hold_only_the_nodes_this_tick_visited(load_shipped) -> N
     assert init_action not in (r.records[3].statuses or {})  # tick 4 does neither
     assert load_action not in (r.records[3].statuses or {})
     assert r.records[3].statuses["0.1.1.1.1"] == "SUCCESS"  # the loaded subtree ran to SUCCESS
+
+
+def test_a_delayed_disturbance_fires_after_its_condition_first_held(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    from rbt_cli.run import _Disturber
+
+    d = Disturbance("knock", "b_box", None, when="b_box placed", delay=0.1)
+    disturber = _Disturber((d,))
+    assert disturber.due(0.0, {"b_box placed": False}) == []
+    assert disturber.due(0.5, {"b_box placed": True}) == []  # armed at 0.5
+    assert disturber.due(0.55, {"b_box placed": False}) == []  # no longer holds: still armed
+    assert disturber.due(0.6, {"b_box placed": False}) == [d]  # 0.1 s after it first held
+    assert disturber.due(0.7, {"b_box placed": True}) == []  # fired once
+
+
+def test_instant_place_of_a_box_not_held_fails_as_in_the_simulator(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    sc, _ = load_shipped("case1")
+    world = InstantWorld(sc.world)
+    skill = world.skill("place", "b_box")
+    skill.start()
+    assert skill.poll() == SkillStatus(SkillState.FAILED, "not holding b_box")

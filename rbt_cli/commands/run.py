@@ -114,10 +114,13 @@ def run(
     if trace_statuses and trace is None:
         raise UsageError("--trace-statuses needs --trace FILE.jsonl")
     sc, index = load_scenario(scenario, seed=seed, ltm_override=ltm, plugins=tuple(plugin))
-    if snapshots is not None and mode is ModeChoice.sim:
-        snapshots.mkdir(parents=True, exist_ok=True)
-    if trace is not None and trace.parent != Path(""):
-        trace.parent.mkdir(parents=True, exist_ok=True)
+    for option, folder in (("--snapshots", snapshots), ("--trace", trace.parent if trace else None)):
+        if folder is None or (option == "--snapshots" and mode is not ModeChoice.sim):
+            continue
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise UsageError(f"{option}: cannot create the folder '{folder}': {e.strerror}") from None
     out = Console(highlight=False, soft_wrap=True)
     text = output is OutputFormat.text
     progress = err_console.status("starting", spinner="dots") if mode is ModeChoice.sim else None
