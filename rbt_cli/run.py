@@ -448,7 +448,7 @@ def _loop(
         n: {"position": [round(v, 4) for v in p], "placed": bool(obs.placed.get(n))}
         for n, p in world.positions().items()
     }
-    stats = getattr(world, "stats", None)
+    stats = getattr(world, "stats", None)  # the simulator's time breakdown, if the world keeps one
     return RunResult(
         scenario=str(scenario.path),
         mode=options.mode,
@@ -468,5 +468,5 @@ def _loop(
         render_s=loop.render_s,
         subtasks=list(loop.summaries.values()),
         boxes=boxes,
-        world_stats=dict(stats() if callable(stats) else (stats or {})),
+        world_stats=stats.as_dict() if stats is not None else {},
     )

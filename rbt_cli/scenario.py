@@ -250,7 +250,7 @@ class _Builder:
         return rep.index
 
     # -- world --------------------------------------------------------------------------------------
-    def _world(self) -> tuple[WorldConfig, tuple[str, ...]]:
+    def _world(self) -> WorldConfig:
         w = self.data.get("world", {})
         seed = self.seed_override if self.seed_override is not None else int(w.get("seed", 0))
         base = _vec3(w.get("robot", {}).get("base", [0.0, 0.0, 0.0]))
@@ -307,7 +307,7 @@ class _Builder:
             skill_timeout_s=float(w.get("skill_timeout_s", 20.0)),
         )
         self._check_world(cfg)
-        return cfg, tuple(raw[i]["name"] for i in randoms)
+        return cfg
 
     def _check_world(self, cfg: WorldConfig) -> None:
         ratio = cfg.physics_hz / cfg.tick_hz
@@ -479,7 +479,7 @@ class _Builder:
         task = self.data.get("task", "rbt_root")
         if self.index is not None and task not in self.index.nodes:
             self.err("", "task", f"no task '{task}' in the LTM '{ltm}'")
-        cfg, randoms = self._world()
+        cfg = self._world()
         subtasks = self._subtasks(self.index, cfg)
         disturbances = self._disturbances(cfg)
         pre = self.data.get("preemption", {})
@@ -500,7 +500,6 @@ class _Builder:
             budget=Budget(int(budget.get("ticks", 20_000)), float(budget.get("sim_time_s", 600.0))),
             disturbances=disturbances,
             description=self.data.get("description", ""),
-            random_objects=randoms,
         )
 
 

@@ -3,7 +3,7 @@ the preemption policy, budgets and disturbances. Loading and validation live in 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
@@ -77,4 +77,3 @@ class Scenario:
     budget: Budget = Budget()
     disturbances: tuple[Disturbance, ...] = ()
     description: str = ""
-    random_objects: tuple[str, ...] = field(default=())  # objects whose pose was drawn from the seed

@@ -10,8 +10,6 @@ No pybullet here.
 from __future__ import annotations
 
 import enum
-import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal, Protocol
 
@@ -135,7 +133,3 @@ class World(Protocol):
     def halt(self) -> None: ...
     def positions(self) -> dict[str, Vec3]: ...
     def close(self) -> None: ...
-
-
-def distance(a: Sequence[float], b: Sequence[float]) -> float:
-    return math.dist(a, b)

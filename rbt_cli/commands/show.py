@@ -122,7 +122,7 @@ def show(
     if fmt is ShowFormat.btcpp:
         from rbt_cli.interop.btcpp import export_btcpp
 
-        command = " ".join(["rbt show", task, *(f"--bind {k}={v}" for k, v in bindings.items())])
+        command = " ".join(["rbt show", task, *(f"-b {k}={v}" for k, v in bindings.items())])
         _emit(export_btcpp(plan, command=command).text, output)
         return
     if fmt in (ShowFormat.dot, ShowFormat.svg, ShowFormat.png):

@@ -36,15 +36,22 @@ def write_documents(
         target.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise LtmError(Problem(shown, message=f"cannot be created: {e.strerror}")) from None
-    written: list[Path] = []
-    for name, data in sorted(documents.items()):
-        path = target / name
-        try:
+    # Write every file to a temporary name first; rename only once all are written, so a failure
+    # (a full disk, say) leaves no partial LTM and no temporary files behind.
+    staged: list[tuple[str, Path]] = []
+    try:
+        for name, data in sorted(documents.items()):
             fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=target)
+            staged.append((tmp, target / name))
             with os.fdopen(fd, "wb") as f:
                 f.write(data)
-            os.replace(tmp, path)
-        except OSError as e:
-            raise LtmError(Problem(str(path), message=f"cannot be written: {e.strerror}")) from None
-        written.append(path)
-    return written
+    except OSError as e:
+        for tmp, _ in staged:
+            Path(tmp).unlink(missing_ok=True)
+        where = str(staged[-1][1]) if staged else shown
+        raise LtmError(
+            Problem(where, message=f"cannot be written: {e.strerror}; nothing was written")
+        ) from None
+    for tmp, path in staged:
+        os.replace(tmp, path)
+    return [path for _, path in staged]

@@ -1,7 +1,7 @@
 """The headless pybullet world: the Panda, the sorting scene, pick/place skills and sensing.
 
 This package is the only place pybullet is imported, and only by :mod:`rbt_cli.sim.world` and the
-modules it uses, so ``rbt_cli.sim.layout`` (pure Python) stays cheap to import. ``PandaWorld`` is
+modules it uses, so ``rbt_cli.sim.layout`` (numpy, no pybullet) stays cheap to import. ``PandaWorld`` is
 loaded lazily on first access.
 """
 

@@ -84,16 +84,7 @@ class SimStats:
     sim_time_s: float
 
     def as_dict(self) -> dict[str, float]:
-        return {name: float(getattr(self, name)) for name in self.keys()}
-
-    # keys() and [] make ``dict(world.stats)`` work too, for callers that treat stats as a mapping.
-    def keys(self) -> tuple[str, ...]:
-        return tuple(f.name for f in fields(self))
-
-    def __getitem__(self, name: str) -> float:
-        if name not in self.keys():
-            raise KeyError(name)
-        return float(getattr(self, name))
+        return {f.name: float(getattr(self, f.name)) for f in fields(self)}
 
 
 @dataclass

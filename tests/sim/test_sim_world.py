@@ -62,7 +62,6 @@ def test_three_boxes_end_placed(make_world: Any, drive: Any) -> None:
     stats = world.stats
     assert stats.ticks > 0 and stats.physics_steps == 8 * stats.ticks
     assert stats.sim_time_s == pytest.approx(world.time)
-    assert dict(stats) == stats.as_dict()
 
 
 def test_same_config_same_observations(make_world: Any, drive: Any) -> None:
