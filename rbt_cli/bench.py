@@ -542,6 +542,13 @@ def seed_run(task: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the parent, which cancels them (no BrokenProcessPool on the way out)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _sweep_seeds(options: BenchOptions, rows: list[Row], progress: Progress | None) -> None:
     targets = [r for r in rows if not r.skipped]
     tasks = [
@@ -565,13 +572,18 @@ def _sweep_seeds(options: BenchOptions, rows: list[Row], progress: Progress | No
     else:
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        with ProcessPoolExecutor(max_workers=options.jobs) as pool:
+        pool = ProcessPoolExecutor(max_workers=options.jobs, initializer=_ignore_sigint)
+        try:
             futures = [pool.submit(seed_run, t) for t in tasks]
             for fut in as_completed(futures):
                 results.append(fut.result())
                 if progress:
                     t = results[-1]
                     progress(f"seed {t['seed']}: {t['method']} case {t['case']}", len(results), len(tasks))
+        except KeyboardInterrupt:  # Ctrl-C: drop the queued runs instead of waiting for them
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
     for r in targets:
         mine = sorted(
             (x for x in results if (x["method"], x["case"], x["boxes"]) == (r.method, r.case, r.boxes)),

@@ -504,10 +504,9 @@ class Rbt:
     def _compile_subtask(self, inst: Instantiator, spec: SubtaskSpec, i: int) -> SubtaskState:
         plan: Plan = inst.compile(spec.template, dict(spec.bindings))
         root, nodes = plan.root, plan.nodes
-        for label in (*spec.pre, *spec.post):  # pre/post must be sensed conditions
-            self._resolve("condition", label)
+        factories = {label: self._resolve("condition", label) for label in (*spec.pre, *spec.post)}
         if spec.pre:  # case study 1's dashed sequence: Sequence(C_11, C_12, ..., sort box)
-            conds = tuple(PlanNode("condition", c, factory=self._resolve("condition", c)) for c in spec.pre)
+            conds = tuple(PlanNode("condition", c, factory=factories[c]) for c in spec.pre)
             root = PlanNode("sequence", f"{spec.name} preconditions", (*conds, root))
             nodes += 1 + len(conds)
         stimuli = self.registry.stimuli

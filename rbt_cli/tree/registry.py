@@ -114,6 +114,12 @@ class LeafRegistry:
         )
 
 
+@functools.cache
+def _entry_points() -> tuple[metadata.EntryPoint, ...]:
+    """The installed ``rbt.plugins`` entry points (scanning them costs milliseconds: once per process)."""
+    return tuple(metadata.entry_points(group="rbt.plugins"))
+
+
 def load_plugins(
     registry: LeafRegistry, modules: Iterable[str] = (), *, entry_points: bool = True
 ) -> list[str]:
@@ -122,8 +128,7 @@ def load_plugins(
     loaded: list[str] = []
     targets: list[tuple[str, Callable[[], Any]]] = []
     if entry_points:
-        for ep in metadata.entry_points(group="rbt.plugins"):
-            targets.append((ep.name, ep.load))
+        targets.extend((ep.name, ep.load) for ep in _entry_points())
     for name in modules:
         targets.append((name, functools.partial(importlib.import_module, name)))
     for name, load in targets:
