@@ -6,6 +6,7 @@ import functools
 import os
 import sys
 from collections.abc import Callable
+from enum import Enum
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -17,6 +18,14 @@ from rbt_cli.errors import RbtError
 F = TypeVar("F", bound=Callable[..., Any])
 
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+class ModeChoice(str, Enum):
+    """Where a run happens (``--mode``): the pybullet world, or the instant world (the paper's timing
+    protocol: every action succeeds at once)."""
+
+    instant = "instant"
+    sim = "sim"
 
 
 def print_error(error: RbtError) -> None:

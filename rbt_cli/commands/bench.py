@@ -14,17 +14,12 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from rbt_cli.commands._common import default_ltm, err_console, guarded, stdout_is_tty
+from rbt_cli.commands._common import ModeChoice, default_ltm, err_console, guarded, stdout_is_tty
 from rbt_cli.errors import UsageError
 
 if TYPE_CHECKING:
     from rbt_cli.bench import BenchReport, Progress, Row
     from rbt_cli.tree.baselines import Case
-
-
-class BenchMode(str, Enum):
-    instant = "instant"
-    sim = "sim"
 
 
 class BenchFormat(str, Enum):
@@ -124,14 +119,14 @@ def bench(
         ),
     ] = None,
     mode: Annotated[
-        BenchMode,
+        ModeChoice,
         typer.Option(
             "--mode",
             "-m",
             help="instant: every action succeeds at once; time = sum of tick times until the goal (the "
             "paper's protocol). sim: the same trees drive the pybullet Panda; only tick compute is summed.",
         ),
-    ] = BenchMode.instant,
+    ] = ModeChoice.instant,
     boxes: Annotated[
         list[str] | None,
         typer.Option(

@@ -10,13 +10,8 @@ from typing import Any
 import typer
 from rich.console import Console
 
-from rbt_cli.commands._common import err_console, guarded
+from rbt_cli.commands._common import ModeChoice, err_console, guarded
 from rbt_cli.errors import UsageError
-
-
-class ModeChoice(str, Enum):
-    instant = "instant"
-    sim = "sim"
 
 
 class PolicyChoice(str, Enum):
