@@ -50,6 +50,7 @@ from rbt_cli.scenario_model import Budget, Scenario, Stimulus, SubtaskSpec
 from rbt_cli.sim.layout import DEFAULT_REGION, random_layout
 from rbt_cli.tree import baselines
 from rbt_cli.tree.baselines import Case
+from rbt_cli.tree.blackboard import placed_key
 from rbt_cli.tree.instantiate import NODE_LIMIT, Instantiator
 from rbt_cli.world import ObjectConfig, Vec3, WorldConfig
 
@@ -159,8 +160,8 @@ def scenario(
             name=f"sort {o}",
             template=baselines.TEMPLATE,
             bindings=((baselines.PARAM, o),),
-            pre=tuple(f"{p} placed" for p in names[:k]) if case == 1 else (),
-            post=(f"{o} placed",),
+            pre=tuple(placed_key(p) for p in names[:k]) if case == 1 else (),
+            post=(placed_key(o),),
             stimulus=Stimulus("gripper_distance", o, 0.05, 1.0),
         )
         for k, o in enumerate(names)

@@ -151,7 +151,7 @@ class RunOptions:
     max_ticks: int | None = None
     max_sim_time: float | None = None
     trace: Path | None = None
-    snapshots: Path | None = None
+    snapshots: Path | None = None  # write PNGs of the scene here: initial, final, one per event
     plugins: tuple[str, ...] = ()
     trace_statuses: bool = False  # record every node's status in each TickRecord (for tree pictures)
     preemption: str | None = None  # override the scenario's policy
@@ -324,7 +324,7 @@ class _Loop:
         if any(e.kind == "postcondition" for e in events):
             for st in self.ctx.subtasks:  # a subtask ends (again) when its postconditions come to hold
                 s = self.summaries[st.name]
-                done = s.start is not None and all(bb.conditions.get(k, False) for k in st.post)
+                done = s.start is not None and st.done(bb.conditions)
                 if done and (s.end is None or s.loads > s.ends):
                     s.end, s.ends = bb.time, s.loads
 
@@ -415,6 +415,25 @@ class _Loop:
         return tick
 
 
+def _write_snapshot(world: World, folder: Path, label: str, retreat_ticks: int = 90) -> None:
+    """``folder/label.png`` if the world renders (the simulator does). Before the final picture the
+    hand is lifted off the last box (the world's retreat skill, at most ``retreat_ticks``), so the
+    picture shows every box."""
+    render = getattr(world, "render", None)
+    if render is None:
+        return
+    if label == "final" and hasattr(world, "retreat"):
+        from rbt_cli.world import SkillState
+
+        skill = world.retreat()
+        skill.start()
+        for _ in range(retreat_ticks):
+            if skill.poll().state is not SkillState.RUNNING:
+                break
+            world.step()
+    render(folder / f"{label}.png")
+
+
 def _loop(
     scenario: Scenario,
     options: RunOptions,
@@ -428,10 +447,14 @@ def _loop(
     wall0 = time.perf_counter()
 
     def snapshot(label: str) -> None:
+        if on_event is None and options.snapshots is None:
+            return
+        t = time.perf_counter()
+        if options.snapshots is not None:
+            _write_snapshot(world, options.snapshots, label)
         if on_event is not None:
-            t = time.perf_counter()
             on_event(label, world)
-            loop.render_s += time.perf_counter() - t
+        loop.render_s += time.perf_counter() - t  # left out of wall time and the real-time factor
 
     snapshot("initial")
     ticks = loop.run(write, on_tick, snapshot)

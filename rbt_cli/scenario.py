@@ -21,6 +21,7 @@ from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.ltm.template import substitute
 from rbt_cli.scenario_model import Budget, Preemption, Scenario, Stimulus, SubtaskSpec
 from rbt_cli.sim.layout import random_layout, reachable
+from rbt_cli.tree.blackboard import Sensors
 from rbt_cli.world import Disturbance, ObjectConfig, Region, Vec3, WorldConfig
 
 SCHEMA_FILE = Path(__file__).parent / "schemas" / "scenario.schema.json"
@@ -353,7 +354,7 @@ class _Builder:
 
         raw = self.data["subtasks"]
         names = set(cfg.names)
-        keys = {f"{o} {s}" for o in names for s in ("picked", "placed")}
+        keys = Sensors(cfg.names).condition_keys
         inst = Instantiator(index) if index is not None else None
         out: list[SubtaskSpec] = []
         seen: dict[str, int] = {}
@@ -453,7 +454,7 @@ class _Builder:
 
     def _disturbances(self, cfg: WorldConfig) -> tuple[Disturbance, ...]:
         names = set(cfg.names)
-        keys = {f"{o} {s}" for o in names for s in ("picked", "placed")}
+        keys = Sensors(cfg.names).condition_keys
         out = []
         for i, d in enumerate(self.data.get("disturbances", [])):
             where = f"disturbances[{i}]"

@@ -25,18 +25,6 @@ class OutputFormat(str, Enum):
     json = "json"
 
 
-def _retreat(world: Any, max_ticks: int = 90) -> None:
-    """Drive the world's retreat skill (start, poll, step) for at most ``max_ticks`` ticks."""
-    from rbt_cli.world import SkillState
-
-    skill = world.retreat()
-    skill.start()
-    for _ in range(max_ticks):
-        if skill.poll().state is not SkillState.RUNNING:
-            return
-        world.step()
-
-
 def register(app: typer.Typer) -> None:
     app.command("run")(run)
 
@@ -105,6 +93,7 @@ def run(
     from rbt_cli.report import outcome_line, summary_tables, trace_line
     from rbt_cli.run import RunOptions, run_scenario
     from rbt_cli.scenario import load_scenario
+    from rbt_cli.tree.blackboard import placed_key
 
     if trace_statuses and trace is None:
         raise UsageError("--trace-statuses needs --trace FILE.jsonl")
@@ -119,7 +108,7 @@ def run(
     out = Console(highlight=False, soft_wrap=True)
     text = output is OutputFormat.text
     progress = err_console.status("starting", spinner="dots") if mode is ModeChoice.sim else None
-    placed_keys = [f"{n} placed" for n in sc.world.names]
+    placed_keys = [placed_key(n) for n in sc.world.names]
 
     def on_tick(rec: Any, rbt: Any) -> None:
         if text:
@@ -132,13 +121,6 @@ def run(
                 f"t={rec.time:6.1f} s  placed {placed}/{len(placed_keys)}  running: {rec.loaded or '-'}"
             )
 
-    def on_event(label: str, world: Any) -> None:
-        if snapshots is None or not hasattr(world, "render"):
-            return
-        if label == "final" and hasattr(world, "retreat"):
-            _retreat(world)  # lift the hand off the last box so the final picture shows every box
-        world.render(snapshots / f"{label}.png")
-
     opts = RunOptions(
         mode=mode.value,
         max_ticks=max_ticks,
@@ -150,9 +132,9 @@ def run(
     )
     if progress is not None and err_console.is_terminal:
         with progress:
-            result = run_scenario(sc, index, opts, on_tick=on_tick, on_event=on_event)
+            result = run_scenario(sc, index, opts, on_tick=on_tick)
     else:
-        result = run_scenario(sc, index, opts, on_tick=on_tick, on_event=on_event)
+        result = run_scenario(sc, index, opts, on_tick=on_tick)
     if text:
         summary_tables(result, out)
         out.print(outcome_line(result))

@@ -389,10 +389,14 @@ class PandaWorld:
         return self.arm.grasp_position()
 
     def box_pose(self, name: str) -> tuple[Vec3, float]:
-        """Box ``name``'s centre and yaw (radians)."""
-        p = self._client()
-        pos, orn = p.getBasePositionAndOrientation(self._boxes[name].body)
-        return (pos[0], pos[1], pos[2]), p.getEulerFromQuaternion(orn)[2]
+        """Box ``name``'s centre and yaw (radians), as read after the last step or change.
+
+        Skills call this every tick; the cache :meth:`_refresh` keeps after each step, disturbance and
+        release is the world's current state, so nothing is read from pybullet again here."""
+        self._client()
+        b = self._boxes[name]
+        x, y, z, w = b.orientation
+        return b.position, math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
     # -- for the skills (rbt_cli.sim.skills) -------------------------------------------------------
 

@@ -100,6 +100,10 @@ class SubtaskState:
     def name(self) -> str:
         return self.spec.name
 
+    def done(self, cond: Mapping[str, bool]) -> bool:
+        """All its postconditions hold (the Emphasizer inlines this loop in its hot path)."""
+        return all(cond.get(k, False) for k in self.post)
+
 
 @dataclass(eq=False)
 class RunContext:
@@ -260,7 +264,7 @@ class Emphasizer(LeanBehaviour):
                 unmet = {
                     st.name: [k for k in st.pre if not cond.get(k, False)]
                     for st in ctx.subtasks
-                    if not all(cond.get(k, False) for k in st.post)
+                    if not st.done(cond)
                 }
                 ctx.events.append(Event("deadlock", detail={"unmet": unmet}))
             return Status.RUNNING
@@ -269,7 +273,7 @@ class Emphasizer(LeanBehaviour):
         return Status.RUNNING
 
     def _goal(self, cond: Mapping[str, bool]) -> bool:
-        return all(cond.get(k, False) for st in self.ctx.subtasks for k in st.post)
+        return all(st.done(cond) for st in self.ctx.subtasks)
 
     def _should_switch(self, best: SubtaskState, loaded: SubtaskState | None, loaded_active: bool) -> bool:
         if self.ctx.force_reload:
