@@ -30,13 +30,13 @@ Examples::
 from __future__ import annotations
 
 import itertools
-import json
 import math
 from collections.abc import Sequence
 from typing import Any, Literal
 
 from rbt_cli.errors import InstantiationError
 from rbt_cli.ltm.syntax import ConditionId
+from rbt_cli.ltm.writer import format_ltm_file
 from rbt_cli.tree.instantiate import NODE_LIMIT
 
 Case = Literal[1, 2]
@@ -188,24 +188,17 @@ def shipped_nodes() -> list[LtmNode]:
     return [*case1_nodes(PAPER_BOXES), *case2_nodes(PAPER_BOXES)]
 
 
-def dumps(nodes: list[LtmNode]) -> str:
-    """LTM file text for ``nodes``, formatted like the shipped files: an array of nodes, one field a
-    line, lists on one line, UTF-8, a final newline."""
-    items = []
-    for node in nodes:
-        fields = ",\n".join(
-            f"    {json.dumps(k)}: {json.dumps(v, ensure_ascii=False)}" for k, v in node.items()
-        )
-        items.append("  {\n" + fields + "\n  }")
-    return "[\n" + ",\n".join(items) + "\n]\n"
+#: The tests' name for :func:`rbt_cli.ltm.writer.format_ltm_file`, which lays out every LTM file.
+dumps = format_ltm_file
 
 
 def document(case: Case, objects: Sequence[str]) -> tuple[str, bytes]:
     """One LTM document ``(file name, UTF-8 bytes)`` for the loader's ``build_index``."""
-    return f"bt_case{case}_{len(tuple(objects))}_objects.json", dumps(baseline_nodes(case, objects)).encode()
+    name = f"bt_case{case}_{len(tuple(objects))}_objects.json"
+    return name, format_ltm_file(baseline_nodes(case, objects)).encode()
 
 
 if __name__ == "__main__":  # python -m rbt_cli.tree.baselines > ltm/baselines.json
     import sys
 
-    sys.stdout.write(dumps(shipped_nodes()))
+    sys.stdout.write(format_ltm_file(shipped_nodes()))
