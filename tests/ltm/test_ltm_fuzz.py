@@ -24,6 +24,9 @@ from rbt_cli.ltm.model import LtmIndex, NodeRef
 SHIPPED = Path(__file__).resolve().parents[2] / "ltm"
 SEEDS = [(p.name, p.read_bytes()) for p in sorted(SHIPPED.glob("*.json"))]
 FUZZ = settings(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+# Example counts are multiples of the active profile's max_examples (tests/conftest.py): 100 under "ci",
+# so `15 * UNIT` is 1500 there, and a tenth of that under "dev".
+UNIT = FUZZ.max_examples
 
 
 def check_problem(p: Problem) -> None:
@@ -105,7 +108,7 @@ def mutate(data: bytes, edits: list[tuple[str, int, int]]) -> bytes:
     return bytes(buf)
 
 
-@settings(FUZZ, max_examples=1500)
+@settings(FUZZ, max_examples=15 * UNIT)
 @given(st.integers(0, len(SEEDS) - 1), mutations, st.booleans())
 def test_mutated_shipped_files_never_crash(
     which: int, edits: list[tuple[str, int, int]], keep_others: bool
@@ -228,7 +231,7 @@ json_values = st.recursive(
 )
 
 
-@settings(FUZZ, max_examples=600)
+@settings(FUZZ, max_examples=6 * UNIT)
 @given(st.lists(json_values, min_size=1, max_size=3))
 def test_random_json_documents_never_crash(values: list[Any]) -> None:
     docs = [(f"ltm/{i}.json", json.dumps(v).encode()) for i, v in enumerate(values)]
@@ -271,7 +274,7 @@ node_dicts = st.fixed_dictionaries(
 )
 
 
-@settings(FUZZ, max_examples=800)
+@settings(FUZZ, max_examples=8 * UNIT)
 @given(st.lists(st.lists(node_dicts, max_size=5), min_size=1, max_size=3))
 def test_random_ltms_never_crash_and_valid_ones_are_sound(files: list[list[dict[str, Any]]]) -> None:
     docs = [(f"ltm/f{i}.json", json.dumps(nodes).encode()) for i, nodes in enumerate(files)]
@@ -281,7 +284,7 @@ def test_random_ltms_never_crash_and_valid_ones_are_sound(files: list[list[dict[
 # -- through the file system: load_ltm raises nothing but LtmError ---------------------------------
 
 
-@settings(FUZZ, max_examples=100)
+@settings(FUZZ, max_examples=UNIT)
 @given(
     st.lists(
         st.tuples(st.sampled_from(["a.json", "b.json", "c.txt", "d.json~"]), st.binary(max_size=200)),
@@ -330,7 +333,7 @@ def dags(draw: st.DrawFn) -> tuple[list[dict[str, Any]], list[tuple[int, int]]]:
     return nodes, edges
 
 
-@settings(FUZZ, max_examples=200)
+@settings(FUZZ, max_examples=2 * UNIT)
 @given(dags(), st.data())
 def test_generated_dags_are_valid_and_a_back_edge_is_one_cycle(
     dag: tuple[list[dict[str, Any]], list[tuple[int, int]]], data: st.DataObject
