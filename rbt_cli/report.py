@@ -2,37 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 from rich.console import Console
 from rich.table import Table
 
 from rbt_cli.errors import escape
-from rbt_cli.run import RunResult, TickRecord
-
-
-def _event_text(e: dict[str, Any]) -> str:
-    kind = str(e["kind"])
-    sub = escape(e.get("subtask", ""))
-    if kind == "loaded":
-        return f"[green]load[/] {sub} ({e['nodes']} nodes)"
-    if kind == "preempted":
-        return f"[yellow]preempt[/] {sub} for {escape(e['by'])}"
-    if kind == "postcondition":
-        mark = "[green]true[/]" if e["value"] else "[red]false[/]"
-        return f"{escape(e['condition'])} -> {mark}"
-    if kind == "disturbance":
-        where = f" to [{', '.join(f'{v:.3f}' for v in e['to'])}]" if e.get("to") else " back to the table"
-        return f"[magenta]disturbance[/]: {e['action']} {escape(e['object'])}{where}"
-    if kind == "deadlock":
-        return "[red]deadlock[/]"
-    if kind == "failed":
-        return f"[red]failed[/] {sub}: {escape(e.get('reason', ''))}"
-    if kind == "retry":
-        return f"[yellow]retry[/] {sub} ({e['retries_left']} left): {escape(e.get('reason', ''))}"
-    if kind == "goal":
-        return "[bold green]goal reached[/]"
-    return kind
+from rbt_cli.events import describe
+from rbt_cli.runtime.records import RunResult, TickRecord
 
 
 def trace_line(rec: TickRecord, *, verbose: bool = False) -> str | None:
@@ -40,7 +15,7 @@ def trace_line(rec: TickRecord, *, verbose: bool = False) -> str | None:
     if not rec.events and not verbose:
         return None
     head = f"[dim]tick {rec.tick:>5}  t={rec.time:7.2f}s[/]  {rec.status:<7}"
-    body = "; ".join(_event_text(e) for e in rec.events)
+    body = "; ".join(describe(e, markup=True) for e in rec.events)
     if verbose:
         prios = " ".join(f"{escape(k)}={'-' if v is None else f'{v:.3f}'}" for k, v in rec.priorities.items())
         body = (
@@ -77,9 +52,9 @@ def summary_tables(result: RunResult, console: Console) -> None:
     timing.add_row("p99 tick (ms)", f"{summary['tick_ms']['p99']:.4f}")
     timing.add_row("instantiating (ms)", f"{result.instantiation_ns / 1e6:.3f}")
     timing.add_row("nodes min / max", f"{result.nodes_min} / {result.nodes_max}")
-    if result.mode == "sim":
+    if result.world_stats:
         stats = result.world_stats
-        timing.add_row("physics (s, wall)", f"{stats.get('physics_s', result.physics_s):.3f}")
+        timing.add_row("physics (s, wall)", f"{stats.get('physics_s', result.step_s):.3f}")
         if "ik_s" in stats:
             timing.add_row("IK (s, wall)", f"{stats['ik_s']:.3f}")
         timing.add_row("sim time (s)", f"{result.sim_time_s:.2f}")
@@ -87,7 +62,7 @@ def summary_tables(result: RunResult, console: Console) -> None:
         rtf = result.sim_time_s / result.wall_time_s if result.wall_time_s else 0.0
         timing.add_row("real-time factor", f"{rtf:.1f}x")
     console.print(timing)
-    if result.mode == "sim" and result.boxes:
+    if result.world_stats and result.boxes:
         boxes = Table(title="Boxes", title_justify="left")
         for col in ("box", "position (m)", "placed"):
             boxes.add_column(col)
@@ -99,4 +74,4 @@ def summary_tables(result: RunResult, console: Console) -> None:
 
 def outcome_line(result: RunResult) -> str:
     colour = "green" if result.goal_reached else "red"
-    return f"[bold {colour}]{result.outcome}[/]: {escape(result.message)}"
+    return f"[bold {colour}]{result.outcome.value}[/]: {escape(result.message)}"

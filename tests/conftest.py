@@ -29,10 +29,11 @@ def shipped_index():  # type: ignore[no-untyped-def]
 
 @pytest.fixture
 def load_shipped():  # type: ignore[no-untyped-def]
-    """load_shipped("case1") -> (Scenario, LtmIndex) from scenarios/."""
+    """load_shipped("case1", kind="sim") -> (Scenario, LtmIndex) from scenarios/, checked for that world."""
+    from rbt_cli.registry import builtin_registry
     from rbt_cli.scenario import load_scenario
 
-    def load(name: str, **kw):  # type: ignore[no-untyped-def]
-        return load_scenario(SCENARIOS / f"{name}.json", **kw)
+    def load(name: str, kind: str = "sim", **kw):  # type: ignore[no-untyped-def]
+        return load_scenario(SCENARIOS / f"{name}.json", builtin_registry(), kind=kind, **kw)
 
     return load

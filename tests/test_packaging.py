@@ -25,7 +25,7 @@ def test_wheel_carries_ltm_and_scenarios_and_finds_them(tmp_path: Path) -> None:
     zipfile.ZipFile(wheel).extractall(target)
     # run from an empty folder (no ./ltm): the packaged copy is used
     out = subprocess.run(
-        [sys.executable, "-c", "from rbt_cli.commands._common import default_ltm; print(default_ltm(None))"],
+        [sys.executable, "-c", "from rbt_cli.data import default_ltm; print(default_ltm(None))"],
         check=True, capture_output=True, text=True, cwd=tmp_path, env={"PYTHONPATH": str(target)},
     )  # fmt: skip
     assert Path(out.stdout.strip()) == target / "rbt_cli" / "data" / "ltm"

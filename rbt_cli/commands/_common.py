@@ -1,4 +1,4 @@
-"""What every command shares: the error edge, stderr console, and path defaults."""
+"""What every command shares: the error edge, the stderr console, and the registry with plugins."""
 
 from __future__ import annotations
 
@@ -6,26 +6,33 @@ import functools
 import os
 import sys
 from collections.abc import Callable
-from enum import Enum
-from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import typer
 from rich.console import Console
 
 from rbt_cli.errors import RbtError
 
+if TYPE_CHECKING:
+    from rbt_cli.registry import Registry
+
 F = TypeVar("F", bound=Callable[..., Any])
 
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
 
 
-class ModeChoice(str, Enum):
-    """Where a run happens (``--mode``): the pybullet world, or the instant world (the paper's timing
-    protocol: every action succeeds at once)."""
+#: ``--mode``: a world kind. The choices come from the registry, checked after ``--plugin`` modules load.
+MODE_HELP = (
+    "The world to run in: sim (pybullet physics, default) or instant (every action succeeds at once, "
+    "the paper's timing protocol); plugins add more (rbt_cli.plugin)."
+)
 
-    instant = "instant"
-    sim = "sim"
+
+def registry_with(plugins: list[str] | tuple[str, ...]) -> Registry:
+    """The built-ins, installed plugins and ``--plugin`` modules."""
+    from rbt_cli.registry import make_registry
+
+    return make_registry(tuple(plugins))
 
 
 def print_error(error: RbtError) -> None:
@@ -70,23 +77,3 @@ def guarded(func: F) -> F:
 
 def stdout_is_tty() -> bool:
     return sys.stdout.isatty()
-
-
-def package_data(kind: str) -> Path:
-    """The packaged copy of the shipped ``ltm`` or ``scenarios`` folder."""
-    from importlib import resources
-
-    packaged = Path(str(resources.files("rbt_cli.data"))) / kind
-    if packaged.is_dir():
-        return packaged
-    return Path(__file__).resolve().parents[2] / kind  # an editable install: the checkout's own folder
-
-
-def default_ltm(explicit: str | Path | None) -> Path:
-    """An explicit path wins; otherwise ``./ltm`` if present; otherwise the packaged copy."""
-    if explicit is not None:
-        return Path(explicit)
-    here = Path("ltm")
-    if here.is_dir():
-        return here
-    return package_data("ltm")

@@ -14,7 +14,8 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from rbt_cli.commands._common import ModeChoice, default_ltm, err_console, guarded, stdout_is_tty
+from rbt_cli.commands._common import err_console, guarded, stdout_is_tty
+from rbt_cli.data import default_ltm
 from rbt_cli.errors import UsageError
 
 if TYPE_CHECKING:
@@ -25,6 +26,13 @@ if TYPE_CHECKING:
 class BenchFormat(str, Enum):
     table = "table"
     json = "json"
+
+
+class BenchMode(str, Enum):
+    """The paper's protocol (instant) or the same trees on the simulated Panda (sim)."""
+
+    instant = "instant"
+    sim = "sim"
 
 
 CASE_WORDS: dict[str, Case] = {"case1": 1, "case2": 2}
@@ -119,14 +127,14 @@ def bench(
         ),
     ] = None,
     mode: Annotated[
-        ModeChoice,
+        BenchMode,
         typer.Option(
             "--mode",
             "-m",
             help="instant: every action succeeds at once; time = sum of tick times until the goal (the "
             "paper's protocol). sim: the same trees drive the pybullet Panda; only tick compute is summed.",
         ),
-    ] = ModeChoice.instant,
+    ] = BenchMode.instant,
     boxes: Annotated[
         list[str] | None,
         typer.Option(
@@ -211,7 +219,7 @@ def bench(
         repeat=repeat,
         seeds=seeds,
         jobs=jobs,
-        ltm=default_ltm(None),
+        ltm=default_ltm(),
     )
     options.check()
     if plot is not None:

@@ -5,13 +5,13 @@ from __future__ import annotations
 import json
 from enum import Enum
 from pathlib import Path
-from typing import Any
 
 import typer
 from rich.console import Console
 
-from rbt_cli.commands._common import ModeChoice, err_console, guarded
+from rbt_cli.commands._common import MODE_HELP, err_console, guarded, registry_with
 from rbt_cli.errors import UsageError
+from rbt_cli.events import Outcome
 
 
 class PolicyChoice(str, Enum):
@@ -34,12 +34,7 @@ def run(
     scenario: Path = typer.Argument(
         ..., help="Scenario JSON file, e.g. scenarios/case2.json.", show_default=False
     ),
-    mode: ModeChoice = typer.Option(
-        ModeChoice.sim,
-        "--mode",
-        "-m",
-        help="sim: pybullet physics; instant: every action succeeds at once (the paper's timing protocol).",
-    ),
+    mode: str = typer.Option("sim", "--mode", "-m", metavar="WORLD", help=MODE_HELP),
     seed: int | None = typer.Option(None, "--seed", help="Override the scenario's seed (random box poses)."),
     ltm: Path | None = typer.Option(
         None, "--ltm", help="Use this LTM (a folder or a .sqlite file) instead of the scenario's."
@@ -74,7 +69,8 @@ def run(
     plugin: list[str] = typer.Option(
         [],
         "--plugin",
-        help="Import MODULE and call its register(registry) to add actions and conditions. Repeatable.",
+        help="Import MODULE (a module name or a path to a .py file) and call its register(registry) to "
+        "add actions, conditions, stimuli, priority functions or worlds. Repeatable.",
     ),
 ) -> None:
     """Run a scenario and print its tick trace, then subtask and timing tables.
@@ -91,15 +87,16 @@ def run(
     130 when interrupted with Ctrl-C.
     """
     from rbt_cli.report import outcome_line, summary_tables, trace_line
-    from rbt_cli.run import RunOptions, run_scenario
+    from rbt_cli.runtime import Observer, RunOptions, TickRecord, run_scenario
     from rbt_cli.scenario import load_scenario
-    from rbt_cli.tree.blackboard import placed_key
 
     if trace_statuses and trace is None:
         raise UsageError("--trace-statuses needs --trace FILE.jsonl")
-    sc, index = load_scenario(scenario, seed=seed, ltm_override=ltm, plugins=tuple(plugin))
+    registry = registry_with(plugin)
+    kind = registry.world_kind(mode)  # after the plugins: they may add worlds
+    sc, index = load_scenario(scenario, registry, kind=kind.name, seed=seed, ltm_override=ltm)
     for option, folder in (("--snapshots", snapshots), ("--trace", trace.parent if trace else None)):
-        if folder is None or (option == "--snapshots" and mode is not ModeChoice.sim):
+        if folder is None:
             continue
         try:
             folder.mkdir(parents=True, exist_ok=True)
@@ -107,41 +104,45 @@ def run(
             raise UsageError(f"{option}: cannot create the folder '{folder}': {e.strerror}") from None
     out = Console(highlight=False, soft_wrap=True)
     text = output is OutputFormat.text
-    progress = err_console.status("starting", spinner="dots") if mode is ModeChoice.sim else None
-    placed_keys = [placed_key(n) for n in sc.world.names]
+    progress = err_console.status("starting", spinner="dots")
+    goals = sorted({k for st in sc.subtasks for k in st.post})
 
-    def on_tick(rec: Any, rbt: Any) -> None:
-        if text:
-            line = trace_line(rec, verbose=verbose)
-            if line:
-                out.print(line)
-        if progress is not None and rec.tick % 15 == 0:
-            placed = sum(1 for k in placed_keys if rbt.bb.conditions.get(k))
-            progress.update(
-                f"t={rec.time:6.1f} s  placed {placed}/{len(placed_keys)}  running: {rec.loaded or '-'}"
-            )
+    class Lines(Observer):
+        def ticked(self, rec: TickRecord) -> None:
+            if text:
+                line = trace_line(rec, verbose=verbose)
+                if line:
+                    out.print(line)
+            if progress is not None and rec.tick % 15 == 0 and rec.observation is not None:
+                done = sum(1 for k in goals if rec.observation.conditions.get(k))
+                progress.update(
+                    f"t={rec.time:6.1f} s  goals {done}/{len(goals)}  running: {rec.loaded or '-'}"
+                )
 
     opts = RunOptions(
-        mode=mode.value,
         max_ticks=max_ticks,
         trace=trace,
         trace_statuses=trace_statuses,
         snapshots=snapshots,
-        plugins=tuple(plugin),
         preemption=preemption.value if preemption else None,
     )
     if progress is not None and err_console.is_terminal:
         with progress:
-            result = run_scenario(sc, index, opts, on_tick=on_tick)
+            result = run_scenario(sc, index, registry, opts, observers=[Lines()])
     else:
-        result = run_scenario(sc, index, opts, on_tick=on_tick)
+        result = run_scenario(sc, index, registry, opts, observers=[Lines()])
     if text:
         summary_tables(result, out)
         out.print(outcome_line(result))
-        if snapshots is not None and mode is ModeChoice.sim:
-            out.print(f"[dim]snapshots in {snapshots}/[/]")
+        if snapshots is not None:
+            shots = (
+                f"snapshots in {snapshots}/"
+                if result.render_s
+                else f"the {kind.name} world draws no pictures"
+            )
+            out.print(f"[dim]{shots}[/]")
     else:
         typer.echo(json.dumps(result.summary(), indent=2))
-    if result.outcome == "interrupted":
+    if result.outcome is Outcome.INTERRUPTED:
         raise typer.Exit(130)
     raise typer.Exit(0 if result.goal_reached else 1)

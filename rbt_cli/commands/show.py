@@ -11,7 +11,8 @@ from typing import Any
 
 import typer
 
-from rbt_cli.commands._common import default_ltm, err_console, guarded, stdout_is_tty
+from rbt_cli.commands._common import err_console, guarded, registry_with, stdout_is_tty
+from rbt_cli.data import default_ltm
 from rbt_cli.errors import Problem, RbtError, UsageError
 
 
@@ -76,6 +77,9 @@ def show(
         "--scenario",
         help="With --trace: the scenario the trace ran, to draw the loaded subtask's tree.",
     ),
+    plugin: list[str] = typer.Option(
+        [], "--plugin", help="With --scenario: import MODULE first, as rbt run --plugin does. Repeatable."
+    ),
 ) -> None:
     """Print the instantiated tree of TASK and its node count, export it, or draw it.
 
@@ -126,7 +130,7 @@ def show(
         _emit(export_btcpp(plan, command=command).text, output)
         return
     if fmt in (ShowFormat.dot, ShowFormat.svg, ShowFormat.png):
-        _picture(task, index, plan, bindings, fmt, output, trace, tick, scenario, ltm_path)
+        _picture(task, index, plan, bindings, fmt, output, trace, tick, scenario, ltm_path, plugin)
         return
     import py_trees
 
@@ -167,6 +171,7 @@ def _picture(
     tick: int | None,
     scenario: Path | None,
     ltm_path: Path,
+    plugins: list[str],
 ) -> None:
     from rbt_cli.interop.dot import Colouring, render, to_dot
 
@@ -175,7 +180,7 @@ def _picture(
         from rbt_cli.interop.statuses import read_tick, tick_view
 
         record = read_tick(trace, tick)
-        plans = _subtask_plans(scenario, ltm_path) if scenario is not None else None
+        plans = _subtask_plans(scenario, ltm_path, plugins) if scenario is not None else None
         view = tick_view(index, task, record, bindings=bindings, subtask_plans=plans)
         for w in view.warnings:
             err_console.print(f"[yellow]warning:[/] {w}", markup=True, highlight=False)
@@ -187,18 +192,10 @@ def _picture(
     _emit(render(text, "svg" if fmt is ShowFormat.svg else "png", source=task), output)
 
 
-def _subtask_plans(scenario: Path, ltm_path: Path) -> dict[str, Any]:
-    """The plan of every subtask of ``scenario``, built the way ``rbt run`` builds them (instant world)."""
-    from rbt_cli.instant import InstantWorld
-    from rbt_cli.scenario import load_scenario
-    from rbt_cli.tree.rbt import Rbt
+def _subtask_plans(scenario: Path, ltm_path: Path, plugins: list[str]) -> dict[str, Any]:
+    """The plan of every subtask of ``scenario``, built the way ``rbt run`` builds them."""
+    from rbt_cli.scenario import build_rbt, load_scenario
 
-    sc, index = load_scenario(scenario, ltm_override=ltm_path)
-    world = InstantWorld(sc.world)
-    try:
-        rbt = Rbt(
-            index, sc.task, sc.subtasks, world, mode="instant", preemption=sc.preemption, priority=sc.priority
-        )
-        return {st.name: st.plan for st in rbt.ctx.subtasks}
-    finally:
-        world.close()
+    registry = registry_with(plugins)
+    sc, index = load_scenario(scenario, registry, ltm_override=ltm_path)
+    return {st.name: st.plan for st in build_rbt(sc, index, registry).subtasks}

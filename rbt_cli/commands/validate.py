@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 import json
 import sys
 from enum import Enum
@@ -11,8 +10,8 @@ from typing import Annotated, Any, Protocol
 
 import typer
 
-from rbt_cli.commands._common import guarded
-from rbt_cli.errors import LtmError, Problem, ScenarioError, escape
+from rbt_cli.commands._common import guarded, registry_with
+from rbt_cli.errors import LtmError, Problem, escape
 from rbt_cli.ltm.jsontext import parse_document
 from rbt_cli.ltm.loader import check_ltm
 from rbt_cli.ltm.source import display_folder, read_regular_file
@@ -48,7 +47,7 @@ def _looks_like_ltm_file(path: Path) -> bool:
     return bool(items) and all(isinstance(v, dict) and "children" in v and "type" in v for v in items)
 
 
-def _check(path: Path, plugins: tuple[str, ...] = ()) -> tuple[Report, str]:
+def _check(path: Path, plugins: tuple[str, ...] = (), mode: str | None = None) -> tuple[Report, str]:
     """Check ``path`` and say how to show it: a scenario for a ``.json`` file, else an LTM."""
     if path.suffix == ".json" and path.is_file():
         if _looks_like_ltm_file(path):
@@ -57,15 +56,10 @@ def _check(path: Path, plugins: tuple[str, ...] = ()) -> tuple[Report, str]:
                 Problem(str(path), message="is an LTM file; an LTM is a whole folder of them"),
                 hint=f"validate the folder: rbt validate {folder}",
             )
-        try:
-            scenario = importlib.import_module("rbt_cli.scenario")
-        except ModuleNotFoundError as e:
-            if e.name != "rbt_cli.scenario":
-                raise
-            raise ScenarioError(
-                Problem(str(path), message="checking scenario files is not supported yet")
-            ) from None
-        report: Report = scenario.check_scenario(path, plugins=plugins)
+        from rbt_cli.scenario import check_scenario
+
+        registry = registry_with(plugins)
+        report: Report = check_scenario(path, registry, kind=registry.world_kind(mode or "sim").name)
         return report, str(path)
     ltm = check_ltm(path)
     return ltm, ltm.source or str(path)
@@ -142,6 +136,15 @@ def register(app: typer.Typer) -> None:
                 "--plugin", help="For a scenario: import MODULE first, so its actions count. Repeatable."
             ),
         ] = [],  # noqa: B006 -- typer reads the default; it is never mutated
+        mode: Annotated[
+            str,
+            typer.Option(
+                "--mode",
+                "-m",
+                metavar="WORLD",
+                help="For a scenario: the world to check it for (default sim).",
+            ),
+        ] = "sim",
     ) -> None:
         """Check an LTM folder (or a scenario file) and report every problem, one line each.
 
@@ -164,7 +167,7 @@ def register(app: typer.Typer) -> None:
 
         Exit status: 0 valid (warnings allowed), 1 invalid, 2 bad usage.
         """
-        report, shown = _check(path, tuple(plugin))
+        report, shown = _check(path, tuple(plugin), mode)
         if output is OutputFormat.json:
             typer.echo(_as_json(report))
         else:

@@ -1,5 +1,5 @@
-"""Per-node statuses: snapshots of a live py_trees tree, the trace records that carry them, and reading
-one tick of a JSON Lines trace back.
+"""Per-node statuses in traces: reading one tick of a JSON Lines trace back, and the tree at that tick
+ready to draw.
 
 A trace record of ``rbt run --trace`` holds one tick's summary (``tick``, ``time``, ``status``, ``loaded``,
 ``priorities``, ``events``, ``nodes``, ``tick_ns``), not the status of every node. The optional field
@@ -9,24 +9,25 @@ tick, where a path is the node's position as dotted child indices from the root 
 instantiated plan, so a renderer that rebuilds the same tree finds each node again.
 
 ``rbt run --trace FILE.jsonl --trace-statuses`` writes it (``RunOptions.trace_statuses``), using
-:func:`snapshot` after each tick has been timed.
+:meth:`rbt_cli.tree.rbt.Rbt.statuses` after each tick has been timed.
 """
 
 from __future__ import annotations
 
 import json
 import os
-from collections.abc import Collection, Iterator, Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import IO, TYPE_CHECKING, Any
 
 from rbt_cli.errors import Problem, RbtError
+from rbt_cli.events import describe
 from rbt_cli.interop.dot import Colouring
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.tree.instantiate import PlanNode
 
 if TYPE_CHECKING:
-    from py_trees.behaviour import Behaviour
+    pass
 
 STATUSES = ("SUCCESS", "FAILURE", "RUNNING", "INVALID")
 MAX_TRACE_LINE = 16 * 1024 * 1024  # one record; a tree of 100,000 nodes stays well below
@@ -34,22 +35,6 @@ MAX_TRACE_LINE = 16 * 1024 * 1024  # one record; a tree of 100,000 nodes stays w
 
 class TraceError(RbtError):
     """A trace file is unreadable, or has no usable record at the tick asked for."""
-
-
-def snapshot(root: Behaviour, visited: Collection[int] | None = None) -> dict[str, str]:
-    """``{path: status}`` of every node of the tree under ``root`` whose status is not INVALID.
-
-    With ``visited`` (the ``id()`` of each node the tick visited), only those: py_trees keeps the last
-    status of a node that this tick did not reach, which would show stale results as current."""
-    out: dict[str, str] = {}
-    stack: list[tuple[Behaviour, str]] = [(root, "0")]
-    while stack:
-        node, path = stack.pop()
-        value = node.status.value
-        if value != "INVALID" and (visited is None or id(node) in visited):
-            out[path] = value
-        stack.extend((child, f"{path}.{i}") for i, child in enumerate(node.children))
-    return dict(sorted(out.items(), key=lambda kv: [int(p) for p in kv[0].split(".")]))
 
 
 def read_tick(path: str | os.PathLike[str], tick: int) -> dict[str, Any]:
@@ -171,21 +156,6 @@ class TickView:
     warnings: tuple[str, ...] = ()
 
 
-def _event_text(e: Mapping[str, Any]) -> str:
-    kind, sub = e.get("kind", "?"), e.get("subtask", "")
-    if kind == "loaded":
-        return f"loaded {sub} ({e.get('nodes', '?')} nodes)"
-    if kind == "preempted":
-        return f"preempted {sub} for {e.get('by', '?')}"
-    if kind == "postcondition":
-        return f"'{e.get('condition', '?')}' became {str(e.get('value')).lower()}"
-    if kind == "disturbance":
-        return f"disturbance: {e.get('action', '?')} {e.get('object', '')}".rstrip()
-    if kind == "goal":
-        return "goal reached"
-    return f"{kind} {sub}".rstrip()
-
-
 def tick_view(
     index: LtmIndex,
     task: str,
@@ -223,7 +193,7 @@ def tick_view(
     caption = [
         f"tick {record['tick']} · t = {float(record.get('time', 0.0)):.2f} s · root {record['status']}"
     ]
-    events = [_event_text(e) for e in record.get("events", []) if isinstance(e, dict)]
+    events = [describe(e) for e in record.get("events", []) if isinstance(e, dict)]
     if events:
         caption.append("events: " + "; ".join(events))
     prios = record.get("priorities") or {}

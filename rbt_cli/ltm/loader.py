@@ -7,9 +7,8 @@ Public API::
     build_index(source_name, documents) -> LtmReport   the same checks on documents from any store
     parse_child(text) -> ChildRef       re-exported from rbt_cli.ltm.syntax
 
-A path ending in ``.sqlite`` or ``.db`` is handed to ``rbt_cli.ltm.sqlite_source.open_source(path)``,
-which must return an :class:`~rbt_cli.ltm.source.LtmSource`; without that module such a path is an
-error. Anything else is a folder (:class:`~rbt_cli.ltm.source.FolderSource`).
+A path ending in ``.sqlite`` or ``.db`` is a database (``rbt_cli.ltm.sqlite_source``); anything else
+is a folder (:class:`~rbt_cli.ltm.source.FolderSource`).
 
 Checks run in this order, and each is linear in the size of the LTM: strict JSON per file; the node
 schema; per-node rules (names, child references, condition ids, placeholders, policy, decorator);
@@ -25,7 +24,6 @@ depth check.
 
 from __future__ import annotations
 
-import importlib
 import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -64,7 +62,6 @@ __all__ = [
 
 MAX_DEPTH = 256  # LTM nodes on the longest path from a root, counted across files (SPEC §1)
 SQLITE_SUFFIXES = (".sqlite", ".db")
-SQLITE_HOOK = "rbt_cli.ltm.sqlite_source"
 # "Did you mean" compares a missing name with every name; cap the comparisons so a huge LTM full of
 # dangling references stays linear. Past the cap, messages simply carry no suggestion.
 _SUGGESTION_BUDGET = 250_000
@@ -88,19 +85,12 @@ class LtmReport:
 
 
 def open_source(path: str | os.PathLike[str]) -> LtmSource:
-    """The store behind ``path``: a folder, or (with the SQLite hook installed) a database file."""
+    """The store behind ``path``: a folder, or a SQLite database file."""
     text = os.fspath(path)
     if text.lower().endswith(SQLITE_SUFFIXES):
-        try:
-            hook = importlib.import_module(SQLITE_HOOK)
-        except ModuleNotFoundError as e:
-            if e.name != SQLITE_HOOK:
-                raise
-            raise LtmError(
-                Problem(text, message="SQLite LTMs are not supported yet: give a folder of *.json files")
-            ) from None
-        source: LtmSource = hook.open_source(path)
-        return source
+        from rbt_cli.ltm.sqlite_source import open_source as open_database
+
+        return open_database(path)
     return FolderSource(path)
 
 

@@ -36,7 +36,7 @@ def quote(text: str) -> str:
     return f"'{escape(text)}'"
 
 
-def did_you_mean(word: str, candidates: Iterable[str], *, wrap: str = "'{}'") -> str:
+def did_you_mean(word: str, candidates: Iterable[str], *, wrap: str = "'{}'", cutoff: float = 0.6) -> str:
     """`` (did you mean 'x'?)`` for the closest candidate, or ``""`` when nothing is close."""
     pool = list(candidates)
     if word in pool:
@@ -44,7 +44,7 @@ def did_you_mean(word: str, candidates: Iterable[str], *, wrap: str = "'{}'") ->
     lowered = {c.lower(): c for c in pool}
     best = lowered.get(word.lower())
     if best is None:
-        matches = difflib.get_close_matches(word, pool, n=1, cutoff=0.6)
+        matches = difflib.get_close_matches(word, pool, n=1, cutoff=cutoff)
         if not matches:
             return ""
         best = matches[0]

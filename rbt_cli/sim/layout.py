@@ -1,7 +1,7 @@
-"""The default sorting scene and seeded box layouts, in pure Python (no pybullet).
+"""The default sorting scene and the Panda's reach, in pure Python (no pybullet).
 
-The scenario loader imports this module to draw box poses and to check reach before any physics
-starts, so it must stay cheap: numpy and the standard library only.
+The sim world kind imports this module to check reach before any physics starts, so it must stay
+cheap: the standard library and numpy only.
 
 Coordinates are world coordinates in metres. The robot stands at the origin on the table top
 (``z = 0``); ``+x`` points away from the robot, over the table. A box position is its centre, so a
@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
-from rbt_cli.world import ObjectConfig, Region, Vec3, WorldConfig
+from rbt_cli.sim.settings import SCHEMA
+from rbt_cli.worlds import layout
+from rbt_cli.worlds.base import ObjectConfig, Region, Vec3, WorldConfig
+from rbt_cli.worlds.layout import Pose
+from rbt_cli.worlds.tabletop import COLORS
 
 BOX_SIZE = 0.05
 TABLE_HEIGHT = 0.0
@@ -35,32 +36,23 @@ MIN_RADIUS = 0.25
 # right (-y), out of the region, so a random box never lands on a target.
 DEFAULT_REGION = Region(low=(0.35, -0.10), high=(0.60, 0.30))
 
-RED = (0.85, 0.10, 0.10, 1.0)
-GREEN = (0.10, 0.70, 0.15, 1.0)
-BLUE = (0.10, 0.25, 0.90, 1.0)
 
 _ON_TABLE = TABLE_HEIGHT + BOX_SIZE / 2
 _ON_STORAGE = TABLE_HEIGHT + STORAGE_THICKNESS + BOX_SIZE / 2
 
 DEFAULT_OBJECTS: tuple[ObjectConfig, ...] = (
-    ObjectConfig("r_box", RED, (0.55, 0.22, _ON_TABLE), (0.60, -0.38, _ON_STORAGE)),
-    ObjectConfig("g_box", GREEN, (0.42, -0.02, _ON_TABLE), (0.50, -0.38, _ON_STORAGE)),
-    ObjectConfig("b_box", BLUE, (0.58, 0.06, _ON_TABLE), (0.40, -0.38, _ON_STORAGE)),
+    ObjectConfig("r_box", COLORS["red"], (0.55, 0.22, _ON_TABLE), (0.60, -0.38, _ON_STORAGE)),
+    ObjectConfig("g_box", COLORS["green"], (0.42, -0.02, _ON_TABLE), (0.50, -0.38, _ON_STORAGE)),
+    ObjectConfig("b_box", COLORS["blue"], (0.58, 0.06, _ON_TABLE), (0.40, -0.38, _ON_STORAGE)),
 )
 
 
-@dataclass(frozen=True)
-class Pose:
-    """A box pose on the table: its centre and its rotation about the vertical axis (radians)."""
-
-    position: Vec3
-    yaw: float = 0.0
-
-
 def default_config(**overrides: Any) -> WorldConfig:
-    """The shipped three-box scene; keyword arguments override :class:`WorldConfig` fields."""
+    """The shipped three-box scene; keyword arguments override :class:`WorldConfig` fields (and the
+    simulator's own settings, e.g. ``skill_timeout_s``)."""
+    settings = {k: overrides.pop(k) for k in list(overrides) if k in SCHEMA}  # the simulator's own
     overrides.setdefault("objects", DEFAULT_OBJECTS)
-    return WorldConfig(**overrides)
+    return WorldConfig(**overrides, settings=settings)
 
 
 def reachable(point: Sequence[float], base: Sequence[float] = (0.0, 0.0, 0.0)) -> bool:
@@ -84,41 +76,9 @@ def random_layout(
     seed: int,
     min_separation: float = 0.1,
     base: Vec3 = (0.0, 0.0, 0.0),
-    table_height: float = TABLE_HEIGHT,
-    size: float = BOX_SIZE,
-    max_yaw: float = 0.0,
-    max_tries: int = 10_000,
+    **kw: Any,
 ) -> dict[str, Pose]:
-    """Draw one resting pose per name, uniformly in ``region``, deterministic for a given ``seed``.
-
-    Boxes are at least ``min_separation`` apart (centre to centre, in the plane) and every pose is
-    :func:`reachable` from ``base``. ``max_yaw`` > 0 also draws a yaw in ``[-max_yaw, max_yaw]``.
-    Poses are drawn in the order of ``names`` with ``numpy.random.default_rng(seed)``.
-
-    Raises ValueError when the region is empty or the boxes do not fit after ``max_tries`` draws.
-    """
-    (x0, y0), (x1, y1) = region.low, region.high
-    if not all(math.isfinite(v) for v in (x0, y0, x1, y1)) or x1 < x0 or y1 < y0:
-        raise ValueError(f"region {region.low}..{region.high} is empty or not finite")
-    if len(set(names)) != len(names):
-        raise ValueError("box names must be unique")
-    rng = np.random.default_rng(seed)
-    z = table_height + size / 2
-    poses: dict[str, Pose] = {}
-    tries = 0
-    for name in names:
-        while True:
-            tries += 1
-            if tries > max_tries:
-                raise ValueError(
-                    f"cannot fit {len(names)} boxes {min_separation} m apart in region "
-                    f"{region.low}..{region.high} within reach"
-                )
-            x, y = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
-            yaw = float(rng.uniform(-max_yaw, max_yaw)) if max_yaw > 0 else 0.0
-            if not reachable((x, y, z), base):
-                continue
-            if all(math.dist((x, y), p.position[:2]) >= min_separation for p in poses.values()):
-                poses[name] = Pose((x, y, z), yaw)
-                break
-    return poses
+    """:func:`rbt_cli.worlds.layout.random_layout` within the Panda's reach from ``base``."""
+    return layout.random_layout(
+        region, names, seed, min_separation, accept=lambda p: reachable(p, base), **kw
+    )

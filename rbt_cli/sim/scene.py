@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rbt_cli.sim import panda
-from rbt_cli.world import ObjectConfig, WorldConfig
+from rbt_cli.worlds.base import ObjectConfig, WorldConfig
 
 BOX_MASS = 0.1  # kg
 BOX_FRICTION = 1.0

@@ -27,9 +27,10 @@ import enum
 import math
 from typing import TYPE_CHECKING
 
+from rbt_cli.events import FailureReason
 from rbt_cli.sim import panda
 from rbt_cli.sim.layout import reachable
-from rbt_cli.world import RUNNING, SUCCEEDED, SkillState, SkillStatus, Vec3
+from rbt_cli.worlds.base import RUNNING, SUCCEEDED, SkillInfo, SkillState, SkillStatus, Vec3
 
 if TYPE_CHECKING:
     from rbt_cli.sim.world import PandaWorld
@@ -65,8 +66,8 @@ class _Move(enum.Enum):
     UNREACHABLE = "unreachable"
 
 
-def _failed(reason: str) -> SkillStatus:
-    return SkillStatus(SkillState.FAILED, reason)
+def _failed(reason: str, code: FailureReason) -> SkillStatus:
+    return SkillStatus(SkillState.FAILED, reason, code)
 
 
 class _ArmSkill:
@@ -96,6 +97,10 @@ class _ArmSkill:
         """The current phase's name (for traces and tests)."""
         return self._phase.value
 
+    def info(self) -> SkillInfo:
+        """What the observation reports of the skill commanding the arm."""
+        return SkillInfo(self.verb, (("obj", self._obj),) if self._obj else (), self._phase.value)
+
     # -- Skill protocol ----------------------------------------------------------------------------
 
     def start(self) -> None:
@@ -119,26 +124,26 @@ class _ArmSkill:
                 return self._status
         world = self._world
         elapsed = world.time - (self._started_at or 0.0)
-        if elapsed > world.config.skill_timeout_s:
-            return self._fail(f"timeout after {elapsed:.1f} s")
+        if elapsed > world.settings.skill_timeout_s:
+            return self._fail(f"timeout after {elapsed:.1f} s", FailureReason.TIMEOUT)
         return self._advance()
 
     def cancel(self) -> None:
         """Stop: hold the arm where it is. A held box stays held (the fingers stay closed)."""
         if self._status is None:
             self._world.arm.hold()
-            self._status = _failed("cancelled")
+            self._status = _failed("cancelled", FailureReason.CANCELLED)
             self._world.disown(self)
 
     # -- called by the world -----------------------------------------------------------------------
 
     def superseded(self) -> None:
         if self._status is None:
-            self._status = _failed("superseded by another skill")
+            self._status = _failed("superseded by another skill", FailureReason.CANCELLED)
 
     def halted(self) -> None:
         if self._status is None:
-            self._status = _failed("halted")
+            self._status = _failed("halted", FailureReason.CANCELLED)
 
     # -- for subclasses ----------------------------------------------------------------------------
 
@@ -154,9 +159,9 @@ class _ArmSkill:
         self._at_goal_since = None
         self._goal = None
 
-    def _fail(self, reason: str) -> SkillStatus:
+    def _fail(self, reason: str, code: FailureReason) -> SkillStatus:
         self._world.arm.hold()
-        self._status = _failed(reason)
+        self._status = _failed(reason, code)
         self._world.disown(self)
         return self._status
 
@@ -194,8 +199,8 @@ class _ArmSkill:
 
     def _lost_grip(self) -> SkillStatus:
         if self._world.slipped(self._obj):
-            return self._fail("grasp slipped")
-        return self._fail("box taken from the gripper")
+            return self._fail("grasp slipped", FailureReason.SLIPPED)
+        return self._fail("box taken from the gripper", FailureReason.TAKEN)
 
 
 class PickSkill(_ArmSkill):
@@ -236,7 +241,7 @@ class PickSkill(_ArmSkill):
                 self._enter(_Phase.ABOVE)
         elif phase is _Phase.ABOVE:
             if not reachable((x, y, z), world.config.robot_base):
-                return self._fail("unreachable")
+                return self._fail("unreachable", FailureReason.UNREACHABLE)
             move = self._move((x, y, self._safe_z()), panda.grasp_yaw(yaw), panda.TRAVEL_SPEED)
             if move is _Move.ARRIVED:
                 self._enter(_Phase.DESCEND)
@@ -256,7 +261,7 @@ class PickSkill(_ArmSkill):
                 self._enter(_Phase.LIFT)
             elif world.time - self._phase_since > CLOSE_S or max(arm.finger_positions()) < 0.004:
                 arm.open_fingers()
-                return self._fail("grasp missed")
+                return self._fail("grasp missed", FailureReason.MISSED)
             return RUNNING
         else:  # LIFT
             if world.holding != self._obj:
@@ -265,9 +270,9 @@ class PickSkill(_ArmSkill):
             move = self._move((x0, y0, self._lift_from + LIFT_HEIGHT), None, panda.APPROACH_SPEED)
             if move is _Move.ARRIVED:
                 # Lifted the full height and still not clear: the box must be caught on something.
-                return self._fail("grasp slipped")
+                return self._fail("grasp slipped", FailureReason.SLIPPED)
         if move is _Move.UNREACHABLE:
-            return self._fail("unreachable")
+            return self._fail("unreachable", FailureReason.UNREACHABLE)
         return RUNNING
 
 
@@ -287,10 +292,10 @@ class PlaceSkill(_ArmSkill):
     def _begin(self) -> None:
         world = self._world
         if world.holding != self._obj:
-            self._status = _failed(f"not holding {self._obj}")
+            self._status = _failed(f"not holding {self._obj}", FailureReason.NOT_HOLDING)
             world.disown(self)
         elif not reachable(world.target(self._obj), world.config.robot_base):
-            self._status = _failed("unreachable")
+            self._status = _failed("unreachable", FailureReason.UNREACHABLE)
             world.disown(self)
         else:
             self._enter(_Phase.RISE)
@@ -333,13 +338,16 @@ class PlaceSkill(_ArmSkill):
             self._settled_ticks = self._settled_ticks + 1 if speed < 0.01 and not touching else 0
             if self._settled_ticks >= SETTLE_TICKS:
                 tx, ty, _ = world.target(self._obj)
-                return self._fail(f"box settled {math.hypot(x - tx, y - ty) * 100:.1f} cm from its target")
+                return self._fail(
+                    f"box settled {math.hypot(x - tx, y - ty) * 100:.1f} cm from its target",
+                    FailureReason.MISPLACED,
+                )
         elif phase is _Phase.RETREAT:
             move = self._rise()
             if move is _Move.ARRIVED:
                 return self._succeed()
         if move is _Move.UNREACHABLE:
-            return self._fail("unreachable")
+            return self._fail("unreachable", FailureReason.UNREACHABLE)
         return RUNNING
 
 
@@ -360,5 +368,5 @@ class RetreatSkill(_ArmSkill):
         if move is _Move.ARRIVED:
             return self._succeed()
         if move is _Move.UNREACHABLE:
-            return self._fail("unreachable")
+            return self._fail("unreachable", FailureReason.UNREACHABLE)
         return RUNNING

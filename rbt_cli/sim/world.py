@@ -1,10 +1,10 @@
 """The headless pybullet world: a fixed-base Franka Panda sorting boxes into a storage area.
 
-:class:`PandaWorld` implements :class:`rbt_cli.world.World`. The runtime drives it once per tick::
+:class:`PandaWorld` implements :class:`rbt_cli.worlds.base.World`. The runtime drives it once per tick::
 
     obs = world.sense()           # cheap: the cached state of the last step, plus distances
     world.disturb(d)              # sometimes: a person moves a box
-    s = world.skill("pick", "r_box"); s.start(); s.poll() ...; s.cancel()
+    s = world.skill("pick", {"obj": "r_box"}); s.start(); s.poll() ...; s.cancel()
     world.step()                  # exactly physics_hz / tick_hz physics steps (240 / 30 = 8)
 
 Grasping. Friction-only grasps slip in pybullet, so the world models the gripper: while the fingers are
@@ -38,17 +38,22 @@ from __future__ import annotations
 import contextlib
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
 from types import TracebackType
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any
 
 from rbt_cli.errors import Problem, RbtError
 from rbt_cli.sim import panda, scene
 from rbt_cli.sim._bullet import import_pybullet, quiet_fds
 from rbt_cli.sim.png import write_png
-from rbt_cli.world import Disturbance, Observation, Skill, Vec3, WorldConfig
+from rbt_cli.sim.settings import SimSettings
+from rbt_cli.worlds import tabletop
+from rbt_cli.worlds.base import Disturbance, ObjectState, Observation, Skill, Vec3, WorldConfig
+
+if TYPE_CHECKING:
+    from rbt_cli.sim.skills import _ArmSkill
 
 PICK_CLEARANCE = 0.03  # m between a held box's bottom and the surface below it before it counts as picked
 REST_SPEED = 0.01  # m/s: a box slower than this is at rest
@@ -115,7 +120,7 @@ class _Grasp:
     lost_ticks: int = 0
 
 
-def _check_config(config: WorldConfig) -> list[Problem]:
+def _check_config(config: WorldConfig, settings: SimSettings) -> list[Problem]:
     problems: list[Problem] = []
 
     def bad(path: str, message: str) -> None:
@@ -127,12 +132,16 @@ def _check_config(config: WorldConfig) -> list[Problem]:
             return False
         return True
 
-    for key in ("physics_hz", "tick_hz", "place_tolerance", "skill_timeout_s"):
-        value = getattr(config, key)
+    for key, value in (
+        ("physics_hz", settings.physics_hz),
+        ("tick_hz", config.tick_hz),
+        ("place_tolerance", config.place_tolerance),
+        ("skill_timeout_s", settings.skill_timeout_s),
+    ):
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
             bad(key, f"must be a positive number, got {value!r}")
     if not problems:
-        ratio = config.physics_hz / config.tick_hz
+        ratio = settings.physics_hz / config.tick_hz
         if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
             bad("tick_hz", f"physics_hz / tick_hz must be a whole number >= 1, got {ratio:g}")
     finite(config.robot_base, "robot_base")
@@ -161,27 +170,31 @@ def _check_config(config: WorldConfig) -> list[Problem]:
 class PandaWorld:
     """A headless pybullet world with its own DIRECT client: the Panda, a table, boxes and their targets.
 
-    Use as a context manager, or call :meth:`close` (idempotent). Extra attributes beyond
-    :class:`rbt_cli.world.World`: :attr:`stats`, :meth:`render`, :meth:`retreat`, :meth:`joint_velocities`,
+    Use as a context manager, or call :meth:`close` (idempotent). Abilities beyond
+    :class:`rbt_cli.worlds.base.World`: :meth:`render`, :meth:`retreat`, :meth:`time_breakdown`; for
+    tests and tools also :attr:`stats`, :meth:`positions`, :meth:`joint_velocities`,
     :meth:`gripper_position`, :meth:`box_pose`, :attr:`scene`, :attr:`arm`.
 
     Raises :class:`SimError` (naming the field) for an invalid configuration, before connecting.
     """
 
     def __init__(self, config: WorldConfig) -> None:
-        problems = _check_config(config)
+        settings = SimSettings.of(config.settings)
+        problems = _check_config(config, settings)
         if problems:
             raise SimError(problems)
         self.config = config
-        self._steps_per_tick = round(config.physics_hz / config.tick_hz)
-        self._tick_period = self._steps_per_tick / config.physics_hz
+        self.settings = settings
+        self._steps_per_tick = round(settings.physics_hz / config.tick_hz)
+        self._tick_period = self._steps_per_tick / settings.physics_hz
+        self._keys = [(o, tabletop.picked(o), tabletop.placed(o), tabletop.distance(o)) for o in config.names]
         self._physics_steps = 0
         self._ticks = 0
         self._timing = panda.Timing()
         self._p: Any = None
         self._grasp: _Grasp | None = None
         self._slipped: set[str] = set()
-        self._owner: object | None = None
+        self._owner: _ArmSkill | None = None
         try:
             self._build()
         except BaseException:
@@ -197,7 +210,7 @@ class PandaWorld:
             p = self._p
             p.resetSimulation()
             p.setPhysicsEngineParameter(
-                fixedTimeStep=1.0 / self.config.physics_hz,
+                fixedTimeStep=1.0 / self.settings.physics_hz,
                 numSolverIterations=SOLVER_ITERATIONS,
                 deterministicOverlappingPairs=1,
             )
@@ -238,10 +251,6 @@ class PandaWorld:
             with contextlib.suppress(Exception):
                 p.disconnect()
 
-    @property
-    def closed(self) -> bool:
-        return self._p is None
-
     def _client(self) -> Any:
         if self._p is None:
             raise SimError("the simulated world is closed")
@@ -252,7 +261,7 @@ class PandaWorld:
     @property
     def time(self) -> float:
         """Simulated seconds since construction."""
-        return self._physics_steps / self.config.physics_hz
+        return self._physics_steps / self.settings.physics_hz
 
     @property
     def tick_period(self) -> float:
@@ -263,12 +272,23 @@ class PandaWorld:
         start = time.perf_counter()
         self._client()
         grasp = self.arm.grasp_position()
+        boxes = self._boxes
+        conditions: dict[str, bool] = {}
+        values: dict[str, float] = {}
+        for name, k_picked, k_placed, k_distance in self._keys:
+            b = boxes[name]
+            conditions[k_picked] = b.picked
+            conditions[k_placed] = b.placed
+            values[k_distance] = math.dist(grasp, b.position)
+        owner = self._owner
+        skill = owner.info() if owner is not None else None
         obs = Observation(
             time=self.time,
-            distances={n: math.dist(grasp, b.position) for n, b in self._boxes.items()},
-            picked={n: b.picked for n, b in self._boxes.items()},
-            placed={n: b.placed for n, b in self._boxes.items()},
+            conditions=conditions,
+            values=values,
             holding=self._grasp.name if self._grasp else None,
+            objects={n: ObjectState(b.position, b.orientation) for n, b in boxes.items()},
+            skill=skill,
         )
         self._timing.sense_s += time.perf_counter() - start
         return obs
@@ -287,10 +307,11 @@ class PandaWorld:
         self._timing.ticks = self._ticks
         self._refresh(tick=True)
 
-    def skill(self, verb: Literal["pick", "place"], obj: str) -> Skill:
-        """A new ``pick`` or ``place`` skill for box ``obj`` (see :mod:`rbt_cli.sim.skills`)."""
+    def skill(self, verb: str, params: Mapping[str, str]) -> Skill:
+        """A new ``pick`` or ``place`` skill for box ``params["obj"]`` (see :mod:`rbt_cli.sim.skills`)."""
         from rbt_cli.sim.skills import PickSkill, PlaceSkill
 
+        obj = params.get("obj", "")
         if obj not in self._boxes:
             raise SimError(f"unknown box {obj!r}; the world has {', '.join(self._boxes)}")
         if verb == "pick":
@@ -344,9 +365,8 @@ class PandaWorld:
         """Stop the arm where it is (hold the joints) and end any running skill; a held box stays held."""
         self._client()
         owner, self._owner = self._owner, None
-        halt = getattr(owner, "halted", None)
-        if callable(halt):
-            halt()
+        if owner is not None:
+            owner.halted()
         self.arm.hold()
 
     def positions(self) -> dict[str, Vec3]:
@@ -359,6 +379,10 @@ class PandaWorld:
         return out
 
     # -- extras ------------------------------------------------------------------------------------
+
+    def time_breakdown(self) -> dict[str, float]:
+        """:attr:`stats` as plain numbers (the :class:`~rbt_cli.worlds.base.ReportsTimes` ability)."""
+        return self.stats.as_dict()
 
     @property
     def stats(self) -> SimStats:
@@ -433,15 +457,13 @@ class PandaWorld:
         self.arm.open_fingers()
         self._refresh()
 
-    def claim(self, skill: object) -> None:
+    def claim(self, skill: _ArmSkill) -> None:
         """Make ``skill`` the one commanding the arm; a previous owner is told it was superseded."""
         previous, self._owner = self._owner, skill
         if previous is not None and previous is not skill:
-            superseded = getattr(previous, "superseded", None)
-            if callable(superseded):
-                superseded()
+            previous.superseded()
 
-    def disown(self, skill: object) -> None:
+    def disown(self, skill: _ArmSkill) -> None:
         if self._owner is skill:
             self._owner = None
 

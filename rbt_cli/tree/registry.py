@@ -1,35 +1,48 @@
-"""Registries that resolve leaf labels to behaviours: ``A(pick b_box)`` -> a pick skill behaviour.
+"""The leaf registry: resolves leaf labels to behaviour builders (``A(pick b_box)`` -> a pick skill).
 
 Resolution happens once, when a tree is compiled (an unknown action is an error at load time, never at
 tick time). Patterns use the LTM's placeholder syntax: ``"pick {obj}"`` matches ``"pick b_box"`` and
-passes ``obj="b_box"`` to the builder.
+passes ``obj="b_box"`` to the builder. Registered patterns are tried most recent first (so a plugin
+overrides a built-in); then the world's own vocabulary: its skill patterns for actions, its sensed
+condition labels for conditions. Every entry remembers who registered it (``provider``).
 
-Plugins add their own entries: a module with ``def register(registry: LeafRegistry) -> None``, named on
-the command line with ``--plugin module`` or declared under the ``rbt.plugins`` entry-point group.
+Priority functions and stimuli live here too, by name. Filling the registry (built-ins, plugins) is
+``rbt_cli.tree.builtins`` and ``rbt_cli.registry``.
 """
 
 from __future__ import annotations
 
-import difflib
 import functools
-import importlib
 import re
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import dataclass
-from importlib import metadata
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 from py_trees.behaviour import Behaviour
 
-from rbt_cli.errors import InstantiationError, Problem, RunError
+from rbt_cli.errors import InstantiationError, Problem
+from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.ltm.template import PLACEHOLDER
+from rbt_cli.tree.context import LeafContext, PriorityFunction, RunContext
+from rbt_cli.tree.spec import Stimulus
+from rbt_cli.worlds.base import SkillPattern
 
 if TYPE_CHECKING:
-    from rbt_cli.tree.instantiate import LeafFactory, LeafKind
-    from rbt_cli.tree.rbt import RunContext
+    from rbt_cli.tree.blackboard import Blackboard
 
-#: builder(ctx, label, **params) -> a fresh behaviour
+LeafKind = Literal["action", "condition"]
+LeafFactory = Callable[[], Behaviour]
+#: builder(ctx, label, **params) -> a fresh behaviour. ``ctx`` is a LeafContext for plugins.
 Builder = Callable[..., Behaviour]
+#: check(ctx, **params) -> an error message, or None when the parameters are fine
+Check = Callable[..., "str | None"]
+#: stimulus factory: (the subtask's Stimulus) -> (blackboard -> theta); built once, called every tick
+StimulusFactory = Callable[[Stimulus], Callable[["Blackboard"], float]]
+#: how the world's own leaves are built: a skill pattern's action, a sensed condition
+SkillBuilder = Callable[[RunContext, str, SkillPattern, dict[str, str]], Behaviour]
+SensedBuilder = Callable[[RunContext, str], Behaviour]
+
+BUILTIN = "built-in"
 
 
 @dataclass(frozen=True)
@@ -37,10 +50,20 @@ class Entry:
     pattern: str
     regex: re.Pattern[str]
     builder: Builder
-    check: Callable[..., str | None] | None = None  # (ctx, **params) -> error message or None
+    check: Check | None = None
+    provider: str = BUILTIN
 
 
-def _compile(pattern: str) -> re.Pattern[str]:
+@dataclass(frozen=True)
+class Named:
+    """A registered priority function or stimulus, with who registered it."""
+
+    value: Any
+    provider: str = BUILTIN
+
+
+@functools.cache
+def compile_pattern(pattern: str) -> re.Pattern[str]:
     out, pos = [], 0
     for m in PLACEHOLDER.finditer(pattern):
         out.append(re.escape(pattern[pos : m.start()]))
@@ -51,94 +74,95 @@ def _compile(pattern: str) -> re.Pattern[str]:
 
 
 class LeafRegistry:
-    """Actions and conditions by label pattern, the most recently added first (so a plugin can
-    override a built-in). Condition labels that no entry matches may still be blackboard keys that a
-    sensor provides (``ctx.condition_keys``)."""
+    """Actions and conditions by label pattern, priority functions and stimuli by name."""
 
     def __init__(self) -> None:
-        self._entries: dict[str, list[Entry]] = {"action": [], "condition": []}
-        #: priority function name -> f(theta, theta_min, theta_max) in [0, 1] (scenario "priority")
-        self.priorities: dict[str, Callable[[float, float, float], float]] = {}
-        #: stimulus kind -> (Stimulus spec) -> (blackboard) -> theta (scenario "stimulus.kind")
-        self.stimuli: dict[str, Callable[..., Callable[..., float]]] = {}
+        self._entries: dict[LeafKind, list[Entry]] = {"action": [], "condition": []}
+        self.priorities: dict[str, Named] = {}
+        self.stimuli: dict[str, Named] = {}
+        #: who registers now: "built-in", or the plugin being loaded (see rbt_cli.registry)
+        self.provider = BUILTIN
+        self._skill_builder: SkillBuilder | None = None
+        self._sensed_builder: SensedBuilder | None = None
 
-    def priority(self, name: str, function: Callable[[float, float, float], float]) -> None:
-        """Register a priority function: ``f(theta, theta_min, theta_max) -> [0, 1]``."""
-        self.priorities[name] = function
+    # -- registering ----------------------------------------------------------------------------------
+    def add(self, kind: LeafKind, pattern: str, builder: Builder, check: Check | None = None) -> None:
+        entry = Entry(pattern, compile_pattern(pattern), builder, check, self.provider)
+        self._entries[kind].insert(0, entry)
 
-    def stimulus(self, kind: str, factory: Callable[..., Callable[..., float]]) -> None:
-        """Register a stimulus: ``factory(spec) -> (lambda blackboard: theta)``, built once per subtask."""
-        self.stimuli[kind] = factory
-
-    def add(
-        self,
-        kind: LeafKind,
-        pattern: str,
-        builder: Builder,
-        check: Callable[..., str | None] | None = None,
-    ) -> None:
-        self._entries[kind].insert(0, Entry(pattern, _compile(pattern), builder, check))
-
-    def action(self, pattern: str, builder: Builder, check: Callable[..., str | None] | None = None) -> None:
+    def action(self, pattern: str, builder: Builder, check: Check | None = None) -> None:
+        """Register ``builder(ctx, label, **params)`` for action labels matching ``pattern``."""
         self.add("action", pattern, builder, check)
 
-    def condition(
-        self, pattern: str, builder: Builder, check: Callable[..., str | None] | None = None
-    ) -> None:
+    def condition(self, pattern: str, builder: Builder, check: Check | None = None) -> None:
+        """Register ``builder(ctx, label, **params)`` for condition labels matching ``pattern``."""
         self.add("condition", pattern, builder, check)
+
+    def priority(self, name: str, function: PriorityFunction) -> None:
+        """Register a priority function: ``f(theta, theta_min, theta_max) -> [0, 1]``."""
+        self.priorities[name] = Named(function, self.provider)
+
+    def stimulus(self, kind: str, factory: StimulusFactory) -> None:
+        """Register a stimulus: ``factory(spec) -> (lambda blackboard: theta)``, built once per subtask."""
+        self.stimuli[kind] = Named(factory, self.provider)
+
+    def world_leaves(self, skill: SkillBuilder, sensed: SensedBuilder) -> None:
+        """How a world's skill patterns and sensed conditions become leaves (set by the built-ins)."""
+        self._skill_builder, self._sensed_builder = skill, sensed
+
+    # -- reading --------------------------------------------------------------------------------------
+    def entries(self, kind: LeafKind) -> list[Entry]:
+        return list(self._entries[kind])
 
     def patterns(self, kind: LeafKind) -> list[str]:
         return [e.pattern for e in self._entries[kind]]
 
+    def priority_function(self, name: str, where: str = "") -> PriorityFunction:
+        """The priority function ``name``, or a located error listing the known ones."""
+        named = self.priorities.get(name)
+        if named is None:
+            known = ", ".join(sorted(self.priorities))
+            message = f"unknown priority function '{name}' (known: {known})"
+            raise InstantiationError(Problem(where, "", "priority.function", message))
+        function: PriorityFunction = named.value
+        return function
+
     def resolve(self, kind: LeafKind, label: str, ctx: RunContext) -> LeafFactory:
+        """A factory of fresh behaviours for ``label``, or InstantiationError naming the label."""
         for entry in self._entries[kind]:
             m = entry.regex.match(label)
             if m is None:
                 continue
             params: dict[str, Any] = m.groupdict()
+            view: RunContext | LeafContext = ctx if entry.provider == BUILTIN else LeafContext(ctx)
             if entry.check is not None:
-                problem = entry.check(ctx, **params)
+                problem = entry.check(view, **params)
                 if problem:
                     raise InstantiationError(Problem(ctx.source, label, "", f"{kind} '{label}': {problem}"))
             builder = entry.builder
-            return lambda: builder(ctx, label, **params)
-        if kind == "condition" and label in ctx.condition_keys:
-            from rbt_cli.tree.rbt import BlackboardCondition
-
-            return lambda: BlackboardCondition(label, ctx.bb)
-        known = self.patterns(kind) + (sorted(ctx.condition_keys) if kind == "condition" else [])
-        close = difflib.get_close_matches(label, known, n=1, cutoff=0.5)
-        hint = f" (did you mean '{close[0]}'?)" if close else ""
+            return lambda: builder(view, label, **params)
+        vocabulary = ctx.vocabulary
+        if kind == "action" and self._skill_builder is not None:
+            for skill in vocabulary.skills:
+                m = compile_pattern(skill.pattern).match(label)
+                if m is None:
+                    continue
+                params = m.groupdict()
+                for p in skill.objects:
+                    if params.get(p) not in vocabulary.objects:
+                        names = ", ".join(vocabulary.objects)
+                        message = f"no object '{params.get(p)}' in the world (objects: {names})"
+                        raise InstantiationError(
+                            Problem(ctx.source, label, "", f"{kind} '{label}': {message}")
+                        )
+                make_skill = self._skill_builder
+                return lambda: make_skill(ctx, label, skill, params)
+        if kind == "condition" and label in vocabulary.conditions and self._sensed_builder is not None:
+            make_sensed = self._sensed_builder
+            return lambda: make_sensed(ctx, label)
+        known = self.patterns(kind)
+        known += [s.pattern for s in vocabulary.skills] if kind == "action" else sorted(vocabulary.conditions)
+        hint = did_you_mean(label, known, cutoff=0.5)
         raise InstantiationError(
             Problem(ctx.source, label, "", f"unknown {kind} '{label}' in mode '{ctx.mode}'{hint}")
         )
-
-
-@functools.cache
-def _entry_points() -> tuple[metadata.EntryPoint, ...]:
-    """The installed ``rbt.plugins`` entry points (scanning them costs milliseconds: once per process)."""
-    return tuple(metadata.entry_points(group="rbt.plugins"))
-
-
-def load_plugins(
-    registry: LeafRegistry, modules: Iterable[str] = (), *, entry_points: bool = True
-) -> list[str]:
-    """Let plugins add to ``registry``: every ``rbt.plugins`` entry point, then each ``--plugin`` module.
-    Returns the names loaded. A plugin that fails to import is a RunError naming it."""
-    loaded: list[str] = []
-    targets: list[tuple[str, Callable[[], Any]]] = []
-    if entry_points:
-        targets.extend((ep.name, ep.load) for ep in _entry_points())
-    for name in modules:
-        targets.append((name, functools.partial(importlib.import_module, name)))
-    for name, load in targets:
-        try:
-            obj = load()
-        except Exception as e:  # a third-party import can fail in any way; report it, don't crash
-            raise RunError(f"plugin '{name}' could not be loaded: {type(e).__name__}: {e}") from None
-        register = getattr(obj, "register", obj)
-        if not callable(register):
-            raise RunError(f"plugin '{name}' has no register(registry) function")
-        register(registry)
-        loaded.append(name)
-    return loaded

@@ -10,13 +10,13 @@ from typing import Any
 import pytest
 from typer.testing import CliRunner
 
-from rbt_cli import bench
+from rbt_cli.bench import scenes as bench
 from rbt_cli.cli import app
 from rbt_cli.commands.bench import parse_selection
 from rbt_cli.errors import UsageError
-from rbt_cli.scenario import reachable
+from rbt_cli.sim.layout import reachable
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 RESULT_KEYS = {
     "method",
     "case",

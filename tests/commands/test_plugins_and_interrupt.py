@@ -14,8 +14,8 @@ from typer.testing import CliRunner
 
 from rbt_cli.cli import app
 
-ROOT = Path(__file__).resolve().parents[1]
-PLUGINS = Path(__file__).parent / "plugins"
+ROOT = Path(__file__).resolve().parents[2]
+PLUGINS = ROOT / "tests" / "plugins"
 
 
 def env() -> dict[str, str]:

@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 
 from rbt_cli.cli import app
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 runner = CliRunner()
 
 
@@ -81,16 +81,23 @@ def test_run_bad_scenario_names_every_problem(tmp_path: Path) -> None:
     )
     del doc["subtasks"][2]["chidren"]
     path.write_text(json.dumps(doc))
-    result = runner.invoke(app, ["run", str(path), "-m", "instant"])
+    result = runner.invoke(app, ["run", str(path), "-m", "sim"])
     assert result.exit_code == 1, result.output
-    assert result.stderr.splitlines() == [
+    reach = (
         f"error: {path}: node 'g_box': world.objects[1].position: [3.000, 0.000, 0.025] is beyond the "
-        "Panda's reach from its base at [0.000, 0.000, 0.000]",
+        "Panda's reach from its base at [0.000, 0.000, 0.000]"
+    )
+    others = [
         f"error: {path}: node 'r_box': world.objects[2].target: shares its target with 'b_box' "
         "([0.400, -0.380, 0.035]); each box needs its own spot",
         f"error: {path}: node 'sort g_box': subtasks[1].template: no template 'sort_bx_root' in the LTM "
         "(did you mean 'sort_box_root'?)",
     ]
+    assert result.stderr.splitlines() == [reach, *others]
+    # the Panda's reach is the simulator's check: the instant world has no arm
+    result = runner.invoke(app, ["run", str(path), "-m", "instant"])
+    assert result.exit_code == 1, result.output
+    assert result.stderr.splitlines() == others
 
 
 def test_run_missing_ltm_and_scenario(tmp_path: Path) -> None:
@@ -166,7 +173,7 @@ def test_validate_a_scenario_compiles_its_leaves_and_names_where(tmp_path: Path)
     lines = result.stdout.splitlines()
     assert lines[0] == (
         f"{ltm}/sort_box.json: node 'sort_box_sequence': children[1]: "
-        "unknown action 'plaec b_box' in mode 'instant' (did you mean 'place {obj}'?)"
+        "unknown action 'plaec b_box' in mode 'sim' (did you mean 'place {obj}'?)"
     )
     assert lines[-1] == f"{path}: 3 errors"
 

@@ -6,7 +6,6 @@ import json
 import os
 import subprocess
 import sys
-import types
 from pathlib import Path
 from typing import Any
 
@@ -14,10 +13,9 @@ import pytest
 from typer.testing import CliRunner
 
 from rbt_cli.cli import app
-from rbt_cli.errors import Problem
 from rbt_cli.ltm.schema import file_schema
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 runner = CliRunner()
 
 
@@ -193,36 +191,25 @@ def test_an_ltm_file_instead_of_its_folder(monkeypatch: pytest.MonkeyPatch) -> N
     assert "rbt validate ltm/" in result.output
 
 
-def test_a_scenario_file_goes_to_the_scenario_checker(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_a_scenario_file_goes_to_the_scenario_checker(tmp_path: Path) -> None:
     scenario = tmp_path / "case.json"
     scenario.write_text('{"ltm": "ltm"}')
-    seen: list[Path] = []
-
-    def check_scenario(path: Path, **_: Any) -> Any:
-        seen.append(path)
-        return types.SimpleNamespace(
-            errors=[Problem(str(path), "", "objects[0]", "bad box")], warnings=[], files=1
-        )
-
-    monkeypatch.setitem(sys.modules, "rbt_cli.scenario", types.SimpleNamespace(check_scenario=check_scenario))
     result = runner.invoke(app, ["validate", str(scenario)])
     assert result.exit_code == 1, result.output
-    assert seen == [scenario]
     assert result.stdout.splitlines() == [
-        f"{scenario}: objects[0]: bad box",
-        f"{scenario}: 1 error in 1 file",
+        f"{scenario}: 'subtasks' is required",
+        f"{scenario}: 'world' is required",
+        f"{scenario}: 2 errors",
     ]
 
 
-def test_scenario_checking_needs_its_module(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    scenario = tmp_path / "case.json"
-    scenario.write_text("{}")
-    monkeypatch.setitem(sys.modules, "rbt_cli.scenario", None)  # as if it were not installed
-    result = runner.invoke(app, ["validate", str(scenario)])
-    assert result.exit_code == 1, result.output
-    assert "checking scenario files is not supported yet" in result.output
+def test_validate_mode_names_a_world_kind(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["validate", str(ROOT / "scenarios/case1.json"), "--mode", "instant"])
+    assert result.exit_code == 0, result.output
+    result = runner.invoke(app, ["validate", str(ROOT / "scenarios/case1.json"), "--mode", "simm"])
+    assert result.exit_code == 2, result.output
+    message = "error: --mode: unknown world 'simm' (did you mean 'sim'?) (known: instant, sim)"
+    assert result.stderr.strip() == message
 
 
 def test_schema_command_prints_the_schema() -> None:

@@ -84,7 +84,7 @@ def test_tick_with_statuses_and_dynamic_branch(shipped_index: Any, status_trace:
 
     record = read_tick(status_trace, 4)
     assert record["loaded"] == "sort g_box" and record["statuses"]["0"] == "RUNNING"
-    plans = _subtask_plans(ROOT / "scenarios/case1.json", ROOT / "ltm")
+    plans = _subtask_plans(ROOT / "scenarios/case1.json", ROOT / "ltm", [])
     view = tick_view(shipped_index, "rbt_root", record, subtask_plans=plans)
     assert view.warnings == ()
     text = to_dot(view.root, view.colouring, title=view.title)
@@ -111,7 +111,7 @@ def test_tick_without_statuses_colours_only_the_root(shipped_index: Any, tmp_pat
     fills = [re.search(r'fillcolor="([^"]+)"', v).group(1) for v in nodes(text).values()]  # type: ignore[union-attr]
     assert fills[0] == FILL["RUNNING"] and set(fills[1:]) == {UNKNOWN}
     assert "sort g_box: 9 nodes (pass --scenario to draw them)" in text
-    assert "loaded sort g_box (21 nodes)" in text and "records no per-node statuses" in text
+    assert "load sort g_box (21 nodes)" in text and "records no per-node statuses" in text
 
 
 def test_read_tick_errors(tmp_path: Path) -> None:

@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import os
-import sys
 import threading
-import types
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -13,7 +11,7 @@ import pytest
 
 from rbt_cli.errors import LtmError
 from rbt_cli.ltm import source as source_module
-from rbt_cli.ltm.loader import SQLITE_HOOK, build_index, check_ltm, load_ltm, open_source
+from rbt_cli.ltm.loader import build_index, check_ltm, load_ltm, open_source
 from rbt_cli.ltm.source import MAX_FILE_BYTES, Document, FolderSource
 
 if TYPE_CHECKING:
@@ -206,25 +204,7 @@ def test_build_index_takes_documents_or_pairs_in_any_order() -> None:
     assert a.index.files == ("db:a", "db:b")
 
 
-def test_sqlite_paths_need_the_hook(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setitem(sys.modules, SQLITE_HOOK, None)  # as if the module did not exist
+def test_sqlite_paths_are_opened_as_databases(tmp_path: Path) -> None:
     for name in ("ltm.sqlite", "ltm.db"):
-        assert rows(check_ltm(tmp_path / name)) == [
-            (f"{tmp_path}/{name}", "", "", "SQLite LTMs are not supported yet: give a folder of *.json files")
-        ]
-    with pytest.raises(LtmError):
-        open_source(tmp_path / "ltm.sqlite")
-
-
-def test_sqlite_paths_go_to_the_hook_when_it_exists(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    class Store:
-        name = "store.db"
-
-        def documents(self) -> list[Document]:
-            return [Document("store.db:1", b'{"name": "t_root", "type": "sequence", "children": ["A(x)"]}')]
-
-    hook = types.ModuleType(SQLITE_HOOK)
-    hook.open_source = lambda path: Store()  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, SQLITE_HOOK, hook)
-    index = load_ltm(tmp_path / "store.db")
-    assert index.source == "store.db" and index.files == ("store.db:1",) and index.roots == ("t_root",)
+        assert rows(check_ltm(tmp_path / name)) == [(f"{tmp_path}/{name}", "", "", "does not exist")]
+        assert type(open_source(tmp_path / name)).__name__ == "SqliteSource"

@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-from py_trees.common import Status
-
-from rbt_cli.tree.rbt import LeanBehaviour
-from rbt_cli.tree.registry import LeafRegistry
+from rbt_cli.plugin import LeanBehaviour, Registry, Status
 
 
 class Forever(LeanBehaviour):
@@ -13,7 +10,7 @@ class Forever(LeanBehaviour):
         return Status.RUNNING
 
 
-def register(registry: LeafRegistry) -> None:
+def register(registry: Registry) -> None:
     registry.action("pick {obj}", lambda ctx, label, obj: Forever(label))
     registry.condition("always true", lambda ctx, label: _Const(label, True))
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from rbt_cli.tree.registry import LeafRegistry
+from rbt_cli.plugin import Registry
 
 
 def step(theta: float, theta_min: float, theta_max: float) -> float:
@@ -10,5 +10,5 @@ def step(theta: float, theta_min: float, theta_max: float) -> float:
     return 1.0 if theta < theta_max else 0.0
 
 
-def register(registry: LeafRegistry) -> None:
+def register(registry: Registry) -> None:
     registry.priority("step", step)

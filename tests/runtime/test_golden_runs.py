@@ -22,7 +22,7 @@ from typer.testing import CliRunner
 
 from rbt_cli.cli import app
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 GOLDEN = ROOT / "tests" / "golden"
 #: Summary fields that are wall-clock measurements: everything else must match exactly.
 TIMING = {"tick_time_ms", "tick_ms", "instantiation_ms", "wall_time_s", "physics_time_s", "step_time_s",

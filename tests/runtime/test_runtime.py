@@ -5,18 +5,24 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import pytest
 
-from rbt_cli.instant import InstantWorld
-from rbt_cli.run import RunOptions, RunResult, run_scenario
-from rbt_cli.scenario_model import Preemption, Scenario
-from rbt_cli.world import RUNNING, SUCCEEDED, Disturbance, SkillState, SkillStatus
+from rbt_cli.events import FailureReason
+from rbt_cli.registry import builtin_registry
+from rbt_cli.runtime import RunOptions, RunResult, run_scenario
+from rbt_cli.scenario import Scenario
+from rbt_cli.tree.spec import Preemption
+from rbt_cli.worlds.base import RUNNING, SUCCEEDED, Disturbance, SkillState, SkillStatus, World
+from rbt_cli.worlds.instant import InstantWorld
 
 
-def run(scenario: Scenario, index: Any, **kw: Any) -> RunResult:
-    return run_scenario(scenario, index, RunOptions(mode="instant", **kw))
+def run(scenario: Scenario, index: Any, world: World | None = None, **kw: Any) -> RunResult:
+    """Run in the instant world (or in ``world``): the scenario's world kind is set to instant."""
+    return run_scenario(
+        replace(scenario, kind="instant"), index, builtin_registry(), RunOptions(**kw), world=world
+    )
 
 
 def events(result: RunResult, kind: str) -> list[tuple[int, dict[str, Any]]]:
@@ -46,14 +52,19 @@ def test_working_memory_node_count_matches_the_tree(load_shipped) -> None:  # ty
     from rbt_cli.tree.instantiate import count_nodes
 
     sc, index = load_shipped("case1")
+    from rbt_cli.scenario import build_rbt
+
+    # tick the RBT by hand, as the loop does, and count the nodes of the live tree after each tick
+    registry = builtin_registry()
+    rbt = build_rbt(replace(sc, kind="instant"), index, registry)
+    rbt.attach(InstantWorld(sc.world))
     seen: list[tuple[int, int]] = []
-    run_scenario(
-        sc,
-        index,
-        RunOptions(mode="instant"),
-        on_tick=lambda rec, rbt: seen.append((rec.nodes, count_nodes(rbt.root))),
-    )
-    assert seen and all(a == b for a, b in seen), seen
+    for _ in range(7):
+        rbt.sense()
+        rbt.tick()
+        rbt.take_events()
+        seen.append((rbt.nodes, count_nodes(rbt.root)))
+    assert seen == [(19, 19), (19, 19), (21, 21), (21, 21), (22, 22), (22, 22), (22, 22)]
 
 
 def test_case2_loads_the_closest_box_first(load_shipped) -> None:  # type: ignore[no-untyped-def]
@@ -61,7 +72,7 @@ def test_case2_loads_the_closest_box_first(load_shipped) -> None:  # type: ignor
     world = InstantWorld(sc.world)
     expected, remaining = [], set(sc.world.names)
     while remaining:  # closest to the gripper first; the gripper ends each place at the box's target
-        nxt = min(sorted(remaining), key=lambda n: world.sense().distances[n])
+        nxt = min(sorted(remaining), key=lambda n: world.sense().values[f"distance {n}"])
         expected.append(nxt)
         remaining.discard(nxt)
         world.gripper = world.targets[nxt]
@@ -118,9 +129,9 @@ def test_impossible_preconditions_end_in_a_reported_deadlock(load_shipped) -> No
 class _SlowSkill:
     """A skill that takes ``ticks`` polls, then acts like the instant one. Records cancels."""
 
-    def __init__(self, world: SlowWorld, verb: Literal["pick", "place"], obj: str) -> None:
+    def __init__(self, world: SlowWorld, verb: str, obj: str) -> None:
         self.world, self.verb, self.obj, self.polls = world, verb, obj, 0
-        self.inner = InstantWorld.skill(world, verb, obj)
+        self.inner = InstantWorld.skill(world, verb, {"obj": obj})
 
     def start(self) -> None:
         self.world.started.append(f"{self.verb} {self.obj}")
@@ -144,32 +155,23 @@ class SlowWorld(InstantWorld):
         self.started: list[str] = []
         self.cancelled: list[str] = []
 
-    def skill(self, verb: Literal["pick", "place"], obj: str) -> Any:  # type: ignore[override]
-        return _SlowSkill(self, verb, obj)
+    def skill(self, verb: str, params: Any) -> Any:  # type: ignore[override]
+        return _SlowSkill(self, verb, params["obj"])
 
 
-def run_slow(
-    sc: Scenario, index: Any, policy: str, monkeypatch: pytest.MonkeyPatch
-) -> tuple[RunResult, SlowWorld]:
-    worlds: list[SlowWorld] = []
-
-    def make(scenario: Scenario, mode: str) -> SlowWorld:
-        worlds.append(SlowWorld(scenario.world))
-        return worlds[-1]
-
-    monkeypatch.setattr("rbt_cli.run.make_world", make)
-    r = run_scenario(replace(sc, preemption=Preemption(policy)), index, RunOptions(mode="instant"))  # type: ignore[arg-type]
-    return r, worlds[0]
+def run_slow(sc: Scenario, index: Any, policy: str) -> tuple[RunResult, SlowWorld]:
+    world = SlowWorld(sc.world)
+    return run(replace(sc, preemption=Preemption(policy)), index, world), world  # type: ignore[arg-type]
 
 
-def test_preemption_terminates_the_running_leaves(load_shipped, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+def test_preemption_terminates_the_running_leaves(load_shipped) -> None:  # type: ignore[no-untyped-def]
     sc, index = load_shipped("case2")
     first = run(sc, index).order[0]
     other = next(n for n in sc.world.names if n != first)
     # at tick 2, while 'pick <first>' is running, a person puts another box right at the gripper
     g = sc.world.gripper_start
     move = Disturbance("move", other, (g[0], g[1], 0.025), at=1.5 / sc.world.tick_hz)
-    r, world = run_slow(replace(sc, disturbances=(move,)), index, "always", monkeypatch)
+    r, world = run_slow(replace(sc, disturbances=(move,)), index, "always")
     assert r.outcome == "goal"
     ((tick, e),) = events(r, "preempted")[:1]
     assert e == {"kind": "preempted", "subtask": f"sort {first}", "by": f"sort {other}"}
@@ -177,52 +179,52 @@ def test_preemption_terminates_the_running_leaves(load_shipped, monkeypatch) -> 
     assert r.records[tick - 1].loaded == f"sort {other}"
 
 
-def test_no_preemption_while_holding_under_the_default_policy(load_shipped, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+def test_no_preemption_while_holding_under_the_default_policy(load_shipped) -> None:  # type: ignore[no-untyped-def]
     sc, index = load_shipped("case2")
     first = run(sc, index).order[0]
     other = next(n for n in sc.world.names if n != first)
     # 'pick' completes at tick 5; at tick 7 (holding, 'place' running) another box lands at the gripper
     move = Disturbance("move", other, (0.3, 0.0, 0.025), at=6.5 / sc.world.tick_hz)
-    r, world = run_slow(replace(sc, disturbances=(move,)), index, "hysteresis", monkeypatch)
+    r, world = run_slow(replace(sc, disturbances=(move,)), index, "hysteresis")
     assert r.outcome == "goal"
     assert events(r, "preempted") == []
     assert world.cancelled == []
     assert r.order[0] == first
 
 
-def test_never_policy_finishes_the_loaded_subtree(load_shipped, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+def test_never_policy_finishes_the_loaded_subtree(load_shipped) -> None:  # type: ignore[no-untyped-def]
     sc, index = load_shipped("case2")
     first = run(sc, index).order[0]
     other = next(n for n in sc.world.names if n != first)
     g = sc.world.gripper_start
     move = Disturbance("move", other, (g[0], g[1], 0.025), at=1.5 / sc.world.tick_hz)
-    r, world = run_slow(replace(sc, disturbances=(move,)), index, "never", monkeypatch)
+    r, world = run_slow(replace(sc, disturbances=(move,)), index, "never")
     assert r.outcome == "goal"
     assert events(r, "preempted") == [] and world.cancelled == []
     assert r.order[0] == first
 
 
-def test_a_failed_subtask_fails_the_run_with_its_reason(load_shipped, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+def test_a_failed_subtask_fails_the_run_with_its_reason(load_shipped) -> None:  # type: ignore[no-untyped-def]
     sc, index = load_shipped("case1")
 
     class Broken(InstantWorld):
-        def skill(self, verb: Any, obj: str) -> Any:  # type: ignore[override]
+        def skill(self, verb: Any, params: Any) -> Any:  # type: ignore[override]
             class S:
                 def start(self) -> None: ...
                 def poll(self) -> SkillStatus:
-                    return SkillStatus(SkillState.FAILED, "grasp slipped")
+                    return SkillStatus(SkillState.FAILED, "grasp slipped", FailureReason.SLIPPED)
 
                 def cancel(self) -> None: ...
 
-            return S() if verb == "pick" else super().skill(verb, obj)
+            return S() if verb == "pick" else super().skill(verb, params)
 
-    monkeypatch.setattr("rbt_cli.run.make_world", lambda s, m: Broken(s.world))
-    r = run(sc, index)
-    assert r.outcome == "failed"
+    r = run(sc, index, Broken(sc.world))
+    assert r.outcome == "failed" and r.reason is FailureReason.SLIPPED
     assert r.message == "subtask 'sort b_box' failed: pick b_box: grasp slipped"
+    assert r.summary()["reason"] == "slipped"
     subs = list(sc.subtasks)
     subs[0] = replace(subs[0], retries=2)
-    r = run(replace(sc, subtasks=tuple(subs)), index)
+    r = run(replace(sc, subtasks=tuple(subs)), index, Broken(sc.world))
     assert r.outcome == "failed"
     assert [e["retries_left"] for _, e in events(r, "retry")] == [1, 0]
     assert [e["subtask"] for _, e in events(r, "loaded")] == ["sort b_box"] * 3
@@ -263,7 +265,7 @@ def test_unknown_action_is_an_error_at_load_time(load_shipped, tmp_path: Path) -
 
     ltm = tmp_path / "ltm"
     ltm.mkdir()
-    root = Path(__file__).resolve().parents[1] / "ltm"
+    root = Path(__file__).resolve().parents[2] / "ltm"
     (ltm / "rbt.json").write_bytes((root / "rbt.json").read_bytes())
     (ltm / "sort_box.json").write_text(
         (root / "sort_box.json").read_text().replace("A(place {box})", "A(plaec {box})"), encoding="utf-8"
@@ -292,10 +294,10 @@ def test_trace_statuses_hold_only_the_nodes_this_tick_visited(load_shipped) -> N
 
 
 def test_a_delayed_disturbance_fires_after_its_condition_first_held(load_shipped) -> None:  # type: ignore[no-untyped-def]
-    from rbt_cli.run import _Disturber
+    from rbt_cli.runtime.disturber import Disturber
 
     d = Disturbance("knock", "b_box", None, when="b_box placed", delay=0.1)
-    disturber = _Disturber((d,))
+    disturber = Disturber((d,))
     assert disturber.due(0.0, {"b_box placed": False}) == []
     assert disturber.due(0.5, {"b_box placed": True}) == []  # armed at 0.5
     assert disturber.due(0.55, {"b_box placed": False}) == []  # no longer holds: still armed
@@ -306,6 +308,6 @@ def test_a_delayed_disturbance_fires_after_its_condition_first_held(load_shipped
 def test_instant_place_of_a_box_not_held_fails_as_in_the_simulator(load_shipped) -> None:  # type: ignore[no-untyped-def]
     sc, _ = load_shipped("case1")
     world = InstantWorld(sc.world)
-    skill = world.skill("place", "b_box")
+    skill = world.skill("place", {"obj": "b_box"})
     skill.start()
-    assert skill.poll() == SkillStatus(SkillState.FAILED, "not holding b_box")
+    assert skill.poll() == SkillStatus(SkillState.FAILED, "not holding b_box", FailureReason.NOT_HOLDING)

@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from rbt_cli.world import Observation, Skill, SkillState, SkillStatus, WorldConfig
+from rbt_cli.worlds.base import Observation, Skill, SkillState, SkillStatus, WorldConfig
 
 MakeWorld = Callable[..., Any]
 Drive = Callable[..., tuple[SkillStatus, list[Observation]]]

@@ -15,7 +15,7 @@ from rbt_cli.sim.layout import (
     random_layout,
     reachable,
 )
-from rbt_cli.world import Region
+from rbt_cli.worlds.base import Region
 
 NAMES = ("r_box", "g_box", "b_box")
 

@@ -7,25 +7,33 @@ from typing import Any
 
 import pytest
 
-from rbt_cli.run import RunOptions, RunResult, run_scenario
+from rbt_cli.registry import builtin_registry
+from rbt_cli.runtime import Observer, RunOptions, RunResult, TickRecord, run_scenario
 
 pytestmark = pytest.mark.sim
 
 
-def sim_run(load_shipped: Any, name: str, **kw: Any) -> tuple[RunResult, Any, list[dict[str, Any]]]:
-    sc, index = load_shipped(name)
-    decisions: list[dict[str, Any]] = []
+class Decisions(Observer):
+    """At every load: which subtask was loaded, and the sensed distance of every active subtask's box."""
 
-    def on_tick(rec: Any, rbt: Any) -> None:
+    def __init__(self, sc: Any) -> None:
+        self.objects = {st.name: st.bound_object for st in sc.subtasks}
+        self.seen: list[dict[str, Any]] = []
+
+    def ticked(self, rec: TickRecord) -> None:
+        assert rec.observation is not None
         for e in rec.events:
             if e["kind"] == "loaded":
-                active = {
-                    st.spec.bound_object for st in rbt.ctx.subtasks if rec.priorities[st.name] is not None
-                }
-                dist = {o: rbt.bb.sensed[f"distance {o}"] for o in active}
-                decisions.append({"tick": rec.tick, "loaded": e["object"], "distances": dist})
+                active = {self.objects[n] for n, p in rec.priorities.items() if p is not None}
+                dist = {o: rec.observation.values[f"distance {o}"] for o in active}
+                self.seen.append({"tick": rec.tick, "loaded": e["object"], "distances": dist})
 
-    return run_scenario(sc, index, RunOptions(mode="sim", **kw), on_tick=on_tick), sc, decisions
+
+def sim_run(load_shipped: Any, name: str, **kw: Any) -> tuple[RunResult, Any, list[dict[str, Any]]]:
+    sc, index = load_shipped(name)
+    decisions = Decisions(sc)
+    result = run_scenario(sc, index, builtin_registry(), RunOptions(**kw), observers=[decisions])
+    return result, sc, decisions.seen
 
 
 def assert_all_on_target(result: RunResult, sc: Any) -> None:

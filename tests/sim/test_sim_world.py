@@ -12,7 +12,7 @@ from typing import Any
 import pytest
 
 from rbt_cli.sim.layout import default_config
-from rbt_cli.world import Disturbance, SkillState, WorldConfig
+from rbt_cli.worlds.base import Disturbance, SkillState, WorldConfig
 
 pytestmark = pytest.mark.sim
 
@@ -21,29 +21,31 @@ FAILED = SkillState.FAILED
 
 
 def _pick_and_place(world: Any, drive: Any, name: str) -> list[Any]:
-    status, picking = drive(world, world.skill("pick", name))
+    status, picking = drive(world, world.skill("pick", {"obj": name}))
     assert status.state is SUCCEEDED, status.reason
-    status, placing = drive(world, world.skill("place", name))
+    status, placing = drive(world, world.skill("place", {"obj": name}))
     assert status.state is SUCCEEDED, status.reason
     return picking + placing
 
 
 def test_pick_then_place_one_box(make_world: Any, drive: Any) -> None:
     world = make_world()
-    status, picking = drive(world, world.skill("pick", "g_box"))
+    status, picking = drive(world, world.skill("pick", {"obj": "g_box"}))
     assert status.state is SUCCEEDED, status.reason
     # Pick succeeds on exactly the tick the world senses the box as picked, never before.
-    assert picking[-1].picked["g_box"] and not any(o.picked["g_box"] for o in picking[:-1])
+    assert picking[-1].conditions["g_box picked"] and not any(
+        o.conditions["g_box picked"] for o in picking[:-1]
+    )
     assert picking[-1].holding == "g_box"
-    assert picking[-1].distances["g_box"] < 0.01
+    assert picking[-1].values["distance g_box"] < 0.01
 
-    status, placing = drive(world, world.skill("place", "g_box"))
+    status, placing = drive(world, world.skill("place", {"obj": "g_box"}))
     assert status.state is SUCCEEDED, status.reason
     # No tick of the place has the box neither picked nor placed (a memoryless tree would restart pick).
-    assert all(o.picked["g_box"] or o.placed["g_box"] for o in placing)
+    assert all(o.conditions["g_box picked"] or o.conditions["g_box placed"] for o in placing)
     last = world.sense()
-    assert last.placed["g_box"] and not last.picked["g_box"] and last.holding is None
-    assert not last.placed["r_box"] and not last.placed["b_box"]
+    assert last.conditions["g_box placed"] and not last.conditions["g_box picked"] and last.holding is None
+    assert not last.conditions["r_box placed"] and not last.conditions["b_box placed"]
     x, y, z = world.positions()["g_box"]
     tx, ty, tz = world.config.object("g_box").target
     assert math.hypot(x - tx, y - ty) <= world.config.place_tolerance
@@ -55,7 +57,8 @@ def test_three_boxes_end_placed(make_world: Any, drive: Any) -> None:
     for name in ("b_box", "g_box", "r_box"):
         _pick_and_place(world, drive, name)
     obs = world.sense()
-    assert all(obs.placed.values()) and not any(obs.picked.values())
+    assert all(obs.conditions[f"{n} placed"] for n in world.config.names)
+    assert not any(obs.conditions[f"{n} picked"] for n in world.config.names)
     for name, (x, y, _) in world.positions().items():
         tx, ty, _ = world.config.object(name).target
         assert math.hypot(x - tx, y - ty) <= world.config.place_tolerance
@@ -72,9 +75,9 @@ def test_same_config_same_observations(make_world: Any, drive: Any) -> None:
 
 def test_cancel_holds_the_arm_and_keeps_the_box(make_world: Any, drive: Any) -> None:
     world = make_world()
-    status, _ = drive(world, world.skill("pick", "g_box"))
+    status, _ = drive(world, world.skill("pick", {"obj": "g_box"}))
     assert status.state is SUCCEEDED
-    place = world.skill("place", "g_box")
+    place = world.skill("place", {"obj": "g_box"})
     place.start()
     for _ in range(15):  # well into the move toward the storage area
         world.sense()
@@ -89,43 +92,43 @@ def test_cancel_holds_the_arm_and_keeps_the_box(make_world: Any, drive: Any) -> 
         world.step()
     assert max(abs(v) for v in world.joint_velocities()) < 0.01
     assert math.dist(held_at, world.gripper_position()) < 0.002
-    assert world.sense().holding == "g_box" and world.sense().picked["g_box"]
+    assert world.sense().holding == "g_box" and world.sense().conditions["g_box picked"]
     assert place.poll().state is FAILED
 
 
 def test_knock_makes_placed_false(make_world: Any, drive: Any) -> None:
     world = make_world()
     _pick_and_place(world, drive, "b_box")
-    assert world.sense().placed["b_box"]
+    assert world.sense().conditions["b_box placed"]
     world.disturb(Disturbance("knock", "b_box"))
     obs = world.sense()
-    assert not obs.placed["b_box"] and not obs.picked["b_box"]
+    assert not obs.conditions["b_box placed"] and not obs.conditions["b_box picked"]
     assert world.positions()["b_box"] == pytest.approx(world.config.object("b_box").position, abs=1e-6)
     world.step()
-    assert not world.sense().placed["b_box"]
+    assert not world.sense().conditions["b_box placed"]
 
 
 def test_moving_a_held_box_releases_it(make_world: Any, drive: Any) -> None:
     world = make_world()
-    status, _ = drive(world, world.skill("pick", "r_box"))
+    status, _ = drive(world, world.skill("pick", {"obj": "r_box"}))
     assert status.state is SUCCEEDED
-    place = world.skill("place", "r_box")
+    place = world.skill("place", {"obj": "r_box"})
     place.start()
     world.disturb(Disturbance("move", "r_box", to=(0.45, 0.2, 0.025)))
     obs = world.sense()
-    assert obs.holding is None and not obs.picked["r_box"]
+    assert obs.holding is None and not obs.conditions["r_box picked"]
     assert place.poll() == replace(place.poll(), state=FAILED)
     assert place.poll().reason == "box taken from the gripper"
 
 
 def test_picking_another_box_drops_the_held_one(make_world: Any, drive: Any) -> None:
     world = make_world()
-    status, _ = drive(world, world.skill("pick", "g_box"))
+    status, _ = drive(world, world.skill("pick", {"obj": "g_box"}))
     assert status.state is SUCCEEDED
-    status, _ = drive(world, world.skill("pick", "b_box"))
+    status, _ = drive(world, world.skill("pick", {"obj": "b_box"}))
     assert status.state is SUCCEEDED, status.reason
     obs = world.sense()
-    assert obs.holding == "b_box" and obs.picked["b_box"] and not obs.picked["g_box"]
+    assert obs.holding == "b_box" and obs.conditions["b_box picked"] and not obs.conditions["g_box picked"]
 
 
 def _far_box_config() -> WorldConfig:
@@ -136,7 +139,7 @@ def _far_box_config() -> WorldConfig:
 
 def test_box_out_of_reach_is_unreachable(make_world: Any, drive: Any) -> None:
     world = make_world(_far_box_config())
-    status, _ = drive(world, world.skill("pick", "r_box"))
+    status, _ = drive(world, world.skill("pick", {"obj": "r_box"}))
     assert (status.state, status.reason) == (FAILED, "unreachable")
 
 
@@ -148,28 +151,28 @@ def test_ik_that_cannot_converge_is_unreachable(
 
     monkeypatch.setattr(skills, "reachable", lambda point, base: True)
     world = make_world(_far_box_config())
-    status, _ = drive(world, world.skill("pick", "r_box"))
+    status, _ = drive(world, world.skill("pick", {"obj": "r_box"}))
     assert (status.state, status.reason) == (FAILED, "unreachable")
     assert max(abs(v) for v in world.joint_velocities()) < 0.05
 
 
 def test_place_without_the_box_fails(make_world: Any, drive: Any) -> None:
     world = make_world()
-    status, _ = drive(world, world.skill("place", "r_box"))
+    status, _ = drive(world, world.skill("place", {"obj": "r_box"}))
     assert (status.state, status.reason) == (FAILED, "not holding r_box")
 
 
 def test_timeout_on_sim_time(make_world: Any, drive: Any) -> None:
     world = make_world(skill_timeout_s=0.5)
-    status, _ = drive(world, world.skill("pick", "r_box"))
+    status, _ = drive(world, world.skill("pick", {"obj": "r_box"}))
     assert (status.state, status.reason) == (FAILED, "timeout after 0.5 s")
 
 
 def test_slipping_grasp_is_reported(make_world: Any, drive: Any, monkeypatch: pytest.MonkeyPatch) -> None:
     world = make_world()
-    status, _ = drive(world, world.skill("pick", "g_box"))
+    status, _ = drive(world, world.skill("pick", {"obj": "g_box"}))
     assert status.state is SUCCEEDED
-    place = world.skill("place", "g_box")
+    place = world.skill("place", {"obj": "g_box"})
     place.start()
     # A failing gripper: the fingers open while the world still commands them closed.
     p, arm = world._p, world.arm
@@ -248,11 +251,11 @@ def test_no_banner_on_stdout_or_stderr() -> None:
 
 def test_retreat_clears_the_hand_after_a_cancelled_place(make_world: Any, drive: Any) -> None:
     world = make_world()
-    status, _ = drive(world, world.skill("pick", "r_box"))
+    status, _ = drive(world, world.skill("pick", {"obj": "r_box"}))
     assert status.state is SUCCEEDED
-    place = world.skill("place", "r_box")
+    place = world.skill("place", {"obj": "r_box"})
     place.start()
-    while not world.sense().placed["r_box"]:  # as the tree does: cancel on the tick the goal holds
+    while not world.sense().conditions["r_box placed"]:  # as the tree does: cancel on the tick the goal holds
         place.poll()
         world.step()
     place.cancel()
@@ -260,12 +263,12 @@ def test_retreat_clears_the_hand_after_a_cancelled_place(make_world: Any, drive:
     status, _ = drive(world, world.retreat())
     assert status.state is SUCCEEDED, status.reason
     assert world.gripper_position()[2] > low + 0.1
-    assert world.sense().placed["r_box"]
+    assert world.sense().conditions["r_box placed"]
 
 
 def test_a_box_moved_during_the_descent_is_followed(make_world: Any, drive: Any) -> None:
     world = make_world()
-    pick = world.skill("pick", "g_box")
+    pick = world.skill("pick", {"obj": "g_box"})
     pick.start()
     while pick.phase != "descend":  # type: ignore[attr-defined]
         world.sense()
@@ -274,4 +277,4 @@ def test_a_box_moved_during_the_descent_is_followed(make_world: Any, drive: Any)
     world.disturb(Disturbance("move", "g_box", to=(0.45, 0.12, 0.025)))
     status, _ = drive(world, pick)
     assert status.state is SUCCEEDED, status.reason
-    assert world.sense().picked["g_box"]
+    assert world.sense().conditions["g_box picked"]

@@ -12,11 +12,12 @@ from typer.testing import CliRunner
 
 from rbt_cli.errors import InstantiationError
 from rbt_cli.ltm.loader import build_index, check_ltm
-from rbt_cli.run import RunOptions, RunResult, run_scenario
+from rbt_cli.registry import builtin_registry
+from rbt_cli.runtime import RunOptions, RunResult, run_scenario
 from rbt_cli.tree import baselines
 from rbt_cli.tree.instantiate import Instantiator, PlanNode, count_nodes
 
-LTM = Path(__file__).resolve().parents[1] / "ltm"
+LTM = Path(__file__).resolve().parents[2] / "ltm"
 
 
 def index_for(n: int, *cases: baselines.Case) -> Any:
@@ -44,7 +45,7 @@ def run_bench_scenario(method: str, case: int, n: int = 3) -> RunResult:
 
     index, skipped = bench_index(LTM, n, [case])
     assert not skipped
-    return run_scenario(scenario(method, case, n), index, RunOptions(mode="instant"))  # type: ignore[arg-type]
+    return run_scenario(scenario(method, case, n), index, builtin_registry(), RunOptions())  # type: ignore[arg-type]
 
 
 # -- the shipped file --------------------------------------------------------------------------------------
@@ -113,18 +114,20 @@ def test_table1_rbt_and_bt_node_counts_from_runs() -> None:
     }
 
 
-def test_case2_bt_sorts_closest_first_like_the_rbt(monkeypatch: pytest.MonkeyPatch) -> None:
-    from rbt_cli.instant import InstantWorld
+def test_case2_bt_sorts_closest_first_like_the_rbt() -> None:
+    from rbt_cli.bench import bench_index, scenario
+    from rbt_cli.worlds.instant import InstantWorld
 
     calls: list[tuple[str, str]] = []
-    real = InstantWorld.skill
 
-    def recording(self: InstantWorld, verb: Any, obj: str) -> Any:
-        calls.append((verb, obj))
-        return real(self, verb, obj)
+    class Recording(InstantWorld):
+        def skill(self, verb: str, params: Any) -> Any:  # type: ignore[override]
+            calls.append((verb, params["obj"]))
+            return super().skill(verb, params)
 
-    monkeypatch.setattr(InstantWorld, "skill", recording)
-    bt = run_bench_scenario("BT", 2)
+    sc = scenario("BT", 2, 3)
+    index, _ = bench_index(LTM, 3, [2])
+    bt = run_scenario(sc, index, builtin_registry(), RunOptions(), world=Recording(sc.world))
     bt_order = [o for v, o in calls if v == "place"]
     rbt = run_bench_scenario("RBT", 2)
     assert bt.outcome == rbt.outcome == "goal"

@@ -155,7 +155,7 @@ def test_shared_subtrees_are_instantiated_afresh_and_counted_without_expansion(t
 def test_reference_bindings_specialise_a_shared_template(tmp_path: Path, shipped_index) -> None:  # type: ignore[no-untyped-def]
     ltm = tmp_path / "ltm"
     ltm.mkdir()
-    for f in (Path(__file__).resolve().parents[1] / "ltm").glob("sort_box.json"):
+    for f in (Path(__file__).resolve().parents[2] / "ltm").glob("sort_box.json"):
         (ltm / f.name).write_bytes(f.read_bytes())
     (ltm / "two.json").write_text(json.dumps([
         {"name": "two_root", "type": "sequence",

@@ -1,0 +1,96 @@
+"""Success-rate sweeps over seeds, spread over worker processes (untimed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from rbt_cli.bench.options import BenchOptions, Progress
+from rbt_cli.bench.results import Row, Stats
+from rbt_cli.bench.scenes import bench_index, scenario
+from rbt_cli.registry import builtin_registry
+from rbt_cli.runtime import RunOptions, run_scenario
+
+
+def seed_run(task: dict[str, Any]) -> dict[str, Any]:
+    """Run one configuration on one random layout; plain data in and out (a worker-process entry point).
+
+    ``task``: ``{"method", "case", "boxes", "mode", "seed", "ltm"}``. Returns ``{..., "outcome",
+    "goal_reached", "sim_time_s", "ticks", "message"}``; never the timing (timed runs are sequential).
+    """
+    n, case, method, mode = int(task["boxes"]), task["case"], task["method"], task["mode"]
+    index, _ = bench_index(Path(task["ltm"]), n, [case] if method == "BT" else [])
+    sc = scenario(method, case, n, mode=mode, seed=int(task["seed"]))
+    result = run_scenario(sc, index, builtin_registry(), RunOptions())
+    return {
+        **task,
+        "outcome": result.outcome.value,
+        "goal_reached": result.goal_reached,
+        "sim_time_s": round(result.sim_time_s, 3),
+        "ticks": result.ticks,
+        "message": result.message,
+    }
+
+
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the parent, which cancels them (no BrokenProcessPool on the way out)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def sweep_seeds(options: BenchOptions, rows: list[Row], progress: Progress | None) -> None:
+    targets = [r for r in rows if not r.skipped]
+    tasks = [
+        {
+            "method": r.method,
+            "case": r.case,
+            "boxes": r.boxes,
+            "mode": r.mode,
+            "seed": s,
+            "ltm": str(options.ltm),
+        }
+        for r in targets
+        for s in range(options.seeds)
+    ]
+    results: list[dict[str, Any]] = []
+    if options.jobs == 1:
+        for t in tasks:
+            results.append(seed_run(t))
+            if progress:
+                progress(f"seed {t['seed']}: {t['method']} case {t['case']}", len(results), len(tasks))
+    else:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        pool = ProcessPoolExecutor(max_workers=options.jobs, initializer=_ignore_sigint)
+        try:
+            futures = [pool.submit(seed_run, t) for t in tasks]
+            for fut in as_completed(futures):
+                results.append(fut.result())
+                if progress:
+                    t = results[-1]
+                    progress(f"seed {t['seed']}: {t['method']} case {t['case']}", len(results), len(tasks))
+        except KeyboardInterrupt:  # Ctrl-C: drop the queued runs instead of waiting for them
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
+    for r in targets:
+        mine = sorted(
+            (x for x in results if (x["method"], x["case"], x["boxes"]) == (r.method, r.case, r.boxes)),
+            key=lambda x: x["seed"],
+        )
+        ok = [x for x in mine if x["goal_reached"]]
+        r.seeds = {
+            "count": len(mine),
+            "jobs": options.jobs,
+            "success_rate": round(len(ok) / len(mine), 4) if mine else None,
+            "sim_time_s": Stats.of([x["sim_time_s"] for x in ok]).as_dict(3)
+            if ok and r.mode == "sim"
+            else None,
+            "ticks": Stats.of([float(x["ticks"]) for x in ok]).as_dict(1) if ok else None,
+            "failures": [
+                {"seed": x["seed"], "outcome": x["outcome"], "message": x["message"]}
+                for x in mine
+                if not x["goal_reached"]
+            ],
+        }

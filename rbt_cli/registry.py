@@ -1,0 +1,165 @@
+"""The registry of everything a run can be made of: leaves, priority functions, stimuli and kinds of
+world. Filled by the built-ins, then by plugins: every ``rbt.plugins`` entry point, then each
+``--plugin`` module (a module name, or a path to a ``.py`` file). Each entry remembers its provider.
+
+A plugin is a module with ``def register(registry: Registry) -> None`` and, optionally,
+``RBT_PLUGIN_API = N``: the plugin API version it was written for (see :data:`API_VERSION`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import importlib
+import importlib.util
+import sys
+from collections.abc import Callable, Iterable, Iterator
+from importlib import metadata
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+from rbt_cli.errors import RunError, UsageError
+from rbt_cli.ltm.syntax import did_you_mean
+from rbt_cli.tree import builtins
+from rbt_cli.tree.context import PriorityFunction
+from rbt_cli.tree.registry import BUILTIN, Builder, Check, LeafRegistry, StimulusFactory
+from rbt_cli.worlds.base import WorldKind
+
+#: The plugin API this rbt provides. A plugin declaring a newer one is refused with a clear error.
+API_VERSION = 1
+ENTRY_POINT_GROUP = "rbt.plugins"
+
+
+class Registry:
+    """Leaves (``leaves``) and world kinds (``worlds``) by name. What ``register(registry)`` receives."""
+
+    def __init__(self) -> None:
+        self.leaves = LeafRegistry()
+        self.worlds: dict[str, WorldKind] = {}
+        self.plugins: list[str] = []
+
+    @property
+    def provider(self) -> str:
+        return self.leaves.provider
+
+    @contextlib.contextmanager
+    def providing(self, name: str) -> Iterator[None]:
+        """Everything registered inside the block is credited to ``name``."""
+        previous, self.leaves.provider = self.leaves.provider, name
+        try:
+            yield
+        finally:
+            self.leaves.provider = previous
+
+    # -- what plugins call ------------------------------------------------------------------------------
+    def action(self, pattern: str, builder: Builder, check: Check | None = None) -> None:
+        """``builder(ctx, label, **params)`` builds the leaf for action labels matching ``pattern``."""
+        self.leaves.action(pattern, builder, check)
+
+    def condition(self, pattern: str, builder: Builder, check: Check | None = None) -> None:
+        """``builder(ctx, label, **params)`` builds the leaf for condition labels matching ``pattern``."""
+        self.leaves.condition(pattern, builder, check)
+
+    def priority(self, name: str, function: PriorityFunction) -> None:
+        """A priority function ``f(theta, theta_min, theta_max) -> [0, 1]`` (scenario ``priority``)."""
+        self.leaves.priority(name, function)
+
+    def stimulus(self, kind: str, factory: StimulusFactory) -> None:
+        """A stimulus kind: ``factory(spec) -> (lambda blackboard: theta)`` (subtask ``stimulus.kind``)."""
+        self.leaves.stimulus(kind, factory)
+
+    def world(self, kind: WorldKind) -> None:
+        """A kind of world, as ``--mode NAME`` names it (a later one replaces an earlier one)."""
+        from dataclasses import replace
+
+        self.worlds[kind.name] = replace(kind, provider=self.provider)
+
+    # -- reading ----------------------------------------------------------------------------------------
+    def world_kind(self, name: str) -> WorldKind:
+        """The world kind ``name``, or a usage error listing the known ones."""
+        kind = self.worlds.get(name)
+        if kind is None:
+            known = ", ".join(sorted(self.worlds))
+            hint = did_you_mean(name, self.worlds)
+            raise UsageError(f"--mode: unknown world '{name}'{hint} (known: {known})")
+        return kind
+
+
+def builtin_registry() -> Registry:
+    """The built-in leaves and the two built-in worlds, ``sim`` and ``instant``."""
+    from rbt_cli.sim.kind import KIND as SIM
+    from rbt_cli.worlds.instant import KIND as INSTANT
+
+    reg = Registry()
+    builtins.register(reg.leaves)
+    reg.world(SIM)
+    reg.world(INSTANT)
+    return reg
+
+
+@functools.cache
+def _entry_points() -> tuple[metadata.EntryPoint, ...]:
+    """The installed ``rbt.plugins`` entry points (scanning them costs milliseconds: once per process)."""
+    return tuple(metadata.entry_points(group=ENTRY_POINT_GROUP))
+
+
+def _import(name: str) -> Any:
+    """A module by name (importable from the current folder too), or a ``.py`` file by path."""
+    if name.endswith(".py") or "/" in name or "\\" in name:
+        path = Path(name)
+        if not path.is_file():
+            raise FileNotFoundError(f"no plugin file '{name}'")
+        module_name = f"rbt_plugin_{path.stem}"
+        spec = importlib.util.spec_from_file_location(module_name, path)
+        if spec is None or spec.loader is None:
+            raise ImportError(f"cannot import '{name}'")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[module_name] = module
+        spec.loader.exec_module(module)
+        return module
+    if "" not in sys.path and str(Path.cwd()) not in sys.path:
+        sys.path.append(str(Path.cwd()))  # `--plugin my_plugin` finds ./my_plugin.py
+    return importlib.import_module(name)
+
+
+def load_plugins(registry: Registry, modules: Iterable[str] = (), *, entry_points: bool = True) -> list[str]:
+    """Let plugins add to ``registry``: every ``rbt.plugins`` entry point, then each ``modules`` name.
+    Returns the names loaded. A plugin that fails to load or to register is a RunError naming it."""
+    targets: list[tuple[str, Callable[[], Any]]] = []
+    if entry_points:
+        targets.extend((ep.name, ep.load) for ep in _entry_points())
+    targets.extend((name, functools.partial(_import, name)) for name in modules)
+    for name, load in targets:
+        try:
+            obj = load()
+        except (Exception, SystemExit) as e:  # a third-party import can fail in any way; report it
+            raise RunError(f"plugin '{name}' could not be loaded: {type(e).__name__}: {e}") from None
+        wanted = getattr(obj, "RBT_PLUGIN_API", API_VERSION) if isinstance(obj, ModuleType) else API_VERSION
+        if not isinstance(wanted, int) or wanted > API_VERSION:
+            raise RunError(
+                f"plugin '{name}' needs plugin API {wanted!r}; this rbt provides API {API_VERSION} "
+                f"(upgrade rbt, or use a release of the plugin made for API {API_VERSION})"
+            )
+        register = getattr(obj, "register", obj)
+        if not callable(register):
+            raise RunError(f"plugin '{name}' has no register(registry) function")
+        with registry.providing(name):
+            try:
+                register(registry)
+            except RunError:
+                raise
+            except (Exception, SystemExit) as e:
+                raise RunError(f"plugin '{name}' failed in register(): {type(e).__name__}: {e}") from None
+        registry.plugins.append(name)
+    return registry.plugins
+
+
+def make_registry(plugins: Iterable[str] = (), *, entry_points: bool = True) -> Registry:
+    """The built-ins, then every plugin (entry points, then ``plugins`` modules)."""
+    reg = builtin_registry()
+    load_plugins(reg, plugins, entry_points=entry_points)
+    return reg
+
+
+__all__ = ["API_VERSION", "BUILTIN", "Registry", "builtin_registry", "load_plugins", "make_registry"]

@@ -1,0 +1,274 @@
+"""The tick loop. It only sequences: sense -> tick -> account -> decide -> observe -> step.
+
+Sense: read the world into the blackboard, fire due disturbances (then sense again), note
+postconditions that changed. Tick: the tree, timed (``tick_ns`` is the tree alone). Account: load
+order, preemptions, subtask start and end times. Decide: :func:`rbt_cli.runtime.outcome.decide`.
+Observe: hand the tick's record to every observer. Step: advance the world one tick. Ctrl-C halts the
+tree and the arm and ends the run as interrupted.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from rbt_cli.errors import Problem, RbtError, RunError
+from rbt_cli.events import Event, EventKind, Outcome
+from rbt_cli.ltm.model import LtmIndex
+from rbt_cli.registry import Registry
+from rbt_cli.runtime import outcome
+from rbt_cli.runtime.disturber import Disturber
+from rbt_cli.runtime.observers import Observer, SnapshotWriter, TraceWriter
+from rbt_cli.runtime.records import RunResult, SubtaskSummary, TickRecord
+from rbt_cli.scenario.check import build_rbt
+from rbt_cli.scenario.model import Scenario
+from rbt_cli.tree.rbt import Rbt
+from rbt_cli.worlds.base import Observation, ReportsTimes, World
+from rbt_cli.worlds.tabletop import placed
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    max_ticks: int | None = None
+    max_sim_time: float | None = None
+    trace: Path | None = None
+    snapshots: Path | None = None  # write PNGs of the scene here: initial, final, one per event
+    trace_statuses: bool = False  # record every visited node's status in each TickRecord
+    preemption: str | None = None  # override the scenario's policy
+
+
+def open_world(scenario: Scenario, registry: Registry) -> World:
+    """Open a world of the scenario's kind; its configuration errors point into the scenario's ``world``."""
+    kind = registry.world_kind(scenario.kind)
+    try:
+        return kind.open(scenario.world)
+    except RunError:
+        raise
+    except RbtError as e:
+        shown = str(scenario.path)
+        problems = [
+            Problem(p.file or shown, p.node, f"world.{p.path}" if p.path else "world", p.message)
+            for p in e.problems
+        ]
+        raise RunError(problems) from None
+
+
+def run_scenario(
+    scenario: Scenario,
+    index: LtmIndex,
+    registry: Registry,
+    options: RunOptions = RunOptions(),
+    *,
+    world: World | None = None,
+    observers: Sequence[Observer] = (),
+) -> RunResult:
+    """Run ``scenario`` to its end and return the result. ``world``: run in this world (it is closed
+    afterwards); default: open one of the scenario's kind. ``observers`` see every tick record."""
+    if options.preemption is not None:
+        policy = replace(scenario.preemption, policy=options.preemption)  # type: ignore[arg-type]
+        scenario = replace(scenario, preemption=policy)
+    rbt = build_rbt(scenario, index, registry)
+    if world is None:
+        world = open_world(scenario, registry)
+    watchers = list(observers)
+    snapshots: SnapshotWriter | None = None
+    try:
+        rbt.attach(world)
+        if options.trace is not None:
+            watchers.insert(0, TraceWriter(options.trace))
+        if options.snapshots is not None:
+            snapshots = SnapshotWriter(world, options.snapshots)
+            watchers.insert(0, snapshots)
+        return _Loop(scenario, options, world, rbt, watchers, snapshots).run()
+    finally:
+        for w in watchers:
+            w.close()
+        world.close()
+
+
+class _Loop:
+    """One run's tick loop and its bookkeeping (see the module docstring)."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        options: RunOptions,
+        world: World,
+        rbt: Rbt,
+        observers: list[Observer],
+        snapshots: SnapshotWriter | None,
+    ) -> None:
+        self.scenario, self.world, self.rbt, self.bb = scenario, world, rbt, rbt.bb
+        self.observers, self.snapshots = observers, snapshots
+        self.trace_statuses = options.trace_statuses
+        self.budget = outcome.Budget(
+            options.max_ticks or scenario.budget.ticks, options.max_sim_time or scenario.budget.sim_time_s
+        )
+        self.disturber = Disturber(scenario.disturbances)
+        self.summaries = {st.name: SubtaskSummary(st.name, st.spec.bound_object) for st in rbt.subtasks}
+        self.retries = {st.name: st.spec.retries for st in rbt.subtasks}
+        self.post_keys = sorted({k for st in rbt.subtasks for k in st.post})
+        self.previous_post: dict[str, bool] = {}
+        self.records: list[TickRecord] = []
+        self.order: list[str] = []
+        self.tick_ns: list[int] = []
+        self.preemptions = 0
+        self.verdict = outcome.Verdict(Outcome.BUDGET)
+        self.step_s = 0.0
+
+    # -- the phases of a tick -----------------------------------------------------------------------
+    def sense(self) -> Observation:
+        """Sense, fire due disturbances (then sense again), and note postconditions that changed."""
+        rbt, bb = self.rbt, self.bb
+        obs = rbt.sense()
+        fired = self.disturber.due(bb.time, bb.conditions)
+        for d in fired:
+            self.world.disturb(d)
+            detail = {
+                "action": d.kind,
+                "object": d.object,
+                "to": list(d.to) if d.to else None,
+                "label": d.label,
+            }
+            rbt.add_event(Event(EventKind.DISTURBANCE, detail=detail))
+        if fired:
+            obs = rbt.sense()
+        for k in self.post_keys:
+            v = bb.conditions.get(k, False)
+            if k in self.previous_post and self.previous_post[k] != v:
+                rbt.add_event(Event(EventKind.POSTCONDITION, detail={"condition": k, "value": v}))
+            self.previous_post[k] = v
+        return obs
+
+    def account(self, events: list[Event]) -> None:
+        """Update the load order, preemption counts and subtask start/end times from a tick's events."""
+        now = self.bb.time
+        for e in events:
+            if e.kind is EventKind.LOADED:
+                self.order.append(e.detail["object"])
+                s = self.summaries[e.subtask]
+                s.loads += 1
+                if s.start is None:
+                    s.start = now
+            elif e.kind is EventKind.PREEMPTED:
+                self.preemptions += 1
+                self.summaries[e.subtask].preemptions += 1
+        if any(e.kind is EventKind.POSTCONDITION for e in events):
+            for st in self.rbt.subtasks:  # a subtask ends (again) when its postconditions come to hold
+                s = self.summaries[st.name]
+                if (
+                    s.start is not None
+                    and st.done(self.bb.conditions)
+                    and (s.end is None or s.loads > s.ends)
+                ):
+                    s.end, s.ends = now, s.loads
+
+    def decide(self, tick: int, status: object, events: list[Event]) -> outcome.Verdict:
+        rbt = self.rbt
+        loaded = rbt.loaded.name if rbt.loaded is not None else None
+        failure, code = rbt.last_failure
+        verdict = outcome.decide(
+            outcome.TickResult(
+                tick, self.bb.time, status, tuple(events), loaded,  # type: ignore[arg-type]
+                self.retries.get(loaded, 0) if loaded else 0, failure, code,
+            ),
+            self.budget,
+        )  # fmt: skip
+        if verdict.retry and loaded is not None:
+            self.retries[loaded] -= 1
+            rbt.retry()
+        events.extend(verdict.events)
+        return verdict
+
+    # -- the loop -----------------------------------------------------------------------------------
+    def run(self) -> RunResult:
+        for o in self.observers:
+            o.started(self.scenario)
+        wall0 = time.perf_counter()
+        ticks = self._ticks()
+        for o in self.observers:
+            o.ending(self.verdict.outcome or Outcome.BUDGET)
+        render_s = self.snapshots.seconds if self.snapshots is not None else 0.0
+        wall = time.perf_counter() - wall0 - render_s
+        result = self._result(ticks, wall, render_s)
+        for o in self.observers:
+            o.finished(result)
+        return result
+
+    def _ticks(self) -> int:
+        """Tick until the run ends; return the number of ticks."""
+        rbt, perf, observers = self.rbt, time.perf_counter_ns, self.observers
+        tick = 0
+        try:
+            while True:
+                tick += 1
+                obs = self.sense()
+                visited: set[int] | None = None
+                t0 = perf()
+                if not self.trace_statuses:
+                    status = rbt.tick()
+                else:  # collecting visited nodes costs a little tick time; only with --trace-statuses
+                    status, visited = rbt.tick_visiting()
+                dt = perf() - t0
+                self.tick_ns.append(dt)
+                events = rbt.take_events()
+                self.account(events)
+                verdict = self.decide(tick, status, events)
+                loaded = rbt.loaded.name if rbt.loaded is not None else None
+                rec = TickRecord(
+                    tick, round(self.bb.time, 6), status.value, loaded, dict(self.bb.priorities),
+                    [e.as_dict() for e in events], rbt.nodes, dt,
+                    rbt.statuses(visited) if self.trace_statuses else None, obs,
+                )  # fmt: skip
+                self.records.append(rec)
+                for o in observers:
+                    o.ticked(rec)
+                if verdict.outcome is not None:
+                    self.verdict = verdict
+                    break
+                t1 = time.perf_counter()
+                self.world.step()
+                self.step_s += time.perf_counter() - t1
+        except KeyboardInterrupt:
+            rbt.stop()
+            self.world.halt()
+            self.verdict = outcome.Verdict(Outcome.INTERRUPTED, f"interrupted at tick {tick}")
+            return len(self.records)  # the interrupted tick left no record
+        return tick
+
+    def _result(self, ticks: int, wall: float, render_s: float) -> RunResult:
+        rbt, world, records = self.rbt, self.world, self.records
+        # "Nodes" of a run: the whole executable tree, counted at every tick after the first load (a
+        # baseline BT loads nothing: every tick counts).
+        first = 0 if not rbt.reconfigurable else next((i for i, r in enumerate(records) if r.loaded), None)
+        counted = ([r.nodes for r in records[first:]] if first is not None else []) or [rbt.nodes]
+        obs = world.sense()
+        boxes = {
+            n: {"position": [round(v, 4) for v in s.position], "placed": bool(obs.conditions.get(placed(n)))}
+            for n, s in obs.objects.items()
+        }
+        verdict = self.verdict
+        return RunResult(
+            scenario=str(self.scenario.path),
+            mode=self.scenario.kind,
+            outcome=verdict.outcome or Outcome.BUDGET,
+            message=verdict.message,
+            ticks=ticks,
+            records=records,
+            order=self.order,
+            preemptions=self.preemptions,
+            nodes_min=min(counted),
+            nodes_max=max(counted),
+            tick_ns=self.tick_ns,
+            instantiation_ns=rbt.instantiation_ns,
+            sim_time_s=self.bb.time,
+            wall_time_s=wall,
+            step_s=self.step_s,
+            render_s=render_s,
+            subtasks=list(self.summaries.values()),
+            reason=verdict.reason,
+            boxes=boxes,
+            world_stats=world.time_breakdown() if isinstance(world, ReportsTimes) else {},
+        )

@@ -1,0 +1,98 @@
+"""Observers of a run: they receive tick records, never the tree. The trace writer and the snapshot
+writer live here; the CLI's live output is one more observer (``rbt_cli.commands.run``).
+
+The loop calls :meth:`Observer.started` once, :meth:`Observer.ticked` after every tick,
+:meth:`Observer.ending` when the outcome is known (the world still open) and :meth:`Observer.finished`
+with the result.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import IO
+
+from rbt_cli.errors import Problem, RunError
+from rbt_cli.events import EventKind, Outcome
+from rbt_cli.runtime.records import RunResult, TickRecord
+from rbt_cli.scenario.model import Scenario
+from rbt_cli.worlds.base import Renders, Retreats, SkillState, World
+
+
+class Observer:
+    """Watches a run. Override what you need; every method does nothing by default."""
+
+    def started(self, scenario: Scenario) -> None:
+        """Before the first tick."""
+
+    def ticked(self, record: TickRecord) -> None:
+        """After every tick, with its record."""
+
+    def ending(self, outcome: Outcome) -> None:
+        """Once the outcome is known, while the world is still open."""
+
+    def finished(self, result: RunResult) -> None:
+        """With the result."""
+
+    def close(self) -> None:
+        """Always, last (also after an error)."""
+
+
+class TraceWriter(Observer):
+    """``--trace FILE.jsonl``: one JSON object per tick, flushed per tick (a crash loses nothing ticked)."""
+
+    def __init__(self, path: Path) -> None:
+        try:
+            self.file: IO[str] = open(path, "w", encoding="utf-8")  # noqa: SIM115 -- closed in close()
+        except OSError as e:
+            raise RunError(Problem(str(path), message=f"cannot write the trace: {e.strerror}")) from None
+
+    def ticked(self, record: TickRecord) -> None:
+        self.file.write(json.dumps(record.as_dict(), separators=(",", ":")) + "\n")
+        self.file.flush()
+
+    def close(self) -> None:
+        self.file.close()
+
+
+#: Events after which the snapshot writer takes a picture.
+SNAPSHOT_EVENTS = frozenset({EventKind.LOADED.value, EventKind.PREEMPTED.value, EventKind.DISTURBANCE.value})
+
+
+class SnapshotWriter(Observer):
+    """``--snapshots DIR``: PNGs of the scene, initial, final, and after every load, preemption and
+    disturbance, if the world :class:`~rbt_cli.worlds.base.Renders`. Before the final picture the hand
+    is lifted off the last object (if the world :class:`~rbt_cli.worlds.base.Retreats`, at most
+    ``retreat_ticks``), so the picture shows every object. ``seconds``: wall time spent here (left
+    out of the run's wall time and real-time factor)."""
+
+    def __init__(self, world: World, folder: Path, retreat_ticks: int = 90) -> None:
+        self.world, self.folder, self.retreat_ticks = world, folder, retreat_ticks
+        self.seconds = 0.0
+
+    def _shoot(self, label: str) -> None:
+        world = self.world
+        if not isinstance(world, Renders):
+            return
+        t = time.perf_counter()
+        if label == "final" and isinstance(world, Retreats):
+            skill = world.retreat()
+            skill.start()
+            for _ in range(self.retreat_ticks):
+                if skill.poll().state is not SkillState.RUNNING:
+                    break
+                world.step()
+        world.render(self.folder / f"{label}.png")
+        self.seconds += time.perf_counter() - t
+
+    def started(self, scenario: Scenario) -> None:
+        self._shoot("initial")
+
+    def ticked(self, record: TickRecord) -> None:
+        if any(e["kind"] in SNAPSHOT_EVENTS for e in record.events):
+            self._shoot(f"tick{record.tick:05d}")
+
+    def ending(self, outcome: Outcome) -> None:
+        if outcome is not Outcome.INTERRUPTED:  # after Ctrl-C: no more motion, no more rendering
+            self._shoot("final")

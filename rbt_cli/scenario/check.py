@@ -1,0 +1,164 @@
+"""Checking a scenario before any physics starts, and the one way to build its RBT.
+
+:func:`check_scenario` reads the file, checks it against the schema, builds the world configuration
+for the chosen world kind, checks subtasks and disturbances against the LTM and the world's
+vocabulary, and compiles the whole RBT against the registry (so an unknown action, condition, stimulus
+or priority function is found now). :func:`build_rbt` is how validate, run, show and bench all build
+the tree of a scenario.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rbt_cli.data import default_ltm
+from rbt_cli.errors import Problem, RbtError, ScenarioError
+from rbt_cli.ltm.model import LtmIndex
+from rbt_cli.registry import Registry
+from rbt_cli.scenario import document
+from rbt_cli.scenario.model import Budget, Scenario
+from rbt_cli.scenario.subtasks import parse_disturbances, parse_subtasks
+from rbt_cli.scenario.world import fmt, parse_world
+from rbt_cli.tree.rbt import Rbt
+from rbt_cli.tree.spec import Preemption
+
+#: The world kind a scenario is checked for when none is named (what ``rbt run`` uses by default).
+DEFAULT_KIND = "sim"
+
+
+@dataclass
+class ScenarioReport:
+    """The result of checking a scenario (never raises for a bad scenario)."""
+
+    path: str
+    scenario: Scenario | None
+    index: LtmIndex | None
+    errors: list[Problem] = field(default_factory=list)
+    warnings: list[Problem] = field(default_factory=list)
+
+    @property
+    def valid(self) -> bool:
+        return not self.errors
+
+
+def build_rbt(scenario: Scenario, index: LtmIndex, registry: Registry) -> Rbt:
+    """The RBT of ``scenario``: its task and subtasks compiled against ``registry`` and the vocabulary
+    of the scenario's world kind. World-free: attach a world to run it (``Rbt.attach``)."""
+    kind = registry.world_kind(scenario.kind)
+    return Rbt(
+        index,
+        scenario.task,
+        scenario.subtasks,
+        registry.leaves,
+        kind.vocabulary(scenario.world),
+        mode=scenario.kind,
+        preemption=scenario.preemption,
+        priority=scenario.priority,
+        where=str(scenario.path),
+    )
+
+
+def _ltm_path(path: Path, data: dict[str, object], override: str | Path | None) -> Path:
+    if override is not None:
+        return Path(override)
+    if "ltm" in data:
+        named = Path(str(data["ltm"]))
+        return named if named.is_absolute() else (path.parent / named).resolve()
+    return default_ltm()
+
+
+def _load_ltm(shown: str, ltm: Path) -> tuple[LtmIndex | None, list[Problem]]:
+    from rbt_cli.ltm.loader import check_ltm
+
+    if not ltm.exists():
+        return None, [Problem(shown, "", "ltm", f"the LTM '{ltm}' does not exist")]
+    rep = check_ltm(ltm)
+    if rep.errors or rep.index is None:
+        message = f"the LTM '{ltm}' is invalid ({len(rep.errors)} errors; run: rbt validate {ltm})"
+        return None, [Problem(shown, "", "ltm", message), *rep.errors]
+    return rep.index, []
+
+
+def check_scenario(
+    path: str | Path,
+    registry: Registry,
+    *,
+    kind: str | None = None,
+    seed: int | None = None,
+    ltm_override: str | Path | None = None,
+) -> ScenarioReport:
+    """Check a scenario file for world kind ``kind`` (default :data:`DEFAULT_KIND`), its LTM, and its
+    whole RBT against ``registry``. Runs nothing."""
+    path = Path(path)
+    shown = str(path)
+    report = ScenarioReport(shown, None, None)
+    world_kind = registry.world_kind(kind or DEFAULT_KIND)
+    data, problems = document.read(path)
+    if problems:
+        report.errors.extend(problems)
+        return report
+    report.errors.extend(document.schema_problems(shown, data, registry.worlds))
+    if report.errors:
+        return report
+    ltm = _ltm_path(path, data, ltm_override)
+    index, problems = _load_ltm(shown, ltm)
+    report.errors.extend(problems)
+    report.index = index
+    task = data.get("task", "rbt_root")
+    if index is not None and task not in index.nodes:
+        report.errors.append(Problem(shown, "", "task", f"no task '{task}' in the LTM '{ltm}'"))
+    config, problems = parse_world(shown, data.get("world", {}), world_kind, seed)
+    report.errors.extend(problems)
+    vocabulary = world_kind.vocabulary(config)
+    subtasks, problems = parse_subtasks(shown, data["subtasks"], index, vocabulary)
+    report.errors.extend(problems)
+    disturbances, problems = parse_disturbances(shown, data.get("disturbances", []), vocabulary)
+    report.errors.extend(problems)
+    for i, d in enumerate(disturbances):
+        if d.to is not None and world_kind.accept is not None and not world_kind.accept(config, d.to):
+            where = f"disturbances[{i}].to"
+            report.warnings.append(Problem(shown, "", where, f"{fmt(d.to)} is beyond the robot's reach"))
+    pre, budget = data.get("preemption", {}), data.get("budget", {})
+    scenario = Scenario(
+        path=path,
+        name=data.get("name", path.stem),
+        ltm=ltm,
+        task=task,
+        world=config,
+        subtasks=subtasks,
+        priority=data.get("priority", {}).get("function", "eps"),
+        preemption=Preemption(
+            pre.get("policy", "hysteresis"),
+            float(pre.get("margin", 0.1)),
+            bool(pre.get("while_holding", False)),
+        ),
+        budget=Budget(int(budget.get("ticks", 20_000)), float(budget.get("sim_time_s", 600.0))),
+        disturbances=disturbances,
+        description=data.get("description", ""),
+        kind=world_kind.name,
+    )
+    if not report.errors and index is not None:
+        try:
+            build_rbt(scenario, index, registry)  # unknown leaves, stimuli, priority functions: now
+        except RbtError as e:
+            report.errors.extend(e.problems)
+    if not report.errors:
+        report.scenario = scenario
+    report.errors.sort()
+    return report
+
+
+def load_scenario(
+    path: str | Path,
+    registry: Registry,
+    *,
+    kind: str | None = None,
+    seed: int | None = None,
+    ltm_override: str | Path | None = None,
+) -> tuple[Scenario, LtmIndex]:
+    """Load and check a scenario; raise ScenarioError with every problem."""
+    report = check_scenario(path, registry, kind=kind, seed=seed, ltm_override=ltm_override)
+    if report.errors or report.scenario is None or report.index is None:
+        raise ScenarioError(report.errors or [Problem(str(path), message="invalid scenario")])
+    return report.scenario, report.index

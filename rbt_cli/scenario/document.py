@@ -1,0 +1,104 @@
+"""Reading a scenario file: strict JSON (the LTM's own file-safety rules), then the scenario JSON
+Schema, with every problem located (file, subtask or object, JSON path) and worded for a person.
+
+The schema is the file ``rbt_cli/schemas/scenario.schema.json`` plus, under ``world``, the settings
+of every registered world kind (a kind's own settings, e.g. the simulator's ``physics_hz``).
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import re
+from collections.abc import Mapping
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+from rbt_cli.errors import Problem
+from rbt_cli.ltm.syntax import did_you_mean
+from rbt_cli.worlds.base import WorldKind
+
+SCHEMA_FILE = Path(__file__).resolve().parents[1] / "schemas" / "scenario.schema.json"
+MAX_BYTES = 10 * 1024 * 1024
+
+
+@cache
+def base_schema() -> dict[str, Any]:
+    """The scenario schema as shipped: the fields every world kind reads."""
+    data: dict[str, Any] = json.loads(SCHEMA_FILE.read_text(encoding="utf-8"))
+    return data
+
+
+def scenario_schema(kinds: Mapping[str, WorldKind]) -> dict[str, Any]:
+    """The schema with the world settings of ``kinds`` added under ``world.properties``."""
+    schema = copy.deepcopy(base_schema())
+    props = schema["properties"]["world"]["properties"]
+    for kind in kinds.values():
+        for key, fragment in kind.settings.items():
+            props.setdefault(key, fragment)
+    return schema
+
+
+_validators: dict[str, Any] = {}
+
+
+def _validator(kinds: Mapping[str, WorldKind]) -> Any:
+    from jsonschema import Draft202012Validator
+
+    schema = scenario_schema(kinds)
+    key = json.dumps(schema["properties"]["world"]["properties"], sort_keys=True)
+    if key not in _validators:  # compiled once per set of world settings
+        _validators[key] = Draft202012Validator(schema)
+    return _validators[key]
+
+
+def json_path(parts: Any) -> str:
+    out = ""
+    for p in parts:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out
+
+
+def read(path: Path) -> tuple[Any, list[Problem]]:
+    """Read and parse strictly, with the LTM's own file-safety and JSON rules."""
+    from rbt_cli.ltm.jsontext import parse_document
+    from rbt_cli.ltm.source import read_regular_file
+
+    doc = read_regular_file(path, str(path), max_bytes=MAX_BYTES)
+    if doc.data is None:
+        return None, [doc.problem] if doc.problem else [Problem(str(path), message="cannot be read")]
+    parsed = parse_document(str(path), doc.data)
+    return parsed.value, list(parsed.problems)
+
+
+def schema_problems(shown: str, data: Any, kinds: Mapping[str, WorldKind]) -> list[Problem]:
+    """Every schema violation of ``data``, located and in a stable order."""
+    errs = sorted(_validator(kinds).iter_errors(data), key=lambda e: (json_path(e.absolute_path), e.message))
+    return [
+        Problem(shown, node_of(data, list(e.absolute_path)), json_path(e.absolute_path), _message(e))
+        for e in errs
+    ]
+
+
+def node_of(data: Any, parts: list[Any]) -> str:
+    """The named thing a JSON path is inside: a subtask or object name, else ''."""
+    if len(parts) >= 2 and parts[0] == "subtasks" and isinstance(parts[1], int):
+        item = data.get("subtasks", [])[parts[1]] if isinstance(data, dict) else None
+        return str(item.get("name", f"#{parts[1]}")) if isinstance(item, dict) else f"#{parts[1]}"
+    if len(parts) >= 3 and parts[:2] == ["world", "objects"] and isinstance(parts[2], int):
+        objs = data.get("world", {}).get("objects", [])
+        item = objs[parts[2]] if parts[2] < len(objs) else None
+        return str(item.get("name", f"#{parts[2]}")) if isinstance(item, dict) else f"#{parts[2]}"
+    return ""
+
+
+def _message(e: Any) -> str:
+    if e.validator == "additionalProperties":
+        extra = re.findall(r"'([^']+)'", e.message)
+        allowed = list(e.schema.get("properties", {}))
+        msgs = [f"unknown field '{x}'" + did_you_mean(x, allowed) for x in extra if x not in allowed]
+        return "; ".join(msgs) or str(e.message)
+    if e.validator == "required":
+        return str(e.message).replace("is a required property", "is required")
+    return str(e.message)

@@ -1,0 +1,30 @@
+"""The world settings only the simulator reads (``physics_hz``, ``skill_timeout_s``): their defaults,
+their JSON Schema, and how they are read from a scenario's ``world``. No pybullet."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+#: JSON Schema ``properties`` of the simulator's own ``world`` settings.
+SCHEMA: dict[str, Any] = {
+    "physics_hz": {"type": "number", "exclusiveMinimum": 0, "maximum": 10000},
+    "skill_timeout_s": {"type": "number", "exclusiveMinimum": 0},
+}
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """``physics_hz``: physics steps per simulated second (a whole multiple of ``tick_hz``).
+    ``skill_timeout_s``: sim seconds after which a pick or place gives up."""
+
+    physics_hz: float = 240.0
+    skill_timeout_s: float = 20.0
+
+    @classmethod
+    def of(cls, settings: Mapping[str, Any]) -> SimSettings:
+        return cls(
+            physics_hz=float(settings.get("physics_hz", cls.physics_hz)),
+            skill_timeout_s=float(settings.get("skill_timeout_s", cls.skill_timeout_s)),
+        )

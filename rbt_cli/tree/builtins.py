@@ -1,0 +1,85 @@
+"""The built-in leaves: the generic RBT of Listing 1 (goal, blackboard, Emphasizer, Instantiator, slot),
+how a world's skills and sensed conditions become leaves, the baselines' value guards, the ``eps``
+priority function and the built-in stimuli. Plugins add to (or replace) these; see ``rbt_cli.plugin``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from py_trees.behaviour import Behaviour
+
+from rbt_cli.tree.blackboard import Blackboard
+from rbt_cli.tree.context import RunContext
+from rbt_cli.tree.emphasizer import Emphasizer, eps
+from rbt_cli.tree.leaves import (
+    BlackboardCondition,
+    FlagCondition,
+    GoalReached,
+    InitializeBlackboard,
+    SkillAction,
+    ValueAtMost,
+)
+from rbt_cli.tree.registry import LeafRegistry
+from rbt_cli.tree.slot import EmptySlot, LoadSubtree
+from rbt_cli.tree.spec import Stimulus
+from rbt_cli.worlds.base import SkillPattern
+from rbt_cli.worlds.tabletop import distance
+
+
+def _gripper_distance(spec: Stimulus) -> Callable[[Blackboard], float]:
+    key = distance(spec.object)
+    return lambda bb: bb.values[key]
+
+
+def _constant(spec: Stimulus) -> Callable[[Blackboard], float]:
+    return lambda bb: spec.theta_max
+
+
+def _slot(ctx: RunContext, label: str) -> Behaviour:
+    slot = EmptySlot(label)
+    ctx.slot = slot
+    return slot
+
+
+def _skill(ctx: RunContext, label: str, skill: SkillPattern, params: dict[str, str]) -> Behaviour:
+    return SkillAction(label, ctx, lambda: ctx.skill(skill.verb, params))
+
+
+def _sensed(ctx: RunContext, label: str) -> Behaviour:
+    return BlackboardCondition(label, ctx.bb.conditions)
+
+
+def _nearer_check(ctx: RunContext, a: str, b: str) -> str | None:
+    names = ctx.vocabulary.objects
+    for obj in (a, b):
+        if distance(obj) not in ctx.vocabulary.values:
+            return f"no object '{obj}' in the world (objects: {', '.join(names)})"
+    return None
+
+
+def register(reg: LeafRegistry) -> None:
+    """Add the built-ins to ``reg``."""
+    reg.priority("eps", eps)
+    reg.stimulus("gripper_distance", _gripper_distance)
+    reg.stimulus("none", _constant)
+    reg.condition("goal reached", lambda ctx, label: GoalReached(label, ctx))
+    reg.condition("blackboard initialized", lambda ctx, label: FlagCondition(label, ctx.bb, "initialized"))
+    reg.condition("priority changed", lambda ctx, label: FlagCondition(label, ctx.bb, "priority_changed"))
+    reg.action("initialize blackboard", lambda ctx, label: InitializeBlackboard(label, ctx))
+    reg.action("handle priority", lambda ctx, label: Emphasizer(label, ctx, ctx.preemption, ctx.priority))
+    reg.action("load subtree", lambda ctx, label: LoadSubtree(label, ctx))
+    reg.action("execute subtree", _slot)
+    reg.condition(
+        "d({a}) <= d({b})",
+        lambda ctx, label, a, b: ValueAtMost(label, ctx.bb.values, distance(a), distance(b)),
+        _nearer_check,
+    )
+    reg.world_leaves(_skill, _sensed)
+
+
+def builtin_registry() -> LeafRegistry:
+    """A registry holding only the built-ins (no plugins: see ``rbt_cli.registry.make_registry``)."""
+    reg = LeafRegistry()
+    register(reg)
+    return reg

@@ -1,0 +1,124 @@
+"""What the leaves of one RBT share: the run's mutable :class:`RunContext` (built-in leaves only), the
+read-only :class:`LeafContext` view that plugin leaves get, and each subtask's compiled state."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import TYPE_CHECKING
+
+from py_trees.behaviour import Behaviour
+
+from rbt_cli.events import Event, FailureReason
+from rbt_cli.tree.blackboard import Blackboard
+from rbt_cli.tree.spec import Preemption, SubtaskSpec
+from rbt_cli.worlds.base import Skill, Vocabulary, World
+
+if TYPE_CHECKING:
+    from rbt_cli.tree.instantiate import PlanNode
+
+#: f(theta, theta_min, theta_max) -> priority in [0, 1]
+PriorityFunction = Callable[[float, float, float], float]
+
+
+@dataclass(eq=False)
+class SubtaskState:
+    """A subtask compiled once: its plan (with the precondition sequence), node count and stimulus."""
+
+    spec: SubtaskSpec
+    index: int
+    plan: PlanNode
+    nodes: int
+    theta: Callable[[Blackboard], float]
+    pre: tuple[str, ...]
+    post: tuple[str, ...]
+    theta_min: float = 0.05
+    theta_max: float = 1.0
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    def done(self, cond: Mapping[str, bool]) -> bool:
+        """All its postconditions hold (the Emphasizer inlines this loop in its hot path)."""
+        return all(cond.get(k, False) for k in self.post)
+
+
+@dataclass(eq=False)
+class RunContext:
+    """Everything the built-in leaves of one RBT share. Plugins see it through :class:`LeafContext`."""
+
+    bb: Blackboard
+    vocabulary: Vocabulary
+    mode: str
+    source: str
+    preemption: Preemption
+    priority: PriorityFunction
+    world: World | None = None
+    subtasks: list[SubtaskState] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
+    loaded: SubtaskState | None = None
+    winner: SubtaskState | None = None
+    slot: Behaviour | None = None
+    static_nodes: int = 0
+    nodes: int = 0
+    instantiation_ns: int = 0
+    last_failure: str = ""
+    last_failure_code: FailureReason | None = None
+    reload_requested: bool = False
+
+    @property
+    def condition_keys(self) -> frozenset[str]:
+        return self.vocabulary.conditions
+
+    def note_failure(self, reason: str, code: FailureReason | None = None) -> None:
+        """Record why a leaf failed (the run's summary and trace report the last one)."""
+        self.last_failure, self.last_failure_code = reason, code
+
+    def skill(self, verb: str, params: Mapping[str, str]) -> Skill:
+        """A new skill of the world this RBT is attached to."""
+        if self.world is None:
+            raise RuntimeError("the RBT is not attached to a world (Rbt.attach)")
+        return self.world.skill(verb, params)
+
+
+class LeafContext:
+    """The read-only view of a run that a plugin's leaf builder gets: ``builder(ctx, label, **params)``.
+
+    ``conditions`` and ``values`` are this tick's sensed conditions and values (read-only mappings);
+    ``skill(verb, params)`` asks the world for a skill; ``note_failure(reason)`` says why a leaf failed.
+    """
+
+    __slots__ = ("_ctx", "conditions", "values")
+
+    def __init__(self, ctx: RunContext) -> None:
+        self._ctx = ctx
+        self.conditions: Mapping[str, bool] = MappingProxyType(ctx.bb.conditions)
+        self.values: Mapping[str, float] = MappingProxyType(ctx.bb.values)
+
+    @property
+    def time(self) -> float:
+        return self._ctx.bb.time
+
+    @property
+    def holding(self) -> str | None:
+        return self._ctx.bb.holding
+
+    @property
+    def vocabulary(self) -> Vocabulary:
+        return self._ctx.vocabulary
+
+    @property
+    def mode(self) -> str:
+        return self._ctx.mode
+
+    @property
+    def source(self) -> str:
+        return self._ctx.source
+
+    def skill(self, verb: str, params: Mapping[str, str]) -> Skill:
+        return self._ctx.skill(verb, params)
+
+    def note_failure(self, reason: str, code: FailureReason | None = None) -> None:
+        self._ctx.note_failure(reason, code)

@@ -1,0 +1,261 @@
+"""The world protocol: what the tree senses of a world, what it asks of it, and what a kind of world is.
+
+A :class:`World` is sensed once per tick (:meth:`World.sense` returns an :class:`Observation` of named
+conditions and named values), stepped once per tick (:meth:`World.step`) and commanded through
+:class:`Skill` objects asked for by verb and parameters, shaped like a ROS 2 action (start / poll /
+cancel). Optional abilities (rendering a picture, retreating the arm, a time breakdown) are
+runtime-checkable protocols: ``isinstance(world, Renders)``.
+
+A :class:`WorldKind` is what ``--mode`` names: it checks a world configuration (located problems),
+says which conditions, values and skills a configuration offers (:class:`Vocabulary`, known before
+anything is opened, so ``rbt validate`` needs no world), and opens a world. Kinds are registered by
+the built-ins and by plugins (``rbt_cli.registry``). No pybullet, no py_trees here.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+from rbt_cli.errors import Problem
+from rbt_cli.events import FailureReason
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+
+#: Where the gripper starts unless a scenario says otherwise: 30 cm in front of the robot, 45 cm above
+#: the table top (z is relative to the table in scenarios).
+GRIPPER_START: Vec3 = (0.3, 0.0, 0.45)
+
+# -- skills ----------------------------------------------------------------------------------------------
+
+
+class SkillState(str, enum.Enum):
+    RUNNING = "running"
+    SUCCEEDED = "succeeded"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class SkillStatus:
+    """A skill's progress. A failure carries a human-readable ``reason`` ("grasp slipped") and its
+    category ``code``, shared with the trace, the summary and sweeps."""
+
+    state: SkillState
+    reason: str = ""
+    code: FailureReason | None = None
+
+
+RUNNING = SkillStatus(SkillState.RUNNING)
+SUCCEEDED = SkillStatus(SkillState.SUCCEEDED)
+
+
+def failed(reason: str, code: FailureReason = FailureReason.OTHER) -> SkillStatus:
+    return SkillStatus(SkillState.FAILED, reason, code)
+
+
+class Skill(Protocol):
+    """A long-running robot skill, the shape of a ROS 2 action goal.
+
+    ``start`` sends the goal, ``poll`` is called once per tick and reports progress (it must not block),
+    ``cancel`` stops it and halts the arm. A skill object is used for one goal only.
+    """
+
+    def start(self) -> None: ...
+    def poll(self) -> SkillStatus: ...
+    def cancel(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class SkillInfo:
+    """The skill commanding the robot now: its verb, parameters and current phase ("approach")."""
+
+    verb: str
+    params: tuple[tuple[str, str], ...] = ()
+    phase: str = ""
+
+
+# -- observations ----------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ObjectState:
+    """Where an object is: its centre (m), orientation (x, y, z, w), and whether it is in the scene."""
+
+    position: Vec3
+    orientation: Quat = (0.0, 0.0, 0.0, 1.0)
+    present: bool = True
+
+
+@dataclass(frozen=True)
+class Observation:
+    """One tick's sensing, read from the world, never set by the actions.
+
+    ``conditions``: logical conditions by label (``"b_box placed"``). ``values``: sensed numbers by name
+    (``"distance b_box"``, metres). ``holding``: the object in the gripper, if any. ``objects``: every
+    object's pose. ``skill``: the skill commanding the robot and its phase, if any.
+    """
+
+    time: float
+    conditions: Mapping[str, bool]
+    values: Mapping[str, float]
+    holding: str | None = None
+    objects: Mapping[str, ObjectState] = field(default_factory=dict)
+    skill: SkillInfo | None = None
+
+
+# -- configuration ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ObjectConfig:
+    name: str
+    color: tuple[float, float, float, float]
+    position: Vec3
+    target: Vec3
+    yaw: float = 0.0
+    size: float = 0.05
+
+
+@dataclass(frozen=True)
+class Region:
+    """An axis-aligned rectangle on the table (x, y), e.g. where random object positions are drawn."""
+
+    low: tuple[float, float]
+    high: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """A scene, as every kind of world reads it. Settings that only one kind reads (the simulator's
+    ``physics_hz``, say) stay in ``settings`` as given in the scenario, checked by that kind."""
+
+    objects: tuple[ObjectConfig, ...]
+    robot_base: Vec3 = (0.0, 0.0, 0.0)
+    gripper_start: Vec3 = GRIPPER_START
+    tick_hz: float = 30.0
+    seed: int = 0
+    table_height: float = 0.0
+    place_tolerance: float = 0.02
+    settings: Mapping[str, Any] = field(default_factory=dict, compare=False, hash=False)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(o.name for o in self.objects)
+
+    def object(self, name: str) -> ObjectConfig:
+        for o in self.objects:
+            if o.name == name:
+                return o
+        raise KeyError(name)
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """Something a person does to the scene: move an object (on the table or off its target).
+
+    Fired once, at sim time ``at`` or on the first tick that condition label ``when`` holds
+    (after ``delay`` seconds of sim time).
+    """
+
+    kind: str  # "move" | "knock"
+    object: str
+    to: Vec3 | None = None  # knock with no "to": back to its initial pose on the table
+    at: float | None = None
+    when: str | None = None
+    delay: float = 0.0
+    label: str = ""
+
+
+# -- the world and its optional abilities ----------------------------------------------------------------
+
+
+class World(Protocol):
+    """A robot and its scene. Every call is cheap except :meth:`step` in simulation."""
+
+    config: WorldConfig
+
+    @property
+    def time(self) -> float: ...
+    @property
+    def tick_period(self) -> float: ...
+    def sense(self) -> Observation: ...
+    def step(self) -> None: ...
+    def skill(self, verb: str, params: Mapping[str, str]) -> Skill: ...
+    def disturb(self, disturbance: Disturbance) -> None: ...
+    def halt(self) -> None: ...
+    def close(self) -> None: ...
+
+
+@runtime_checkable
+class Renders(Protocol):
+    """A world that can draw itself: a PNG of the scene."""
+
+    def render(self, path: str | Path, width: int = 640, height: int = 480) -> Path: ...
+
+
+@runtime_checkable
+class Retreats(Protocol):
+    """A world whose arm can move clear of the scene (e.g. before a final picture)."""
+
+    def retreat(self) -> Skill: ...
+
+
+@runtime_checkable
+class ReportsTimes(Protocol):
+    """A world that keeps a breakdown of where its wall time went (``{"physics_s": ..., ...}``)."""
+
+    def time_breakdown(self) -> dict[str, float]: ...
+
+
+# -- kinds of worlds -------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SkillPattern:
+    """An action label a world serves: ``"pick {obj}"`` asks the world for skill ``verb`` "pick" with
+    ``params`` {"obj": ...}. Parameters in ``objects`` must name an object of the world."""
+
+    pattern: str
+    verb: str
+    objects: tuple[str, ...] = ()
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Vocabulary:
+    """What a configured world offers the tree: sensed condition labels, sensed value names, skills,
+    and its objects. Known from the configuration alone, before the world is opened."""
+
+    conditions: frozenset[str]
+    values: frozenset[str]
+    skills: tuple[SkillPattern, ...]
+    objects: tuple[str, ...]
+
+
+def _no_problems(config: WorldConfig) -> list[Problem]:
+    return []
+
+
+@dataclass(frozen=True)
+class WorldKind:
+    """A kind of world, as ``--mode`` names it.
+
+    ``check(config)``: the kind's own checks of a configuration, as problems whose ``path`` is relative
+    to the scenario's ``world`` (``"objects[0].target"``); run before anything is opened.
+    ``settings``: JSON Schema ``properties`` of the world settings only this kind reads (they arrive in
+    ``WorldConfig.settings``). ``accept(config, point)``: where a random layout may put an object (e.g.
+    the arm's reach); None accepts every point of the region.
+    """
+
+    name: str
+    description: str
+    open: Callable[[WorldConfig], World]
+    vocabulary: Callable[[WorldConfig], Vocabulary]
+    check: Callable[[WorldConfig], list[Problem]] = _no_problems
+    settings: Mapping[str, Any] = field(default_factory=dict)
+    accept: Callable[[WorldConfig, Vec3], bool] | None = None
+    provider: str = "built-in"

@@ -1,0 +1,69 @@
+"""Seeded random layouts: object poses drawn in a region of the table, in pure Python (numpy).
+
+World-neutral: which points are allowed (e.g. within an arm's reach) is the world kind's ``accept``.
+Coordinates are world coordinates in metres; a pose's position is the object's centre.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from rbt_cli.worlds.base import Region, Vec3
+
+
+@dataclass(frozen=True)
+class Pose:
+    """An object pose on the table: its centre and its rotation about the vertical axis (radians)."""
+
+    position: Vec3
+    yaw: float = 0.0
+
+
+def random_layout(
+    region: Region,
+    names: Sequence[str],
+    seed: int,
+    min_separation: float = 0.1,
+    table_height: float = 0.0,
+    size: float = 0.05,
+    max_yaw: float = 0.0,
+    max_tries: int = 10_000,
+    accept: Callable[[Vec3], bool] | None = None,
+) -> dict[str, Pose]:
+    """Draw one resting pose per name, uniformly in ``region``, deterministic for a given ``seed``.
+
+    Objects are at least ``min_separation`` apart (centre to centre, in the plane) and every pose
+    passes ``accept`` (default: every pose). ``max_yaw`` > 0 also draws a yaw in ``[-max_yaw, max_yaw]``.
+    Poses are drawn in the order of ``names`` with ``numpy.random.default_rng(seed)``.
+
+    Raises ValueError when the region is empty or the objects do not fit after ``max_tries`` draws.
+    """
+    (x0, y0), (x1, y1) = region.low, region.high
+    if not all(math.isfinite(v) for v in (x0, y0, x1, y1)) or x1 < x0 or y1 < y0:
+        raise ValueError(f"region {region.low}..{region.high} is empty or not finite")
+    if len(set(names)) != len(names):
+        raise ValueError("box names must be unique")
+    rng = np.random.default_rng(seed)
+    z = table_height + size / 2
+    poses: dict[str, Pose] = {}
+    tries = 0
+    for name in names:
+        while True:
+            tries += 1
+            if tries > max_tries:
+                raise ValueError(
+                    f"cannot fit {len(names)} boxes {min_separation} m apart in region "
+                    f"{region.low}..{region.high} within reach"
+                )
+            x, y = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
+            yaw = float(rng.uniform(-max_yaw, max_yaw)) if max_yaw > 0 else 0.0
+            if accept is not None and not accept((x, y, z)):
+                continue
+            if all(math.dist((x, y), p.position[:2]) >= min_separation for p in poses.values()):
+                poses[name] = Pose((x, y, z), yaw)
+                break
+    return poses
