@@ -25,6 +25,7 @@ replace ``handle priority``, the Emphasizer's leaf). README "Plugins" walks thro
 
 from py_trees.common import Status
 
+from rbt_cli.errors import Problem
 from rbt_cli.events import FailureReason
 from rbt_cli.registry import API_VERSION, Registry
 from rbt_cli.tree.blackboard import Blackboard
@@ -67,6 +68,7 @@ __all__ = [
     "ObjectState",
     "Observation",
     "PriorityFunction",
+    "Problem",
     "Registry",
     "Renders",
     "ReportsTimes",
