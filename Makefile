@@ -18,10 +18,12 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+# ruff (lint, format), mypy --strict, and the import layers of pyproject.toml [tool.importlinter].
 lint: $(STAMP)
 	$(BIN)/ruff check rbt_cli tests
 	$(BIN)/ruff format --check rbt_cli tests
 	$(BIN)/mypy
+	$(BIN)/lint-imports
 
 # Table I and the instant-mode sweep (the BT stops at the node limit; the RBT goes on to 1,000 boxes),
 # then the same trees in the simulator with a 20-layout success-rate sweep. About 6 minutes on 2 cores.
@@ -29,6 +31,7 @@ bench: $(STAMP)
 	@mkdir -p bench
 	$(BIN)/rbt bench case1 case2 --boxes 3 4 5 6 7 10 30 100 300 1000 --format json --plot bench/scaling.png > bench/results.json
 	$(BIN)/rbt bench case1 case2 --mode sim --boxes 3 4 5 --seeds 20 --jobs 2 --format json > bench/sim.json
+	$(BIN)/python -m rbt_cli.bench.overhead > bench/overhead.json
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

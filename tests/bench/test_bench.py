@@ -212,3 +212,11 @@ def test_sim_mode_reports_success_and_sim_time() -> None:
     for r in doc["results"]:
         assert r["mode"] == "sim" and r["success_rate"] == 1.0 and r["sim_time_s"] > 1.0
         assert r["ticks"] > 100  # the arm takes many ticks; only their compute time is summed
+
+
+def test_the_overhead_benchmark_measures_the_shipped_rbt() -> None:
+    from rbt_cli.bench.overhead import measure
+
+    figures = measure(50)
+    assert figures["rbt_nodes"] == figures["static_nodes"] == 19  # the same shape, ticked both ways
+    assert all(figures[k] > 0 for k in ("rbt_tick_ns", "plain_py_trees_tick_ns", "reconfiguration_ns"))

@@ -1,8 +1,9 @@
 """Per-tick cost of the RBT against plain py_trees, and the cost of one reconfiguration.
 
-Run: .venv/bin/python bench/tick_overhead.py [--repeat N]  (writes JSON to stdout)
-
-All figures are medians over many ticks measured in this one process, one after another.
+Run: ``.venv/bin/python -m rbt_cli.bench.overhead [--repeat N]`` (writes JSON to stdout; ``make bench``
+writes ``bench/overhead.json``). All figures are medians over many ticks measured in this one process,
+one after another. The RBT is the one ``rbt run scenarios/case2.json`` builds, in a world whose skills
+never finish, so every tick is the steady state of a running pick.
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ import platform
 import statistics
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import py_trees
@@ -21,12 +21,12 @@ from py_trees.behaviours import Failure, Running, Success
 from py_trees.common import ParallelPolicy, Status
 from py_trees.composites import Parallel, Selector, Sequence
 
-from rbt_cli.instant import InstantWorld
-from rbt_cli.scenario import load_scenario
-from rbt_cli.tree.rbt import LeanBehaviour, Rbt
-from rbt_cli.world import RUNNING
-
-ROOT = Path(__file__).resolve().parents[1]
+from rbt_cli.data import shipped
+from rbt_cli.registry import builtin_registry
+from rbt_cli.scenario import build_rbt, load_scenario
+from rbt_cli.tree.leaves import LeanBehaviour
+from rbt_cli.worlds.base import RUNNING
+from rbt_cli.worlds.instant import InstantWorld
 
 
 def median_ns(f: Callable[[], object], n: int) -> float:
@@ -44,7 +44,7 @@ def median_ns(f: Callable[[], object], n: int) -> float:
 class _Hold(InstantWorld):
     """Skills never finish: every tick is the steady state of a running pick."""
 
-    def skill(self, verb: Any, obj: str) -> Any:  # type: ignore[override]
+    def skill(self, verb: str, params: Any) -> Any:
         class S:
             def start(self) -> None: ...
             def poll(self) -> Any:
@@ -91,12 +91,12 @@ def py_trees_leaf(name: str, status: Status) -> py_trees.behaviour.Behaviour:
     return {Status.SUCCESS: Success, Status.FAILURE: Failure, Status.RUNNING: Running}[status](name)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--repeat", type=int, default=20000)
-    n = ap.parse_args().repeat
-    sc, index = load_scenario(ROOT / "scenarios/case2.json")
-    rbt = Rbt(index, sc.task, sc.subtasks, _Hold(sc.world), mode="instant")
+def measure(n: int) -> dict[str, Any]:
+    """The figures, with ``n`` timed ticks each (reconfigurations: ``max(1000, n // 10)``)."""
+    registry = builtin_registry()
+    sc, index = load_scenario(shipped("scenarios") / "case2.json", registry, kind="instant")
+    rbt = build_rbt(sc, index, registry)
+    rbt.attach(_Hold(sc.world))
     for _ in range(3):
         rbt.sense()
         rbt.tick()
@@ -136,7 +136,13 @@ def main() -> None:
         "py_trees": py_trees.version.__version__,
         "processor": platform.processor() or platform.machine(),
     }
-    print(json.dumps(results, indent=2))
+    return results
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=20000, help="timed ticks per figure (default 20,000)")
+    print(json.dumps(measure(ap.parse_args(argv).repeat), indent=2))
 
 
 if __name__ == "__main__":
