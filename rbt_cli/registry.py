@@ -1,6 +1,7 @@
 """The registry of everything a run can be made of: leaves, priority functions, stimuli and kinds of
-world. Filled by the built-ins, then by plugins: every ``rbt.plugins`` entry point, then each
-``--plugin`` module (a module name, or a path to a ``.py`` file). Each entry remembers its provider.
+world. Filled by the built-ins, then by plugins: every ``rbt.plugins`` and ``rbt.worlds`` entry point,
+then each ``--plugin`` module (a module name, importable from the current folder too, or a path to a
+``.py`` file). Each entry remembers its provider.
 
 A plugin is a module with ``def register(registry: Registry) -> None`` and, optionally,
 ``RBT_PLUGIN_API = N``: the plugin API version it was written for (see :data:`API_VERSION`).
@@ -28,7 +29,9 @@ from rbt_cli.worlds.base import WorldKind
 
 #: The plugin API this rbt provides. A plugin declaring a newer one is refused with a clear error.
 API_VERSION = 1
-ENTRY_POINT_GROUP = "rbt.plugins"
+#: Entry-point groups: ``rbt.plugins`` names a module (or a register function); ``rbt.worlds`` names a
+#: WorldKind object (or a module or function that registers one).
+ENTRY_POINT_GROUPS = ("rbt.plugins", "rbt.worlds")
 
 
 class Registry:
@@ -100,8 +103,8 @@ def builtin_registry() -> Registry:
 
 @functools.cache
 def _entry_points() -> tuple[metadata.EntryPoint, ...]:
-    """The installed ``rbt.plugins`` entry points (scanning them costs milliseconds: once per process)."""
-    return tuple(metadata.entry_points(group=ENTRY_POINT_GROUP))
+    """The installed plugin entry points (scanning them costs milliseconds: once per process)."""
+    return tuple(ep for group in ENTRY_POINT_GROUPS for ep in metadata.entry_points(group=group))
 
 
 def _import(name: str) -> Any:
@@ -141,6 +144,11 @@ def load_plugins(registry: Registry, modules: Iterable[str] = (), *, entry_point
                 f"plugin '{name}' needs plugin API {wanted!r}; this rbt provides API {API_VERSION} "
                 f"(upgrade rbt, or use a release of the plugin made for API {API_VERSION})"
             )
+        if isinstance(obj, WorldKind):  # an rbt.worlds entry point naming the kind itself
+            with registry.providing(name):
+                registry.world(obj)
+            registry.plugins.append(name)
+            continue
         register = getattr(obj, "register", obj)
         if not callable(register):
             raise RunError(f"plugin '{name}' has no register(registry) function")

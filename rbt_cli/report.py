@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 from rich.console import Console
+from rich.status import Status
 from rich.table import Table
 
 from rbt_cli.errors import escape
 from rbt_cli.events import describe
+from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord
 
 
@@ -22,6 +26,27 @@ def trace_line(rec: TickRecord, *, verbose: bool = False) -> str | None:
             body + "  " if body else ""
         ) + f"[dim]{rec.nodes} nodes  {rec.tick_ns / 1000:.1f} µs  {prios}[/]"
     return f"{head} {body}"
+
+
+class TraceLines(Observer):
+    """The live output of ``rbt run``: a trace line per tick with events (every tick when ``verbose``)
+    on ``console``, and every 15 ticks the spinner's text on ``status`` (goals met, running subtask)."""
+
+    def __init__(
+        self, console: Console | None, verbose: bool, status: Status | None, goals: Iterable[str]
+    ) -> None:
+        self.console, self.verbose, self.status = console, verbose, status
+        self.goals = sorted(set(goals))
+
+    def ticked(self, record: TickRecord) -> None:
+        if self.console is not None:
+            line = trace_line(record, verbose=self.verbose)
+            if line:
+                self.console.print(line)
+        if self.status is not None and record.tick % 15 == 0 and record.observation is not None:
+            done = sum(1 for k in self.goals if record.observation.conditions.get(k))
+            running = record.loaded or "-"
+            self.status.update(f"t={record.time:6.1f} s  goals {done}/{len(self.goals)}  running: {running}")
 
 
 def _ms(ns: float) -> str:

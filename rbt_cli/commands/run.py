@@ -86,8 +86,8 @@ def run(
     Exit status: 0 when the goal is reached, 1 otherwise (deadlock, failure, budget, invalid input),
     130 when interrupted with Ctrl-C.
     """
-    from rbt_cli.report import outcome_line, summary_tables, trace_line
-    from rbt_cli.runtime import Observer, RunOptions, TickRecord, run_scenario
+    from rbt_cli.report import TraceLines, outcome_line, summary_tables
+    from rbt_cli.runtime import RunOptions, run_scenario
     from rbt_cli.scenario import load_scenario
 
     if trace_statuses and trace is None:
@@ -105,20 +105,9 @@ def run(
     out = Console(highlight=False, soft_wrap=True)
     text = output is OutputFormat.text
     progress = err_console.status("starting", spinner="dots")
-    goals = sorted({k for st in sc.subtasks for k in st.post})
-
-    class Lines(Observer):
-        def ticked(self, rec: TickRecord) -> None:
-            if text:
-                line = trace_line(rec, verbose=verbose)
-                if line:
-                    out.print(line)
-            if progress is not None and rec.tick % 15 == 0 and rec.observation is not None:
-                done = sum(1 for k in goals if rec.observation.conditions.get(k))
-                progress.update(
-                    f"t={rec.time:6.1f} s  goals {done}/{len(goals)}  running: {rec.loaded or '-'}"
-                )
-
+    lines = TraceLines(
+        out if text else None, verbose, progress, goals=[k for st in sc.subtasks for k in st.post]
+    )
     opts = RunOptions(
         max_ticks=max_ticks,
         trace=trace,
@@ -128,9 +117,9 @@ def run(
     )
     if progress is not None and err_console.is_terminal:
         with progress:
-            result = run_scenario(sc, index, registry, opts, observers=[Lines()])
+            result = run_scenario(sc, index, registry, opts, observers=[lines])
     else:
-        result = run_scenario(sc, index, registry, opts, observers=[Lines()])
+        result = run_scenario(sc, index, registry, opts, observers=[lines])
     if text:
         summary_tables(result, out)
         out.print(outcome_line(result))

@@ -25,6 +25,7 @@ from rbt_cli.events import describe
 from rbt_cli.interop.dot import Colouring
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.tree.instantiate import PlanNode
+from rbt_cli.tree.slot import SLOT_LABEL
 
 if TYPE_CHECKING:
     pass
@@ -104,9 +105,6 @@ def _check_record(record: Mapping[str, Any], shown: str, number: int) -> None:
 
 
 # -- one tick of a trace as a picture ---------------------------------------------------------------------
-
-#: The leaf that is the Instantiator's slot in the generic RBT (``A(execute subtree)``, SPEC §3).
-SLOT_LABEL = "execute subtree"
 
 
 def find_slot(root: PlanNode) -> str | None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from rbt_cli.worlds.base import Disturbance
+from rbt_cli.worlds.base import TIME_EPS, Disturbance
 
 
 class Disturber:
@@ -18,12 +18,12 @@ class Disturber:
         fired = []
         for i, d in enumerate(self.pending):
             if d.at is not None:
-                if now + 1e-9 >= d.at:
+                if now + TIME_EPS >= d.at:
                     fired.append(d)
                 continue
             if i not in self.armed and d.when is not None and conditions.get(d.when):
                 self.armed[i] = now  # the condition first holds: the delay runs from here
-            if i in self.armed and now + 1e-9 >= self.armed[i] + d.delay:
+            if i in self.armed and now + TIME_EPS >= self.armed[i] + d.delay:
                 fired.append(d)
         if fired:
             keep = [(i, d) for i, d in enumerate(self.pending) if d not in fired]

@@ -20,9 +20,8 @@ def check(config: WorldConfig) -> list[Problem]:
     """The physics rate and the Panda's reach (paths relative to the scenario's ``world``)."""
     problems: list[Problem] = []
     s = sim_settings.SimSettings.of(config.settings)
-    ratio = s.physics_hz / config.tick_hz
-    if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:  # one tick is a whole number of physics steps
-        message = f"physics_hz / tick_hz must be a whole number >= 1, got {ratio:g}"
+    message = sim_settings.ratio_problem(s.physics_hz, config.tick_hz)
+    if message:
         problems.append(Problem("", "", "tick_hz", f"{message} ({s.physics_hz:g} / {config.tick_hz:g} Hz)"))
     base = config.robot_base
     if not reachable(config.gripper_start, base):

@@ -28,3 +28,11 @@ class SimSettings:
             physics_hz=float(settings.get("physics_hz", cls.physics_hz)),
             skill_timeout_s=float(settings.get("skill_timeout_s", cls.skill_timeout_s)),
         )
+
+
+def ratio_problem(physics_hz: float, tick_hz: float) -> str | None:
+    """Why ``physics_hz`` cannot step ``tick_hz`` (one tick is a whole number of physics steps), or None."""
+    ratio = physics_hz / tick_hz
+    if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
+        return f"physics_hz / tick_hz must be a whole number >= 1, got {ratio:g}"
+    return None

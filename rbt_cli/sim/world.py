@@ -48,7 +48,7 @@ from rbt_cli.errors import Problem, RbtError
 from rbt_cli.sim import panda, scene
 from rbt_cli.sim._bullet import import_pybullet, quiet_fds
 from rbt_cli.sim.png import write_png
-from rbt_cli.sim.settings import SimSettings
+from rbt_cli.sim.settings import SimSettings, ratio_problem
 from rbt_cli.worlds import tabletop
 from rbt_cli.worlds.base import Disturbance, ObjectState, Observation, Skill, Vec3, WorldConfig
 
@@ -140,10 +140,9 @@ def _check_config(config: WorldConfig, settings: SimSettings) -> list[Problem]:
     ):
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
             bad(key, f"must be a positive number, got {value!r}")
-    if not problems:
-        ratio = settings.physics_hz / config.tick_hz
-        if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
-            bad("tick_hz", f"physics_hz / tick_hz must be a whole number >= 1, got {ratio:g}")
+    message = None if problems else ratio_problem(settings.physics_hz, config.tick_hz)
+    if message:
+        bad("tick_hz", message)
     finite(config.robot_base, "robot_base")
     finite(config.gripper_start, "gripper_start")
     if not math.isfinite(config.table_height):

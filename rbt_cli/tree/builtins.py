@@ -21,7 +21,7 @@ from rbt_cli.tree.leaves import (
     ValueAtMost,
 )
 from rbt_cli.tree.registry import LeafRegistry
-from rbt_cli.tree.slot import EmptySlot, LoadSubtree
+from rbt_cli.tree.slot import SLOT_LABEL, EmptySlot, LoadSubtree
 from rbt_cli.tree.spec import Stimulus
 from rbt_cli.worlds.base import SkillPattern
 from rbt_cli.worlds.tabletop import distance
@@ -69,7 +69,7 @@ def register(reg: LeafRegistry) -> None:
     reg.action("initialize blackboard", lambda ctx, label: InitializeBlackboard(label, ctx))
     reg.action("handle priority", lambda ctx, label: Emphasizer(label, ctx, ctx.preemption, ctx.priority))
     reg.action("load subtree", lambda ctx, label: LoadSubtree(label, ctx))
-    reg.action("execute subtree", _slot)
+    reg.action(SLOT_LABEL, _slot)
     reg.condition(
         "d({a}) <= d({b})",
         lambda ctx, label, a, b: ValueAtMost(label, ctx.bb.values, distance(a), distance(b)),

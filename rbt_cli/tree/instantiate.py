@@ -26,6 +26,7 @@ from py_trees.common import ParallelPolicy, Status
 
 from rbt_cli.errors import InstantiationError, Problem
 from rbt_cli.ltm.model import ActionRef, DecoratorSpec, LtmIndex, NodeRef, NodeSchema
+from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.ltm.template import placeholders, substitute, substitute_partial
 from rbt_cli.tree.nodes import LeanSelector, LeanSequence, ParallelAtLeast, SimTimeout
 
@@ -189,10 +190,7 @@ class Instantiator:
         try:
             return self.index.nodes[name]
         except KeyError:
-            import difflib
-
-            close = difflib.get_close_matches(name, list(self.index.nodes), n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            hint = did_you_mean(name, list(self.index.nodes))
             raise InstantiationError(
                 Problem(self.index.source, name, "", f"no task or node named '{name}' in the LTM{hint}")
             ) from None

@@ -19,6 +19,8 @@ import py_trees
 from py_trees.behaviour import Behaviour
 from py_trees.common import BlackBoxLevel, Status
 
+from rbt_cli.worlds.base import TIME_EPS
+
 _KNOWN_ATTRS = frozenset(
     {"id", "name", "blackboards", "qualified_name", "status", "iterator", "parent", "children", "logger",
      "feedback_message", "blackbox_level"}
@@ -141,9 +143,11 @@ class SimTimeout(py_trees.decorators.Decorator):
 
     def initialise(self) -> None:
         self.started = self.clock()
+        self.feedback_message = ""
 
     def update(self) -> Status:
-        if self.decorated.status == Status.RUNNING and self.clock() - self.started >= self.seconds:
+        # the sim clock is physics steps / physics_hz: 2.0 s can come out as 1.9999999999999998
+        if self.decorated.status == Status.RUNNING and self.clock() - self.started >= self.seconds - TIME_EPS:
             self.feedback_message = f"timed out after {self.seconds:g} s"
             return Status.FAILURE
         return self.decorated.status

@@ -14,6 +14,9 @@ from rbt_cli.events import Event, EventKind
 from rbt_cli.tree.context import RunContext
 from rbt_cli.tree.leaves import LeanBehaviour
 
+#: The leaf that is the Instantiator's slot in the generic RBT (``A(execute subtree)``, SPEC §3).
+SLOT_LABEL = "execute subtree"
+
 
 class EmptySlot(LeanBehaviour):
     """``execute subtree`` before anything is loaded: RUNNING (waiting for the Instantiator)."""

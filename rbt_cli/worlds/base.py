@@ -26,6 +26,9 @@ from rbt_cli.events import FailureReason
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 
+#: Seconds below which two sim times are the same instant (sim time is steps / rate, rounded in floats).
+TIME_EPS = 1e-9
+
 #: Where the gripper starts unless a scenario says otherwise: 30 cm in front of the robot, 45 cm above
 #: the table top (z is relative to the table in scenarios).
 GRIPPER_START: Vec3 = (0.3, 0.0, 0.45)

@@ -434,11 +434,6 @@ def test_sim_timeout_from_the_ltm_runs_on_the_instantiators_clock(tmp_path: Path
     assert_scripts_used_up(leaves)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="SimTimeout compares clock() - started >= seconds in floats: with the sim world's clock "
-    "(physics steps / physics_hz) the difference can round just below seconds, so it fires a tick late",
-)
 def test_sim_timeout_fires_on_the_tick_that_reaches_seconds_on_a_float_world_clock() -> None:
     steps_done = 8  # physics steps; a world at 240 Hz ticking every 8 steps (30 Hz)
     leaves = Leaves(x=[R] * 62)
