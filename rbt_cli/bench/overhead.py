@@ -25,6 +25,7 @@ from rbt_cli.data import shipped
 from rbt_cli.registry import builtin_registry
 from rbt_cli.scenario import build_rbt, load_scenario
 from rbt_cli.tree.leaves import LeanBehaviour
+from rbt_cli.tree.slot import LoadSubtree
 from rbt_cli.worlds.base import RUNNING
 from rbt_cli.worlds.instant import InstantWorld
 
@@ -118,12 +119,12 @@ def measure(n: int) -> dict[str, Any]:
     # one reconfiguration: what load subtree does (stop the old subtree, build the winner, swap it in)
     ctx = rbt.ctx
     sts = ctx.subtasks
+    loader = next(node for node in rbt.root.iterate() if isinstance(node, LoadSubtree))
 
     def reconfigure() -> None:
         ctx.winner = sts[0] if ctx.loaded is not sts[0] else sts[1]
         ctx.events.clear()
         ctx.bb.priority_changed = True
-        loader = ctx.slot.parent.children[0].children[1]  # type: ignore[union-attr]
         loader.tick_once()
 
     results["reconfiguration_ns"] = median_ns(reconfigure, max(1000, n // 10))

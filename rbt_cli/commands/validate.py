@@ -31,6 +31,15 @@ class Report(Protocol):
     @property
     def warnings(self) -> list[Problem]: ...
 
+    @property
+    def files(self) -> int | None: ...
+
+    @property
+    def nodes(self) -> int | None: ...
+
+    @property
+    def tasks(self) -> list[str]: ...
+
 
 #: The one-line summary names at most this many tasks (--format json lists them all).
 MAX_TASKS_SHOWN = 8
@@ -70,9 +79,7 @@ def _plural(n: int, word: str) -> str:
 
 
 def _summary(report: Report, shown: str) -> str:
-    files: int | None = getattr(report, "files", None)
-    nodes: int | None = getattr(report, "nodes", None)
-    tasks: list[str] = list(getattr(report, "tasks", []))
+    files, nodes, tasks = report.files, report.nodes, list(report.tasks)
     head = escape(shown)
     if report.errors:
         counts = _plural(len(report.errors), "error")
@@ -104,9 +111,9 @@ def _as_json(report: Report) -> str:
     document = {
         "format_version": 1,
         "valid": not report.errors,
-        "files": getattr(report, "files", 0),
-        "nodes": getattr(report, "nodes", 0),
-        "tasks": list(getattr(report, "tasks", [])),
+        "files": report.files or 0,
+        "nodes": report.nodes or 0,
+        "tasks": list(report.tasks),
         "errors": [p.as_dict() for p in report.errors],
         "warnings": [p.as_dict() for p in report.warnings],
     }

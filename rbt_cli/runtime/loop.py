@@ -14,6 +14,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from py_trees.common import Status
+
 from rbt_cli.errors import Problem, RbtError, RunError
 from rbt_cli.events import Event, EventKind, Outcome
 from rbt_cli.ltm.model import LtmIndex
@@ -25,6 +27,7 @@ from rbt_cli.runtime.records import RunResult, SubtaskSummary, TickRecord
 from rbt_cli.scenario.check import build_rbt
 from rbt_cli.scenario.model import Scenario
 from rbt_cli.tree.rbt import Rbt
+from rbt_cli.tree.spec import PreemptionPolicyName
 from rbt_cli.worlds.base import Observation, ReportsTimes, World
 from rbt_cli.worlds.tabletop import placed
 
@@ -36,7 +39,7 @@ class RunOptions:
     trace: Path | None = None
     snapshots: Path | None = None  # write PNGs of the scene here: initial, final, one per event
     trace_statuses: bool = False  # record every visited node's status in each TickRecord
-    preemption: str | None = None  # override the scenario's policy
+    preemption: PreemptionPolicyName | None = None  # override the scenario's policy
 
 
 def open_world(scenario: Scenario, registry: Registry) -> World:
@@ -67,7 +70,7 @@ def run_scenario(
     """Run ``scenario`` to its end and return the result. ``world``: run in this world (it is closed
     afterwards); default: open one of the scenario's kind. ``observers`` see every tick record."""
     if options.preemption is not None:
-        policy = replace(scenario.preemption, policy=options.preemption)  # type: ignore[arg-type]
+        policy = replace(scenario.preemption, policy=options.preemption)
         scenario = replace(scenario, preemption=policy)
     rbt = build_rbt(scenario, index, registry)
     if world is None:
@@ -165,13 +168,13 @@ class _Loop:
                 ):
                     s.end, s.ends = now, s.loads
 
-    def decide(self, tick: int, status: object, events: list[Event]) -> outcome.Verdict:
+    def decide(self, tick: int, status: Status, events: list[Event]) -> outcome.Verdict:
         rbt = self.rbt
         loaded = rbt.loaded.name if rbt.loaded is not None else None
         failure, code = rbt.last_failure
         verdict = outcome.decide(
             outcome.TickResult(
-                tick, self.bb.time, status, tuple(events), loaded,  # type: ignore[arg-type]
+                tick, self.bb.time, status, tuple(events), loaded,
                 self.retries.get(loaded, 0) if loaded else 0, failure, code,
             ),
             self.budget,

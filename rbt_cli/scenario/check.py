@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from rbt_cli.data import default_ltm
 from rbt_cli.errors import Problem, RbtError, ScenarioError
@@ -21,7 +22,8 @@ from rbt_cli.scenario.model import Budget, Scenario
 from rbt_cli.scenario.subtasks import parse_disturbances, parse_subtasks
 from rbt_cli.scenario.world import fmt, parse_world
 from rbt_cli.tree.rbt import Rbt
-from rbt_cli.tree.spec import Preemption
+from rbt_cli.tree.spec import Preemption, SubtaskSpec
+from rbt_cli.worlds.base import Disturbance, WorldConfig
 
 #: The world kind a scenario is checked for when none is named (what ``rbt run`` uses by default).
 DEFAULT_KIND = "sim"
@@ -36,6 +38,10 @@ class ScenarioReport:
     index: LtmIndex | None
     errors: list[Problem] = field(default_factory=list)
     warnings: list[Problem] = field(default_factory=list)
+    # the shape of an LTM report, for `rbt validate`: a scenario is one file of no nodes or tasks
+    files: int | None = None
+    nodes: int | None = None
+    tasks: list[str] = field(default_factory=list)
 
     @property
     def valid(self) -> bool:
@@ -80,6 +86,38 @@ def _load_ltm(shown: str, ltm: Path) -> tuple[LtmIndex | None, list[Problem]]:
     return rep.index, []
 
 
+def _scenario(
+    path: Path,
+    data: dict[str, Any],
+    ltm: Path,
+    task: str,
+    config: WorldConfig,
+    subtasks: tuple[SubtaskSpec, ...],
+    disturbances: tuple[Disturbance, ...],
+    kind: str,
+) -> Scenario:
+    """The checked parts, with the scenario's defaults for what it leaves out."""
+    pre, budget = data.get("preemption", {}), data.get("budget", {})
+    return Scenario(
+        path=path,
+        name=data.get("name", path.stem),
+        ltm=ltm,
+        task=task,
+        world=config,
+        subtasks=subtasks,
+        priority=data.get("priority", {}).get("function", "eps"),
+        preemption=Preemption(
+            pre.get("policy", "hysteresis"),
+            float(pre.get("margin", 0.1)),
+            bool(pre.get("while_holding", False)),
+        ),
+        budget=Budget(int(budget.get("ticks", 20_000)), float(budget.get("sim_time_s", 600.0))),
+        disturbances=disturbances,
+        description=data.get("description", ""),
+        kind=kind,
+    )
+
+
 def check_scenario(
     path: str | Path,
     registry: Registry,
@@ -119,25 +157,7 @@ def check_scenario(
         if d.to is not None and world_kind.accept is not None and not world_kind.accept(config, d.to):
             where = f"disturbances[{i}].to"
             report.warnings.append(Problem(shown, "", where, f"{fmt(d.to)} is beyond the robot's reach"))
-    pre, budget = data.get("preemption", {}), data.get("budget", {})
-    scenario = Scenario(
-        path=path,
-        name=data.get("name", path.stem),
-        ltm=ltm,
-        task=task,
-        world=config,
-        subtasks=subtasks,
-        priority=data.get("priority", {}).get("function", "eps"),
-        preemption=Preemption(
-            pre.get("policy", "hysteresis"),
-            float(pre.get("margin", 0.1)),
-            bool(pre.get("while_holding", False)),
-        ),
-        budget=Budget(int(budget.get("ticks", 20_000)), float(budget.get("sim_time_s", 600.0))),
-        disturbances=disturbances,
-        description=data.get("description", ""),
-        kind=world_kind.name,
-    )
+    scenario = _scenario(path, data, ltm, task, config, subtasks, disturbances, world_kind.name)
     if not report.errors and index is not None:
         try:
             build_rbt(scenario, index, registry)  # unknown leaves, stimuli, priority functions: now

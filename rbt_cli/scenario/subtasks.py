@@ -18,83 +18,96 @@ def _not_sensed(label: str, keys: frozenset[str]) -> str:
     return f"'{label}' is not a sensed condition" + (hint or f" (known: {', '.join(sorted(keys))})")
 
 
-def parse_subtasks(
-    shown: str, raw: list[dict[str, Any]], index: LtmIndex | None, vocabulary: Vocabulary
-) -> tuple[tuple[SubtaskSpec, ...], list[Problem]]:
-    from rbt_cli.tree.instantiate import Instantiator
+class _Subtasks:
+    """Checks one subtask after another; ``errors`` collects every problem, located."""
 
-    errors: list[Problem] = []
+    def __init__(self, shown: str, index: LtmIndex | None, vocabulary: Vocabulary) -> None:
+        from rbt_cli.tree.instantiate import Instantiator
 
-    def err(node: str, where: str, message: str) -> None:
-        errors.append(Problem(shown, node, where, message))
+        self.shown, self.index, self.vocabulary = shown, index, vocabulary
+        self.inst = Instantiator(index) if index is not None else None
+        self.errors: list[Problem] = []
+        self.seen: dict[str, int] = {}
 
-    names = set(vocabulary.objects)
-    keys = vocabulary.conditions
-    inst = Instantiator(index) if index is not None else None
-    out: list[SubtaskSpec] = []
-    seen: dict[str, int] = {}
-    for i, s in enumerate(raw):
-        name = s["name"]
-        where = f"subtasks[{i}]"
-        if name in seen:
-            err(name, f"{where}.name", f"subtask name '{name}' is already used by subtasks[{seen[name]}]")
-        seen.setdefault(name, i)
-        template = s["template"]
-        bindings = {k: str(v) for k, v in s.get("bind", {}).items()}
-        post_default: list[str] = []
-        template_ok = index is not None and template in index.nodes
-        if inst is not None and index is not None:
-            if not template_ok:
-                hint = did_you_mean(template, list(index.nodes))
-                err(name, f"{where}.template", f"no template '{template}' in the LTM{hint}")
-            else:
-                params = inst.parameters(template)
-                for p in params:
-                    if p not in bindings:
-                        err(name, f"{where}.bind", f"template '{template}' needs a binding for {{{p}}}")
-                for k in bindings:
-                    if k not in params:
-                        err(name, f"{where}.bind.{k}", f"template '{template}' has no placeholder {{{k}}}")
-                root = index.nodes[template]
-                try:
-                    post_default = [substitute(lbl, bindings) for group in root.post for lbl in group]
-                except KeyError:
-                    post_default = []
-        pre = list(s.get("pre", []))
-        post = list(s.get("post", post_default))
-        if not post and template_ok:  # an unknown template is reported already; no follow-on error
-            message = "a subtask needs postconditions (none given, and its template root has no goals)"
-            err(name, f"{where}.post", message)
-        for field_name, labels in (("pre", pre), ("post", post)):
-            for j, lbl in enumerate(labels):
-                if lbl not in keys:
-                    err(name, f"{where}.{field_name}[{j}]", _not_sensed(lbl, keys))
-        st = s.get("stimulus", {})
+    def err(self, node: str, where: str, message: str) -> None:
+        self.errors.append(Problem(self.shown, node, where, message))
+
+    def template_goals(
+        self, name: str, where: str, template: str, bindings: dict[str, str]
+    ) -> list[str] | None:
+        """The template root's goals, bound (the default ``post``); None when the template is unknown."""
+        index, inst = self.index, self.inst
+        if index is None or inst is None:
+            return None
+        if template not in index.nodes:
+            self.err(
+                name,
+                f"{where}.template",
+                f"no template '{template}' in the LTM{did_you_mean(template, list(index.nodes))}",
+            )
+            return None
+        params = inst.parameters(template)
+        for p in params:
+            if p not in bindings:
+                self.err(name, f"{where}.bind", f"template '{template}' needs a binding for {{{p}}}")
+        for k in bindings:
+            if k not in params:
+                self.err(name, f"{where}.bind.{k}", f"template '{template}' has no placeholder {{{k}}}")
+        try:
+            return [substitute(lbl, bindings) for group in index.nodes[template].post for lbl in group]
+        except KeyError:  # an unbound placeholder, reported above
+            return []
+
+    def stimulus(self, name: str, where: str, st: dict[str, Any], bindings: dict[str, str]) -> Stimulus:
         default_obj = next(iter(bindings.values()), "") if len(bindings) == 1 else ""
         obj = st.get("object", default_obj)
         kind = st.get("kind", "gripper_distance")
-        if kind == "gripper_distance" and obj not in names:
+        if kind == "gripper_distance" and obj not in self.vocabulary.objects:
             message = (
                 f"no object '{obj}' in the world"
                 if obj
                 else "the stimulus needs an object (the template has several bindings)"
             )
-            err(name, f"{where}.stimulus.object", message)
+            self.err(name, f"{where}.stimulus.object", message)
         tmin, tmax = float(st.get("theta_min", 0.05)), float(st.get("theta_max", 1.0))
         if not tmin < tmax:
-            err(name, f"{where}.stimulus", f"theta_min ({tmin:g}) must be below theta_max ({tmax:g})")
-        stimulus = Stimulus(kind, obj, tmin, tmax)
-        spec = SubtaskSpec(
-            name,
-            template,
-            tuple(bindings.items()),
-            tuple(pre),
-            tuple(post),
-            stimulus,
-            int(s.get("retries", 0)),
+            self.err(name, f"{where}.stimulus", f"theta_min ({tmin:g}) must be below theta_max ({tmax:g})")
+        return Stimulus(kind, obj, tmin, tmax)
+
+    def subtask(self, i: int, s: dict[str, Any]) -> SubtaskSpec:
+        name, where = s["name"], f"subtasks[{i}]"
+        if name in self.seen:
+            self.err(
+                name, f"{where}.name", f"subtask name '{name}' is already used by subtasks[{self.seen[name]}]"
+            )
+        self.seen.setdefault(name, i)
+        template = s["template"]
+        bindings = {k: str(v) for k, v in s.get("bind", {}).items()}
+        goals = self.template_goals(name, where, template, bindings)
+        pre = list(s.get("pre", []))
+        post = list(s.get("post", goals or []))
+        if not post and goals is not None:  # an unknown template is reported already; no follow-on error
+            message = "a subtask needs postconditions (none given, and its template root has no goals)"
+            self.err(name, f"{where}.post", message)
+        keys = self.vocabulary.conditions
+        for field_name, labels in (("pre", pre), ("post", post)):
+            for j, lbl in enumerate(labels):
+                if lbl not in keys:
+                    self.err(name, f"{where}.{field_name}[{j}]", _not_sensed(lbl, keys))
+        stimulus = self.stimulus(name, where, s.get("stimulus", {}), bindings)
+        retries = int(s.get("retries", 0))
+        return SubtaskSpec(
+            name, template, tuple(bindings.items()), tuple(pre), tuple(post), stimulus, retries
         )
-        out.append(spec)
-    return tuple(out), errors
+
+
+def parse_subtasks(
+    shown: str, raw: list[dict[str, Any]], index: LtmIndex | None, vocabulary: Vocabulary
+) -> tuple[tuple[SubtaskSpec, ...], list[Problem]]:
+    """The subtasks of a schema-valid ``subtasks`` array, and every problem found."""
+    checker = _Subtasks(shown, index, vocabulary)
+    specs = tuple(checker.subtask(i, s) for i, s in enumerate(raw))
+    return specs, checker.errors
 
 
 def parse_disturbances(
