@@ -49,7 +49,8 @@ def run(
     snapshots: Path | None = typer.Option(
         None,
         "--snapshots",
-        help="Write PNGs of the scene here (sim only): initial, final, and one per event.",
+        help="Write PNGs of the scene here, in a world that renders (sim): initial, final, and one per "
+        "load, preemption and disturbance.",
     ),
     output: OutputFormat = typer.Option(
         OutputFormat.text,
@@ -69,6 +70,7 @@ def run(
     plugin: list[str] = typer.Option(
         [],
         "--plugin",
+        metavar="MODULE",
         help="Import MODULE (a module name or a path to a .py file) and call its register(registry) to "
         "add actions, conditions, stimuli, priority functions or worlds. Repeatable.",
     ),
@@ -82,6 +84,8 @@ def run(
       rbt run scenarios/case1.json --mode instant   # the paper's protocol: actions succeed at once
 
       rbt run scenarios/disturbance.json --trace out/run.jsonl --snapshots out/shots
+
+      rbt run my_task.json --mode my_world --plugin ./my_world.py   # a world from a plugin
 
     Exit status: 0 when the goal is reached, 1 otherwise (deadlock, failure, budget, invalid input),
     130 when interrupted with Ctrl-C.

@@ -78,7 +78,10 @@ def show(
         help="With --trace: the scenario the trace ran, to draw the loaded subtask's tree.",
     ),
     plugin: list[str] = typer.Option(
-        [], "--plugin", help="With --scenario: import MODULE first, as rbt run --plugin does. Repeatable."
+        [],
+        "--plugin",
+        metavar="MODULE",
+        help="With --scenario: import MODULE first, as rbt run --plugin does. Repeatable.",
     ),
 ) -> None:
     """Print the instantiated tree of TASK and its node count, export it, or draw it.

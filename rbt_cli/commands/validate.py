@@ -140,7 +140,9 @@ def register(app: typer.Typer) -> None:
         plugin: Annotated[
             list[str],
             typer.Option(
-                "--plugin", help="For a scenario: import MODULE first, so its actions count. Repeatable."
+                "--plugin",
+                metavar="MODULE",
+                help="For a scenario: import MODULE first, so its actions count. Repeatable.",
             ),
         ] = [],  # noqa: B006 -- typer reads the default; it is never mutated
         mode: Annotated[
