@@ -225,9 +225,11 @@ class _Loop:
                     [e.as_dict() for e in events], rbt.nodes, dt,
                     rbt.statuses(visited) if self.trace_statuses else None, obs,
                 )  # fmt: skip
-                self.records.append(rec)
                 for o in observers:
                     o.ticked(rec)
+                # the observation is for the observers of this tick: kept, a long run's records would
+                # hold every pose of every tick (and the garbage collector would walk them all)
+                self.records.append(replace(rec, observation=None))
                 if verdict.outcome is not None:
                     self.verdict = verdict
                     break

@@ -16,8 +16,8 @@ FORMAT_VERSION = 1
 @dataclass(frozen=True)
 class TickRecord:
     """What one tick did. ``tick_ns`` is the only timing field (the tree tick alone, sensing and physics
-    excluded). ``observation`` is what the world sensed at the start of the tick (not written to the
-    trace yet)."""
+    excluded). ``observation`` is what the world sensed at the start of the tick: observers get it;
+    the records a run keeps do not (not written to the trace yet)."""
 
     tick: int
     time: float

@@ -50,7 +50,7 @@ from rbt_cli.sim._bullet import import_pybullet, quiet_fds
 from rbt_cli.sim.png import write_png
 from rbt_cli.sim.settings import SimSettings, ratio_problem
 from rbt_cli.worlds import tabletop
-from rbt_cli.worlds.base import Disturbance, ObjectState, Observation, Skill, Vec3, WorldConfig
+from rbt_cli.worlds.base import Disturbance, Observation, Poses, Skill, Vec3, WorldConfig
 
 if TYPE_CHECKING:
     from rbt_cli.sim.skills import _ArmSkill
@@ -286,7 +286,9 @@ class PandaWorld:
             conditions=conditions,
             values=values,
             holding=self._grasp.name if self._grasp else None,
-            objects={n: ObjectState(b.position, b.orientation) for n, b in boxes.items()},
+            objects=Poses(
+                {n: b.position for n, b in boxes.items()}, {n: b.orientation for n, b in boxes.items()}
+            ),
             skill=skill,
         )
         self._timing.sense_s += time.perf_counter() - start

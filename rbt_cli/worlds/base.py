@@ -15,7 +15,7 @@ the built-ins and by plugins (``rbt_cli.registry``). No pybullet, no py_trees he
 from __future__ import annotations
 
 import enum
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
@@ -91,6 +91,29 @@ class ObjectState:
     position: Vec3
     orientation: Quat = (0.0, 0.0, 0.0, 1.0)
     present: bool = True
+
+
+class Poses(Mapping[str, ObjectState]):
+    """Object poses by name, made into :class:`ObjectState` only when read: a world with many objects
+    senses every tick, and most ticks nobody reads the poses. ``positions`` (and ``orientations``) are
+    the world's values at sensing time; pass copies if the world changes them in place."""
+
+    __slots__ = ("_orientations", "_positions")
+
+    def __init__(self, positions: Mapping[str, Vec3], orientations: Mapping[str, Quat] | None = None) -> None:
+        self._positions, self._orientations = positions, orientations
+
+    def __getitem__(self, name: str) -> ObjectState:
+        position = self._positions[name]
+        if self._orientations is None:
+            return ObjectState(position)
+        return ObjectState(position, self._orientations[name])
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._positions)
+
+    def __len__(self) -> int:
+        return len(self._positions)
 
 
 @dataclass(frozen=True)

@@ -16,8 +16,8 @@ from rbt_cli.worlds import tabletop
 from rbt_cli.worlds.base import (
     SUCCEEDED,
     Disturbance,
-    ObjectState,
     Observation,
+    Poses,
     SkillStatus,
     Vec3,
     WorldConfig,
@@ -86,8 +86,7 @@ class InstantWorld:
             values[k_distance] = 0.0 if name == held else math.dist(g, pos)
             conditions[k_picked] = name == held
             conditions[k_placed] = name != held and math.dist(pos, self.targets[name]) <= tol
-        objects = {name: ObjectState(pos) for name, pos in boxes.items()}
-        return Observation(self.time, conditions, values, held, objects)
+        return Observation(self.time, conditions, values, held, Poses(dict(boxes)))
 
     def step(self) -> None:
         self._ticks += 1
