@@ -278,3 +278,34 @@ def test_a_box_moved_during_the_descent_is_followed(make_world: Any, drive: Any)
     status, _ = drive(world, pick)
     assert status.state is SUCCEEDED, status.reason
     assert world.sense().conditions["g_box picked"]
+
+
+def test_the_observation_names_the_running_skill_and_its_phase(make_world: Any) -> None:
+    from rbt_cli.worlds.base import SkillInfo
+
+    world = make_world()
+    assert world.sense().skill is None
+    pick = world.skill("pick", {"obj": "g_box"})
+    pick.start()
+    phases = []
+    while True:
+        info = world.sense().skill
+        assert info is not None and (info.verb, info.params) == ("pick", (("obj", "g_box"),))
+        phases.append(info.phase)
+        if pick.poll().state is not SkillState.RUNNING:
+            break
+        world.step()
+    assert pick.poll().state is SUCCEEDED
+    assert phases[0] == "rise" and phases[-1] == "lift"
+    assert list(dict.fromkeys(phases)) == [
+        "rise",
+        "above",
+        "descend",
+        "close",
+        "lift",
+    ]  # the phases, in order
+    assert world.sense().skill is None  # a finished skill no longer commands the arm
+    obs = world.sense()
+    assert set(obs.objects) == {"r_box", "g_box", "b_box"}
+    assert obs.objects["g_box"].position == pytest.approx(world.positions()["g_box"], abs=1e-9)
+    assert SkillInfo("pick").phase == ""

@@ -1,0 +1,60 @@
+"""Checking a scenario for a world kind, and building its RBT without a world."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from rbt_cli.registry import builtin_registry
+from rbt_cli.scenario import build_rbt, check_scenario, load_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def scenario_with(tmp_path: Path, **world: object) -> Path:
+    doc = json.loads((ROOT / "scenarios/case1.json").read_text())
+    doc["ltm"] = str(ROOT / "ltm")
+    doc["world"].update(world)
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def test_a_scenarios_rbt_is_built_without_a_world() -> None:
+    registry = builtin_registry()
+    sc, index = load_scenario(ROOT / "scenarios/case1.json", registry)
+    rbt = build_rbt(sc, index, registry)
+    assert rbt.reconfigurable and rbt.nodes == 13 and rbt.loaded is None
+    assert [(st.name, st.nodes) for st in rbt.subtasks] == [
+        ("sort b_box", 7),
+        ("sort g_box", 9),
+        ("sort r_box", 10),
+    ]
+
+
+def test_the_simulators_settings_are_checked_by_the_simulator_only(tmp_path: Path) -> None:
+    path = scenario_with(tmp_path, physics_hz=240, tick_hz=7)
+    registry = builtin_registry()
+    sim = check_scenario(path, registry, kind="sim")
+    assert [(p.path, p.message) for p in sim.errors] == [
+        ("world.tick_hz", "physics_hz / tick_hz must be a whole number >= 1, got 34.2857 (240 / 7 Hz)")
+    ]
+    instant = check_scenario(path, registry, kind="instant")
+    assert instant.errors == [] and instant.scenario is not None
+    assert instant.scenario.kind == "instant" and instant.scenario.world.settings == {}
+    assert sim.scenario is None
+
+
+def test_a_kinds_settings_reach_its_world_config(tmp_path: Path) -> None:
+    path = scenario_with(tmp_path, physics_hz=480, skill_timeout_s=5)
+    report = check_scenario(path, builtin_registry(), kind="sim")
+    assert report.scenario is not None
+    assert dict(report.scenario.world.settings) == {"physics_hz": 480, "skill_timeout_s": 5}
+
+
+def test_an_unknown_world_field_gets_a_hint_from_every_kinds_settings(tmp_path: Path) -> None:
+    path = scenario_with(tmp_path, physic_hz=240)
+    report = check_scenario(path, builtin_registry(), kind="instant")
+    assert [(p.path, p.message) for p in report.errors] == [
+        ("world", "unknown field 'physic_hz' (did you mean 'physics_hz'?)")
+    ]
