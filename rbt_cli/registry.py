@@ -15,6 +15,7 @@ import importlib
 import importlib.util
 import sys
 from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 from types import ModuleType
@@ -22,6 +23,7 @@ from typing import Any
 
 from rbt_cli.errors import RunError, UsageError
 from rbt_cli.ltm.syntax import did_you_mean
+from rbt_cli.ltm.template import placeholders
 from rbt_cli.tree import builtins
 from rbt_cli.tree.context import PriorityFunction
 from rbt_cli.tree.registry import BUILTIN, Builder, Check, LeafRegistry, StimulusFactory
@@ -64,6 +66,28 @@ class Registry:
         """``builder(ctx, label, **params)`` builds the leaf for condition labels matching ``pattern``."""
         self.leaves.condition(pattern, builder, check)
 
+    def sensed_condition(
+        self,
+        pattern: str,
+        function: Callable[..., bool],
+        objects: tuple[str, ...] | None = None,
+        description: str = "",
+    ) -> None:
+        """A condition sensed every tick, ``function(observation, **params) -> bool``, for labels matching
+        ``pattern``: usable as a subtask's ``pre``/``post``, in LTM conditions and in ``when``."""
+        self.leaves.sensed_condition(pattern, function, objects, description)
+
+    def sensed_value(
+        self,
+        pattern: str,
+        function: Callable[..., float],
+        objects: tuple[str, ...] | None = None,
+        description: str = "",
+    ) -> None:
+        """A number sensed every tick, ``function(observation, **params) -> float``, for names matching
+        ``pattern``: what the ``value`` stimulus reads."""
+        self.leaves.sensed_value(pattern, function, objects, description)
+
     def priority(self, name: str, function: PriorityFunction) -> None:
         """A priority function ``f(theta, theta_min, theta_max) -> [0, 1]`` (scenario ``priority``)."""
         self.leaves.priority(name, function)
@@ -87,6 +111,50 @@ class Registry:
             hint = did_you_mean(name, self.worlds)
             raise UsageError(f"--mode: unknown world '{name}'{hint} (known: {known})")
         return kind
+
+
+@dataclass(frozen=True)
+class Pattern:
+    """One label pattern a run can resolve, for listing (``rbt plugins``) and export (BT.CPP node types).
+
+    ``kind``: "action" or "condition" (a leaf), or "value" (a sensed number). ``origin``: "leaf" (a
+    registered builder), "skill" (a world's skill), "sensed" (sensed by the world or a plugin sensor).
+    ``world``: the world kind that serves it, for skills and world-sensed conditions.
+    """
+
+    kind: str
+    pattern: str
+    params: tuple[str, ...]
+    provider: str
+    origin: str
+    world: str = ""
+    description: str = ""
+
+
+def patterns(registry: Registry, world: str | None = None) -> list[Pattern]:
+    """Every pattern of ``registry`` (leaves, plugin sensors) and of its world kinds (``world``: one)."""
+    leaves = registry.leaves
+    out: list[Pattern] = []
+    for kind in ("action", "condition"):
+        for e in reversed(leaves.entries(kind)):  # registration order: built-ins first
+            out.append(Pattern(kind, e.pattern, placeholders(e.pattern), e.provider, "leaf"))
+    for sensed in ("condition", "value"):
+        for sensor in reversed(leaves.sensors[sensed]):
+            p = sensor.pattern
+            out.append(Pattern(sensed, p, placeholders(p), sensor.provider, "sensed", "", sensor.description))
+    for kind_ in registry.worlds.values():
+        if world is not None and kind_.name != world:
+            continue
+        for skill in kind_.skills:
+            p = skill.pattern
+            out.append(
+                Pattern("action", p, placeholders(p), kind_.provider, "skill", kind_.name, skill.description)
+            )
+        for p in kind_.conditions:
+            out.append(Pattern("condition", p, placeholders(p), kind_.provider, "sensed", kind_.name))
+        for p in kind_.values:
+            out.append(Pattern("value", p, placeholders(p), kind_.provider, "sensed", kind_.name))
+    return out
 
 
 def builtin_registry() -> Registry:
@@ -170,4 +238,13 @@ def make_registry(plugins: Iterable[str] = (), *, entry_points: bool = True) -> 
     return reg
 
 
-__all__ = ["API_VERSION", "BUILTIN", "Registry", "builtin_registry", "load_plugins", "make_registry"]
+__all__ = [
+    "API_VERSION",
+    "BUILTIN",
+    "Pattern",
+    "Registry",
+    "builtin_registry",
+    "load_plugins",
+    "make_registry",
+    "patterns",
+]

@@ -127,7 +127,7 @@ def scenario(
     return Scenario(
         path=Path(f"<bench {label}>"),
         name=label,
-        ltm=Path("ltm"),
+        ltm=(Path("ltm"),),
         task=task_of(method, case),
         world=world,
         subtasks=subtasks,

@@ -36,8 +36,12 @@ def run(
     ),
     mode: str = typer.Option("sim", "--mode", "-m", metavar="WORLD", help=MODE_HELP),
     seed: int | None = typer.Option(None, "--seed", help="Override the scenario's seed (random box poses)."),
-    ltm: Path | None = typer.Option(
-        None, "--ltm", help="Use this LTM (a folder or a .sqlite file) instead of the scenario's."
+    ltm: list[Path] = typer.Option(
+        [],
+        "--ltm",
+        metavar="LTM",
+        help="Use this LTM (a folder, a .sqlite file, or rbt:shipped) instead of the scenario's. "
+        "Repeatable: each adds its nodes to those before it.",
     ),
     trace: Path | None = typer.Option(None, "--trace", help="Write every tick record as JSON Lines here."),
     trace_statuses: bool = typer.Option(

@@ -52,8 +52,12 @@ def show(
     task: str = typer.Argument(
         ..., help="Task to instantiate: a root of the LTM, e.g. rbt_root.", show_default=False
     ),
-    ltm: Path | None = typer.Option(
-        None, "--ltm", help="LTM folder or .sqlite file (default: ./ltm, else the packaged one)."
+    ltm: list[Path] = typer.Option(
+        [],
+        "--ltm",
+        metavar="LTM",
+        help="LTM folder or .sqlite file, or rbt:shipped (default: ./ltm, else the packaged one). "
+        "Repeatable: each adds its nodes to those before it.",
     ),
     bind: list[str] = typer.Option(
         [], "--bind", "-b", help="Bind a template placeholder: key=value. Repeatable."
@@ -102,7 +106,7 @@ def show(
 
       rbt show rbt_root -f png --trace out/case1.jsonl --tick 4 --scenario scenarios/case1.json -o tick4.png
     """
-    from rbt_cli.ltm.loader import load_ltm
+    from rbt_cli.ltm.loader import load_ltms
     from rbt_cli.tree.instantiate import Instantiator
 
     bindings = parse_bindings(bind)
@@ -112,8 +116,8 @@ def show(
         raise UsageError(f"--trace colours a picture: use it with --format dot, svg or png, not {fmt.value}")
     if scenario is not None and trace is None:
         raise UsageError("--scenario is for drawing a trace: give --trace FILE --tick N too")
-    ltm_path = default_ltm(ltm)
-    index = load_ltm(ltm_path)
+    ltms = tuple(ltm) or (default_ltm(),)
+    index = load_ltms(ltms)
     inst = Instantiator(index, partial=True)
     plan = inst.compile(task, bindings)
     if fmt is ShowFormat.json:
@@ -133,7 +137,7 @@ def show(
         _emit(export_btcpp(plan, command=command).text, output)
         return
     if fmt in (ShowFormat.dot, ShowFormat.svg, ShowFormat.png):
-        _picture(task, index, plan, bindings, fmt, output, trace, tick, scenario, ltm_path, plugin)
+        _picture(task, index, plan, bindings, fmt, output, trace, tick, scenario, ltms, plugin)
         return
     import py_trees
 
@@ -173,7 +177,7 @@ def _picture(
     trace: Path | None,
     tick: int | None,
     scenario: Path | None,
-    ltm_path: Path,
+    ltms: tuple[Path, ...],
     plugins: list[str],
 ) -> None:
     from rbt_cli.interop.dot import Colouring, render, to_dot
@@ -183,7 +187,7 @@ def _picture(
         from rbt_cli.interop.statuses import read_tick, tick_view
 
         record = read_tick(trace, tick)
-        plans = _subtask_plans(scenario, ltm_path, plugins) if scenario is not None else None
+        plans = _subtask_plans(scenario, ltms, plugins) if scenario is not None else None
         view = tick_view(index, task, record, bindings=bindings, subtask_plans=plans)
         for w in view.warnings:
             err_console.print(f"[yellow]warning:[/] {w}", markup=True, highlight=False)
@@ -195,10 +199,10 @@ def _picture(
     _emit(render(text, "svg" if fmt is ShowFormat.svg else "png", source=task), output)
 
 
-def _subtask_plans(scenario: Path, ltm_path: Path, plugins: list[str]) -> dict[str, Any]:
+def _subtask_plans(scenario: Path, ltms: tuple[Path, ...], plugins: list[str]) -> dict[str, Any]:
     """The plan of every subtask of ``scenario``, built the way ``rbt run`` builds them."""
     from rbt_cli.scenario import build_rbt, load_scenario
 
     registry = registry_with(plugins)
-    sc, index = load_scenario(scenario, registry, ltm_override=ltm_path)
+    sc, index = load_scenario(scenario, registry, ltm_override=ltms)
     return {st.name: st.plan for st in build_rbt(sc, index, registry).subtasks}

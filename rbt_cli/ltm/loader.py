@@ -48,14 +48,17 @@ from rbt_cli.ltm.syntax import did_you_mean, is_root, parse_child, quote
 
 __all__ = [
     "MAX_DEPTH",
+    "SHIPPED",
     "Document",
     "FolderSource",
     "LtmReport",
     "LtmSource",
     "build_index",
     "check_ltm",
+    "check_ltms",
     "check_source",
     "load_ltm",
+    "load_ltms",
     "open_source",
     "parse_child",
 ]
@@ -97,10 +100,55 @@ def open_source(path: str | os.PathLike[str]) -> LtmSource:
 def check_ltm(path: str | os.PathLike[str]) -> LtmReport:
     """Check the LTM at ``path`` and report every problem; never raises for a bad LTM."""
     try:
-        source = open_source(path)
+        source = open_source(resolve(path))
     except LtmError as e:
         return LtmReport(None, list(e.problems), source=os.fspath(path))
     return check_source(source)
+
+
+#: The name by which a scenario or ``--ltm`` names the LTM shipped with rbt (``rbt_root``,
+#: ``sort_box_root``, the baselines), e.g. ``"ltm": ["rbt:shipped", "my_ltm"]``.
+SHIPPED = "rbt:shipped"
+
+LtmPath = str | os.PathLike[str]
+
+
+def resolve(path: LtmPath) -> LtmPath:
+    """:data:`SHIPPED` is the packaged LTM; any other path is itself."""
+    if os.fspath(path) == SHIPPED:
+        from rbt_cli.data import shipped
+
+        return shipped("ltm")
+    return path
+
+
+def check_ltms(paths: Sequence[LtmPath]) -> LtmReport:
+    """Check several LTMs as one: each adds its nodes to those before it. A name defined in two of them
+    is an error naming both files. One path is the same as :func:`check_ltm`."""
+    if len(paths) == 1:
+        return check_ltm(paths[0])
+    documents: list[Document] = []
+    problems: list[Problem] = []
+    names: list[str] = []
+    for path in paths:
+        try:
+            source = open_source(resolve(path))
+            names.append(SHIPPED if os.fspath(path) == SHIPPED else source.name)
+            documents.extend(source.documents())
+        except LtmError as e:
+            problems.extend(e.problems)
+    shown = " + ".join(names)
+    if problems:
+        return LtmReport(None, problems, source=shown)
+    return build_index(shown, documents)
+
+
+def load_ltms(paths: Sequence[LtmPath]) -> LtmIndex:
+    """The checked index of several LTMs composed (see :func:`check_ltms`); raises :class:`LtmError`."""
+    report = check_ltms(paths)
+    if report.index is None:
+        raise LtmError(report.errors or [Problem(report.source, message="the LTM could not be loaded")])
+    return report.index
 
 
 def check_source(source: LtmSource) -> LtmReport:

@@ -9,12 +9,14 @@ the tree of a scenario.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from rbt_cli.data import default_ltm
 from rbt_cli.errors import Problem, RbtError, ScenarioError
+from rbt_cli.ltm.loader import SHIPPED, check_ltms
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.registry import Registry
 from rbt_cli.scenario import document
@@ -22,6 +24,7 @@ from rbt_cli.scenario.model import Budget, Scenario
 from rbt_cli.scenario.subtasks import parse_disturbances, parse_subtasks
 from rbt_cli.scenario.world import fmt, parse_world
 from rbt_cli.tree.rbt import Rbt
+from rbt_cli.tree.registry import SensedKind
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
 from rbt_cli.worlds.base import Disturbance, WorldConfig
 
@@ -57,31 +60,39 @@ def build_rbt(scenario: Scenario, index: LtmIndex, registry: Registry) -> Rbt:
         scenario.task,
         scenario.subtasks,
         registry.leaves,
-        kind.vocabulary(scenario.world),
+        kind.vocabulary_for(scenario.world),
         mode=scenario.kind,
         preemption=scenario.preemption,
         priority=scenario.priority,
         where=str(scenario.path),
+        sensed=[d.when for d in scenario.disturbances if d.when],
     )
 
 
-def _ltm_path(path: Path, data: dict[str, object], override: str | Path | None) -> Path:
-    if override is not None:
-        return Path(override)
-    if "ltm" in data:
-        named = Path(str(data["ltm"]))
-        return named if named.is_absolute() else (path.parent / named).resolve()
-    return default_ltm()
+def _ltm_paths(path: Path, data: dict[str, Any], override: Sequence[str | Path]) -> tuple[Path, ...]:
+    """The LTMs to compose: ``--ltm`` (given), else the scenario's ``ltm`` (relative to the scenario
+    file), else the usual lookup."""
+    if override:
+        return tuple(Path(p) for p in override)
+    named = data.get("ltm")
+    if named is None:
+        return (default_ltm(),)
+    out = []
+    for text in [named] if isinstance(named, str) else named:
+        p = Path(text)
+        out.append(p if text == SHIPPED or p.is_absolute() else (path.parent / p).resolve())
+    return tuple(out)
 
 
-def _load_ltm(shown: str, ltm: Path) -> tuple[LtmIndex | None, list[Problem]]:
-    from rbt_cli.ltm.loader import check_ltm
-
-    if not ltm.exists():
-        return None, [Problem(shown, "", "ltm", f"the LTM '{ltm}' does not exist")]
-    rep = check_ltm(ltm)
+def _load_ltm(shown: str, ltms: tuple[Path, ...]) -> tuple[LtmIndex | None, list[Problem]]:
+    missing = [p for p in ltms if str(p) != SHIPPED and not p.exists()]
+    if missing:
+        hint = f' (for the LTM shipped with rbt, write "ltm": "{SHIPPED}")'
+        return None, [Problem(shown, "", "ltm", f"the LTM '{p}' does not exist{hint}") for p in missing]
+    rep = check_ltms(ltms)
     if rep.errors or rep.index is None:
-        message = f"the LTM '{ltm}' is invalid ({len(rep.errors)} errors; run: rbt validate {ltm})"
+        names = " ".join(str(p) for p in ltms)
+        message = f"the LTM '{rep.source}' is invalid ({len(rep.errors)} errors; run: rbt validate {names})"
         return None, [Problem(shown, "", "ltm", message), *rep.errors]
     return rep.index, []
 
@@ -89,7 +100,7 @@ def _load_ltm(shown: str, ltm: Path) -> tuple[LtmIndex | None, list[Problem]]:
 def _scenario(
     path: Path,
     data: dict[str, Any],
-    ltm: Path,
+    ltm: tuple[Path, ...],
     task: str,
     config: WorldConfig,
     subtasks: tuple[SubtaskSpec, ...],
@@ -124,10 +135,10 @@ def check_scenario(
     *,
     kind: str | None = None,
     seed: int | None = None,
-    ltm_override: str | Path | None = None,
+    ltm_override: Sequence[str | Path] = (),
 ) -> ScenarioReport:
-    """Check a scenario file for world kind ``kind`` (default :data:`DEFAULT_KIND`), its LTM, and its
-    whole RBT against ``registry``. Runs nothing."""
+    """Check a scenario file for world kind ``kind`` (default :data:`DEFAULT_KIND`), its LTMs (or those
+    of ``ltm_override``), and its whole RBT against ``registry``. Runs nothing."""
     path = Path(path)
     shown = str(path)
     report = ScenarioReport(shown, None, None)
@@ -139,19 +150,23 @@ def check_scenario(
     report.errors.extend(document.schema_problems(shown, data, registry.worlds))
     if report.errors:
         return report
-    ltm = _ltm_path(path, data, ltm_override)
+    ltm = _ltm_paths(path, data, ltm_override)
     index, problems = _load_ltm(shown, ltm)
     report.errors.extend(problems)
     report.index = index
     task = data.get("task", "rbt_root")
     if index is not None and task not in index.nodes:
-        report.errors.append(Problem(shown, "", "task", f"no task '{task}' in the LTM '{ltm}'"))
+        report.errors.append(Problem(shown, "", "task", f"no task '{task}' in the LTM '{index.source}'"))
     config, problems = parse_world(shown, data.get("world", {}), world_kind, seed)
     report.errors.extend(problems)
-    vocabulary = world_kind.vocabulary(config)
-    subtasks, problems = parse_subtasks(shown, data["subtasks"], index, vocabulary)
+    vocabulary = world_kind.vocabulary_for(config)
+
+    def senses(kind: SensedKind, label: str) -> bool:
+        return registry.leaves.senses(kind, label, vocabulary)
+
+    subtasks, problems = parse_subtasks(shown, data["subtasks"], index, vocabulary, senses)
     report.errors.extend(problems)
-    disturbances, problems = parse_disturbances(shown, data.get("disturbances", []), vocabulary)
+    disturbances, problems = parse_disturbances(shown, data.get("disturbances", []), vocabulary, senses)
     report.errors.extend(problems)
     for i, d in enumerate(disturbances):
         if d.to is not None and world_kind.accept is not None and not world_kind.accept(config, d.to):
@@ -175,7 +190,7 @@ def load_scenario(
     *,
     kind: str | None = None,
     seed: int | None = None,
-    ltm_override: str | Path | None = None,
+    ltm_override: Sequence[str | Path] = (),
 ) -> tuple[Scenario, LtmIndex]:
     """Load and check a scenario; raise ScenarioError with every problem."""
     report = check_scenario(path, registry, kind=kind, seed=seed, ltm_override=ltm_override)

@@ -22,7 +22,7 @@ class Scenario:
 
     path: Path
     name: str
-    ltm: Path
+    ltm: tuple[Path, ...]  # the LTMs composed, in order (``rbt_cli.ltm.loader.SHIPPED`` for rbt's own)
     task: str
     world: WorldConfig
     subtasks: tuple[SubtaskSpec, ...]

@@ -3,14 +3,18 @@ against the LTM and against what the world senses (its vocabulary), every proble
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from rbt_cli.errors import Problem
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.ltm.template import substitute
+from rbt_cli.tree.registry import SensedKind
 from rbt_cli.tree.spec import Stimulus, SubtaskSpec
 from rbt_cli.worlds.base import Disturbance, Vocabulary
+
+Senses = Callable[[SensedKind, str], bool]
 
 
 def _not_sensed(label: str, keys: frozenset[str]) -> str:
@@ -21,10 +25,10 @@ def _not_sensed(label: str, keys: frozenset[str]) -> str:
 class _Subtasks:
     """Checks one subtask after another; ``errors`` collects every problem, located."""
 
-    def __init__(self, shown: str, index: LtmIndex | None, vocabulary: Vocabulary) -> None:
+    def __init__(self, shown: str, index: LtmIndex | None, vocabulary: Vocabulary, senses: Senses) -> None:
         from rbt_cli.tree.instantiate import Instantiator
 
-        self.shown, self.index, self.vocabulary = shown, index, vocabulary
+        self.shown, self.index, self.vocabulary, self.senses = shown, index, vocabulary, senses
         self.inst = Instantiator(index) if index is not None else None
         self.errors: list[Problem] = []
         self.seen: dict[str, int] = {}
@@ -69,10 +73,21 @@ class _Subtasks:
                 else "the stimulus needs an object (the template has several bindings)"
             )
             self.err(name, f"{where}.stimulus.object", message)
+        key = st.get("key", "")
+        if kind == "value" and not key:
+            self.err(
+                name, f"{where}.stimulus", "the 'value' stimulus needs a key: the name of a sensed value"
+            )
+        elif key and kind != "value":
+            self.err(name, f"{where}.stimulus.key", f"only the 'value' stimulus reads a key, not '{kind}'")
+        elif key and not self.senses("value", key):
+            known = ", ".join(sorted(self.vocabulary.values))
+            hint = did_you_mean(key, sorted(self.vocabulary.values)) or f" (known: {known})"
+            self.err(name, f"{where}.stimulus.key", f"'{key}' is not a sensed value{hint}")
         tmin, tmax = float(st.get("theta_min", 0.05)), float(st.get("theta_max", 1.0))
         if not tmin < tmax:
             self.err(name, f"{where}.stimulus", f"theta_min ({tmin:g}) must be below theta_max ({tmax:g})")
-        return Stimulus(kind, obj, tmin, tmax)
+        return Stimulus(kind, obj, tmin, tmax, key)
 
     def subtask(self, i: int, s: dict[str, Any]) -> SubtaskSpec:
         name, where = s["name"], f"subtasks[{i}]"
@@ -89,11 +104,10 @@ class _Subtasks:
         if not post and goals is not None:  # an unknown template is reported already; no follow-on error
             message = "a subtask needs postconditions (none given, and its template root has no goals)"
             self.err(name, f"{where}.post", message)
-        keys = self.vocabulary.conditions
         for field_name, labels in (("pre", pre), ("post", post)):
             for j, lbl in enumerate(labels):
-                if lbl not in keys:
-                    self.err(name, f"{where}.{field_name}[{j}]", _not_sensed(lbl, keys))
+                if not self.senses("condition", lbl):
+                    self.err(name, f"{where}.{field_name}[{j}]", _not_sensed(lbl, self.vocabulary.conditions))
         stimulus = self.stimulus(name, where, s.get("stimulus", {}), bindings)
         retries = int(s.get("retries", 0))
         return SubtaskSpec(
@@ -102,16 +116,17 @@ class _Subtasks:
 
 
 def parse_subtasks(
-    shown: str, raw: list[dict[str, Any]], index: LtmIndex | None, vocabulary: Vocabulary
+    shown: str, raw: list[dict[str, Any]], index: LtmIndex | None, vocabulary: Vocabulary, senses: Senses
 ) -> tuple[tuple[SubtaskSpec, ...], list[Problem]]:
-    """The subtasks of a schema-valid ``subtasks`` array, and every problem found."""
-    checker = _Subtasks(shown, index, vocabulary)
+    """The subtasks of a schema-valid ``subtasks`` array, and every problem found. ``senses(kind,
+    label)``: whether a condition or value is sensed (by the world or a plugin)."""
+    checker = _Subtasks(shown, index, vocabulary, senses)
     specs = tuple(checker.subtask(i, s) for i, s in enumerate(raw))
     return specs, checker.errors
 
 
 def parse_disturbances(
-    shown: str, raw: list[dict[str, Any]], vocabulary: Vocabulary
+    shown: str, raw: list[dict[str, Any]], vocabulary: Vocabulary, senses: Senses
 ) -> tuple[tuple[Disturbance, ...], list[Problem]]:
     errors: list[Problem] = []
     names = set(vocabulary.objects)
@@ -122,7 +137,7 @@ def parse_disturbances(
         obj = d[kind]
         if obj not in names:
             errors.append(Problem(shown, "", f"{where}.{kind}", f"no object '{obj}' in the world"))
-        if "when" in d and d["when"] not in vocabulary.conditions:
+        if "when" in d and not senses("condition", d["when"]):
             errors.append(Problem(shown, "", f"{where}.when", f"'{d['when']}' is not a sensed condition"))
         to = (float(d["to"][0]), float(d["to"][1]), float(d["to"][2])) if "to" in d else None
         out.append(

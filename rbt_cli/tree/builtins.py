@@ -32,6 +32,11 @@ def _gripper_distance(spec: Stimulus) -> Callable[[Blackboard], float]:
     return lambda bb: bb.values[key]
 
 
+def _value(spec: Stimulus) -> Callable[[Blackboard], float]:
+    key = spec.key
+    return lambda bb: bb.values[key]
+
+
 def _constant(spec: Stimulus) -> Callable[[Blackboard], float]:
     return lambda bb: spec.theta_max
 
@@ -63,6 +68,7 @@ def register(reg: LeafRegistry) -> None:
     reg.priority("eps", eps)
     reg.stimulus("gripper_distance", _gripper_distance)
     reg.stimulus("none", _constant)
+    reg.stimulus("value", _value)
     reg.condition("goal reached", lambda ctx, label: GoalReached(label, ctx))
     reg.condition("blackboard initialized", lambda ctx, label: FlagCondition(label, ctx.bb, "initialized"))
     reg.condition("priority changed", lambda ctx, label: FlagCondition(label, ctx.bb, "priority_changed"))

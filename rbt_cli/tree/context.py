@@ -6,17 +6,19 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from py_trees.behaviour import Behaviour
 
+from rbt_cli.errors import RunError
 from rbt_cli.events import Event, FailureReason
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
-from rbt_cli.worlds.base import Skill, Vocabulary, World
+from rbt_cli.worlds.base import Observation, Skill, Vocabulary, World
 
 if TYPE_CHECKING:
     from rbt_cli.tree.instantiate import PlanNode
+    from rbt_cli.tree.registry import Sensor
 
 #: f(theta, theta_min, theta_max) -> priority in [0, 1]
 PriorityFunction = Callable[[float, float, float], float]
@@ -67,6 +69,9 @@ class RunContext:
     last_failure: str = ""
     last_failure_code: FailureReason | None = None
     reload_requested: bool = False
+    #: plugin-sensed conditions and values this tree reads: label -> function(observation)
+    condition_sensors: dict[str, Callable[[Observation], bool]] = field(default_factory=dict)
+    value_sensors: dict[str, Callable[[Observation], float]] = field(default_factory=dict)
 
     @property
     def condition_keys(self) -> frozenset[str]:
@@ -75,6 +80,22 @@ class RunContext:
     def note_failure(self, reason: str, code: FailureReason | None = None) -> None:
         """Record why a leaf failed (the run's summary and trace report the last one)."""
         self.last_failure, self.last_failure_code = reason, code
+
+    def add_sensor(self, kind: str, label: str, sensor: Sensor, params: Mapping[str, str]) -> None:
+        """Sense ``label`` every tick with a plugin's ``sensor`` (bound to ``params``)."""
+        function, bound = sensor.function, dict(params)
+
+        def sense(obs: Observation) -> Any:
+            try:
+                return function(obs, **bound)
+            except Exception as e:  # a plugin's code: say whose, and what it was sensing
+                message = f"plugin '{sensor.provider}' failed sensing '{label}': {type(e).__name__}: {e}"
+                raise RunError(message) from None
+
+        if kind == "condition":
+            self.condition_sensors[label] = sense
+        else:
+            self.value_sensors[label] = sense
 
     def skill(self, verb: str, params: Mapping[str, str]) -> Skill:
         """A new skill of the world this RBT is attached to."""

@@ -45,7 +45,10 @@ class Rbt:
         preemption: Preemption = Preemption(),
         priority: str = "eps",
         where: str = "",
+        sensed: Sequence[str] = (),
     ) -> None:
+        """``sensed``: condition labels to sense every tick even if no leaf reads them (a disturbance's
+        ``when``)."""
         self.registry = registry
         self.bb = Blackboard()
         function = registry.priority_function(priority, where)
@@ -60,6 +63,11 @@ class Rbt:
                     Problem(p.file or where, p.node or spec.name, p.path or f"subtasks[{i}]", p.message)
                     for p in e.problems
                 )
+        for label in sensed:
+            try:
+                self._resolve("condition", label)
+            except InstantiationError as e:
+                problems.extend(e.problems)
         if problems:
             raise InstantiationError(problems)
         try:
@@ -92,6 +100,13 @@ class Rbt:
             conds = tuple(PlanNode("condition", c, factory=factories[c]) for c in spec.pre)
             root = PlanNode("sequence", f"{spec.name} preconditions", (*conds, root))
             nodes += 1 + len(conds)
+        if spec.stimulus.key:  # the 'value' stimulus reads a sensed value: make sure it is sensed
+            try:
+                self.registry.require_value(spec.stimulus.key, self.ctx)
+            except InstantiationError as e:
+                raise InstantiationError(
+                    [Problem("", spec.name, f"subtasks[{i}].stimulus.key", p.message) for p in e.problems]
+                ) from None
         named = self.registry.stimuli.get(spec.stimulus.kind)
         if named is None:
             known = ", ".join(sorted(self.registry.stimuli))
@@ -113,7 +128,14 @@ class Rbt:
         if world is None:
             raise RuntimeError("the RBT is not attached to a world (Rbt.attach)")
         obs = world.sense()
-        self.bb.write(obs)
+        bb, ctx = self.bb, self.ctx
+        bb.write(obs)
+        if ctx.condition_sensors:
+            for label, sense in ctx.condition_sensors.items():
+                bb.conditions[label] = bool(sense(obs))
+        if ctx.value_sensors:
+            for label, value in ctx.value_sensors.items():
+                bb.values[label] = float(value(obs))
         return obs
 
     def tick(self) -> Status:

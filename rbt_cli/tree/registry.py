@@ -22,15 +22,17 @@ from py_trees.behaviour import Behaviour
 
 from rbt_cli.errors import InstantiationError, Problem
 from rbt_cli.ltm.syntax import did_you_mean
-from rbt_cli.ltm.template import PLACEHOLDER
+from rbt_cli.ltm.template import PLACEHOLDER, placeholders
 from rbt_cli.tree.context import LeafContext, PriorityFunction, RunContext
 from rbt_cli.tree.spec import Stimulus
-from rbt_cli.worlds.base import SkillPattern
+from rbt_cli.worlds.base import SkillPattern, Vocabulary
 
 if TYPE_CHECKING:
     from rbt_cli.tree.blackboard import Blackboard
 
 LeafKind = Literal["action", "condition"]
+#: what a plugin sensor senses: a condition (bool) or a value (float)
+SensedKind = Literal["condition", "value"]
 LeafFactory = Callable[[], Behaviour]
 #: builder(ctx, label, **params) -> a fresh behaviour. ``ctx`` is a LeafContext for plugins.
 Builder = Callable[..., Behaviour]
@@ -52,6 +54,20 @@ class Entry:
     builder: Builder
     check: Check | None = None
     provider: str = BUILTIN
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """A condition or value a plugin senses from each tick's observation: ``function(obs, **params)``
+    for labels matching ``pattern`` (``"{a} pushed"``); parameters in ``objects`` must name objects."""
+
+    kind: SensedKind
+    pattern: str
+    regex: re.Pattern[str]
+    function: Callable[..., Any]
+    objects: tuple[str, ...]
+    provider: str = BUILTIN
+    description: str = ""
 
 
 @dataclass(frozen=True)
@@ -82,6 +98,7 @@ class LeafRegistry:
         self.stimuli: dict[str, Named] = {}
         #: who registers now: "built-in", or the plugin being loaded (see rbt_cli.registry)
         self.provider = BUILTIN
+        self.sensors: dict[SensedKind, list[Sensor]] = {"condition": [], "value": []}
         self._skill_builder: SkillBuilder | None = None
         self._sensed_builder: SensedBuilder | None = None
 
@@ -105,6 +122,72 @@ class LeafRegistry:
     def stimulus(self, kind: str, factory: StimulusFactory) -> None:
         """Register a stimulus: ``factory(spec) -> (lambda blackboard: theta)``, built once per subtask."""
         self.stimuli[kind] = Named(factory, self.provider)
+
+    def sensed_condition(
+        self,
+        pattern: str,
+        function: Callable[..., bool],
+        objects: tuple[str, ...] | None = None,
+        description: str = "",
+    ) -> None:
+        """A condition sensed every tick: ``function(observation, **params) -> bool`` for labels matching
+        ``pattern``. Usable as a subtask's ``pre``/``post``, in an LTM's conditions and in a disturbance's
+        ``when``. ``objects``: the placeholders that must name objects (default: all of them)."""
+        self._sensor("condition", pattern, function, objects, description)
+
+    def sensed_value(
+        self,
+        pattern: str,
+        function: Callable[..., float],
+        objects: tuple[str, ...] | None = None,
+        description: str = "",
+    ) -> None:
+        """A number sensed every tick, ``function(observation, **params) -> float``, for names matching
+        ``pattern``; the ``value`` stimulus reads it (``"stimulus": {"kind": "value", "key": ...}``)."""
+        self._sensor("value", pattern, function, objects, description)
+
+    def _sensor(
+        self,
+        kind: SensedKind,
+        pattern: str,
+        function: Callable[..., Any],
+        objects: tuple[str, ...] | None,
+        description: str,
+    ) -> None:
+        names = placeholders(pattern) if objects is None else objects
+        sensor = Sensor(kind, pattern, compile_pattern(pattern), function, names, self.provider, description)
+        self.sensors[kind].insert(0, sensor)
+
+    def find_sensor(
+        self, kind: SensedKind, label: str, objects: tuple[str, ...]
+    ) -> tuple[Sensor, dict[str, str]] | None:
+        """The plugin sensor of ``kind`` that senses ``label``, its object parameters among ``objects``."""
+        for sensor in self.sensors[kind]:
+            m = sensor.regex.match(label)
+            if m is not None and all(m.group(p) in objects for p in sensor.objects):
+                return sensor, m.groupdict()
+        return None
+
+    def senses(self, kind: SensedKind, label: str, vocabulary: Vocabulary) -> bool:
+        """Whether ``label`` is a sensed condition (or value) in a world of ``vocabulary``: the world's
+        own, or a plugin sensor's."""
+        own = vocabulary.conditions if kind == "condition" else vocabulary.values
+        return label in own or self.find_sensor(kind, label, vocabulary.objects) is not None
+
+    def sensed_patterns(self, kind: SensedKind) -> list[str]:
+        return [s.pattern for s in self.sensors[kind]]
+
+    def require_value(self, key: str, ctx: RunContext) -> None:
+        """Make sure the value ``key`` is sensed every tick (the world's, or a plugin sensor's)."""
+        if key in ctx.vocabulary.values:
+            return
+        found = self.find_sensor("value", key, ctx.vocabulary.objects)
+        if found is None:
+            known = sorted(ctx.vocabulary.values) + self.sensed_patterns("value")
+            hint = did_you_mean(key, known)
+            message = f"no sensed value '{key}'{hint or ' (known: ' + ', '.join(known) + ')'}"
+            raise InstantiationError(Problem(ctx.source, "", "", message))
+        ctx.add_sensor("value", key, found[0], found[1])
 
     def world_leaves(self, skill: SkillBuilder, sensed: SensedBuilder) -> None:
         """How a world's skill patterns and sensed conditions become leaves (set by the built-ins)."""
@@ -157,11 +240,19 @@ class LeafRegistry:
                         )
                 make_skill = self._skill_builder
                 return lambda: make_skill(ctx, label, skill, params)
-        if kind == "condition" and label in vocabulary.conditions and self._sensed_builder is not None:
+        if kind == "condition" and self._sensed_builder is not None:
             make_sensed = self._sensed_builder
-            return lambda: make_sensed(ctx, label)
+            if label in vocabulary.conditions:
+                return lambda: make_sensed(ctx, label)
+            found = self.find_sensor("condition", label, vocabulary.objects)
+            if found is not None:
+                ctx.add_sensor("condition", label, found[0], found[1])
+                return lambda: make_sensed(ctx, label)
         known = self.patterns(kind)
-        known += [s.pattern for s in vocabulary.skills] if kind == "action" else sorted(vocabulary.conditions)
+        if kind == "action":
+            known += [s.pattern for s in vocabulary.skills]
+        else:
+            known += sorted(vocabulary.conditions) + self.sensed_patterns("condition")
         hint = did_you_mean(label, known, cutoff=0.5)
         raise InstantiationError(
             Problem(ctx.source, label, "", f"unknown {kind} '{label}' in mode '{ctx.mode}'{hint}")

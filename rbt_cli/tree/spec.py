@@ -11,12 +11,14 @@ PreemptionPolicyName = Literal["hysteresis", "always", "never"]
 
 @dataclass(frozen=True)
 class Stimulus:
-    """What theta is for a subtask. ``gripper_distance``: distance from the gripper to ``object`` (m)."""
+    """What theta is for a subtask. ``gripper_distance``: distance from the gripper to ``object`` (m);
+    ``value``: the sensed value named ``key``; ``none``: the same for every subtask."""
 
     kind: str = "gripper_distance"
     object: str = ""
     theta_min: float = 0.05
     theta_max: float = 1.0
+    key: str = ""
 
 
 @dataclass(frozen=True)

@@ -9,12 +9,14 @@ runtime-checkable protocols: ``isinstance(world, Renders)``.
 A :class:`WorldKind` is what ``--mode`` names: it checks a world configuration (located problems),
 says which conditions, values and skills a configuration offers (:class:`Vocabulary`, known before
 anything is opened, so ``rbt validate`` needs no world), and opens a world. Kinds are registered by
-the built-ins and by plugins (``rbt_cli.registry``). No pybullet, no py_trees here.
+the built-ins and by plugins (``rbt_cli.registry``). Patterns use the LTM's placeholder syntax
+(``rbt_cli.ltm.template``). No pybullet, no py_trees here.
 """
 
 from __future__ import annotations
 
 import enum
+import itertools
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,6 +24,7 @@ from typing import Any, Protocol, runtime_checkable
 
 from rbt_cli.errors import Problem
 from rbt_cli.events import FailureReason
+from rbt_cli.ltm.template import placeholders, substitute
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
@@ -266,9 +269,26 @@ def _no_problems(config: WorldConfig) -> list[Problem]:
     return []
 
 
+def expand(patterns: tuple[str, ...], objects: tuple[str, ...]) -> frozenset[str]:
+    """Every label the patterns give when each placeholder names an object (``"{obj} placed"`` with
+    objects a, b: ``"a placed"``, ``"b placed"``; two placeholders give every ordered pair of distinct
+    objects)."""
+    out: set[str] = set()
+    for pattern in patterns:
+        names = placeholders(pattern)
+        for combo in itertools.permutations(objects, len(names)):
+            out.add(substitute(pattern, dict(zip(names, combo, strict=True))))
+    return frozenset(out)
+
+
 @dataclass(frozen=True)
 class WorldKind:
     """A kind of world, as ``--mode`` names it.
+
+    What it senses and serves, as patterns whose placeholders name objects: ``conditions``
+    (``"{obj} placed"``), ``values`` (``"distance {obj}"``) and ``skills``. They are expanded over a
+    configuration's objects into its :class:`Vocabulary` (unless the kind gives its own ``vocabulary``
+    function), known before anything is opened, so ``rbt validate`` needs no world.
 
     ``check(config)``: the kind's own checks of a configuration, as problems whose ``path`` is relative
     to the scenario's ``world`` (``"objects[0].target"``); run before anything is opened.
@@ -280,8 +300,18 @@ class WorldKind:
     name: str
     description: str
     open: Callable[[WorldConfig], World]
-    vocabulary: Callable[[WorldConfig], Vocabulary]
+    conditions: tuple[str, ...] = ()
+    values: tuple[str, ...] = ()
+    skills: tuple[SkillPattern, ...] = ()
     check: Callable[[WorldConfig], list[Problem]] = _no_problems
     settings: Mapping[str, Any] = field(default_factory=dict)
     accept: Callable[[WorldConfig, Vec3], bool] | None = None
+    vocabulary: Callable[[WorldConfig], Vocabulary] | None = None
     provider: str = "built-in"
+
+    def vocabulary_for(self, config: WorldConfig) -> Vocabulary:
+        """What a world of this kind with ``config`` senses and serves."""
+        if self.vocabulary is not None:
+            return self.vocabulary(config)
+        names = config.names
+        return Vocabulary(expand(self.conditions, names), expand(self.values, names), self.skills, names)

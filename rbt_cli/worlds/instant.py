@@ -117,5 +117,7 @@ KIND = WorldKind(
     name="instant",
     description="every action succeeds at once, no physics (the paper's timing protocol)",
     open=InstantWorld,
-    vocabulary=tabletop.vocabulary,
+    conditions=tabletop.CONDITIONS,
+    values=tabletop.VALUES,
+    skills=tabletop.SKILLS,
 )

@@ -1,29 +1,33 @@
 """The vocabulary of tabletop pick-and-place worlds (the instant world and the simulator share it).
 
 One home for the decided names of SPEC §5 that the tree, the scenarios and the worlds all spell: the
-condition labels ``{obj} picked`` / ``{obj} placed``, the sensed value ``distance {obj}`` (gripper to
+condition patterns ``{obj} picked`` / ``{obj} placed``, the sensed value ``distance {obj}`` (gripper to
 object, metres: the Emphasizer's theta), the skills ``pick {obj}`` / ``place {obj}``, and the colours a
-scenario may name.
+scenario may name. A world kind lists them (``WorldKind.conditions`` etc.); its vocabulary for a scene
+is these patterns expanded over the scene's objects.
 """
 
 from __future__ import annotations
 
-from rbt_cli.worlds.base import SkillPattern, Vocabulary, WorldConfig
+from rbt_cli.worlds.base import SkillPattern
+
+PICKED = "{obj} picked"  # held between the fingers, off its support
+PLACED = "{obj} placed"  # at rest on its target, released
+DISTANCE = "distance {obj}"  # the gripper's distance to the object in metres (0 while held)
+CONDITIONS = (PICKED, PLACED)
+VALUES = (DISTANCE,)
 
 
 def picked(obj: str) -> str:
-    """Condition: ``obj`` is held between the fingers, off its support."""
-    return f"{obj} picked"
+    return PICKED.format(obj=obj)
 
 
 def placed(obj: str) -> str:
-    """Condition: ``obj`` rests on its target, released."""
-    return f"{obj} placed"
+    return PLACED.format(obj=obj)
 
 
 def distance(obj: str) -> str:
-    """Value: the gripper's distance to ``obj`` in metres (0 while held)."""
-    return f"distance {obj}"
+    return DISTANCE.format(obj=obj)
 
 
 SKILLS: tuple[SkillPattern, ...] = (
@@ -43,14 +47,3 @@ COLORS: dict[str, tuple[float, float, float, float]] = {
     "white": (0.95, 0.95, 0.95, 1.0),
     "black": (0.1, 0.1, 0.1, 1.0),
 }
-
-
-def vocabulary(config: WorldConfig) -> Vocabulary:
-    """Picked and placed per object, the gripper distance per object, pick and place."""
-    names = config.names
-    return Vocabulary(
-        conditions=frozenset(k for o in names for k in (picked(o), placed(o))),
-        values=frozenset(distance(o) for o in names),
-        skills=SKILLS,
-        objects=names,
-    )

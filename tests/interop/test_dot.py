@@ -84,7 +84,7 @@ def test_tick_with_statuses_and_dynamic_branch(shipped_index: Any, status_trace:
 
     record = read_tick(status_trace, 4)
     assert record["loaded"] == "sort g_box" and record["statuses"]["0"] == "RUNNING"
-    plans = _subtask_plans(ROOT / "scenarios/case1.json", ROOT / "ltm", [])
+    plans = _subtask_plans(ROOT / "scenarios/case1.json", (ROOT / "ltm",), [])
     view = tick_view(shipped_index, "rbt_root", record, subtask_plans=plans)
     assert view.warnings == ()
     text = to_dot(view.root, view.colouring, title=view.title)

@@ -22,7 +22,6 @@ from rbt_cli.plugin import (
     SkillInfo,
     SkillPattern,
     SkillStatus,
-    Vocabulary,
     WorldConfig,
     WorldKind,
 )
@@ -106,16 +105,6 @@ class RailWorld:
         pass
 
 
-def vocabulary(config: WorldConfig) -> Vocabulary:
-    names = config.names
-    return Vocabulary(
-        conditions=frozenset(home(t) for t in names),
-        values=frozenset(f"distance {t}" for t in names),
-        skills=(SkillPattern("slide {tok}", "slide", ("tok",), "push the token home along the rail"),),
-        objects=names,
-    )
-
-
 def check(config: WorldConfig) -> list[Problem]:
     speed: Any = config.settings.get("rail_speed", 0.05)
     if not 0 < float(speed) <= 0.5:
@@ -127,7 +116,9 @@ KIND = WorldKind(
     name="rail",
     description="tokens on a rail, pushed home (a test plugin)",
     open=RailWorld,
-    vocabulary=vocabulary,
+    conditions=("{tok} home",),
+    values=("distance {tok}",),
+    skills=(SkillPattern("slide {tok}", "slide", ("tok",), "push the token home along the rail"),),
     check=check,
     settings={"rail_speed": {"type": "number"}},
 )
