@@ -10,7 +10,8 @@ app = typer.Typer(
     name="rbt",
     help=(
         "Reconfigurable Behavior Trees: validate an LTM of JSON subtrees, show the trees it instantiates, "
-        "run a sorting task on a headless Franka Panda, and benchmark RBTs against standard BTs."
+        "run a task on a headless Franka Panda (or any world a plugin brings), and benchmark RBTs against "
+        "standard BTs. Start a task of your own with rbt init DIR."
     ),
     no_args_is_help=True,
     add_completion=False,
@@ -35,9 +36,9 @@ def _root(
 
 
 def _register() -> None:
-    from rbt_cli.commands import bench, ltm, run, schema, show, validate
+    from rbt_cli.commands import bench, init, ltm, plugins, run, schema, show, validate
 
-    for module in (validate, schema, show, run, bench, ltm):
+    for module in (init, validate, schema, show, run, bench, ltm, plugins):
         module.register(app)
 
 

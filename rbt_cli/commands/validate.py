@@ -11,9 +11,9 @@ from typing import Annotated, Any, Protocol
 import typer
 
 from rbt_cli.commands._common import guarded, registry_with
-from rbt_cli.errors import LtmError, Problem, escape
+from rbt_cli.errors import LtmError, Problem, UsageError, escape
 from rbt_cli.ltm.jsontext import parse_document
-from rbt_cli.ltm.loader import check_ltm
+from rbt_cli.ltm.loader import check_ltms
 from rbt_cli.ltm.source import display_folder, read_regular_file
 
 
@@ -56,9 +56,13 @@ def _looks_like_ltm_file(path: Path) -> bool:
     return bool(items) and all(isinstance(v, dict) and "children" in v and "type" in v for v in items)
 
 
-def _check(path: Path, plugins: tuple[str, ...] = (), mode: str | None = None) -> tuple[Report, str]:
-    """Check ``path`` and say how to show it: a scenario for a ``.json`` file, else an LTM."""
-    if path.suffix == ".json" and path.is_file():
+def _check(paths: list[Path], plugins: tuple[str, ...] = (), mode: str | None = None) -> tuple[Report, str]:
+    """Check ``paths`` and say how to show them: a scenario for one ``.json`` file, else LTMs composed."""
+    scenarios = [p for p in paths if p.suffix == ".json" and p.is_file() and not _looks_like_ltm_file(p)]
+    if scenarios and len(paths) > 1:
+        raise UsageError("give one scenario file, or one or more LTMs (composed in order), not both")
+    path = paths[0]
+    if len(paths) == 1 and path.suffix == ".json" and path.is_file():
         if _looks_like_ltm_file(path):
             folder = display_folder(path.parent)
             raise LtmError(
@@ -70,8 +74,8 @@ def _check(path: Path, plugins: tuple[str, ...] = (), mode: str | None = None) -
         registry = registry_with(plugins)
         report: Report = check_scenario(path, registry, kind=registry.world_kind(mode or "sim").name)
         return report, str(path)
-    ltm = check_ltm(path)
-    return ltm, ltm.source or str(path)
+    ltm = check_ltms(paths)
+    return ltm, ltm.source or " + ".join(str(p) for p in paths)
 
 
 def _plural(n: int, word: str) -> str:
@@ -125,11 +129,12 @@ def register(app: typer.Typer) -> None:
     @app.command("validate")
     @guarded
     def validate(
-        path: Annotated[
-            Path,
+        paths: Annotated[
+            list[Path],
             typer.Argument(
-                help="An LTM folder of *.json files, or a scenario .json file.",
-                metavar="PATH",
+                help="An LTM (a folder of *.json files, a .sqlite file, or rbt:shipped), several LTMs "
+                "composed in order, or one scenario .json file.",
+                metavar="PATH...",
                 show_default=False,
             ),
         ],
@@ -142,7 +147,8 @@ def register(app: typer.Typer) -> None:
             typer.Option(
                 "--plugin",
                 metavar="MODULE",
-                help="For a scenario: import MODULE first, so its actions count. Repeatable.",
+                help="For a scenario: import MODULE (or a .py file) first, so what it adds counts. "
+                "Repeatable.",
             ),
         ] = [],  # noqa: B006 -- typer reads the default; it is never mutated
         mode: Annotated[
@@ -151,7 +157,7 @@ def register(app: typer.Typer) -> None:
                 "--mode",
                 "-m",
                 metavar="WORLD",
-                help="For a scenario: the world to check it for (default sim).",
+                help="For a scenario: the world to check it for (sim, instant, or a plugin's).",
             ),
         ] = "sim",
     ) -> None:
@@ -174,9 +180,11 @@ def register(app: typer.Typer) -> None:
 
             rbt validate scenarios/case1.json
 
+            rbt validate rbt:shipped my_task/ltm    # an LTM that builds on rbt's own
+
         Exit status: 0 valid (warnings allowed), 1 invalid, 2 bad usage.
         """
-        report, shown = _check(path, tuple(plugin), mode)
+        report, shown = _check(paths, tuple(plugin), mode)
         if output is OutputFormat.json:
             typer.echo(_as_json(report))
         else:

@@ -1,0 +1,76 @@
+"""``rbt init DIR``: scaffold a task to edit — an LTM template on rbt's shipped RBT, a scenario, and a
+plugin with one sensed condition and one action — that validates and runs as written."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from importlib import resources
+from pathlib import Path
+
+import typer
+
+from rbt_cli.commands._common import err_console, guarded
+from rbt_cli.errors import Problem, RbtError, UsageError
+
+#: What ``rbt init`` writes, relative to DIR (from the package ``rbt_cli.scaffold``).
+FILES = ("README.md", "scenario.json", "my_plugin.py", "ltm/my_task.json")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("init")(init)
+
+
+def scaffold(folder: Path) -> list[Path]:
+    """Write the scaffold into ``folder`` (which must not exist, or be empty): all files or none."""
+    if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
+        raise UsageError(f"'{folder}' already exists and is not an empty folder: choose a new one")
+    source = resources.files("rbt_cli.scaffold")
+    parent = folder.resolve().parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}-", dir=parent))
+    except OSError as e:
+        raise RbtError(Problem(str(folder), message=f"cannot be created: {e.strerror}")) from None
+    try:
+        for name in FILES:
+            target = staging / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(source.joinpath(name).read_bytes())
+        os.chmod(staging, 0o755)  # mkdtemp makes it 0700
+        if folder.exists():
+            folder.rmdir()  # empty, checked above
+        staging.rename(folder)
+    except OSError as e:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise RbtError(Problem(str(folder), message=f"cannot be written: {e.strerror}")) from None
+    return [folder / name for name in FILES]
+
+
+@guarded
+def init(
+    folder: Path = typer.Argument(
+        ..., metavar="DIR", help="The folder to create (new, or empty).", show_default=False
+    ),
+) -> None:
+    """Create DIR with a task to edit: an LTM with one template that uses rbt's shipped rbt_root and
+    sort_box_root, a scenario, and a plugin with one sensed condition and one action.
+
+    It validates and runs as written:
+
+      rbt init my_task && cd my_task
+
+      rbt validate scenario.json --plugin my_plugin.py
+
+      rbt run scenario.json --plugin my_plugin.py
+
+    Then edit: DIR/README.md says what each file holds.
+    """
+    written = scaffold(folder)
+    for path in written:
+        typer.echo(str(path))
+    err_console.print(
+        f"[dim]next: cd {folder} && rbt validate scenario.json --plugin my_plugin.py && "
+        "rbt run scenario.json --plugin my_plugin.py[/]"
+    )

@@ -1,0 +1,73 @@
+"""``rbt init DIR``: the scaffold validates and runs as written, in the simulator and instant mode."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from rbt_cli.cli import app
+
+runner = CliRunner()
+
+
+@pytest.fixture
+def task(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    folder = tmp_path / "my_task"
+    result = runner.invoke(app, ["init", str(folder)])
+    assert result.exit_code == 0, result.output
+    assert result.stdout.splitlines() == [
+        str(folder / name) for name in ("README.md", "scenario.json", "my_plugin.py", "ltm/my_task.json")
+    ]
+    monkeypatch.chdir(folder)  # the README's commands run from the task's folder
+    return folder
+
+
+def test_the_scaffold_validates_as_written(task: Path) -> None:
+    result = runner.invoke(app, ["validate", "scenario.json", "--plugin", "my_plugin.py"])
+    assert result.exit_code == 0, result.output
+    assert result.stdout.strip() == "scenario.json: valid"
+    result = runner.invoke(app, ["validate", "rbt:shipped", "ltm"])
+    assert result.exit_code == 0, result.output
+    assert "tidy_box_root" in result.stdout
+
+
+@pytest.mark.parametrize("mode", ["instant", pytest.param("sim", marks=pytest.mark.sim)])
+def test_the_scaffold_runs_to_its_custom_goal(task: Path, mode: str) -> None:
+    args = ["run", "scenario.json", "--plugin", "my_plugin.py", "--mode", mode, "--format", "json"]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["outcome"] == "goal" and doc["mode"] == mode
+    assert doc["order"] == ["blue", "red"]  # blue starts closer to the gripper
+    assert doc["nodes"] == {"min": 23, "max": 23}  # 12 static + tidy_box_root's 11
+    if mode == "sim":  # the goal is the plugin's condition, sensed from the world: both boxes in storage
+        assert all(b["position"][1] < -0.25 for b in doc["boxes"].values()), doc["boxes"]
+
+
+def test_the_scaffolds_goal_is_the_plugins_condition(task: Path) -> None:
+    result = runner.invoke(app, ["run", "scenario.json", "--plugin", "my_plugin.py", "-m", "instant"])
+    assert result.exit_code == 0, result.output
+    assert "blue in storage -> true; load tidy red (23 nodes)" in result.stdout
+    # without the plugin, the goal is not a sensed condition: a located error, before anything runs
+    result = runner.invoke(app, ["validate", "scenario.json"])
+    assert result.exit_code == 1, result.output
+    assert result.stdout.splitlines()[1] == (
+        "scenario.json: node 'tidy red': subtasks[0].post[0]: 'red in storage' is not a sensed condition "
+        "(known: blue picked, blue placed, red picked, red placed)"
+    )
+
+
+def test_init_refuses_a_folder_with_files(tmp_path: Path) -> None:
+    (tmp_path / "taken").mkdir()
+    (tmp_path / "taken" / "keep.txt").write_text("mine")
+    result = runner.invoke(app, ["init", str(tmp_path / "taken")])
+    assert result.exit_code == 2, result.output
+    assert (
+        result.stderr.strip()
+        == f"error: '{tmp_path / 'taken'}' already exists and is not an empty folder: choose a new one"
+    )
+    assert sorted(p.name for p in (tmp_path / "taken").iterdir()) == ["keep.txt"]  # nothing written
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]  # no staging folder left
