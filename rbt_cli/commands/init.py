@@ -14,8 +14,13 @@ import typer
 from rbt_cli.commands._common import err_console, guarded
 from rbt_cli.errors import Problem, RbtError, UsageError
 
-#: What ``rbt init`` writes, relative to DIR (from the package ``rbt_cli.scaffold``).
-FILES = ("README.md", "scenario.json", "my_plugin.py", "ltm/my_task.json")
+#: What ``rbt init`` writes, relative to DIR, and its source in the package ``rbt_cli.scaffold``.
+FILES = {
+    "README.md": "README.md",
+    "scenario.json": "scenario.json",
+    "my_plugin.py": "my_plugin.py",
+    "ltm/my_task.json": "my_task.json",
+}
 
 
 def register(app: typer.Typer) -> None:
@@ -34,10 +39,10 @@ def scaffold(folder: Path) -> list[Path]:
     except OSError as e:
         raise RbtError(Problem(str(folder), message=f"cannot be created: {e.strerror}")) from None
     try:
-        for name in FILES:
+        for name, packaged in FILES.items():
             target = staging / name
             target.parent.mkdir(parents=True, exist_ok=True)
-            target.write_bytes(source.joinpath(name).read_bytes())
+            target.write_bytes(source.joinpath(packaged).read_bytes())
         os.chmod(staging, 0o755)  # mkdtemp makes it 0700
         if folder.exists():
             folder.rmdir()  # empty, checked above
