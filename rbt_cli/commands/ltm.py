@@ -92,7 +92,9 @@ def import_btcpp(
     Reads Sequence/ReactiveSequence, Fallback/ReactiveFallback, Parallel, Inverter,
     RetryUntilSuccessful, Timeout, ForceSuccess/ForceFailure, SubTree, Action/Condition leaves and
     leaves declared in <TreeNodesModel>; conditions become the pre/postconditions of the child they
-    guard. Anything else is refused with its line. The result is validated before it is written.
+    guard. A node of a type whose model has <Metadata rbt_pattern="pick {obj}"/>, as rbt show -f btcpp
+    writes it, is the label the pattern gives with its ports: <Pick obj="b_box"/> is pick b_box.
+    Anything else is refused with its line. The result is validated before it is written.
 
     Examples:
 

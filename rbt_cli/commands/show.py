@@ -85,12 +85,24 @@ def show(
         [],
         "--plugin",
         metavar="MODULE",
-        help="With --scenario: import MODULE first, as rbt run --plugin does. Repeatable.",
+        help="Import MODULE first, as rbt run --plugin does: with -f btcpp its patterns become node "
+        "types too; with --scenario it can serve the subtasks. Repeatable.",
+    ),
+    mode: str | None = typer.Option(
+        None,
+        "--mode",
+        "-m",
+        metavar="WORLD",
+        help="With -f btcpp: the world whose skills and sensed conditions become node types "
+        "(sim, instant, or a plugin's; default sim).",
     ),
 ) -> None:
     """Print the instantiated tree of TASK and its node count, export it, or draw it.
 
     Placeholders you do not bind are printed as they are ({box}).
+
+    With -f btcpp, each leaf whose label fits a pattern of the built-ins, the world (--mode) or a
+    plugin is a node of the pattern's type, its placeholders as ports: <Pick obj="b_box"/>.
 
     Examples:
 
@@ -116,6 +128,11 @@ def show(
         raise UsageError(f"--trace colours a picture: use it with --format dot, svg or png, not {fmt.value}")
     if scenario is not None and trace is None:
         raise UsageError("--scenario is for drawing a trace: give --trace FILE --tick N too")
+    if mode is not None and fmt is not ShowFormat.btcpp:
+        raise UsageError(
+            "--mode picks the world of the BehaviorTree.CPP node types: use it with --format btcpp, "
+            f"not {fmt.value}"
+        )
     ltms = tuple(ltm) or (default_ltm(),)
     index = load_ltms(ltms)
     inst = Instantiator(index, partial=True)
@@ -133,8 +150,16 @@ def show(
     if fmt is ShowFormat.btcpp:
         from rbt_cli.interop.btcpp import export_btcpp
 
-        command = " ".join(["rbt show", task, *(f"-b {k}={v}" for k, v in bindings.items())])
-        _emit(export_btcpp(plan, command=command).text, output)
+        command = " ".join(
+            [
+                "rbt show",
+                task,
+                *(f"-b {k}={v}" for k, v in bindings.items()),
+                *(f"--plugin {m}" for m in plugin),
+                *([f"-m {mode}"] if mode else []),
+            ]
+        )
+        _emit(export_btcpp(plan, command=command, patterns=_leaf_patterns(plugin, mode)).text, output)
         return
     if fmt in (ShowFormat.dot, ShowFormat.svg, ShowFormat.png):
         _picture(task, index, plan, bindings, fmt, output, trace, tick, scenario, ltms, plugin)
@@ -145,6 +170,15 @@ def show(
     unbound = [p for p in inst.parameters(task) if p not in bindings]
     note = f" (unbound: {', '.join('{' + p + '}' for p in unbound)})" if unbound else ""
     _emit(f"{text}\n{plan.nodes} nodes{note}\n", output)
+
+
+def _leaf_patterns(plugins: list[str], mode: str | None) -> list[tuple[str, str]]:
+    """The ``(kind, pattern)`` of every action and condition the registry and the world ``mode`` serve."""
+    from rbt_cli.registry import patterns
+
+    registry = registry_with(plugins)
+    world = registry.world_kind(mode or "sim").name
+    return [(p.kind, p.pattern) for p in patterns(registry, world) if p.kind in ("action", "condition")]
 
 
 def _emit(data: str | bytes, output: Path | None) -> None:

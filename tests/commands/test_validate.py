@@ -175,7 +175,7 @@ def test_the_papers_listing_as_printed(tmp_path: Path) -> None:
         ["validate"],
         ["validate", "ltm/", "--format", "xml"],
         ["validate", "ltm/", "--colour"],
-        ["validate", "a", "b"],
+        ["validate", "scenarios/case1.json", "ltm/"],  # one scenario, or LTMs: not both
     ],
 )
 def test_bad_usage_exits_2(args: list[str]) -> None:

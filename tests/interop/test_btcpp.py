@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import shutil
+import subprocess
 import xml.etree.ElementTree as ET
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -13,22 +16,27 @@ from typer.testing import CliRunner
 from rbt_cli.cli import app
 from rbt_cli.commands.show import plan_json
 from rbt_cli.errors import LtmError
-from rbt_cli.interop.btcpp import export_btcpp, import_btcpp, leaf_id
+from rbt_cli.interop.btcpp import BtcppExport, export_btcpp, import_btcpp, leaf_id, pattern_id
 from rbt_cli.ltm.loader import build_index
+from rbt_cli.ltm.template import substitute
+from rbt_cli.registry import builtin_registry, patterns
 from rbt_cli.tree.instantiate import Instantiator, Plan, PlanNode
 
 ROOT = Path(__file__).resolve().parents[2]
 runner = CliRunner()
 
 CASES = [("rbt_root", {}), ("sort_box_root", {"box": "b_box"}), ("sort_box_root", {})]
+#: The leaf patterns ``rbt show -f btcpp`` exports by default: the built-ins and the sim world's.
+PATTERNS = [(p.kind, p.pattern) for p in patterns(builtin_registry(), "sim") if p.kind != "value"]
+ODD = "a<&\"'>\tb &amp; c"  # a placeholder value with XML's special characters, a tab and an entity
 
 
 def compile_(index: Any, task: str, bindings: dict[str, str] | None = None) -> Plan:
     return Instantiator(index, partial=True).compile(task, bindings or {})
 
 
-def reimport(plan: Plan) -> Plan:
-    result = import_btcpp(export_btcpp(plan).text.encode(), "t.xml")
+def reimport(plan: Plan, pats: Sequence[tuple[str, str]] = ()) -> Plan:
+    result = import_btcpp(export_btcpp(plan, patterns=pats).text.encode(), "t.xml")
     report = build_index("out/", [("out/" + name, data) for name, data in result.documents.items()])
     assert report.index is not None, [p.render() for p in report.errors]
     return compile_(report.index, plan.task)
@@ -85,6 +93,99 @@ def test_export_plain_parallel_and_counts(shipped_index: Any) -> None:
     assert plain.wrappers == 0 and "KeepRunningUntilFailure" not in plain.text
 
 
+def test_pattern_ids() -> None:
+    assert pattern_id("pick {obj}") == "Pick"
+    assert pattern_id("{obj} placed") == "Placed"
+    assert pattern_id("goal reached") == "GoalReached"
+    assert pattern_id("d({a}) <= d({b})") == "DLessOrEqualD"
+    assert pattern_id("{obj} placed", taken=["Placed"]) == "ObjPlaced"  # placeholders join in
+    assert pattern_id("{obj} placed", taken=["Placed", "ObjPlaced"]) == "ObjPlaced2"
+    assert pattern_id("sequence") == "Sequence2"  # BT.CPP's own node name
+    assert pattern_id("{a}") == "A" and pattern_id("3 boxes {n}") == "N3Boxes"
+
+
+def test_export_typed_sort_box(shipped_index: Any) -> None:
+    """One node type per pattern, the placeholders as ports, each type once in the TreeNodesModel."""
+    plan = compile_(shipped_index, "sort_box_root", {"box": "b_box"})
+    ex = export_btcpp(plan, patterns=PATTERNS)
+    assert '      <Pick obj="b_box"/>\n' in ex.text and '<Place obj="b_box"/>' in ex.text
+    assert '<Placed obj="b_box"/>' in ex.text and '<Picked obj="b_box"/>' in ex.text
+    assert ex.xml_nodes == plan.nodes == 7 and 'name="pick b_box"' not in ex.text
+    root = ET.fromstring(ex.text)
+    leaves = [e for e in root.iter() if e.tag in ("Pick", "Place", "Placed", "Picked")]
+    assert [(e.tag, e.attrib) for e in leaves] == [
+        ("Placed", {"obj": "b_box"}),
+        ("Picked", {"obj": "b_box"}),
+        ("Pick", {"obj": "b_box"}),
+        ("Place", {"obj": "b_box"}),
+    ]
+    model = root.find("TreeNodesModel")
+    assert model is not None
+    assert [(e.tag, e.attrib["ID"]) for e in model] == [
+        ("Condition", "Placed"),
+        ("Condition", "Picked"),
+        ("Action", "Pick"),
+        ("Action", "Place"),
+    ]
+    (pick,) = [e for e in model if e.attrib["ID"] == "Pick"]
+    assert [(e.tag, e.attrib) for e in pick.iter()][1:] == [
+        ("input_port", {"name": "obj", "type": "std::string"}),
+        ("MetadataFields", {}),
+        ("Metadata", {"rbt_pattern": "pick {obj}"}),
+    ]
+    assert ex.ids[("action", "pick b_box")] == "Pick" and ex.types["Pick"].ports == ("obj",)
+    unbound = export_btcpp(compile_(shipped_index, "sort_box_root"), patterns=PATTERNS)
+    assert '<Pick obj="{box}"/>' in unbound.text  # what BT.CPP reads from the blackboard entry box
+
+
+def test_export_typed_rbt_root_declares_each_type_once(shipped_index: Any) -> None:
+    ex = export_btcpp(compile_(shipped_index, "rbt_root"), patterns=PATTERNS)
+    root = ET.fromstring(ex.text)
+    model = root.find("TreeNodesModel")
+    assert model is not None
+    ids = [e.attrib["ID"] for e in model]
+    assert ids == sorted(set(ids), key=ids.index) and len(ids) == 7
+    assert {"HandlePriority", "PriorityChanged", "GoalReached", "ExecuteSubtree"} <= set(ids)
+    assert "<HandlePriority/>" in ex.text and "name=" not in "".join(
+        line for line in ex.text.splitlines() if "<HandlePriority" in line
+    )
+
+
+def test_export_mixed_unmatched_labels_keep_their_own_type(shipped_index: Any) -> None:
+    """Only pick {obj} given: the other leaves keep today's per-label types, with no ID clash."""
+    if "bt_case1_root" not in shipped_index:
+        pytest.skip("ltm/baselines.json is not there")
+    plan = compile_(shipped_index, "bt_case1_root")
+    ex = export_btcpp(plan, patterns=[("action", "pick {obj}"), ("condition", "pick {obj}")])
+    assert '<Pick obj="b_box"/>' in ex.text and '<Pick obj="r_box"/>' in ex.text
+    assert '<Place_b_box name="place b_box"/>' in ex.text
+    assert set(ex.types) == {"Pick"}  # the condition pattern matched no condition
+    assert ex.text.count('<Action ID="Pick">') == 1
+    assert ex.text.count('<Action ID="Place_b_box"/>') == 1
+
+
+def test_export_more_literal_pattern_wins_and_bad_ports_are_not_typed(shipped_index: Any) -> None:
+    plan = compile_(shipped_index, "sort_box_root", {"box": "b_box"})
+    ex = export_btcpp(
+        plan,
+        patterns=[
+            ("action", "pick {obj}"),
+            ("action", "pick {obj}_box"),  # more literal text: wins for pick b_box
+            ("action", "place {name}"),  # "name" is no BT.CPP port: place keeps its own type
+        ],
+    )
+    assert '<PickBox obj="b"/>' in ex.text
+    assert '<Place_b_box name="place b_box"/>' in ex.text
+    assert pattern_id("pick {obj}_box") == "PickBox"
+
+
+def test_export_escapes_port_values(shipped_index: Any) -> None:
+    ex = export_btcpp(compile_(shipped_index, "sort_box_root", {"box": ODD}), patterns=PATTERNS)
+    assert '<Pick obj="a&lt;&amp;&quot;\'&gt;&#9;b &amp;amp; c"/>' in ex.text
+    (pick,) = [e for e in ET.fromstring(ex.text).iter("Pick")]
+    assert pick.attrib == {"obj": ODD}
+
+
 @pytest.mark.parametrize(("task", "bindings"), CASES)
 def test_round_trip_same_tree(shipped_index: Any, task: str, bindings: dict[str, str]) -> None:
     plan = compile_(shipped_index, task, bindings)
@@ -109,6 +210,35 @@ def test_round_trip_gives_the_shipped_rbt_nodes(shipped_index: Any) -> None:
         assert f'"name": "{name}"' in text
     assert '"params": ["C_11", "priority changed"]' in text
     assert "goal" not in result.documents["rbt_root.json"].decode().replace("goal reached", "")
+
+
+@pytest.mark.parametrize(
+    ("task", "bindings"), [*CASES, ("sort_box_root", {"box": ODD}), ("sort_box_root", {"box": "x y"})]
+)
+def test_round_trip_typed(shipped_index: Any, task: str, bindings: dict[str, str]) -> None:
+    plan = compile_(shipped_index, task, bindings)
+    back = reimport(plan, PATTERNS)
+    assert back.nodes == plan.nodes
+    assert plan_json(back.root) == plan_json(plan.root)
+
+
+@pytest.mark.parametrize("task", ["bt_case1_root", "bt_case2_root"])
+def test_round_trip_typed_baselines(shipped_index: Any, task: str) -> None:
+    if task not in shipped_index:
+        pytest.skip("ltm/baselines.json is not there")
+    plan = compile_(shipped_index, task)
+    ex = export_btcpp(plan, patterns=PATTERNS)
+    if task == "bt_case2_root":
+        assert '<DLessOrEqualD a="b_box" b="g_box"/>' in ex.text
+    back = reimport(plan, PATTERNS)
+    assert (back.nodes, shape(back.root)) == (plan.nodes, shape(plan.root))
+
+
+def test_typed_and_old_forms_import_to_the_same_ltm(shipped_index: Any) -> None:
+    plan = compile_(shipped_index, "sort_box_root", {"box": "b_box"})
+    old = import_btcpp(export_btcpp(plan).text.encode(), "old.xml")
+    new = import_btcpp(export_btcpp(plan, patterns=PATTERNS).text.encode(), "new.xml")
+    assert new.documents == old.documents and new.tasks == old.tasks == (("sort_box_root", 7),)
 
 
 # -- import: the subset and its errors ---------------------------------------------------------------------
@@ -214,6 +344,84 @@ def test_import_refuses_with_line(xml: str, expected: str) -> None:
     assert expected in error_of(xml)
 
 
+TYPED = """<root BTCPP_format="4">
+  <BehaviorTree ID="T">
+    <ReactiveSequence name="grab_root">
+      <IsNear what="the &lt;cup&gt;"/>
+      <Action ID="Grasp" what="the cup" name="grasp it"/>
+      <Grasp/>
+    </ReactiveSequence>
+  </BehaviorTree>
+  <TreeNodesModel>
+    <Condition ID="IsNear">
+      <input_port name="what">the thing to be near</input_port>
+      <MetadataFields><Metadata rbt_pattern="near {what}"/></MetadataFields>
+    </Condition>
+    <Action ID="Grasp" editable="true">
+      <input_port name="what" type="std::string" default="a {{mug}}"/>
+      <description>Grasps what.</description>
+      <MetadataFields><Metadata other="1"/><Metadata rbt_pattern="grasp {what} firmly"/></MetadataFields>
+    </Action>
+  </TreeNodesModel>
+</root>
+"""
+
+
+def test_import_typed_nodes() -> None:
+    """The label is the pattern with the ports put in (a default where a port is left out); the
+    explicit <Action ID=...> form works too, and a name attribute is only BT.CPP's instance name."""
+    result = import_btcpp(TYPED.encode(), "typed.xml")
+    text = result.documents["T.json"].decode()
+    assert '"A(grasp the cup firmly)", "A(grasp a {{mug}} firmly)"' in text
+    assert '"params": ["C_11", "near the <cup>"]' in text
+
+
+@pytest.mark.parametrize(
+    ("xml", "expected"),
+    [
+        (
+            tree(
+                "<Sequence><P/></Sequence>",
+                "<Action ID='P'><input_port name='o'/>"
+                "<MetadataFields><Metadata rbt_pattern='pick {o}'/></MetadataFields></Action>",
+            ),
+            "line 3: <P> needs the port 'o' (its type's rbt_pattern is 'pick {o}')",
+        ),
+        (
+            tree(
+                "<Sequence><P o='x' z='y'/></Sequence>",
+                "<Action ID='P'><input_port name='o'/>"
+                "<MetadataFields><Metadata rbt_pattern='pick {o}'/></MetadataFields></Action>",
+            ),
+            "line 3: attribute 'z' of <P> is not supported (allowed: name, o)",
+        ),
+        (
+            tree(
+                "<Sequence><P o='x'/></Sequence>",
+                "<Action ID='P'><input_port name='p'/>"
+                "<MetadataFields><Metadata rbt_pattern='pick {o}'/></MetadataFields></Action>",
+            ),
+            "do not fit its rbt_pattern='pick {o}': an input port per placeholder and no other "
+            "(missing: o; not in the pattern: p)",
+        ),
+        (
+            tree(
+                "<Sequence><Grasp obj='x'/></Sequence>",
+                "<Action ID='Grasp'><input_port name='obj'/></Action>",
+            ),
+            "<Grasp> sets the port 'obj', but the model of 'Grasp' has no <Metadata rbt_pattern=\"...\"/>",
+        ),
+        (
+            tree("<Sequence><A/></Sequence>", "<Action ID='A'><inputs/></Action>"),
+            "<inputs> is not part of a node model",
+        ),
+        (tree("<Sequence><A>text</A></Sequence>", "<Action ID='A'/>"), "unexpected text 'text' inside <A>"),
+    ],
+)
+def test_import_typed_refuses_with_line(xml: str, expected: str) -> None:
+    assert expected in error_of(xml)
+
+
 def test_cli_import_btcpp(tmp_path: Path) -> None:
     xml = tmp_path / "rbt.xml"
     result = runner.invoke(
@@ -237,6 +445,45 @@ def test_cli_import_btcpp(tmp_path: Path) -> None:
     assert not (tmp_path / "x").exists()
 
 
+def test_cli_show_btcpp_is_typed_and_imports_back(tmp_path: Path) -> None:
+    args = ["show", "sort_box_root", "--ltm", str(ROOT / "ltm"), "-b", "box=b_box", "-f", "btcpp"]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    assert '<Pick obj="b_box"/>' in result.stdout and '<Metadata rbt_pattern="pick {obj}"/>' in result.stdout
+    instant = runner.invoke(app, [*args, "--mode", "instant"]).stdout.splitlines()
+    assert instant[1] == "<!-- rbt show sort_box_root -b box=b_box -m instant: 7 nodes -->"
+    assert instant[2:] == result.stdout.splitlines()[2:]  # the same patterns as sim's
+    xml = tmp_path / "sort.xml"
+    xml.write_text(result.stdout)
+    result = runner.invoke(app, ["ltm", "import-btcpp", str(xml), str(tmp_path / "out")])
+    assert result.exit_code == 0 and "sort_box_root (7 nodes)" in result.stdout, result.output
+    assert '"A(pick b_box)", "A(place b_box)"' in (tmp_path / "out" / "sort_box_root.json").read_text()
+    bad = runner.invoke(app, [*args, "--mode", "nope"])
+    assert bad.exit_code == 2 and "unknown world 'nope'" in bad.stderr
+    bad = runner.invoke(app, ["show", "rbt_root", "--mode", "sim"])
+    assert bad.exit_code == 2 and "use it with --format btcpp" in bad.stderr
+
+
+def test_cli_show_btcpp_types_plugin_patterns(tmp_path: Path) -> None:
+    plugin = tmp_path / "wave_plugin.py"
+    plugin.write_text(
+        "def register(registry):\n"
+        "    registry.action('wave at {who} {times} times', lambda ctx, label, who, times: None)\n"
+    )
+    ltm = tmp_path / "ltm"
+    ltm.mkdir()
+    (ltm / "greet.json").write_text(
+        '[{"name": "greet_root", "type": "sequence", "children": ["A(wave at b_box 3 times)"]}]'
+    )
+    args = ["show", "greet_root", "--ltm", str(ltm), "-f", "btcpp"]
+    plain = runner.invoke(app, args)
+    assert plain.exit_code == 0 and '<Wave_at_b_box_3_times name="wave at b_box 3 times"/>' in plain.stdout
+    typed = runner.invoke(app, [*args, "--plugin", str(plugin)])
+    assert typed.exit_code == 0, typed.output
+    assert '<WaveAtTimes who="b_box" times="3"/>' in typed.stdout
+    assert '<input_port name="who" type="std::string"/>' in typed.stdout
+
+
 # -- the real engine: BehaviorTree.CPP through behaviortreepy -----------------------------------------------
 
 
@@ -252,10 +499,13 @@ class StandIns:
         "g_box": ("b_box",),
         "r_box": ("b_box", "g_box"),
     }
+    #: d(x) for the baselines' d(a) <= d(b) conditions: case 2 then sorts b_box, g_box, r_box.
+    DIST: ClassVar[dict[str, float]] = {"b_box": 1.0, "g_box": 2.0, "r_box": 3.0}
 
-    def __init__(self) -> None:
-        self.placed = dict.fromkeys(self.PRE, False)
-        self.picked = dict.fromkeys(self.PRE, False)
+    def __init__(self, *extra: str) -> None:
+        self.boxes = {**self.PRE, **dict.fromkeys(extra, ())}  # extra: more boxes, needing none
+        self.placed = dict.fromkeys(self.boxes, False)
+        self.picked = dict.fromkeys(self.boxes, False)
         self.initialized = self.flag = False
         self.loaded: str | None = None
         self.winner: str | None = None
@@ -267,9 +517,12 @@ class StandIns:
             "blackboard initialized": lambda: self.initialized,
             "priority changed": lambda: self.flag,
         }
-        for box in self.PRE:
+        for box in self.boxes:
             out[f"{box} placed"] = lambda box=box: self.placed[box]  # type: ignore[misc]
             out[f"{box} picked"] = lambda box=box: self.picked[box]  # type: ignore[misc]
+        for a, da in self.DIST.items():
+            for b, db in self.DIST.items():
+                out[f"d({a}) <= d({b})"] = lambda ok=da <= db: ok  # type: ignore[misc]
         return out
 
     def actions(self) -> dict[str, Callable[[], str]]:
@@ -279,7 +532,7 @@ class StandIns:
             "load subtree": self.load,
             "execute subtree": self.execute,
         }
-        for box in self.PRE:
+        for box in self.boxes:
             out[f"pick {box}"] = lambda box=box: self.pick(box)  # type: ignore[misc]
             out[f"place {box}"] = lambda box=box: self.place(box)  # type: ignore[misc]
         return out
@@ -290,7 +543,7 @@ class StandIns:
 
     def emphasize(self) -> str:
         self.winner = next(
-            (b for b, pre in self.PRE.items() if not self.placed[b] and all(self.placed[p] for p in pre)),
+            (b for b, pre in self.boxes.items() if not self.placed[b] and all(self.placed[p] for p in pre)),
             None,
         )
         self.flag = self.winner is not None and self.winner != self.loaded
@@ -321,11 +574,31 @@ class StandIns:
         return "SUCCESS"
 
 
-def tick_btcpp(plan: Plan, *, retick: bool = True, ticks: int = 20) -> tuple[list[str], list[str]]:
+def node_types(ex: BtcppExport) -> dict[str, tuple[str, tuple[str, ...]]]:
+    """Each leaf node type of an export, once: ``ID -> (kind, input ports)``."""
+    return {
+        ident: (kind, ex.types[ident].ports if ident in ex.types else ())
+        for (kind, _), ident in ex.ids.items()
+    }
+
+
+def leaf_label(ex: BtcppExport, ident: str, ports: dict[str, str]) -> str:
+    """The label a leaf of type ``ident`` stands for: its pattern with the ports put in, or its own label."""
+    if ident in ex.types:
+        return substitute(ex.types[ident].pattern, ports)
+    (label,) = [label for (_, label), i in ex.ids.items() if i == ident]
+    return label
+
+
+def tick_btcpp(
+    plan: Plan, *, retick: bool = True, ticks: int = 20, pats: Sequence[tuple[str, str]] = ()
+) -> tuple[list[str], list[str]]:
+    """Tick the export in BehaviorTree.CPP through behaviortreepy: one builder per node type, which
+    reads its ports, puts them into the pattern and runs that label's stand-in."""
     bt = pytest.importorskip(
         "behaviortreepy", reason="behaviortreepy (BehaviorTree.CPP v4 bindings) is not installed"
     )
-    ex = export_btcpp(plan, retick=retick)
+    ex = export_btcpp(plan, retick=retick, patterns=pats)
     s = StandIns()
     conds, acts = s.conditions(), s.actions()
     status = {
@@ -334,15 +607,17 @@ def tick_btcpp(plan: Plan, *, retick: bool = True, ticks: int = 20) -> tuple[lis
         "RUNNING": bt.NodeStatus.RUNNING,
     }
     factory = bt.BehaviorTreeFactory()
-    for (kind, label), ident in ex.ids.items():
+    for ident, (kind, ports) in node_types(ex).items():
+
+        def label(node: Any, ident: str = ident, ports: tuple[str, ...] = ports) -> str:
+            return leaf_label(ex, ident, {p: node.get_input_string(p) for p in ports})
+
         if kind == "condition":
-            check = conds[label]
             factory.register_simple_condition(
-                ident, lambda node, f=check: status["SUCCESS" if f() else "FAILURE"]
+                ident, lambda node, f=label: status["SUCCESS" if conds[f(node)]() else "FAILURE"]
             )
         else:
-            act = acts[label]
-            run = lambda node, f=act: status[f()]  # noqa: E731
+            run = lambda node, f=label: status[acts[f(node)]()]  # noqa: E731
             factory.register_simple_stateful_action(ident, run, run, lambda node: None)
     tree = factory.create_tree_from_text(ex.text)
     seen = []
@@ -353,11 +628,13 @@ def tick_btcpp(plan: Plan, *, retick: bool = True, ticks: int = 20) -> tuple[lis
     return seen, s.log
 
 
-def tick_py_trees(index: Any, plan: Plan, ticks: int = 20) -> tuple[list[str], list[str]]:
+def tick_py_trees(
+    index: Any, plan: Plan, ticks: int = 20, extra: tuple[str, ...] = ()
+) -> tuple[list[str], list[str]]:
     from py_trees.behaviour import Behaviour
     from py_trees.common import Status
 
-    s = StandIns()
+    s = StandIns(*extra)
     conds, acts = s.conditions(), s.actions()
 
     class Leaf(Behaviour):
@@ -398,6 +675,229 @@ def test_btcpp_ticks_rbt_root_to_success_like_py_trees(shipped_index: Any) -> No
     theirs = tick_btcpp(plan)
     order = ["load b_box", "sort b_box", "load g_box", "sort g_box", "load r_box", "sort r_box"]
     assert theirs == ours == (["RUNNING"] * 6 + ["SUCCESS"], order)
+
+
+def test_btcpp_ticks_typed_rbt_root_like_py_trees(shipped_index: Any) -> None:
+    """The RBT's leaves all fit placeholder-free patterns: seven typed nodes, one builder each."""
+    plan = Instantiator(shipped_index).compile("rbt_root")
+    ours = tick_py_trees(shipped_index, plan)
+    theirs = tick_btcpp(plan, pats=PATTERNS)
+    order = ["load b_box", "sort b_box", "load g_box", "sort g_box", "load r_box", "sort r_box"]
+    assert theirs == ours == (["RUNNING"] * 6 + ["SUCCESS"], order)
+
+
+@pytest.mark.parametrize("task", ["bt_case1_root", "bt_case2_root"])
+def test_btcpp_ticks_baselines_like_py_trees(shipped_index: Any, task: str) -> None:
+    if task not in shipped_index:
+        pytest.skip("ltm/baselines.json is not there")
+    plan = Instantiator(shipped_index).compile(task)
+    ours = tick_py_trees(shipped_index, plan)
+    theirs = tick_btcpp(plan)
+    sort = ["pick b_box", "place b_box", "pick g_box", "place g_box", "pick r_box", "place r_box"]
+    assert theirs == ours == (["SUCCESS"], sort)
+
+
+def test_btcpp_reads_placeholders_as_ports(shipped_index: Any) -> None:
+    """BT.CPP takes <Placed obj="b_box"/> as the registered type Placed with its input port obj. The Python
+    bindings (behaviortreepy 0.1.4) register a type with no ports, so BT.CPP refuses the port here; a C++
+    node type declares it (InputPort<std::string>("obj")): test_native_btcpp_ticks_typed_export."""
+    bt = pytest.importorskip("behaviortreepy", reason="behaviortreepy is not installed")
+    plan = compile_(shipped_index, "sort_box_root", {"box": "b_box"})
+    ex = export_btcpp(plan, patterns=PATTERNS)
+    factory = bt.BehaviorTreeFactory()
+    for ident, (kind, _) in node_types(ex).items():
+        if kind == "condition":
+            factory.register_simple_condition(ident, lambda node: bt.NodeStatus.SUCCESS)
+        else:
+            factory.register_simple_action(ident, lambda node: bt.NodeStatus.SUCCESS)
+    with pytest.raises(RuntimeError) as info:
+        factory.create_tree_from_text(ex.text)
+    assert str(info.value) == (
+        "a port with name [obj] is found in the XML (<Placed>, line 6) "
+        "but not in the providedPorts() of its registered node type."
+    )
+
+
+# -- the real engine with real ports: a C++ program against a BehaviorTree.CPP 4 install -----------------
+
+#: Registers, from stdin, one C++ node type per line ("action Pick obj"), each with an InputPort<std::string>
+#: per port, as BT.CPP users write them; loads argv[1] and ticks it up to argv[2] times. A leaf's tick
+#: prints "LEAF<TAB>ID<TAB>port=hex(value)..." and returns the status read back from stdin.
+NATIVE_SOURCE = r"""#include <behaviortree_cpp/bt_factory.h>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+using namespace BT;
+
+static std::string hex(const std::string& s) {
+  static const char* digits = "0123456789abcdef";
+  std::string out;
+  for (unsigned char c : s) { out += digits[c >> 4]; out += digits[c & 15]; }
+  return out;
+}
+
+static NodeStatus ask(const TreeNode& node, const std::string& id, const std::vector<std::string>& ports) {
+  std::cout << "LEAF\t" << id;
+  for (const auto& p : ports) {
+    auto value = node.getInput<std::string>(p);
+    if (!value) throw RuntimeError(value.error());
+    std::cout << '\t' << p << '=' << hex(value.value());
+  }
+  std::cout << std::endl;
+  std::string reply;
+  std::getline(std::cin, reply);
+  if (reply == "SUCCESS") return NodeStatus::SUCCESS;
+  if (reply == "RUNNING") return NodeStatus::RUNNING;
+  return NodeStatus::FAILURE;
+}
+
+class Act : public StatefulActionNode {
+ public:
+  Act(const std::string& name, const NodeConfig& config, std::string id, std::vector<std::string> ports)
+      : StatefulActionNode(name, config), id_(std::move(id)), ports_(std::move(ports)) {}
+  NodeStatus onStart() override { return ask(*this, id_, ports_); }
+  NodeStatus onRunning() override { return ask(*this, id_, ports_); }
+  void onHalted() override {}
+ private:
+  std::string id_;
+  std::vector<std::string> ports_;
+};
+
+class Cond : public ConditionNode {
+ public:
+  Cond(const std::string& name, const NodeConfig& config, std::string id, std::vector<std::string> ports)
+      : ConditionNode(name, config), id_(std::move(id)), ports_(std::move(ports)) {}
+  NodeStatus tick() override { return ask(*this, id_, ports_); }
+ private:
+  std::string id_;
+  std::vector<std::string> ports_;
+};
+
+int main(int argc, char** argv) {
+  if (argc != 3) return 64;
+  BehaviorTreeFactory factory;
+  std::string line;
+  try {
+    while (std::getline(std::cin, line) && line != "END") {
+      std::istringstream in(line);
+      std::string kind, id, port;
+      in >> kind >> id;
+      std::vector<std::string> ports;
+      TreeNodeManifest manifest;
+      manifest.type = kind == "action" ? NodeType::ACTION : NodeType::CONDITION;
+      manifest.registration_ID = id;
+      while (in >> port) {
+        ports.push_back(port);
+        manifest.ports.insert(InputPort<std::string>(port));
+      }
+      if (kind == "action") {
+        factory.registerBuilder(manifest, [id, ports](const std::string& name, const NodeConfig& config) {
+          return std::make_unique<Act>(name, config, id, ports);
+        });
+      } else {
+        factory.registerBuilder(manifest, [id, ports](const std::string& name, const NodeConfig& config) {
+          return std::make_unique<Cond>(name, config, id, ports);
+        });
+      }
+    }
+    auto tree = factory.createTreeFromFile(argv[1]);
+    const int ticks = std::stoi(argv[2]);
+    for (int i = 0; i < ticks; ++i) {
+      const NodeStatus status = tree.tickOnce();
+      std::cout << "STATUS\t" << toStr(status) << std::endl;
+      if (status != NodeStatus::RUNNING) break;
+    }
+  } catch (const std::exception& e) {
+    std::cout << "ERROR\t" << e.what() << std::endl;
+    return 2;
+  }
+  return 0;
+}
+"""
+
+
+@pytest.fixture(scope="session")
+def native_btcpp(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The C++ ticker above, built against the BT.CPP install in $RBT_BTCPP_PREFIX (include/, lib/)."""
+    prefix = os.environ.get("RBT_BTCPP_PREFIX")
+    if not prefix:
+        pytest.skip(
+            "set RBT_BTCPP_PREFIX to a BehaviorTree.CPP 4 install to tick typed nodes with ports in "
+            "C++ (behaviortreepy cannot declare ports)"
+        )
+    compiler = shutil.which(os.environ.get("CXX", "c++"))
+    if compiler is None:
+        pytest.skip("no C++ compiler")
+    include, lib = Path(prefix) / "include", Path(prefix) / "lib"
+    out = tmp_path_factory.mktemp("native_btcpp")
+    (out / "tick.cpp").write_text(NATIVE_SOURCE)
+    # a static BT.CPP build leaves its vendored libraries beside it
+    vendored = [f"-l{n}" for n in ("tinyxml2", "minitrace", "lexy_file") if list(lib.glob(f"lib{n}.*"))]
+    command = [
+        compiler, "-std=c++17", "-O1", str(out / "tick.cpp"), f"-I{include}", f"-L{lib}",
+        f"-Wl,-rpath,{lib}", "-lbehaviortree_cpp", *vendored, "-pthread", "-ldl", "-o", str(out / "tick"),
+    ]  # fmt: skip
+    built = subprocess.run(command, capture_output=True, text=True, check=False)
+    assert built.returncode == 0, built.stderr[-4000:]
+    return out / "tick"
+
+
+def tick_native(
+    exe: Path, plan: Plan, folder: Path, ticks: int = 20, extra: tuple[str, ...] = ()
+) -> tuple[list[str], list[str]]:
+    """Tick the typed export in BT.CPP itself; each leaf's ports, put into its pattern, pick its stand-in."""
+    ex = export_btcpp(plan, patterns=PATTERNS)
+    xml = folder / f"{plan.task}.xml"
+    xml.write_text(ex.text, encoding="utf-8")
+    s = StandIns(*extra)
+    conds, acts = s.conditions(), s.actions()
+    types = node_types(ex)
+    declare = "".join(f"{kind} {ident} {' '.join(ports)}\n" for ident, (kind, ports) in types.items())
+    seen: list[str] = []
+    with subprocess.Popen(
+        [str(exe), str(xml), str(ticks)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+    ) as proc:
+        assert proc.stdin is not None and proc.stdout is not None
+        proc.stdin.write(declare + "END\n")
+        proc.stdin.flush()
+        for line in proc.stdout:
+            head, *rest = line.rstrip("\n").split("\t")
+            if head == "STATUS":
+                seen.append(rest[0])
+                continue
+            assert head == "LEAF", line
+            ident, *pairs = rest
+            ports = {k: bytes.fromhex(v).decode() for k, v in (pair.split("=", 1) for pair in pairs)}
+            label = leaf_label(ex, ident, ports)
+            kind = types[ident][0]
+            reply = ("SUCCESS" if conds[label]() else "FAILURE") if kind == "condition" else acts[label]()
+            proc.stdin.write(reply + "\n")
+            proc.stdin.flush()
+    assert proc.returncode == 0, seen
+    return seen, s.log
+
+
+@pytest.mark.parametrize(
+    ("task", "bindings"),
+    [
+        ("sort_box_root", {"box": "b_box"}),
+        ("sort_box_root", {"box": ODD}),
+        ("rbt_root", {}),
+        ("bt_case1_root", {}),
+        ("bt_case2_root", {}),
+    ],
+)
+def test_native_btcpp_ticks_typed_export(
+    native_btcpp: Path, shipped_index: Any, tmp_path: Path, task: str, bindings: dict[str, str]
+) -> None:
+    if task not in shipped_index:
+        pytest.skip("ltm/baselines.json is not there")
+    plan = Instantiator(shipped_index).compile(task, bindings)
+    extra = tuple(bindings.values())
+    ours = tick_py_trees(shipped_index, plan, extra=extra)
+    theirs = tick_native(native_btcpp, plan, tmp_path, extra=extra)
+    assert theirs == ours and theirs[0][-1] == "SUCCESS"
 
 
 def test_btcpp_plain_parallel_is_the_trap(shipped_index: Any) -> None:

@@ -28,7 +28,22 @@ inverter               ``Inverter``
 retry                  ``RetryUntilSuccessful num_attempts`` (BT.CPP retries within the same tick)
 timeout                ``Timeout msec`` -- wall-clock milliseconds in BT.CPP, sim-time seconds in rbt
 success_is_failure     ``ForceFailure``;  failure_is_success: ``ForceSuccess``
-action / condition     ``<Pick_b_box name="pick b_box"/>`` (v4's compact form): ``name`` is the exact
+action / condition     With ``patterns`` (``rbt show -f btcpp`` passes every action and condition
+                       pattern of the registry and the world): a leaf whose label fits a pattern is a
+                       node of the pattern's type, its placeholders as input ports: ``pick b_box`` fits
+                       ``pick {obj}`` and is ``<Pick obj="b_box"/>``. ``<TreeNodesModel>`` declares each
+                       type once, an ``<input_port name="obj" type="std::string"/>`` per placeholder and
+                       the pattern as BT.CPP metadata, ``<MetadataFields><Metadata
+                       rbt_pattern="pick {obj}"/></MetadataFields>``, so a BT.CPP user registers one
+                       node type per pattern and reads its ports. The type is
+                       :func:`~rbt_cli.interop.btcpp.export.pattern_id` of the pattern (its literal words
+                       in CamelCase; see there for collisions). Of several patterns that fit a label, the
+                       one with the most literal text wins, then the first given. A pattern whose
+                       placeholder is no BT.CPP port name (``name``, ``ID``, ``_x``) is not typed.
+                       An unbound placeholder stays as it is: ``<Pick obj="{box}"/>``, which BT.CPP
+                       reads as the blackboard entry ``box``.
+                       A label no pattern fits (and every leaf without ``patterns``):
+                       ``<Pick_b_box name="pick b_box"/>`` (v4's compact form): ``name`` is the exact
                        label (what Groot2 shows, and what import reads back); the tag is the node ID,
                        the label made a C++-style identifier (runs of other characters become ``_``,
                        first letter upper case, ``_2``... on collisions and on BT.CPP's own node
@@ -40,11 +55,13 @@ action / condition     ``<Pick_b_box name="pick b_box"/>`` (v4's compact form): 
 Import (:func:`import_btcpp`) reads ``Sequence``/``ReactiveSequence``/``Fallback``/``ReactiveFallback``/
 ``Parallel``, ``Inverter``/``RetryUntilSuccessful``/``Timeout``/``ForceSuccess``/``ForceFailure``,
 ``SubTree``, ``Action``/``Condition`` leaves and leaves declared in ``<TreeNodesModel>``; it strips the
-re-tick wrappers directly under a ``Parallel``. It reverses Algorithm 1: conditions become the
-pre/postconditions of the child they guard, and the wrappers export wrote (``x goal``,
-``x preconditions``, ``goals``) fold back into their parent's ``params``. Anything else is refused with
-its line; the result is checked with the LTM validator, and each task is instantiated again and
-compared with the XML, before anything is written.
+re-tick wrappers directly under a ``Parallel``. A leaf's label is its ``name`` (or its ID); for a type whose
+model has an ``rbt_pattern``, it is the pattern with the node's port values put in (a port's ``default``
+where the node leaves it out), and ``name`` is only BT.CPP's instance name. It reverses Algorithm 1:
+conditions become the pre/postconditions of the child they guard, and the wrappers export wrote (``x goal``,
+``x preconditions``, ``goals``) fold back into their parent's ``params``. Anything else is refused with its
+line; the result is checked with the LTM validator, and each task is instantiated again and compared with
+the XML, before anything is written.
 
 Modules: :mod:`~rbt_cli.interop.btcpp.common` (the BT.CPP names both directions share),
 :mod:`~rbt_cli.interop.btcpp.export`, :mod:`~rbt_cli.interop.btcpp.safe_xml` (the hardened parser),
@@ -54,8 +71,15 @@ Modules: :mod:`~rbt_cli.interop.btcpp.common` (the BT.CPP names both directions 
 
 from __future__ import annotations
 
-from rbt_cli.interop.btcpp.common import BTCPP_FORMAT, BUILTIN_NODES, RETICK_NAME, RETICK_TAG
-from rbt_cli.interop.btcpp.export import BtcppExport, export_btcpp, leaf_id, parallel_counts
+from rbt_cli.interop.btcpp.common import BTCPP_FORMAT, BUILTIN_NODES, PATTERN_KEY, RETICK_NAME, RETICK_TAG
+from rbt_cli.interop.btcpp.export import (
+    BtcppExport,
+    LeafType,
+    export_btcpp,
+    leaf_id,
+    parallel_counts,
+    pattern_id,
+)
 from rbt_cli.interop.btcpp.importer import BtcppImport, import_btcpp
 from rbt_cli.interop.btcpp.reader import CONTROLS, DECORATORS, BKind, BNode
 from rbt_cli.interop.btcpp.safe_xml import MAX_XML_DEPTH, XmlElement, parse_xml
@@ -66,16 +90,19 @@ __all__ = [
     "CONTROLS",
     "DECORATORS",
     "MAX_XML_DEPTH",
+    "PATTERN_KEY",
     "RETICK_NAME",
     "RETICK_TAG",
     "BKind",
     "BNode",
     "BtcppExport",
     "BtcppImport",
+    "LeafType",
     "XmlElement",
     "export_btcpp",
     "import_btcpp",
     "leaf_id",
     "parallel_counts",
     "parse_xml",
+    "pattern_id",
 ]

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from rbt_cli.errors import LtmError, Problem
+from rbt_cli.interop.btcpp.common import MODEL_TEXT
 from rbt_cli.interop.btcpp.reader import BNode, _Reader, _Tree
 from rbt_cli.interop.btcpp.safe_xml import parse_xml
 from rbt_cli.ltm.syntax import is_root, name_problems
@@ -294,7 +295,7 @@ def import_btcpp(data: bytes, shown: str, out_name: str = "out/") -> BtcppImport
     from rbt_cli.tree.instantiate import Instantiator
 
     reader = _Reader(shown)
-    reader.document(parse_xml(data, shown))
+    reader.document(parse_xml(data, shown, text_in=MODEL_TEXT))
     conv = _Converter(reader)
     if not reader.errors:
         conv.plan(reader.trees)

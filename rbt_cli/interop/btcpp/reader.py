@@ -7,8 +7,9 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from rbt_cli.errors import Problem
-from rbt_cli.interop.btcpp.common import BTCPP_FORMAT, RETICK_TAG
+from rbt_cli.interop.btcpp.common import BTCPP_FORMAT, PATTERN_KEY, RETICK_TAG, is_port_name
 from rbt_cli.interop.btcpp.safe_xml import XmlElement
+from rbt_cli.ltm.template import placeholders, substitute
 
 BKind = Literal["sequence", "fallback", "parallel", "decorator", "action", "condition", "subtree"]
 
@@ -30,6 +31,18 @@ _SUPPORTED = (
     "Sequence, ReactiveSequence, Fallback, ReactiveFallback, Parallel, Inverter, RetryUntilSuccessful, "
     "Timeout, ForceSuccess, ForceFailure, SubTree, Action, Condition and leaves declared in <TreeNodesModel>"
 )
+_MODEL_PARTS = "input_port, output_port, inout_port, description, MetadataFields"
+
+
+@dataclass
+class _Model:
+    """A node type declared in ``<TreeNodesModel>``: its input ports (and defaults), rbt's label pattern."""
+
+    tag: str
+    line: int
+    inputs: dict[str, str | None] = field(default_factory=dict)
+    others: list[str] = field(default_factory=list)  # output and inout ports
+    pattern: str | None = None
 
 
 @dataclass
@@ -61,6 +74,7 @@ class _Reader:
         self.errors: list[Problem] = []
         self.warnings: list[Problem] = []
         self.declared: dict[str, str] = {}  # TreeNodesModel ID -> Action | Condition | Control | ...
+        self.models: dict[str, _Model] = {}
         self.trees: list[_Tree] = []
         self.main: str | None = None
         self._noted: set[str] = set()
@@ -132,6 +146,48 @@ class _Reader:
                 self.error(decl, f"<{decl.tag}> in <TreeNodesModel> needs an ID")
                 continue
             self.declared[ident] = decl.tag
+            self.models[ident] = self._node_model(decl, ident)
+
+    def _node_model(self, decl: XmlElement, ident: str) -> _Model:
+        """The ports and the ``rbt_pattern`` metadata of one model; the pattern checked against the ports."""
+        model = _Model(decl.tag, decl.line)
+        what = f"<{decl.tag} ID={ident!r}>"
+        for part in decl.children:
+            if part.tag in ("input_port", "output_port", "inout_port"):
+                port = part.attrs.get("name")
+                if not port:
+                    self.error(part, f"<{part.tag}> of {what} needs a name")
+                elif part.tag == "input_port":
+                    model.inputs[port] = part.attrs.get("default")
+                else:
+                    model.others.append(port)
+                if port and not is_port_name(port):
+                    self.error(part, f"{port!r} of {what} is not a BT.CPP port name")
+            elif part.tag == "MetadataFields":
+                for field_ in part.children:
+                    if field_.tag != "Metadata":
+                        self.error(field_, f"<{field_.tag}> in <MetadataFields> of {what} is not <Metadata>")
+                    elif PATTERN_KEY in field_.attrs:
+                        model.pattern = field_.attrs[PATTERN_KEY]
+            elif part.tag != "description":
+                self.error(part, f"<{part.tag}> is not part of a node model ({_MODEL_PARTS})")
+        if model.pattern is None:
+            return model
+        if decl.tag not in ("Action", "Condition"):
+            self.error(decl, f"{what} has an {PATTERN_KEY}, which only an Action or a Condition can have")
+            model.pattern = None
+            return model
+        wanted, have = set(placeholders(model.pattern)), set(model.inputs)
+        if wanted != have or model.others:
+            missing = ", ".join(sorted(wanted - have)) or "none"
+            extra = ", ".join(sorted((have - wanted) | set(model.others))) or "none"
+            self.error(
+                decl,
+                f"the ports of {what} do not fit its {PATTERN_KEY}={model.pattern!r}: an input port per "
+                f"placeholder and no other (missing: {missing}; not in the pattern: {extra})",
+            )
+            model.pattern = None
+        return model
 
     def _tree(self, el: XmlElement) -> None:
         self._attrs(el, ("ID", "_fullpath", "_description"), ("ID",))
@@ -226,14 +282,31 @@ class _Reader:
                 return None
             return BNode("subtree", tag, el.line, name, label=el.attrs["ID"])
         if tag in ("Action", "Condition"):
+            kind_: Literal["action", "condition"] = "action" if tag == "Action" else "condition"
+            model = self.models.get(el.attrs.get("ID", ""))
+            if model is not None and model.pattern is not None:
+                return self._typed(el, kind_, model, ("ID",))
             if not self._attrs(el, ("ID", "name"), ("ID",)):
                 return None
-            return self._leaf(el, "action" if tag == "Action" else "condition", name or el.attrs["ID"])
+            return self._leaf(el, kind_, name or el.attrs["ID"])
         kind = self.declared.get(tag)
         if kind in ("Action", "Condition"):
+            kind_ = "action" if kind == "Action" else "condition"
+            model = self.models[tag]
+            if model.pattern is not None:
+                return self._typed(el, kind_, model)
+            ports = [k for k in el.attrs if k in model.inputs]
+            if ports:
+                self.error(
+                    el,
+                    f"{el.describe()} sets the port {ports[0]!r}, but the model of {tag!r} has no "
+                    f'<Metadata {PATTERN_KEY}="..."/>: rbt needs the label pattern to read ports '
+                    f'(e.g. {PATTERN_KEY}="{tag.lower()} {{{ports[0]}}}"), or the label as name="..."',
+                )
+                return None
             if not self._attrs(el, ("name",)):
                 return None
-            return self._leaf(el, "action" if kind == "Action" else "condition", name or tag)
+            return self._leaf(el, kind_, name or tag)
         if kind is not None:
             self.error(
                 el,
@@ -243,6 +316,26 @@ class _Reader:
             return None
         self.error(el, f"{el.describe()} is not in the supported BT.CPP subset ({_SUPPORTED})")
         return None
+
+    def _typed(
+        self, el: XmlElement, kind: Literal["action", "condition"], model: _Model, extra: tuple[str, ...] = ()
+    ) -> BNode | None:
+        """A leaf of a pattern type: its label is the pattern with the port values put in."""
+        assert model.pattern is not None
+        if not self._attrs(el, ("name", *extra, *model.inputs), extra):
+            return None
+        values: dict[str, str] = {}
+        for port, default in model.inputs.items():
+            value = el.attrs.get(port, default)
+            if value is None:
+                self.error(
+                    el,
+                    f"{el.describe()} needs the port {port!r} (its type's {PATTERN_KEY} is "
+                    f"{model.pattern!r})",
+                )
+                return None
+            values[port] = value
+        return self._leaf(el, kind, substitute(model.pattern, values))
 
     def _leaf(self, el: XmlElement, kind: Literal["action", "condition"], label: str) -> BNode | None:
         if el.children:

@@ -1,4 +1,8 @@
-"""A hardened XML parser: expat with each element's line and column, DTDs and entities refused."""
+"""A hardened XML parser: expat with each element's line and column, DTDs and entities refused.
+
+Text is refused except inside the elements named in ``text_in`` (BT.CPP's port descriptions,
+``<input_port name="x">what x is</input_port>``), where it is kept as :attr:`XmlElement.text`.
+"""
 
 from __future__ import annotations
 
@@ -21,6 +25,7 @@ class XmlElement:
     line: int
     column: int
     children: list[XmlElement] = field(default_factory=list)
+    text: str = ""
 
     def describe(self) -> str:
         name = self.attrs.get("name") or self.attrs.get("ID")
@@ -33,8 +38,10 @@ class _Refused(Exception):
         self.line, self.column, self.message = line, column, message
 
 
-def parse_xml(data: bytes, shown: str) -> XmlElement:
+def parse_xml(data: bytes, shown: str, text_in: frozenset[str] = frozenset()) -> XmlElement:
     """Parse ``data`` with expat, keeping each element's line; DTDs and entities are refused.
+
+    Non-blank text is refused, except directly inside an element whose tag is in ``text_in``.
 
     Raises :class:`LtmError` with the line and column of the first problem; never an ExpatError.
     """
@@ -58,7 +65,9 @@ def parse_xml(data: bytes, shown: str) -> XmlElement:
         open_.pop()
 
     def text(data: str) -> None:
-        if data.strip() and open_:
+        if open_ and open_[-1].tag in text_in:
+            open_[-1].text += data
+        elif data.strip() and open_:
             line, column = where()
             raise _Refused(line, column, f"unexpected text {data.strip()[:40]!r} inside <{open_[-1].tag}>")
 
