@@ -134,13 +134,13 @@ def check_ltms(paths: Sequence[LtmPath]) -> LtmReport:
         try:
             source = open_source(resolve(path))
             names.append(SHIPPED if os.fspath(path) == SHIPPED else source.name)
-            documents.extend(source.documents())
+            documents.extend(sorted(source.documents(), key=lambda d: d.name))
         except LtmError as e:
             problems.extend(e.problems)
     shown = " + ".join(names)
     if problems:
         return LtmReport(None, problems, source=shown)
-    return build_index(shown, documents)
+    return build_index(shown, documents, in_order=True)
 
 
 def load_ltms(paths: Sequence[LtmPath]) -> LtmIndex:
@@ -431,12 +431,16 @@ def _as_document(item: Document | tuple[str, bytes]) -> Document:
     return Document(name, data)
 
 
-def build_index(source_name: str, documents: Iterable[Document | tuple[str, bytes]]) -> LtmReport:
+def build_index(
+    source_name: str, documents: Iterable[Document | tuple[str, bytes]], *, in_order: bool = False
+) -> LtmReport:
     """Parse and check LTM documents from any store; ``(display name, raw bytes)`` pairs will do.
 
-    Documents are taken in name order, so the result does not depend on how a store lists them.
+    Documents are taken in name order, so the result does not depend on how a store lists them;
+    ``in_order``: as given (composed LTMs: each sorted, the LTMs in their order).
     """
-    docs = sorted((_as_document(d) for d in documents), key=lambda d: d.name)
+    given = [_as_document(d) for d in documents]
+    docs = given if in_order else sorted(given, key=lambda d: d.name)
     checker = _Checker(source_name)
     for doc in docs:
         checker.read(doc)

@@ -32,10 +32,11 @@ def test_a_name_defined_in_two_ltms_names_both_files(tmp_path: Path) -> None:
     twice = [{"name": "sort_box_root", "type": "sequence", "children": ["A(wave)"]}]
     report = check_ltms([SHIPPED, ltm(tmp_path, twice)])
     mine, shipped = f"{tmp_path / 'mine'}/mine.json", str(ROOT / "ltm" / "sort_box.json")
-    also = f"name 'sort_box_root' is also defined in {shipped} (element 0); names are unique across the LTM"
-    already = f"name 'sort_box_root' is already defined in {mine} (element 0)"
+    # the earlier LTM's definition is the first one, whatever the paths
+    also = f"name 'sort_box_root' is also defined in {mine} (element 0); names are unique across the LTM"
+    already = f"name 'sort_box_root' is already defined in {shipped} (element 0)"
     assert sorted((p.file, p.node, p.path, p.message) for p in report.errors) == sorted(
-        [(mine, "sort_box_root", "name", also), (shipped, "sort_box_root", "name", already)]
+        [(shipped, "sort_box_root", "name", also), (mine, "sort_box_root", "name", already)]
     )
 
 
