@@ -36,9 +36,9 @@ def _root(
 
 
 def _register() -> None:
-    from rbt_cli.commands import bench, init, ltm, plugins, run, schema, show, validate
+    from rbt_cli.commands import bench, init, ltm, plugins, run, schema, show, sweep, validate
 
-    for module in (init, validate, schema, show, run, bench, ltm, plugins):
+    for module in (init, validate, schema, show, run, sweep, bench, ltm, plugins):
         module.register(app)
 
 

@@ -10,6 +10,7 @@ from rbt_cli.bench.results import Row, Stats
 from rbt_cli.bench.scenes import bench_index, scenario
 from rbt_cli.registry import builtin_registry
 from rbt_cli.runtime import RunOptions, run_scenario
+from rbt_cli.sweep.executors import run_tasks
 
 
 def seed_run(task: dict[str, Any]) -> dict[str, Any]:
@@ -32,13 +33,6 @@ def seed_run(task: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which cancels them (no BrokenProcessPool on the way out)."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def sweep_seeds(options: BenchOptions, rows: list[Row], progress: Progress | None) -> None:
     targets = [r for r in rows if not r.skipped]
     tasks = [
@@ -54,26 +48,14 @@ def sweep_seeds(options: BenchOptions, rows: list[Row], progress: Progress | Non
         for s in range(options.seeds)
     ]
     results: list[dict[str, Any]] = []
-    if options.jobs == 1:
-        for t in tasks:
-            results.append(seed_run(t))
-            if progress:
-                progress(f"seed {t['seed']}: {t['method']} case {t['case']}", len(results), len(tasks))
-    else:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        pool = ProcessPoolExecutor(max_workers=options.jobs, initializer=_ignore_sigint)
-        try:
-            futures = [pool.submit(seed_run, t) for t in tasks]
-            for fut in as_completed(futures):
-                results.append(fut.result())
-                if progress:
-                    t = results[-1]
-                    progress(f"seed {t['seed']}: {t['method']} case {t['case']}", len(results), len(tasks))
-        except KeyboardInterrupt:  # Ctrl-C: drop the queued runs instead of waiting for them
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown()
+    def on_result(task: dict[str, Any], row: dict[str, Any]) -> None:
+        results.append(row)
+        if progress:
+            progress(f"seed {row['seed']}: {row['method']} case {row['case']}", len(results), len(tasks))
+
+    # the same executor as rbt sweep: Ctrl-C drops the queued runs, a dead worker loses no run
+    run_tasks(seed_run, tasks, on_result, jobs=options.jobs)
     for r in targets:
         mine = sorted(
             (x for x in results if (x["method"], x["case"], x["boxes"]) == (r.method, r.case, r.boxes)),

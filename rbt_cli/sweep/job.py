@@ -1,0 +1,94 @@
+"""What a sweep runs: a scenario, a world kind, plugins and LTMs (:class:`SweepJob`), and the run of
+one seed in a worker process, which loads the registry and the LTM once and reuses them for every
+seed it runs."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+from rbt_cli.errors import Problem, RbtError, ScenarioError
+
+
+@dataclass(frozen=True)
+class SweepJob:
+    """One scenario for one world kind, with its plugins and LTMs (as ``rbt run`` takes them)."""
+
+    scenario: str
+    kind: str = "sim"
+    plugins: tuple[str, ...] = ()
+    ltm: tuple[str, ...] = ()
+    max_ticks: int | None = None
+
+    def fingerprint(self) -> str:
+        """What makes results comparable: the scenario file's bytes, the world kind, the plugins, the
+        LTMs named and the tick budget. A results file of another fingerprint is refused."""
+        try:
+            data = Path(self.scenario).read_bytes()
+        except OSError as e:
+            raise ScenarioError(Problem(self.scenario, message=f"cannot be read: {e.strerror}")) from None
+        h = hashlib.sha256(data)
+        h.update(json.dumps([self.kind, self.plugins, self.ltm, self.max_ticks]).encode())
+        return h.hexdigest()
+
+
+@cache
+def _prepared(job: SweepJob) -> tuple[Any, Any]:
+    """The registry and the LTM index of ``job``, once per process."""
+    from rbt_cli.registry import make_registry
+    from rbt_cli.scenario import check_scenario
+
+    registry = make_registry(job.plugins)
+    report = check_scenario(job.scenario, registry, kind=job.kind, ltm_override=job.ltm)
+    if report.errors or report.index is None:
+        raise ScenarioError(report.errors or [Problem(job.scenario, message="invalid scenario")])
+    return registry, report.index
+
+
+def run_seed(job: SweepJob, seed: int) -> dict[str, Any]:
+    """Run ``job`` with ``seed`` (exactly ``rbt run SCENARIO --seed SEED``) and return its row. A seed
+    whose scenario is invalid (say, a layout that does not fit) gives a row with outcome "error"."""
+    from rbt_cli.runtime import RunOptions, run_scenario
+    from rbt_cli.scenario import load_scenario
+
+    registry, index = _prepared(job)
+    t0 = time.perf_counter()
+    try:
+        sc, _ = load_scenario(job.scenario, registry, kind=job.kind, seed=seed, ltm_override=job.ltm)
+        result = run_scenario(sc, index, registry, RunOptions(max_ticks=job.max_ticks))
+    except RbtError as e:
+        message = "; ".join(p.render() for p in e.problems)
+        return {
+            "seed": seed,
+            "outcome": "error",
+            "reason": "other",
+            "message": message,
+            "goal_reached": False,
+            "ticks": 0,
+            "sim_time_s": 0.0,
+            "preemptions": 0,
+            "tick_time_ms": 0.0,
+            "wall_time_s": time.perf_counter() - t0,
+            "summary": None,
+        }
+    if result.outcome.value == "interrupted":  # Ctrl-C stops the sweep; a cut-short run is no result
+        raise KeyboardInterrupt
+    summary = result.summary()
+    return {
+        "seed": seed,
+        "outcome": result.outcome.value,
+        "reason": result.reason.value if result.reason else None,
+        "message": result.message,
+        "goal_reached": result.goal_reached,
+        "ticks": result.ticks,
+        "sim_time_s": round(result.sim_time_s, 6),
+        "preemptions": result.preemptions,
+        "tick_time_ms": round(result.tick_time_ms, 6),
+        "wall_time_s": round(time.perf_counter() - t0, 6),
+        "summary": summary,
+    }

@@ -1,0 +1,46 @@
+"""The picture of a sweep: how long successful runs took (sim time, ticks), and what the failures were."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from rbt_cli.errors import RunError
+
+
+def plot(summary: dict[str, Any], rows: list[dict[str, Any]], path: Path) -> None:
+    """Write a PNG: sim-time and tick histograms of successful runs, and runs by outcome / reason."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise RunError(
+            "--plot needs matplotlib, which is not installed", hint="pip install 'rbt-cli[plot]'"
+        ) from None
+    ok = [r for r in rows if r["goal_reached"]]
+    fig, (ax_t, ax_k, ax_r) = plt.subplots(1, 3, figsize=(13, 4.2), constrained_layout=True)
+    ax_t.hist([r["sim_time_s"] for r in ok] or [0], bins=20, color="#2ca02c")
+    ax_t.set(title="Sim time of successful runs", xlabel="s", ylabel="runs")
+    ax_k.hist([r["ticks"] for r in ok] or [0], bins=20, color="#1f77b4")
+    ax_k.set(title="Ticks of successful runs", xlabel="ticks")
+    labels = ["goal"] + [f["reason"] for f in summary["failures"]]
+    counts = [summary["succeeded"]] + [f["count"] for f in summary["failures"]]
+    colours = ["#2ca02c"] + ["#d62728"] * len(summary["failures"])
+    ax_r.barh(labels[::-1], counts[::-1], color=colours[::-1])
+    ax_r.set(title="Runs by outcome / failure reason", xlabel="runs")
+    lo, hi = summary["wilson95"] or (0.0, 0.0)
+    rate = summary["success_rate"] or 0.0
+    fig.suptitle(
+        f"{summary['scenario']} ({summary['mode']}), "
+        f"seeds {summary['seeds']['start']}:{summary['seeds']['stop']}: "
+        f"success {rate:.1%} (95 % CI {lo:.1%}-{hi:.1%}, {summary['runs']} runs)",
+        fontsize=10,
+    )
+    try:
+        fig.savefig(path, dpi=120)
+    except OSError as e:
+        raise RunError(f"cannot write the plot '{path}': {e.strerror}") from None
+    finally:
+        plt.close(fig)
