@@ -21,6 +21,7 @@ from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.registry import Registry
 from rbt_cli.scenario import document
 from rbt_cli.scenario.model import Budget, Scenario
+from rbt_cli.scenario.random_draws import region_of
 from rbt_cli.scenario.subtasks import parse_disturbances, parse_subtasks
 from rbt_cli.scenario.world import fmt, parse_world
 from rbt_cli.tree.rbt import Rbt
@@ -166,7 +167,15 @@ def check_scenario(
 
     subtasks, problems = parse_subtasks(shown, data["subtasks"], index, vocabulary, senses)
     report.errors.extend(problems)
-    disturbances, problems = parse_disturbances(shown, data.get("disturbances", []), vocabulary, senses)
+    disturbances, problems = parse_disturbances(
+        shown,
+        data.get("disturbances", []),
+        vocabulary,
+        senses,
+        world=config,
+        region=region_of(data.get("world", {})),
+        accept=world_kind.accept,
+    )
     report.errors.extend(problems)
     for i, d in enumerate(disturbances):
         if d.to is not None and world_kind.accept is not None and not world_kind.accept(config, d.to):

@@ -6,13 +6,16 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from rbt_cli.errors import Problem
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.ltm.template import substitute
+from rbt_cli.scenario import random_draws
 from rbt_cli.tree.registry import SensedKind
 from rbt_cli.tree.spec import Stimulus, SubtaskSpec
-from rbt_cli.worlds.base import Disturbance, Vocabulary
+from rbt_cli.worlds.base import Disturbance, Region, Vec3, Vocabulary, WorldConfig
 
 Senses = Callable[[SensedKind, str], bool]
 
@@ -126,8 +129,23 @@ def parse_subtasks(
 
 
 def parse_disturbances(
-    shown: str, raw: list[dict[str, Any]], vocabulary: Vocabulary, senses: Senses
+    shown: str,
+    raw: list[dict[str, Any]],
+    vocabulary: Vocabulary,
+    senses: Senses,
+    *,
+    world: WorldConfig,
+    region: Region | None = None,
+    accept: Callable[[WorldConfig, Vec3], bool] | None = None,
 ) -> tuple[tuple[Disturbance, ...], list[Problem]]:
+    """The disturbances of a schema-valid ``disturbances`` array, and every problem found.
+
+    ``{"uniform": [low, high]}`` times (``at``, ``delay``) and ``"to": "random"`` points are drawn from
+    the seed of ``world`` (its resolved seed: the scenario's or ``--seed``), in a stream of each
+    disturbance's own (:mod:`rbt_cli.scenario.random_draws`). A random point lies in ``region`` on the
+    table (``world.table_height`` + the object's size / 2), 0.1 m from every object's initial position
+    in ``world`` and every target, where ``accept(world, point)`` holds (the world kind's, if any).
+    """
     errors: list[Problem] = []
     names = set(vocabulary.objects)
     out = []
@@ -139,10 +157,69 @@ def parse_disturbances(
             errors.append(Problem(shown, "", f"{where}.{kind}", f"no object '{obj}' in the world"))
         if "when" in d and not senses("condition", d["when"]):
             errors.append(Problem(shown, "", f"{where}.when", f"'{d['when']}' is not a sensed condition"))
-        to = (float(d["to"][0]), float(d["to"][1]), float(d["to"][2])) if "to" in d else None
+        draws = _Draws(shown, where, world, i, errors)
+        at = draws.seconds("at", d.get("at"))
+        delay = draws.seconds("delay", d.get("delay", 0.0))
+        to: Vec3 | None = None
+        if d.get("to") == "random":
+            to = draws.point(kind, obj, region, accept)
+        elif "to" in d:
+            to = (float(d["to"][0]), float(d["to"][1]), float(d["to"][2]))
         out.append(
-            Disturbance(
-                kind, obj, to, d.get("at"), d.get("when"), float(d.get("delay", 0.0)), d.get("label", "")
-            )
+            Disturbance(kind, obj, to, at, d.get("when"), 0.0 if delay is None else delay, d.get("label", ""))
         )
     return tuple(out), errors
+
+
+class _Draws:
+    """The random parts of one disturbance, drawn in a fixed order (``at``, ``delay``, ``to``) from its
+    own stream, made when first needed; problems go to ``errors``, located."""
+
+    def __init__(self, shown: str, where: str, world: WorldConfig, index: int, errors: list[Problem]) -> None:
+        self.shown, self.where, self.world, self.index, self.errors = shown, where, world, index, errors
+        self._rng: np.random.Generator | None = None
+
+    def err(self, field_name: str, message: str) -> None:
+        self.errors.append(Problem(self.shown, "", f"{self.where}.{field_name}", message))
+
+    def rng(self, field_name: str) -> np.random.Generator | None:
+        if self._rng is None:
+            try:
+                self._rng = random_draws.disturbance_rng(self.world.seed, self.index)
+            except (TypeError, ValueError):
+                self.err(
+                    field_name, f"cannot draw from the seed {self.world.seed!r}: it must be an integer >= 0"
+                )
+        return self._rng
+
+    def seconds(self, field_name: str, spec: Any) -> float | None:
+        if spec is None:
+            return None
+        if not random_draws.is_uniform(spec):
+            return float(spec)
+        problem = random_draws.uniform_problem(spec)
+        if problem is not None:
+            self.err(field_name, problem)
+            return None
+        rng = self.rng(field_name)
+        return random_draws.draw_seconds(rng, spec) if rng is not None else None
+
+    def point(
+        self, kind: str, obj: str, region: Region | None, accept: Callable[[WorldConfig, Vec3], bool] | None
+    ) -> Vec3 | None:
+        if region is None:
+            self.err("to", '"to": "random" needs a world.region to draw the point in')
+            return None
+        rng = self.rng("to")
+        if rng is None:
+            return None
+        world = self.world
+        size = next((o.size for o in world.objects if o.name == obj), 0.05)
+        avoid = [(p[0], p[1]) for o in world.objects for p in (o.position, o.target)]
+        z = world.table_height + size / 2
+        inside = (lambda p: accept(world, p)) if accept is not None else None
+        try:
+            return random_draws.draw_point(rng, region, z, avoid, inside)
+        except ValueError as e:
+            self.err("to", f"cannot draw a random point for {kind} '{obj}': {e}")
+            return None
