@@ -32,6 +32,7 @@ bench: $(STAMP)
 	$(BIN)/rbt bench case1 case2 --boxes 3 4 5 6 7 10 30 100 300 1000 --format json --plot bench/scaling.png > bench/results.json
 	$(BIN)/rbt bench case1 case2 --mode sim --boxes 3 4 5 --seeds 20 --jobs 2 --format json > bench/sim.json
 	$(BIN)/python -m rbt_cli.bench.overhead > bench/overhead.json
+	$(BIN)/python -m rbt_cli.sweep.throughput > bench/sweep.json
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -1,0 +1,81 @@
+"""How fast sweeps go on this machine: ``python -m rbt_cli.sweep.throughput [--seeds N] [--scaling M]``
+(``make bench`` writes ``bench/sweep.json``).
+
+Measured for scenarios/case2.json in the simulator: runs per second with the local executor and with
+a Dask LocalCluster (both 2 workers, after a warm-up sweep that starts the workers); a sweep's wall
+time per run (elapsed x workers / runs) against the same seeds run alone, one after another, in this
+process; and an M-seed sweep with 1 and with 2 workers (efficiency = T1 / (2 T2)).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from rbt_cli.data import shipped
+from rbt_cli.sweep.executors import ExecutorName
+from rbt_cli.sweep.job import SweepJob, run_seed
+from rbt_cli.sweep.run import SweepOptions, run_sweep
+
+
+def _timed_sweep(job: SweepJob, seeds: range, executor: ExecutorName, jobs: int, folder: Path) -> float:
+    out = folder / f"{executor}-{jobs}-{seeds.start}-{seeds.stop}.sqlite"
+    t0 = time.perf_counter()
+    doc = run_sweep(job, seeds, SweepOptions(out, executor=executor, jobs=jobs))
+    elapsed = time.perf_counter() - t0
+    if not doc["complete"]:
+        raise RuntimeError(f"the {executor} sweep did not finish")
+    return elapsed
+
+
+def measure(seeds: int = 40, scaling: int = 200) -> dict[str, Any]:
+    job = SweepJob(str(shipped("scenarios") / "case2.json"), "sim")
+    out: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        alone = []
+        for s in range(seeds):  # the same runs, one after another, in this process
+            t0 = time.perf_counter()
+            run_seed(job, s)
+            alone.append(time.perf_counter() - t0)
+        local = _timed_sweep(job, range(seeds), "local", 2, folder)
+        _timed_sweep(job, range(1000, 1002), "dask", 2, folder)  # warm-up: cluster start-up stays out
+        dask = _timed_sweep(job, range(seeds), "dask", 2, folder)
+        out["runs"] = seeds
+        out["alone_s_per_run"] = round(statistics.mean(alone), 4)
+        out["local_runs_per_s"] = round(seeds / local, 3)
+        out["dask_runs_per_s"] = round(seeds / dask, 3)
+        out["dask_over_local"] = round(local / dask, 3)
+        out["local_wall_per_run_over_alone"] = round(local * 2 / seeds / statistics.mean(alone), 3)
+        out["dask_wall_per_run_over_alone"] = round(dask * 2 / seeds / statistics.mean(alone), 3)
+        t1 = _timed_sweep(job, range(2000, 2000 + scaling), "local", 1, folder)
+        t2 = _timed_sweep(job, range(3000, 3000 + scaling), "local", 2, folder)
+        out["scaling"] = {"seeds": scaling, "one_worker_s": round(t1, 2), "two_workers_s": round(t2, 2),
+                          "efficiency": round(t1 / (2 * t2), 3)}  # fmt: skip
+    out["machine"] = {
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "cpu": platform.processor(),
+    }
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=40, help="runs per executor (default 40)")
+    ap.add_argument(
+        "--scaling", type=int, default=200, help="seeds of the 1- vs 2-worker sweep (default 200)"
+    )
+    args = ap.parse_args(argv)
+    print(json.dumps(measure(args.seeds, args.scaling), indent=2))
+
+
+if __name__ == "__main__":
+    main()
