@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import typer
 from rich.console import Console
+from rich.markup import escape as markup_escape
 
 from rbt_cli.errors import RbtError
 
@@ -36,10 +37,12 @@ def registry_with(plugins: list[str] | tuple[str, ...]) -> Registry:
 
 
 def print_error(error: RbtError) -> None:
+    """Each problem on a line of its own, then the hint; their text is never read as rich markup
+    (``pip install 'rbt-cli[plot]'`` keeps its brackets)."""
     for p in error.problems:
-        err_console.print(f"[bold red]error:[/] {p.render()}", markup=True, highlight=False, emoji=False)
+        err_console.print(f"[bold red]error:[/] {markup_escape(p.render())}", highlight=False, emoji=False)
     if error.hint:
-        err_console.print(f"[dim]hint: {error.hint}[/]")
+        err_console.print(f"[dim]hint: {markup_escape(error.hint)}[/]", highlight=False, emoji=False)
 
 
 def guarded(func: F) -> F:

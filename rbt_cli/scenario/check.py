@@ -137,9 +137,11 @@ def check_scenario(
     kind: str | None = None,
     seed: int | None = None,
     ltm_override: Sequence[str | Path] = (),
+    index: LtmIndex | None = None,
 ) -> ScenarioReport:
     """Check a scenario file for world kind ``kind`` (default :data:`DEFAULT_KIND`), its LTMs (or those
-    of ``ltm_override``), and its whole RBT against ``registry``. Runs nothing."""
+    of ``ltm_override``), and its whole RBT against ``registry``. Runs nothing. ``index``: the LTMs,
+    already loaded and checked (a sweep's worker loads them once for all its seeds)."""
     path = Path(path)
     shown = str(path)
     report = ScenarioReport(shown, None, None)
@@ -152,7 +154,10 @@ def check_scenario(
     if report.errors:
         return report
     ltm = _ltm_paths(path, data, ltm_override)
-    index, problems = _load_ltm(shown, ltm)
+    if index is None:
+        index, problems = _load_ltm(shown, ltm)
+    else:
+        problems = []
     report.errors.extend(problems)
     report.index = index
     task = data.get("task", "rbt_root")
@@ -200,9 +205,10 @@ def load_scenario(
     kind: str | None = None,
     seed: int | None = None,
     ltm_override: Sequence[str | Path] = (),
+    index: LtmIndex | None = None,
 ) -> tuple[Scenario, LtmIndex]:
     """Load and check a scenario; raise ScenarioError with every problem."""
-    report = check_scenario(path, registry, kind=kind, seed=seed, ltm_override=ltm_override)
+    report = check_scenario(path, registry, kind=kind, seed=seed, ltm_override=ltm_override, index=index)
     if report.errors or report.scenario is None or report.index is None:
         raise ScenarioError(report.errors or [Problem(str(path), message="invalid scenario")])
     return report.scenario, report.index

@@ -1,6 +1,7 @@
 """What a sweep runs: a scenario, a world kind, plugins and LTMs (:class:`SweepJob`), and the run of
-one seed in a worker process, which loads the registry and the LTM once and reuses them for every
-seed it runs."""
+one seed in a worker process, which loads the registry (plugins) and the LTM once and reuses them for
+every seed it runs; per seed only the scenario file is checked again (its layout and disturbance draws
+depend on the seed), which takes about a millisecond."""
 
 from __future__ import annotations
 
@@ -59,7 +60,9 @@ def run_seed(job: SweepJob, seed: int) -> dict[str, Any]:
     registry, index = _prepared(job)
     t0 = time.perf_counter()
     try:
-        sc, _ = load_scenario(job.scenario, registry, kind=job.kind, seed=seed, ltm_override=job.ltm)
+        sc, _ = load_scenario(
+            job.scenario, registry, kind=job.kind, seed=seed, ltm_override=job.ltm, index=index
+        )
         result = run_scenario(sc, index, registry, RunOptions(max_ticks=job.max_ticks))
     except RbtError as e:
         message = "; ".join(p.render() for p in e.problems)

@@ -190,3 +190,29 @@ def test_a_killed_dask_worker_loses_no_run_and_duplicates_none(tmp_path: Path, c
     doc = run_sweep(job, range(16), options, progress)
     assert killed and doc["runs"] == 16 and doc["complete"]
     assert [r["seed"] for r in rows(tmp_path / "r.sqlite")] == list(range(16))
+
+
+def test_without_dask_the_dask_executor_says_how_to_install_it(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if it were not installed
+    result = sweep(CASE2, "-m", "instant", "--seeds", "2", "--out", str(tmp_path / "r.sqlite"), "-e", "dask")
+    assert result.exit_code == 2, result.output
+    assert result.stderr.splitlines() == [
+        "error: --executor dask needs Dask distributed, which is not installed",
+        "hint: pip install 'rbt-cli[cluster]'",
+    ]
+
+
+def test_a_worker_loads_the_ltm_once_for_all_its_seeds(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from rbt_cli.ltm import loader
+    from rbt_cli.sweep import job as job_module
+
+    job_module._prepared.cache_clear()
+    calls: list[object] = []
+    real = loader.check_ltms
+    monkeypatch.setattr("rbt_cli.scenario.check.check_ltms", lambda paths: calls.append(paths) or real(paths))
+    doc = run_sweep(SweepJob(CASE2, "instant"), range(5), SweepOptions(tmp_path / "r.sqlite"))
+    assert doc["runs"] == 5 and len(calls) == 1
