@@ -39,22 +39,38 @@ def run_tasks(
     executor: ExecutorName = "local",
     jobs: int = 1,
     scheduler: str | None = None,
+    warm: Callable[[], Any] | None = None,
 ) -> None:
     """``on_result(task, fn(task))`` for every task. ``jobs``: worker processes (local, or the
-    LocalCluster's workers); ``scheduler``: a running Dask scheduler (``tcp://HOST:8786``)."""
+    LocalCluster's workers); ``scheduler``: a running Dask scheduler (``tcp://HOST:8786``). ``warm``:
+    run once in every worker process before its first task (loading what every task needs)."""
     if executor == "dask":
-        _dask(fn, tasks, on_result, jobs, scheduler)
+        _dask(fn, tasks, on_result, jobs, scheduler, warm)
     elif jobs <= 1:
+        if warm is not None:
+            warm()
         for task in tasks:
             on_result(task, fn(task))
     else:
-        _local(fn, tasks, on_result, jobs)
+        _local(fn, tasks, on_result, jobs, warm)
 
 
-def _local(fn: Callable[[Any], Any], tasks: Sequence[Any], on_result: OnResult, jobs: int) -> None:
+def _initialise(warm: Callable[[], Any] | None) -> None:
+    _ignore_sigint()
+    if warm is not None:
+        warm()
+
+
+def _local(
+    fn: Callable[[Any], Any],
+    tasks: Sequence[Any],
+    on_result: OnResult,
+    jobs: int,
+    warm: Callable[[], Any] | None,
+) -> None:
     pending = list(range(len(tasks)))
     for _ in range(LOCAL_RESTARTS + 1):
-        pool = ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_sigint)
+        pool = ProcessPoolExecutor(max_workers=jobs, initializer=_initialise, initargs=(warm,))
         futures: dict[Future[Any], int] = {pool.submit(fn, tasks[i]): i for i in pending}
         broken = False
         try:
@@ -77,7 +93,12 @@ def _local(fn: Callable[[Any], Any], tasks: Sequence[Any], on_result: OnResult, 
 
 
 def _dask(
-    fn: Callable[[Any], Any], tasks: Sequence[Any], on_result: OnResult, jobs: int, scheduler: str | None
+    fn: Callable[[Any], Any],
+    tasks: Sequence[Any],
+    on_result: OnResult,
+    jobs: int,
+    scheduler: str | None,
+    warm: Callable[[], Any] | None,
 ) -> None:
     try:
         from distributed import Client, LocalCluster
@@ -103,6 +124,8 @@ def _dask(
     except OSError as e:
         raise RunError(f"cannot reach the Dask scheduler {scheduler or '(local)'}: {e}") from None
     try:
+        if warm is not None:
+            client.run(warm)  # every worker there now; one that joins later warms on its first task
         futures = {client.submit(fn, t, pure=False, retries=2): i for i, t in enumerate(tasks)}
         try:
             for fut in dask_completed(futures):

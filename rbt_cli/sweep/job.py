@@ -51,6 +51,17 @@ def _prepared(job: SweepJob) -> tuple[Any, Any]:
     return registry, report.index
 
 
+def warm(job: SweepJob) -> None:
+    """Load once, in this worker process, what every run of ``job`` needs: the registry (plugins), the
+    LTM, and the world's code (pybullet for the simulator: a throwaway world is opened and closed)."""
+    from rbt_cli.runtime import open_world
+    from rbt_cli.scenario import load_scenario
+
+    registry, index = _prepared(job)
+    sc, _ = load_scenario(job.scenario, registry, kind=job.kind, ltm_override=job.ltm, index=index)
+    open_world(sc, registry).close()
+
+
 def run_seed(job: SweepJob, seed: int) -> dict[str, Any]:
     """Run ``job`` with ``seed`` (exactly ``rbt run SCENARIO --seed SEED``) and return its row. A seed
     whose scenario is invalid (say, a layout that does not fit) gives a row with outcome "error"."""

@@ -3,6 +3,7 @@ finishes, and summarise every seed of the range from the file."""
 
 from __future__ import annotations
 
+import functools
 import shlex
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -12,7 +13,7 @@ from typing import Any
 from rbt_cli.errors import UsageError
 from rbt_cli.sweep import stats
 from rbt_cli.sweep.executors import ExecutorName, run_tasks
-from rbt_cli.sweep.job import SweepJob, run_seed
+from rbt_cli.sweep.job import SweepJob, run_seed, warm
 from rbt_cli.sweep.store import ResultsStore
 
 FORMAT_VERSION = 1
@@ -96,6 +97,7 @@ def run_sweep(
                 executor=options.executor,
                 jobs=options.jobs,
                 scheduler=options.scheduler,
+                warm=functools.partial(warm, job) if todo else None,
             )
         except KeyboardInterrupt:  # what finished is in the file; say what is there
             interrupted = True

@@ -2,9 +2,9 @@
 (``make bench`` writes ``bench/sweep.json``).
 
 Measured for scenarios/case2.json in the simulator: runs per second with the local executor and with
-a Dask LocalCluster (both 2 workers, after a warm-up sweep that starts the workers); a sweep's wall
-time per run (elapsed x workers / runs) against the same seeds run alone, one after another, in this
-process; and an M-seed sweep with 1 and with 2 workers (efficiency = T1 / (2 T2)).
+a Dask LocalCluster (both 2 workers; the cluster's start-up and its first sweep reported apart); a
+sweep's wall time per run (elapsed x workers / runs) against the same seeds run alone, one after
+another, in this process; and an M-seed sweep with 1 and with 2 workers (efficiency = T1 / (2 T2)).
 """
 
 from __future__ import annotations
@@ -25,10 +25,12 @@ from rbt_cli.sweep.job import SweepJob, run_seed
 from rbt_cli.sweep.run import SweepOptions, run_sweep
 
 
-def _timed_sweep(job: SweepJob, seeds: range, executor: ExecutorName, jobs: int, folder: Path) -> float:
+def _timed_sweep(
+    job: SweepJob, seeds: range, executor: ExecutorName, jobs: int, folder: Path, scheduler: str | None = None
+) -> float:
     out = folder / f"{executor}-{jobs}-{seeds.start}-{seeds.stop}.sqlite"
     t0 = time.perf_counter()
-    doc = run_sweep(job, seeds, SweepOptions(out, executor=executor, jobs=jobs))
+    doc = run_sweep(job, seeds, SweepOptions(out, executor=executor, jobs=jobs, scheduler=scheduler))
     elapsed = time.perf_counter() - t0
     if not doc["complete"]:
         raise RuntimeError(f"the {executor} sweep did not finish")
@@ -36,6 +38,10 @@ def _timed_sweep(job: SweepJob, seeds: range, executor: ExecutorName, jobs: int,
 
 
 def measure(seeds: int = 40, scaling: int = 200) -> dict[str, Any]:
+    import logging
+
+    from distributed import LocalCluster
+
     job = SweepJob(str(shipped("scenarios") / "case2.json"), "sim")
     out: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -46,19 +52,36 @@ def measure(seeds: int = 40, scaling: int = 200) -> dict[str, Any]:
             run_seed(job, s)
             alone.append(time.perf_counter() - t0)
         local = _timed_sweep(job, range(seeds), "local", 2, folder)
-        _timed_sweep(job, range(1000, 1002), "dask", 2, folder)  # warm-up: cluster start-up stays out
-        dask = _timed_sweep(job, range(seeds), "dask", 2, folder)
+        t0 = time.perf_counter()
+        with LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        ) as cluster:
+            out["dask_cluster_start_s"] = round(time.perf_counter() - t0, 3)
+            address = cluster.scheduler_address
+            dask_cold = _timed_sweep(
+                job, range(1000, 1000 + seeds), "dask", 2, folder, address
+            )  # workers warm up
+            dask = _timed_sweep(job, range(seeds), "dask", 2, folder, address)
         out["runs"] = seeds
         out["alone_s_per_run"] = round(statistics.mean(alone), 4)
         out["local_runs_per_s"] = round(seeds / local, 3)
         out["dask_runs_per_s"] = round(seeds / dask, 3)
+        out["dask_first_sweep_runs_per_s"] = round(seeds / dask_cold, 3)
         out["dask_over_local"] = round(local / dask, 3)
         out["local_wall_per_run_over_alone"] = round(local * 2 / seeds / statistics.mean(alone), 3)
         out["dask_wall_per_run_over_alone"] = round(dask * 2 / seeds / statistics.mean(alone), 3)
         t1 = _timed_sweep(job, range(2000, 2000 + scaling), "local", 1, folder)
         t2 = _timed_sweep(job, range(3000, 3000 + scaling), "local", 2, folder)
-        out["scaling"] = {"seeds": scaling, "one_worker_s": round(t1, 2), "two_workers_s": round(t2, 2),
-                          "efficiency": round(t1 / (2 * t2), 3)}  # fmt: skip
+        out["scaling"] = {
+            "seeds": scaling,
+            "one_worker_s": round(t1, 2),
+            "two_workers_s": round(t2, 2),
+            "efficiency": round(t1 / (2 * t2), 3),
+        }
     out["machine"] = {
         "cores": os.cpu_count(),
         "python": platform.python_version(),
