@@ -101,8 +101,7 @@ def _dask(
     warm: Callable[[], Any] | None,
 ) -> None:
     try:
-        from distributed import Client, LocalCluster
-        from distributed import as_completed as dask_completed
+        from distributed import Client
     except ImportError:
         raise UsageError(
             "--executor dask needs Dask distributed, which is not installed",
@@ -111,18 +110,39 @@ def _dask(
     cluster = None
     try:
         if scheduler is None:
-            cluster = LocalCluster(
-                n_workers=jobs,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-            )
+            cluster = local_cluster(jobs)
             client = Client(cluster)
         else:
             client = Client(scheduler, timeout=30)
     except OSError as e:
         raise RunError(f"cannot reach the Dask scheduler {scheduler or '(local)'}: {e}") from None
+    _submit_all(client, fn, tasks, on_result, warm, cluster)
+
+
+def local_cluster(workers: int) -> Any:
+    """A Dask LocalCluster of ``workers`` single-threaded worker processes, with the workers' statistical
+    profiler off: it samples every 10 ms, and on a small machine that costs runs (measured: 0.88x of the
+    local executor's throughput with it, 0.93x without)."""
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        return LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )  # fmt: skip
+
+
+def _submit_all(
+    client: Any,
+    fn: Callable[[Any], Any],
+    tasks: Sequence[Any],
+    on_result: OnResult,
+    warm: Callable[[], Any] | None,
+    cluster: Any,
+) -> None:
+    from distributed import as_completed as dask_completed
+
     try:
         if warm is not None:
             client.run(warm)  # every worker there now; one that joins later warms on its first task

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from rbt_cli.data import shipped
-from rbt_cli.sweep.executors import ExecutorName
+from rbt_cli.sweep.executors import ExecutorName, local_cluster
 from rbt_cli.sweep.job import SweepJob, run_seed
 from rbt_cli.sweep.run import SweepOptions, run_sweep
 
@@ -38,10 +38,6 @@ def _timed_sweep(
 
 
 def measure(seeds: int = 40, scaling: int = 200) -> dict[str, Any]:
-    import logging
-
-    from distributed import LocalCluster
-
     job = SweepJob(str(shipped("scenarios") / "case2.json"), "sim")
     out: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -53,13 +49,7 @@ def measure(seeds: int = 40, scaling: int = 200) -> dict[str, Any]:
             alone.append(time.perf_counter() - t0)
         local = _timed_sweep(job, range(seeds), "local", 2, folder)
         t0 = time.perf_counter()
-        with LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        ) as cluster:
+        with local_cluster(2) as cluster:
             out["dask_cluster_start_s"] = round(time.perf_counter() - t0, 3)
             address = cluster.scheduler_address
             dask_cold = _timed_sweep(
