@@ -30,6 +30,11 @@ def plot(summary: dict[str, Any], rows: list[dict[str, Any]], path: Path) -> Non
     colours = ["#2ca02c"] + ["#d62728"] * len(summary["failures"])
     ax_r.barh(labels[::-1], counts[::-1], color=colours[::-1])
     ax_r.set(title="Runs by outcome / failure reason", xlabel="runs")
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in (ax_t, ax_k):
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax_r.xaxis.set_major_locator(MaxNLocator(integer=True))
     lo, hi = summary["wilson95"] or (0.0, 0.0)
     rate = summary["success_rate"] or 0.0
     fig.suptitle(
