@@ -290,6 +290,7 @@ class PandaWorld:
                 {n: b.position for n, b in boxes.items()}, {n: b.orientation for n, b in boxes.items()}
             ),
             skill=skill,
+            gripper=grasp,
         )
         self._timing.sense_s += time.perf_counter() - start
         return obs
@@ -396,12 +397,22 @@ class PandaWorld:
 
         Its wall time is counted in ``stats.render_s`` only.
         """
-        p = self._client()
         start = time.perf_counter()
-        image = scene.render(p, self.config, width, height)
+        image = self._image(width, height)
         written = write_png(path, image)
         self._timing.render_s += time.perf_counter() - start
         return written
+
+    def frame(self, width: int = 640, height: int = 480) -> Any:
+        """The scene as an ``(height, width, 3)`` uint8 RGB array (the :class:`Films` ability, for
+        videos); its wall time is counted in ``stats.render_s`` only."""
+        start = time.perf_counter()
+        image = self._image(width, height)
+        self._timing.render_s += time.perf_counter() - start
+        return image
+
+    def _image(self, width: int, height: int) -> Any:
+        return scene.render(self._client(), self.config, width, height)
 
     def joint_velocities(self) -> list[float]:
         """The seven arm joints' velocities (rad/s)."""

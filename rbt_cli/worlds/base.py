@@ -125,7 +125,8 @@ class Observation:
 
     ``conditions``: logical conditions by label (``"b_box placed"``). ``values``: sensed numbers by name
     (``"distance b_box"``, metres). ``holding``: the object in the gripper, if any. ``objects``: every
-    object's pose. ``skill``: the skill commanding the robot and its phase, if any.
+    object's pose. ``skill``: the skill commanding the robot and its phase, if any. ``gripper``: where
+    the gripper (its grasp point) is, for worlds that have one.
     """
 
     time: float
@@ -134,6 +135,7 @@ class Observation:
     holding: str | None = None
     objects: Mapping[str, ObjectState] = field(default_factory=dict)
     skill: SkillInfo | None = None
+    gripper: Vec3 | None = None
 
 
 # -- configuration ---------------------------------------------------------------------------------------
@@ -224,6 +226,14 @@ class Renders(Protocol):
     """A world that can draw itself: a PNG of the scene."""
 
     def render(self, path: str | Path, width: int = 640, height: int = 480) -> Path: ...
+
+
+@runtime_checkable
+class Films(Protocol):
+    """A world that can give a picture of itself as pixels: an ``(height, width, 3)`` uint8 RGB array
+    (for videos; :class:`Renders` writes a PNG)."""
+
+    def frame(self, width: int = 640, height: int = 480) -> Any: ...
 
 
 @runtime_checkable

@@ -86,7 +86,7 @@ class InstantWorld:
             values[k_distance] = 0.0 if name == held else math.dist(g, pos)
             conditions[k_picked] = name == held
             conditions[k_placed] = name != held and math.dist(pos, self.targets[name]) <= tol
-        return Observation(self.time, conditions, values, held, Poses(dict(boxes)))
+        return Observation(self.time, conditions, values, held, Poses(dict(boxes)), None, g)
 
     def step(self) -> None:
         self._ticks += 1
