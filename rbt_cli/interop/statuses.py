@@ -10,6 +10,13 @@ instantiated plan, so a renderer that rebuilds the same tree finds each node aga
 
 ``rbt run --trace FILE.jsonl --trace-statuses`` writes it (``RunOptions.trace_statuses``), using
 :meth:`rbt_cli.tree.rbt.Rbt.statuses` after each tick has been timed.
+
+Both trace formats are read. Format 1 (no header line, tick lines only) keys ``statuses`` by the
+dotted paths above. Format 2 (``rbt_cli.runtime.trace``: a header line with ``format_version`` 2,
+``"record": "tick"`` lines, a summary line) keys them by node paths of names (``rbt_root/sequence_1``,
+see :func:`rbt_cli.runtime.trace.split_path`); :func:`read_tick` skips the header and summary and
+returns the tick record with ``format_version`` added, and :func:`tick_view` maps node paths onto the
+rebuilt tree (a path it cannot find there is left uncoloured, with a warning).
 """
 
 from __future__ import annotations
@@ -24,6 +31,7 @@ from rbt_cli.errors import Problem, RbtError
 from rbt_cli.events import describe
 from rbt_cli.interop.dot import Colouring
 from rbt_cli.ltm.model import LtmIndex
+from rbt_cli.runtime.trace import plan_paths, split_path
 from rbt_cli.tree.instantiate import PlanNode
 from rbt_cli.tree.slot import SLOT_LABEL
 
@@ -48,6 +56,7 @@ def read_tick(path: str | os.PathLike[str], tick: int) -> dict[str, Any]:
         raise TraceError(Problem(shown, message="does not exist")) from None
     except OSError as e:
         raise TraceError(Problem(shown, message=f"cannot be read: {e.strerror}")) from None
+    version = 1
     with f:
         for number, raw in enumerate(_lines(f, shown), start=1):
             if not raw.strip():
@@ -58,13 +67,25 @@ def read_tick(path: str | os.PathLike[str], tick: int) -> dict[str, Any]:
                 raise TraceError(
                     Problem(shown, path=f"line {number}", message=f"is not a JSON trace record: {e}")
                 ) from None
+            kind = record.get("record") if isinstance(record, dict) else None
+            if kind == "header":
+                version = record.get("format_version", 1)
+                if not isinstance(version, int) or version > 2:
+                    raise TraceError(
+                        Problem(
+                            shown, path=f"line {number}", message=f"trace format {version!r} is not 1 or 2"
+                        )
+                    )
+                continue
+            if kind == "summary":
+                continue
             if not isinstance(record, dict) or not isinstance(record.get("tick"), int):
                 raise TraceError(
                     Problem(shown, path=f"line {number}", message="is not a trace record (no integer 'tick')")
                 )
             if record["tick"] == tick:
-                _check_record(record, shown, number)
-                return record
+                _check_record(record, shown, number, version)
+                return {**record, "format_version": version}
             seen.append(record["tick"])
     if not seen:
         raise TraceError(Problem(shown, message="holds no trace records"))
@@ -83,7 +104,7 @@ def _lines(f: IO[bytes], shown: str) -> Iterator[bytes]:
         yield line
 
 
-def _check_record(record: Mapping[str, Any], shown: str, number: int) -> None:
+def _check_record(record: Mapping[str, Any], shown: str, number: int, version: int = 1) -> None:
     def bad(message: str) -> TraceError:
         return TraceError(Problem(shown, path=f"line {number}", message=message))
 
@@ -98,13 +119,36 @@ def _check_record(record: Mapping[str, Any], shown: str, number: int) -> None:
     if not isinstance(statuses, dict):
         raise bad("'statuses' must be an object {path: status}")
     for key, value in statuses.items():
-        if not all(part.isdigit() for part in key.split(".")) or value not in STATUSES:
+        if version >= 2:
+            try:
+                split_path(key)
+            except ValueError as e:
+                raise bad(f"'statuses' entry {key!r}: {e}") from None
+            if value not in STATUSES:
+                raise bad(f"'statuses' entry {key!r}: {value!r} is not SUCCESS|FAILURE|RUNNING|INVALID")
+        elif not all(part.isdigit() for part in key.split(".")) or value not in STATUSES:
             raise bad(
                 f"'statuses' entry {key!r}: {value!r} is not 'dotted.path': SUCCESS|FAILURE|RUNNING|INVALID"
             )
 
 
 # -- one tick of a trace as a picture ---------------------------------------------------------------------
+
+
+def _dotted(root: PlanNode, statuses: Mapping[str, str], warnings: list[str]) -> dict[str, str]:
+    """Format 2 statuses (by node path) keyed by the dotted paths of ``root``'s nodes."""
+    dotted = {path: d for d, path, _ in plan_paths(root)}
+    out: dict[str, str] = {}
+    missing = 0
+    for path, status in statuses.items():
+        d = dotted.get(path)
+        if d is None:
+            missing += 1
+        else:
+            out[d] = status
+    if missing:
+        warnings.append(f"{missing} node paths of the trace are not in the rebuilt tree: left uncoloured")
+    return out
 
 
 def find_slot(root: PlanNode) -> str | None:
@@ -188,6 +232,8 @@ def tick_view(
                 f"{count(root)}: was it recorded with another LTM or scenario?"
             )
     statuses = record.get("statuses")
+    if statuses is not None and record.get("format_version", 1) >= 2:
+        statuses = _dotted(root, statuses, warnings if subtask_plans is not None else [])
     caption = [
         f"tick {record['tick']} · t = {float(record.get('time', 0.0)):.2f} s · root {record['status']}"
     ]

@@ -1,5 +1,6 @@
-"""Observers of a run: they receive tick records, never the tree. The trace writer and the snapshot
-writer live here; the CLI's live output is one more observer (``rbt_cli.commands.run``).
+"""Observers of a run: they receive tick records, never the tree. The snapshot writer lives here, the
+trace writer in ``rbt_cli.runtime.trace``; the CLI's live output is one more observer
+(``rbt_cli.commands.run``).
 
 The loop calls :meth:`Observer.started` once, :meth:`Observer.ticked` after every tick,
 :meth:`Observer.ending` when the outcome is known (the world still open) and :meth:`Observer.finished`
@@ -8,12 +9,9 @@ with the result.
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
-from typing import IO
 
-from rbt_cli.errors import Problem, RunError
 from rbt_cli.events import EventKind, Outcome
 from rbt_cli.runtime.records import RunResult, TickRecord
 from rbt_cli.scenario.model import Scenario
@@ -21,7 +19,13 @@ from rbt_cli.worlds.base import Renders, Retreats, SkillState, World
 
 
 class Observer:
-    """Watches a run. Override what you need; every method does nothing by default."""
+    """Watches a run. Override what you need; every method does nothing by default.
+
+    ``seconds``: wall time this observer spent that is not the run's own (pictures, videos, pacing):
+    the run's wall time and real-time factor leave it out.
+    """
+
+    seconds: float = 0.0
 
     def started(self, scenario: Scenario) -> None:
         """Before the first tick."""
@@ -37,23 +41,6 @@ class Observer:
 
     def close(self) -> None:
         """Always, last (also after an error)."""
-
-
-class TraceWriter(Observer):
-    """``--trace FILE.jsonl``: one JSON object per tick, flushed per tick (a crash loses nothing ticked)."""
-
-    def __init__(self, path: Path) -> None:
-        try:
-            self.file: IO[str] = open(path, "w", encoding="utf-8")  # noqa: SIM115 -- closed in close()
-        except OSError as e:
-            raise RunError(Problem(str(path), message=f"cannot write the trace: {e.strerror}")) from None
-
-    def ticked(self, record: TickRecord) -> None:
-        self.file.write(json.dumps(record.as_dict(), separators=(",", ":")) + "\n")
-        self.file.flush()
-
-    def close(self) -> None:
-        self.file.close()
 
 
 #: Events after which the snapshot writer takes a picture.

@@ -86,7 +86,9 @@ def test_ctrl_c_halts_flushes_and_exits_130(tmp_path: Path) -> None:
     assert proc.returncode == 130, (out, err)
     assert "Traceback" not in out + err
     lines = trace.read_text().splitlines()
-    assert lines and json.loads(lines[-1])["tick"] == len(lines)  # every record written whole
+    # every record written whole; trace format 2: a header, the ticks, the summary
+    assert lines and json.loads(lines[-1])["record"] == "summary"
+    assert json.loads(lines[-2])["tick"] == json.loads(lines[-1])["ticks"] == len(lines) - 2
     assert "Subtasks" in out and "Timing" in out
     assert out.strip().splitlines()[-1].startswith("interrupted: interrupted at tick ")
 

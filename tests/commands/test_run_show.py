@@ -47,9 +47,12 @@ def test_run_writes_a_jsonl_trace(tmp_path: Path) -> None:
         app, ["run", str(ROOT / "scenarios/case2.json"), "-m", "instant", "--trace", str(trace)]
     )
     assert result.exit_code == 0, result.output
-    records = [json.loads(x) for x in trace.read_text().splitlines()]
+    lines = [json.loads(x) for x in trace.read_text().splitlines()]
+    assert lines[0]["record"] == "header" and lines[-1]["record"] == "summary"  # trace format 2
+    records = lines[1:-1]
     assert [r["tick"] for r in records] == list(range(1, 8))
-    assert set(records[0]) == {"tick", "time", "status", "loaded", "priorities", "events", "nodes", "tick_ns"}
+    assert set(records[0]) == {"record", "tick", "time", "status", "loaded", "priorities", "events", "nodes",
+                               "tick_ns", "world", "skill_events"}  # fmt: skip
 
 
 def test_run_deadlock_exits_1(tmp_path: Path) -> None:

@@ -35,7 +35,7 @@ def status_trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
         ["run", str(ROOT / "scenarios/case1.json"), "-m", "instant", "--trace", str(out), "--trace-statuses"],
     )
     assert result.exit_code == 0, result.output
-    assert len(out.read_text().splitlines()) == 7
+    assert len(out.read_text().splitlines()) == 9  # trace format 2: a header, 7 ticks, the summary
     return out
 
 
@@ -83,7 +83,7 @@ def test_tick_with_statuses_and_dynamic_branch(shipped_index: Any, status_trace:
     from rbt_cli.commands.show import _subtask_plans
 
     record = read_tick(status_trace, 4)
-    assert record["loaded"] == "sort g_box" and record["statuses"]["0"] == "RUNNING"
+    assert record["loaded"] == "sort g_box" and record["statuses"]["rbt_root"] == "RUNNING"  # format 2 paths
     plans = _subtask_plans(ROOT / "scenarios/case1.json", (ROOT / "ltm",), [])
     view = tick_view(shipped_index, "rbt_root", record, subtask_plans=plans)
     assert view.warnings == ()

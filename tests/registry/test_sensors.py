@@ -64,7 +64,8 @@ def test_a_plugin_condition_can_trigger_a_disturbance(tmp_path: Path) -> None:
     path, plugin = files(tmp_path, disturbances=knock)
     result = run(path, plugin, "--trace", str(tmp_path / "t.jsonl"))
     assert result.exit_code == 0, result.output
-    records = [json.loads(line) for line in (tmp_path / "t.jsonl").read_text().splitlines()]
+    lines = [json.loads(line) for line in (tmp_path / "t.jsonl").read_text().splitlines()]
+    records = [r for r in lines if r["record"] == "tick"]  # trace format 2: header, ticks, summary
     fired = [(r["tick"], e["label"]) for r in records for e in r["events"] if e["kind"] == "disturbance"]
     # g_box is placed during tick 4; tick 5 senses 'g_box stored' (the plugin's condition), the knock fires
     # and sort g_box, still loaded, places it again; its postcondition then holds from tick 6

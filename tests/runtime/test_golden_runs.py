@@ -4,9 +4,11 @@ The golden files in ``tests/golden/`` were recorded with ``rbt run SCENARIO --mo
 --format json`` (through the CLI, so they do not depend on library internals). A deliberate change of
 behaviour re-records them::
 
-    RBT_UPDATE_GOLDEN=1 .venv/bin/python -m pytest tests/test_golden_runs.py
+    RBT_UPDATE_GOLDEN=1 .venv/bin/python -m pytest tests/runtime/test_golden_runs.py
 
-and the diff of ``tests/golden/`` then shows what changed, tick by tick.
+and the diff of ``tests/golden/`` then shows what changed, tick by tick. The traces are format 2
+(``rbt_cli.runtime.trace``): the header is pinned whole, the tick records (``tick_ns`` aside) by their
+hash, and the summary line must equal the ``--format json`` summary.
 """
 
 from __future__ import annotations
@@ -36,11 +38,17 @@ def _record(name: str, mode: str, tmp: Path, statuses: bool) -> dict[str, Any]:
     result = CliRunner().invoke(app, args + (["--trace-statuses"] if statuses else []))
     assert result.exit_code == 0, result.output
     summary = {k: v for k, v in json.loads(result.stdout).items() if k not in TIMING}
-    records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
+    lines = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
+    header, footer = lines[0], lines[-1]
+    assert header["record"] == "header" and footer["record"] == "summary"
+    assert {k: v for k, v in footer.items() if k not in TIMING | {"record"}} == summary
+    records = lines[1:-1]
     for r in records:
+        assert r.pop("record") == "tick"
         del r["tick_ns"]
     body = json.dumps(records, sort_keys=True, separators=(",", ":"))
     return {
+        "header": header,
         "summary": summary,
         "ticks_with_events": [
             {k: r[k] for k in ("tick", "time", "status", "loaded", "events", "nodes")}
@@ -65,6 +73,7 @@ def test_shipped_scenario_runs_as_recorded(
     if os.environ.get("RBT_UPDATE_GOLDEN"):
         path.write_text(json.dumps(got, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     want = json.loads(path.read_text(encoding="utf-8"))
+    assert got["header"] == want["header"]
     assert got["summary"] == want["summary"]
     assert got["ticks_with_events"] == want["ticks_with_events"]
     assert got["first_ticks"] == want["first_ticks"]

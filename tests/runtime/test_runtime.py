@@ -244,6 +244,7 @@ def test_same_scenario_same_trace(load_shipped, tmp_path: Path) -> None:  # type
         path = tmp_path / f"t{i}.jsonl"
         run(sc, index, trace=path)
         lines = [json.loads(x) for x in path.read_text().splitlines()]
+        lines = [r for r in lines if r["record"] == "tick"]  # trace format 2: header and summary aside
         for rec in lines:
             rec.pop("tick_ns")
         traces.append(lines)

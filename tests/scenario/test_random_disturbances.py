@@ -211,7 +211,8 @@ def test_an_instant_run_fires_the_drawn_disturbance(tmp_path: Path) -> None:
     )
     assert result.exit_code == 0, result.output
     assert json.loads(result.output)["goal_reached"] is True
-    records = [json.loads(line) for line in trace.read_text().splitlines()]
+    lines = [json.loads(line) for line in trace.read_text().splitlines()]
+    records = [r for r in lines if r["record"] == "tick"]  # trace format 2: header, ticks, summary
     fired = [(r["time"], e) for r in records for e in r["events"] if e["kind"] == "disturbance"]
     assert len(fired) == 1
     time, event = fired[0]

@@ -1,0 +1,290 @@
+"""``rbt run --trace FILE.jsonl``: the trace, one JSON object per line (JSON Lines), format version 2.
+
+Every line is a record with a ``"record"`` field (the JSON Schema: ``rbt schema trace``,
+``rbt_cli/schemas/trace.schema.json``):
+
+- line 1, ``"header"``: ``format_version`` (2), ``rbt`` (its version), ``scenario`` (the path as given),
+  ``mode``, ``seed``, ``task``, ``subtasks`` (names, in scenario order) and ``tree``: the static tree
+  before any load, depth first, each node ``{"path", "name", "kind"}`` (kind: sequence, fallback,
+  parallel, decorator, condition, action);
+- one ``"tick"`` record per tick: the fields of :meth:`TickRecord.as_dict` (``statuses`` keyed by
+  node paths, below), ``world`` (what was sensed at the start of the tick: ``objects`` {name:
+  {position, orientation}}, ``gripper``, ``holding``, ``skill`` {verb, params, phase} or null; lengths
+  rounded to 0.1 mm, quaternions to 1e-4) and ``skill_events`` (below);
+- last, ``"summary"``: the ``--format json`` summary (:meth:`RunResult.summary`; its ``format_version``
+  is the summary's own). Written whenever the run ends with a result, Ctrl-C included; a run that
+  stops with an error has no summary line.
+
+Each line is written with one ``write`` and flushed at once, so a killed run leaves whole lines.
+
+**Node paths.** A node's path is its steps from the root joined by ``/``; a step is the node's name
+with ``\\`` , ``/`` and ``#`` escaped by a backslash (``\\\\``, ``\\/``, ``\\#``), followed by ``#k``
+when it is the (k+1)-th of its siblings with that name (k >= 1; the first has no suffix). So
+``rbt_root/parallel_1/A(execute subtree)`` and ``rbt_root/seq/pick#1`` (the second ``pick`` under
+``seq``); a name ``a/b`` is the step ``a\\/b``. :func:`node_path` builds one, :func:`split_path` reads
+one back.
+
+**Skill events**, derived from consecutive observations (``time``: the sim time of the observation
+that saw it): ``grasped`` (holding went from nothing, or another object, to the object),
+``released`` (holding went from the object to nothing or another one), ``slipped`` (a release in a
+tick whose events give a reason mentioning "slipped"), and ``settled`` (a released or slipped
+object's position moved less than :data:`SETTLE_M` since the previous tick; reported once per
+release).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Iterator, Sequence
+from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any
+
+from rbt_cli.errors import Problem, RbtError, RunError
+from rbt_cli.runtime.observers import Observer
+from rbt_cli.runtime.records import RunResult, TickRecord
+from rbt_cli.scenario.model import Scenario
+from rbt_cli.worlds.base import Observation
+
+if TYPE_CHECKING:
+    from py_trees.behaviour import Behaviour
+
+    from rbt_cli.ltm.model import LtmIndex
+    from rbt_cli.tree.instantiate import PlanNode
+    from rbt_cli.tree.rbt import Rbt
+
+#: The trace's line format (the header's ``format_version``); format 1 had tick lines only, no
+#: ``record`` field, and dotted child-index paths ("0.1.0") in ``statuses``.
+TRACE_FORMAT_VERSION = 2
+#: A released object has settled when it moved less than this (metres) from one tick to the next.
+SETTLE_M = 1e-4
+_ESCAPES = str.maketrans({"\\": "\\\\", "/": "\\/", "#": "\\#"})
+
+
+# -- node paths -------------------------------------------------------------------------------------------
+
+
+def node_step(name: str, k: int) -> str:
+    """One step of a node path: ``name`` escaped, plus ``#k`` for the (k+1)-th same-named sibling."""
+    step = name.translate(_ESCAPES)
+    return f"{step}#{k}" if k else step
+
+
+def node_path(steps: Iterable[tuple[str, int]]) -> str:
+    """The path of ``[(name, k), ...]`` from the root (see the module docstring)."""
+    return "/".join(node_step(name, k) for name, k in steps)
+
+
+def split_path(path: str) -> list[tuple[str, int]]:
+    """The ``[(name, k), ...]`` steps of a node path; ValueError if it is not one."""
+    steps: list[tuple[str, int]] = []
+    name: list[str] = []
+    index: str | None = None  # the digits after an unescaped '#', if one was seen
+    i = 0
+    while i <= len(path):
+        c = path[i] if i < len(path) else "/"
+        if c == "/":
+            if index is not None and (not index.isdigit() or int(index) < 1 or index != str(int(index))):
+                raise ValueError(f"bad sibling index '#{index}' in node path {path!r}")
+            steps.append(("".join(name), int(index) if index else 0))
+            name, index = [], None
+        elif index is not None:
+            index += c
+        elif c == "\\":
+            if i + 1 >= len(path) or path[i + 1] not in "\\/#":
+                raise ValueError(f"bad escape at {i} in node path {path!r}")
+            name.append(path[i + 1])
+            i += 1
+        elif c == "#":
+            index = ""
+        else:
+            name.append(c)
+        i += 1
+    return steps
+
+
+def _named_children(children: Sequence[Any]) -> Iterator[tuple[int, Any, int]]:
+    """``(child index, child, k)``: k counts the earlier siblings with the same name."""
+    seen: dict[str, int] = {}
+    for i, child in enumerate(children):
+        k = seen.get(child.name, 0)
+        seen[child.name] = k + 1
+        yield i, child, k
+
+
+def plan_paths(root: PlanNode) -> list[tuple[str, str, PlanNode]]:
+    """``(dotted child-index path, node path, node)`` of every node of a plan, depth first."""
+    out: list[tuple[str, str, PlanNode]] = []
+    stack: list[tuple[PlanNode, str, str]] = [(root, "0", node_step(root.name, 0))]
+    while stack:
+        node, dotted, path = stack.pop()
+        out.append((dotted, path, node))
+        kids = [
+            (c, f"{dotted}.{i}", f"{path}/{node_step(c.name, k)}")
+            for i, c, k in _named_children(node.children)
+        ]
+        stack.extend(reversed(kids))
+    return out
+
+
+def tree_paths(root: Behaviour) -> dict[str, str]:
+    """``{dotted child-index path: node path}`` of every node of a live py_trees tree."""
+    out: dict[str, str] = {}
+    stack: list[tuple[Behaviour, str, str]] = [(root, "0", node_step(root.name, 0))]
+    while stack:
+        node, dotted, path = stack.pop()
+        out[dotted] = path
+        stack.extend(
+            (c, f"{dotted}.{i}", f"{path}/{node_step(c.name, k)}")
+            for i, c, k in _named_children(node.children)
+        )
+    return out
+
+
+# -- world state and skill events ---------------------------------------------------------------------------
+
+
+def _vec(v: Sequence[float], digits: int = 4) -> list[float]:
+    return [round(x, digits) for x in v]
+
+
+def world_state(obs: Observation, objects: bool = True) -> dict[str, Any]:
+    """The ``world`` field of a tick record: what the tick sensed, rounded (``objects=False``: all but
+    the objects)."""
+    skill = obs.skill
+    poses = {
+        name: {"position": _vec(s.position), "orientation": _vec(s.orientation)}
+        for name, s in (obs.objects.items() if objects else ())
+    }
+    return {
+        **({"objects": poses} if objects else {}),
+        "gripper": _vec(obs.gripper) if obs.gripper is not None else None,
+        "holding": obs.holding,
+        "skill": None
+        if skill is None
+        else {"verb": skill.verb, "params": dict(skill.params), "phase": skill.phase},
+    }
+
+
+class SkillEvents:
+    """Derives grasped / released / slipped / settled from consecutive observations."""
+
+    def __init__(self) -> None:
+        self.holding: str | None = None
+        self.falling: dict[str, tuple[float, float, float]] = {}  # released, not settled: last position
+
+    def update(self, obs: Observation, events: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+        out: list[dict[str, Any]] = []
+        t = round(obs.time, 6)
+        before, now = self.holding, obs.holding
+        for name, last in list(self.falling.items()):
+            state = obs.objects.get(name)
+            if state is None or name == now:
+                del self.falling[name]
+                continue
+            p = state.position
+            if max(abs(a - b) for a, b in zip(p, last, strict=True)) < SETTLE_M:
+                out.append({"kind": "settled", "object": name, "time": t})
+                del self.falling[name]
+            else:
+                self.falling[name] = p
+        if before != now:
+            if before is not None:
+                slipped = any("slipped" in str(e.get("reason", "")) for e in events)
+                out.append({"kind": "slipped" if slipped else "released", "object": before, "time": t})
+                state = obs.objects.get(before)
+                if state is not None:
+                    self.falling[before] = state.position
+            if now is not None:
+                out.append({"kind": "grasped", "object": now, "time": t})
+            self.holding = now
+        return out
+
+
+# -- the writer ---------------------------------------------------------------------------------------------
+
+
+def _dumps(record: dict[str, Any]) -> str:
+    return json.dumps(record, separators=(",", ":"), ensure_ascii=False) + "\n"
+
+
+class TraceWriter(Observer):
+    """``--trace FILE.jsonl``: header, one record per tick, summary; each line flushed when written."""
+
+    def __init__(self, path: Path, rbt: Rbt | None = None, index: LtmIndex | None = None) -> None:
+        self.rbt, self.index = rbt, index
+        self.events = SkillEvents()
+        self.poses: dict[str, tuple[Any, str]] = {}  # name -> (pose, its JSON)
+        try:
+            self.file: IO[str] = open(path, "w", encoding="utf-8")  # noqa: SIM115 -- closed in close()
+        except OSError as e:
+            raise RunError(Problem(str(path), message=f"cannot write the trace: {e.strerror}")) from None
+
+    def _write(self, record: dict[str, Any]) -> None:
+        self.file.write(_dumps(record))
+        self.file.flush()
+
+    def _tree(self, task: str) -> list[dict[str, str]]:
+        if self.index is None:
+            return []
+        from rbt_cli.tree.instantiate import Instantiator
+
+        try:
+            root = Instantiator(self.index, partial=True).compile(task).root
+        except RbtError:  # the header's tree is a convenience: the run goes on without it
+            return []
+        return [
+            {"path": path, "name": node.name, "kind": str(node.kind)} for _, path, node in plan_paths(root)
+        ]
+
+    def started(self, scenario: Scenario) -> None:
+        from rbt_cli import __version__
+
+        self._write(
+            {
+                "record": "header",
+                "format_version": TRACE_FORMAT_VERSION,
+                "rbt": __version__,
+                "scenario": str(scenario.path),
+                "mode": scenario.kind,
+                "seed": scenario.world.seed,
+                "task": scenario.task,
+                "tree": self._tree(scenario.task),
+                "subtasks": [s.name for s in scenario.subtasks],
+            }
+        )
+
+    def _world(self, obs: Observation) -> str:
+        """``world_state(obs)`` as JSON; an object's pose is serialised again only when it changed
+        (most objects rest most of the time: this keeps the trace cheap)."""
+        parts = []
+        for name, s in obs.objects.items():
+            key = (s.position, s.orientation)
+            cached = self.poses.get(name)
+            if cached is None or cached[0] != key:
+                pose = {"position": _vec(s.position), "orientation": _vec(s.orientation)}
+                cached = (key, json.dumps(name, ensure_ascii=False) + ":" + _dumps(pose)[:-1])
+                self.poses[name] = cached
+            parts.append(cached[1])
+        rest = world_state(obs, objects=False)
+        return '{"objects":{' + ",".join(parts) + "}," + _dumps(rest)[1:-1]
+
+    def ticked(self, record: TickRecord) -> None:
+        out: dict[str, Any] = {"record": "tick", **record.as_dict()}
+        if record.statuses is not None and self.rbt is not None:
+            paths = tree_paths(self.rbt.root)
+            out["statuses"] = {paths[k]: v for k, v in record.statuses.items() if k in paths}
+        obs = record.observation
+        if obs is None:
+            out["world"], out["skill_events"] = None, []
+            self._write(out)
+            return
+        out["skill_events"] = self.events.update(obs, record.events)
+        line = _dumps(out)
+        self.file.write(line[:-2] + ',"world":' + self._world(obs) + "}\n")
+        self.file.flush()
+
+    def finished(self, result: RunResult) -> None:
+        self._write({"record": "summary", **result.summary()})
+
+    def close(self) -> None:
+        self.file.close()

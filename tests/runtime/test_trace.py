@@ -1,0 +1,191 @@
+"""The trace, format 2: node paths by name, header / tick / summary records valid against
+``rbt schema trace``, skill events, and a summary line at every stop (a budget, Ctrl-C)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import py_trees
+import pytest
+from typer.testing import CliRunner
+
+from rbt_cli.cli import app
+from rbt_cli.interop.statuses import read_tick
+from rbt_cli.runtime.trace import SETTLE_M, SkillEvents, node_path, split_path, tree_paths
+from rbt_cli.worlds.base import ObjectState, Observation
+
+ROOT = Path(__file__).resolve().parents[2]
+PLUGINS = ROOT / "tests" / "plugins"
+
+
+def _schema() -> dict[str, Any]:
+    result = CliRunner().invoke(app, ["schema", "trace"])
+    assert result.exit_code == 0, result.output
+    schema: dict[str, Any] = json.loads(result.stdout)
+    jsonschema.Draft202012Validator.check_schema(schema)
+    return schema
+
+
+def _run(tmp_path: Path, mode: str, *extra: str) -> list[dict[str, Any]]:
+    trace = tmp_path / f"{mode}.jsonl"
+    args = ["run", str(ROOT / "scenarios/case1.json"), "-m", mode, "--trace", str(trace), *extra]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    return [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
+
+
+def _check_lines(lines: list[dict[str, Any]]) -> None:
+    validator = jsonschema.Draft202012Validator(_schema())
+    for number, line in enumerate(lines, start=1):
+        errors = [e.message for e in validator.iter_errors(line)]
+        assert not errors, (number, errors)
+    kinds = [r["record"] for r in lines]
+    assert kinds[0] == "header" and kinds[-1] == "summary" and set(kinds[1:-1]) == {"tick"}
+    assert [r["tick"] for r in lines[1:-1]] == list(range(1, len(lines) - 1))
+
+
+# -- node paths -----------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "steps",
+    [
+        [("rbt_root", 0)],
+        [("root", 0), ("pick", 0), ("pick", 1), ("pick", 12)],
+        [("a/b", 0), ("c#1", 0), ("back\\slash", 2), ("", 0), ("#", 1), ("/", 0)],
+    ],
+)
+def test_node_paths_round_trip(steps: list[tuple[str, int]]) -> None:
+    assert split_path(node_path(steps)) == steps
+
+
+def test_node_path_spelling_and_bad_paths() -> None:
+    assert node_path([("rbt_root", 0), ("a/b", 0), ("pick", 1)]) == "rbt_root/a\\/b/pick#1"
+    assert split_path("x/y") != split_path("x\\/y")
+    for bad in ("a\\x", "a#0", "a#01", "a#b", "a\\"):
+        with pytest.raises(ValueError):
+            split_path(bad)
+
+
+def test_live_tree_paths_tell_duplicate_and_slashed_labels_apart() -> None:
+    def leaf(name: str) -> py_trees.behaviour.Behaviour:
+        return py_trees.behaviours.Success(name)
+
+    root = py_trees.composites.Sequence(
+        "root", memory=False, children=[leaf("pick"), leaf("a/b"), leaf("pick"), leaf("a"), leaf("pick")]
+    )
+    paths = tree_paths(root)
+    assert paths == {
+        "0": "root",
+        "0.0": "root/pick",
+        "0.1": "root/a\\/b",
+        "0.2": "root/pick#1",
+        "0.3": "root/a",
+        "0.4": "root/pick#2",
+    }
+    assert len(set(paths.values())) == len(paths)
+
+
+# -- records --------------------------------------------------------------------------------------------
+
+
+def test_instant_trace_lines_are_valid_and_renderable(tmp_path: Path, shipped_index: Any) -> None:
+    lines = _run(tmp_path, "instant", "--trace-statuses")
+    _check_lines(lines)
+    header, summary = lines[0], lines[-1]
+    assert header["format_version"] == 2 and header["task"] == "rbt_root"
+    assert header["subtasks"] == ["sort b_box", "sort g_box", "sort r_box"]
+    assert header["tree"][0] == {"path": "rbt_root", "name": "rbt_root", "kind": "fallback"}
+    assert summary["outcome"] == "goal" and summary["ticks"] == len(lines) - 2
+    tick = lines[4]
+    assert tick["statuses"]["rbt_root"] == "RUNNING"
+    assert set(tick["world"]["objects"]) == {"b_box", "g_box", "r_box"}
+    # read back: format 2 node paths colour the rebuilt tree as format 1's dotted paths did
+    from rbt_cli.commands.show import _subtask_plans
+    from rbt_cli.interop.statuses import tick_view
+
+    record = read_tick(tmp_path / "instant.jsonl", 4)
+    assert record["format_version"] == 2
+    plans = _subtask_plans(ROOT / "scenarios/case1.json", (ROOT / "ltm",), [])
+    view = tick_view(shipped_index, "rbt_root", record, subtask_plans=plans)
+    assert view.warnings == ()
+    assert view.colouring.statuses is not None and len(view.colouring.statuses) == len(record["statuses"])
+    assert view.colouring.statuses["0"] == "RUNNING"
+
+
+def test_format_1_traces_still_read(tmp_path: Path) -> None:
+    trace = tmp_path / "old.jsonl"
+    trace.write_text('{"tick": 1, "status": "RUNNING", "statuses": {"0": "RUNNING", "0.1": "FAILURE"}}\n')
+    record = read_tick(trace, 1)
+    assert record["format_version"] == 1 and record["statuses"]["0.1"] == "FAILURE"
+
+
+def test_sim_trace_lines_are_valid_with_world_state_and_skill_events(tmp_path: Path) -> None:
+    pytest.importorskip("pybullet")
+    lines = _run(tmp_path, "sim")
+    _check_lines(lines)
+    ticks = lines[1:-1]
+    assert all(t["world"]["gripper"] is not None for t in ticks)
+    assert any(t["world"]["skill"] is not None and t["world"]["skill"]["phase"] for t in ticks)
+    events = [e for t in ticks for e in t["skill_events"]]
+    kinds = [e["kind"] for e in events]
+    assert kinds.count("grasped") == 3 and kinds.count("released") == 3 and "settled" in kinds
+    assert [e["object"] for e in events if e["kind"] == "grasped"] == lines[-1]["order"]
+    assert all(e["time"] <= t["time"] for t in ticks for e in t["skill_events"])
+
+
+def test_skill_events_from_observations() -> None:
+    def obs(t: float, holding: str | None, z: float) -> Observation:
+        return Observation(t, {}, {}, holding, {"box": ObjectState((0.0, 0.0, z))})
+
+    derive = SkillEvents()
+    assert derive.update(obs(0.0, None, 0.1), []) == []
+    assert derive.update(obs(0.1, "box", 0.2), []) == [{"kind": "grasped", "object": "box", "time": 0.1}]
+    slip = [{"kind": "retry", "reason": "pick box: grasp slipped"}]
+    assert derive.update(obs(0.2, None, 0.15), slip) == [{"kind": "slipped", "object": "box", "time": 0.2}]
+    assert derive.update(obs(0.3, None, 0.05), []) == []  # still falling
+    settled = derive.update(obs(0.4, None, 0.05 + SETTLE_M / 2), [])
+    assert settled == [{"kind": "settled", "object": "box", "time": 0.4}]
+    assert derive.update(obs(0.5, None, 0.05), []) == []  # once per release
+    derive.update(obs(0.6, "box", 0.05), [])
+    assert derive.update(obs(0.7, None, 0.05), []) == [{"kind": "released", "object": "box", "time": 0.7}]
+
+
+# -- every stop ends with a summary ---------------------------------------------------------------------
+
+
+def test_a_budget_stop_ends_with_the_summary(tmp_path: Path) -> None:
+    trace = tmp_path / "t.jsonl"
+    args = ["run", str(ROOT / "scenarios/case1.json"), "-m", "instant", "--trace", str(trace)]
+    CliRunner().invoke(app, [*args, "--max-ticks", "3"])
+    lines = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
+    _check_lines(lines)
+    assert lines[-1]["outcome"] == "budget" and lines[-1]["ticks"] == 3 == len(lines) - 2
+
+
+def test_ctrl_c_leaves_whole_lines_and_a_summary(tmp_path: Path) -> None:
+    trace = tmp_path / "t.jsonl"
+    cmd = [sys.executable, "-m", "rbt_cli", "run", str(ROOT / "scenarios/case1.json"), "-m", "instant",
+           "--plugin", "forever_plugin", "--max-ticks", "100000000", "--trace", str(trace)]  # fmt: skip
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(PLUGINS), env.get("PYTHONPATH", "")])
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT)
+    deadline = time.monotonic() + 60
+    while (not trace.exists() or trace.stat().st_size < 10_000) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, (out, err)
+    lines = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
+    _check_lines(lines)
+    assert lines[-1]["outcome"] == "interrupted"
+    # Ctrl-C between an observed tick and the loop keeping its record: the trace holds one tick more
+    assert lines[-1]["ticks"] in (len(lines) - 2, len(lines) - 3)
