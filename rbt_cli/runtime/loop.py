@@ -9,10 +9,13 @@ tree and the arm and ends the run as interrupted.
 
 from __future__ import annotations
 
+import signal
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 from py_trees.common import Status
 
@@ -22,8 +25,9 @@ from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.registry import Registry
 from rbt_cli.runtime import outcome
 from rbt_cli.runtime.disturber import Disturber
-from rbt_cli.runtime.observers import Observer, SnapshotWriter, TraceWriter
+from rbt_cli.runtime.observers import Observer, SnapshotWriter
 from rbt_cli.runtime.records import RunResult, SubtaskSummary, TickRecord
+from rbt_cli.runtime.trace import TraceWriter
 from rbt_cli.scenario.check import build_rbt
 from rbt_cli.scenario.model import Scenario
 from rbt_cli.tree.rbt import Rbt
@@ -38,6 +42,9 @@ class RunOptions:
     max_sim_time: float | None = None
     trace: Path | None = None
     snapshots: Path | None = None  # write PNGs of the scene here: initial, final, one per event
+    video: Path | None = None  # film the run here: FILE.gif or FILE.mp4, in a world that films (sim)
+    video_fps: float = 10.0  # video frames per sim second
+    video_size: tuple[int, int] = (640, 480)
     trace_statuses: bool = False  # record every visited node's status in each TickRecord
     preemption: PreemptionPolicyName | None = None  # override the scenario's policy
 
@@ -76,15 +83,20 @@ def run_scenario(
     if world is None:
         world = open_world(scenario, registry)
     watchers = list(observers)
-    snapshots: SnapshotWriter | None = None
     try:
         rbt.attach(world)
         if options.trace is not None:
-            watchers.insert(0, TraceWriter(options.trace))
+            watchers.insert(0, TraceWriter(options.trace, rbt, index))
         if options.snapshots is not None:
-            snapshots = SnapshotWriter(world, options.snapshots)
-            watchers.insert(0, snapshots)
-        return _Loop(scenario, options, world, rbt, watchers, snapshots).run()
+            watchers.insert(0, SnapshotWriter(world, options.snapshots))
+        if options.video is not None:
+            from rbt_cli.runtime.video import VideoWriter
+
+            width, height = options.video_size
+            watchers.insert(
+                0, VideoWriter(world, options.video, fps=options.video_fps, width=width, height=height)
+            )
+        return _Loop(scenario, options, world, rbt, watchers).run()
     finally:
         for w in watchers:
             w.close()
@@ -101,10 +113,9 @@ class _Loop:
         world: World,
         rbt: Rbt,
         observers: list[Observer],
-        snapshots: SnapshotWriter | None,
     ) -> None:
         self.scenario, self.world, self.rbt, self.bb = scenario, world, rbt, rbt.bb
-        self.observers, self.snapshots = observers, snapshots
+        self.observers = observers
         self.trace_statuses = options.trace_statuses
         self.budget = outcome.Budget(
             options.max_ticks or scenario.budget.ticks, options.max_sim_time or scenario.budget.sim_time_s
@@ -118,7 +129,7 @@ class _Loop:
         self.order: list[str] = []
         self.tick_ns: list[int] = []
         self.preemptions = 0
-        self.verdict = outcome.Verdict(Outcome.BUDGET)
+        self.verdict = outcome.Verdict()  # no outcome yet
         self.step_s = 0.0
 
     # -- the phases of a tick -----------------------------------------------------------------------
@@ -192,8 +203,8 @@ class _Loop:
         wall0 = time.perf_counter()
         ticks = self._ticks()
         for o in self.observers:
-            o.ending(self.verdict.outcome or Outcome.BUDGET)
-        render_s = self.snapshots.seconds if self.snapshots is not None else 0.0
+            o.ending(self.verdict.outcome or Outcome.INTERRUPTED)
+        render_s = sum(o.seconds for o in self.observers)  # pictures, videos, pacing: not the run's
         wall = time.perf_counter() - wall0 - render_s
         result = self._result(ticks, wall, render_s)
         for o in self.observers:
@@ -201,47 +212,55 @@ class _Loop:
         return result
 
     def _ticks(self) -> int:
-        """Tick until the run ends; return the number of ticks."""
+        """Tick until the run ends; return the number of ticks. Ctrl-C is taken between ticks, so a
+        tick is either recorded and seen by every observer, or not run at all."""
+        stop = _Interrupt()
+        try:
+            with stop:
+                self._loop(stop)
+        except KeyboardInterrupt:  # outside the main thread no handler can be installed: Python's own
+            pass
+        if self.verdict.outcome is None:  # stopped by Ctrl-C, not by the run's own end
+            self.rbt.stop()
+            self.world.halt()
+            message = f"interrupted at tick {len(self.records) + 1}"
+            self.verdict = outcome.Verdict(Outcome.INTERRUPTED, message)
+        return len(self.records)  # an interrupted tick left no record
+
+    def _loop(self, stop: _Interrupt) -> None:
         rbt, perf, observers = self.rbt, time.perf_counter_ns, self.observers
         tick = 0
-        try:
-            while True:
-                tick += 1
-                obs = self.sense()
-                visited: set[int] | None = None
-                t0 = perf()
-                if not self.trace_statuses:
-                    status = rbt.tick()
-                else:  # collecting visited nodes costs a little tick time; only with --trace-statuses
-                    status, visited = rbt.tick_visiting()
-                dt = perf() - t0
-                self.tick_ns.append(dt)
-                events = rbt.take_events()
-                self.account(events)
-                verdict = self.decide(tick, status, events)
-                loaded = rbt.loaded.name if rbt.loaded is not None else None
-                rec = TickRecord(
-                    tick, round(self.bb.time, 6), status.value, loaded, dict(self.bb.priorities),
-                    [e.as_dict() for e in events], rbt.nodes, dt,
-                    rbt.statuses(visited) if self.trace_statuses else None, obs,
-                )  # fmt: skip
-                for o in observers:
-                    o.ticked(rec)
-                # the observation is for the observers of this tick: kept, a long run's records would
-                # hold every pose of every tick (and the garbage collector would walk them all)
-                self.records.append(replace(rec, observation=None))
-                if verdict.outcome is not None:
-                    self.verdict = verdict
-                    break
-                t1 = time.perf_counter()
-                self.world.step()
-                self.step_s += time.perf_counter() - t1
-        except KeyboardInterrupt:
-            rbt.stop()
-            self.world.halt()
-            self.verdict = outcome.Verdict(Outcome.INTERRUPTED, f"interrupted at tick {tick}")
-            return len(self.records)  # the interrupted tick left no record
-        return tick
+        while not stop.requested:
+            tick += 1
+            obs = self.sense()
+            visited: set[int] | None = None
+            t0 = perf()
+            if not self.trace_statuses:
+                status = rbt.tick()
+            else:  # collecting visited nodes costs a little tick time; only with --trace-statuses
+                status, visited = rbt.tick_visiting()
+            dt = perf() - t0
+            self.tick_ns.append(dt)
+            events = rbt.take_events()
+            self.account(events)
+            verdict = self.decide(tick, status, events)
+            loaded = rbt.loaded.name if rbt.loaded is not None else None
+            rec = TickRecord(
+                tick, round(self.bb.time, 6), status.value, loaded, dict(self.bb.priorities),
+                [e.as_dict() for e in events], rbt.nodes, dt,
+                rbt.statuses(visited) if self.trace_statuses else None, obs,
+            )  # fmt: skip
+            for o in observers:
+                o.ticked(rec)
+            # the observation is for the observers of this tick: kept, a long run's records would
+            # hold every pose of every tick (and the garbage collector would walk them all)
+            self.records.append(replace(rec, observation=None))
+            if verdict.outcome is not None:
+                self.verdict = verdict
+                return
+            t1 = time.perf_counter()
+            self.world.step()
+            self.step_s += time.perf_counter() - t1
 
     def _result(self, ticks: int, wall: float, render_s: float) -> RunResult:
         rbt, world, records = self.rbt, self.world, self.records
@@ -277,3 +296,24 @@ class _Loop:
             boxes=boxes,
             world_stats=world.time_breakdown() if isinstance(world, ReportsTimes) else {},
         )
+
+
+class _Interrupt:
+    """Ctrl-C during a run, taken at the next tick boundary: inside the block, SIGINT sets
+    ``requested`` instead of raising (in the main thread; elsewhere Python's KeyboardInterrupt stays)."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: Any = None
+
+    def __enter__(self) -> _Interrupt:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.requested = True
+
+    def __exit__(self, *exc: object) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
