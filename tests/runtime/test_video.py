@@ -1,0 +1,115 @@
+"""``VideoWriter``: a short sim run filmed to GIF and MP4, read back; the instant world films nothing."""
+
+from __future__ import annotations
+
+import gc
+import warnings
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from rbt_cli.errors import RunError, UsageError
+from rbt_cli.registry import builtin_registry
+from rbt_cli.runtime import RunOptions, RunResult, run_scenario
+from rbt_cli.runtime.loop import open_world
+from rbt_cli.runtime.video import VideoWriter
+
+PIL = pytest.importorskip("PIL.Image")
+imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+
+TICKS = 60  # at 30 Hz: ticks at t = 0 .. 59/30 s
+
+
+def film(load_shipped: Any, path: Path, kind: str = "sim", **kw: Any) -> tuple[VideoWriter, RunResult]:
+    sc, index = load_shipped("case2", kind=kind)
+    sc = replace(sc, kind=kind)
+    registry = builtin_registry()
+    world = open_world(sc, registry)
+    video = VideoWriter(world, path, **kw)
+    result = run_scenario(sc, index, registry, RunOptions(max_ticks=TICKS), world=world, observers=[video])
+    return video, result
+
+
+def expected_frames(fps: float) -> int:
+    """One at the start, one per 1/fps sim seconds passed by a tick, and the final state."""
+    last = (TICKS - 1) / 30
+    periodic = sum(1 for k in range(1, 1000) if k / fps <= last + 1e-9)
+    final = 0 if abs(round(last * fps) - last * fps) < 1e-9 else 1
+    return 1 + periodic + final
+
+
+def caption_is_drawn(frame: Any, video: VideoWriter) -> None:
+    bar = np.asarray(frame)[-video.caption_height :]
+    assert bar.shape[0] >= 30 and (bar > 150).any(axis=2).sum() > 100, "the caption bar looks blank"
+
+
+@pytest.mark.sim
+def test_a_short_run_makes_a_gif_at_the_fps_rule(load_shipped, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    from PIL import Image
+
+    path = tmp_path / "run.gif"
+    video, result = film(load_shipped, path, fps=10.0, width=240, height=180)
+    assert result.ticks == TICKS and video.reason is None
+    assert video.frames == expected_frames(10.0) == 21  # about 20: 2 s at 10 frames per sim second
+    with Image.open(path) as im:
+        assert im.n_frames == video.frames and im.size == (240, 180)
+        assert im.info["duration"] == 100 and im.info["loop"] == 0
+        for i in (0, im.n_frames - 1):
+            im.seek(i)
+            caption_is_drawn(im.convert("RGB"), video)
+        im.seek(0)
+        first = np.asarray(im.convert("RGB"))
+        im.seek(im.n_frames - 1)
+        assert (np.asarray(im.convert("RGB")) != first).any(), "the arm moved: frames differ"
+    # rendering (the world's render_s: only the video rendered) and encoding are counted
+    assert video.seconds >= result.world_stats["render_s"] > 0
+
+
+@pytest.mark.sim
+def test_a_short_run_makes_an_mp4(load_shipped, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    path = tmp_path / "run.mp4"
+    video, _ = film(load_shipped, path, fps=5.0, width=160, height=128)
+    assert video.frames == expected_frames(5.0) == 11
+    with warnings.catch_warnings():  # imageio-ffmpeg's reader leaves a pipe to the garbage collector
+        warnings.simplefilter("ignore", ResourceWarning)
+        reader = imageio_ffmpeg.read_frames(str(path))
+        meta = next(reader)
+        frames = [np.frombuffer(f, dtype=np.uint8).reshape(128, 160, 3) for f in reader]
+        reader.close()
+        del reader
+        gc.collect()
+    assert tuple(meta["size"]) == (160, 128) and meta["fps"] == 5
+    assert len(frames) == video.frames
+    caption_is_drawn(frames[-1], video)
+    assert video.seconds > 0
+
+
+def test_the_instant_world_films_nothing_and_says_why(load_shipped, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    path = tmp_path / "run.gif"
+    video, result = film(load_shipped, path, kind="instant")
+    assert result.outcome == "goal"
+    assert video.frames == 0 and not path.exists()
+    assert video.reason is not None and "does not film" in video.reason
+
+
+@pytest.mark.parametrize("name", ["run.avi", "run", "run.png"])
+def test_a_bad_suffix_is_an_error_before_the_run(load_shipped, tmp_path: Path, name: str) -> None:  # type: ignore[no-untyped-def]
+    sc, _ = load_shipped("case2", kind="instant")
+    world = open_world(replace(sc, kind="instant"), builtin_registry())
+    with pytest.raises(UsageError, match=r"video format .*FILE\.gif or FILE\.mp4"):
+        VideoWriter(world, tmp_path / name)
+    assert not (tmp_path / name).exists()
+
+
+def test_a_missing_library_names_the_extra(load_shipped, tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    import sys
+
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)
+    sc, _ = load_shipped("case2", kind="instant")
+    world = open_world(replace(sc, kind="instant"), builtin_registry())
+    with pytest.raises(RunError) as e:
+        VideoWriter(world, tmp_path / "run.mp4")
+    assert e.value.hint == "pip install 'rbt-cli[video]'"
