@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable
 
 from rich.console import Console
@@ -28,9 +29,25 @@ def trace_line(rec: TickRecord, *, verbose: bool = False) -> str | None:
     return f"{head} {body}"
 
 
+def _same_terminal(a: Console, b: Console) -> bool:
+    """Whether two consoles write to one terminal (stdout and stderr both on the same tty)."""
+    if not (a.is_terminal and b.is_terminal):
+        return False
+    try:
+        return os.path.samestat(os.fstat(a.file.fileno()), os.fstat(b.file.fileno()))
+    except (OSError, ValueError, AttributeError):  # no file descriptor (a StringIO, a proxy)
+        return False
+
+
 class TraceLines(Observer):
     """The live output of ``rbt run``: a trace line per tick with events (every tick when ``verbose``)
-    on ``console``, and every 15 ticks the spinner's text on ``status`` (goals met, running subtask)."""
+    on ``console``, and every 15 ticks the spinner's text on ``status`` (goals met, running subtask).
+
+    While the spinner is live on the same terminal, the lines go through the spinner's console: a
+    second Console writes past rich's Live (rich unwraps its stdout proxy, ``rich_proxied_file``), so
+    the spinner, left without a newline, would be glued in front of every line. Printed through the
+    Live's console, rich erases the spinner, prints the line at column 0 and redraws the spinner
+    under it. Piped or redirected stdout is written to as before."""
 
     def __init__(
         self, console: Console | None, verbose: bool, status: Status | None, goals: Iterable[str]
@@ -42,7 +59,10 @@ class TraceLines(Observer):
         if self.console is not None:
             line = trace_line(record, verbose=self.verbose)
             if line:
-                self.console.print(line)
+                if self.status is not None and _same_terminal(self.console, self.status.console):
+                    self.status.console.print(line, highlight=False, soft_wrap=True)
+                else:
+                    self.console.print(line)
         if self.status is not None and record.tick % 15 == 0 and record.observation is not None:
             done = sum(1 for k in self.goals if record.observation.conditions.get(k))
             running = record.loaded or "-"

@@ -14,6 +14,9 @@ from typing import Any
 from rbt_cli.bench.scenes import PAPER_BOXES, Method
 from rbt_cli.tree.baselines import Case
 
+#: The version of the ``rbt bench --format json`` document; bump it when its shape changes.
+FORMAT_VERSION = 1
+
 #: Table I of the paper: (method, case) -> (# nodes as printed, min, max, execution time in ms).
 PAPER: dict[tuple[Method, Case], tuple[str, int, int, float]] = {
     ("RBT", 1): ("19–22", 19, 22, 507.04),
@@ -109,8 +112,9 @@ class BenchReport:
     rows: list[Row]
 
     def as_dict(self) -> dict[str, Any]:
-        """``{"machine": {...}, "results": [...]}``: the ``--format json`` document. An RBT result with a
-        measured BT beside it also carries ``vs_bt``: the RBT/BT time and per-tick ratios."""
+        """``{"format_version": 1, "machine": {...}, "results": [...]}``: the ``--format json`` document.
+        An RBT result with a measured BT beside it also carries ``vs_bt``: the RBT/BT time and per-tick
+        ratios."""
         ratios = {(x["case"], x["boxes"]): x for x in self.ratios()}
         results = []
         for r in self.rows:
@@ -119,7 +123,7 @@ class BenchReport:
             if x is not None:
                 d["vs_bt"] = {k: x[k] for k in ("time_ratio", "tick_ratio", "paper_time_ratio")}
             results.append(d)
-        return {"machine": self.machine, "results": results}
+        return {"format_version": FORMAT_VERSION, "machine": self.machine, "results": results}
 
     def find(self, method: Method, case: Case, boxes: int) -> Row | None:
         return next((r for r in self.rows if (r.method, r.case, r.boxes) == (method, case, boxes)), None)

@@ -258,19 +258,38 @@ def _ms(v: float) -> str:
     return f"{v:.3f}" if v < 100 else f"{v:.1f}"
 
 
+#: What the abbreviated columns of the table mean: printed under it.
+LEGEND = (
+    "Tree: RBT or BT; Box: boxes; Time ms: median execution time, p25–p75 under it; µs/tick: median "
+    "cost of one tick; Paper # Nodes / ms: the paper's Table I"
+)
+LEGEND_SIM = "; Goal: share of repeats reaching the goal (under it: of seeds / seeds run); Sim s: sim time"
+
+
 def render(report: BenchReport, console: Console) -> None:
-    """The results table, the RBT/BT ratios, and what was not run and why."""
+    """The results table (fits 80 columns: quartiles and seeds are folded under their cell), a legend of
+    its columns, the RBT/BT ratios, and what was not run and why."""
     rows = [r for r in report.rows if not r.skipped]
     sim = any(r.mode == "sim" for r in rows)
     mode = rows[0].mode if rows else "instant"
-    table = Table(title=f"rbt bench ({mode} mode)", title_justify="left", box=box.SIMPLE_HEAD, pad_edge=False)
-    for col in ("Method", "Case", "Boxes", "# Nodes", "Ticks", "Time ms", "[p25–p75]", "µs/tick"):
-        table.add_column(col, justify="left" if col == "Method" else "right")
+    table = Table(
+        title=f"rbt bench ({mode} mode)",
+        title_justify="left",
+        box=box.SIMPLE_HEAD,
+        pad_edge=False,
+        collapse_padding=True,
+    )
+    heads = ["Tree", "Case", "Box", "Nodes", "Ticks", "Time ms\np25–p75", "µs/\ntick"]
     if sim:
-        table.add_column("Success", justify="right")
-        table.add_column("Sim s", justify="right")
-    table.add_column("Paper # Nodes", justify="right", style="dim")
-    table.add_column("Paper ms", justify="right", style="dim")
+        heads += ["Goal", "Sim\ns"]
+    heads += ["Paper\nnodes", "Paper\nms"]
+    for col in heads:
+        table.add_column(
+            col,
+            justify="left" if col == "Tree" else "right",
+            style="dim" if col.startswith("Paper") else None,
+            overflow="fold",
+        )
     for r in rows:
         t = r.time_ms
         cells = [
@@ -279,19 +298,20 @@ def render(report: BenchReport, console: Console) -> None:
             str(r.boxes),
             _nodes(r),
             str(r.ticks),
-            _ms(t.median) if t else "-",
-            f"[{_ms(t.p25)}–{_ms(t.p75)}]" if t else "",
+            f"{_ms(t.median)}\n{_ms(t.p25)}–{_ms(t.p75)}" if t else "-",
             f"{r.tick_us.median:.1f}" if r.tick_us else "-",
         ]
         if sim:
             ok = f"{r.success_rate:.0%}" if r.success_rate is not None else "-"
             if r.seeds is not None and r.seeds.get("success_rate") is not None:
-                ok += f", {r.seeds['success_rate']:.0%} of {r.seeds['count']} seeds"
+                ok += f"\n{r.seeds['success_rate']:.0%}/{r.seeds['count']}"
             cells += [ok, f"{r.sim_time_s:.1f}" if r.sim_time_s is not None else "-"]
         theirs = r.paper
         cells += [theirs["nodes"], f"{theirs['time_ms']:.2f}"] if theirs else ["", ""]
         table.add_row(*cells)
     console.print(table, markup=False)
+    if rows:
+        console.print(LEGEND + (LEGEND_SIM if sim else "") + ".", markup=False, style="dim")
     for x in report.ratios():
         paper = f" (paper {x['paper_time_ratio']:.2f})" if x["paper_time_ratio"] is not None else ""
         console.print(

@@ -56,6 +56,28 @@ def run(
         help="Write PNGs of the scene here, in a world that renders (sim): initial, final, and one per "
         "load, preemption and disturbance.",
     ),
+    video: Path | None = typer.Option(
+        None,
+        "--video",
+        help="Film the run to FILE.gif or FILE.mp4, in a world that films (sim), with a caption: tick, "
+        "sim time, loaded subtree, top priorities, last event. Needs pip install 'rbt-cli[video]'.",
+    ),
+    fps: float = typer.Option(10.0, "--fps", min=0.1, help="Video frames per sim second (with --video)."),
+    video_size: str = typer.Option(
+        "640x480", "--video-size", metavar="WxH", help="Video frame size in pixels (with --video)."
+    ),
+    live: bool = typer.Option(
+        False,
+        "--live",
+        help="A live view of the tree coloured by status, the loaded branch, a bar per subtask "
+        "priority, the running skill and its phase, the last events (plain lines when not a terminal).",
+    ),
+    speed: float = typer.Option(
+        0.0,
+        "--speed",
+        min=0.0,
+        help="Pace the run to the wall clock: 1 = real time, 2 = twice as fast, 0 = unpaced.",
+    ),
     output: OutputFormat = typer.Option(
         OutputFormat.text,
         "--format",
@@ -89,21 +111,32 @@ def run(
 
       rbt run scenarios/disturbance.json --trace out/run.jsonl --snapshots out/shots
 
+      rbt run scenarios/case2.json --live --speed 1     # watch the tree tick, in real time
+
+      rbt run scenarios/disturbance.json --video out/disturbance.gif
+
       rbt run my_task.json --mode my_world --plugin ./my_world.py   # a world from a plugin
 
     Exit status: 0 when the goal is reached, 1 otherwise (deadlock, failure, budget, invalid input),
     130 when interrupted with Ctrl-C.
     """
     from rbt_cli.report import TraceLines, outcome_line, summary_tables
-    from rbt_cli.runtime import RunOptions, run_scenario
+    from rbt_cli.runtime import Observer, RunOptions, run_scenario
     from rbt_cli.scenario import load_scenario
 
     if trace_statuses and trace is None:
         raise UsageError("--trace-statuses needs --trace FILE.jsonl")
+    size = _size(video_size)
+    if video is not None:
+        from rbt_cli.runtime.video import check_video
+
+        check_video(video)  # a bad suffix or a missing library fails before anything opens
     registry = registry_with(plugin)
     kind = registry.world_kind(mode)  # after the plugins: they may add worlds
     sc, index = load_scenario(scenario, registry, kind=kind.name, seed=seed, ltm_override=ltm)
-    for option, folder in (("--snapshots", snapshots), ("--trace", trace.parent if trace else None)):
+    folders = (("--snapshots", snapshots), ("--trace", trace.parent if trace else None),
+               ("--video", video.parent if video else None))  # fmt: skip
+    for option, folder in folders:
         if folder is None:
             continue
         try:
@@ -119,27 +152,46 @@ def run(
     opts = RunOptions(
         max_ticks=max_ticks,
         trace=trace,
-        trace_statuses=trace_statuses,
+        trace_statuses=trace_statuses or live,
         snapshots=snapshots,
+        video=video,
+        video_fps=fps,
+        video_size=size,
         preemption=preemption.value if preemption else None,
     )
-    if progress is not None and err_console.is_terminal:
+    from rbt_cli.runtime.pacing import Pacer
+
+    observers: list[Observer] = [Pacer(speed)] if speed else []
+    if live and text:
+        from rbt_cli.live import LiveView
+
+        observers.append(LiveView(out, index, registry))  # it draws the lines itself: no spinner
+        result = run_scenario(sc, index, registry, opts, observers=observers)
+    elif err_console.is_terminal:
         with progress:
-            result = run_scenario(sc, index, registry, opts, observers=[lines])
+            result = run_scenario(sc, index, registry, opts, observers=[*observers, lines])
     else:
-        result = run_scenario(sc, index, registry, opts, observers=[lines])
+        result = run_scenario(sc, index, registry, opts, observers=[*observers, lines])
     if text:
         summary_tables(result, out)
         out.print(outcome_line(result))
-        if snapshots is not None:
-            shots = (
-                f"snapshots in {snapshots}/"
-                if result.render_s
-                else f"the {kind.name} world draws no pictures"
-            )
-            out.print(f"[dim]{shots}[/]")
+        for option, path, wrote in (
+            ("snapshots", snapshots, snapshots is not None and any(snapshots.glob("*.png"))),
+            ("video", video, video is not None and video.exists()),
+        ):
+            if path is not None:
+                said = f"{option} in {path}" if wrote else f"the {kind.name} world draws no pictures"
+                out.print(f"[dim]{said}[/]")
     else:
         typer.echo(json.dumps(result.summary(), indent=2))
     if result.outcome is Outcome.INTERRUPTED:
         raise typer.Exit(130)
     raise typer.Exit(0 if result.goal_reached else 1)
+
+
+def _size(text: str) -> tuple[int, int]:
+    """``"640x480"`` -> (640, 480); a usage error otherwise."""
+    width, sep, height = text.lower().partition("x")
+    if not sep or not width.isdigit() or not height.isdigit() or int(width) < 64 or int(height) < 64:
+        raise UsageError(f"--video-size takes WIDTHxHEIGHT in pixels, each at least 64, got '{text}'")
+    return int(width), int(height)

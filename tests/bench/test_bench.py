@@ -131,7 +131,8 @@ def test_usage_errors_exit_2(args: list[str], message: str) -> None:
 
 def test_tiny_bench_json_shape() -> None:
     doc = bench_json("case1", "case2", "--repeat", "3")
-    assert set(doc) == {"machine", "results"}
+    assert set(doc) == {"format_version", "machine", "results"}
+    assert doc["format_version"] == 1
     assert {"cpu", "python", "py_trees", "platform"} <= set(doc["machine"])
     rows = by_key(doc)
     assert set(rows) == {("RBT", 1, 3), ("BT", 1, 3), ("RBT", 2, 3), ("BT", 2, 3)}

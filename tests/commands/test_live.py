@@ -1,0 +1,65 @@
+"""The ``--live`` view and the pacer, driven directly with records of a real instant run."""
+
+from __future__ import annotations
+
+import io
+import time
+
+from rich.console import Console
+
+from rbt_cli.live import LiveView
+from rbt_cli.registry import builtin_registry
+from rbt_cli.runtime import RunOptions, run_scenario
+from rbt_cli.runtime.pacing import Pacer
+
+
+def _run(load_shipped, console: Console, **kw):  # type: ignore[no-untyped-def]
+    registry = builtin_registry()
+    sc, index = load_shipped("case2", kind="instant")
+    view = LiveView(console, index, registry, **kw)
+    result = run_scenario(sc, index, registry, RunOptions(trace_statuses=True), observers=[view])
+    return view, result
+
+
+def test_live_view_draws_the_tree_priorities_and_events(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    out = io.StringIO()
+    view, result = _run(load_shipped, Console(file=out, force_terminal=True, width=100), refresh_hz=1000)
+    assert result.goal_reached and view.frames >= 1
+    shown = io.StringIO()
+    Console(file=shown, width=100).print(view.render(result.records[3]))
+    text = shown.getvalue()
+    assert "dynamically allocated: sort g_box" in text  # the loaded branch, marked
+    assert "A(pick g_box)  SUCCESS" in text and "RUNNING" in text
+    assert "▶ sort g_box" in text and "█" in text  # the bar of the running subtask
+    assert "goal reached" in text  # the last events
+    assert "\x1b[" in out.getvalue()  # drawn live, in colour
+
+
+def test_refresh_is_capped_at_10_hz(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    view, _ = _run(load_shipped, Console(file=io.StringIO(), force_terminal=True, width=100))
+    assert view.period >= 0.1
+    assert view.frames <= 2  # 7 instant ticks in far less than 0.1 s: the first and the last
+
+
+def test_plain_lines_when_not_a_terminal(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    out = io.StringIO()
+    view, _ = _run(load_shipped, Console(file=out, force_terminal=False, width=100))
+    lines = out.getvalue().splitlines()
+    assert view.frames == 0 and "\x1b" not in out.getvalue()
+    assert lines[0].startswith("tick     1  t=   0.00s  RUNNING load sort")
+    assert "goal reached" in lines[-1]
+
+
+def test_pacer_follows_sim_time(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    registry = builtin_registry()
+    sc, index = load_shipped("case1", kind="instant")
+    pacer = Pacer(2.0)  # 0.2 s of sim time at twice real time: about 0.1 s
+    t = time.perf_counter()
+    result = run_scenario(sc, index, registry, RunOptions(), observers=[pacer])
+    wall = time.perf_counter() - t
+    assert result.goal_reached
+    expected = (result.records[-1].time - result.records[0].time) / 2.0
+    assert wall >= expected * 0.95 and pacer.slept_s > 0
+    unpaced = Pacer(0)
+    run_scenario(sc, index, registry, RunOptions(), observers=[unpaced])
+    assert unpaced.slept_s == 0
