@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import time
+from pathlib import Path
 
 from rich.console import Console
 
@@ -63,3 +64,16 @@ def test_pacer_follows_sim_time(load_shipped) -> None:  # type: ignore[no-untype
     unpaced = Pacer(0)
     run_scenario(sc, index, registry, RunOptions(), observers=[unpaced])
     assert unpaced.slept_s == 0
+
+
+def test_run_live_through_the_cli_prints_plain_lines_when_not_a_terminal() -> None:
+    from typer.testing import CliRunner
+
+    from rbt_cli.cli import app
+
+    args = ["run", str(Path(__file__).resolve().parents[2] / "scenarios/case1.json"), "-m", "instant"]
+    plain = CliRunner().invoke(app, args)
+    live = CliRunner().invoke(app, [*args, "--live", "--speed", "0"])
+    assert live.exit_code == plain.exit_code == 0, live.output
+    ticks = [ln for ln in live.stdout.splitlines() if ln.startswith("tick ")]
+    assert ticks == [ln for ln in plain.stdout.splitlines() if ln.startswith("tick ")] and len(ticks) == 4

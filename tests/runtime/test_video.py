@@ -113,3 +113,31 @@ def test_a_missing_library_names_the_extra(load_shipped, tmp_path: Path, monkeyp
     with pytest.raises(RunError) as e:
         VideoWriter(world, tmp_path / "run.mp4")
     assert e.value.hint == "pip install 'rbt-cli[video]'"
+
+
+@pytest.mark.sim
+def test_run_video_through_the_cli(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from rbt_cli.cli import app
+
+    out = tmp_path / "films" / "run.gif"
+    args = [
+        "run",
+        str(Path(__file__).resolve().parents[2] / "scenarios/case2.json"),
+        "--max-ticks",
+        "30",
+        "--video",
+        str(out),
+    ]
+    result = CliRunner().invoke(app, [*args, "--video-size", "128x96"])
+    assert result.exit_code == 1, result.output  # the budget ends it: 1 s of sim time
+    assert f"video in {out}" in result.stdout
+    from PIL import Image
+
+    with Image.open(out) as im:
+        assert im.size == (128, 96) and im.n_frames >= 10
+    bad = CliRunner().invoke(app, [*args[:-1], str(tmp_path / "run.avi")])
+    assert bad.exit_code == 2 and "use FILE.gif or FILE.mp4" in bad.stderr
+    small = CliRunner().invoke(app, [*args, "--video-size", "10x10"])
+    assert small.exit_code == 2 and "--video-size takes WIDTHxHEIGHT" in small.stderr
