@@ -49,8 +49,11 @@ def plan_json(node: Any) -> dict[str, Any]:
 
 @guarded
 def show(
-    task: str = typer.Argument(
-        ..., help="Task to instantiate: a root of the LTM, e.g. rbt_root.", show_default=False
+    task: str | None = typer.Argument(
+        None,
+        help="Task to instantiate: a root of the LTM, e.g. rbt_root. With --trace FILE --tick N and no "
+        "TASK, the tree is drawn from the trace alone (its header holds the trees).",
+        show_default=False,
     ),
     ltm: list[Path] = typer.Option(
         [],
@@ -117,6 +120,8 @@ def show(
       rbt run scenarios/case1.json -m instant --trace out/case1.jsonl --trace-statuses
 
       rbt show rbt_root -f png --trace out/case1.jsonl --tick 4 --scenario scenarios/case1.json -o tick4.png
+
+      rbt show --trace out/case1.jsonl --tick 4 -f dot    # from the trace alone: its header holds the trees
     """
     from rbt_cli.ltm.loader import load_ltms
     from rbt_cli.tree.instantiate import Instantiator
@@ -128,6 +133,11 @@ def show(
         raise UsageError(f"--trace colours a picture: use it with --format dot, svg or png, not {fmt.value}")
     if scenario is not None and trace is None:
         raise UsageError("--scenario is for drawing a trace: give --trace FILE --tick N too")
+    if task is None:
+        if trace is None or tick is None:
+            raise UsageError("give TASK (e.g. rbt_root), or --trace FILE --tick N to draw a trace alone")
+        _trace_alone(trace, tick, fmt, output)
+        return
     if mode is not None and fmt is not ShowFormat.btcpp:
         raise UsageError(
             "--mode picks the world of the BehaviorTree.CPP node types: use it with --format btcpp, "
@@ -179,6 +189,27 @@ def _leaf_patterns(plugins: list[str], mode: str | None) -> list[tuple[str, str]
     registry = registry_with(plugins)
     world = registry.world_kind(mode or "sim").name
     return [(p.kind, p.pattern) for p in patterns(registry, world) if p.kind in ("action", "condition")]
+
+
+def _trace_alone(trace: Path, tick: int, fmt: ShowFormat, output: Path | None) -> None:
+    """Draw tick ``tick`` of a format-2 trace from the trees its header holds (no LTM, no scenario)."""
+    from rbt_cli.interop.dot import render, to_dot
+    from rbt_cli.interop.statuses import plans_from_header, read_header, read_tick, tick_view
+
+    header = read_header(trace)
+    if header is None or not header.get("tree"):
+        raise UsageError(f"{trace} has no header with its tree (a format-1 trace): give TASK and its --ltm")
+    static, plans = plans_from_header(header)
+    view = tick_view(
+        None, str(header["task"]), read_tick(trace, tick), subtask_plans=plans, static_root=static
+    )
+    for w in view.warnings:
+        err_console.print(f"[yellow]warning:[/] {w}", markup=True, highlight=False)
+    text = to_dot(view.root, view.colouring, title=view.title)
+    if fmt is ShowFormat.dot:
+        _emit(text, output)
+        return
+    _emit(render(text, "svg" if fmt is ShowFormat.svg else "png", source=str(trace)), output)
 
 
 def _emit(data: str | bytes, output: Path | None) -> None:

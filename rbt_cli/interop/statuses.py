@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import IO, TYPE_CHECKING, Any
 
@@ -198,21 +198,67 @@ class TickView:
     warnings: tuple[str, ...] = ()
 
 
+def read_header(path: str | os.PathLike[str]) -> dict[str, Any] | None:
+    """The header record of a format-2 trace (its first line), or None for a format-1 trace."""
+    shown = os.fspath(path)
+    try:
+        with open(path, "rb") as f:
+            first = f.readline(MAX_TRACE_LINE)
+    except OSError as e:
+        raise TraceError(Problem(shown, message=f"cannot be read: {e.strerror}")) from None
+    try:
+        record = json.loads(first)
+    except (ValueError, UnicodeDecodeError):
+        return None
+    return record if isinstance(record, dict) and record.get("record") == "header" else None
+
+
+def _plan_of(nodes: Sequence[Mapping[str, Any]]) -> PlanNode:
+    """The plan whose nodes a header lists (``{"path", "name", "kind"}``, depth first, in child order)."""
+    from rbt_cli.runtime.trace import node_path, split_path
+
+    children: dict[str | None, list[str]] = {}
+    info: dict[str, Mapping[str, Any]] = {}
+    for n in nodes:
+        steps = split_path(n["path"])
+        info[n["path"]] = n
+        children.setdefault(node_path(steps[:-1]) if len(steps) > 1 else None, []).append(n["path"])
+
+    def build(path: str) -> PlanNode:
+        n = info[path]
+        kids = tuple(build(c) for c in children.get(path, []))
+        return PlanNode(n["kind"], n["name"], kids, origin=n["name"] if n.get("ltm") else "")
+
+    return build(children[None][0])
+
+
+def plans_from_header(header: Mapping[str, Any]) -> tuple[PlanNode, dict[str, PlanNode]]:
+    """The static tree and every subtask's plan, from a format-2 trace's header alone."""
+    static = _plan_of(header["tree"])
+    return static, {name: _plan_of(nodes) for name, nodes in (header.get("subtrees") or {}).items() if nodes}
+
+
 def tick_view(
-    index: LtmIndex,
+    index: LtmIndex | None,
     task: str,
     record: Mapping[str, Any],
     *,
     bindings: Mapping[str, str] | None = None,
     subtask_plans: Mapping[str, PlanNode] | None = None,
+    static_root: PlanNode | None = None,
 ) -> TickView:
     """The tree of ``task`` at the tick of ``record``: the loaded subtask's plan in the slot (when
     ``subtask_plans`` holds it; else a stand-in leaf naming it), coloured by the record's statuses, or
-    by the root's status alone when the record has none."""
-    from rbt_cli.tree.instantiate import Instantiator
+    by the root's status alone when the record has none. ``static_root``: the static tree as a trace's
+    header gives it (then ``index`` is not needed)."""
+    if static_root is None:
+        from rbt_cli.tree.instantiate import Instantiator
 
-    static = Instantiator(index, partial=True).compile(task, bindings)
-    root = static.root
+        if index is None:
+            raise TraceError("drawing a trace needs its LTM, or a trace whose header holds the tree")
+        static_root = Instantiator(index, partial=True).compile(task, bindings).root
+    root = static_root
+    static_nodes = count(root)
     slot = find_slot(root)
     loaded = record.get("loaded")
     warnings: list[str] = []
@@ -220,7 +266,7 @@ def tick_view(
     if slot is not None and loaded is not None:
         plan = (subtask_plans or {}).get(loaded)
         if plan is None:
-            size = int(record.get("nodes", 0)) - (static.nodes - 1)
+            size = int(record.get("nodes", 0)) - (static_nodes - 1)
             plan = PlanNode("action", f"{loaded}: {size} nodes (pass --scenario to draw them)")
             if subtask_plans is not None:
                 warnings.append(f"the scenario has no subtask '{loaded}'")

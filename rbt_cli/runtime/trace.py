@@ -43,6 +43,7 @@ from rbt_cli.errors import Problem, RbtError, RunError
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord
 from rbt_cli.scenario.model import Scenario
+from rbt_cli.tree.slot import SLOT_LABEL
 from rbt_cli.worlds.base import Observation
 
 if TYPE_CHECKING:
@@ -203,6 +204,14 @@ class SkillEvents:
 # -- the writer ---------------------------------------------------------------------------------------------
 
 
+def _node(path: str, node: PlanNode) -> dict[str, Any]:
+    """A header's entry for one node; ``ltm``: the node is an LTM node (not a wrapper or a leaf)."""
+    out: dict[str, Any] = {"path": path, "name": node.name, "kind": str(node.kind)}
+    if node.origin:
+        out["ltm"] = True
+    return out
+
+
 def _dumps(record: dict[str, Any]) -> str:
     return json.dumps(record, separators=(",", ":"), ensure_ascii=False) + "\n"
 
@@ -223,7 +232,7 @@ class TraceWriter(Observer):
         self.file.write(_dumps(record))
         self.file.flush()
 
-    def _tree(self, task: str) -> list[dict[str, str]]:
+    def _tree(self, task: str) -> list[dict[str, Any]]:
         if self.index is None:
             return []
         from rbt_cli.tree.instantiate import Instantiator
@@ -232,13 +241,20 @@ class TraceWriter(Observer):
             root = Instantiator(self.index, partial=True).compile(task).root
         except RbtError:  # the header's tree is a convenience: the run goes on without it
             return []
-        return [
-            {"path": path, "name": node.name, "kind": str(node.kind)} for _, path, node in plan_paths(root)
-        ]
+        return [_node(path, node) for _, path, node in plan_paths(root)]
+
+    def _subtrees(self) -> dict[str, list[dict[str, Any]]]:
+        """Each subtask's plan (with its precondition sequence), as the Instantiator loads it."""
+        if self.rbt is None:
+            return {}
+        return {
+            st.name: [_node(path, node) for _, path, node in plan_paths(st.plan)] for st in self.rbt.subtasks
+        }
 
     def started(self, scenario: Scenario) -> None:
         from rbt_cli import __version__
 
+        tree = self._tree(scenario.task)
         self._write(
             {
                 "record": "header",
@@ -248,8 +264,12 @@ class TraceWriter(Observer):
                 "mode": scenario.kind,
                 "seed": scenario.world.seed,
                 "task": scenario.task,
-                "tree": self._tree(scenario.task),
+                "tree": tree,
                 "subtasks": [s.name for s in scenario.subtasks],
+                "subtrees": self._subtrees(),
+                "slot": next(
+                    (n["path"] for n in tree if n["kind"] == "action" and n["name"] == SLOT_LABEL), None
+                ),
             }
         )
 

@@ -103,7 +103,9 @@ def test_instant_trace_lines_are_valid_and_renderable(tmp_path: Path, shipped_in
     header, summary = lines[0], lines[-1]
     assert header["format_version"] == 2 and header["task"] == "rbt_root"
     assert header["subtasks"] == ["sort b_box", "sort g_box", "sort r_box"]
-    assert header["tree"][0] == {"path": "rbt_root", "name": "rbt_root", "kind": "fallback"}
+    assert header["tree"][0] == {"path": "rbt_root", "name": "rbt_root", "kind": "fallback", "ltm": True}
+    assert header["slot"] == "rbt_root/sequence_1/parallel_1/fallback_1/execute subtree"
+    assert sorted(header["subtrees"]) == ["sort b_box", "sort g_box", "sort r_box"]
     assert summary["outcome"] == "goal" and summary["ticks"] == len(lines) - 2
     tick = lines[4]
     assert tick["statuses"]["rbt_root"] == "RUNNING"
@@ -189,3 +191,39 @@ def test_ctrl_c_leaves_whole_lines_and_a_summary(tmp_path: Path) -> None:
     assert lines[-1]["outcome"] == "interrupted"
     # Ctrl-C between an observed tick and the loop keeping its record: the trace holds one tick more
     assert lines[-1]["ticks"] in (len(lines) - 2, len(lines) - 3)
+
+
+def test_a_trace_alone_draws_the_same_tree_as_the_ltm_and_scenario(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from rbt_cli.cli import app
+
+    root = Path(__file__).resolve().parents[2]
+    trace = tmp_path / "t.jsonl"
+    runner = CliRunner()
+    case1 = str(root / "scenarios/case1.json")
+    assert (
+        runner.invoke(
+            app, ["run", case1, "-m", "instant", "--trace", str(trace), "--trace-statuses"]
+        ).exit_code
+        == 0
+    )
+    for tick in ("1", "4", "7"):
+        alone = runner.invoke(app, ["show", "--trace", str(trace), "--tick", tick, "-f", "dot"])
+        assert alone.exit_code == 0, alone.output
+        full = [
+            "show",
+            "rbt_root",
+            "--ltm",
+            str(root / "ltm"),
+            "--trace",
+            str(trace),
+            "--tick",
+            tick,
+            "-f",
+            "dot",
+        ]
+        with_ltm = runner.invoke(app, [*full, "--scenario", case1])
+        assert alone.stdout == with_ltm.stdout
+    missing = runner.invoke(app, ["show", "-f", "dot"])
+    assert missing.exit_code == 2 and "give TASK" in missing.stderr
