@@ -92,6 +92,18 @@ def _local(
     raise RunError(f"worker processes kept dying: {len(pending)} runs could not be carried out")
 
 
+def require(executor: ExecutorName) -> None:
+    """A usage error now, before anything is opened, when ``executor`` cannot run here."""
+    if executor == "dask":
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise UsageError(
+                "--executor dask needs Dask distributed, which is not installed",
+                hint="pip install 'rbt-cli[cluster]'",
+            ) from None
+
+
 def _dask(
     fn: Callable[[Any], Any],
     tasks: Sequence[Any],

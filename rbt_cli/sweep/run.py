@@ -12,7 +12,7 @@ from typing import Any
 
 from rbt_cli.errors import UsageError
 from rbt_cli.sweep import stats
-from rbt_cli.sweep.executors import ExecutorName, run_tasks
+from rbt_cli.sweep.executors import ExecutorName, require, run_tasks
 from rbt_cli.sweep.job import SweepJob, run_seed, warm
 from rbt_cli.sweep.store import ResultsStore
 
@@ -66,6 +66,7 @@ def run_sweep(
     A Ctrl-C stops it: the runs that finished are in the file (``--resume`` finishes the rest)."""
     from rbt_cli import __version__
 
+    require(options.executor)  # before the results file is made
     meta = {
         "scenario": job.scenario,
         "kind": job.kind,

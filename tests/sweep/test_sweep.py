@@ -198,6 +198,7 @@ def test_without_dask_the_dask_executor_says_how_to_install_it(
     monkeypatch.setitem(sys.modules, "distributed", None)  # as if it were not installed
     result = sweep(CASE2, "-m", "instant", "--seeds", "2", "--out", str(tmp_path / "r.sqlite"), "-e", "dask")
     assert result.exit_code == 2, result.output
+    assert not (tmp_path / "r.sqlite").exists()  # nothing made: a later sweep may use the name
     assert result.stderr.splitlines() == [
         "error: --executor dask needs Dask distributed, which is not installed",
         "hint: pip install 'rbt-cli[cluster]'",
