@@ -7,21 +7,14 @@ from pathlib import Path
 from rbt_cli.bench.results import BenchReport
 from rbt_cli.bench.scenes import CASE1_MAX_BOXES
 from rbt_cli.errors import RunError
+from rbt_cli.sweep.plot import pyplot
 from rbt_cli.tree.instantiate import NODE_LIMIT
 
 
 def plot(report: BenchReport, path: Path) -> None:
     """Write a PNG: # nodes (left) and execution time (right) against the number of objects, RBT vs BT,
     both cases, log-log. Skipped BT sizes are marked where the tree stops. Needs the ``plot`` extra."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise RunError(
-            "--plot needs matplotlib, which is not installed", hint="pip install 'rbt-cli[plot]'"
-        ) from None
+    plt = pyplot()
     styles = {
         ("RBT", 1): dict(color="#1f77b4", marker="o", linestyle="-"),
         ("RBT", 2): dict(color="#2ca02c", marker="s", linestyle="-"),

@@ -112,13 +112,9 @@ def _dask(
     scheduler: str | None,
     warm: Callable[[], Any] | None,
 ) -> None:
-    try:
-        from distributed import Client
-    except ImportError:
-        raise UsageError(
-            "--executor dask needs Dask distributed, which is not installed",
-            hint="pip install 'rbt-cli[cluster]'",
-        ) from None
+    require("dask")
+    from distributed import Client
+
     cluster = None
     try:
         if scheduler is None:

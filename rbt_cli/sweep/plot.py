@@ -8,8 +8,9 @@ from typing import Any
 from rbt_cli.errors import RunError
 
 
-def plot(summary: dict[str, Any], rows: list[dict[str, Any]], path: Path) -> None:
-    """Write a PNG: sim-time and tick histograms of successful runs, and runs by outcome / reason."""
+def pyplot() -> Any:
+    """matplotlib's pyplot on the headless Agg backend, or the ``plot`` extra's install hint (for every
+    ``--plot``: this one and rbt bench's)."""
     try:
         import matplotlib
 
@@ -19,6 +20,12 @@ def plot(summary: dict[str, Any], rows: list[dict[str, Any]], path: Path) -> Non
         raise RunError(
             "--plot needs matplotlib, which is not installed", hint="pip install 'rbt-cli[plot]'"
         ) from None
+    return plt
+
+
+def plot(summary: dict[str, Any], rows: list[dict[str, Any]], path: Path) -> None:
+    """Write a PNG: sim-time and tick histograms of successful runs, and runs by outcome / reason."""
+    plt = pyplot()
     ok = [r for r in rows if r["goal_reached"]]
     fig, (ax_t, ax_k, ax_r) = plt.subplots(1, 3, figsize=(13, 4.2), constrained_layout=True)
     ax_t.hist([r["sim_time_s"] for r in ok] or [0], bins=20, color="#2ca02c")
