@@ -101,6 +101,8 @@ def parse_world(
         place_tolerance=float(w.get("place_tolerance", 0.02)),
         settings={k: w[k] for k in kind.settings if k in w},
     )
+    if randoms and not drawn:  # no layout: the objects' stand-in poses would only add follow-on errors
+        return cfg, errors
     errors.extend(_check(shown, cfg))
     for p in kind.check(cfg):  # the kind's own checks, located under "world"
         errors.append(Problem(p.file or shown, p.node, f"world.{p.path}" if p.path else "world", p.message))

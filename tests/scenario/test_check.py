@@ -58,3 +58,15 @@ def test_an_unknown_world_field_gets_a_hint_from_every_kinds_settings(tmp_path: 
     assert [(p.path, p.message) for p in report.errors] == [
         ("world", "unknown field 'physic_hz' (did you mean 'physics_hz'?)")
     ]
+
+
+def test_a_layout_that_does_not_fit_is_one_error_not_many(tmp_path: Path) -> None:
+    doc = json.loads((ROOT / "scenarios/case2.json").read_text())
+    doc["ltm"] = str(ROOT / "ltm")
+    doc["world"]["region"] = {"low": [0.4, 0.0], "high": [0.42, 0.02]}  # room for one box, not three
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    report = check_scenario(path, builtin_registry(), kind="sim")
+    assert [(p.path, p.message.split(":")[0]) for p in report.errors] == [
+        ("world.region", "cannot place 3 boxes in the region")
+    ]
