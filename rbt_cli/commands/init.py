@@ -59,8 +59,10 @@ def init(
         ..., metavar="DIR", help="The folder to create (new, or empty).", show_default=False
     ),
 ) -> None:
-    """Create DIR with a task to edit: an LTM with one template that uses rbt's shipped rbt_root and
-    sort_box_root, a scenario, and a plugin with one sensed condition and one action.
+    """Create DIR with a task of your own to edit: an LTM template, a scenario and a plugin.
+
+    The LTM has one template that uses rbt's shipped rbt_root and sort_box_root; the plugin has one
+    sensed condition (the scenario's goal) and one action.
 
     It validates and runs as written:
 

@@ -89,9 +89,11 @@ def plugins(
         PluginsFormat.text, "--format", "-f", help="text: tables; json: one document on stdout."
     ),
 ) -> None:
-    """List the worlds, actions, conditions, values, stimuli and priority functions a run can use,
-    and who provides each: built-in, an installed plugin (entry points rbt.plugins and rbt.worlds),
-    or a --plugin module.
+    """List what a run can be made of (worlds, actions, conditions, stimuli, ...) and who provides it.
+
+    Worlds, action and condition patterns, sensed values, stimuli and priority functions, each with
+    its provider: built-in, an installed plugin (entry points rbt.plugins and rbt.worlds), or a
+    --plugin module.
 
     A pattern's {placeholders} are its parameters: "pick {obj}" is the action A(pick b_box). Where
     it says a world, only that world (--mode) serves or senses it; world conditions and values name

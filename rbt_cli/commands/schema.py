@@ -25,9 +25,11 @@ def register(app: typer.Typer) -> None:
             typer.Argument(help="node: an LTM file (the default); trace: one line of `rbt run --trace`."),
         ] = SchemaKind.node,
     ) -> None:
-        """Print a JSON Schema (draft 2020-12): by default of an LTM file (one node object or an array
-        of them); `rbt schema trace`: of one line of a `rbt run --trace FILE.jsonl` trace (format 2: a
-        header record, one tick record per tick, a summary record; a oneOf over the three).
+        """Print the JSON Schema of an LTM file, or (rbt schema trace) of a trace line.
+
+        Draft 2020-12. By default: an LTM file (one node object or an array of them). `rbt schema
+        trace`: one line of a `rbt run --trace FILE.jsonl` trace (format 2: a header record, one tick
+        record per tick, a summary record; a oneOf over the three).
 
         Save the LTM schema and point your editor at it for LTM files, e.g.:
 

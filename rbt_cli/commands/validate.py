@@ -161,7 +161,7 @@ def register(app: typer.Typer) -> None:
             ),
         ] = "sim",
     ) -> None:
-        """Check an LTM folder (or a scenario file) and report every problem, one line each.
+        """Check LTMs (or a scenario file) and report every problem, one line each.
 
         An LTM is a folder of JSON files, each holding one node object or an array of them:
 
