@@ -110,6 +110,7 @@ class LiveView(Observer):
         self.drawn_at = float("-inf")
         self.frames = 0
         self.task = ""
+        self.static: PlanNode | None = None
         self.plans: dict[str, PlanNode] = {}
         self.title = ""
 
@@ -120,8 +121,9 @@ class LiveView(Observer):
     def started(self, scenario: Scenario) -> None:
         from rbt_cli.scenario import build_rbt
 
-        rbt = build_rbt(scenario, self.index, self.registry)
+        rbt = build_rbt(scenario, self.index, self.registry)  # for its plans: compiled once, drawn each frame
         self.task = scenario.task
+        self.static = rbt.plan.root
         self.plans = {st.name: st.plan for st in rbt.subtasks}
         self.title = f"{scenario.path.name} · {scenario.kind}"
         if self.interactive:
@@ -144,7 +146,9 @@ class LiveView(Observer):
 
     def render(self, record: TickRecord) -> Group:
         """The view of ``record`` (a renderable): the tree, the priorities, the skill and the events."""
-        view = tick_view(self.index, self.task, record.as_dict(), subtask_plans=self.plans)
+        view = tick_view(
+            self.index, self.task, record.as_dict(), subtask_plans=self.plans, static_root=self.static
+        )
         c = view.colouring
         tree = tree_of(view.root, record.statuses, c.dynamic, c.dynamic_label)
         head = Text.assemble(

@@ -52,6 +52,8 @@ class TraceLines(Observer):
     def __init__(
         self, console: Console | None, verbose: bool, status: Status | None, goals: Iterable[str]
     ) -> None:
+        if console is not None and status is not None and _same_terminal(console, status.console):
+            console = status.console  # see the class docstring
         self.console, self.verbose, self.status = console, verbose, status
         self.goals = sorted(set(goals))
 
@@ -59,10 +61,7 @@ class TraceLines(Observer):
         if self.console is not None:
             line = trace_line(record, verbose=self.verbose)
             if line:
-                if self.status is not None and _same_terminal(self.console, self.status.console):
-                    self.status.console.print(line, highlight=False, soft_wrap=True)
-                else:
-                    self.console.print(line)
+                self.console.print(line, highlight=False, soft_wrap=True)
         if self.status is not None and record.tick % 15 == 0 and record.observation is not None:
             done = sum(1 for k in self.goals if record.observation.conditions.get(k))
             running = record.loaded or "-"

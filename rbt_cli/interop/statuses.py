@@ -32,8 +32,7 @@ from rbt_cli.events import describe
 from rbt_cli.interop.dot import Colouring
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.runtime.trace import plan_paths, split_path
-from rbt_cli.tree.instantiate import PlanNode
-from rbt_cli.tree.slot import SLOT_LABEL
+from rbt_cli.tree.instantiate import PlanNode, count, find_slot, replace_at
 
 if TYPE_CHECKING:
     pass
@@ -149,43 +148,6 @@ def _dotted(root: PlanNode, statuses: Mapping[str, str], warnings: list[str]) ->
     if missing:
         warnings.append(f"{missing} node paths of the trace are not in the rebuilt tree: left uncoloured")
     return out
-
-
-def find_slot(root: PlanNode) -> str | None:
-    """The dotted path of the first ``A(execute subtree)`` leaf under ``root``, or None."""
-    stack: list[tuple[PlanNode, str]] = [(root, "0")]
-    while stack:
-        node, path = stack.pop()
-        if node.kind == "action" and node.name == SLOT_LABEL:
-            return path
-        stack.extend((c, f"{path}.{i}") for i, c in reversed(list(enumerate(node.children))))
-    return None
-
-
-def replace_at(root: PlanNode, path: str, new: PlanNode) -> PlanNode:
-    """A copy of ``root`` with the node at ``path`` replaced by ``new``."""
-    from dataclasses import replace
-
-    steps = [int(p) for p in path.split(".")[1:]]
-    chain = [root]
-    for i in steps:
-        chain.append(chain[-1].children[i])
-    node = new
-    for parent, i in zip(reversed(chain[:-1]), reversed(steps), strict=True):
-        kids = list(parent.children)
-        kids[i] = node
-        node = replace(parent, children=tuple(kids))
-    return node
-
-
-def count(root: PlanNode) -> int:
-    """Nodes under ``root``, itself included."""
-    total, stack = 0, [root]
-    while stack:
-        node = stack.pop()
-        total += 1
-        stack.extend(node.children)
-    return total
 
 
 @dataclass(frozen=True)

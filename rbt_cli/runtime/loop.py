@@ -86,7 +86,8 @@ def run_scenario(
     try:
         rbt.attach(world)
         if options.trace is not None:
-            watchers.insert(0, TraceWriter(options.trace, rbt, index))
+            plans = {st.name: st.plan for st in rbt.subtasks}
+            watchers.insert(0, TraceWriter(options.trace, rbt.plan.root, plans))
         if options.snapshots is not None:
             watchers.insert(0, SnapshotWriter(world, options.snapshots))
         if options.video is not None:

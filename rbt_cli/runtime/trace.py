@@ -35,23 +35,19 @@ release).
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
-from rbt_cli.errors import Problem, RbtError, RunError
+from rbt_cli.errors import Problem, RunError
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord
 from rbt_cli.scenario.model import Scenario
-from rbt_cli.tree.slot import SLOT_LABEL
+from rbt_cli.tree.instantiate import PlanNode, find_slot, replace_at
 from rbt_cli.worlds.base import Observation
 
 if TYPE_CHECKING:
     from py_trees.behaviour import Behaviour
-
-    from rbt_cli.ltm.model import LtmIndex
-    from rbt_cli.tree.instantiate import PlanNode
-    from rbt_cli.tree.rbt import Rbt
 
 #: The trace's line format (the header's ``format_version``); format 1 had tick lines only, no
 #: ``record`` field, and dotted child-index paths ("0.1.0") in ``statuses``.
@@ -148,16 +144,11 @@ def _vec(v: Sequence[float], digits: int = 4) -> list[float]:
     return [round(x, digits) for x in v]
 
 
-def world_state(obs: Observation, objects: bool = True) -> dict[str, Any]:
-    """The ``world`` field of a tick record: what the tick sensed, rounded (``objects=False``: all but
-    the objects)."""
+def world_state(obs: Observation) -> dict[str, Any]:
+    """The ``world`` field of a tick record but its objects (the writer serialises those itself, only
+    when they moved): the gripper, what is held, the running skill."""
     skill = obs.skill
-    poses = {
-        name: {"position": _vec(s.position), "orientation": _vec(s.orientation)}
-        for name, s in (obs.objects.items() if objects else ())
-    }
     return {
-        **({"objects": poses} if objects else {}),
         "gripper": _vec(obs.gripper) if obs.gripper is not None else None,
         "holding": obs.holding,
         "skill": None
@@ -217,10 +208,18 @@ def _dumps(record: dict[str, Any]) -> str:
 
 
 class TraceWriter(Observer):
-    """``--trace FILE.jsonl``: header, one record per tick, summary; each line flushed when written."""
+    """``--trace FILE.jsonl``: header, one record per tick, summary; each line flushed when written.
 
-    def __init__(self, path: Path, rbt: Rbt | None = None, index: LtmIndex | None = None) -> None:
-        self.rbt, self.index = rbt, index
+    It is given the plans the RBT was compiled from (the static tree and each subtask's), never the
+    live tree: the header lists them, and a tick's statuses are named by the tree those plans make with
+    the loaded subtask in the slot (worked out once per subtask, not per tick)."""
+
+    def __init__(
+        self, path: Path, plan: PlanNode | None = None, subtask_plans: Mapping[str, PlanNode] | None = None
+    ) -> None:
+        self.plan, self.subtask_plans = plan, dict(subtask_plans or {})
+        self.slot = find_slot(plan) if plan is not None else None
+        self.names: dict[str | None, dict[str, str]] = {}  # loaded subtask -> {dotted path: node path}
         self.events = SkillEvents()
         self.poses: dict[str, tuple[Any, str]] = {}  # name -> (pose, its JSON)
         try:
@@ -232,29 +231,20 @@ class TraceWriter(Observer):
         self.file.write(_dumps(record))
         self.file.flush()
 
-    def _tree(self, task: str) -> list[dict[str, Any]]:
-        if self.index is None:
-            return []
-        from rbt_cli.tree.instantiate import Instantiator
-
-        try:
-            root = Instantiator(self.index, partial=True).compile(task).root
-        except RbtError:  # the header's tree is a convenience: the run goes on without it
-            return []
-        return [_node(path, node) for _, path, node in plan_paths(root)]
-
-    def _subtrees(self) -> dict[str, list[dict[str, Any]]]:
-        """Each subtask's plan (with its precondition sequence), as the Instantiator loads it."""
-        if self.rbt is None:
-            return {}
-        return {
-            st.name: [_node(path, node) for _, path, node in plan_paths(st.plan)] for st in self.rbt.subtasks
-        }
+    def _named(self, loaded: str | None) -> dict[str, str]:
+        """``{dotted path: node path}`` of the tree with ``loaded`` in the slot."""
+        names = self.names.get(loaded)
+        if names is None and self.plan is not None:
+            root = self.plan
+            if self.slot is not None and loaded in self.subtask_plans:
+                root = replace_at(root, self.slot, self.subtask_plans[loaded])
+            names = self.names[loaded] = {dotted: path for dotted, path, _ in plan_paths(root)}
+        return names or {}
 
     def started(self, scenario: Scenario) -> None:
         from rbt_cli import __version__
 
-        tree = self._tree(scenario.task)
+        tree = [_node(path, node) for _, path, node in plan_paths(self.plan)] if self.plan is not None else []
         self._write(
             {
                 "record": "header",
@@ -266,10 +256,11 @@ class TraceWriter(Observer):
                 "task": scenario.task,
                 "tree": tree,
                 "subtasks": [s.name for s in scenario.subtasks],
-                "subtrees": self._subtrees(),
-                "slot": next(
-                    (n["path"] for n in tree if n["kind"] == "action" and n["name"] == SLOT_LABEL), None
-                ),
+                "subtrees": {
+                    name: [_node(path, node) for _, path, node in plan_paths(plan)]
+                    for name, plan in self.subtask_plans.items()
+                },
+                "slot": self._named(None).get(self.slot) if self.slot is not None else None,
             }
         )
 
@@ -285,13 +276,13 @@ class TraceWriter(Observer):
                 cached = (key, json.dumps(name, ensure_ascii=False) + ":" + _dumps(pose)[:-1])
                 self.poses[name] = cached
             parts.append(cached[1])
-        rest = world_state(obs, objects=False)
+        rest = world_state(obs)
         return '{"objects":{' + ",".join(parts) + "}," + _dumps(rest)[1:-1]
 
     def ticked(self, record: TickRecord) -> None:
         out: dict[str, Any] = {"record": "tick", **record.as_dict()}
-        if record.statuses is not None and self.rbt is not None:
-            paths = tree_paths(self.rbt.root)
+        if record.statuses is not None:
+            paths = self._named(record.loaded)
             out["statuses"] = {paths[k]: v for k, v in record.statuses.items() if k in paths}
         obs = record.observation
         if obs is None:

@@ -15,6 +15,7 @@ to factories, node count known), and :meth:`Plan.build` only constructs fresh py
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -29,6 +30,7 @@ from rbt_cli.ltm.model import ActionRef, DecoratorSpec, LtmIndex, NodeRef, NodeS
 from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.ltm.template import placeholders, substitute, substitute_partial
 from rbt_cli.tree.nodes import LeanSelector, LeanSequence, ParallelAtLeast, SimTimeout
+from rbt_cli.tree.spec import SLOT_LABEL
 
 #: The one node limit of the whole tool: no instantiated tree may exceed it. Well above the 34,567 nodes
 #: of the 6-object case-2 baseline BT, and small enough that building the tree stays well under a second.
@@ -330,3 +332,41 @@ class Instantiator:
 def count_nodes(root: Behaviour) -> int:
     """Count every node of a built tree by walking it (what tests use to check the plan's count)."""
     return sum(1 for _ in root.iterate())
+
+
+# -- plans as trees ------------------------------------------------------------------------------------
+
+
+def find_slot(root: PlanNode) -> str | None:
+    """The dotted path of the first ``A(execute subtree)`` leaf under ``root``, or None."""
+    stack: list[tuple[PlanNode, str]] = [(root, "0")]
+    while stack:
+        node, path = stack.pop()
+        if node.kind == "action" and node.name == SLOT_LABEL:  # the Instantiator's slot
+            return path
+        stack.extend((c, f"{path}.{i}") for i, c in reversed(list(enumerate(node.children))))
+    return None
+
+
+def replace_at(root: PlanNode, path: str, new: PlanNode) -> PlanNode:
+    """A copy of ``root`` with the node at ``path`` replaced by ``new``."""
+    steps = [int(p) for p in path.split(".")[1:]]
+    chain = [root]
+    for i in steps:
+        chain.append(chain[-1].children[i])
+    node = new
+    for parent, i in zip(reversed(chain[:-1]), reversed(steps), strict=True):
+        kids = list(parent.children)
+        kids[i] = node
+        node = dataclasses.replace(parent, children=tuple(kids))
+    return node
+
+
+def count(root: PlanNode) -> int:
+    """Nodes under ``root``, itself included."""
+    total, stack = 0, [root]
+    while stack:
+        node = stack.pop()
+        total += 1
+        stack.extend(node.children)
+    return total

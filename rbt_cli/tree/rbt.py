@@ -76,6 +76,7 @@ class Rbt:
             raise InstantiationError(
                 [Problem(p.file, p.node, p.path or "task", p.message) for p in e.problems]
             ) from None
+        self.plan = static  # the static tree as compiled: observers draw and name nodes from it
         self.root = static.build()
         slot_parent = self.ctx.slot.parent if self.ctx.slot is not None else None
         if self.ctx.slot is not None and not isinstance(slot_parent, py_trees.composites.Composite):

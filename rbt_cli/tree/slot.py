@@ -13,9 +13,9 @@ from rbt_cli.errors import InstantiationError
 from rbt_cli.events import Event, EventKind
 from rbt_cli.tree.context import RunContext
 from rbt_cli.tree.leaves import LeanBehaviour
+from rbt_cli.tree.spec import SLOT_LABEL
 
-#: The leaf that is the Instantiator's slot in the generic RBT (``A(execute subtree)``, SPEC §3).
-SLOT_LABEL = "execute subtree"
+__all__ = ["SLOT_LABEL", "EmptySlot", "LoadSubtree"]
 
 
 class EmptySlot(LeanBehaviour):

@@ -8,6 +8,9 @@ from typing import Literal
 
 PreemptionPolicyName = Literal["hysteresis", "always", "never"]
 
+#: The leaf that is the Instantiator's slot in the generic RBT (``A(execute subtree)``, SPEC §3).
+SLOT_LABEL = "execute subtree"
+
 
 @dataclass(frozen=True)
 class Stimulus:
