@@ -316,7 +316,8 @@ class _Mp4Sink:
             stderr=self.log,
             start_new_session=True,  # Ctrl-C stops the run, not ffmpeg: the file is still finished
         )
-        assert self.process.stdin is not None
+        if self.process.stdin is None:  # Popen(stdin=PIPE) always gives one; for the type checker
+            raise RunError(Problem(str(path), message="cannot open a pipe to ffmpeg"))
         self.stdin: IO[bytes] = self.process.stdin
 
     def write(self, rgb: Any, final: bool = False) -> None:

@@ -285,7 +285,7 @@ class _Reader:
             kind_: Literal["action", "condition"] = "action" if tag == "Action" else "condition"
             model = self.models.get(el.attrs.get("ID", ""))
             if model is not None and model.pattern is not None:
-                return self._typed(el, kind_, model, ("ID",))
+                return self._typed(el, kind_, model, model.pattern, ("ID",))
             if not self._attrs(el, ("ID", "name"), ("ID",)):
                 return None
             return self._leaf(el, kind_, name or el.attrs["ID"])
@@ -294,7 +294,7 @@ class _Reader:
             kind_ = "action" if kind == "Action" else "condition"
             model = self.models[tag]
             if model.pattern is not None:
-                return self._typed(el, kind_, model)
+                return self._typed(el, kind_, model, model.pattern)
             ports = [k for k in el.attrs if k in model.inputs]
             if ports:
                 self.error(
@@ -318,10 +318,14 @@ class _Reader:
         return None
 
     def _typed(
-        self, el: XmlElement, kind: Literal["action", "condition"], model: _Model, extra: tuple[str, ...] = ()
+        self,
+        el: XmlElement,
+        kind: Literal["action", "condition"],
+        model: _Model,
+        pattern: str,
+        extra: tuple[str, ...] = (),
     ) -> BNode | None:
-        """A leaf of a pattern type: its label is the pattern with the port values put in."""
-        assert model.pattern is not None
+        """A leaf of a pattern type (``pattern``: its model's): the pattern with the port values put in."""
         if not self._attrs(el, ("name", *extra, *model.inputs), extra):
             return None
         values: dict[str, str] = {}
@@ -330,12 +334,11 @@ class _Reader:
             if value is None:
                 self.error(
                     el,
-                    f"{el.describe()} needs the port {port!r} (its type's {PATTERN_KEY} is "
-                    f"{model.pattern!r})",
+                    f"{el.describe()} needs the port {port!r} (its type's {PATTERN_KEY} is {pattern!r})",
                 )
                 return None
             values[port] = value
-        return self._leaf(el, kind, substitute(model.pattern, values))
+        return self._leaf(el, kind, substitute(pattern, values))
 
     def _leaf(self, el: XmlElement, kind: Literal["action", "condition"], label: str) -> BNode | None:
         if el.children:
