@@ -205,9 +205,9 @@ class _Loop:
         ticks = self._ticks()
         for o in self.observers:
             o.ending(self.verdict.outcome or Outcome.INTERRUPTED)
-        render_s = sum(o.seconds for o in self.observers)  # pictures, videos, pacing: not the run's
-        wall = time.perf_counter() - wall0 - render_s
-        result = self._result(ticks, wall, render_s)
+        observers_s = sum(o.seconds for o in self.observers)  # pictures, videos, pacing: not the run's
+        wall = time.perf_counter() - wall0 - observers_s
+        result = self._result(ticks, wall, observers_s)
         for o in self.observers:
             o.finished(result)
         return result
@@ -263,7 +263,7 @@ class _Loop:
             self.world.step()
             self.step_s += time.perf_counter() - t1
 
-    def _result(self, ticks: int, wall: float, render_s: float) -> RunResult:
+    def _result(self, ticks: int, wall: float, observers_s: float) -> RunResult:
         rbt, world, records = self.rbt, self.world, self.records
         # "Nodes" of a run: the whole executable tree, counted at every tick after the first load (a
         # baseline BT loads nothing: every tick counts).
@@ -291,7 +291,7 @@ class _Loop:
             sim_time_s=self.bb.time,
             wall_time_s=wall,
             step_s=self.step_s,
-            render_s=render_s,
+            observers_s=observers_s,
             subtasks=list(self.summaries.values()),
             reason=verdict.reason,
             boxes=boxes,

@@ -82,7 +82,7 @@ class RunResult:
     sim_time_s: float
     wall_time_s: float
     step_s: float
-    render_s: float
+    observers_s: float  # wall seconds observers spent on their own (pictures, videos, pacing)
     subtasks: list[SubtaskSummary]
     reason: FailureReason | None = None
     boxes: dict[str, dict[str, Any]] = field(default_factory=dict)
