@@ -301,14 +301,19 @@ class _Loop:
 
 class _Interrupt:
     """Ctrl-C during a run, taken at the next tick boundary: inside the block, SIGINT sets
-    ``requested`` instead of raising (in the main thread; elsewhere Python's KeyboardInterrupt stays)."""
+    ``requested`` instead of raising (in the main thread; elsewhere Python's KeyboardInterrupt stays,
+    and a process that ignores SIGINT goes on ignoring it)."""
 
     def __init__(self) -> None:
         self.requested = False
         self._previous: Any = None
 
     def __enter__(self) -> _Interrupt:
-        if threading.current_thread() is threading.main_thread():
+        # a process that ignores SIGINT (a sweep's worker: its parent handles Ctrl-C) keeps ignoring it
+        if (
+            threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN
+        ):
             self._previous = signal.signal(signal.SIGINT, self._handle)
         return self
 
