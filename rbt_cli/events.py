@@ -49,6 +49,7 @@ class FailureReason(str, enum.Enum):
     NOT_HOLDING = "not holding"
     MISPLACED = "misplaced"  # released off its target
     FULL = "full"  # no free spot in a container or region
+    ABSENT = "absent"  # the object is not in the scene
     TIMEOUT = "timeout"
     CANCELLED = "cancelled"
     DEADLOCK = "deadlock"

@@ -6,6 +6,7 @@ Anything else in braces is left as text (and flagged by the validator).
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Mapping
 
@@ -50,3 +51,16 @@ def substitute_partial(text: str, bindings: Mapping[str, str]) -> str:
         return bindings.get(m.group(1), tok)
 
     return PLACEHOLDER.sub(repl, text)
+
+
+@functools.cache
+def compile_pattern(pattern: str) -> re.Pattern[str]:
+    """A regex that matches the labels ``pattern`` gives: each placeholder a named group (``"pick {a}"``
+    matches ``"pick b_box"`` with ``a="b_box"``)."""
+    out, pos = [], 0
+    for m in PLACEHOLDER.finditer(pattern):
+        out.append(re.escape(pattern[pos : m.start()]))
+        out.append(f"(?P<{m.group(1)}>.+?)" if m.group(1) else re.escape(m.group(0)[0]))
+        pos = m.end()
+    out.append(re.escape(pattern[pos:]))
+    return re.compile("".join(out) + r"\Z")

@@ -56,6 +56,7 @@ KIND = WorldKind(
     conditions=tabletop.CONDITIONS,
     values=tabletop.VALUES,
     skills=tabletop.SKILLS,
+    vocabulary=tabletop.vocabulary,
     check=check,
     settings=sim_settings.SCHEMA,
     accept=accept,

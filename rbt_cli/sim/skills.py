@@ -99,7 +99,7 @@ class _ArmSkill:
 
     def info(self) -> SkillInfo:
         """What the observation reports of the skill commanding the arm."""
-        return SkillInfo(self.verb, (("obj", self._obj),) if self._obj else (), self._phase.value)
+        return SkillInfo(self.verb, (("a", self._obj),) if self._obj else (), self._phase.value)
 
     # -- Skill protocol ----------------------------------------------------------------------------
 

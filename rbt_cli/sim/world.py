@@ -313,7 +313,7 @@ class PandaWorld:
         """A new ``pick`` or ``place`` skill for box ``params["obj"]`` (see :mod:`rbt_cli.sim.skills`)."""
         from rbt_cli.sim.skills import PickSkill, PlaceSkill
 
-        obj = params.get("obj", "")
+        obj = params.get("a", "")
         if obj not in self._boxes:
             raise SimError(f"unknown box {obj!r}; the world has {', '.join(self._boxes)}")
         if verb == "pick":

@@ -22,7 +22,7 @@ from py_trees.behaviour import Behaviour
 
 from rbt_cli.errors import InstantiationError, Problem
 from rbt_cli.ltm.syntax import did_you_mean
-from rbt_cli.ltm.template import PLACEHOLDER, placeholders
+from rbt_cli.ltm.template import compile_pattern, placeholders
 from rbt_cli.tree.context import LeafContext, PriorityFunction, RunContext
 from rbt_cli.tree.spec import Stimulus
 from rbt_cli.worlds.base import SkillPattern, Vocabulary
@@ -76,17 +76,6 @@ class Named:
 
     value: Any
     provider: str = BUILTIN
-
-
-@functools.cache
-def compile_pattern(pattern: str) -> re.Pattern[str]:
-    out, pos = [], 0
-    for m in PLACEHOLDER.finditer(pattern):
-        out.append(re.escape(pattern[pos : m.start()]))
-        out.append(f"(?P<{m.group(1)}>.+?)" if m.group(1) else re.escape(m.group(0)[0]))
-        pos = m.end()
-    out.append(re.escape(pattern[pos:]))
-    return re.compile("".join(out) + r"\Z")
 
 
 class LeafRegistry:
@@ -231,13 +220,9 @@ class LeafRegistry:
                 if m is None:
                     continue
                 params = m.groupdict()
-                for p in skill.objects:
-                    if params.get(p) not in vocabulary.objects:
-                        names = ", ".join(vocabulary.objects)
-                        message = f"no object '{params.get(p)}' in the world (objects: {names})"
-                        raise InstantiationError(
-                            Problem(ctx.source, label, "", f"{kind} '{label}': {message}")
-                        )
+                problem = _skill_params_problem(skill, params, vocabulary)
+                if problem:
+                    raise InstantiationError(Problem(ctx.source, label, "", f"{kind} '{label}': {problem}"))
                 make_skill = self._skill_builder
                 return lambda: make_skill(ctx, label, skill, params)
         if kind == "condition" and self._sensed_builder is not None:
@@ -257,3 +242,20 @@ class LeafRegistry:
         raise InstantiationError(
             Problem(ctx.source, label, "", f"unknown {kind} '{label}' in mode '{ctx.mode}'{hint}")
         )
+
+
+def _skill_params_problem(skill: SkillPattern, params: dict[str, str], vocabulary: Vocabulary) -> str:
+    """Why the parameters of a world skill's label name nothing the world has, or ''."""
+    for p in skill.objects:
+        if params.get(p) not in vocabulary.objects:
+            return f"no object '{params.get(p)}' in the world (objects: {', '.join(vocabulary.objects)})"
+    for p in skill.places:
+        if params.get(p) not in vocabulary.places:
+            known = ", ".join(vocabulary.places) or "none"
+            return f"no container or region '{params.get(p)}' in the world (containers and regions: {known})"
+    for p in skill.regions:
+        if params.get(p) not in vocabulary.regions:
+            known = ", ".join(vocabulary.regions) or "none"
+            kind = "a container, not a region" if params.get(p) in vocabulary.places else "not a region"
+            return f"'{params.get(p)}' is {kind} of the world (regions: {known})"
+    return ""

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import enum
 import itertools
+import math
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -141,14 +142,65 @@ class Observation:
 # -- configuration ---------------------------------------------------------------------------------------
 
 
+Rgba = tuple[float, float, float, float]
+
+#: Object shapes (SPEC §5): a box (a cube or a cuboid) or an upright cylinder.
+SHAPES = ("box", "cylinder")
+
+
 @dataclass(frozen=True)
 class ObjectConfig:
+    """An object of the scene. ``extent`` is its full size ``(sx, sy, sz)`` in metres (a cylinder's is
+    ``(2 r, 2 r, h)``); without it, a cube of edge ``size`` (the paper's boxes). ``target``: where
+    ``place {a}`` puts it and ``{a} placed`` wants it (None: it has none). ``present`` False: not in
+    the scene until a ``spawn`` disturbance brings it."""
+
     name: str
-    color: tuple[float, float, float, float]
+    color: Rgba
     position: Vec3
-    target: Vec3
+    target: Vec3 | None = None
     yaw: float = 0.0
     size: float = 0.05
+    shape: str = "box"
+    extent: Vec3 | None = None
+    mass: float = 0.1
+    present: bool = True
+
+    @property
+    def dims(self) -> Vec3:
+        """``(sx, sy, sz)``: the full extent along the object's own axes."""
+        return self.extent if self.extent is not None else (self.size, self.size, self.size)
+
+    @property
+    def height(self) -> float:
+        return self.dims[2]
+
+    @property
+    def width(self) -> float:
+        """The narrowest horizontal dimension: what the fingers must close on."""
+        d = self.dims
+        return min(d[0], d[1])
+
+    @property
+    def radius(self) -> float:
+        """The radius of the circle that holds the object's footprint, whatever its yaw."""
+        d = self.dims
+        return d[0] / 2 if self.shape == "cylinder" else math.hypot(d[0], d[1]) / 2
+
+
+@dataclass(frozen=True)
+class ContainerConfig:
+    """An open-top bin fixed to the table: outer ``size`` ``(sx, sy, sz)`` (sz: the wall height), its
+    centre at ``position`` ``(x, y)`` on the table top. Walls and floor are :data:`WALL` thick."""
+
+    name: str
+    position: tuple[float, float]
+    size: Vec3
+    color: Rgba = (0.55, 0.55, 0.6, 1.0)
+
+
+#: Wall and floor thickness of a container (m).
+WALL = 0.01
 
 
 @dataclass(frozen=True)
@@ -172,10 +224,18 @@ class WorldConfig:
     table_height: float = 0.0
     place_tolerance: float = 0.02
     settings: Mapping[str, Any] = field(default_factory=dict, compare=False, hash=False)
+    containers: tuple[ContainerConfig, ...] = ()
+    #: named areas of the table top (SPEC §5 ``regions``), in declaration order
+    regions: Mapping[str, Region] = field(default_factory=dict, compare=False, hash=False)
 
     @property
     def names(self) -> tuple[str, ...]:
         return tuple(o.name for o in self.objects)
+
+    @property
+    def places(self) -> tuple[str, ...]:
+        """Containers, then regions: what ``{a} in {c}`` and ``place {a} in {c}`` may name."""
+        return tuple(c.name for c in self.containers) + tuple(self.regions)
 
     def object(self, name: str) -> ObjectConfig:
         for o in self.objects:
@@ -183,16 +243,21 @@ class WorldConfig:
                 return o
         raise KeyError(name)
 
+    def container(self, name: str) -> ContainerConfig | None:
+        return next((c for c in self.containers if c.name == name), None)
+
 
 @dataclass(frozen=True)
 class Disturbance:
-    """Something a person does to the scene: move an object (on the table or off its target).
+    """Something a person does to the scene: ``move`` an object (to ``to``), ``knock`` it (to ``to`` or
+    back to its initial pose), ``spawn`` one that is not present (at ``to`` or its ``position``), or
+    ``remove`` one from the scene.
 
     Fired once, at sim time ``at`` or on the first tick that condition label ``when`` holds
     (after ``delay`` seconds of sim time).
     """
 
-    kind: str  # "move" | "knock"
+    kind: str  # "move" | "knock" | "spawn" | "remove"
     object: str
     to: Vec3 | None = None  # knock with no "to": back to its initial pose on the table
     at: float | None = None
@@ -262,6 +327,8 @@ class SkillPattern:
     verb: str
     objects: tuple[str, ...] = ()
     description: str = ""
+    places: tuple[str, ...] = ()  # parameters that must name a container or a region
+    regions: tuple[str, ...] = ()  # parameters that must name a region (``push {a} into {r}``)
 
 
 @dataclass(frozen=True)
@@ -273,6 +340,8 @@ class Vocabulary:
     values: frozenset[str]
     skills: tuple[SkillPattern, ...]
     objects: tuple[str, ...]
+    places: tuple[str, ...] = ()  # containers and regions (``{c}`` of ``{a} in {c}``)
+    regions: tuple[str, ...] = ()  # regions alone (``{r}`` of ``push {a} into {r}``)
 
 
 def _no_problems(config: WorldConfig) -> list[Problem]:

@@ -1,9 +1,11 @@
 """The instant world: the paper's timing protocol. Every action succeeds at once, and no physics runs.
 
-It is still a world, not a script: it keeps object and gripper positions, and conditions are sensed
-from them exactly as in the simulator. A pick moves the gripper to the object and holds it; a place
-moves object and gripper to the object's target (SPEC §3), so case study 2's closest-first order means
-the same here as in the simulator.
+It is still a world, not a script: it keeps object poses and the gripper's position, and conditions are
+sensed from them through the same :class:`~rbt_cli.worlds.tabletop.Senses` as in the simulator (without
+contacts: geometry alone says what rests on what). A pick holds the object (the gripper goes to it); a
+place puts it down where the skill says (its target, on top of another object, on a free spot of a
+container or region, chosen as the simulator chooses it); a push slides it to a free spot of a region.
+So case study 2's closest-first order means the same here as in the simulator.
 """
 
 from __future__ import annotations
@@ -12,40 +14,38 @@ import math
 from collections.abc import Mapping
 
 from rbt_cli.events import FailureReason
-from rbt_cli.worlds import tabletop
+from rbt_cli.worlds import geometry, tabletop
 from rbt_cli.worlds.base import (
     SUCCEEDED,
+    WALL,
     Disturbance,
+    ObjectConfig,
     Observation,
     Poses,
+    Quat,
     SkillStatus,
     Vec3,
     WorldConfig,
     WorldKind,
     failed,
 )
+from rbt_cli.worlds.tabletop import BodyState
+
+
+def _quat(yaw: float) -> Quat:
+    return (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
 
 
 class _InstantSkill:
-    """Acts at ``start`` and reports at the first ``poll``: SUCCEEDED, or FAILED for a place of an
-    object that is not held (as in the simulator)."""
+    """Acts at ``start`` and reports at the first ``poll``: SUCCEEDED, or FAILED with a reason (as the
+    simulator would: a place of an object that is not held, no free spot, an object not in the scene)."""
 
-    def __init__(self, world: InstantWorld, verb: str, obj: str) -> None:
-        self.world, self.verb, self.obj = world, verb, obj
+    def __init__(self, world: InstantWorld, verb: str, params: Mapping[str, str]) -> None:
+        self.world, self.verb, self.params = world, verb, dict(params)
         self.status = SUCCEEDED
 
     def start(self) -> None:
-        w = self.world
-        if self.verb == "pick":
-            w.holding = self.obj
-            w.gripper = w.boxes[self.obj]
-        elif w.holding != self.obj:
-            self.status = failed(f"not holding {self.obj}", FailureReason.NOT_HOLDING)
-        else:
-            target = w.targets[self.obj]
-            w.boxes[self.obj] = target
-            w.gripper = target
-            w.holding = None
+        self.status = self.world.act(self.verb, self.params)
 
     def poll(self) -> SkillStatus:
         return self.status
@@ -59,15 +59,20 @@ class InstantWorld:
 
     def __init__(self, config: WorldConfig) -> None:
         self.config = config
-        self.boxes: dict[str, Vec3] = {o.name: o.position for o in config.objects}
-        self.targets: dict[str, Vec3] = {o.name: o.target for o in config.objects}
+        self.objects: dict[str, ObjectConfig] = {o.name: o for o in config.objects}
+        self.states: dict[str, BodyState] = {
+            o.name: BodyState(o.position, _quat(o.yaw), present=o.present) for o in config.objects
+        }
         self.gripper: Vec3 = config.gripper_start
         self.holding: str | None = None
         self._ticks = 0
         self._period = 1.0 / config.tick_hz
-        self._tol = config.place_tolerance
-        # condition and value names are formatted once, not per tick
-        self._keys = [(o, tabletop.picked(o), tabletop.placed(o), tabletop.distance(o)) for o in config.names]
+        self._senses = tabletop.Senses(config)
+
+    @property
+    def boxes(self) -> dict[str, Vec3]:
+        """Every object's centre (the paper's name for them)."""
+        return {n: s.position for n, s in self.states.items()}
 
     @property
     def time(self) -> float:
@@ -78,27 +83,100 @@ class InstantWorld:
         return self._period
 
     def sense(self) -> Observation:
-        g, held, tol, boxes = self.gripper, self.holding, self._tol, self.boxes
-        conditions: dict[str, bool] = {}
-        values: dict[str, float] = {}
-        for name, k_picked, k_placed, k_distance in self._keys:
-            pos = boxes[name]
-            values[k_distance] = 0.0 if name == held else math.dist(g, pos)
-            conditions[k_picked] = name == held
-            conditions[k_placed] = name != held and math.dist(pos, self.targets[name]) <= tol
-        return Observation(self.time, conditions, values, held, Poses(dict(boxes)), None, g)
+        states, held = self.states, self.holding
+        conditions, values = self._senses.sense(states, self.gripper, held)
+        poses = Poses({n: s.position for n, s in states.items()}, {n: s.orientation for n, s in states.items()})
+        return Observation(self.time, conditions, values, held, poses, None, self.gripper)
 
     def step(self) -> None:
         self._ticks += 1
 
     def skill(self, verb: str, params: Mapping[str, str]) -> _InstantSkill:
-        return _InstantSkill(self, verb, params["obj"])
+        return _InstantSkill(self, verb, params)
 
+    # -- the skills, kinematically -------------------------------------------------------------------
+    def act(self, verb: str, params: Mapping[str, str]) -> SkillStatus:
+        if verb == "retreat":
+            self.gripper = self.config.gripper_start
+            return SUCCEEDED
+        name = params.get("a", "")
+        s = self.states.get(name)
+        if s is None or not s.present:
+            return failed(f"{name} is not in the scene", FailureReason.ABSENT)
+        if verb == "pick":
+            if self.holding is not None and self.holding != name:
+                self._release()
+            self.holding = name
+            s.held = s.lifted = True
+            self.gripper = s.position
+            return SUCCEEDED
+        if verb == "push":
+            if self.holding is not None:
+                return failed(f"cannot push {name} while holding {self.holding}", FailureReason.OTHER)
+            spot = self.spot(name, params["r"])
+            if spot is None:
+                return failed(f"no free spot for {name} in {params['r']}", FailureReason.FULL)
+            s.position = spot
+            self.gripper = spot
+            return SUCCEEDED
+        if self.holding != name:
+            return failed(f"not holding {name}", FailureReason.NOT_HOLDING)
+        o = self.objects[name]
+        if verb == "place":
+            if o.target is None:
+                return failed(f"{name} has no target", FailureReason.OTHER)
+            goal: Vec3 | None = o.target
+        elif verb == "place_on":
+            below = self.states.get(params["b"])
+            if below is None or not below.present or below.held:
+                return failed(f"{params['b']} is not on the table to place {name} on", FailureReason.ABSENT)
+            top = below.position[2] + geometry.vertical_half(self.objects[params["b"]], below.orientation)
+            goal = (below.position[0], below.position[1], top + o.height / 2)
+        else:  # place_in
+            goal = self.spot(name, params["c"])
+            if goal is None:
+                return failed(f"no free spot for {name} in {params['c']}", FailureReason.FULL)
+        s.position = goal
+        self.gripper = goal
+        self._release()
+        return SUCCEEDED
+
+    def spot(self, name: str, place: str) -> Vec3 | None:
+        """Where ``name`` goes in container or region ``place`` (:func:`geometry.free_spot`), or None."""
+        o, cfg = self.objects[name], self.config
+        container = cfg.container(place)
+        if container is not None:
+            area, floor, room = geometry.container_inner(container), cfg.table_height + WALL, geometry.FINGER_ROOM
+        else:
+            area, floor, room = cfg.regions[place], cfg.table_height, 0.01
+        occupied = [
+            geometry.footprint(self.objects[n], s.position, geometry.yaw_of(s.orientation))
+            for n, s in self.states.items()
+            if n != name and s.present and not s.held and geometry.inside(area, s.position)
+        ]
+        xy = geometry.free_spot(area, o.radius, occupied, wall_room=room, room=room)
+        return None if xy is None else (xy[0], xy[1], floor + o.height / 2)
+
+    def _release(self) -> None:
+        if self.holding is not None:
+            s = self.states[self.holding]
+            s.held = s.lifted = False
+            self.holding = None
+
+    # -- a person's actions ----------------------------------------------------------------------------
     def disturb(self, disturbance: Disturbance) -> None:
         name = disturbance.object
+        s = self.states[name]
         if self.holding == name:
-            self.holding = None
-        self.boxes[name] = disturbance.to or self.config.object(name).position
+            self._release()
+        if disturbance.kind == "remove":
+            s.present = False
+            return
+        o = self.objects[name]
+        if disturbance.kind == "spawn":
+            s.present = True
+            s.orientation = _quat(o.yaw)
+        s.position = disturbance.to or o.position
 
     def halt(self) -> None:
         pass
@@ -120,4 +198,5 @@ KIND = WorldKind(
     conditions=tabletop.CONDITIONS,
     values=tabletop.VALUES,
     skills=tabletop.SKILLS,
+    vocabulary=tabletop.vocabulary,
 )

@@ -1,38 +1,111 @@
-"""The vocabulary of tabletop pick-and-place worlds (the instant world and the simulator share it).
+"""The manipulation vocabulary of tabletop worlds (SPEC §5), and how it is sensed.
 
-One home for the decided names of SPEC §5 that the tree, the scenarios and the worlds all spell: the
-condition patterns ``{obj} picked`` / ``{obj} placed``, the sensed value ``distance {obj}`` (gripper to
-object, metres: the Emphasizer's theta), the skills ``pick {obj}`` / ``place {obj}``, and the colours a
-scenario may name. A world kind lists them (``WorldKind.conditions`` etc.); its vocabulary for a scene
-is these patterns expanded over the scene's objects.
+One home for the decided names that the tree, the scenarios and the worlds all spell, and for what
+they mean: the instant world and the simulator both sense through :class:`Senses`, from the state
+each keeps of its objects (poses, what is held, what rests, what touches what). Placeholders: ``{a}``
+and ``{b}`` name objects, ``{c}`` a container or a region, ``{r}`` a region.
+
+Conditions (sensed, never set by actions):
+
+- ``{a} picked``: held between the fingers, off its support (the world decides "off": the simulator
+  needs 3 cm of clearance).
+- ``{a} placed``: at rest on its ``target`` (within ``place_tolerance`` in the plane, its centre within
+  :data:`HEIGHT_TOLERANCE` of the target's height), upright, released.
+- ``{a} on {b}``: at rest on top of object ``b`` (touching it where the world knows contacts, its
+  bottom within :data:`HEIGHT_TOLERANCE` of ``b``'s top, its centre over ``b``'s top face), released.
+- ``{a} in {c}``: a container: at rest, its centre inside the inner footprint and below the wall top;
+  a region: its centre inside the rectangle, at rest. Released in both cases.
+- ``{a} present``: in the scene. ``gripper empty``: nothing is held.
+
+Values (metres; an object not in the scene is :data:`FAR` away):
+
+- ``distance {a}``: the gripper's grasp point to ``a``'s centre (the default stimulus theta).
+- ``height {a}``: ``a``'s lowest point above the table top.
+- ``distance {a} to target``: ``a``'s centre to its target.
+- ``distance {a} to {b}``: ``a``'s centre to where ``{a} on {b}`` / ``{a} in {b}`` would have it: on
+  top of object ``b``, on the floor of container ``b`` at its centre, at the centre of region ``b``.
 """
 
 from __future__ import annotations
 
-from rbt_cli.worlds.base import SkillPattern
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
 
-PICKED = "{obj} picked"  # held between the fingers, off its support
-PLACED = "{obj} placed"  # at rest on its target, released
-DISTANCE = "distance {obj}"  # the gripper's distance to the object in metres (0 while held)
-CONDITIONS = (PICKED, PLACED)
-VALUES = (DISTANCE,)
+from rbt_cli.ltm.template import compile_pattern
+from rbt_cli.worlds import geometry
+from rbt_cli.worlds.base import WALL, Quat, SkillPattern, Vec3, Vocabulary, WorldConfig
+
+PICKED = "{a} picked"
+PLACED = "{a} placed"
+ON = "{a} on {b}"
+IN = "{a} in {c}"
+PRESENT = "{a} present"
+GRIPPER_EMPTY = "gripper empty"
+CONDITIONS = (PICKED, PLACED, ON, IN, PRESENT, GRIPPER_EMPTY)
+
+DISTANCE = "distance {a}"
+HEIGHT = "height {a}"
+TARGET_DISTANCE = "distance {a} to target"
+DISTANCE_TO = "distance {a} to {b}"
+VALUES = (DISTANCE, HEIGHT, TARGET_DISTANCE, DISTANCE_TO)
+
+#: metres between a resting object's centre and where a condition wants it, vertically
+HEIGHT_TOLERANCE = 0.01
+#: a value's distance to an object that is not in the scene
+FAR = 100.0
+#: an object tilted more than this (cosine of 10 degrees) is not resting upright
+UPRIGHT_COS = math.cos(math.radians(10.0))
 
 
-def picked(obj: str) -> str:
-    return PICKED.format(obj=obj)
+def picked(a: str) -> str:
+    return f"{a} picked"
 
 
-def placed(obj: str) -> str:
-    return PLACED.format(obj=obj)
+def placed(a: str) -> str:
+    return f"{a} placed"
 
 
-def distance(obj: str) -> str:
-    return DISTANCE.format(obj=obj)
+def on(a: str, b: str) -> str:
+    return f"{a} on {b}"
+
+
+def in_(a: str, c: str) -> str:
+    return f"{a} in {c}"
+
+
+def present(a: str) -> str:
+    return f"{a} present"
+
+
+def distance(a: str) -> str:
+    return f"distance {a}"
+
+
+def height(a: str) -> str:
+    return f"height {a}"
+
+
+def target_distance(a: str) -> str:
+    return f"distance {a} to target"
+
+
+def distance_to(a: str, b: str) -> str:
+    return f"distance {a} to {b}"
 
 
 SKILLS: tuple[SkillPattern, ...] = (
-    SkillPattern("pick {obj}", "pick", ("obj",), "grasp the object and lift it off its support"),
-    SkillPattern("place {obj}", "place", ("obj",), "put the held object down on its target"),
+    SkillPattern("pick {a}", "pick", ("a",), "grasp the object and lift it off its support"),
+    SkillPattern("place {a}", "place", ("a",), "put the held object down on its target"),
+    SkillPattern("place {a} on {b}", "place_on", ("a", "b"), "put the held object on top of object b"),
+    SkillPattern(
+        "place {a} in {c}", "place_in", ("a",), "put the held object on a free spot in a container or region",
+        places=("c",),
+    ),  # fmt: skip
+    SkillPattern(
+        "push {a} into {r}", "push", ("a",), "slide the object along the table into a region", regions=("r",)
+    ),
+    SkillPattern("retreat", "retreat", (), "raise the hand clear of everything, back to gripper_start"),
 )
 
 COLORS: dict[str, tuple[float, float, float, float]] = {
@@ -46,4 +119,151 @@ COLORS: dict[str, tuple[float, float, float, float]] = {
     "magenta": (0.9, 0.1, 0.7, 1.0),
     "white": (0.95, 0.95, 0.95, 1.0),
     "black": (0.1, 0.1, 0.1, 1.0),
+    "gray": (0.55, 0.55, 0.6, 1.0),
 }
+
+_GOALS = tuple((compile_pattern(p), p) for p in (PLACED, ON, IN))
+
+
+def goal_value(label: str, obj: str) -> str | None:
+    """The value that says how far ``obj`` is from postcondition ``label``: ``distance a to target``
+    for ``a placed``, ``distance a to b`` for ``a on b`` and ``a in b``; None for other labels."""
+    for regex, pattern in _GOALS:
+        m = regex.match(label)
+        if m is None or m.group("a") != obj:
+            continue
+        return target_distance(obj) if pattern == PLACED else distance_to(obj, m.groupdict().get("b") or m.group("c"))
+    return None
+
+
+def vocabulary(config: WorldConfig) -> Vocabulary:
+    """What a tabletop world of ``config`` senses and serves: every label of the patterns above, each
+    placeholder bound to what it may name (``{a} placed`` only for objects with a target)."""
+    names, places = config.names, config.places
+    conditions: set[str] = {GRIPPER_EMPTY}
+    values: set[str] = set()
+    for o in config.objects:
+        a = o.name
+        conditions.update((picked(a), present(a)))
+        values.update((distance(a), height(a)))
+        if o.target is not None:
+            conditions.add(placed(a))
+            values.add(target_distance(a))
+        for b in names:
+            if b != a:
+                conditions.add(on(a, b))
+                values.add(distance_to(a, b))
+        for c in places:
+            conditions.add(in_(a, c))
+            values.add(distance_to(a, c))
+    return Vocabulary(frozenset(conditions), frozenset(values), SKILLS, names, places, tuple(config.regions))
+
+
+# -- sensing ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class BodyState:
+    """What a world knows of one object at one instant. ``lifted``: held and off its support (the world's
+    own test). ``contacts``: the names of the objects and containers it touches, or None where the
+    world does not know contacts (the instant world: geometry alone decides)."""
+
+    position: Vec3
+    orientation: Quat = (0.0, 0.0, 0.0, 1.0)
+    present: bool = True
+    held: bool = False
+    lifted: bool = False
+    at_rest: bool = True
+    touches_robot: bool = False
+    contacts: frozenset[str] | None = None
+
+
+class Senses:
+    """The conditions and values of SPEC §5 for one configured scene, from its bodies' states.
+
+    Every label is formatted once, here; :meth:`sense` is plain loops over prepared tuples (it runs on
+    every tick)."""
+
+    def __init__(self, config: WorldConfig) -> None:
+        self.config = config
+        self.table = config.table_height
+        self.tolerance = config.place_tolerance
+        objs = config.objects
+        self.objects = {o.name: o for o in objs}
+        self._per_object = [
+            (o, picked(o.name), present(o.name), placed(o.name) if o.target is not None else None,
+             distance(o.name), height(o.name), target_distance(o.name) if o.target is not None else None)
+            for o in objs
+        ]  # fmt: skip
+        self._on = [(a, b, on(a.name, b.name), distance_to(a.name, b.name)) for a in objs for b in objs if a is not b]
+        self._containers = [
+            (a, geometry.container_inner(c), self.table + c.size[2], self.table + WALL, in_(a.name, c.name),
+             distance_to(a.name, c.name), geometry.centre_of(geometry.container_inner(c)))
+            for a in objs for c in config.containers
+        ]  # fmt: skip
+        self._regions = [
+            (a, r, in_(a.name, n), distance_to(a.name, n), geometry.centre_of(r))
+            for a in objs
+            for n, r in config.regions.items()
+        ]
+
+    def sense(
+        self, states: Mapping[str, BodyState], gripper: Vec3, holding: str | None
+    ) -> tuple[dict[str, bool], dict[str, float]]:
+        """``(conditions, values)`` of one instant."""
+        cond: dict[str, bool] = {GRIPPER_EMPTY: holding is None}
+        val: dict[str, float] = {}
+        table, tol = self.table, self.tolerance
+        settled: dict[str, bool] = {}  # in the scene, released, at rest
+        rest: dict[str, bool] = {}  # settled and upright: may be placed or on something
+        half: dict[str, float] = {}
+        for o, k_picked, k_present, k_placed, k_dist, k_height, k_target in self._per_object:
+            s = states[o.name]
+            here = s.present
+            cond[k_present] = here
+            cond[k_picked] = here and s.lifted
+            still = here and not s.held and not s.touches_robot and s.at_rest
+            settled[o.name] = still
+            resting = rest[o.name] = still and geometry.upright(s.orientation, UPRIGHT_COS) >= 0
+            h = geometry.vertical_half(o, s.orientation)
+            half[o.name] = h
+            p = s.position
+            val[k_dist] = math.dist(gripper, p) if here else FAR
+            val[k_height] = p[2] - h - table if here else FAR
+            if k_placed is not None and o.target is not None:
+                t = o.target
+                cond[k_placed] = (
+                    resting and math.hypot(p[0] - t[0], p[1] - t[1]) <= tol and abs(p[2] - t[2]) <= HEIGHT_TOLERANCE
+                )
+                val[k_target] = math.dist(p, t) if here else FAR  # type: ignore[index]
+        for a, b, k_on, k_dist in self._on:
+            sa, sb = states[a.name], states[b.name]
+            if not (sa.present and sb.present):
+                cond[k_on], val[k_dist] = False, FAR
+                continue
+            pa, pb = sa.position, sb.position
+            top = pb[2] + half[b.name]
+            val[k_dist] = math.dist(pa, (pb[0], pb[1], top + half[a.name]))
+            cond[k_on] = (
+                rest[a.name]
+                and abs(pa[2] - half[a.name] - top) <= HEIGHT_TOLERANCE
+                and geometry.over_top(b, pb, geometry.yaw_of(sb.orientation), (pa[0], pa[1]))
+                and (sa.contacts is None or b.name in sa.contacts)
+            )
+        for a, inner, wall_top, floor, k_in, k_dist, centre in self._containers:
+            s = states[a.name]
+            if not s.present:
+                cond[k_in], val[k_dist] = False, FAR
+                continue
+            p = s.position
+            val[k_dist] = math.dist(p, (centre[0], centre[1], floor + half[a.name]))
+            cond[k_in] = settled[a.name] and geometry.inside(inner, p) and floor < p[2] < wall_top
+        for a, region, k_in, k_dist, centre in self._regions:
+            s = states[a.name]
+            if not s.present:
+                cond[k_in], val[k_dist] = False, FAR
+                continue
+            p = s.position
+            val[k_dist] = math.dist(p, (centre[0], centre[1], table + half[a.name]))
+            cond[k_in] = settled[a.name] and geometry.inside(region, p)
+        return cond, val

@@ -176,7 +176,7 @@ def test_validate_a_scenario_compiles_its_leaves_and_names_where(tmp_path: Path)
     lines = result.stdout.splitlines()
     assert lines[0] == (
         f"{ltm}/sort_box.json: node 'sort_box_sequence': children[1]: "
-        "unknown action 'plaec b_box' in mode 'sim' (did you mean 'place {obj}'?)"
+        "unknown action 'plaec b_box' in mode 'sim' (did you mean 'place {a}'?)"
     )
     assert lines[-1] == f"{path}: 3 errors"
 

@@ -94,7 +94,7 @@ def test_export_plain_parallel_and_counts(shipped_index: Any) -> None:
 
 
 def test_pattern_ids() -> None:
-    assert pattern_id("pick {obj}") == "Pick"
+    assert pattern_id("pick {a}") == "Pick"
     assert pattern_id("{obj} placed") == "Placed"
     assert pattern_id("goal reached") == "GoalReached"
     assert pattern_id("d({a}) <= d({b})") == "DLessOrEqualD"
@@ -108,16 +108,16 @@ def test_export_typed_sort_box(shipped_index: Any) -> None:
     """One node type per pattern, the placeholders as ports, each type once in the TreeNodesModel."""
     plan = compile_(shipped_index, "sort_box_root", {"box": "b_box"})
     ex = export_btcpp(plan, patterns=PATTERNS)
-    assert '      <Pick obj="b_box"/>\n' in ex.text and '<Place obj="b_box"/>' in ex.text
-    assert '<Placed obj="b_box"/>' in ex.text and '<Picked obj="b_box"/>' in ex.text
+    assert '      <Pick a="b_box"/>\n' in ex.text and '<Place a="b_box"/>' in ex.text
+    assert '<Placed a="b_box"/>' in ex.text and '<Picked a="b_box"/>' in ex.text
     assert ex.xml_nodes == plan.nodes == 7 and 'name="pick b_box"' not in ex.text
     root = ET.fromstring(ex.text)
     leaves = [e for e in root.iter() if e.tag in ("Pick", "Place", "Placed", "Picked")]
     assert [(e.tag, e.attrib) for e in leaves] == [
-        ("Placed", {"obj": "b_box"}),
-        ("Picked", {"obj": "b_box"}),
-        ("Pick", {"obj": "b_box"}),
-        ("Place", {"obj": "b_box"}),
+        ("Placed", {"a": "b_box"}),
+        ("Picked", {"a": "b_box"}),
+        ("Pick", {"a": "b_box"}),
+        ("Place", {"a": "b_box"}),
     ]
     model = root.find("TreeNodesModel")
     assert model is not None
@@ -129,13 +129,13 @@ def test_export_typed_sort_box(shipped_index: Any) -> None:
     ]
     (pick,) = [e for e in model if e.attrib["ID"] == "Pick"]
     assert [(e.tag, e.attrib) for e in pick.iter()][1:] == [
-        ("input_port", {"name": "obj", "type": "std::string"}),
+        ("input_port", {"name": "a", "type": "std::string"}),
         ("MetadataFields", {}),
-        ("Metadata", {"rbt_pattern": "pick {obj}"}),
+        ("Metadata", {"rbt_pattern": "pick {a}"}),
     ]
-    assert ex.ids[("action", "pick b_box")] == "Pick" and ex.types["Pick"].ports == ("obj",)
+    assert ex.ids[("action", "pick b_box")] == "Pick" and ex.types["Pick"].ports == ("a",)
     unbound = export_btcpp(compile_(shipped_index, "sort_box_root"), patterns=PATTERNS)
-    assert '<Pick obj="{box}"/>' in unbound.text  # what BT.CPP reads from the blackboard entry box
+    assert '<Pick a="{box}"/>' in unbound.text  # what BT.CPP reads from the blackboard entry box
 
 
 def test_export_typed_rbt_root_declares_each_type_once(shipped_index: Any) -> None:
@@ -156,8 +156,8 @@ def test_export_mixed_unmatched_labels_keep_their_own_type(shipped_index: Any) -
     if "bt_case1_root" not in shipped_index:
         pytest.skip("ltm/baselines.json is not there")
     plan = compile_(shipped_index, "bt_case1_root")
-    ex = export_btcpp(plan, patterns=[("action", "pick {obj}"), ("condition", "pick {obj}")])
-    assert '<Pick obj="b_box"/>' in ex.text and '<Pick obj="r_box"/>' in ex.text
+    ex = export_btcpp(plan, patterns=[("action", "pick {a}"), ("condition", "pick {obj}")])
+    assert '<Pick a="b_box"/>' in ex.text and '<Pick a="r_box"/>' in ex.text
     assert '<Place_b_box name="place b_box"/>' in ex.text
     assert set(ex.types) == {"Pick"}  # the condition pattern matched no condition
     assert ex.text.count('<Action ID="Pick">') == 1
@@ -169,7 +169,7 @@ def test_export_more_literal_pattern_wins_and_bad_ports_are_not_typed(shipped_in
     ex = export_btcpp(
         plan,
         patterns=[
-            ("action", "pick {obj}"),
+            ("action", "pick {a}"),
             ("action", "pick {obj}_box"),  # more literal text: wins for pick b_box
             ("action", "place {name}"),  # "name" is no BT.CPP port: place keeps its own type
         ],
@@ -181,9 +181,9 @@ def test_export_more_literal_pattern_wins_and_bad_ports_are_not_typed(shipped_in
 
 def test_export_escapes_port_values(shipped_index: Any) -> None:
     ex = export_btcpp(compile_(shipped_index, "sort_box_root", {"box": ODD}), patterns=PATTERNS)
-    assert '<Pick obj="a&lt;&amp;&quot;\'&gt;&#9;b &amp;amp; c"/>' in ex.text
+    assert '<Pick a="a&lt;&amp;&quot;\'&gt;&#9;b &amp;amp; c"/>' in ex.text
     (pick,) = [e for e in ET.fromstring(ex.text).iter("Pick")]
-    assert pick.attrib == {"obj": ODD}
+    assert pick.attrib == {"a": ODD}
 
 
 @pytest.mark.parametrize(("task", "bindings"), CASES)
@@ -449,7 +449,7 @@ def test_cli_show_btcpp_is_typed_and_imports_back(tmp_path: Path) -> None:
     args = ["show", "sort_box_root", "--ltm", str(ROOT / "ltm"), "-b", "box=b_box", "-f", "btcpp"]
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
-    assert '<Pick obj="b_box"/>' in result.stdout and '<Metadata rbt_pattern="pick {obj}"/>' in result.stdout
+    assert '<Pick a="b_box"/>' in result.stdout and '<Metadata rbt_pattern="pick {a}"/>' in result.stdout
     instant = runner.invoke(app, [*args, "--mode", "instant"]).stdout.splitlines()
     assert instant[1] == "<!-- rbt show sort_box_root -b box=b_box -m instant: 7 nodes -->"
     assert instant[2:] == result.stdout.splitlines()[2:]  # the same patterns as sim's
@@ -698,9 +698,9 @@ def test_btcpp_ticks_baselines_like_py_trees(shipped_index: Any, task: str) -> N
 
 
 def test_btcpp_reads_placeholders_as_ports(shipped_index: Any) -> None:
-    """BT.CPP takes <Placed obj="b_box"/> as the registered type Placed with its input port obj. The Python
+    """BT.CPP takes <Placed a="b_box"/> as the registered type Placed with its input port obj. The Python
     bindings (behaviortreepy 0.1.4) register a type with no ports, so BT.CPP refuses the port here; a C++
-    node type declares it (InputPort<std::string>("obj")): test_native_btcpp_ticks_typed_export."""
+    node type declares it (InputPort<std::string>("a")): test_native_btcpp_ticks_typed_export."""
     bt = pytest.importorskip("behaviortreepy", reason="behaviortreepy is not installed")
     plan = compile_(shipped_index, "sort_box_root", {"box": "b_box"})
     ex = export_btcpp(plan, patterns=PATTERNS)
@@ -713,7 +713,7 @@ def test_btcpp_reads_placeholders_as_ports(shipped_index: Any) -> None:
     with pytest.raises(RuntimeError) as info:
         factory.create_tree_from_text(ex.text)
     assert str(info.value) == (
-        "a port with name [obj] is found in the XML (<Placed>, line 6) "
+        "a port with name [a] is found in the XML (<Placed>, line 6) "
         "but not in the providedPorts() of its registered node type."
     )
 

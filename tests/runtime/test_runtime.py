@@ -75,7 +75,7 @@ def test_case2_loads_the_closest_box_first(load_shipped) -> None:  # type: ignor
         nxt = min(sorted(remaining), key=lambda n: world.sense().values[f"distance {n}"])
         expected.append(nxt)
         remaining.discard(nxt)
-        world.gripper = world.targets[nxt]
+        world.gripper = world.objects[nxt].target
     r = run(sc, index)
     assert r.outcome == "goal"
     assert r.order == expected
@@ -131,7 +131,7 @@ class _SlowSkill:
 
     def __init__(self, world: SlowWorld, verb: str, obj: str) -> None:
         self.world, self.verb, self.obj, self.polls = world, verb, obj, 0
-        self.inner = InstantWorld.skill(world, verb, {"obj": obj})
+        self.inner = InstantWorld.skill(world, verb, {"a": obj})
 
     def start(self) -> None:
         self.world.started.append(f"{self.verb} {self.obj}")
@@ -156,7 +156,7 @@ class SlowWorld(InstantWorld):
         self.cancelled: list[str] = []
 
     def skill(self, verb: str, params: Any) -> Any:  # type: ignore[override]
-        return _SlowSkill(self, verb, params["obj"])
+        return _SlowSkill(self, verb, params["a"])
 
 
 def run_slow(sc: Scenario, index: Any, policy: str) -> tuple[RunResult, SlowWorld]:
@@ -276,9 +276,9 @@ def test_unknown_action_is_an_error_at_load_time(load_shipped, tmp_path: Path) -
         run(sc, load_ltm(ltm))
     msgs = sorted({p.message for p in e.value.problems})
     assert msgs == [
-        "unknown action 'plaec b_box' in mode 'instant' (did you mean 'place {obj}'?)",
-        "unknown action 'plaec g_box' in mode 'instant' (did you mean 'place {obj}'?)",
-        "unknown action 'plaec r_box' in mode 'instant' (did you mean 'place {obj}'?)",
+        "unknown action 'plaec b_box' in mode 'instant' (did you mean 'place {a}'?)",
+        "unknown action 'plaec g_box' in mode 'instant' (did you mean 'place {a}'?)",
+        "unknown action 'plaec r_box' in mode 'instant' (did you mean 'place {a}'?)",
     ]
 
 
@@ -309,6 +309,6 @@ def test_a_delayed_disturbance_fires_after_its_condition_first_held(load_shipped
 def test_instant_place_of_a_box_not_held_fails_as_in_the_simulator(load_shipped) -> None:  # type: ignore[no-untyped-def]
     sc, _ = load_shipped("case1")
     world = InstantWorld(sc.world)
-    skill = world.skill("place", {"obj": "b_box"})
+    skill = world.skill("place", {"a": "b_box"})
     skill.start()
     assert skill.poll() == SkillStatus(SkillState.FAILED, "not holding b_box", FailureReason.NOT_HOLDING)

@@ -21,16 +21,16 @@ FAILED = SkillState.FAILED
 
 
 def _pick_and_place(world: Any, drive: Any, name: str) -> list[Any]:
-    status, picking = drive(world, world.skill("pick", {"obj": name}))
+    status, picking = drive(world, world.skill("pick", {"a": name}))
     assert status.state is SUCCEEDED, status.reason
-    status, placing = drive(world, world.skill("place", {"obj": name}))
+    status, placing = drive(world, world.skill("place", {"a": name}))
     assert status.state is SUCCEEDED, status.reason
     return picking + placing
 
 
 def test_pick_then_place_one_box(make_world: Any, drive: Any) -> None:
     world = make_world()
-    status, picking = drive(world, world.skill("pick", {"obj": "g_box"}))
+    status, picking = drive(world, world.skill("pick", {"a": "g_box"}))
     assert status.state is SUCCEEDED, status.reason
     # Pick succeeds on exactly the tick the world senses the box as picked, never before.
     assert picking[-1].conditions["g_box picked"] and not any(
@@ -39,7 +39,7 @@ def test_pick_then_place_one_box(make_world: Any, drive: Any) -> None:
     assert picking[-1].holding == "g_box"
     assert picking[-1].values["distance g_box"] < 0.01
 
-    status, placing = drive(world, world.skill("place", {"obj": "g_box"}))
+    status, placing = drive(world, world.skill("place", {"a": "g_box"}))
     assert status.state is SUCCEEDED, status.reason
     # No tick of the place has the box neither picked nor placed (a memoryless tree would restart pick).
     assert all(o.conditions["g_box picked"] or o.conditions["g_box placed"] for o in placing)
@@ -75,9 +75,9 @@ def test_same_config_same_observations(make_world: Any, drive: Any) -> None:
 
 def test_cancel_holds_the_arm_and_keeps_the_box(make_world: Any, drive: Any) -> None:
     world = make_world()
-    status, _ = drive(world, world.skill("pick", {"obj": "g_box"}))
+    status, _ = drive(world, world.skill("pick", {"a": "g_box"}))
     assert status.state is SUCCEEDED
-    place = world.skill("place", {"obj": "g_box"})
+    place = world.skill("place", {"a": "g_box"})
     place.start()
     for _ in range(15):  # well into the move toward the storage area
         world.sense()
@@ -110,9 +110,9 @@ def test_knock_makes_placed_false(make_world: Any, drive: Any) -> None:
 
 def test_moving_a_held_box_releases_it(make_world: Any, drive: Any) -> None:
     world = make_world()
-    status, _ = drive(world, world.skill("pick", {"obj": "r_box"}))
+    status, _ = drive(world, world.skill("pick", {"a": "r_box"}))
     assert status.state is SUCCEEDED
-    place = world.skill("place", {"obj": "r_box"})
+    place = world.skill("place", {"a": "r_box"})
     place.start()
     world.disturb(Disturbance("move", "r_box", to=(0.45, 0.2, 0.025)))
     obs = world.sense()
@@ -123,9 +123,9 @@ def test_moving_a_held_box_releases_it(make_world: Any, drive: Any) -> None:
 
 def test_picking_another_box_drops_the_held_one(make_world: Any, drive: Any) -> None:
     world = make_world()
-    status, _ = drive(world, world.skill("pick", {"obj": "g_box"}))
+    status, _ = drive(world, world.skill("pick", {"a": "g_box"}))
     assert status.state is SUCCEEDED
-    status, _ = drive(world, world.skill("pick", {"obj": "b_box"}))
+    status, _ = drive(world, world.skill("pick", {"a": "b_box"}))
     assert status.state is SUCCEEDED, status.reason
     obs = world.sense()
     assert obs.holding == "b_box" and obs.conditions["b_box picked"] and not obs.conditions["g_box picked"]
@@ -139,7 +139,7 @@ def _far_box_config() -> WorldConfig:
 
 def test_box_out_of_reach_is_unreachable(make_world: Any, drive: Any) -> None:
     world = make_world(_far_box_config())
-    status, _ = drive(world, world.skill("pick", {"obj": "r_box"}))
+    status, _ = drive(world, world.skill("pick", {"a": "r_box"}))
     assert (status.state, status.reason) == (FAILED, "unreachable")
 
 
@@ -151,28 +151,28 @@ def test_ik_that_cannot_converge_is_unreachable(
 
     monkeypatch.setattr(skills, "reachable", lambda point, base: True)
     world = make_world(_far_box_config())
-    status, _ = drive(world, world.skill("pick", {"obj": "r_box"}))
+    status, _ = drive(world, world.skill("pick", {"a": "r_box"}))
     assert (status.state, status.reason) == (FAILED, "unreachable")
     assert max(abs(v) for v in world.joint_velocities()) < 0.05
 
 
 def test_place_without_the_box_fails(make_world: Any, drive: Any) -> None:
     world = make_world()
-    status, _ = drive(world, world.skill("place", {"obj": "r_box"}))
+    status, _ = drive(world, world.skill("place", {"a": "r_box"}))
     assert (status.state, status.reason) == (FAILED, "not holding r_box")
 
 
 def test_timeout_on_sim_time(make_world: Any, drive: Any) -> None:
     world = make_world(skill_timeout_s=0.5)
-    status, _ = drive(world, world.skill("pick", {"obj": "r_box"}))
+    status, _ = drive(world, world.skill("pick", {"a": "r_box"}))
     assert (status.state, status.reason) == (FAILED, "timeout after 0.5 s")
 
 
 def test_slipping_grasp_is_reported(make_world: Any, drive: Any, monkeypatch: pytest.MonkeyPatch) -> None:
     world = make_world()
-    status, _ = drive(world, world.skill("pick", {"obj": "g_box"}))
+    status, _ = drive(world, world.skill("pick", {"a": "g_box"}))
     assert status.state is SUCCEEDED
-    place = world.skill("place", {"obj": "g_box"})
+    place = world.skill("place", {"a": "g_box"})
     place.start()
     # A failing gripper: the fingers open while the world still commands them closed.
     p, arm = world._p, world.arm
@@ -251,9 +251,9 @@ def test_no_banner_on_stdout_or_stderr() -> None:
 
 def test_retreat_clears_the_hand_after_a_cancelled_place(make_world: Any, drive: Any) -> None:
     world = make_world()
-    status, _ = drive(world, world.skill("pick", {"obj": "r_box"}))
+    status, _ = drive(world, world.skill("pick", {"a": "r_box"}))
     assert status.state is SUCCEEDED
-    place = world.skill("place", {"obj": "r_box"})
+    place = world.skill("place", {"a": "r_box"})
     place.start()
     while not world.sense().conditions["r_box placed"]:  # as the tree does: cancel on the tick the goal holds
         place.poll()
@@ -268,7 +268,7 @@ def test_retreat_clears_the_hand_after_a_cancelled_place(make_world: Any, drive:
 
 def test_a_box_moved_during_the_descent_is_followed(make_world: Any, drive: Any) -> None:
     world = make_world()
-    pick = world.skill("pick", {"obj": "g_box"})
+    pick = world.skill("pick", {"a": "g_box"})
     pick.start()
     while pick.phase != "descend":  # type: ignore[attr-defined]
         world.sense()
@@ -285,12 +285,12 @@ def test_the_observation_names_the_running_skill_and_its_phase(make_world: Any) 
 
     world = make_world()
     assert world.sense().skill is None
-    pick = world.skill("pick", {"obj": "g_box"})
+    pick = world.skill("pick", {"a": "g_box"})
     pick.start()
     phases = []
     while True:
         info = world.sense().skill
-        assert info is not None and (info.verb, info.params) == ("pick", (("obj", "g_box"),))
+        assert info is not None and (info.verb, info.params) == ("pick", (("a", "g_box"),))
         phases.append(info.phase)
         if pick.poll().state is not SkillState.RUNNING:
             break

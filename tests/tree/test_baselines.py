@@ -122,7 +122,7 @@ def test_case2_bt_sorts_closest_first_like_the_rbt() -> None:
 
     class Recording(InstantWorld):
         def skill(self, verb: str, params: Any) -> Any:  # type: ignore[override]
-            calls.append((verb, params["obj"]))
+            calls.append((verb, params["a"]))
             return super().skill(verb, params)
 
     sc = scenario("BT", 2, 3)
