@@ -100,18 +100,23 @@ class ObjectState:
 class Poses(Mapping[str, ObjectState]):
     """Object poses by name, made into :class:`ObjectState` only when read: a world with many objects
     senses every tick, and most ticks nobody reads the poses. ``positions`` (and ``orientations``) are
-    the world's values at sensing time; pass copies if the world changes them in place."""
+    the world's values at sensing time; pass copies if the world changes them in place. ``absent``:
+    the names of objects not in the scene now (their pose is where they were last, or will appear)."""
 
-    __slots__ = ("_orientations", "_positions")
+    __slots__ = ("_absent", "_orientations", "_positions")
 
-    def __init__(self, positions: Mapping[str, Vec3], orientations: Mapping[str, Quat] | None = None) -> None:
-        self._positions, self._orientations = positions, orientations
+    def __init__(
+        self,
+        positions: Mapping[str, Vec3],
+        orientations: Mapping[str, Quat] | None = None,
+        absent: frozenset[str] = frozenset(),
+    ) -> None:
+        self._positions, self._orientations, self._absent = positions, orientations, absent
 
     def __getitem__(self, name: str) -> ObjectState:
         position = self._positions[name]
-        if self._orientations is None:
-            return ObjectState(position)
-        return ObjectState(position, self._orientations[name])
+        orientation = (0.0, 0.0, 0.0, 1.0) if self._orientations is None else self._orientations[name]
+        return ObjectState(position, orientation, name not in self._absent)
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._positions)

@@ -85,7 +85,11 @@ class InstantWorld:
     def sense(self) -> Observation:
         states, held = self.states, self.holding
         conditions, values = self._senses.sense(states, self.gripper, held)
-        poses = Poses({n: s.position for n, s in states.items()}, {n: s.orientation for n, s in states.items()})
+        poses = Poses(
+            {n: s.position for n, s in states.items()},
+            {n: s.orientation for n, s in states.items()},
+            frozenset(n for n, s in states.items() if not s.present),
+        )
         return Observation(self.time, conditions, values, held, poses, None, self.gripper)
 
     def step(self) -> None:
