@@ -13,6 +13,11 @@ class Disturber:
         self.pending = list(disturbances)
         self.armed: dict[int, float] = {}
 
+    @property
+    def spawn_pending(self) -> bool:
+        """A ``spawn`` is still to fire: the scene will change, whatever the tree does."""
+        return any(d.kind == "spawn" for d in self.pending)
+
     def due(self, now: float, conditions: Mapping[str, bool]) -> list[Disturbance]:
         """The disturbances due at sim time ``now`` (each returned once)."""
         fired = []

@@ -26,6 +26,7 @@ from rbt_cli.registry import Registry
 from rbt_cli.runtime import outcome
 from rbt_cli.runtime.disturber import Disturber
 from rbt_cli.runtime.observers import Observer, SnapshotWriter
+from rbt_cli.runtime.progress import ProgressWatch
 from rbt_cli.runtime.records import RunResult, SubtaskSummary, TickRecord
 from rbt_cli.runtime.trace import TraceWriter
 from rbt_cli.scenario.check import build_rbt
@@ -122,6 +123,8 @@ class _Loop:
             options.max_ticks or scenario.budget.ticks, options.max_sim_time or scenario.budget.sim_time_s
         )
         self.disturber = Disturber(scenario.disturbances)
+        self.progress = ProgressWatch(rbt.subtasks)
+        self.failures_seen = 0
         self.summaries = {st.name: SubtaskSummary(st.name, st.spec.bound_object) for st in rbt.subtasks}
         self.retries = {st.name: st.spec.retries for st in rbt.subtasks}
         self.post_keys = sorted({k for st in rbt.subtasks for k in st.post})
@@ -141,15 +144,19 @@ class _Loop:
         fired = self.disturber.due(bb.time, bb.conditions)
         for d in fired:
             self.world.disturb(d)
-            detail = {
+            detail: dict[str, Any] = {
                 "action": d.kind,
                 "object": d.object,
                 "to": list(d.to) if d.to else None,
                 "label": d.label,
             }
+            if d.kind == "remove":  # its subtasks no longer count toward the goal (SPEC §5)
+                detail["dropped"] = rbt.drop_object(d.object)
+            self.progress.disturbed(d.object)
             rbt.add_event(Event(EventKind.DISTURBANCE, detail=detail))
         if fired:
             obs = rbt.sense()
+        rbt.ctx.waiting = self.disturber.spawn_pending
         for k in self.post_keys:
             v = bb.conditions.get(k, False)
             if k in self.previous_post and self.previous_post[k] != v:
@@ -181,13 +188,18 @@ class _Loop:
                     s.end, s.ends = now, s.loads
 
     def decide(self, tick: int, status: Status, events: list[Event]) -> outcome.Verdict:
-        rbt = self.rbt
+        rbt, ctx = self.rbt, self.rbt.ctx
         loaded = rbt.loaded.name if rbt.loaded is not None else None
         failure, code = rbt.last_failure
+        new_failure = failure if ctx.failures != self.failures_seen else ""
+        self.failures_seen = ctx.failures
+        starts, ctx.starts = ctx.starts, []
+        stall = self.progress.update(loaded, starts, new_failure, self.bb.conditions, self.bb.values)
         verdict = outcome.decide(
             outcome.TickResult(
                 tick, self.bb.time, status, tuple(events), loaded,
                 self.retries.get(loaded, 0) if loaded else 0, failure, code,
+                stall.message if stall is not None else "",
             ),
             self.budget,
         )  # fmt: skip
@@ -274,6 +286,14 @@ class _Loop:
             n: {"position": [round(v, 4) for v in s.position], "placed": bool(obs.conditions.get(placed(n)))}
             for n, s in obs.objects.items()
         }
+        objects = {
+            n: {
+                "position": [round(v, 4) for v in s.position] if s.present else None,
+                "orientation": [round(v, 4) for v in s.orientation] if s.present else None,
+                "present": s.present,
+            }
+            for n, s in obs.objects.items()
+        }
         verdict = self.verdict
         return RunResult(
             scenario=str(self.scenario.path),
@@ -295,6 +315,7 @@ class _Loop:
             subtasks=list(self.summaries.values()),
             reason=verdict.reason,
             boxes=boxes,
+            objects=objects,
             world_stats=world.time_breakdown() if isinstance(world, ReportsTimes) else {},
         )
 

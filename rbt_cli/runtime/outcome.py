@@ -1,7 +1,8 @@
 """When a run ends, and why: a pure function of one tick's result (no tree, no world).
 
 Order of the checks, per tick: the tree succeeded (goal); the tree failed (retry the loaded subtask
-while it has retries left, else the run failed); the Emphasizer reported a deadlock; the tick or
+while it has retries left, else the run failed); the Emphasizer reported a deadlock; the loaded
+subtask stalled (no progress, :mod:`rbt_cli.runtime.progress`); the tick or
 sim-time budget is spent. Otherwise the run goes on.
 """
 
@@ -26,6 +27,7 @@ class TickResult:
     retries_left: int  # of the loaded subtask
     failure: str = ""  # the last leaf failure's text, e.g. "pick b_box: grasp slipped"
     failure_code: FailureReason | None = None
+    stall: str = ""  # a "no progress" message (rbt_cli.runtime.progress), if this tick stalled
 
 
 @dataclass(frozen=True)
@@ -69,6 +71,9 @@ def decide(t: TickResult, budget: Budget) -> Verdict:
             "; " + "; ".join(parts) if parts else ""
         )
         return Verdict(Outcome.DEADLOCK, message, FailureReason.DEADLOCK, retry, retry=bool(retry))
+    if t.stall:
+        event = Event(EventKind.FAILED, t.loaded or "", {"reason": t.stall})
+        return Verdict(Outcome.FAILED, t.stall, FailureReason.NO_PROGRESS, (event,))
     if t.tick >= budget.ticks or t.time >= budget.sim_time_s:
         message = (
             f"budget exhausted after {t.tick} ticks ({t.time:.1f} s of sim time) without reaching the goal"

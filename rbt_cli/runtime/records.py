@@ -86,6 +86,8 @@ class RunResult:
     subtasks: list[SubtaskSummary]
     reason: FailureReason | None = None
     boxes: dict[str, dict[str, Any]] = field(default_factory=dict)
+    #: every object at the end: {name: {"position", "orientation", "present"}} (SPEC §5)
+    objects: dict[str, dict[str, Any]] = field(default_factory=dict)
     world_stats: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -126,6 +128,7 @@ class RunResult:
                 }
                 for s in self.subtasks
             ],
+            "objects": self.objects,
         }
         if self.world_stats:  # a world that keeps a time breakdown: the simulator
             out.update(

@@ -33,6 +33,8 @@ def _gripper_distance(spec: Stimulus) -> Callable[[Blackboard], float]:
 
 
 def _value(spec: Stimulus) -> Callable[[Blackboard], float]:
+    """``value`` reads the sensed value ``key``; so does ``goal_distance``, whose key the scenario
+    resolves from the subtask's postcondition (``distance a to target``, ``distance a to c``)."""
     key = spec.key
     return lambda bb: bb.values[key]
 
@@ -69,6 +71,7 @@ def register(reg: LeafRegistry) -> None:
     reg.stimulus("gripper_distance", _gripper_distance)
     reg.stimulus("none", _constant)
     reg.stimulus("value", _value)
+    reg.stimulus("goal_distance", _value)  # the scenario resolves its key: the value of the object's goal
     reg.condition("goal reached", lambda ctx, label: GoalReached(label, ctx))
     reg.condition("blackboard initialized", lambda ctx, label: FlagCondition(label, ctx.bb, "initialized"))
     reg.condition("priority changed", lambda ctx, label: FlagCondition(label, ctx.bb, "priority_changed"))

@@ -37,6 +37,13 @@ class SubtaskState:
     post: tuple[str, ...]
     theta_min: float = 0.05
     theta_max: float = 1.0
+    #: conditions it needs to be active besides ``pre``, not part of its subtree: ``"{a} present"`` of
+    #: every object it binds (SPEC §5: a subtask binding an object not in the scene is inactive)
+    requires: tuple[str, ...] = ()
+    #: the objects it binds
+    objects: tuple[str, ...] = ()
+    #: the sensed value that says how far its goal is (``distance a to target``...), or ''
+    goal_value: str = ""
 
     @property
     def name(self) -> str:
@@ -68,7 +75,14 @@ class RunContext:
     instantiation_ns: int = 0
     last_failure: str = ""
     last_failure_code: FailureReason | None = None
+    failures: int = 0  # leaf failures noted so far
     reload_requested: bool = False
+    #: subtasks that no longer count: an object they bind was removed from the scene
+    dropped: set[str] = field(default_factory=set)
+    #: something may still change the scene (a spawn is pending): no subtask active is not a deadlock
+    waiting: bool = False
+    #: labels of the skills started since the runtime last took them
+    starts: list[str] = field(default_factory=list)
     #: plugin-sensed conditions and values this tree reads: label -> function(observation)
     condition_sensors: dict[str, Callable[[Observation], bool]] = field(default_factory=dict)
     value_sensors: dict[str, Callable[[Observation], float]] = field(default_factory=dict)
@@ -77,9 +91,19 @@ class RunContext:
     def condition_keys(self) -> frozenset[str]:
         return self.vocabulary.conditions
 
+    def goal_holds(self) -> bool:
+        """Every subtask that counts is done."""
+        cond, dropped = self.bb.conditions, self.dropped
+        return all(st.done(cond) for st in self.subtasks if st.name not in dropped)
+
     def note_failure(self, reason: str, code: FailureReason | None = None) -> None:
         """Record why a leaf failed (the run's summary and trace report the last one)."""
         self.last_failure, self.last_failure_code = reason, code
+        self.failures += 1
+
+    def note_start(self, label: str) -> None:
+        """A skill leaf sent its goal (the runtime watches for attempts that make no progress)."""
+        self.starts.append(label)
 
     def add_sensor(self, kind: str, label: str, sensor: Sensor, params: Mapping[str, str]) -> None:
         """Sense ``label`` every tick with a plugin's ``sensor`` (bound to ``params``)."""
@@ -143,3 +167,6 @@ class LeafContext:
 
     def note_failure(self, reason: str, code: FailureReason | None = None) -> None:
         self._ctx.note_failure(reason, code)
+
+    def note_start(self, label: str) -> None:
+        self._ctx.note_start(label)

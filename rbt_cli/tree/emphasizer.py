@@ -5,8 +5,6 @@ The priority function is pluggable (scenario ``priority.function``); :func:`eps`
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 from py_trees.common import Status
 
 from rbt_cli.events import Event, EventKind
@@ -25,8 +23,9 @@ def eps(theta: float, theta_min: float, theta_max: float) -> float:
 
 
 class Emphasizer(LeanBehaviour):
-    """``handle priority``: always RUNNING. Each tick: a subtask is active when all its preconditions
-    hold and not all its postconditions do; an active subtask's priority is f(theta); the winner is the
+    """``handle priority``: always RUNNING. Each tick: a subtask is active when the objects it binds are
+    in the scene, all its preconditions hold, not all its postconditions do, and it was not dropped (an
+    object it binds was removed); an active subtask's priority is f(theta); the winner is the
     highest priority, ties broken by raw theta (closest first), then by declaration order. Sets
     ``bb.priority_changed`` when the winner should replace the loaded subtree under the preemption
     policy. Writes ``bb.priorities`` (None = inactive) and ``ctx.winner``; emits ``deadlock``."""
@@ -47,12 +46,20 @@ class Emphasizer(LeanBehaviour):
         loaded_active = False
         # Plain loops and scalar comparisons: this runs for every subtask on every tick (measured at
         # 1,000 subtasks: half the cost of generator expressions and tuple keys).
+        dropped = ctx.dropped
         for st in ctx.subtasks:
             active = True
-            for k in st.pre:
+            for k in st.requires:  # its objects are in the scene
                 if not cond.get(k, False):
                     active = False
                     break
+            if active:
+                for k in st.pre:
+                    if not cond.get(k, False):
+                        active = False
+                        break
+            if active and dropped and st.name in dropped:
+                active = False
             if active:
                 done = True
                 for k in st.post:
@@ -74,21 +81,19 @@ class Emphasizer(LeanBehaviour):
         ctx.winner = best
         if best is None:
             bb.priority_changed = False
-            if not self.deadlocked and not self._goal(cond):
+            # waiting: a spawn is still to come, so the run idles (SPEC §5), it is not stuck
+            if not self.deadlocked and not ctx.waiting and not ctx.goal_holds():
                 self.deadlocked = True
                 unmet = {
-                    st.name: [k for k in st.pre if not cond.get(k, False)]
+                    st.name: [k for k in (*st.requires, *st.pre) if not cond.get(k, False)]
                     for st in ctx.subtasks
-                    if not st.done(cond)
+                    if not st.done(cond) and st.name not in dropped
                 }
                 ctx.events.append(Event(EventKind.DEADLOCK, detail={"unmet": unmet}))
             return Status.RUNNING
         self.deadlocked = False
         bb.priority_changed = self._should_switch(best, loaded, loaded_active)
         return Status.RUNNING
-
-    def _goal(self, cond: Mapping[str, bool]) -> bool:
-        return all(st.done(cond) for st in self.ctx.subtasks)
 
     def _should_switch(self, best: SubtaskState, loaded: SubtaskState | None, loaded_active: bool) -> bool:
         if self.ctx.reload_requested:

@@ -81,15 +81,19 @@ class ValueAtMost(LeanBehaviour):
 
 
 class GoalReached(LeanBehaviour):
-    """``goal reached``: SUCCESS when every subtask's postconditions hold. Reads ``bb.conditions``."""
+    """``goal reached``: SUCCESS when every subtask's postconditions hold (but those of dropped subtasks,
+    whose object was removed). Reads ``bb.conditions``."""
 
     def __init__(self, name: str, ctx: RunContext) -> None:
         super().__init__(name)
+        self.ctx = ctx
         self.conditions = ctx.bb.conditions
         self.keys = tuple(dict.fromkeys(k for st in ctx.subtasks for k in st.post))
 
     def update(self) -> Status:
         cond = self.conditions
+        if self.ctx.dropped:  # objects were removed: their subtasks no longer count (SPEC §5)
+            return Status.SUCCESS if self.ctx.goal_holds() else Status.FAILURE
         for k in self.keys:
             if not cond.get(k):
                 return Status.FAILURE
@@ -114,6 +118,7 @@ class InitializeBlackboard(LeanBehaviour):
 
 class FailureSink(Protocol):
     def note_failure(self, reason: str, code: FailureReason | None = None) -> None: ...
+    def note_start(self, label: str) -> None: ...
 
 
 class SkillAction(LeanBehaviour):
@@ -129,6 +134,7 @@ class SkillAction(LeanBehaviour):
 
     def initialise(self) -> None:
         self.skill = self.make()
+        self.ctx.note_start(self.name)
         self.skill.start()
 
     def update(self) -> Status:

@@ -22,6 +22,7 @@ from rbt_cli.tree.instantiate import Instantiator, Plan, PlanNode
 from rbt_cli.tree.registry import LeafKind, LeafRegistry
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
 from rbt_cli.worlds.base import Observation, Vocabulary, World
+from rbt_cli.worlds.tabletop import goal_value, present
 
 
 class Rbt:
@@ -114,9 +115,22 @@ class Rbt:
             message = f"unknown stimulus '{spec.stimulus.kind}' (known: {known})"
             raise InstantiationError(Problem("", spec.name, f"subtasks[{i}].stimulus.kind", message))
         s = spec.stimulus
+        vocabulary = self.ctx.vocabulary
+        objects = tuple(dict.fromkeys(v for _, v in spec.bindings if v in vocabulary.objects))
+        requires = tuple(present(o) for o in objects if present(o) in vocabulary.conditions)
+        goal = s.key if s.kind == "goal_distance" else ""
+        for label in spec.post:
+            if goal:
+                break
+            for o in objects:
+                key = goal_value(label, o)
+                if key is not None and key in vocabulary.values:
+                    goal = key
+                    break
         return SubtaskState(
-            spec, i, root, nodes, named.value(s), spec.pre, spec.post, s.theta_min, s.theta_max
-        )
+            spec, i, root, nodes, named.value(s), spec.pre, spec.post, s.theta_min, s.theta_max,
+            requires, objects, goal,
+        )  # fmt: skip
 
     # -- running --------------------------------------------------------------------------------------
     def attach(self, world: World) -> None:
@@ -166,6 +180,13 @@ class Rbt:
     def stop(self) -> None:
         """Halt the tree: every running leaf gets ``terminate`` (skills cancel, the arm halts)."""
         self.root.stop(Status.INVALID)
+
+    def drop_object(self, obj: str) -> list[str]:
+        """``obj`` left the scene for good: the subtasks that bind it no longer count toward the goal
+        and are never active again. Returns their names."""
+        names = [st.name for st in self.ctx.subtasks if obj in st.objects and st.name not in self.ctx.dropped]
+        self.ctx.dropped.update(names)
+        return names
 
     def retry(self) -> None:
         """Load the current subtask afresh on the next tick (after it failed)."""

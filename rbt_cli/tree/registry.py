@@ -12,7 +12,6 @@ Priority functions and stimuli live here too, by name. Filling the registry (bui
 
 from __future__ import annotations
 
-import functools
 import re
 from collections.abc import Callable
 from dataclasses import dataclass

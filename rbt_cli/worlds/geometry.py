@@ -13,7 +13,7 @@ import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
-from rbt_cli.worlds.base import WALL, ContainerConfig, ObjectConfig, Quat, Region, Vec3
+from rbt_cli.worlds.base import WALL, ContainerConfig, ObjectConfig, Quat, Region
 
 #: Room left for the fingers between a spot and a wall or another object (m): the Panda's finger pads
 #: stick out about 1 cm beyond what they hold, on both sides.
@@ -47,7 +47,9 @@ def upright(q: Quat, cos_limit: float) -> int:
     return best if abs(row[best]) >= cos_limit else -1
 
 
-def over_top(o: ObjectConfig, centre: Vec3, yaw: float, point: tuple[float, float], inset: float = 0.0) -> bool:
+def over_top(
+    o: ObjectConfig, centre: Sequence[float], yaw: float, point: tuple[float, float], inset: float = 0.0
+) -> bool:
     """Whether ``point`` (x, y) lies over the top face of upright object ``o`` at ``centre`` and ``yaw``
     (at least ``inset`` inside its edge)."""
     dx, dy = point[0] - centre[0], point[1] - centre[1]
@@ -76,7 +78,9 @@ class Footprint:
         ]
 
 
-def footprint(o: ObjectConfig, position: Sequence[float] | None = None, yaw: float | None = None) -> Footprint:
+def footprint(
+    o: ObjectConfig, position: Sequence[float] | None = None, yaw: float | None = None
+) -> Footprint:
     p = o.position if position is None else position
     if o.shape == "cylinder":
         return Footprint((p[0], p[1]), radius=o.dims[0] / 2)

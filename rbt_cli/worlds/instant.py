@@ -129,7 +129,7 @@ class InstantWorld:
         if verb == "place":
             if o.target is None:
                 return failed(f"{name} has no target", FailureReason.OTHER)
-            goal: Vec3 | None = o.target
+            goal = o.target
         elif verb == "place_on":
             below = self.states.get(params["b"])
             if below is None or not below.present or below.held:
@@ -137,9 +137,10 @@ class InstantWorld:
             top = below.position[2] + geometry.vertical_half(self.objects[params["b"]], below.orientation)
             goal = (below.position[0], below.position[1], top + o.height / 2)
         else:  # place_in
-            goal = self.spot(name, params["c"])
-            if goal is None:
+            spot = self.spot(name, params["c"])
+            if spot is None:
                 return failed(f"no free spot for {name} in {params['c']}", FailureReason.FULL)
+            goal = spot
         s.position = goal
         self.gripper = goal
         self._release()
@@ -150,7 +151,8 @@ class InstantWorld:
         o, cfg = self.objects[name], self.config
         container = cfg.container(place)
         if container is not None:
-            area, floor, room = geometry.container_inner(container), cfg.table_height + WALL, geometry.FINGER_ROOM
+            area, floor = geometry.container_inner(container), cfg.table_height + WALL
+            room = geometry.FINGER_ROOM
         else:
             area, floor, room = cfg.regions[place], cfg.table_height, 0.01
         occupied = [

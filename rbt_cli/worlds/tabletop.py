@@ -99,9 +99,12 @@ SKILLS: tuple[SkillPattern, ...] = (
     SkillPattern("place {a}", "place", ("a",), "put the held object down on its target"),
     SkillPattern("place {a} on {b}", "place_on", ("a", "b"), "put the held object on top of object b"),
     SkillPattern(
-        "place {a} in {c}", "place_in", ("a",), "put the held object on a free spot in a container or region",
+        "place {a} in {c}",
+        "place_in",
+        ("a",),
+        "put the held object on a free spot in a container or region",
         places=("c",),
-    ),  # fmt: skip
+    ),
     SkillPattern(
         "push {a} into {r}", "push", ("a",), "slide the object along the table into a region", regions=("r",)
     ),
@@ -132,7 +135,9 @@ def goal_value(label: str, obj: str) -> str | None:
         m = regex.match(label)
         if m is None or m.group("a") != obj:
             continue
-        return target_distance(obj) if pattern == PLACED else distance_to(obj, m.groupdict().get("b") or m.group("c"))
+        if pattern == PLACED:
+            return target_distance(obj)
+        return distance_to(obj, m.groupdict().get("b") or m.group("c"))
     return None
 
 
@@ -195,7 +200,9 @@ class Senses:
              distance(o.name), height(o.name), target_distance(o.name) if o.target is not None else None)
             for o in objs
         ]  # fmt: skip
-        self._on = [(a, b, on(a.name, b.name), distance_to(a.name, b.name)) for a in objs for b in objs if a is not b]
+        self._on = [
+            (a, b, on(a.name, b.name), distance_to(a.name, b.name)) for a in objs for b in objs if a is not b
+        ]
         self._containers = [
             (a, geometry.container_inner(c), self.table + c.size[2], self.table + WALL, in_(a.name, c.name),
              distance_to(a.name, c.name), geometry.centre_of(geometry.container_inner(c)))
@@ -230,12 +237,11 @@ class Senses:
             p = s.position
             val[k_dist] = math.dist(gripper, p) if here else FAR
             val[k_height] = p[2] - h - table if here else FAR
-            if k_placed is not None and o.target is not None:
+            if k_placed is not None and k_target is not None and o.target is not None:
                 t = o.target
-                cond[k_placed] = (
-                    resting and math.hypot(p[0] - t[0], p[1] - t[1]) <= tol and abs(p[2] - t[2]) <= HEIGHT_TOLERANCE
-                )
-                val[k_target] = math.dist(p, t) if here else FAR  # type: ignore[index]
+                near = math.hypot(p[0] - t[0], p[1] - t[1]) <= tol and abs(p[2] - t[2]) <= HEIGHT_TOLERANCE
+                cond[k_placed] = resting and near
+                val[k_target] = math.dist(p, t) if here else FAR
         for a, b, k_on, k_dist in self._on:
             sa, sb = states[a.name], states[b.name]
             if not (sa.present and sb.present):
