@@ -19,7 +19,18 @@ if TYPE_CHECKING:
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+class PipeConsole(Console):
+    """A rich console whose reader may leave (``rbt run ... | head -1``): rich's own answer is
+    ``SystemExit(1)``, which says "task failed"; this one raises BrokenPipeError, which :func:`guarded`
+    ends quietly with 141 (128 + SIGPIPE), as a shell tool does."""
+
+    def on_broken_pipe(self) -> None:
+        self.quiet = True
+        raise BrokenPipeError
+
+
+err_console = PipeConsole(stderr=True, highlight=False, soft_wrap=True)
 
 
 #: ``--mode``: a world kind. The choices come from the registry, checked after ``--plugin`` modules load.

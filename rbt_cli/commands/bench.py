@@ -14,7 +14,7 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from rbt_cli.commands._common import err_console, guarded, stdout_is_tty
+from rbt_cli.commands._common import PipeConsole, err_console, guarded, stdout_is_tty
 from rbt_cli.data import default_ltm
 from rbt_cli.errors import UsageError
 
@@ -231,7 +231,7 @@ def bench(
     if output is BenchFormat.json:
         typer.echo(json.dumps(report.as_dict(), indent=2, ensure_ascii=False))
     else:
-        render(report, Console(highlight=False, width=None if stdout_is_tty() else 140))
+        render(report, PipeConsole(highlight=False, width=None if stdout_is_tty() else 140))
     if plot is not None:
         err_console.print(f"[dim]plot written to {plot}[/]")
 

@@ -9,10 +9,9 @@ from typing import Any
 
 import typer
 from rich import box
-from rich.console import Console
 from rich.table import Table
 
-from rbt_cli.commands._common import guarded, registry_with, stdout_is_tty
+from rbt_cli.commands._common import PipeConsole, guarded, registry_with, stdout_is_tty
 from rbt_cli.errors import escape
 
 
@@ -110,7 +109,7 @@ def plugins(
     if output is PluginsFormat.json:
         typer.echo(json.dumps(doc, indent=2, ensure_ascii=False))
         return
-    console = Console(highlight=False, width=None if stdout_is_tty() else 100)
+    console = PipeConsole(highlight=False, width=None if stdout_is_tty() else 100)
     worlds = _table("Worlds (--mode)", ("name", "provider", "settings", "description"))
     for w in doc["worlds"]:
         worlds.add_row(

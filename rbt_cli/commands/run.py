@@ -7,9 +7,8 @@ from enum import Enum
 from pathlib import Path
 
 import typer
-from rich.console import Console
 
-from rbt_cli.commands._common import MODE_HELP, err_console, guarded, registry_with
+from rbt_cli.commands._common import MODE_HELP, PipeConsole, err_console, guarded, registry_with
 from rbt_cli.errors import UsageError
 from rbt_cli.events import Outcome
 
@@ -117,8 +116,10 @@ def run(
 
       rbt run my_task.json --mode my_world --plugin ./my_world.py   # a world from a plugin
 
-    Exit status: 0 when the goal is reached, 1 otherwise (deadlock, failure, budget, invalid input),
-    130 when interrupted with Ctrl-C.
+    Exit status: 0 when the goal is reached, 1 otherwise (deadlock, failure, no progress, budget,
+    invalid input), 2 for bad usage; 130 when interrupted with Ctrl-C, 143 by SIGTERM, 129 by SIGHUP
+    (each at a tick boundary: the arm halted, the trace flushed, the summary printed); 141 when the
+    reader of its output left (`rbt run ... | head -1`).
     """
     from rbt_cli.report import TraceLines, outcome_line, summary_tables
     from rbt_cli.runtime import Observer, RunOptions, run_scenario
@@ -143,7 +144,7 @@ def run(
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as e:
             raise UsageError(f"{option}: cannot create the folder '{folder}': {e.strerror}") from None
-    out = Console(highlight=False, soft_wrap=True)
+    out = PipeConsole(highlight=False, soft_wrap=True)
     text = output is OutputFormat.text
     progress = err_console.status("starting", spinner="dots")
     lines = TraceLines(
@@ -184,8 +185,8 @@ def run(
                 out.print(f"[dim]{said}[/]")
     else:
         typer.echo(json.dumps(result.summary(), indent=2))
-    if result.outcome is Outcome.INTERRUPTED:
-        raise typer.Exit(130)
+    if result.outcome is Outcome.INTERRUPTED:  # 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP
+        raise typer.Exit(128 + (result.signal or 2))
     raise typer.Exit(0 if result.goal_reached else 1)
 
 

@@ -14,7 +14,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from rbt_cli.commands._common import MODE_HELP, err_console, guarded, registry_with
+from rbt_cli.commands._common import MODE_HELP, PipeConsole, err_console, guarded, registry_with
 from rbt_cli.errors import UsageError, escape
 
 if TYPE_CHECKING:
@@ -209,7 +209,7 @@ def sweep(
     if output is SweepFormat.json:
         typer.echo(json.dumps(doc, indent=2, ensure_ascii=False))
     else:
-        render(doc, Console(highlight=False, soft_wrap=True))
+        render(doc, PipeConsole(highlight=False, soft_wrap=True))
     if doc["interrupted"]:
         err_console.print(
             f"interrupted: {doc['runs']} of {doc['seeds']['count']} runs are in {target}; "

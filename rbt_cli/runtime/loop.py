@@ -3,8 +3,8 @@
 Sense: read the world into the blackboard, fire due disturbances (then sense again), note
 postconditions that changed. Tick: the tree, timed (``tick_ns`` is the tree alone). Account: load
 order, preemptions, subtask start and end times. Decide: :func:`rbt_cli.runtime.outcome.decide`.
-Observe: hand the tick's record to every observer. Step: advance the world one tick. Ctrl-C halts the
-tree and the arm and ends the run as interrupted.
+Observe: hand the tick's record to every observer. Step: advance the world one tick. Ctrl-C, SIGTERM
+and SIGHUP halt the tree and the arm and end the run as interrupted (at a tick boundary).
 """
 
 from __future__ import annotations
@@ -135,6 +135,7 @@ class _Loop:
         self.preemptions = 0
         self.verdict = outcome.Verdict()  # no outcome yet
         self.step_s = 0.0
+        self.signum: int | None = None  # the signal that interrupted the run
 
     # -- the phases of a tick -----------------------------------------------------------------------
     def sense(self) -> Observation:
@@ -233,10 +234,12 @@ class _Loop:
                 self._loop(stop)
         except KeyboardInterrupt:  # outside the main thread no handler can be installed: Python's own
             pass
-        if self.verdict.outcome is None:  # stopped by Ctrl-C, not by the run's own end
+        if self.verdict.outcome is None:  # stopped by a signal, not by the run's own end
             self.rbt.stop()
             self.world.halt()
-            message = f"interrupted at tick {len(self.records) + 1}"
+            self.signum = stop.signum or signal.SIGINT
+            by = "" if self.signum == signal.SIGINT else f" by {signal.Signals(self.signum).name}"
+            message = f"interrupted{by} at tick {len(self.records) + 1}"
             self.verdict = outcome.Verdict(Outcome.INTERRUPTED, message)
         return len(self.records)  # an interrupted tick left no record
 
@@ -316,31 +319,37 @@ class _Loop:
             reason=verdict.reason,
             boxes=boxes,
             objects=objects,
+            signal=self.signum,
             world_stats=world.time_breakdown() if isinstance(world, ReportsTimes) else {},
         )
 
 
+#: The signals that end a run as Ctrl-C does: halted, flushed, summarised; exit 128 + the signal.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
 class _Interrupt:
-    """Ctrl-C during a run, taken at the next tick boundary: inside the block, SIGINT sets
-    ``requested`` instead of raising (in the main thread; elsewhere Python's KeyboardInterrupt stays,
-    and a process that ignores SIGINT goes on ignoring it)."""
+    """Ctrl-C, SIGTERM or SIGHUP during a run, taken at the next tick boundary: inside the block, the
+    signal sets ``requested`` (and ``signum``) instead of ending the process (in the main thread;
+    elsewhere Python's KeyboardInterrupt stays, and a process that ignores a signal goes on ignoring
+    it: a sweep's workers ignore SIGINT so that their parent alone stops the sweep)."""
 
     def __init__(self) -> None:
         self.requested = False
-        self._previous: Any = None
+        self.signum: int | None = None
+        self._previous: dict[int, Any] = {}
 
     def __enter__(self) -> _Interrupt:
-        # a process that ignores SIGINT (a sweep's worker: its parent handles Ctrl-C) keeps ignoring it
-        if (
-            threading.current_thread() is threading.main_thread()
-            and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN
-        ):
-            self._previous = signal.signal(signal.SIGINT, self._handle)
+        if threading.current_thread() is threading.main_thread():
+            for sig in STOP_SIGNALS:
+                if signal.getsignal(sig) is not signal.SIG_IGN:
+                    self._previous[sig] = signal.signal(sig, self._handle)
         return self
 
     def _handle(self, signum: int, frame: Any) -> None:
         self.requested = True
+        self.signum = signum
 
     def __exit__(self, *exc: object) -> None:
-        if self._previous is not None:
-            signal.signal(signal.SIGINT, self._previous)
+        for sig, previous in self._previous.items():
+            signal.signal(sig, previous)

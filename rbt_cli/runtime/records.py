@@ -88,6 +88,7 @@ class RunResult:
     boxes: dict[str, dict[str, Any]] = field(default_factory=dict)
     #: every object at the end: {name: {"position", "orientation", "present"}} (SPEC §5)
     objects: dict[str, dict[str, Any]] = field(default_factory=dict)
+    signal: int | None = None  # the signal that interrupted the run (SIGINT for Ctrl-C)
     world_stats: dict[str, float] = field(default_factory=dict)
 
     @property

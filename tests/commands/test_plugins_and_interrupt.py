@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from rbt_cli.cli import app
@@ -58,7 +59,15 @@ def test_a_missing_plugin_is_a_clear_error() -> None:
     )
 
 
-def test_ctrl_c_halts_flushes_and_exits_130(tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    ("sig", "code", "said"),
+    [(signal.SIGINT, 130, "interrupted at tick "), (signal.SIGTERM, 143, "interrupted by SIGTERM at tick "),
+     (signal.SIGHUP, 129, "interrupted by SIGHUP at tick ")],
+)  # fmt: skip
+def test_a_signal_halts_flushes_and_exits_128_plus_its_number(
+    tmp_path: Path, sig: signal.Signals, code: int, said: str
+) -> None:
+    """Ctrl-C, SIGTERM and SIGHUP all end a run at a tick boundary: summary printed, trace whole."""
     trace = tmp_path / "t.jsonl"
     cmd = [
         sys.executable,
@@ -81,16 +90,31 @@ def test_ctrl_c_halts_flushes_and_exits_130(tmp_path: Path) -> None:
     deadline = time.monotonic() + 60
     while (not trace.exists() or trace.stat().st_size < 10_000) and time.monotonic() < deadline:
         time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, (out, err)
+    assert proc.returncode == code, (out, err)
     assert "Traceback" not in out + err
     lines = trace.read_text().splitlines()
     # every record written whole; trace format 2: a header, the ticks, the summary
     assert lines and json.loads(lines[-1])["record"] == "summary"
     assert json.loads(lines[-2])["tick"] == json.loads(lines[-1])["ticks"] == len(lines) - 2
     assert "Subtasks" in out and "Timing" in out
-    assert out.strip().splitlines()[-1].startswith("interrupted: interrupted at tick ")
+    assert out.strip().splitlines()[-1].startswith(f"interrupted: {said}")
+
+
+def test_a_reader_that_leaves_is_not_a_failed_task() -> None:
+    """`rbt run ... | head -1`: 141 (128 + SIGPIPE), quietly; rich's own answer would be exit 1."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rbt_cli", "run", str(ROOT / "scenarios/case2.json"), "-m", "instant"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env(), cwd=ROOT,
+    )  # fmt: skip
+    assert proc.stdout is not None and proc.stderr is not None
+    first = proc.stdout.readline()
+    proc.stdout.close()
+    err = proc.stderr.read()
+    proc.stderr.close()
+    assert proc.wait(timeout=60) == 141
+    assert first.startswith(b"tick     1") and err == b""
 
 
 def test_a_plugin_adds_a_priority_function_for_validate_and_run(monkeypatch, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]

@@ -17,9 +17,8 @@ from rbt_cli.interop.btcpp.common import (
     is_port_name,
 )
 from rbt_cli.ltm.model import DecoratorSpec
-from rbt_cli.ltm.template import PLACEHOLDER, placeholders, substitute
+from rbt_cli.ltm.template import PLACEHOLDER, compile_pattern, placeholders, substitute
 from rbt_cli.tree.instantiate import Plan, PlanNode
-from rbt_cli.tree.registry import compile_pattern
 
 # XML 1.0 allows only these characters (tab, newline, carriage return and the printable ranges).
 _XML_BAD = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
