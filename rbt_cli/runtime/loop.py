@@ -81,6 +81,9 @@ def run_scenario(
         policy = replace(scenario.preemption, policy=options.preemption)
         scenario = replace(scenario, preemption=policy)
     rbt = build_rbt(scenario, index, registry)
+    for option, path in (("--trace", options.trace), ("--video", options.video)):
+        if path is not None:
+            _refuse_input(option, path, scenario)
     if world is None:
         world = open_world(scenario, registry)
     watchers = list(observers)
@@ -103,6 +106,22 @@ def run_scenario(
         for w in watchers:
             w.close()
         world.close()
+
+
+def _refuse_input(option: str, path: Path, scenario: Scenario) -> None:
+    """An output file must not be the scenario or a file of its LTMs (a typo would overwrite them)."""
+    try:
+        target = path.resolve()
+    except (OSError, RuntimeError):
+        return
+    inputs = [scenario.path, *scenario.ltm]
+    for p in inputs:
+        try:
+            q = Path(p).resolve()
+        except (OSError, RuntimeError):
+            continue
+        if target == q or (q.is_dir() and target.parent == q and target.suffix == ".json"):
+            raise RunError(Problem(str(path), message=f"{option} would overwrite an input of the run ({p})"))
 
 
 class _Loop:

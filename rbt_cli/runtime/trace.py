@@ -34,7 +34,10 @@ release).
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
+import os
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
@@ -222,14 +225,18 @@ class TraceWriter(Observer):
         self.names: dict[str | None, dict[str, str]] = {}  # loaded subtask -> {dotted path: node path}
         self.events = SkillEvents()
         self.poses: dict[str, tuple[Any, str]] = {}  # name -> (pose, its JSON)
-        try:
-            self.file: IO[str] = open(path, "w", encoding="utf-8")  # noqa: SIM115 -- closed in close()
-        except OSError as e:
-            raise RunError(Problem(str(path), message=f"cannot write the trace: {e.strerror}")) from None
+        self.path = path
+        self.file: IO[str] = _open_locked(path)
 
     def _write(self, record: dict[str, Any]) -> None:
-        self.file.write(_dumps(record))
-        self.file.flush()
+        self._put(_dumps(record))
+
+    def _put(self, line: str) -> None:
+        try:
+            self.file.write(line)
+            self.file.flush()
+        except OSError as e:  # a full disk, a vanished mount: say which file, never a traceback
+            raise RunError(Problem(str(self.path), message=f"cannot write the trace: {e.strerror}")) from None
 
     def _named(self, loaded: str | None) -> dict[str, str]:
         """``{dotted path: node path}`` of the tree with ``loaded`` in the slot."""
@@ -269,10 +276,12 @@ class TraceWriter(Observer):
         (most objects rest most of the time: this keeps the trace cheap)."""
         parts = []
         for name, s in obs.objects.items():
-            key = (s.position, s.orientation)
+            key = (s.position, s.orientation, s.present)
             cached = self.poses.get(name)
             if cached is None or cached[0] != key:
-                pose = {"position": _vec(s.position), "orientation": _vec(s.orientation)}
+                pose: dict[str, Any] = {"position": _vec(s.position), "orientation": _vec(s.orientation)}
+                if not s.present:  # not in the scene (yet, or any more): where it was or will appear
+                    pose["present"] = False
                 cached = (key, json.dumps(name, ensure_ascii=False) + ":" + _dumps(pose)[:-1])
                 self.poses[name] = cached
             parts.append(cached[1])
@@ -291,11 +300,30 @@ class TraceWriter(Observer):
             return
         out["skill_events"] = self.events.update(obs, record.events)
         line = _dumps(out)
-        self.file.write(line[:-2] + ',"world":' + self._world(obs) + "}\n")
-        self.file.flush()
+        self._put(line[:-2] + ',"world":' + self._world(obs) + "}\n")
 
     def finished(self, result: RunResult) -> None:
         self._write({"record": "summary", **result.summary()})
 
     def close(self) -> None:
-        self.file.close()
+        with contextlib.suppress(OSError):  # the lock goes with the file
+            self.file.close()
+
+
+def _open_locked(path: Path) -> IO[str]:
+    """``path`` opened for writing a trace, locked against a second writer (another run given the same
+    ``--trace``): taken before the file is truncated, so the other run's trace stays whole."""
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT, 0o666)
+    except OSError as e:
+        raise RunError(Problem(str(path), message=f"cannot write the trace: {e.strerror}")) from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise RunError(
+            Problem(str(path), message="another run is writing this trace; give each its own")
+        ) from None
+    with contextlib.suppress(OSError):  # a pipe or a device (/dev/stdout): nothing to truncate
+        os.ftruncate(fd, 0)
+    return os.fdopen(fd, "w", encoding="utf-8")

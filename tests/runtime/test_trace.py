@@ -227,3 +227,34 @@ def test_a_trace_alone_draws_the_same_tree_as_the_ltm_and_scenario(tmp_path: Pat
         assert alone.stdout == with_ltm.stdout
     missing = runner.invoke(app, ["show", "-f", "dot"])
     assert missing.exit_code == 2 and "give TASK" in missing.stderr
+
+
+def test_a_second_writer_of_one_trace_is_refused_and_the_first_trace_stays_whole(
+    load_shipped, tmp_path: Path
+) -> None:  # type: ignore[no-untyped-def]
+    from rbt_cli.errors import RunError
+    from rbt_cli.runtime.trace import TraceWriter
+
+    path = tmp_path / "t.jsonl"
+    first = TraceWriter(path)
+    first._write({"record": "header"})
+    with pytest.raises(RunError) as e:
+        TraceWriter(path)
+    assert str(e.value.problems[0].render()) == (
+        f"{path}: another run is writing this trace; give each its own"
+    )
+    first.close()
+    assert path.read_text() == '{"record":"header"}\n'
+
+
+def test_a_trace_never_overwrites_an_input_of_the_run(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    from rbt_cli.errors import RunError
+    from rbt_cli.registry import builtin_registry
+    from rbt_cli.runtime import RunOptions, run_scenario
+
+    sc, index = load_shipped("case1", kind="instant")
+    before = sc.path.read_bytes()
+    for target in (sc.path, sc.ltm[0] / "rbt.json"):
+        with pytest.raises(RunError, match="--trace would overwrite an input of the run"):
+            run_scenario(sc, index, builtin_registry(), RunOptions(trace=target))
+    assert sc.path.read_bytes() == before
