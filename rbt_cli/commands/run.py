@@ -9,6 +9,7 @@ from pathlib import Path
 import typer
 
 from rbt_cli.commands._common import MODE_HELP, PipeConsole, err_console, guarded, registry_with
+from rbt_cli.data import scenario_path
 from rbt_cli.errors import UsageError
 from rbt_cli.events import Outcome
 
@@ -31,7 +32,10 @@ def register(app: typer.Typer) -> None:
 @guarded
 def run(
     scenario: Path = typer.Argument(
-        ..., help="Scenario JSON file, e.g. scenarios/case2.json.", show_default=False
+        ...,
+        help="Scenario JSON file (scenarios/case2.json), or a shipped one by name (case2: rbt scenarios).",
+        show_default=False,
+        parser=scenario_path,
     ),
     mode: str = typer.Option("sim", "--mode", "-m", metavar="WORLD", help=MODE_HELP),
     seed: int | None = typer.Option(None, "--seed", help="Override the scenario's seed (random box poses)."),

@@ -15,6 +15,7 @@ from rich.console import Console
 from rich.table import Table
 
 from rbt_cli.commands._common import MODE_HELP, PipeConsole, err_console, guarded, registry_with
+from rbt_cli.data import scenario_path
 from rbt_cli.errors import UsageError, escape
 
 if TYPE_CHECKING:
@@ -96,7 +97,10 @@ def render(doc: dict[str, Any], console: Console) -> None:
 @guarded
 def sweep(
     scenario: Path = typer.Argument(
-        ..., help="Scenario JSON file, e.g. scenarios/case2.json.", show_default=False
+        ...,
+        help="Scenario JSON file (scenarios/case2.json), or a shipped one by name (case2: rbt scenarios).",
+        show_default=False,
+        parser=scenario_path,
     ),
     seeds: str = typer.Option(
         "20",

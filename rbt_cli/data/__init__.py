@@ -24,3 +24,19 @@ def default_ltm(explicit: str | Path | None = None) -> Path:
     if here.is_dir():
         return here
     return shipped("ltm")
+
+
+def scenario_path(text: str | Path) -> Path:
+    """A scenario named on the command line: a path as given when it exists or looks like one (it has a
+    folder or a suffix); otherwise the shipped scenario of that name (``rbt run case2``), if there is
+    one, so an installed rbt runs the scenarios it ships from any folder."""
+    p = Path(text)
+    if p.exists() or p.suffix or "/" in str(text) or len(p.parts) != 1:
+        return p
+    candidate = shipped("scenarios") / f"{p.name}.json"
+    return candidate if candidate.is_file() else p
+
+
+def shipped_scenarios() -> list[Path]:
+    """The shipped scenario files, by name."""
+    return sorted(shipped("scenarios").glob("*.json"))
