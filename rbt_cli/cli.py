@@ -36,9 +36,21 @@ def _root(
 
 
 def _register() -> None:
-    from rbt_cli.commands import bench, init, ltm, plugins, run, schema, show, sweep, validate
+    from rbt_cli.commands import (
+        bench,
+        init,
+        ltm,
+        plugins,
+        report,
+        run,
+        scenarios,
+        schema,
+        show,
+        sweep,
+        validate,
+    )
 
-    for module in (init, validate, schema, show, run, sweep, bench, ltm, plugins):
+    for module in (init, validate, schema, show, scenarios, run, report, sweep, bench, ltm, plugins):
         module.register(app)
 
 

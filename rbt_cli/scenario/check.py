@@ -2,8 +2,9 @@
 
 :func:`check_scenario` reads the file, checks it against the schema, builds the world configuration
 for the chosen world kind, checks subtasks and disturbances against the LTM and the world's
-vocabulary, and compiles the whole RBT against the registry (so an unknown action, condition, stimulus
-or priority function is found now). :func:`build_rbt` is how validate, run, show and bench all build
+vocabulary, checks what the subtasks ask of the world's objects (``rbt_cli.scenario.tasks``), and
+compiles the whole RBT against the registry (so an unknown action, condition, stimulus or priority
+function is found now). :func:`build_rbt` is how validate, run, show and bench all build
 the tree of a scenario.
 """
 
@@ -23,6 +24,7 @@ from rbt_cli.scenario import document
 from rbt_cli.scenario.model import Budget, Scenario
 from rbt_cli.scenario.random_draws import region_of
 from rbt_cli.scenario.subtasks import parse_disturbances, parse_subtasks
+from rbt_cli.scenario.tasks import check_tasks
 from rbt_cli.scenario.world import fmt, parse_world
 from rbt_cli.tree.rbt import Rbt
 from rbt_cli.tree.registry import SensedKind
@@ -170,8 +172,15 @@ def check_scenario(
     def senses(kind: SensedKind, label: str) -> bool:
         return registry.leaves.senses(kind, label, vocabulary)
 
-    subtasks, problems = parse_subtasks(shown, data["subtasks"], index, vocabulary, senses)
+    patterns = {
+        "condition": [*world_kind.conditions, *registry.leaves.sensed_patterns("condition")],
+        "value": [*world_kind.values, *registry.leaves.sensed_patterns("value")],
+    }
+    subtasks, problems = parse_subtasks(
+        shown, data["subtasks"], index, vocabulary, senses, world=config, patterns=patterns
+    )
     report.errors.extend(problems)
+    report.errors.extend(check_tasks(shown, config, subtasks, index))
     disturbances, problems = parse_disturbances(
         shown,
         data.get("disturbances", []),

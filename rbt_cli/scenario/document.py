@@ -2,7 +2,10 @@
 Schema, with every problem located (file, subtask or object, JSON path) and worded for a person.
 
 The schema is the file ``rbt_cli/schemas/scenario.schema.json`` plus, under ``world``, the settings
-of every registered world kind (a kind's own settings, e.g. the simulator's ``physics_hz``).
+of every registered world kind (a kind's own settings, e.g. the simulator's ``physics_hz``), and the
+colour names of :data:`rbt_cli.worlds.tabletop.COLORS` (their one home). A schema fragment may carry
+``"x-messages": {validator: text}``: what to say when that validator fails there, instead of
+jsonschema's own words (``oneOf`` failures, say, which name no field).
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from typing import Any
 from rbt_cli.errors import Problem
 from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.worlds.base import WorldKind
+from rbt_cli.worlds.tabletop import COLORS
 
 SCHEMA_FILE = Path(__file__).resolve().parents[1] / "schemas" / "scenario.schema.json"
 MAX_BYTES = 10 * 1024 * 1024
@@ -27,6 +31,7 @@ MAX_BYTES = 10 * 1024 * 1024
 def base_schema() -> dict[str, Any]:
     """The scenario schema as shipped: the fields every world kind reads."""
     data: dict[str, Any] = json.loads(SCHEMA_FILE.read_text(encoding="utf-8"))
+    data["$defs"]["color"]["then"]["enum"] = list(COLORS)
     return data
 
 
@@ -82,18 +87,33 @@ def schema_problems(shown: str, data: Any, kinds: Mapping[str, WorldKind]) -> li
 
 
 def node_of(data: Any, parts: list[Any]) -> str:
-    """The named thing a JSON path is inside: a subtask or object name, else ''."""
+    """The named thing a JSON path is inside: a subtask, object, container or region name, else ''."""
     if len(parts) >= 2 and parts[0] == "subtasks" and isinstance(parts[1], int):
         item = data.get("subtasks", [])[parts[1]] if isinstance(data, dict) else None
         return str(item.get("name", f"#{parts[1]}")) if isinstance(item, dict) else f"#{parts[1]}"
-    if len(parts) >= 3 and parts[:2] == ["world", "objects"] and isinstance(parts[2], int):
-        objs = data.get("world", {}).get("objects", [])
-        item = objs[parts[2]] if parts[2] < len(objs) else None
+    world = data.get("world", {}) if isinstance(data, dict) else {}
+    if (
+        len(parts) >= 3
+        and parts[0] == "world"
+        and parts[1] in ("objects", "containers")
+        and isinstance(parts[2], int)
+    ):
+        items = world.get(parts[1], []) if isinstance(world, dict) else []
+        item = items[parts[2]] if isinstance(items, list) and parts[2] < len(items) else None
         return str(item.get("name", f"#{parts[2]}")) if isinstance(item, dict) else f"#{parts[2]}"
+    if len(parts) >= 3 and parts[:2] == ["world", "regions"]:
+        return str(parts[2])
     return ""
 
 
 def _message(e: Any) -> str:
+    custom = e.schema.get("x-messages", {}) if isinstance(e.schema, dict) else {}
+    if e.validator in custom:
+        return str(custom[e.validator])
+    if e.validator == "enum":
+        known = [str(v) for v in e.validator_value]
+        hint = did_you_mean(str(e.instance), known) if isinstance(e.instance, str) else ""
+        return f"{json.dumps(e.instance)} is not one of {', '.join(known)}{hint}"
     if e.validator == "additionalProperties":
         extra = re.findall(r"'([^']+)'", e.message)
         allowed = list(e.schema.get("properties", {}))

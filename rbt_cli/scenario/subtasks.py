@@ -3,7 +3,7 @@ against the LTM and against what the world senses (its vocabulary), every proble
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -11,27 +11,94 @@ import numpy as np
 from rbt_cli.errors import Problem
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.ltm.syntax import did_you_mean
-from rbt_cli.ltm.template import substitute
+from rbt_cli.ltm.template import compile_pattern, substitute
 from rbt_cli.scenario import random_draws
 from rbt_cli.tree.registry import SensedKind
 from rbt_cli.tree.spec import Stimulus, SubtaskSpec
+from rbt_cli.worlds import tabletop
 from rbt_cli.worlds.base import Disturbance, Region, Vec3, Vocabulary, WorldConfig
 
 Senses = Callable[[SensedKind, str], bool]
+#: What a person does to the scene (SPEC §5): exactly one of these per disturbance.
+DISTURBANCES = ("move", "knock", "spawn", "remove")
+#: Up to this many labels, an unknown one's message lists them all; beyond, the patterns and the names.
+MAX_LISTED = 12
 
 
-def _not_sensed(label: str, keys: frozenset[str]) -> str:
+def listed(names: Sequence[str]) -> str:
+    shown = ", ".join(names[:MAX_LISTED])
+    return shown + (f" and {len(names) - MAX_LISTED} more" if len(names) > MAX_LISTED else "")
+
+
+def known_labels(keys: frozenset[str], patterns: Sequence[str], vocabulary: Vocabulary) -> str:
+    """`` (known: ...)``: every label when there are few, else the patterns and what they may name."""
+    if len(keys) <= MAX_LISTED:
+        return f" (known: {', '.join(sorted(keys))})"
+    parts = [f"sensed: {', '.join(patterns)}"] if patterns else []
+    places = set(vocabulary.places)
+    containers = [c for c in vocabulary.places if c not in vocabulary.regions]
+    for title, names in (
+        ("objects", list(vocabulary.objects)),
+        ("containers", containers),
+        ("regions", [r for r in vocabulary.regions if r in places]),
+    ):
+        if names:
+            parts.append(f"{title}: {listed(names)}")
+    return f" ({'; '.join(parts)})"
+
+
+def _not_sensed(
+    label: str, keys: frozenset[str], patterns: Sequence[str] = (), vocabulary: Vocabulary | None = None
+) -> str:
     hint = did_you_mean(label, sorted(keys))
-    return f"'{label}' is not a sensed condition" + (hint or f" (known: {', '.join(sorted(keys))})")
+    if not hint:
+        hint = (
+            known_labels(keys, patterns, vocabulary)
+            if vocabulary is not None
+            else f" (known: {', '.join(sorted(keys))})"
+        )
+    return f"'{label}' is not a sensed condition" + hint
+
+
+def condition_problem(label: str, world: WorldConfig) -> str | None:
+    """What is wrong with condition ``label`` in ``world`` beyond not being sensed, if anything: an
+    object on itself, ``{a} placed`` of an object without a target."""
+    names = world.names
+    m = compile_pattern(tabletop.ON).match(label)
+    if m is not None and m.group("a") == m.group("b") and m.group("a") in names:
+        return f"'{label}': an object cannot be on itself"
+    m = compile_pattern(tabletop.PLACED).match(label)
+    if m is not None and m.group("a") in names:
+        a = m.group("a")
+        if world.object(a).target is None:
+            return f"'{label}': '{a}' has no target (give world.objects[{names.index(a)}].target)"
+    return None
+
+
+def first_object(bindings: Mapping[str, str], objects: Sequence[str]) -> str:
+    """The subtask's first bound object: the first binding that names an object (else the first
+    binding, else '')."""
+    known = set(objects)
+    values = list(bindings.values())
+    return next((v for v in values if v in known), values[0] if values else "")
 
 
 class _Subtasks:
     """Checks one subtask after another; ``errors`` collects every problem, located."""
 
-    def __init__(self, shown: str, index: LtmIndex | None, vocabulary: Vocabulary, senses: Senses) -> None:
+    def __init__(
+        self,
+        shown: str,
+        index: LtmIndex | None,
+        vocabulary: Vocabulary,
+        senses: Senses,
+        world: WorldConfig | None,
+        patterns: Mapping[str, Sequence[str]],
+    ) -> None:
         from rbt_cli.tree.instantiate import Instantiator
 
         self.shown, self.index, self.vocabulary, self.senses = shown, index, vocabulary, senses
+        self.world, self.patterns = world, patterns
         self.inst = Instantiator(index) if index is not None else None
         self.errors: list[Problem] = []
         self.seen: dict[str, int] = {}
@@ -65,15 +132,14 @@ class _Subtasks:
         except KeyError:  # an unbound placeholder, reported above
             return []
 
-    def stimulus(self, name: str, where: str, st: dict[str, Any], bindings: dict[str, str]) -> Stimulus:
-        default_obj = next(iter(bindings.values()), "") if len(bindings) == 1 else ""
-        obj = st.get("object", default_obj)
+    def stimulus(
+        self, name: str, where: str, st: dict[str, Any], bindings: dict[str, str], post: Sequence[str]
+    ) -> Stimulus:
+        obj = st.get("object", first_object(bindings, self.vocabulary.objects))
         kind = st.get("kind", "gripper_distance")
-        if kind == "gripper_distance" and obj not in self.vocabulary.objects:
+        if kind in ("gripper_distance", "goal_distance") and obj not in self.vocabulary.objects:
             message = (
-                f"no object '{obj}' in the world"
-                if obj
-                else "the stimulus needs an object (the template has several bindings)"
+                f"no object '{obj}' in the world" if obj else "the stimulus needs an object (none bound)"
             )
             self.err(name, f"{where}.stimulus.object", message)
         key = st.get("key", "")
@@ -84,9 +150,17 @@ class _Subtasks:
         elif key and kind != "value":
             self.err(name, f"{where}.stimulus.key", f"only the 'value' stimulus reads a key, not '{kind}'")
         elif key and not self.senses("value", key):
-            known = ", ".join(sorted(self.vocabulary.values))
-            hint = did_you_mean(key, sorted(self.vocabulary.values)) or f" (known: {known})"
+            values = self.vocabulary.values
+            hint = did_you_mean(key, sorted(values)) or known_labels(
+                values, self.patterns.get("value", ()), self.vocabulary
+            )
             self.err(name, f"{where}.stimulus.key", f"'{key}' is not a sensed value{hint}")
+        if kind == "goal_distance" and not key and obj in self.vocabulary.objects:
+            key = next((v for v in (tabletop.goal_value(lbl, obj) for lbl in post) if v is not None), "")
+            if not key:
+                wants = f"'{obj} placed', '{obj} on B' or '{obj} in C'"
+                message = f"goal_distance needs a postcondition about '{obj}': {wants}"
+                self.err(name, f"{where}.stimulus", message)
         tmin, tmax = float(st.get("theta_min", 0.05)), float(st.get("theta_max", 1.0))
         if not tmin < tmax:
             self.err(name, f"{where}.stimulus", f"theta_min ({tmin:g}) must be below theta_max ({tmax:g})")
@@ -109,9 +183,13 @@ class _Subtasks:
             self.err(name, f"{where}.post", message)
         for field_name, labels in (("pre", pre), ("post", post)):
             for j, lbl in enumerate(labels):
-                if not self.senses("condition", lbl):
-                    self.err(name, f"{where}.{field_name}[{j}]", _not_sensed(lbl, self.vocabulary.conditions))
-        stimulus = self.stimulus(name, where, s.get("stimulus", {}), bindings)
+                problem = condition_problem(lbl, self.world) if self.world is not None else None
+                if problem is None and not self.senses("condition", lbl):
+                    known = self.vocabulary.conditions
+                    problem = _not_sensed(lbl, known, self.patterns.get("condition", ()), self.vocabulary)
+                if problem is not None:
+                    self.err(name, f"{where}.{field_name}[{j}]", problem)
+        stimulus = self.stimulus(name, where, s.get("stimulus", {}), bindings, post)
         retries = int(s.get("retries", 0))
         return SubtaskSpec(
             name, template, tuple(bindings.items()), tuple(pre), tuple(post), stimulus, retries
@@ -119,11 +197,22 @@ class _Subtasks:
 
 
 def parse_subtasks(
-    shown: str, raw: list[dict[str, Any]], index: LtmIndex | None, vocabulary: Vocabulary, senses: Senses
+    shown: str,
+    raw: list[dict[str, Any]],
+    index: LtmIndex | None,
+    vocabulary: Vocabulary,
+    senses: Senses,
+    *,
+    world: WorldConfig | None = None,
+    patterns: Mapping[str, Sequence[str]] | None = None,
 ) -> tuple[tuple[SubtaskSpec, ...], list[Problem]]:
     """The subtasks of a schema-valid ``subtasks`` array, and every problem found. ``senses(kind,
-    label)``: whether a condition or value is sensed (by the world or a plugin)."""
-    checker = _Subtasks(shown, index, vocabulary, senses)
+    label)``: whether a condition or value is sensed (by the world or a plugin). ``patterns``: the
+    sensed condition and value patterns, by kind, for the message of an unknown label among many.
+
+    A ``goal_distance`` stimulus gets its ``key`` here: the value that says how far its object is from
+    the first of the subtask's postconditions about it (:func:`rbt_cli.worlds.tabletop.goal_value`)."""
+    checker = _Subtasks(shown, index, vocabulary, senses, world, patterns or {})
     specs = tuple(checker.subtask(i, s) for i, s in enumerate(raw))
     return specs, checker.errors
 
@@ -148,15 +237,26 @@ def parse_disturbances(
     """
     errors: list[Problem] = []
     names = set(vocabulary.objects)
+    absent = {o.name for o in world.objects if not o.present}
+    spawned = {d["spawn"] for d in raw if "spawn" in d}
     out = []
     for i, d in enumerate(raw):
         where = f"disturbances[{i}]"
-        kind = "move" if "move" in d else "knock"
+        kind = next(k for k in DISTURBANCES if k in d)
         obj = d[kind]
+        err = _located(shown, where, errors)
         if obj not in names:
-            errors.append(Problem(shown, "", f"{where}.{kind}", f"no object '{obj}' in the world"))
+            err(kind, f"no object '{obj}' in the world")
+        elif kind == "spawn" and obj not in absent:
+            err(kind, f"'{obj}' is in the scene from the start (a spawned object has \"present\": false)")
+        elif kind != "spawn" and obj in absent and obj not in spawned:
+            err(kind, f"'{obj}' never appears: it is not present and no disturbance spawns it")
+        if kind == "move" and "to" not in d:
+            err(kind, "a move needs a 'to': where the object goes")
+        if kind == "remove" and "to" in d:
+            err("to", "a remove takes no 'to': the object leaves the scene")
         if "when" in d and not senses("condition", d["when"]):
-            errors.append(Problem(shown, "", f"{where}.when", f"'{d['when']}' is not a sensed condition"))
+            err("when", f"'{d['when']}' is not a sensed condition")
         draws = _Draws(shown, where, world, i, errors)
         at = draws.seconds("at", d.get("at"))
         delay = draws.seconds("delay", d.get("delay", 0.0))
@@ -169,6 +269,13 @@ def parse_disturbances(
             Disturbance(kind, obj, to, at, d.get("when"), 0.0 if delay is None else delay, d.get("label", ""))
         )
     return tuple(out), errors
+
+
+def _located(shown: str, where: str, errors: list[Problem]) -> Callable[[str, str], None]:
+    def err(field_name: str, message: str) -> None:
+        errors.append(Problem(shown, "", f"{where}.{field_name}", message))
+
+    return err
 
 
 class _Draws:
@@ -214,9 +321,9 @@ class _Draws:
         if rng is None:
             return None
         world = self.world
-        size = next((o.size for o in world.objects if o.name == obj), 0.05)
-        avoid = [(p[0], p[1]) for o in world.objects for p in (o.position, o.target)]
-        z = world.table_height + size / 2
+        height = next((o.height for o in world.objects if o.name == obj), 0.05)
+        avoid = [(p[0], p[1]) for o in world.objects for p in (o.position, o.target) if p is not None]
+        z = world.table_height + height / 2
         inside = (lambda p: accept(world, p)) if accept is not None else None
         try:
             return random_draws.draw_point(rng, region, z, avoid, inside)

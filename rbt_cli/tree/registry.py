@@ -214,6 +214,9 @@ class LeafRegistry:
             return lambda: builder(view, label, **params)
         vocabulary = ctx.vocabulary
         if kind == "action" and self._skill_builder is not None:
+            # every skill whose pattern matches: "place c0 in bin" matches "place {a}" too (a = "c0 in
+            # bin"), so the first whose parameters name what the world has wins
+            first_problem = ""
             for skill in vocabulary.skills:
                 m = compile_pattern(skill.pattern).match(label)
                 if m is None:
@@ -221,9 +224,12 @@ class LeafRegistry:
                 params = m.groupdict()
                 problem = _skill_params_problem(skill, params, vocabulary)
                 if problem:
-                    raise InstantiationError(Problem(ctx.source, label, "", f"{kind} '{label}': {problem}"))
-                make_skill = self._skill_builder
-                return lambda: make_skill(ctx, label, skill, params)
+                    first_problem = first_problem or problem
+                    continue
+                make_skill, chosen = self._skill_builder, skill
+                return lambda: make_skill(ctx, label, chosen, params)
+            if first_problem:
+                raise InstantiationError(Problem(ctx.source, label, "", f"{kind} '{label}': {first_problem}"))
         if kind == "condition" and self._sensed_builder is not None:
             make_sensed = self._sensed_builder
             if label in vocabulary.conditions:

@@ -392,6 +392,9 @@ class WorldKind:
     accept: Callable[[WorldConfig, Vec3], bool] | None = None
     vocabulary: Callable[[WorldConfig], Vocabulary] | None = None
     provider: str = "built-in"
+    #: objects rest on a table top (SPEC §5): the scenario layer checks that each rests on the table,
+    #: a container floor or another object, and is neither inside the table nor floating
+    tabletop: bool = False
 
     def vocabulary_for(self, config: WorldConfig) -> Vocabulary:
         """What a world of this kind with ``config`` senses and serves."""

@@ -18,6 +18,9 @@ from rbt_cli.worlds.base import WALL, ContainerConfig, ObjectConfig, Quat, Regio
 #: Room left for the fingers between a spot and a wall or another object (m): the Panda's finger pads
 #: stick out about 1 cm beyond what they hold, on both sides.
 FINGER_ROOM = 0.02
+#: Room left between objects, and to a region's edge, on a free spot of a region (m): nothing is
+#: lowered into a region from above between walls, so less than :data:`FINGER_ROOM`.
+REGION_ROOM = 0.01
 #: The grid a free spot is searched on (m).
 SPOT_STEP = 0.005
 

@@ -154,7 +154,7 @@ class InstantWorld:
             area, floor = geometry.container_inner(container), cfg.table_height + WALL
             room = geometry.FINGER_ROOM
         else:
-            area, floor, room = cfg.regions[place], cfg.table_height, 0.01
+            area, floor, room = cfg.regions[place], cfg.table_height, geometry.REGION_ROOM
         occupied = [
             geometry.footprint(self.objects[n], s.position, geometry.yaw_of(s.orientation))
             for n, s in self.states.items()
@@ -205,4 +205,5 @@ KIND = WorldKind(
     values=tabletop.VALUES,
     skills=tabletop.SKILLS,
     vocabulary=tabletop.vocabulary,
+    tabletop=True,
 )

@@ -1,4 +1,6 @@
-"""Seeded random layouts: object poses drawn in a region of the table, in pure Python (numpy).
+"""Seeded random layouts: object poses drawn in a region of the table, in pure Python (numpy): for the
+paper's cubes (:func:`random_layout`) and for objects of any shape, clear of what a scene already holds
+(:func:`scatter`, what a scenario's ``"position": "random"`` uses).
 
 World-neutral: which points are allowed (e.g. within an arm's reach) is the world kind's ``accept``.
 Coordinates are world coordinates in metres; a pose's position is the object's centre.
@@ -12,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rbt_cli.worlds.base import Region, Vec3
+from rbt_cli.worlds import geometry
+from rbt_cli.worlds.base import ObjectConfig, Region, Vec3
 
 
 @dataclass(frozen=True)
@@ -67,3 +70,61 @@ def random_layout(
                 poses[name] = Pose((x, y, z), yaw)
                 break
     return poses
+
+
+def scatter(
+    region: Region,
+    objects: Sequence[ObjectConfig],
+    seed: int,
+    *,
+    table_height: float = 0.0,
+    avoid: Sequence[geometry.Footprint] = (),
+    keep_out: Sequence[geometry.Footprint] = (),
+    min_separation: float = 0.1,
+    room: float = geometry.FINGER_ROOM,
+    max_tries: int = 10_000,
+    accept: Callable[[Vec3], bool] | None = None,
+) -> list[Vec3]:
+    """Resting centres for ``objects`` (at their own yaw), drawn uniformly in ``region`` in their order
+    with ``numpy.random.default_rng(seed)``, deterministic for a given seed.
+
+    Each drawn object is ``min_separation`` (centre to centre, in the plane) and ``room`` (footprint to
+    footprint, :func:`geometry.gap`) from every one drawn before it, ``room`` from every footprint of
+    ``avoid`` (fixed objects, containers, targets), outside every footprint of ``keep_out`` (named
+    regions), and passes ``accept``. With nothing to avoid and unturned 0.05 m cubes, these are the
+    draws of :func:`random_layout` with its defaults (two such cubes 0.1 m apart are 0.0207 m apart).
+
+    Raises ValueError when the region is empty or the objects do not fit after ``max_tries`` draws.
+    """
+    (x0, y0), (x1, y1) = region.low, region.high
+    if not all(math.isfinite(v) for v in (x0, y0, x1, y1)) or x1 < x0 or y1 < y0:
+        raise ValueError(f"region {region.low}..{region.high} is empty or not finite")
+    rng = np.random.default_rng(seed)
+    drawn: list[geometry.Footprint] = []
+    out: list[Vec3] = []
+    tries = 0
+    for o in objects:
+        z = table_height + o.height / 2
+        while True:
+            tries += 1
+            if tries > max_tries:
+                raise ValueError(
+                    f"cannot fit {len(objects)} objects {min_separation} m apart in region "
+                    f"{region.low}..{region.high} within reach"
+                )
+            x, y = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
+            if accept is not None and not accept((x, y, z)):
+                continue
+            here = geometry.footprint(o, (x, y))
+            if (
+                all(
+                    math.dist((x, y), f.centre) >= min_separation and geometry.gap(here, f) >= room
+                    for f in drawn
+                )
+                and all(geometry.gap(here, f) >= room for f in avoid)
+                and all(geometry.gap(here, f) >= 0 for f in keep_out)
+            ):
+                drawn.append(here)
+                out.append((x, y, z))
+                break
+    return out

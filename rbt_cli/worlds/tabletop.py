@@ -50,6 +50,10 @@ TARGET_DISTANCE = "distance {a} to target"
 DISTANCE_TO = "distance {a} to {b}"
 VALUES = (DISTANCE, HEIGHT, TARGET_DISTANCE, DISTANCE_TO)
 
+#: The widest object (its narrowest horizontal side, m) the Panda hand grasps: it opens 0.08 m.
+GRASP_WIDTH = 0.07
+#: The tallest object (m) the hand grasps.
+GRASP_HEIGHT = 0.12
 #: metres between a resting object's centre and where a condition wants it, vertically
 HEIGHT_TOLERANCE = 0.01
 #: a value's distance to an object that is not in the scene

@@ -33,7 +33,7 @@ def test_plugins_json_lists_everything_with_its_provider() -> None:
     assert by_pattern[("condition", "{tok} home")]["worlds"] == ["rail"]
     assert by_pattern[("condition", "d({a}) <= d({b})")]["params"] == ["a", "b"]
     assert by_pattern[("value", "distance {a}")]["worlds"] == ["sim", "instant"]
-    assert {s["name"] for s in doc["stimuli"]} == {"gripper_distance", "none", "value"}
+    assert {s["name"] for s in doc["stimuli"]} == {"gripper_distance", "goal_distance", "none", "value"}
     assert doc["priority_functions"] == [{"name": "eps", "provider": "built-in"}]
 
 

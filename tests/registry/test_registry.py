@@ -29,7 +29,7 @@ def test_the_built_ins_are_credited_to_rbt() -> None:
     assert sorted(reg.worlds) == ["instant", "sim"]
     assert {e.provider for kind in ("action", "condition") for e in reg.leaves.entries(kind)} == {"built-in"}
     assert reg.leaves.priorities["eps"].provider == "built-in"
-    assert sorted(reg.leaves.stimuli) == ["gripper_distance", "none", "value"]
+    assert sorted(reg.leaves.stimuli) == ["goal_distance", "gripper_distance", "none", "value"]
 
 
 def test_a_plugin_by_path_is_credited_with_what_it_registers(tmp_path: Path) -> None:

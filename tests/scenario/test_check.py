@@ -68,5 +68,5 @@ def test_a_layout_that_does_not_fit_is_one_error_not_many(tmp_path: Path) -> Non
     path.write_text(json.dumps(doc))
     report = check_scenario(path, builtin_registry(), kind="sim")
     assert [(p.path, p.message.split(":")[0]) for p in report.errors] == [
-        ("world.region", "cannot place 3 boxes in the region")
+        ("world.region", "cannot place 3 objects in the region")
     ]

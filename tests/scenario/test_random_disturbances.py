@@ -92,7 +92,8 @@ def test_drawn_values_lie_in_their_bounds_and_away_from_objects_and_targets(
     tmp_path: Path, kind: str
 ) -> None:
     region = {"low": [0.3, -0.2], "high": [0.65, 0.35]}
-    path = scenario(tmp_path, [MOVE_R, KNOCK_G], table_height=0.1, region=region)
+    objects = [{**o, "target": o["target"][:2]} for o in BASE["world"]["objects"]]  # on the raised table
+    path = scenario(tmp_path, [MOVE_R, KNOCK_G], table_height=0.1, region=region, objects=objects)
     for seed in range(20):
         world, (move, knock) = checked(path, kind, seed)
         assert move.at is not None and 0.5 <= move.at <= 3.0 and move.delay == 0.0
@@ -186,7 +187,7 @@ def test_no_point_to_draw_is_a_located_error_naming_the_disturbance(tmp_path: Pa
         {**raw, "position": list(o.position)}
         for raw, o in zip(BASE["world"]["objects"], world.objects, strict=True)
     ]
-    path = scenario(tmp_path, [{"at": 1, "move": "r_box"}, MOVE_R], region=region, objects=objects)
+    path = scenario(tmp_path, [{"at": 1, "knock": "r_box"}, MOVE_R], region=region, objects=objects)
     report = check(path)
     assert [p.path for p in report.errors] == ["disturbances[1].to"]
     message = report.errors[0].message

@@ -1,0 +1,278 @@
+"""What the subtasks ask of the world (SPEC §5), checked before physics from the action labels of each
+subtask's compiled plan and its postconditions; disturbances that spawn and remove; the stimuli's
+defaults and goal_distance's key. Every problem is one located line."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from rbt_cli.errors import Problem
+from rbt_cli.ltm.loader import check_ltms
+from rbt_cli.registry import builtin_registry
+from rbt_cli.scenario import ScenarioReport, check_scenario
+from rbt_cli.scenario.subtasks import parse_subtasks
+from rbt_cli.scenario.tasks import check_tasks
+from rbt_cli.scenario.world import parse_world
+from rbt_cli.tree.spec import Stimulus, SubtaskSpec
+from rbt_cli.worlds.base import Disturbance
+
+ROOT = Path(__file__).resolve().parents[2]
+CUBE: dict[str, Any] = {"name": "cube", "position": [0.4, 0.0], "target": [0.4, -0.3]}
+BIN: dict[str, Any] = {"name": "bin", "position": [0.6, 0.0], "size": [0.2, 0.2, 0.08]}
+ZONE = {"zone": {"low": [0.15, 0.3], "high": [0.35, 0.45]}}
+
+
+def task(name: str, template: str, **bind: str) -> dict[str, Any]:
+    return {"name": name, "template": template, "bind": bind}
+
+
+def write(tmp_path: Path, objects: list[dict[str, Any]], subtasks: list[dict[str, Any]], **more: Any) -> Path:
+    disturbances = more.pop("disturbances", [])
+    doc = {
+        "ltm": str(ROOT / "ltm"),
+        "world": {"objects": objects, "containers": [BIN], "regions": ZONE, **more},
+        "subtasks": subtasks,
+        "disturbances": disturbances,
+    }
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def check(path: Path, kind: str = "instant") -> ScenarioReport:
+    return check_scenario(path, builtin_registry(), kind=kind)
+
+
+def parsed(path: Path) -> tuple[tuple[SubtaskSpec, ...], list[Problem]]:
+    """The subtasks and every problem up to (not including) building the RBT: what these checks are
+    about. (check_scenario then builds the RBT; the registry's resolution of 'place {a} in {c}'
+    labels is another module's.)"""
+    registry = builtin_registry()
+    kind = registry.world_kind("instant")
+    data = json.loads(path.read_text())
+    index = check_ltms([ROOT / "ltm"]).index
+    world, errors = parse_world(str(path), data["world"], kind, None)
+    vocabulary = kind.vocabulary_for(world)
+    specs, more = parse_subtasks(
+        str(path), data["subtasks"], index, vocabulary,
+        lambda k, label: registry.leaves.senses(k, label, vocabulary), world=world,
+    )  # fmt: skip
+    return specs, errors + more + check_tasks(str(path), world, specs, index)
+
+
+def lines(report: ScenarioReport) -> list[tuple[str, str, str, str]]:
+    return [(p.file, p.node, p.path, p.message) for p in report.errors]
+
+
+def test_a_pick_of_an_object_too_wide_or_too_tall_is_an_error_at_the_subtask(tmp_path: Path) -> None:
+    objects = [
+        CUBE,
+        {"name": "wide", "size": [0.1, 0.08, 0.05], "position": [0.3, 0.2], "target": [0.3, -0.3]},
+        {"name": "tall", "shape": "cylinder", "radius": 0.02, "height": 0.14, "position": [0.5, 0.25],
+         "target": [0.5, -0.3]},
+        {"name": "slab", "size": [0.1, 0.08, 0.05], "position": [0.2, 0.25]},
+    ]  # fmt: skip
+    subtasks = [
+        task("sort cube", "sort_box_root", box="cube"),
+        task("sort wide", "sort_box_root", box="wide"),
+        task("sort tall", "sort_box_root", box="tall"),
+        task("push slab", "push_into_root", a="slab", r="zone"),  # pushing a wide one is fine
+    ]
+    path = write(tmp_path, objects, subtasks)
+    s = str(path)
+    assert lines(check(path)) == [
+        (s, "sort tall", "subtasks[2]",
+         "picks 'tall', 0.140 m tall: the hand grasps objects at most 0.12 m tall"),
+        (s, "sort wide", "subtasks[1]",
+         "picks 'wide', 0.080 m wide: the hand grasps at most 0.07 m (push it instead)"),
+    ]  # fmt: skip
+
+
+def test_a_stack_on_a_smaller_top_or_on_itself_is_an_error(tmp_path: Path) -> None:
+    objects = [
+        CUBE,
+        {"name": "big", "size": 0.07, "position": [0.3, 0.2]},
+        {"name": "can", "shape": "cylinder", "radius": 0.03, "height": 0.05, "position": [0.3, -0.2]},
+        {"name": "plate", "size": [0.09, 0.06, 0.02], "position": [0.5, 0.25]},
+    ]
+    subtasks = [
+        task("big on cube", "stack_root", a="big", b="cube"),
+        task("cube on cube", "stack_root", a="cube", b="cube"),
+        task("cube on can", "stack_root", a="cube", b="can"),  # a 7.1 cm diagonal on a 6 cm disc
+        task("can on plate", "stack_root", a="can", b="plate"),  # 6 cm across on 6 cm: fits
+        task("cube on plate", "stack_root", a="cube", b="plate"),
+    ]
+    path = write(tmp_path, objects, subtasks)
+    s = str(path)
+    assert lines(check(path)) == [
+        (s, "big on cube", "subtasks[0]",
+         "puts 'big' (0.070 x 0.070 m) on 'cube', whose top (0.050 x 0.050 m) is smaller"),
+        (s, "cube on can", "subtasks[2]",
+         "puts 'cube' (0.050 x 0.050 m) on 'can', whose top (0.060 m across) is smaller"),
+        (s, "cube on cube", "subtasks[1]", "places 'cube' on itself"),
+        (s, "cube on cube", "subtasks[1].post[0]", "'cube on cube': an object cannot be on itself"),
+    ]  # fmt: skip
+
+
+def test_a_push_goes_into_a_region_not_a_container(tmp_path: Path) -> None:
+    path = write(tmp_path, [CUBE], [task("push cube", "push_into_root", a="cube", r="bin")])
+    assert lines(check(path)) == [
+        (str(path), "push cube", "subtasks[0]",
+         "pushes 'cube' into container 'bin': push goes into a region (place 'cube' in it)"),
+    ]  # fmt: skip
+
+
+def test_placing_an_object_without_a_target_is_an_error_twice_located(tmp_path: Path) -> None:
+    objects = [CUBE, {"name": "loose", "position": [0.3, 0.2]}]
+    path = write(tmp_path, objects, [task("sort loose", "sort_box_root", box="loose")])
+    s = str(path)
+    assert lines(check(path)) == [
+        (s, "sort loose", "subtasks[0]",
+         "places 'loose' on its target, but it has none (give world.objects[1].target)"),
+        (s, "sort loose", "subtasks[0].post[0]",
+         "'loose placed': 'loose' has no target (give world.objects[1].target)"),
+    ]  # fmt: skip
+
+
+def test_more_objects_bound_for_a_container_or_region_than_fit(tmp_path: Path) -> None:
+    objects = [
+        {"name": f"c{i}", "position": [0.3 + 0.07 * i, 0.2], "target": [0.3 + 0.07 * i, -0.3]}
+        for i in range(4)
+    ]
+    subtasks = [task(f"bin c{i}", "put_in_root", a=f"c{i}", c="bin") for i in range(4)]
+    subtasks += [
+        {"name": "zone c0", "template": "sort_box_root", "bind": {"box": "c0"}, "post": ["c0 in zone"]}
+    ]
+    subtasks += [
+        {
+            "name": f"zone c{i}",
+            "template": "sort_box_root",
+            "bind": {"box": f"c{i}"},
+            "post": [f"c{i} in zone"],
+        }
+        for i in (1, 2)
+    ]
+    path = write(tmp_path, objects, subtasks)
+    s = str(path)
+    assert lines(check(path)) == [
+        (s, "bin", "world.containers[0]", "4 objects are bound for it (c0, c1, c2, c3), but only 2 fit"),
+        (s, "zone", "world.regions.zone", "3 objects are bound for it (c0, c1, c2), but only 2 fit"),
+    ]
+    # two fit the bin, two the zone
+    path = write(tmp_path, objects, subtasks[:2] + subtasks[4:6])
+    assert parsed(path)[1] == []
+
+
+def test_an_unknown_condition_among_many_lists_the_patterns_and_the_names(tmp_path: Path) -> None:
+    objects = [CUBE, {"name": "other", "position": [0.3, 0.2]}, {"name": "third", "position": [0.2, -0.2]}]
+    subtasks = [
+        {"name": "sort cube", "template": "sort_box_root", "bind": {"box": "cube"}, "post": ["xyzzy"]}
+    ]
+    path = write(tmp_path, objects, subtasks)
+    (problem,) = check(path).errors
+    assert (problem.node, problem.path) == ("sort cube", "subtasks[0].post[0]")
+    assert problem.message == (
+        "'xyzzy' is not a sensed condition (sensed: {a} picked, {a} placed, {a} on {b}, {a} in {c}, "
+        "{a} present, gripper empty; objects: cube, other, third; containers: bin; regions: zone)"
+    )
+
+
+def test_disturbances_that_spawn_remove_and_move_are_checked(tmp_path: Path) -> None:
+    objects = [
+        CUBE,
+        {"name": "late", "position": [0.3, 0.2], "present": False},
+        {"name": "never", "position": [0.3, -0.2], "present": False},
+    ]
+    disturbances = [
+        {"at": 1.0, "spawn": "late", "to": [0.3, 0.25, 0.025]},
+        {"at": 1.0, "spawn": "cube"},
+        {"at": 2.0, "remove": "never"},
+        {"at": 2.0, "move": "late"},
+        {"at": 3.0, "remove": "late", "to": [0.3, 0.2, 0.025]},
+        {"at": 3.0, "knock": "never"},
+        {"at": 3.0, "move": "cube", "remove": "cube"},
+    ]
+    path = write(
+        tmp_path, objects, [task("sort cube", "sort_box_root", box="cube")], disturbances=disturbances
+    )
+    s = str(path)
+    # the schema first: exactly one of move, knock, spawn, remove
+    assert lines(check(path)) == [
+        (s, "", "disturbances[6]", "needs exactly one of move, knock, spawn, remove")
+    ]
+    path = write(
+        tmp_path, objects, [task("sort cube", "sort_box_root", box="cube")], disturbances=disturbances[:6]
+    )
+    assert lines(check(path)) == [
+        (s, "", "disturbances[1].spawn",
+         "'cube' is in the scene from the start (a spawned object has \"present\": false)"),
+        (s, "", "disturbances[2].remove",
+         "'never' never appears: it is not present and no disturbance spawns it"),
+        (s, "", "disturbances[3].move", "a move needs a 'to': where the object goes"),
+        (s, "", "disturbances[4].to", "a remove takes no 'to': the object leaves the scene"),
+        (s, "", "disturbances[5].knock",
+         "'never' never appears: it is not present and no disturbance spawns it"),
+    ]  # fmt: skip
+    path = write(tmp_path, objects[:2], [task("sort cube", "sort_box_root", box="cube")],
+                 disturbances=[disturbances[0], {"at": 3.0, "remove": "late"}])  # fmt: skip
+    report = check(path)
+    assert report.errors == [] and report.scenario is not None
+    assert report.scenario.disturbances == (
+        Disturbance("spawn", "late", (0.3, 0.25, 0.025), at=1.0),
+        Disturbance("remove", "late", None, at=3.0),
+    )
+
+
+def test_the_default_stimulus_object_is_the_first_bound_object(tmp_path: Path) -> None:
+    objects = [CUBE, {"name": "base", "position": [0.3, 0.2]}]
+    subtasks = [
+        task("stack", "stack_root", a="cube", b="base"),
+        task("bin", "put_in_root", c="bin", a="cube"),  # the first binding that names an object
+    ]
+    specs, errors = parsed(write(tmp_path, objects, subtasks))
+    assert errors == []
+    assert [st.stimulus for st in specs] == [
+        Stimulus("gripper_distance", "cube"),
+        Stimulus("gripper_distance", "cube"),
+    ]
+
+
+def test_goal_distance_reads_the_value_of_the_first_goal_about_its_object(tmp_path: Path) -> None:
+    objects = [CUBE, {"name": "base", "position": [0.3, 0.2]}]
+    goal = {"kind": "goal_distance"}
+    subtasks = [
+        {**task("sort", "sort_box_root", box="cube"), "stimulus": goal},
+        {**task("stack", "stack_root", a="cube", b="base"), "stimulus": goal},
+        {**task("bin", "put_in_root", c="bin", a="cube"), "stimulus": {**goal, "theta_max": 0.5}},
+        {**task("base", "put_in_root", a="base", c="zone"), "post": ["base in zone", "cube in bin"],
+         "stimulus": {"kind": "goal_distance", "object": "cube"}},
+    ]  # fmt: skip
+    specs, errors = parsed(write(tmp_path, objects, subtasks))
+    assert errors == []
+    assert [st.stimulus for st in specs] == [
+        Stimulus("goal_distance", "cube", key="distance cube to target"),
+        Stimulus("goal_distance", "cube", key="distance cube to base"),
+        Stimulus("goal_distance", "cube", theta_max=0.5, key="distance cube to bin"),
+        Stimulus("goal_distance", "cube", key="distance cube to bin"),
+    ]
+
+
+def test_goal_distance_without_a_goal_about_its_object_is_an_error(tmp_path: Path) -> None:
+    objects = [CUBE, {"name": "base", "position": [0.3, 0.2]}]
+    goal = {"kind": "goal_distance"}
+    subtasks = [
+        {**task("sort", "sort_box_root", box="cube"), "stimulus": {**goal, "object": "base"}},
+        {**task("odd", "sort_box_root", box="cube"), "stimulus": {**goal, "object": "nobody"}},
+        {**task("keyed", "sort_box_root", box="cube"), "stimulus": {**goal, "key": "distance cube"}},
+    ]
+    path = write(tmp_path, objects, subtasks)
+    s = str(path)
+    assert lines(check(path)) == [
+        (s, "keyed", "subtasks[2].stimulus.key",
+         "only the 'value' stimulus reads a key, not 'goal_distance'"),
+        (s, "odd", "subtasks[1].stimulus.object", "no object 'nobody' in the world"),
+        (s, "sort", "subtasks[0].stimulus",
+         "goal_distance needs a postcondition about 'base': 'base placed', 'base on B' or 'base in C'"),
+    ]  # fmt: skip
