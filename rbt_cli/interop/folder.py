@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
 from rbt_cli.errors import LtmError, Problem
+from rbt_cli.files import stage
 
 
 def write_documents(
@@ -25,6 +25,12 @@ def write_documents(
     bad = [n for n in documents if not n or n != os.path.basename(n) or n in (".", "..")]
     if bad:
         raise LtmError(Problem(shown, message=f"refusing to write {bad[0]!r}: not a plain file name"))
+    folders = sorted(n for n in documents if (target / n).is_dir() and not (target / n).is_symlink())
+    if folders:
+        raise LtmError(
+            Problem(str(target / folders[0]), message="is a folder, not a file; nothing was written"),
+            hint="move it away or choose another folder",
+        )
     existing = sorted(n for n in documents if (target / n).exists() or (target / n).is_symlink())
     if existing and not force:
         names = ", ".join(existing[:5]) + (f" and {len(existing) - 5} more" if len(existing) > 5 else "")
@@ -38,20 +44,26 @@ def write_documents(
         raise LtmError(Problem(shown, message=f"cannot be created: {e.strerror}")) from None
     # Write every file to a temporary name first; rename only once all are written, so a failure
     # (a full disk, say) leaves no partial LTM and no temporary files behind.
-    staged: list[tuple[str, Path]] = []
+    staged: list[tuple[Path, Path]] = []
     try:
         for name, data in sorted(documents.items()):
-            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=target)
-            staged.append((tmp, target / name))
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
+            staged.append((stage(target / name, data), target / name))
     except OSError as e:
         for tmp, _ in staged:
-            Path(tmp).unlink(missing_ok=True)
-        where = str(staged[-1][1]) if staged else shown
+            tmp.unlink(missing_ok=True)
+        where = str(target / sorted(documents)[len(staged)]) if len(staged) < len(documents) else shown
         raise LtmError(
             Problem(where, message=f"cannot be written: {e.strerror}; nothing was written")
         ) from None
-    for tmp, path in staged:
-        os.replace(tmp, path)
+    done = 0
+    try:
+        for tmp, path in staged:
+            os.replace(tmp, path)
+            done += 1
+    except OSError as e:  # a rename refused (the folder changed under us): say what was left
+        for tmp, _ in staged[done:]:
+            tmp.unlink(missing_ok=True)
+        raise LtmError(
+            Problem(str(staged[done][1]), message=f"cannot be written: {e.strerror}; {done} file(s) were")
+        ) from None
     return [path for _, path in staged]

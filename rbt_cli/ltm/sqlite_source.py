@@ -11,7 +11,9 @@ Schema (version :data:`SCHEMA_VERSION`)::
 
 A document keeps its original file name (``rbt.json``) and its exact bytes, so an export gives the
 files back unchanged. Readers open the database read-only (``file:...?mode=ro``), so any number can
-read at once; an import writes in WAL mode, in one transaction that replaces the whole content: a
+read at once (in a read-only folder, where SQLite cannot make the WAL's -shm file, as an immutable
+file); an import checks the schema before it changes anything (another application's database is
+refused untouched), then writes in WAL mode, in one transaction that replaces the whole content: a
 failed or interrupted import leaves the database as it was (and removes a database it had created).
 A server database would be one more class with a ``documents()`` method: nothing else changes.
 """
@@ -103,22 +105,36 @@ class SqliteSource:
             out[name] = body
         return out
 
+    def _read(self, uri: str) -> list[tuple[str, object]]:
+        try:
+            conn = sqlite3.connect(uri, uri=True, timeout=_BUSY_TIMEOUT_S)
+        except sqlite3.Error as e:
+            raise self._problem(f"cannot be opened: {e}") from None
+        try:
+            check_schema(conn, self._name)
+            query = "SELECT name, body FROM documents ORDER BY name"
+            rows: list[tuple[str, object]] = conn.execute(query).fetchall()
+        except sqlite3.OperationalError:
+            raise
+        except sqlite3.DatabaseError as e:
+            raise self._problem(f"is not a readable SQLite database: {e}") from None
+        finally:
+            conn.close()
+        return rows
+
     def _rows(self) -> list[tuple[str, object]]:
         if not self.path.exists():
             raise self._problem("does not exist")
         if not self.path.is_file():
             raise self._problem("is not a file: an SQLite LTM is one .sqlite file")
         try:
-            conn = sqlite3.connect(_ro_uri(self.path), uri=True, timeout=_BUSY_TIMEOUT_S)
-        except sqlite3.Error as e:
-            raise self._problem(f"cannot be opened: {e}") from None
-        try:
-            check_schema(conn, self._name)
-            rows = conn.execute("SELECT name, body FROM documents ORDER BY name").fetchall()
-        except sqlite3.DatabaseError as e:
-            raise self._problem(f"is not a readable SQLite database: {e}") from None
-        finally:
-            conn.close()
+            rows = self._read(_ro_uri(self.path))
+        except sqlite3.OperationalError:
+            if os.access(self.path.parent, os.W_OK):
+                raise
+            # a WAL database in a folder we cannot write: SQLite cannot create its -shm file there,
+            # and nobody can be writing it from here; read it as the immutable file it is to us
+            rows = self._read(_ro_uri(self.path) + "&immutable=1")
         for name, _ in rows:
             if not isinstance(name, str) or not _is_document_name(name):
                 raise self._problem(f"holds a document named {name!r}, which is not a plain *.json file name")
@@ -201,6 +217,9 @@ def store(database: str | os.PathLike[str], documents: Mapping[str, bytes], meta
     ok = False
     try:
         try:
+            # the schema first: another application's database is refused before anything is changed,
+            # not even its journal mode; WAL only while writing (open readers do not block the import)
+            check_schema(conn, shown)
             conn.execute("PRAGMA journal_mode=WAL")
             conn.execute("BEGIN IMMEDIATE")
             has_schema = check_schema(conn, shown)

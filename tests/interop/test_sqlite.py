@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sqlite3
 import subprocess
@@ -196,3 +197,48 @@ def test_unusable_databases(tmp_path: Path) -> None:
     assert "holds no LTM documents" in check_ltm(empty).errors[0].message
     result = runner.invoke(app, ["show", "rbt_root", "--ltm", str(junk)])
     assert result.exit_code == 1 and "Traceback" not in result.output
+
+
+def test_import_into_another_applications_database_changes_nothing(tmp_path: Path) -> None:
+    other = tmp_path / "app.sqlite"
+    conn = sqlite3.connect(other)
+    conn.execute("CREATE TABLE users (id INTEGER PRIMARY KEY)")
+    conn.commit()
+    conn.close()
+    before = other.read_bytes()
+    with pytest.raises(LtmError, match="is an SQLite database but not an rbt LTM"):
+        import_folder(LTM, other)
+    assert other.read_bytes() == before  # not even the journal mode (the header bytes say WAL or not)
+    assert not (tmp_path / "app.sqlite-wal").exists()
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def test_an_imported_database_reads_from_a_read_only_folder(tmp_path: Path) -> None:
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    db = folder / "ltm.sqlite"
+    import_folder(LTM, db)
+    folder.chmod(0o555)
+    try:
+        assert load_ltm(db).roots == load_ltm(LTM).roots
+    finally:
+        folder.chmod(0o755)
+
+
+def test_export_writes_whole_files_with_normal_permissions_and_refuses_a_folder_in_the_way(
+    tmp_path: Path,
+) -> None:
+    from rbt_cli.interop.folder import write_documents
+
+    docs = {"a.json": b"[]", "b.json": b"[]"}
+    out = tmp_path / "out"
+    write_documents(out, docs)
+    mask = os.umask(0)
+    os.umask(mask)
+    assert {p.name: p.stat().st_mode & 0o777 for p in out.iterdir()} == dict.fromkeys(docs, 0o666 & ~mask)
+    (out / "b.json").unlink()
+    (out / "b.json").mkdir()
+    with pytest.raises(LtmError) as e:
+        write_documents(out, docs, force=True)
+    assert e.value.problems[0].render() == f"{out / 'b.json'}: is a folder, not a file; nothing was written"
+    assert sorted(p.name for p in out.iterdir()) == ["a.json", "b.json"]  # no .tmp files, nothing half done
