@@ -101,6 +101,10 @@ class RunError(RbtError):
     """A run could not start or was aborted by a fault outside the tree (e.g. the simulator)."""
 
 
+class PriorityFault(RunError):
+    """A priority function (or the stimulus feeding it) gave something that is not a number in [0, 1]."""
+
+
 class UsageError(RbtError):
     """Bad command-line usage that typer cannot see (e.g. a malformed --bind). Exit code 2."""
 

@@ -43,6 +43,9 @@ class Registry:
         self.leaves = LeafRegistry()
         self.worlds: dict[str, WorldKind] = {}
         self.plugins: list[str] = []
+        #: where each plugin's code lives (a module's file, or a package's folder): a fault during a
+        #: run is traced back to the plugin whose code raised it (rbt_cli.runtime.faults)
+        self.plugin_files: dict[str, str] = {}
 
     @property
     def provider(self) -> str:
@@ -194,6 +197,15 @@ def _import(name: str) -> Any:
     return importlib.import_module(name)
 
 
+def _note_files(registry: Registry, name: str, obj: Any) -> None:
+    """Remember where plugin ``name``'s code is: its module's file (a package: its folder)."""
+    module = obj if isinstance(obj, ModuleType) else sys.modules.get(getattr(obj, "__module__", "") or "")
+    file = getattr(module, "__file__", None) if module is not None else None
+    if file:
+        path = Path(file).resolve()
+        registry.plugin_files[name] = str(path.parent if path.name == "__init__.py" else path)
+
+
 def load_plugins(registry: Registry, modules: Iterable[str] = (), *, entry_points: bool = True) -> list[str]:
     """Let plugins add to ``registry``: every ``rbt.plugins`` entry point, then each ``modules`` name.
     Returns the names loaded. A plugin that fails to load or to register is a RunError naming it."""
@@ -206,6 +218,7 @@ def load_plugins(registry: Registry, modules: Iterable[str] = (), *, entry_point
             obj = load()
         except (Exception, SystemExit) as e:  # a third-party import can fail in any way; report it
             raise RunError(f"plugin '{name}' could not be loaded: {type(e).__name__}: {e}") from None
+        _note_files(registry, name, obj)
         wanted = getattr(obj, "RBT_PLUGIN_API", API_VERSION) if isinstance(obj, ModuleType) else API_VERSION
         if not isinstance(wanted, int) or wanted > API_VERSION:
             raise RunError(

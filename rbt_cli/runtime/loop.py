@@ -20,11 +20,12 @@ from typing import Any
 from py_trees.common import Status
 
 from rbt_cli.errors import Problem, RbtError, RunError
-from rbt_cli.events import Event, EventKind, Outcome
+from rbt_cli.events import Event, EventKind, FailureReason, Outcome
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.registry import Registry
-from rbt_cli.runtime import outcome
+from rbt_cli.runtime import faults, outcome
 from rbt_cli.runtime.disturber import Disturber
+from rbt_cli.runtime.faults import FAULTS
 from rbt_cli.runtime.observers import Observer, SnapshotWriter
 from rbt_cli.runtime.progress import ProgressWatch
 from rbt_cli.runtime.records import RunResult, SubtaskSummary, TickRecord
@@ -101,7 +102,7 @@ def run_scenario(
             watchers.insert(
                 0, VideoWriter(world, options.video, fps=options.video_fps, width=width, height=height)
             )
-        return _Loop(scenario, options, world, rbt, watchers).run()
+        return _Loop(scenario, options, world, rbt, watchers, registry).run()
     finally:
         for w in watchers:
             w.close()
@@ -134,9 +135,13 @@ class _Loop:
         world: World,
         rbt: Rbt,
         observers: list[Observer],
+        registry: Registry,
     ) -> None:
         self.scenario, self.world, self.rbt, self.bb = scenario, world, rbt, rbt.bb
         self.observers = observers
+        self.registry = registry
+        named = registry.leaves.priorities.get(scenario.priority)
+        self.priority_provider = named.provider if named is not None and named.provider != "built-in" else ""
         self.trace_statuses = options.trace_statuses
         self.budget = outcome.Budget(
             options.max_ticks or scenario.budget.ticks, options.max_sim_time or scenario.budget.sim_time_s
@@ -263,39 +268,54 @@ class _Loop:
         return len(self.records)  # an interrupted tick left no record
 
     def _loop(self, stop: _Interrupt) -> None:
-        rbt, perf, observers = self.rbt, time.perf_counter_ns, self.observers
         tick = 0
         while not stop.requested:
             tick += 1
-            obs = self.sense()
-            visited: set[int] | None = None
-            t0 = perf()
-            if not self.trace_statuses:
-                status = rbt.tick()
-            else:  # collecting visited nodes costs a little tick time; only with --trace-statuses
-                status, visited = rbt.tick_visiting()
-            dt = perf() - t0
-            self.tick_ns.append(dt)
-            events = rbt.take_events()
-            self.account(events)
-            verdict = self.decide(tick, status, events)
-            loaded = rbt.loaded.name if rbt.loaded is not None else None
-            rec = TickRecord(
-                tick, round(self.bb.time, 6), status.value, loaded, dict(self.bb.priorities),
-                [e.as_dict() for e in events], rbt.nodes, dt,
-                rbt.statuses(visited) if self.trace_statuses else None, obs,
-            )  # fmt: skip
-            for o in observers:
-                o.ticked(rec)
-            # the observation is for the observers of this tick: kept, a long run's records would
-            # hold every pose of every tick (and the garbage collector would walk them all)
-            self.records.append(replace(rec, observation=None))
-            if verdict.outcome is not None:
-                self.verdict = verdict
+            try:
+                if self._tick(tick):
+                    return
+            except FAULTS as e:  # plugin code raised: its fault, reported as such; anything else is ours
+                fault = faults.classify(e, self.registry.plugin_files, tick, self.priority_provider)
+                if fault is None:
+                    raise
+                self.rbt.stop()
+                self.world.halt()
+                self.verdict = outcome.Verdict(Outcome.FAILED, fault.message, FailureReason.PLUGIN)
                 return
-            t1 = time.perf_counter()
-            self.world.step()
-            self.step_s += time.perf_counter() - t1
+
+    def _tick(self, tick: int) -> bool:
+        """One tick; True when the run ends with it."""
+        rbt, perf, observers = self.rbt, time.perf_counter_ns, self.observers
+        obs = self.sense()
+        visited: set[int] | None = None
+        t0 = perf()
+        if not self.trace_statuses:
+            status = rbt.tick()
+        else:  # collecting visited nodes costs a little tick time; only with --trace-statuses
+            status, visited = rbt.tick_visiting()
+        dt = perf() - t0
+        self.tick_ns.append(dt)
+        events = rbt.take_events()
+        self.account(events)
+        verdict = self.decide(tick, status, events)
+        loaded = rbt.loaded.name if rbt.loaded is not None else None
+        rec = TickRecord(
+            tick, round(self.bb.time, 6), status.value, loaded, dict(self.bb.priorities),
+            [e.as_dict() for e in events], rbt.nodes, dt,
+            rbt.statuses(visited) if self.trace_statuses else None, obs,
+        )  # fmt: skip
+        for o in observers:
+            o.ticked(rec)
+        # the observation is for the observers of this tick: kept, a long run's records would
+        # hold every pose of every tick (and the garbage collector would walk them all)
+        self.records.append(replace(rec, observation=None))
+        if verdict.outcome is not None:
+            self.verdict = verdict
+            return True
+        t1 = time.perf_counter()
+        self.world.step()
+        self.step_s += time.perf_counter() - t1
+        return False
 
     def _result(self, ticks: int, wall: float, observers_s: float) -> RunResult:
         rbt, world, records = self.rbt, self.world, self.records

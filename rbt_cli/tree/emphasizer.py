@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from py_trees.common import Status
 
+from rbt_cli.errors import PriorityFault
 from rbt_cli.events import Event, EventKind
 from rbt_cli.tree.context import PriorityFunction, RunContext, SubtaskState
 from rbt_cli.tree.leaves import LeanBehaviour
@@ -72,6 +73,11 @@ class Emphasizer(LeanBehaviour):
                 continue
             theta = st.theta(bb)
             p = f(theta, st.theta_min, st.theta_max)
+            if not 0.0 <= p <= 1.0:  # also NaN; a plugin's priority function or stimulus can give anything
+                raise PriorityFault(
+                    f"the priority function gave {p!r} for subtask '{st.name}' (theta {theta!r}); "
+                    "a priority is a number in [0, 1]"
+                )
             prios[st.name] = p
             # highest priority; ties by raw theta (closest first), then declaration order (first wins)
             if p > best_p or (p == best_p and theta < best_theta):

@@ -100,6 +100,10 @@ def test_a_failing_plugin_sensor_is_named(tmp_path: Path) -> None:
     path.write_text(json.dumps(doc))
     result = run(path, plugin)
     assert result.exit_code == 1, result.output
-    assert result.stderr.strip() == (
-        f"error: plugin '{plugin}' failed sensing 'broken b_box': ZeroDivisionError: division by zero"
+    # a plugin's fault ends the run cleanly, as failed, with the summary: not an error of rbt
+    assert result.stderr == ""
+    summary = json.loads(result.stdout)
+    assert (summary["outcome"], summary["reason"]) == ("failed", "plugin")
+    assert summary["message"] == (
+        f"plugin '{plugin}' failed sensing 'broken b_box': ZeroDivisionError: division by zero (tick 1)"
     )
