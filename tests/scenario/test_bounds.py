@@ -1,0 +1,52 @@
+"""Every number of a scenario has bounds chosen from physics: out of them is a located error, never a
+false success, a hang or an internal error (issue: place_tolerance 5 'placed' boxes 50 cm away,
+tick_hz 1e-6 stepped 2.4e8 physics steps, 10**400 raised OverflowError)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from rbt_cli.registry import builtin_registry
+from rbt_cli.scenario import check_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _errors(tmp_path: Path, change: Any) -> list[str]:
+    doc = json.loads((ROOT / "scenarios/case1.json").read_text())
+    doc["ltm"] = str(ROOT / "ltm")
+    change(doc)
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    return [p.render()[len(str(path)) + 2 :] for p in check_scenario(path, builtin_registry()).errors]
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("place_tolerance", 5, "world.place_tolerance: 5 is greater than the maximum of 0.05"),
+        ("tick_hz", 1e-6, "world.tick_hz: 1e-06 is less than the minimum of 5"),
+        ("table_height", 1e300, "world.table_height: 1e+300 is greater than the maximum of 1"),
+        ("seed", 10**400, "world.seed: " + str(10**400)[:20]),
+    ],
+)
+def test_world_numbers_out_of_bounds_are_located_errors(
+    tmp_path: Path, field: str, value: Any, message: str
+) -> None:
+    errors = _errors(tmp_path, lambda d: d["world"].__setitem__(field, value))
+    assert len(errors) == 1 and errors[0].startswith(message)
+
+
+def test_a_position_beyond_ten_metres_is_an_error_not_an_overflow(tmp_path: Path) -> None:
+    def far(doc: dict[str, Any]) -> None:
+        doc["world"]["objects"][0]["position"] = [10**400, 0, 0.025]
+
+    (error,) = _errors(tmp_path, far)
+    assert (
+        error
+        == "node 'b_box': world.objects[0].position: must be [x, y, z], [x, y] (resting on the table) or \"random\""
+    )
