@@ -46,7 +46,7 @@ def test_a_position_beyond_ten_metres_is_an_error_not_an_overflow(tmp_path: Path
         doc["world"]["objects"][0]["position"] = [10**400, 0, 0.025]
 
     (error,) = _errors(tmp_path, far)
-    assert (
-        error
-        == "node 'b_box': world.objects[0].position: must be [x, y, z], [x, y] (resting on the table) or \"random\""
+    assert error == (
+        "node 'b_box': world.objects[0].position: "
+        'must be [x, y, z], [x, y] (resting on the table) or "random"'
     )
