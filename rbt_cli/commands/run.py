@@ -7,10 +7,11 @@ from enum import Enum
 from pathlib import Path
 
 import typer
+from rich.markup import escape as markup_escape
 
 from rbt_cli.commands._common import MODE_HELP, PipeConsole, err_console, guarded, registry_with
 from rbt_cli.data import scenario_path
-from rbt_cli.errors import UsageError
+from rbt_cli.errors import Problem, UsageError
 from rbt_cli.events import Outcome
 
 
@@ -35,10 +36,11 @@ def run(
         ...,
         help="Scenario JSON file (scenarios/case2.json), or a shipped one by name (case2: rbt scenarios).",
         show_default=False,
-        parser=scenario_path,
     ),
     mode: str = typer.Option("sim", "--mode", "-m", metavar="WORLD", help=MODE_HELP),
-    seed: int | None = typer.Option(None, "--seed", help="Override the scenario's seed (random box poses)."),
+    seed: int | None = typer.Option(
+        None, "--seed", min=0, max=2**32 - 1, help="Override the scenario's seed (random object poses)."
+    ),
     ltm: list[Path] = typer.Option(
         [],
         "--ltm",
@@ -125,10 +127,12 @@ def run(
     (each at a tick boundary: the arm halted, the trace flushed, the summary printed); 141 when the
     reader of its output left (`rbt run ... | head -1`).
     """
+    from rbt_cli.errors import ScenarioError
     from rbt_cli.report import TraceLines, outcome_line, summary_tables
     from rbt_cli.runtime import Observer, RunOptions, run_scenario
-    from rbt_cli.scenario import load_scenario
+    from rbt_cli.scenario import check_scenario
 
+    scenario = scenario_path(scenario)  # a shipped scenario by name: rbt run case2
     if trace_statuses and trace is None:
         raise UsageError("--trace-statuses needs --trace FILE.jsonl")
     size = _size(video_size)
@@ -138,7 +142,12 @@ def run(
         check_video(video)  # a bad suffix or a missing library fails before anything opens
     registry = registry_with(plugin)
     kind = registry.world_kind(mode)  # after the plugins: they may add worlds
-    sc, index = load_scenario(scenario, registry, kind=kind.name, seed=seed, ltm_override=ltm)
+    report = check_scenario(scenario, registry, kind=kind.name, seed=seed, ltm_override=ltm)
+    if report.errors or report.scenario is None or report.index is None:
+        raise ScenarioError(report.errors or [Problem(str(scenario), message="invalid scenario")])
+    sc, index = report.scenario, report.index
+    for warning in report.warnings:  # said before the run, not lost (e.g. an object no subtask moves)
+        err_console.print(f"[yellow]warning:[/] {markup_escape(warning.render())}", highlight=False)
     folders = (("--snapshots", snapshots), ("--trace", trace.parent if trace else None),
                ("--video", video.parent if video else None))  # fmt: skip
     for option, folder in folders:
@@ -180,6 +189,9 @@ def run(
     if text:
         summary_tables(result, out)
         out.print(outcome_line(result))
+        for d in result.unfired:  # said, not dropped without a word
+            what = f"{d['action']} {d['object']}" + (f" ({d['label']})" if d["label"] else "")
+            out.print(f"[dim]not fired (the run ended first): {markup_escape(what)}[/]")
         for option, path, wrote in (
             ("snapshots", snapshots, snapshots is not None and any(snapshots.glob("*.png"))),
             ("video", video, video is not None and video.exists()),

@@ -100,7 +100,6 @@ def sweep(
         ...,
         help="Scenario JSON file (scenarios/case2.json), or a shipped one by name (case2: rbt scenarios).",
         show_default=False,
-        parser=scenario_path,
     ),
     seeds: str = typer.Option(
         "20",
@@ -177,6 +176,7 @@ def sweep(
     from rbt_cli.sweep.job import SweepJob
     from rbt_cli.sweep.run import SweepOptions, parse_seeds, run_sweep
 
+    scenario = scenario_path(scenario)  # a shipped scenario by name: rbt sweep case2
     seed_range = parse_seeds(seeds)
     if scheduler is not None and executor is not ExecutorChoice.dask:
         raise UsageError("--scheduler is for --executor dask")

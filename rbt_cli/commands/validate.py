@@ -11,6 +11,7 @@ from typing import Annotated, Any, Protocol
 import typer
 
 from rbt_cli.commands._common import guarded, registry_with
+from rbt_cli.data import scenario_path
 from rbt_cli.errors import LtmError, Problem, UsageError, escape
 from rbt_cli.ltm.jsontext import parse_document
 from rbt_cli.ltm.loader import check_ltms
@@ -54,6 +55,25 @@ def _looks_like_ltm_file(path: Path) -> bool:
     value: Any = parsed.value
     items = value if isinstance(value, list) else [value]
     return bool(items) and all(isinstance(v, dict) and "children" in v and "type" in v for v in items)
+
+
+def _scenario_folder(paths: list[Path]) -> list[Path]:
+    """The scenario files of a single folder argument that holds scenarios and no LTM file; else []."""
+    if len(paths) != 1 or not paths[0].is_dir():
+        return []
+    files = sorted(f for f in paths[0].glob("*.json") if f.is_file() and not f.is_symlink())
+    if not files or any(_looks_like_ltm_file(f) for f in files):
+        return []
+    scenarios = [f for f in files if _looks_like_scenario_file(f)]
+    return scenarios if len(scenarios) == len(files) else []
+
+
+def _looks_like_scenario_file(path: Path) -> bool:
+    doc = read_regular_file(path, str(path))
+    if doc.data is None:
+        return False
+    value: Any = parse_document(doc.name, doc.data).value
+    return isinstance(value, dict) and "subtasks" in value and "world" in value
 
 
 def _check(paths: list[Path], plugins: tuple[str, ...] = (), mode: str | None = None) -> tuple[Report, str]:
@@ -133,7 +153,8 @@ def register(app: typer.Typer) -> None:
             list[Path],
             typer.Argument(
                 help="An LTM (a folder of *.json files, a .sqlite file, or rbt:shipped), several LTMs "
-                "composed in order, or one scenario .json file.",
+                "composed in order, one scenario .json file (or a shipped one's name), or a folder of "
+                "scenario files.",
                 metavar="PATH...",
                 show_default=False,
             ),
@@ -180,10 +201,32 @@ def register(app: typer.Typer) -> None:
 
             rbt validate scenarios/case1.json
 
+            rbt validate scenarios/          # every scenario file of a folder
+
+            rbt validate bins                # a shipped scenario by name (rbt scenarios)
+
             rbt validate rbt:shipped my_task/ltm    # an LTM that builds on rbt's own
 
         Exit status: 0 valid (warnings allowed), 1 invalid, 2 bad usage.
         """
+        paths = [scenario_path(p) for p in paths]  # a shipped scenario by name: rbt validate case2
+        folder = _scenario_folder(paths)
+        if folder:  # rbt validate scenarios/: each scenario file, not the files as LTM nodes
+            reports = [(_check([f], tuple(plugin), mode), f) for f in folder]
+            if output is OutputFormat.json:
+                typer.echo(json.dumps({"format_version": 1, "scenarios": [
+                    {"path": str(f), **json.loads(_as_json(r))} for (r, _), f in reports
+                ]}, indent=2))  # fmt: skip
+            else:
+                for (report, shown), _ in reports:
+                    for problem in report.errors:
+                        typer.echo(_printable(problem.render()))
+                    for problem in report.warnings:
+                        typer.echo(_printable(f"warning: {problem.render()}"))
+                    typer.echo(_printable(_summary(report, shown)))
+            if any(r.errors for (r, _), _ in reports):
+                raise typer.Exit(1)
+            return
         report, shown = _check(paths, tuple(plugin), mode)
         if output is OutputFormat.json:
             typer.echo(_as_json(report))

@@ -359,6 +359,9 @@ class _Loop:
             boxes=boxes,
             objects=objects,
             signal=self.signum,
+            unfired=[
+                {"action": d.kind, "object": d.object, "label": d.label} for d in self.disturber.pending
+            ],
             world_stats=world.time_breakdown() if isinstance(world, ReportsTimes) else {},
         )
 

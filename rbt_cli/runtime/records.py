@@ -89,6 +89,8 @@ class RunResult:
     #: every object at the end: {name: {"position", "orientation", "present"}} (SPEC §5)
     objects: dict[str, dict[str, Any]] = field(default_factory=dict)
     signal: int | None = None  # the signal that interrupted the run (SIGINT for Ctrl-C)
+    #: disturbances that never fired (the run ended first): {"action", "object", "label"} each
+    unfired: list[dict[str, str]] = field(default_factory=list)
     world_stats: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -130,6 +132,7 @@ class RunResult:
                 for s in self.subtasks
             ],
             "objects": self.objects,
+            "unfired": self.unfired,
         }
         if self.world_stats:  # a world that keeps a time breakdown: the simulator
             out.update(

@@ -132,6 +132,19 @@ def _scenario(
     )
 
 
+def _unmentioned(shown: str, config: WorldConfig, subtasks: tuple[SubtaskSpec, ...]) -> list[Problem]:
+    """A warning for each object that no subtask binds or names: nothing will move it (a run that
+    reaches its goal leaves it where it is, which may not be what was meant)."""
+    said = " ".join(lbl for st in subtasks for lbl in (*st.pre, *st.post))
+    bound = {v for st in subtasks for _, v in st.bindings}
+    out = []
+    for i, o in enumerate(config.objects):
+        if o.name not in bound and o.name not in said.split():
+            message = "no subtask binds or names it: nothing moves it, the goal leaves it where it is"
+            out.append(Problem(shown, o.name, f"world.objects[{i}]", message, severity="warning"))
+    return out
+
+
 def check_scenario(
     path: str | Path,
     registry: Registry,
@@ -195,6 +208,7 @@ def check_scenario(
         if d.to is not None and world_kind.accept is not None and not world_kind.accept(config, d.to):
             where = f"disturbances[{i}].to"
             report.warnings.append(Problem(shown, "", where, f"{fmt(d.to)} is beyond the robot's reach"))
+    report.warnings.extend(_unmentioned(shown, config, subtasks))
     scenario = _scenario(path, data, ltm, task, config, subtasks, disturbances, world_kind.name)
     if not report.errors and index is not None:
         try:

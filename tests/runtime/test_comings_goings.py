@@ -126,3 +126,11 @@ def test_progress_is_a_postcondition_gained_or_the_goal_coming_closer() -> None:
     assert stall.message.endswith("what kept failing: pick x: grasp slipped (x2)")
     watch.disturbed("x")  # a person moved x: legitimately undone, count afresh
     assert watch.update("s", ["pick x"], "", {}, far) is None
+
+
+def test_a_disturbance_the_run_never_reached_is_said_not_dropped(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    sc, index = load_shipped("case1", kind="instant")
+    sc = replace(sc, disturbances=(Disturbance("move", "r_box", (0.4, 0.3, 0.025), at=60.0, label="late"),))
+    r = run(sc, index)
+    assert r.outcome == "goal" and r.ticks == 7
+    assert r.summary()["unfired"] == [{"action": "move", "object": "r_box", "label": "late"}]

@@ -50,3 +50,19 @@ def test_a_position_beyond_ten_metres_is_an_error_not_an_overflow(tmp_path: Path
         "node 'b_box': world.objects[0].position: "
         'must be [x, y, z], [x, y] (resting on the table) or "random"'
     )
+
+
+def test_an_object_no_subtask_mentions_is_a_warning(tmp_path: Path) -> None:
+    doc = json.loads((ROOT / "scenarios/case1.json").read_text())
+    doc["ltm"] = str(ROOT / "ltm")
+    doc["subtasks"] = doc["subtasks"][:1]
+    doc["subtasks"][0].pop("pre", None)
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    report = check_scenario(path, builtin_registry())
+    assert report.valid
+    assert [w.render() for w in report.warnings] == [
+        f"{path}: node '{o}': world.objects[{i}]: no subtask binds or names it: nothing moves it, the goal "
+        "leaves it where it is"
+        for i, o in ((1, "g_box"), (2, "r_box"))
+    ]
