@@ -1,4 +1,5 @@
-"""The headless pybullet world: the Panda, the sorting scene, pick/place skills and sensing.
+"""The headless pybullet world: the Panda, a tabletop scene (boxes, cylinders, bins, regions), the SPEC §5
+skills (pick, place, place on, place in, push, retreat) and sensing.
 
 This package is the only place pybullet is imported, and only by :mod:`rbt_cli.sim.world` and the
 modules it uses, so ``rbt_cli.sim.layout`` (numpy, no pybullet) stays cheap to import. ``PandaWorld`` is

@@ -1,39 +1,89 @@
-"""The ``sim`` world kind: the Panda's reach and the physics rate checked before anything is opened;
-:class:`~rbt_cli.sim.world.PandaWorld` (and pybullet) imported only when a world is opened."""
+"""The ``sim`` world kind: the Panda's reach, the room in containers and regions, and the physics rate,
+checked before anything is opened; :class:`~rbt_cli.sim.world.PandaWorld` (and pybullet) imported only
+when a world is opened."""
 
 from __future__ import annotations
 
 import math
 
 from rbt_cli.errors import Problem, RunError
+from rbt_cli.sim import places
 from rbt_cli.sim import settings as sim_settings
-from rbt_cli.sim.layout import reachable
-from rbt_cli.worlds import tabletop
-from rbt_cli.worlds.base import Vec3, World, WorldConfig, WorldKind
+from rbt_cli.sim.layout import reach_problem, reachable
+from rbt_cli.worlds import geometry, tabletop
+from rbt_cli.worlds.base import WALL, Vec3, World, WorldConfig, WorldKind
 
 
 def _fmt(p: tuple[float, ...]) -> str:
     return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
 
 
+def _beyond(point: Vec3, base: Vec3) -> str | None:
+    why = reach_problem(point, base)
+    if why is None:
+        return None
+    return f"{_fmt(point)} is beyond the Panda's reach from its base at {_fmt(base)}: {why}"
+
+
 def check(config: WorldConfig) -> list[Problem]:
-    """The physics rate and the Panda's reach (paths relative to the scenario's ``world``)."""
+    """The physics rate, the Panda's reach and the room in containers and regions (paths relative to
+    the scenario's ``world``)."""
     problems: list[Problem] = []
     s = sim_settings.SimSettings.of(config.settings)
     message = sim_settings.ratio_problem(s.physics_hz, config.tick_hz)
     if message:
         problems.append(Problem("", "", "tick_hz", f"{message} ({s.physics_hz:g} / {config.tick_hz:g} Hz)"))
     base = config.robot_base
+    if not all(math.isfinite(v) for v in base):
+        return problems
     if not reachable(config.gripper_start, base):
-        where = f"from its base at {_fmt(base)}"
-        message = f"{_fmt(config.gripper_start)} is beyond the Panda's reach {where}"
-        problems.append(Problem("", "", "gripper_start", message))
+        message = f"{_fmt(config.gripper_start)} is beyond the Panda's reach from its base at {_fmt(base)}"
+        why = reach_problem(config.gripper_start, base)
+        problems.append(Problem("", "", "gripper_start", f"{message}: {why}"))
     for i, o in enumerate(config.objects):
         for field_name, p in (("position", o.position), ("target", o.target)):
-            if all(math.isfinite(v) for v in p) and not reachable(p, base):
-                message = f"{_fmt(p)} is beyond the Panda's reach from its base at {_fmt(base)}"
+            if p is None or not all(math.isfinite(v) for v in p):
+                continue
+            message = _beyond(p, base)
+            if message:
                 problems.append(Problem("", o.name, f"objects[{i}].{field_name}", message))
+    top = config.table_height
+    for i, c in enumerate(config.containers):
+        centre = (
+            c.position[0],
+            c.position[1],
+            top + WALL + min((o.height for o in config.objects), default=0.05) / 2,
+        )
+        message = _beyond(centre, base)
+        if message:
+            problems.append(Problem("", c.name, f"containers[{i}].position", f"its centre {message}"))
+        else:
+            problems += _room(config, c.name, f"containers[{i}]")
+    for name in config.regions:
+        problems += _room(config, name, f"regions.{name}")
     return problems
+
+
+def _room(config: WorldConfig, place: str, path: str) -> list[Problem]:
+    """A problem when the reachable part of ``place`` has no free spot for the smallest object (clear of
+    the objects that start there)."""
+    if not config.objects:
+        return []
+    smallest = min(config.objects, key=lambda o: (o.radius, o.height))
+    region, _, _ = places.area(config, place)
+    occupied = [
+        geometry.footprint(o)
+        for o in config.objects
+        if o.present and o.name != smallest.name and places.overlaps(region, geometry.footprint(o))
+    ]
+    if places.spot(config, smallest, place, occupied) is not None:
+        return []
+    what = "container" if config.container(place) is not None else "region"
+    message = (
+        f"no free spot within the Panda's reach for {smallest.name} (radius {smallest.radius:.3f} m) in this "
+        f"{what}, keeping {places.area(config, place)[2]:.2f} m of room from its edges and other objects"
+    )
+    return [Problem("", place, path, message)]
 
 
 def accept(config: WorldConfig, point: Vec3) -> bool:
@@ -60,4 +110,5 @@ KIND = WorldKind(
     check=check,
     settings=sim_settings.SCHEMA,
     accept=accept,
+    tabletop=True,
 )

@@ -70,6 +70,22 @@ def reachable(point: Sequence[float], base: Sequence[float] = (0.0, 0.0, 0.0)) -
     return radius >= MIN_RADIUS and math.sqrt(radius * radius + dz * dz) <= REACH
 
 
+def reach_problem(point: Sequence[float], base: Sequence[float] = (0.0, 0.0, 0.0)) -> str | None:
+    """Why ``point`` is outside :func:`reachable`, naming the limit it breaks (``"0.91 m from the
+    shoulder; the Panda reaches 0.80 m"``), or None when it is within reach."""
+    if len(point) != 3 or len(base) != 3 or not all(math.isfinite(v) for v in (*point, *base)):
+        return "not a finite point"
+    dx, dy = point[0] - base[0], point[1] - base[1]
+    dz = point[2] - (base[2] + SHOULDER_HEIGHT)
+    radius = math.hypot(dx, dy)
+    if radius < MIN_RADIUS:
+        return f"{radius:.2f} m from the base's axis, closer than {MIN_RADIUS:.2f} m to the base"
+    reach = math.sqrt(radius * radius + dz * dz)
+    if reach > REACH:
+        return f"{reach:.2f} m from the shoulder; the Panda reaches {REACH:.2f} m"
+    return None
+
+
 def random_layout(
     region: Region,
     names: Sequence[str],

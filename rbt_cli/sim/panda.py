@@ -34,8 +34,9 @@ ARM_LOWER = (-2.9671, -1.8326, -2.9671, -3.1416, -2.9671, -0.0873, -2.9671)
 ARM_UPPER = (2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671)
 ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 FINGER_LOWER, FINGER_UPPER = 0.0, 0.04
-FINGER_OPEN = 0.04  # metres per finger: an 8 cm opening for a 5 cm box
+FINGER_OPEN = 0.04  # metres per finger: the hand's full 8 cm opening
 FINGER_CLOSED = 0.0
+FINGER_MARGIN = 0.01  # m per finger beyond the object's side when the fingers open to an object
 FINGER_FORCE = 20.0  # N, the URDF's effort limit
 
 # The usual "ready" configuration: elbow up, hand above the table pointing down. The arm starts from
@@ -63,6 +64,21 @@ def grasp_yaw(box_yaw: float) -> float:
     """The gripper yaw in [-pi/4, pi/4] that closes on two opposite faces of a box at ``box_yaw``."""
     quarter = math.pi / 2
     return (box_yaw + quarter / 2) % quarter - quarter / 2
+
+
+def finger_opening(width: float) -> float:
+    """How far each finger opens (m from the middle) for an object ``width`` across the fingers."""
+    return min(FINGER_OPEN, width / 2 + FINGER_MARGIN)
+
+
+def half_turn(yaw: float) -> float:
+    """``yaw`` as the same gripper yaw in [-pi/2, pi/2) (the hand is symmetric under a half turn)."""
+    return (yaw + math.pi / 2) % math.pi - math.pi / 2
+
+
+def closing_yaw(direction: float) -> float:
+    """The gripper yaw whose fingers close along ``direction`` (radians in the plane)."""
+    return half_turn(direction - math.pi / 2)
 
 
 @dataclass
@@ -202,8 +218,10 @@ class PandaArm:
         self._goal_yaw = self._yaw
         self._command()
 
-    def open_fingers(self) -> None:
-        self._finger_target = FINGER_OPEN
+    def open_fingers(self, width: float | None = None) -> None:
+        """Open to ``width`` plus :data:`FINGER_MARGIN` on each side (capped at the hand's 8 cm), or
+        fully when no width is given."""
+        self._finger_target = FINGER_OPEN if width is None else finger_opening(width)
         self._command_fingers()
 
     def close_fingers(self) -> None:

@@ -1,35 +1,43 @@
-"""Building the sorting scene in a pybullet client, and rendering it headless.
+"""Building the tabletop scene in a pybullet client, and rendering it headless.
 
 The scene is sized from the configuration rather than fixed: the table top (at ``table_height``) covers
-the robot base, every box and every target with a margin, and the white storage plate covers the
-targets. Only primitive shapes and ``pybullet_data`` assets are used; nothing is downloaded.
+the robot base, every object, target, container and region with a margin. Objects are boxes (cuboids at
+any yaw) or upright cylinders with their own mass; containers are fixed open bins (a floor and four
+walls, :data:`~rbt_cli.worlds.base.WALL` thick, in their colour); regions are drawn as visual-only thin
+rectangles in a light tint. Only primitive shapes and ``pybullet_data`` assets are used; nothing is
+downloaded.
 
-The storage plate's top is the lowest target's bottom (``target.z - size / 2``). When that is (about)
-the table top itself, the plate is a visual-only sheet and the boxes rest on the table.
+Objects with targets get a white storage plate under their targets and a marker on each: the plate's
+top is the lowest target's bottom (``target.z - height / 2``); when that is (about) the table top
+itself, the plate is a visual-only sheet and the objects rest on the table. No targets: no plate.
+An object with ``present: false`` has no body until :func:`make_object` creates it (a spawn).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from rbt_cli.sim import panda
-from rbt_cli.worlds.base import ObjectConfig, WorldConfig
+from rbt_cli.worlds import geometry
+from rbt_cli.worlds.base import WALL, ContainerConfig, ObjectConfig, Region, WorldConfig
 
-BOX_MASS = 0.1  # kg
-BOX_FRICTION = 1.0
+OBJECT_FRICTION = 1.0
 TABLE_THICKNESS = 0.04
 TABLE_MARGIN = 0.2
 LEG_LENGTH = 0.72
 STORAGE_MARGIN = 0.05  # beyond each target's edge
-MARKER_SCALE = 1.4  # a marker is this much wider than its box, so it still shows around a placed box
+MARKER_SCALE = 1.4  # a marker is this much wider than its object, so it still shows around a placed one
 
 TABLE_RGBA = (0.62, 0.46, 0.32, 1.0)
 LEG_RGBA = (0.40, 0.30, 0.22, 1.0)
 STORAGE_RGBA = (0.97, 0.97, 0.97, 1.0)
+#: Regions are tinted in turn with these light colours (visual only).
+REGION_RGBA = ((0.80, 0.88, 1.0, 1.0), (1.0, 0.92, 0.75, 1.0), (0.82, 1.0, 0.82, 1.0), (1.0, 0.85, 0.9, 1.0))
 
 
 @dataclass(frozen=True)
@@ -44,18 +52,22 @@ class Footprint:
         return self.low[0] <= x <= self.high[0] and self.low[1] <= y <= self.high[1]
 
 
-@dataclass(frozen=True)
+@dataclass
 class Scene:
-    """Body ids of one built scene, and the surfaces the boxes can rest on."""
+    """Body ids of one built scene, and the surfaces objects can rest on. ``bodies``: the objects in
+    the scene now (the world adds and removes entries as objects spawn and leave). ``containers``:
+    each container's bodies (floor, then walls). ``storage_area``: None without targets."""
 
     plane: int
     table: int
-    storage: int
+    storage: int | None
     robot: int
-    boxes: dict[str, int]
+    bodies: dict[str, int]
     markers: dict[str, int]
     table_area: Footprint
-    storage_area: Footprint
+    storage_area: Footprint | None
+    containers: dict[str, tuple[int, ...]] = field(default_factory=dict)
+    regions: dict[str, int] = field(default_factory=dict)
 
 
 def _box(
@@ -90,28 +102,58 @@ def _bounds(points: list[tuple[float, float]], margin: float) -> _Rect:
     return (min(xs) - margin, min(ys) - margin), (max(xs) + margin, max(ys) + margin)
 
 
+def _corners(region: Region) -> list[tuple[float, float]]:
+    return [region.low, region.high]
+
+
+def content_points(config: WorldConfig) -> list[tuple[float, float]]:
+    """Points of the plane the table and the pictures must cover: the base, every object (its footprint's
+    corners), target, container and region."""
+    base = config.robot_base
+    points = [(base[0], base[1])]
+    for o in config.objects:
+        r = o.radius
+        for point in (o.position, o.target):
+            if point is not None:
+                points += [(point[0] - r, point[1] - r), (point[0] + r, point[1] + r)]
+    for c in config.containers:
+        f = geometry.container_rect(c)
+        points += f.corners()
+    for region in config.regions.values():
+        points += _corners(region)
+    return points
+
+
 def build(p: Any, data_path: str, config: WorldConfig) -> Scene:
-    """Create the plane, table, storage plate, target markers, Panda and boxes of ``config`` in ``p``."""
+    """Create the plane, table, storage plate, target markers, containers, regions, Panda and the
+    present objects of ``config`` in ``p``."""
     top = config.table_height
     p.setAdditionalSearchPath(data_path)
     plane = int(p.loadURDF("plane.urdf", (0.0, 0.0, top - TABLE_THICKNESS - LEG_LENGTH)))
 
     base = config.robot_base
-    objects = config.objects
-    points = [(base[0], base[1])] + [(o.position[0], o.position[1]) for o in objects]
-    points += [(o.target[0], o.target[1]) for o in objects]
-    (x0, y0), (x1, y1) = _bounds(points, TABLE_MARGIN)
+    (x0, y0), (x1, y1) = _bounds(content_points(config), TABLE_MARGIN)
     half = ((x1 - x0) / 2, (y1 - y0) / 2, TABLE_THICKNESS / 2)
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     table = _box(p, half, (cx, cy, top - TABLE_THICKNESS / 2), TABLE_RGBA)
+    p.changeDynamics(table, -1, lateralFriction=OBJECT_FRICTION, restitution=0.0)
     leg_half = (0.03, 0.03, LEG_LENGTH / 2)
     leg_z = top - TABLE_THICKNESS - LEG_LENGTH / 2
     for lx in (x0 + 0.06, x1 - 0.06):
         for ly in (y0 + 0.06, y1 - 0.06):
             _box(p, leg_half, (lx, ly, leg_z), LEG_RGBA, collide=False)
 
+    regions = {
+        name: _region(p, r, top, REGION_RGBA[i % len(REGION_RGBA)])
+        for i, (name, r) in enumerate(config.regions.items())
+    }
     storage_area, storage = _storage(p, config)
-    markers = {o.name: _marker(p, o, storage_area.top) for o in objects}
+    markers = {
+        o.name: _marker(p, o, storage_area.top if storage_area is not None else top)
+        for o in config.objects
+        if o.target is not None
+    }
+    containers = {c.name: _container(p, c, top) for c in config.containers}
 
     robot = int(
         p.loadURDF(
@@ -121,43 +163,91 @@ def build(p: Any, data_path: str, config: WorldConfig) -> Scene:
             flags=p.URDF_ENABLE_CACHED_GRAPHICS_SHAPES,
         )
     )
-    boxes: dict[str, int] = {}
-    for o in objects:
-        h = o.size / 2
-        body = _box(p, (h, h, h), o.position, o.color, mass=BOX_MASS, yaw=o.yaw)
-        p.changeDynamics(
-            body,
-            -1,
-            lateralFriction=BOX_FRICTION,
-            spinningFriction=0.001,
-            rollingFriction=0.0,
-            restitution=0.0,
-        )
-        boxes[o.name] = body
+    bodies = {o.name: make_object(p, o, o.position, o.yaw) for o in config.objects if o.present}
     return Scene(
         plane=plane,
         table=table,
         storage=storage,
         robot=robot,
-        boxes=boxes,
+        bodies=bodies,
         markers=markers,
         table_area=Footprint((x0, y0), (x1, y1), top),
         storage_area=storage_area,
+        containers=containers,
+        regions=regions,
     )
 
 
-def _storage(p: Any, config: WorldConfig) -> tuple[Footprint, int]:
+def make_object(p: Any, o: ObjectConfig, position: tuple[float, float, float], yaw: float) -> int:
+    """A dynamic body for object ``o`` (a box or an upright cylinder, its mass and friction) at
+    ``position``, turned by ``yaw``, at rest."""
+    if o.shape == "cylinder":
+        radius, height = o.dims[0] / 2, o.dims[2]
+        visual = p.createVisualShape(p.GEOM_CYLINDER, radius=radius, length=height, rgbaColor=o.color)
+        collision = p.createCollisionShape(p.GEOM_CYLINDER, radius=radius, height=height)
+        body = int(
+            p.createMultiBody(
+                baseMass=o.mass,
+                baseCollisionShapeIndex=collision,
+                baseVisualShapeIndex=visual,
+                basePosition=position,
+                baseOrientation=p.getQuaternionFromEuler((0.0, 0.0, yaw)),
+            )
+        )
+    else:
+        sx, sy, sz = o.dims
+        body = _box(p, (sx / 2, sy / 2, sz / 2), position, o.color, mass=o.mass, yaw=yaw)
+    p.changeDynamics(
+        body,
+        -1,
+        lateralFriction=OBJECT_FRICTION,
+        spinningFriction=0.001,
+        rollingFriction=0.0,
+        restitution=0.0,
+    )
+    return body
+
+
+def _container(p: Any, c: ContainerConfig, top: float) -> tuple[int, ...]:
+    """A floor and four walls, fixed, each a body of its own (their ids all name the container)."""
+    (x, y), (sx, sy, sz) = c.position, c.size
+    wall = WALL
+    parts = [
+        ((sx / 2, sy / 2, wall / 2), (x, y, top + wall / 2)),  # floor
+        ((wall / 2, sy / 2, sz / 2), (x - sx / 2 + wall / 2, y, top + sz / 2)),
+        ((wall / 2, sy / 2, sz / 2), (x + sx / 2 - wall / 2, y, top + sz / 2)),
+        ((sx / 2 - wall, wall / 2, sz / 2), (x, y - sy / 2 + wall / 2, top + sz / 2)),
+        ((sx / 2 - wall, wall / 2, sz / 2), (x, y + sy / 2 - wall / 2, top + sz / 2)),
+    ]
+    bodies = []
+    for half, centre in parts:
+        body = _box(p, half, centre, c.color)
+        p.changeDynamics(body, -1, lateralFriction=OBJECT_FRICTION, restitution=0.0)
+        bodies.append(body)
+    return tuple(bodies)
+
+
+def _region(p: Any, r: Region, top: float, rgba: tuple[float, float, float, float]) -> int:
+    (x0, y0), (x1, y1) = r.low, r.high
+    half = (max((x1 - x0) / 2, 0.0005), max((y1 - y0) / 2, 0.0005), 0.0004)
+    # Visual only, a hair above the table so the renderer does not z-fight with it.
+    return _box(p, half, ((x0 + x1) / 2, (y0 + y1) / 2, top + 0.0004), rgba, collide=False)
+
+
+def _storage(p: Any, config: WorldConfig) -> tuple[Footprint | None, int | None]:
     top = config.table_height
-    objects = config.objects
-    margin = max(o.size for o in objects) / 2 + STORAGE_MARGIN
-    low, high = _bounds([(o.target[0], o.target[1]) for o in objects], margin)
-    surface = min(o.target[2] - o.size / 2 for o in objects)
+    targeted = [o for o in config.objects if o.target is not None]
+    if not targeted:
+        return None, None
+    margin = max(o.radius for o in targeted) + STORAGE_MARGIN
+    low, high = _bounds([(o.target[0], o.target[1]) for o in targeted if o.target is not None], margin)
+    surface = min(o.target[2] - o.height / 2 for o in targeted if o.target is not None)
     thickness = surface - top
     center_xy = ((low[0] + high[0]) / 2, (low[1] + high[1]) / 2)
     half_xy = ((high[0] - low[0]) / 2, (high[1] - low[1]) / 2)
     if thickness >= 0.002:
         body = _box(p, (*half_xy, thickness / 2), (*center_xy, top + thickness / 2), STORAGE_RGBA)
-        p.changeDynamics(body, -1, lateralFriction=BOX_FRICTION, restitution=0.0)
+        p.changeDynamics(body, -1, lateralFriction=OBJECT_FRICTION, restitution=0.0)
         return Footprint(low, high, surface), body
     # Targets on the table itself: a paper-thin white sheet for the eye only.
     body = _box(p, (*half_xy, 0.0005), (*center_xy, top + 0.0005), STORAGE_RGBA, collide=False)
@@ -165,11 +255,33 @@ def _storage(p: Any, config: WorldConfig) -> tuple[Footprint, int]:
 
 
 def _marker(p: Any, o: ObjectConfig, surface: float) -> int:
-    h = o.size * MARKER_SCALE / 2
+    assert o.target is not None
     tx, ty, tz = o.target
     # Visual only, a hair above the plate so the renderer does not z-fight with it.
-    z = min(surface, tz - o.size / 2) + 0.0008
-    return _box(p, (h, h, 0.0006), (tx, ty, z), o.color, collide=False)
+    z = min(surface, tz - o.height / 2) + 0.0008
+    if o.shape == "cylinder":
+        visual = p.createVisualShape(
+            p.GEOM_CYLINDER, radius=o.dims[0] * MARKER_SCALE / 2, length=0.0012, rgbaColor=o.color
+        )
+        return int(p.createMultiBody(baseMass=0.0, baseVisualShapeIndex=visual, basePosition=(tx, ty, z)))
+    sx, sy, _ = o.dims
+    return _box(
+        p,
+        (sx * MARKER_SCALE / 2, sy * MARKER_SCALE / 2, 0.0006),
+        (tx, ty, z),
+        o.color,
+        collide=False,
+        yaw=o.yaw,
+    )
+
+
+# The paper's camera: on the storage side of the table, looking down at it. Scenes whose content lies in
+# DEFAULT_VIEW (relative to the base) keep it exactly; wider scenes get the same view direction, aimed at
+# their content's centre and backed off until it fits.
+_DEFAULT_TARGET = (0.36, -0.06, 0.24)
+_DEFAULT_EYE = (0.72, -1.32, 1.05)
+DEFAULT_VIEW = Region((-0.25, -0.6), (0.8, 0.45))
+_FOV = 45.0
 
 
 def camera_matrices(
@@ -177,17 +289,45 @@ def camera_matrices(
 ) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """View and projection matrices of a camera on the storage side of the table, looking down at it.
 
-    Placed relative to the robot base so that the whole arm (up to ~1 m), the boxes and the storage area
-    are in view for the default layouts. It looks across the row of targets rather than along it, so
-    the hand over one target (where the tree leaves it once the last box is placed) hides no other box.
+    Placed relative to the robot base so that the whole arm (up to ~1 m), the objects and the storage
+    area are in view for the default layouts. It looks across the row of targets rather than along it,
+    so the hand over one target (where the tree leaves it once the last box is placed) hides no other
+    box. A scene reaching beyond :data:`DEFAULT_VIEW` (containers, regions, far objects) is framed
+    whole: the same direction, aimed at the middle of everything and moved back as far as needed.
     """
     bx, by, _ = config.robot_base
     top = config.table_height
-    target = (bx + 0.36, by - 0.06, top + 0.24)
-    eye = (bx + 0.72, by - 1.32, top + 1.05)
+    points = [(x - bx, y - by) for x, y in content_points(config)]
+    target = (bx + _DEFAULT_TARGET[0], by + _DEFAULT_TARGET[1], top + _DEFAULT_TARGET[2])
+    eye = (bx + _DEFAULT_EYE[0], by + _DEFAULT_EYE[1], top + _DEFAULT_EYE[2])
+    if not all(geometry.inside(DEFAULT_VIEW, q) for q in points):
+        eye, target = _framing(points, (bx, by, top), width / height)
     view = p.computeViewMatrix(cameraEyePosition=eye, cameraTargetPosition=target, cameraUpVector=(0, 0, 1))
-    projection = p.computeProjectionMatrixFOV(fov=45.0, aspect=width / height, nearVal=0.05, farVal=6.0)
+    projection = p.computeProjectionMatrixFOV(fov=_FOV, aspect=width / height, nearVal=0.05, farVal=8.0)
     return tuple(view), tuple(projection)
+
+
+def _framing(
+    points: list[tuple[float, float]], origin: tuple[float, float, float], aspect: float
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """An eye and a target, in the default camera's direction, that see every point of the table
+    (relative to the base at ``origin``) and the arm above the base."""
+    bx, by, top = origin
+    xs, ys = [q[0] for q in points], [q[1] for q in points]
+    target = ((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2, 0.15)
+    direction = [e - t for e, t in zip(_DEFAULT_EYE, _DEFAULT_TARGET, strict=True)]
+    norm = math.sqrt(sum(d * d for d in direction))
+    unit = [d / norm for d in direction]
+    half_v = math.radians(_FOV / 2)
+    tan_half = math.tan(min(half_v, math.atan(math.tan(half_v) * aspect))) * 0.92  # a little margin
+    distance = norm
+    for q in [(x, y, 0.0) for x, y in points] + [(0.0, 0.0, 0.9)]:  # the arm's top over the base
+        v = [a - t for a, t in zip(q, target, strict=True)]
+        along = sum(a * u for a, u in zip(v, unit, strict=True))
+        off = math.sqrt(max(sum(a * a for a in v) - along * along, 0.0))
+        distance = max(distance, along + off / tan_half)
+    eye = [t + u * distance for t, u in zip(target, unit, strict=True)]
+    return (eye[0] + bx, eye[1] + by, eye[2] + top), (target[0] + bx, target[1] + by, target[2] + top)
 
 
 def render(p: Any, config: WorldConfig, width: int, height: int) -> npt.NDArray[np.uint8]:

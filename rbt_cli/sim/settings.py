@@ -17,16 +17,18 @@ SCHEMA: dict[str, Any] = {
 @dataclass(frozen=True)
 class SimSettings:
     """``physics_hz``: physics steps per simulated second (a whole multiple of ``tick_hz``).
-    ``skill_timeout_s``: sim seconds after which a pick or place gives up."""
+    ``skill_timeout_s``: sim seconds after which any skill gives up; None (not given): each verb's own
+    default (``rbt_cli.sim.skills.TIMEOUTS``)."""
 
     physics_hz: float = 240.0
-    skill_timeout_s: float = 20.0
+    skill_timeout_s: float | None = None
 
     @classmethod
     def of(cls, settings: Mapping[str, Any]) -> SimSettings:
+        timeout = settings.get("skill_timeout_s")
         return cls(
             physics_hz=float(settings.get("physics_hz", cls.physics_hz)),
-            skill_timeout_s=float(settings.get("skill_timeout_s", cls.skill_timeout_s)),
+            skill_timeout_s=None if timeout is None else float(timeout),
         )
 
 

@@ -1,49 +1,100 @@
-"""The ``pick`` and ``place`` skills of the simulated Panda, shaped like ROS 2 action goals.
+"""The simulator's skills (SPEC §5), shaped like ROS 2 actions: ``start``, ``poll`` once per tick,
+``cancel``.
 
-A skill object serves one goal: :meth:`~_ArmSkill.start` once, :meth:`~_ArmSkill.poll` once per tick
-(it never blocks; the arm moves in :meth:`PandaWorld.step`), :meth:`~_ArmSkill.cancel` when preempted.
-Phases (rise, approach, descend, grasp, lift, ...) live inside the skill, so the tree above stays
-memoryless. Every motion starts by rising straight up to a safe travel height from wherever the gripper
-is, so no move sweeps a box across the table.
+A skill only sets goals for the arm (:class:`rbt_cli.sim.panda.PandaArm`); the world's :meth:`step`
+moves it. Every decision reads the world's sensing of the last step, the same the tree sees. Verbs and
+parameters are those of :data:`rbt_cli.worlds.tabletop.SKILLS`:
 
-``poll`` returns:
+- ``pick`` {a}: rise, move above ``a``, open the fingers to its width (plus a margin), descend (a tall
+  object is grasped near its top, so the palm never touches it), close, lift; succeeds on the tick
+  ``{a} picked`` holds. A held other object is dropped first.
+- ``place`` {a} (to its target), ``place_on`` {a, b} (on top of object ``b``), ``place_in`` {a, c} (a
+  free spot of container or region ``c`` within reach, chosen deterministically by
+  :func:`rbt_cli.sim.places.spot`; none: fails "full"): rise, move over the goal, lower until the
+  object rests on its support (the target plate, the top of ``b``, a bin's floor), release (the
+  fingers open to the object, not fully), wait for it to settle, retreat upwards. Stays RUNNING from
+  the release until the object has settled (so a memoryless tree keeps ticking it rather than
+  restarting ``pick``); succeeds after the retreat, with the goal condition (``{a} placed``, ``{a} on
+  {b}``, ``{a} in {c}``) true.
+- ``push`` {a, r}: slide ``a`` along the table to a free spot of region ``r``: the closed fingers come
+  down low (their tips about 1 cm above the table) on the side away from the goal, turned so that
+  their broad side faces the object, and move slowly along the line from the object through the goal,
+  re-aimed every tick; when the object turns or drifts off that line the hand backs off, rises and
+  comes down behind it again (at most :data:`MAX_REAIMS` times). Then it backs off and rises, and
+  succeeds once ``{a} in {r}`` holds. Objects up to 0.15 m wide.
+- ``retreat``: rise clear of everything, then return to ``gripper_start``.
 
-- ``RUNNING`` while the arm moves or waits (a place waits for the released box to settle);
-- ``SUCCEEDED`` for ``pick`` on the tick the world senses the box as picked (exactly the ``picked``
-  predicate of :meth:`PandaWorld.sense`, so the condition ``box picked`` and the skill agree), and for
-  ``place`` once the box rests on its target, released, and the gripper has retreated upwards;
-- ``FAILED`` with a reason: ``"unreachable"`` (the goal is outside the conservative workspace, or the
-  grasp point is still more than 2 cm from it after the waypoint has waited there
-  :data:`CONVERGE_S`), ``"grasp missed"`` (the fingers closed without both touching the box),
-  ``"grasp slipped"`` (a held box lost finger contact), ``"box taken from the gripper"`` (a person
-  moved it), ``"not holding <box>"`` (place without the box), ``"box settled N cm from its target"``,
-  ``"timeout after T s"`` (``skill_timeout_s`` of sim time), ``"cancelled"``, ``"halted"`` or
-  ``"superseded by another skill"``. A failing skill holds the arm where it is.
+Travel height: the grasp point moves between places :data:`TRAVEL_CLEARANCE` above the tallest thing
+on the table (objects, container walls, the storage plate) plus what the held object hangs below the
+hand.
+
+Timeouts (sim seconds from ``start``), per verb (:data:`TIMEOUTS`): ``pick`` 15, ``place`` 15,
+``place_on`` 20, ``place_in`` 20, ``push`` 40, ``retreat`` 10. A scenario's ``skill_timeout_s``
+overrides them all when given.
+
+Results of ``poll``: ``RUNNING`` while the arm moves or waits; ``SUCCEEDED`` as above; ``FAILED`` with a
+reason and its :class:`~rbt_cli.events.FailureReason`: ``"unreachable..."`` (UNREACHABLE: the goal is
+outside the conservative workspace, or the grasp point is still more than 2 cm from a goal after
+waiting there :data:`CONVERGE_S`), ``"grasp missed"`` (MISSED), ``"grasp slipped"`` (SLIPPED), ``"<a>
+taken from the gripper"`` (TAKEN), ``"not holding <a>"`` (NOT_HOLDING), ``"<a> settled N cm from its
+target"`` / ``"... not on <b>"`` / ``"... outside <c>"`` (MISPLACED), ``"no free spot for <a> in <c>"``
+(FULL), ``"<a> is not in the scene"`` (ABSENT), ``"timeout after T s"`` (TIMEOUT), ``"cancelled"``,
+``"halted"`` or ``"superseded by another skill"`` (CANCELLED). A failing skill holds the arm where it
+is.
 """
 
 from __future__ import annotations
 
 import enum
 import math
-from typing import TYPE_CHECKING
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, ClassVar
 
 from rbt_cli.events import FailureReason
-from rbt_cli.sim import panda
-from rbt_cli.sim.layout import reachable
+from rbt_cli.sim import panda, places
+from rbt_cli.sim.layout import reach_problem, reachable
+from rbt_cli.worlds import geometry, tabletop
 from rbt_cli.worlds.base import RUNNING, SUCCEEDED, SkillInfo, SkillState, SkillStatus, Vec3
 
 if TYPE_CHECKING:
     from rbt_cli.sim.world import PandaWorld
 
-SAFE_HEIGHT = 0.18  # m of the grasp point above the highest resting surface while travelling
-LIFT_HEIGHT = 0.06  # m a picked box is lifted; picked needs PICK_CLEARANCE (3 cm) of it
-LOWER_HEIGHT = 0.03  # m above the resting height where place slows down for the touch-down
+#: Sim seconds each verb may take by default (``skill_timeout_s`` overrides them all).
+TIMEOUTS: dict[str, float] = {
+    "pick": 15.0,
+    "place": 15.0,
+    "place_on": 20.0,
+    "place_in": 20.0,
+    "push": 40.0,
+    "retreat": 10.0,
+}
+
+TRAVEL_CLEARANCE = 0.10  # m of the grasp point (or the held object's bottom) above the tallest thing
+LIFT_HEIGHT = 0.06  # m a picked object is lifted; picked needs PICK_CLEARANCE (3 cm) of it
+GRASP_DEPTH = 0.025  # m at most between an object's top and the grasp point (the palm is 3.5 cm up)
+TIP_CLEARANCE = 0.013  # m at least between the grasp point and the support (the fingertips reach 1.1 cm)
+LOWER_HEIGHT = 0.03  # m above the resting height where a place slows down for the touch-down
+TOUCH_NEAR = 0.015  # m: a held object touching something this close to its rest is down
 ARRIVE_TOLERANCE = 0.005  # m: the grasp point is at the goal
 UNREACHABLE_TOLERANCE = 0.02  # m: still this far after converging means the goal cannot be reached
 CONVERGE_S = 1.0  # s the waypoint may wait at a goal for the arm to catch up
-CLOSE_S = 1.0  # s for the fingers to close on the box
-RETRACK_DISTANCE = 0.02  # m a box may move during the descent before the pick starts over
-SETTLE_TICKS = 2  # consecutive ticks at rest before a released box counts as settled
+CLOSE_S = 1.0  # s for the fingers to close on the object
+RETRACK_DISTANCE = 0.02  # m an object may move during the descent before the pick starts over
+SETTLE_TICKS = 2  # consecutive ticks at rest before a released object counts as settled
+PUSH_HEIGHT = 0.02  # m of the grasp point above the table while pushing (fingertips about 1 cm up)
+PUSH_SPEED = 0.08  # m/s along the push
+PUSH_GAP = 0.03  # m between the fingers and the object where a push comes down
+FINGER_HALF = 0.015  # m: half the closed fingers' thickness along the push
+PUSH_DONE = 0.01  # m: the object's centre is this close to the goal spot
+PUSH_LEAD = 0.03  # m the hand aims ahead of where it touches the object
+PUSH_NEAR = 0.04  # m from the spot: the last stretch of a push
+PUSH_INSET = 0.02  # m inside the region's edge that counts as well inside
+PUSH_MARGIN = 0.03  # m further from the region's edges a push aims, where there is room
+BACK_OFF = 0.03  # m the hand backs away from a pushed object before rising
+REAIM_LATERAL = 0.02  # m the object may drift off the pushing line before the push re-aims
+REAIM_ANGLE = math.radians(25.0)  # the line to the goal may turn this much before the push re-aims
+MAX_REAIMS = 4
+HOVER_CLEARANCE = 0.04  # m over the tallest thing while a push comes round the object again
 
 
 class _Phase(enum.Enum):
@@ -55,9 +106,11 @@ class _Phase(enum.Enum):
     OVER = "over"
     LOWER = "lower"
     TOUCH = "touch"
-    RELEASE = "release"
     SETTLE = "settle"
+    PUSH = "push"
+    BACK = "back"
     RETREAT = "retreat"
+    HOME = "home"
 
 
 class _Move(enum.Enum):
@@ -70,14 +123,20 @@ def _failed(reason: str, code: FailureReason) -> SkillStatus:
     return SkillStatus(SkillState.FAILED, reason, code)
 
 
+def _fmt(p: tuple[float, ...]) -> str:
+    return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
+
+
 class _ArmSkill:
-    """What pick and place share: the lifecycle, timeouts, arm ownership and guarded moves."""
+    """What every skill shares: the lifecycle, timeouts, arm ownership and guarded moves."""
 
     verb = ""
+    needs: ClassVar[tuple[str, ...]] = ("a",)
 
-    def __init__(self, world: PandaWorld, obj: str) -> None:
+    def __init__(self, world: PandaWorld, obj: str, params: Mapping[str, str] | None = None) -> None:
         self._world = world
         self._obj = obj
+        self._params = dict(params) if params else ({"a": obj} if obj else {})
         self._status: SkillStatus | None = None
         self._started_at: float | None = None
         self._phase = _Phase.RISE
@@ -97,14 +156,23 @@ class _ArmSkill:
         """The current phase's name (for traces and tests)."""
         return self._phase.value
 
+    @property
+    def timeout(self) -> float:
+        """Sim seconds this skill may take: ``skill_timeout_s`` when given, else :data:`TIMEOUTS`."""
+        given = self._world.settings.skill_timeout_s
+        return given if given is not None else TIMEOUTS[self.verb]
+
     def info(self) -> SkillInfo:
         """What the observation reports of the skill commanding the arm."""
-        return SkillInfo(self.verb, (("a", self._obj),) if self._obj else (), self._phase.value)
+        keys = ("a", *self.needs[1:]) if self._obj else ()
+        return SkillInfo(
+            self.verb, tuple((k, self._params[k]) for k in keys if k in self._params), self._phase.value
+        )
 
     # -- Skill protocol ----------------------------------------------------------------------------
 
     def start(self) -> None:
-        """Send the goal: take over the arm. Calling it again is a no-op (one goal per object)."""
+        """Send the goal: take over the arm. Calling it again is a no-op (one goal per skill)."""
         if self._started_at is not None:
             return
         world = self._world
@@ -112,6 +180,9 @@ class _ArmSkill:
         world.claim(self)
         # Continue from where the gripper actually is, not from a previous skill's waypoint.
         world.arm.rebase()
+        if self._obj and not world.state(self._obj).present:
+            self._end(_failed(f"{self._obj} is not in the scene", FailureReason.ABSENT))
+            return
         self._begin()
 
     def poll(self) -> SkillStatus:
@@ -124,12 +195,14 @@ class _ArmSkill:
                 return self._status
         world = self._world
         elapsed = world.time - (self._started_at or 0.0)
-        if elapsed > world.settings.skill_timeout_s:
+        if elapsed > self.timeout:
             return self._fail(f"timeout after {elapsed:.1f} s", FailureReason.TIMEOUT)
+        if self._obj and not world.state(self._obj).present:
+            return self._fail(f"{self._obj} is not in the scene", FailureReason.ABSENT)
         return self._advance()
 
     def cancel(self) -> None:
-        """Stop: hold the arm where it is. A held box stays held (the fingers stay closed)."""
+        """Stop: hold the arm where it is. A held object stays held (the fingers stay closed)."""
         if self._status is None:
             self._world.arm.hold()
             self._status = _failed("cancelled", FailureReason.CANCELLED)
@@ -159,6 +232,11 @@ class _ArmSkill:
         self._at_goal_since = None
         self._goal = None
 
+    def _end(self, status: SkillStatus) -> None:
+        """End before any move (from ``_begin``)."""
+        self._status = status
+        self._world.disown(self)
+
     def _fail(self, reason: str, code: FailureReason) -> SkillStatus:
         self._world.arm.hold()
         self._status = _failed(reason, code)
@@ -170,15 +248,33 @@ class _ArmSkill:
         self._world.disown(self)
         return SUCCEEDED
 
-    def _safe_z(self) -> float:
-        w = self._world
-        return max(w.scene.table_area.top, w.scene.storage_area.top) + SAFE_HEIGHT
+    def _unreachable(self, point: Vec3, what: str) -> SkillStatus | None:
+        """A failure when ``point`` is outside the Panda's workspace, else None."""
+        base = self._world.config.robot_base
+        if reachable(point, base):
+            return None
+        return _failed(
+            f"unreachable: {what} at {_fmt(point)} is {reach_problem(point, base)}", FailureReason.UNREACHABLE
+        )
 
-    def _rise(self) -> _Move:
-        """Straight up from where the grasp point was when the phase began, to the travel height."""
+    def _travel_z(self, clearance: float = TRAVEL_CLEARANCE) -> float:
+        """The grasp point's height for moving between places: ``clearance`` over the tallest thing on the
+        table, and over it by the held object's overhang below the hand."""
+        world = self._world
+        held = world.holding
+        hanging = 0.0
+        if held is not None:
+            offset = world.grasp_offset() or (0.0, 0.0, 0.0)
+            s = world.state(held)
+            hanging = max(0.0, geometry.vertical_half(world.object(held), s.orientation) - offset[2])
+        return world.tallest(exclude=held) + clearance + hanging
+
+    def _rise(self, height: float | None = None) -> _Move:
+        """Straight up from where the grasp point was when the phase began, to the travel height (or
+        ``height``)."""
         if self._goal is None:
             x, y, z = self._world.arm.waypoint
-            self._goal = (x, y, max(z, self._safe_z()))
+            self._goal = (x, y, max(z, self._travel_z() if height is None else height))
         return self._move(self._goal, None, panda.TRAVEL_SPEED)
 
     def _move(self, goal: Vec3, yaw: float | None, speed: float) -> _Move:
@@ -200,22 +296,103 @@ class _ArmSkill:
     def _lost_grip(self) -> SkillStatus:
         if self._world.slipped(self._obj):
             return self._fail("grasp slipped", FailureReason.SLIPPED)
-        return self._fail("box taken from the gripper", FailureReason.TAKEN)
+        return self._fail(f"{self._obj} taken from the gripper", FailureReason.TAKEN)
+
+
+def _grasp(world: PandaWorld, name: str) -> tuple[float, float]:
+    """``(gripper yaw, width across the fingers)`` for grasping object ``name`` as it stands: a cube on
+    two opposite faces (the nearest quarter turn, or the other one when the hand would hit a neighbour
+    there), a cuboid across its narrow side (or its other side, if that fits the hand, when a neighbour
+    is in the way), a cylinder at the yaw nearest the hand's own whose palm and
+    fingers clear the neighbours (the palm is 21 cm long: turned the wrong way it knocks over a tall
+    object next to a short one)."""
+    o = world.object(name)
+    sx, sy, _ = o.dims
+    yaw = geometry.yaw_of(world.state(name).orientation)
+    if o.shape == "cylinder":
+        here = panda.half_turn(world.arm.yaw)
+        turns = sorted(
+            (panda.half_turn(k * math.pi / HAND_TURNS) for k in range(HAND_TURNS)),
+            key=lambda a: abs(panda.half_turn(a - here)),
+        )
+        return _clear_yaw(world, name, sx, [here, *turns]), sx
+    if abs(sx - sy) < 1e-6:
+        base = panda.grasp_yaw(yaw)
+        return _clear_yaw(world, name, sx, [base, panda.half_turn(base + math.pi / 2)]), sx
+    # a cuboid across its narrow side; across the other one too when the hand would hit a neighbour
+    # and that side still fits the hand
+    sides = sorted(((sx, yaw), (sy, yaw + math.pi / 2)))
+    options = [(w, panda.closing_yaw(a)) for w, a in sides if w <= tabletop.GRASP_WIDTH] or [
+        (sides[0][0], panda.closing_yaw(sides[0][1]))
+    ]
+    chosen = _clear_yaw(world, name, options[-1][0], [a for _, a in options])
+    return chosen, next(w for w, a in options if a == chosen)
+
+
+#: yaws a cylinder may be grasped at, over a half turn (the hand is symmetric under a half turn)
+HAND_TURNS = 12
+
+
+def _clear_yaw(world: PandaWorld, name: str, width: float, yaws: list[float]) -> float:
+    """The first of ``yaws`` at which the hand, come down to grasp ``name``, keeps clear of every
+    neighbour tall enough to meet it; else the one that comes closest to clear."""
+    s = world.state(name)
+    xy = (s.position[0], s.position[1])
+    grasp_z = _grasp_height(world, name)
+    palm_z, tips_z = grasp_z + places.PALM_LOW, grasp_z - places.FINGER_BELOW
+    near: list[tuple[geometry.Footprint, float]] = []
+    for other, st in world.states().items():
+        if other == name or not st.present or st.held:
+            continue
+        if math.dist(xy, st.position[:2]) > 0.3:
+            continue
+        top = st.position[2] + geometry.vertical_half(world.object(other), st.orientation)
+        if top > tips_z:
+            near.append(
+                (geometry.footprint(world.object(other), st.position, geometry.yaw_of(st.orientation)), top)
+            )
+    if not near:
+        return yaws[0]
+    best, best_gap = yaws[0], -math.inf
+    for yaw in yaws:
+        hand = places.Hand(yaw, panda.finger_opening(width))
+        gap = math.inf
+        for f, top in near:
+            if top > palm_z:
+                gap = min(gap, geometry.gap(hand.palm(xy), f))
+            gap = min(gap, *(geometry.gap(finger, f) for finger in hand.fingers(xy)))
+        if gap >= places.HAND_GAP:
+            return yaw
+        if gap > best_gap:
+            best, best_gap = yaw, gap
+    return best
+
+
+def _grasp_height(world: PandaWorld, name: str) -> float:
+    """The grasp point's height for picking ``name``: its centre, or higher for a tall object (at most
+    :data:`GRASP_DEPTH` below its top, so the palm stays clear of it), never closer than
+    :data:`TIP_CLEARANCE` to what it stands on."""
+    s = world.state(name)
+    half = geometry.vertical_half(world.object(name), s.orientation)
+    z = s.position[2]
+    return max(z, z + half - GRASP_DEPTH, z - half + TIP_CLEARANCE)
 
 
 class PickSkill(_ArmSkill):
-    """``pick OBJ``: rise, move above the box, open, descend, close (the grasp attaches), lift.
+    """``pick {a}``: rise, move above the object, open, descend, close (the grasp attaches), lift.
 
-    Succeeds on the tick ``picked[OBJ]`` holds. If another box is held at start, it is released first
-    (it drops where it is). If OBJ is already held, only the lift remains.
+    Succeeds on the tick ``{a} picked`` holds. If another object is held at start, it is released first
+    (it drops where it is). If ``a`` is already held, only the lift remains.
     """
 
     verb = "pick"
 
-    def __init__(self, world: PandaWorld, obj: str) -> None:
-        super().__init__(world, obj)
+    def __init__(self, world: PandaWorld, obj: str, params: Mapping[str, str] | None = None) -> None:
+        super().__init__(world, obj, params)
         self._lift_from = 0.0  # grasp point height when the fingers closed
-        self._descend_xy = (0.0, 0.0)  # where the box was when the descent began
+        self._opened = -1.0  # the width the fingers were last opened to
+        self._descend_xy = (0.0, 0.0)  # where the object was when the descent began
+        self._chosen = (0.0, 0.0)  # (yaw, width) the descent grasps at
 
     def _begin(self) -> None:
         world = self._world
@@ -226,33 +403,46 @@ class PickSkill(_ArmSkill):
             self._enter(_Phase.LIFT)
             self._lift_from = world.arm.waypoint[2]
         else:
-            world.arm.open_fingers()
+            world.close_on(None)
+            # the fingers stay as they are while rising: what the last place let go of may still be
+            # between them (the tree moves on as soon as it rests), and opening wider would brush its
+            # neighbours; they open to this object's width above it (ABOVE)
             self._enter(_Phase.RISE)
 
     def _advance(self) -> SkillStatus:
         world, arm = self._world, self._world.arm
         if world.is_picked(self._obj):
             return self._succeed()
-        (x, y, z), yaw = world.box_pose(self._obj)
+        s = world.state(self._obj)
+        x, y, z = s.position
         phase = self._phase
+        move = _Move.MOVING
         if phase is _Phase.RISE:
             move = self._rise()
             if move is _Move.ARRIVED:
                 self._enter(_Phase.ABOVE)
         elif phase is _Phase.ABOVE:
-            if not reachable((x, y, z), world.config.robot_base):
-                return self._fail("unreachable", FailureReason.UNREACHABLE)
-            move = self._move((x, y, self._safe_z()), panda.grasp_yaw(yaw), panda.TRAVEL_SPEED)
+            far = self._unreachable((x, y, z), self._obj)
+            if far is not None:
+                return self._fail(far.reason, FailureReason.UNREACHABLE)
+            yaw, width = _grasp(world, self._obj)
+            if self._opened != width:
+                arm.open_fingers(width)
+                self._opened = width
+            move = self._move((x, y, self._travel_z()), yaw, panda.TRAVEL_SPEED)
             if move is _Move.ARRIVED:
                 self._enter(_Phase.DESCEND)
                 self._descend_xy = (x, y)
+                self._chosen = (yaw, width)  # kept for the descent: the fingers are open to this width
         elif phase is _Phase.DESCEND:
             if math.dist(self._descend_xy, (x, y)) > RETRACK_DISTANCE:
-                # A person moved the box while we came down: go up and start over.
+                # A person moved the object while we came down: go up and start over.
                 self._enter(_Phase.RISE)
                 return RUNNING
-            move = self._move((x, y, z), panda.grasp_yaw(yaw), panda.APPROACH_SPEED)
+            yaw, width = self._chosen
+            move = self._move((x, y, _grasp_height(world, self._obj)), yaw, panda.APPROACH_SPEED)
             if move is _Move.ARRIVED:
+                world.close_on(self._obj, width)
                 arm.close_fingers()
                 self._enter(_Phase.CLOSE)
         elif phase is _Phase.CLOSE:
@@ -260,7 +450,8 @@ class PickSkill(_ArmSkill):
                 self._lift_from = arm.waypoint[2]
                 self._enter(_Phase.LIFT)
             elif world.time - self._phase_since > CLOSE_S or max(arm.finger_positions()) < 0.004:
-                arm.open_fingers()
+                world.close_on(None)
+                arm.open_fingers(_grasp(world, self._obj)[1])
                 return self._fail("grasp missed", FailureReason.MISSED)
             return RUNNING
         else:  # LIFT
@@ -269,48 +460,78 @@ class PickSkill(_ArmSkill):
             x0, y0, _ = arm.waypoint
             move = self._move((x0, y0, self._lift_from + LIFT_HEIGHT), None, panda.APPROACH_SPEED)
             if move is _Move.ARRIVED:
-                # Lifted the full height and still not clear: the box must be caught on something.
+                # Lifted the full height and still not clear: the object must be caught on something.
                 return self._fail("grasp slipped", FailureReason.SLIPPED)
         if move is _Move.UNREACHABLE:
             return self._fail("unreachable", FailureReason.UNREACHABLE)
         return RUNNING
 
 
-class PlaceSkill(_ArmSkill):
-    """``place OBJ``: rise, move over the target, lower until the box rests, release, wait, retreat.
+class _PutSkill(_ArmSkill):
+    """What ``place``, ``place_on`` and ``place_in`` share: rise, move over the goal, lower until the
+    object rests on its support, release, wait for it to settle, retreat.
 
-    Stays RUNNING from the release until the box has settled (so a memoryless tree keeps ticking it
-    rather than restarting ``pick``); succeeds after the retreat, with the box placed.
+    A subclass says where the object's centre comes to rest (:meth:`_rest`), which condition says it is
+    done (:attr:`_done`) and how to say where it ended otherwise (:meth:`_missed`).
     """
 
-    verb = "place"
-
-    def __init__(self, world: PandaWorld, obj: str) -> None:
-        super().__init__(world, obj)
+    def __init__(self, world: PandaWorld, obj: str, params: Mapping[str, str] | None = None) -> None:
+        super().__init__(world, obj, params)
         self._settled_ticks = 0
+        self._done = ""
+        self._floor: tuple[tuple[float, float], float] | None = None  # hand_floor at a goal, kept
+
+    def _choose(self) -> SkillStatus | None:
+        """Decide the goal at start; a failure ends the skill before it moves."""
+        return None
+
+    def _rest(self) -> Vec3:
+        """Where the object's centre rests when the skill is done (read every tick)."""
+        raise NotImplementedError
+
+    def _missed(self, position: Vec3) -> str:
+        raise NotImplementedError
 
     def _begin(self) -> None:
         world = self._world
         if world.holding != self._obj:
-            self._status = _failed(f"not holding {self._obj}", FailureReason.NOT_HOLDING)
-            world.disown(self)
-        elif not reachable(world.target(self._obj), world.config.robot_base):
-            self._status = _failed("unreachable", FailureReason.UNREACHABLE)
-            world.disown(self)
+            self._end(_failed(f"not holding {self._obj}", FailureReason.NOT_HOLDING))
+            return
+        problem = self._choose()
+        if problem is None:
+            problem = self._unreachable(self._rest(), f"the spot for {self._obj}")
+        if problem is not None:
+            self._end(problem)
         else:
             self._enter(_Phase.RISE)
 
     def _grasp_goal(self, height_above_rest: float) -> Vec3:
-        """Where the grasp point goes so the held box's centre is ``height_above_rest`` over its target."""
-        tx, ty, tz = self._world.target(self._obj)
+        """Where the grasp point goes so the held object's centre is ``height_above_rest`` over its rest,
+        or over where the hand must stop above walls and other objects (:func:`hand_floor`)."""
+        tx, ty, tz = self._rest()
         ox, oy, oz = self._world.grasp_offset() or (0.0, 0.0, 0.0)
-        return (tx - ox, ty - oy, tz - oz + height_above_rest)
+        x, y = tx - ox, ty - oy
+        cached = self._floor
+        if cached is None or math.dist(cached[0], (x, y)) > 0.001:
+            cached = self._floor = ((x, y), hand_floor(self._world, (x, y), self._hand(), self._obj))
+        return (x, y, max(tz - oz, cached[1]) + height_above_rest)
+
+    def _hand(self) -> places.Hand:
+        """The hand as it holds the object: its yaw, and its fingers as they open at the release."""
+        return places.Hand(self._world.arm.yaw, panda.finger_opening(self._width()))
+
+    def _width(self) -> float:
+        """The width across the fingers: what the pick closed on, while it is held."""
+        world = self._world
+        held = world.grasp_width if world.holding == self._obj else None
+        return held if held is not None else _grasp(world, self._obj)[1]
 
     def _advance(self) -> SkillStatus:
         world = self._world
         phase = self._phase
         if phase in (_Phase.RISE, _Phase.OVER, _Phase.LOWER, _Phase.TOUCH) and world.holding != self._obj:
             return self._lost_grip()
+        width = self._width()
         move = _Move.MOVING
         if phase is _Phase.RISE:
             move = self._rise()
@@ -318,7 +539,9 @@ class PlaceSkill(_ArmSkill):
                 self._enter(_Phase.OVER)
         elif phase is _Phase.OVER:
             x, y, _ = self._grasp_goal(0.0)
-            move = self._move((x, y, self._safe_z()), None, panda.TRAVEL_SPEED)
+            move = self._move(
+                (x, y, max(self._travel_z(), self._grasp_goal(LOWER_HEIGHT)[2])), None, panda.TRAVEL_SPEED
+            )
             if move is _Move.ARRIVED:
                 self._enter(_Phase.LOWER)
         elif phase is _Phase.LOWER:
@@ -326,22 +549,27 @@ class PlaceSkill(_ArmSkill):
             if move is _Move.ARRIVED:
                 self._enter(_Phase.TOUCH)
         elif phase is _Phase.TOUCH:
+            # Let go once the hand has come to rest with the object at its rest height (or on something
+            # near it): it is settled on the very next tick. Where the hand must stop above walls or
+            # other objects, it lets go there. After CONVERGE_S at the goal it lets go anyway.
+            s = world.state(self._obj)
             move = self._move(self._grasp_goal(0.0), None, panda.TOUCH_SPEED)
-            if move is _Move.ARRIVED:
-                world.release()
+            near = move is _Move.ARRIVED or (
+                world.touches_any(self._obj) and world.arm.error_to_goal() <= TOUCH_NEAR
+            )
+            waited = self._at_goal_since is not None and world.time - self._at_goal_since >= CONVERGE_S
+            if (near and s.at_rest) or (waited and move is not _Move.UNREACHABLE):
+                world.release(width)
                 self._enter(_Phase.SETTLE)
+                return RUNNING
         elif phase is _Phase.SETTLE:
-            if world.is_placed(self._obj):
+            if world.conditions()[self._done]:
                 self._enter(_Phase.RETREAT)
                 return RUNNING
-            (x, y, _), speed, touching = world.box_state(self._obj)
-            self._settled_ticks = self._settled_ticks + 1 if speed < 0.01 and not touching else 0
+            s = world.state(self._obj)
+            self._settled_ticks = self._settled_ticks + 1 if s.at_rest and not s.touches_robot else 0
             if self._settled_ticks >= SETTLE_TICKS:
-                tx, ty, _ = world.target(self._obj)
-                return self._fail(
-                    f"box settled {math.hypot(x - tx, y - ty) * 100:.1f} cm from its target",
-                    FailureReason.MISPLACED,
-                )
+                return self._fail(self._missed(s.position), FailureReason.MISPLACED)
         elif phase is _Phase.RETREAT:
             move = self._rise()
             if move is _Move.ARRIVED:
@@ -351,22 +579,396 @@ class PlaceSkill(_ArmSkill):
         return RUNNING
 
 
-class RetreatSkill(_ArmSkill):
-    """``retreat``: rise straight up to the travel height; succeeds there. Holds or releases nothing.
+class PlaceSkill(_PutSkill):
+    """``place {a}``: put the held object down on its target."""
 
-    Not a task action: it clears the view before a final snapshot, since the tree cancels ``place``
-    (and its own retreat) on the very tick ``placed`` comes true, leaving the open hand around the box.
+    verb = "place"
+
+    def _choose(self) -> SkillStatus | None:
+        o = self._world.object(self._obj)
+        if o.target is None:
+            return _failed(f"{self._obj} has no target", FailureReason.OTHER)
+        self._done = tabletop.placed(self._obj)
+        return None
+
+    def _rest(self) -> Vec3:
+        target = self._world.object(self._obj).target
+        assert target is not None
+        return target
+
+    def _missed(self, position: Vec3) -> str:
+        tx, ty, _ = self._rest()
+        x, y, _ = position
+        return f"{self._obj} settled {math.hypot(x - tx, y - ty) * 100:.1f} cm from its target"
+
+
+class PlaceOnSkill(_PutSkill):
+    """``place {a} on {b}``: put the held object on top of object ``b``, centre over centre."""
+
+    verb = "place_on"
+    needs = ("a", "b")
+
+    def _choose(self) -> SkillStatus | None:
+        b = self._params["b"]
+        world = self._world
+        if b == self._obj or b not in world.config.names:
+            return _failed(f"cannot place {self._obj} on {b}", FailureReason.OTHER)
+        s = world.state(b)
+        if not s.present or s.held:
+            return _failed(f"{b} is not on the table to place {self._obj} on", FailureReason.ABSENT)
+        self._done = tabletop.on(self._obj, b)
+        return None
+
+    def _rest(self) -> Vec3:
+        world, b = self._world, self._params["b"]
+        s = world.state(b)
+        half = geometry.vertical_half(world.object(self._obj), world.state(self._obj).orientation)
+        return (s.position[0], s.position[1], world.top(b) + half)
+
+    def _advance(self) -> SkillStatus:
+        b = self._params["b"]
+        if not self._world.state(b).present:
+            return self._fail(f"{b} is not in the scene", FailureReason.ABSENT)
+        return super()._advance()
+
+    def _missed(self, position: Vec3) -> str:
+        return f"{self._obj} settled at {_fmt(position)}, not on {self._params['b']}"
+
+
+class PlaceInSkill(_PutSkill):
+    """``place {a} in {c}``: put the held object on a free spot of container or region ``c`` (chosen at
+    start, within reach)."""
+
+    verb = "place_in"
+    needs = ("a", "c")
+
+    def __init__(self, world: PandaWorld, obj: str, params: Mapping[str, str] | None = None) -> None:
+        super().__init__(world, obj, params)
+        self._spot: Vec3 = (0.0, 0.0, 0.0)
+
+    def _choose(self) -> SkillStatus | None:
+        c = self._params["c"]
+        world = self._world
+        if c not in world.config.places:
+            return _failed(f"{c} is neither a container nor a region", FailureReason.OTHER)
+        spot = free_spot(world, self._obj, c, self._hand())
+        if spot is None:
+            return _failed(f"no free spot for {self._obj} in {c}", FailureReason.FULL)
+        # The centre rests at the spot; the surface there decides the height (the floor of a bin).
+        o, s = world.object(self._obj), world.state(self._obj)
+        half = geometry.vertical_half(o, s.orientation)
+        self._spot = (spot[0], spot[1], world.surface_below(spot, exclude=self._obj) + half)
+        self._done = tabletop.in_(self._obj, c)
+        return None
+
+    def _rest(self) -> Vec3:
+        return self._spot
+
+    def _missed(self, position: Vec3) -> str:
+        return f"{self._obj} settled at {_fmt(position)}, outside {self._params['c']}"
+
+
+def free_spot(
+    world: PandaWorld,
+    name: str,
+    place: str,
+    hand: places.Hand | None = None,
+    wall_room: float | None = None,
+    also: Callable[[tuple[float, float]], bool] | None = None,
+) -> Vec3 | None:
+    """Where ``name`` goes in container or region ``place`` now (:func:`rbt_cli.sim.places.spot`): clear
+    of every other object on the table that reaches into it, within reach, with room for ``hand``'s
+    fingers (and ``wall_room`` from the edges, and passing ``also``, if given); None when full."""
+    region, _, _ = places.area(world.config, place)
+    occupied = []
+    for n in world.config.names:
+        s = world.state(n)
+        if n == name or not s.present or s.held:
+            continue
+        f = geometry.footprint(world.object(n), s.position, geometry.yaw_of(s.orientation))
+        if geometry.inside(region, s.position) or places.overlaps(region, f):
+            occupied.append(f)
+    return places.spot(world.config, world.object(name), place, occupied, hand, wall_room, also)
+
+
+def hand_floor(world: PandaWorld, xy: tuple[float, float], hand: places.Hand, held: str) -> float:
+    """The lowest the grasp point may go at ``xy``: the palm stays above the container walls and objects
+    under it, the fingertips above those under the fingers (-inf when nothing is under the hand)."""
+    z = -math.inf
+    palm, fingers = hand.palm(xy), hand.fingers(xy)
+    top = world.config.table_height
+    obstacles = [(w, top + c.size[2]) for c in world.config.containers for w in places.walls(c)]
+    for n in world.config.names:
+        s = world.state(n)
+        if n != held and s.present and not s.held:
+            f = geometry.footprint(world.object(n), s.position, geometry.yaw_of(s.orientation))
+            obstacles.append((f, world.top(n)))
+    gap = places.HAND_GAP
+    reach = (
+        math.hypot(*places.PALM_HALF) + gap
+    )  # nothing farther than this from the grasp point is under the hand
+    for f, height in obstacles:
+        if math.dist(f.centre, xy) > reach + (f.radius or math.hypot(*f.half)):
+            continue
+        if geometry.gap(palm, f) < gap:
+            z = max(z, height - places.PALM_LOW + gap)
+        if any(geometry.gap(finger, f) < gap for finger in fingers):
+            z = max(z, height + places.FINGER_BELOW + gap)
+    return z
+
+
+def _support(o_dims: Vec3, shape: str, yaw: float, direction: tuple[float, float]) -> float:
+    """How far object's footprint reaches from its centre along unit ``direction``."""
+    if shape == "cylinder":
+        return o_dims[0] / 2
+    c, s = math.cos(yaw), math.sin(yaw)
+    ux, uy = direction
+    return abs(ux * c + uy * s) * o_dims[0] / 2 + abs(-ux * s + uy * c) * o_dims[1] / 2
+
+
+class PushSkill(_ArmSkill):
+    """``push {a} into {r}``: slide the object along the table onto a free spot of region ``r``."""
+
+    verb = "push"
+    needs = ("a", "r")
+
+    def __init__(self, world: PandaWorld, obj: str, params: Mapping[str, str] | None = None) -> None:
+        super().__init__(world, obj, params)
+        self._spot = (0.0, 0.0)
+        self._dir = (1.0, 0.0)  # the push direction of this stroke
+        self._yaw = 0.0
+        self._reaims = 0
+        self._after_back = _Phase.RETREAT
+        self._region = self._params.get("r", "")
+
+    def _begin(self) -> None:
+        world, r = self._world, self._region
+        if r not in world.config.regions:
+            self._end(_failed(f"{r} is not a region", FailureReason.OTHER))
+            return
+        if world.holding is not None:
+            self._end(_failed(f"cannot push {self._obj} while holding {world.holding}", FailureReason.OTHER))
+            return
+        if world.conditions()[tabletop.in_(self._obj, r)]:
+            self._end(SUCCEEDED)
+            return
+
+        # Aim a little deeper into the region than a place would, where there is room: a pushed object
+        # may slide on a little once the hand stops.
+        spot = self._choose_spot()
+        if spot is None:
+            self._end(_failed(f"no free spot for {self._obj} in {r}", FailureReason.FULL))
+            return
+        self._spot = (spot[0], spot[1])
+        problem = self._aim()
+        if problem is not None:
+            self._end(problem)
+            return
+        world.close_on(None)
+        world.arm.close_fingers()
+        self._enter(_Phase.RISE)
+
+    def _choose_spot(self) -> tuple[float, float] | None:
+        """The spot of the region to push toward: a little deeper in than a place would go, where there
+        is room (a pushed object may slide on once the hand stops), and one the hand can push toward
+        from behind the object within reach, where there is one."""
+        world, r = self._world, self._region
+
+        def behind(q: tuple[float, float]) -> bool:
+            return reachable(self._start_point(self._toward(q)), world.config.robot_base)
+
+        spot = free_spot(world, self._obj, r, wall_room=places.REGION_ROOM + PUSH_MARGIN, also=behind)
+        spot = spot or free_spot(world, self._obj, r, also=behind) or free_spot(world, self._obj, r)
+        return None if spot is None else (spot[0], spot[1])
+
+    def _aim(self) -> SkillStatus | None:
+        """Set the stroke's direction, from the object to the goal; a failure when the hand could not
+        come down behind the object."""
+        self._dir = self._toward(self._spot)
+        # The closed fingers side by side across the push: the gripper's x axis along it.
+        self._yaw = panda.half_turn(math.atan2(self._dir[1], self._dir[0]))
+        return self._unreachable(self._start_point(), f"the place to push {self._obj} from")
+
+    def _hover_z(self) -> float:
+        """The travel height, or just clear of everything when coming round the object again."""
+        return self._travel_z() if self._reaims == 0 else self._travel_z(HOVER_CLEARANCE)
+
+    def _toward(self, q: tuple[float, float]) -> tuple[float, float]:
+        """The unit direction from the object to ``q`` (this stroke's, when it is there already)."""
+        x, y, _ = self._world.state(self._obj).position
+        dx, dy = q[0] - x, q[1] - y
+        d = math.hypot(dx, dy)
+        return (dx / d, dy / d) if d > 1e-9 else self._dir
+
+    def _reach(self, direction: tuple[float, float] | None = None) -> float:
+        """How far the object reaches from its centre toward the hand (against the push)."""
+        o, s = self._world.object(self._obj), self._world.state(self._obj)
+        return _support(o.dims, o.shape, geometry.yaw_of(s.orientation), direction or self._dir)
+
+    def _start_point(self, direction: tuple[float, float] | None = None) -> Vec3:
+        """Where the hand comes down behind the object to push it along ``direction`` (this stroke's)."""
+        ux, uy = direction or self._dir
+        x, y, _ = self._world.state(self._obj).position
+        back = self._reach((ux, uy)) + FINGER_HALF + PUSH_GAP
+        z = self._world.config.table_height + PUSH_HEIGHT
+        return (x - ux * back, y - uy * back, z)
+
+    def _advance(self) -> SkillStatus:
+        world = self._world
+        phase = self._phase
+        move = _Move.MOVING
+        if phase is _Phase.RISE:
+            move = self._rise(self._hover_z())
+            if move is _Move.ARRIVED:
+                problem = self._aim()
+                if problem is not None and self._reaims:  # the object has moved: another spot may do
+                    self._spot = self._choose_spot() or self._spot
+                    problem = self._aim()
+                if problem is not None:
+                    return self._fail(problem.reason, FailureReason.UNREACHABLE)
+                self._enter(_Phase.ABOVE)
+        elif phase is _Phase.ABOVE:
+            sx, sy, _ = self._start_point()
+            move = self._move((sx, sy, self._hover_z()), self._yaw, panda.TRAVEL_SPEED)
+            if move is _Move.ARRIVED:
+                self._enter(_Phase.DESCEND)
+        elif phase is _Phase.DESCEND:
+            move = self._move(self._start_point(), self._yaw, panda.APPROACH_SPEED)
+            if move is _Move.ARRIVED:
+                self._enter(_Phase.PUSH)
+        elif phase is _Phase.PUSH:
+            return self._push()
+        elif phase is _Phase.BACK:
+            if self._goal is None:
+                x, y, z = world.arm.waypoint
+                self._goal = (x - self._dir[0] * BACK_OFF, y - self._dir[1] * BACK_OFF, z)
+            move = self._move(self._goal, None, panda.APPROACH_SPEED)
+            if move is _Move.ARRIVED:
+                self._enter(self._after_back)
+        elif phase is _Phase.RETREAT:
+            move = self._rise()
+            if move is _Move.ARRIVED:
+                self._enter(_Phase.SETTLE)
+        elif phase is _Phase.SETTLE:
+            if world.conditions()[tabletop.in_(self._obj, self._region)]:
+                return self._succeed()
+            s = world.state(self._obj)
+            if s.at_rest and not s.touches_robot:
+                x, y, _ = s.position
+                d = math.dist((x, y), self._spot)
+                return self._fail(
+                    f"{self._obj} stopped at {_fmt(s.position)}, {d * 100:.1f} cm from its spot, "
+                    f"outside {self._region}",
+                    FailureReason.MISPLACED,
+                )
+        if move is _Move.UNREACHABLE:
+            return self._fail("unreachable", FailureReason.UNREACHABLE)
+        return RUNNING
+
+    def _pushed(self) -> SkillStatus:
+        """The object is where it should be: back off, rise, and wait for it to rest."""
+        self._after_back = _Phase.RETREAT
+        self._enter(_Phase.BACK)
+        return RUNNING
+
+    def _push(self) -> SkillStatus:
+        world = self._world
+        x, y, _ = world.state(self._obj).position
+        dx, dy = self._spot[0] - x, self._spot[1] - y
+        remaining = math.hypot(dx, dy)
+        # Well inside the region is as good as on the spot once the push would have to start over, or
+        # in its last centimetres.
+        inside = geometry.inside(world.config.regions[self._region], (x, y), PUSH_INSET)
+        if remaining <= PUSH_DONE or (inside and remaining <= PUSH_NEAR):
+            return self._pushed()
+        ux, uy = self._dir
+        gx, gy, _ = world.arm.grasp_position()
+        # Where the object is relative to the hand, along and across this stroke's direction.
+        vx, vy = x - gx, y - gy
+        ahead = vx * ux + vy * uy
+        lateral = -vx * uy + vy * ux
+        turned = abs(math.atan2(ux * dy - uy * dx, ux * dx + uy * dy)) if remaining > PUSH_NEAR else 0.0
+        if ahead < 0 or abs(lateral) > REAIM_LATERAL or turned > REAIM_ANGLE:
+            if inside:
+                return self._pushed()
+            if self._reaims >= MAX_REAIMS:
+                return self._fail(
+                    f"could not push {self._obj} into {self._region}: it kept turning off the line "
+                    f"({remaining * 100:.1f} cm to go)",
+                    FailureReason.MISPLACED,
+                )
+            self._reaims += 1
+            self._after_back = _Phase.RISE
+            self._enter(_Phase.BACK)
+            self._goal = None
+            # After backing off and rising, come down behind the object again, on a fresh line.
+            return RUNNING
+        # Stay right behind the object on the line from it through the spot (re-aimed every tick), a
+        # little ahead of where it touches: the object is pushed along the line, and a drift sideways
+        # is taken up at once. The last centimetres head for where the hand is with the object there.
+        wx, wy = (dx / remaining, dy / remaining) if remaining > 2 * PUSH_DONE else (ux, uy)
+        back = self._reach() + FINGER_HALF
+        lead = min(PUSH_LEAD, remaining)
+        z = world.config.table_height + PUSH_HEIGHT
+        goal = (x + wx * (lead - back), y + wy * (lead - back), z)
+        move = self._move(goal, self._yaw, PUSH_SPEED)
+        if move is _Move.UNREACHABLE:
+            return self._fail("unreachable", FailureReason.UNREACHABLE)
+        if move is _Move.ARRIVED:
+            # The hand got there and the object did not follow all the way: push again from behind.
+            if inside:
+                return self._pushed()
+            self._after_back = _Phase.RISE
+            self._reaims += 1
+            if self._reaims > MAX_REAIMS:
+                return self._fail(
+                    f"could not push {self._obj} into {self._region} ({remaining * 100:.1f} cm to go)",
+                    FailureReason.MISPLACED,
+                )
+            self._enter(_Phase.BACK)
+        return RUNNING
+
+
+class RetreatSkill(_ArmSkill):
+    """``retreat``: rise straight up clear of everything, then return to ``gripper_start``; succeeds
+    there. Holds or releases nothing.
+
+    Also used before a final snapshot, since the tree cancels ``place`` (and its own retreat) on the very
+    tick the goal holds, leaving the open hand around the object.
     """
 
     verb = "retreat"
+    needs = ()
 
     def _begin(self) -> None:
         self._enter(_Phase.RETREAT)
 
     def _advance(self) -> SkillStatus:
-        move = self._rise()
-        if move is _Move.ARRIVED:
-            return self._succeed()
+        world = self._world
+        phase = self._phase
+        if phase is _Phase.RETREAT:
+            move = self._rise()
+            if move is _Move.ARRIVED:
+                self._enter(_Phase.OVER)
+        elif phase is _Phase.OVER:
+            sx, sy, sz = world.config.gripper_start
+            move = self._move((sx, sy, max(sz, self._travel_z())), None, panda.TRAVEL_SPEED)
+            if move is _Move.ARRIVED:
+                self._enter(_Phase.HOME)
+        else:
+            move = self._move(world.config.gripper_start, None, panda.TRAVEL_SPEED)
+            if move is _Move.ARRIVED:
+                return self._succeed()
         if move is _Move.UNREACHABLE:
             return self._fail("unreachable", FailureReason.UNREACHABLE)
         return RUNNING
+
+
+#: The skills a world serves, by verb (``retreat`` too, with no parameters).
+SKILLS: dict[str, type[_ArmSkill]] = {
+    "pick": PickSkill,
+    "place": PlaceSkill,
+    "place_on": PlaceOnSkill,
+    "place_in": PlaceInSkill,
+    "push": PushSkill,
+}

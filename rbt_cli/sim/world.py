@@ -1,36 +1,36 @@
-"""The headless pybullet world: a fixed-base Franka Panda sorting boxes into a storage area.
+"""The headless pybullet world: a fixed-base Franka Panda on a table with boxes, cylinders and bins.
 
 :class:`PandaWorld` implements :class:`rbt_cli.worlds.base.World`. The runtime drives it once per tick::
 
     obs = world.sense()           # cheap: the cached state of the last step, plus distances
-    world.disturb(d)              # sometimes: a person moves a box
-    s = world.skill("pick", {"obj": "r_box"}); s.start(); s.poll() ...; s.cancel()
+    world.disturb(d)              # sometimes: a person moves, knocks, brings or takes an object
+    s = world.skill("pick", {"a": "r_box"}); s.start(); s.poll() ...; s.cancel()
     world.step()                  # exactly physics_hz / tick_hz physics steps (240 / 30 = 8)
 
 Grasping. Friction-only grasps slip in pybullet, so the world models the gripper: while the fingers are
-commanded closed and *both* fingertips touch the same box, a fixed constraint ties the box to the hand.
-It is removed when the fingers are commanded open, when a person takes the box (a disturbance), or when
-either finger has lost contact for :data:`SLIP_TICKS` ticks in a row, which is reported as "grasp
-slipped". The fingers still squeeze the box with their motors, so what is seen matches what is held.
+commanded closed on an object (a pick names it) and *both* fingertips touch it, a fixed constraint ties
+it to the hand. It is removed when the fingers are commanded open, when a person takes the object (a
+disturbance), or when either finger has lost contact for :data:`SLIP_TICKS` ticks in a row, which is
+reported as "grasp slipped". The fingers still squeeze the object with their motors, so what is seen
+matches what is held. Closed fingers that push an object never grasp it.
 
-Sensing (every tick, from the world, never from skill flags; computed at the end of :meth:`step` so that
-a skill's ``poll`` and the tree's conditions see the same state within a tick):
+Sensing (every tick, from the world, never from skill flags; read at the end of :meth:`step` so that a
+skill's ``poll`` and the tree's conditions see the same state within a tick). Each object's
+:class:`~rbt_cli.worlds.tabletop.BodyState` is read from pybullet: its pose, whether it is present and
+held, ``lifted`` (the picked latch below), ``at_rest`` (slower than :data:`REST_SPEED` and
+:data:`REST_SPIN`), ``touches_robot`` and ``contacts`` (the objects and containers it touches, from one
+``getContactPoints`` per object). The conditions and values are then those of one
+:class:`~rbt_cli.worlds.tabletop.Senses`, the same as in the instant world (``{a} placed``, ``{a} on
+{b}``, ``{a} in {c}``, ``{a} present``, ``gripper empty`` and the distances); they are computed once
+per tick, when first asked for.
 
-- ``distances[box]``: grasp point (``panda_grasptarget``, between the fingertips) to box centre, metres.
-- ``picked[box]``: the box is held (constrained between both fingers) and has been lifted at least
-  :data:`PICK_CLEARANCE` clear of the surface below it. Once true it stays true while the box stays
-  held, even when the arm lowers it onto the storage plate: that latch closes the gap that would
-  otherwise open during the last centimetres of ``place`` (a memoryless tree would restart ``pick``).
-  It falls the moment the box is released.
-- ``placed[box]``: not held and touching no part of the robot, at rest (speed below
-  :data:`REST_SPEED`), upright, within ``place_tolerance`` (xy) of its target and at the target's
-  height (resting on the storage surface).
-- ``holding``: the name of the box tied to the hand, or None.
-
-Remaining gaps where a box is neither picked nor placed, and why they are short: ``place`` lowers the
-box until it rests on the plate and the arm is still, then releases; the box is already at rest, so
-``placed`` is normally true on the very next tick (0 ticks of gap, measured in the tests). A box that
-is released off its target, dropped, or taken by a person is neither, which is the truth.
+``lifted`` (``{a} picked``): held and at least :data:`PICK_CLEARANCE` clear of the surface below it
+(the table, the storage plate, a bin's floor or wall, or the top of another object). Once true it stays
+true while the object stays held, even when the arm lowers it onto its support: that latch closes the
+gap that would otherwise open during the last centimetres of a place (a memoryless tree would restart
+``pick``). It falls the moment the object is released; the place waits for the released object to
+settle, and its goal condition normally holds on the very next tick (0 ticks of gap, measured in the
+tests).
 """
 
 from __future__ import annotations
@@ -49,22 +49,35 @@ from rbt_cli.sim import panda, scene
 from rbt_cli.sim._bullet import import_pybullet, quiet_fds
 from rbt_cli.sim.png import write_png
 from rbt_cli.sim.settings import SimSettings, ratio_problem
-from rbt_cli.worlds import tabletop
-from rbt_cli.worlds.base import Disturbance, Observation, Poses, Skill, Vec3, WorldConfig
+from rbt_cli.worlds import geometry, tabletop
+from rbt_cli.worlds.base import (
+    SHAPES,
+    WALL,
+    Disturbance,
+    ObjectConfig,
+    Observation,
+    Poses,
+    Quat,
+    Skill,
+    Vec3,
+    WorldConfig,
+)
+from rbt_cli.worlds.tabletop import BodyState
 
 if TYPE_CHECKING:
     from rbt_cli.sim.skills import _ArmSkill
 
-PICK_CLEARANCE = 0.03  # m between a held box's bottom and the surface below it before it counts as picked
-REST_SPEED = 0.01  # m/s: a box slower than this is at rest
+PICK_CLEARANCE = 0.03  # m between a held object's bottom and the surface below it before it counts as picked
+REST_SPEED = 0.01  # m/s: an object slower than this is at rest
 REST_SPIN = 0.2  # rad/s
-PLACE_HEIGHT_TOLERANCE = 0.005  # m between a box's centre height and its target's: resting on the plate
-UPRIGHT_COS = math.cos(math.radians(10.0))  # a box tilted more than this is not "placed"
-SLIP_TICKS = 2  # ticks without contact on one finger before a held box counts as slipped
+SLIP_TICKS = 2  # ticks without contact on one finger before a held object counts as slipped
 CONSTRAINT_FORCE = 200.0  # N, the fixed grasp constraint's strength
 # pybullet's default is 50 solver iterations; 20 holds a fixed-base arm and a 0.1 kg box as well, in
 # about half the physics time (20/20 seeds sorted either way).
 SOLVER_ITERATIONS = 20
+# What the simulator can build (the scenario schema's bounds; graspability is the scenario's check).
+MIN_SIDE, MAX_NARROW, MAX_SIDE, MAX_HEIGHT = 0.02, 0.15, 0.3, 0.15
+MIN_MASS, MAX_MASS = 0.05, 0.5
 
 
 class SimError(RbtError):
@@ -93,31 +106,40 @@ class SimStats:
 
 
 @dataclass
-class _Box:
-    name: str
-    body: int
-    size: float
-    target: Vec3
-    initial: Vec3
-    initial_yaw: float
-    # Cached at the end of each step (see PandaWorld._refresh).
-    position: Vec3 = (0.0, 0.0, 0.0)
-    orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+class _Body:
+    """One configured object and what was read of it after the last step or change."""
+
+    config: ObjectConfig
+    body: int | None  # None: not in the scene
+    position: Vec3
+    orientation: Quat
     speed: float = 0.0
     spin: float = 0.0
     touches_left: bool = False
     touches_right: bool = False
     touches_robot: bool = False
+    contacts: frozenset[str] = frozenset()
+    touches_any: bool = False  # anything but the robot (the table, a plate, an object, a bin)
     picked: bool = False
-    placed: bool = False
+
+    @property
+    def name(self) -> str:
+        return self.config.name
 
 
 @dataclass
 class _Grasp:
     name: str
     constraint: int
-    offset: Vec3  # box centre minus grasp point, in world axes, when it was attached
+    offset: Vec3  # object centre minus grasp point, in world axes, when it was attached
     lost_ticks: int = 0
+
+
+_NOTHING: frozenset[str] = frozenset()
+
+
+def _quat(yaw: float) -> Quat:
+    return (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
 
 
 def _check_config(config: WorldConfig, settings: SimSettings) -> list[Problem]:
@@ -126,9 +148,9 @@ def _check_config(config: WorldConfig, settings: SimSettings) -> list[Problem]:
     def bad(path: str, message: str) -> None:
         problems.append(Problem(file="", path=path, message=message))
 
-    def finite(values: Sequence[float], path: str) -> bool:
-        if len(values) != 3 or not all(isinstance(v, int | float) and math.isfinite(v) for v in values):
-            bad(path, f"expected three finite numbers, got {values!r}")
+    def finite(values: Sequence[float], path: str, n: int = 3) -> bool:
+        if len(values) != n or not all(isinstance(v, int | float) and math.isfinite(v) for v in values):
+            bad(path, f"expected {n} finite numbers, got {values!r}")
             return False
         return True
 
@@ -138,6 +160,8 @@ def _check_config(config: WorldConfig, settings: SimSettings) -> list[Problem]:
         ("place_tolerance", config.place_tolerance),
         ("skill_timeout_s", settings.skill_timeout_s),
     ):
+        if key == "skill_timeout_s" and value is None:
+            continue
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
             bad(key, f"must be a positive number, got {value!r}")
     message = None if problems else ratio_problem(settings.physics_hz, config.tick_hz)
@@ -148,31 +172,58 @@ def _check_config(config: WorldConfig, settings: SimSettings) -> list[Problem]:
     if not math.isfinite(config.table_height):
         bad("table_height", "must be finite")
     if not config.objects:
-        bad("objects", "at least one box is needed")
+        bad("objects", "at least one object is needed")
     seen: set[str] = set()
     for i, o in enumerate(config.objects):
         where = f"objects[{i}]"
         if not o.name or o.name in seen:
-            bad(f"{where}.name", f"box names must be non-empty and unique, got {o.name!r}")
+            bad(f"{where}.name", f"object names must be non-empty and unique, got {o.name!r}")
         seen.add(o.name)
         finite(o.position, f"{where}.position")
-        finite(o.target, f"{where}.target")
-        if not (math.isfinite(o.size) and 0.01 <= o.size <= 0.075):
-            bad(f"{where}.size", f"must be 0.01-0.075 m to fit the 8 cm gripper, got {o.size!r}")
+        if o.target is not None:
+            finite(o.target, f"{where}.target")
+        if o.shape not in SHAPES:
+            bad(f"{where}.shape", f"must be one of {', '.join(SHAPES)}, got {o.shape!r}")
+        dims = o.dims
+        if not (len(dims) == 3 and all(math.isfinite(d) for d in dims)):
+            bad(f"{where}.size", f"expected three finite sides, got {dims!r}")
+        elif (
+            min(dims) < MIN_SIDE - 1e-9
+            or min(dims[0], dims[1]) > MAX_NARROW + 1e-9
+            or max(dims[0], dims[1]) > MAX_SIDE + 1e-9
+            or dims[2] > MAX_HEIGHT + 1e-9
+        ):
+            bad(
+                f"{where}.size",
+                f"sides must be at least {MIN_SIDE} m, the narrower horizontal one at most {MAX_NARROW} m, "
+                f"the other at most {MAX_SIDE} m, the height at most {MAX_HEIGHT} m; got {tuple(dims)!r}",
+            )
+        if not (math.isfinite(o.mass) and MIN_MASS - 1e-9 <= o.mass <= MAX_MASS + 1e-9):
+            bad(f"{where}.mass", f"must be {MIN_MASS}-{MAX_MASS} kg, got {o.mass!r}")
         if len(o.color) != 4 or not all(math.isfinite(c) and 0.0 <= c <= 1.0 for c in o.color):
             bad(f"{where}.color", f"expected RGBA values in 0..1, got {o.color!r}")
         if not math.isfinite(o.yaw):
             bad(f"{where}.yaw", "must be finite")
+    for i, c in enumerate(config.containers):
+        where = f"containers[{i}]"
+        if c.name in seen:
+            bad(f"{where}.name", f"names must be unique across objects and containers, got {c.name!r}")
+        seen.add(c.name)
+        if finite(c.position, f"{where}.position", 2) and finite(c.size, f"{where}.size"):
+            sx, sy, sz = c.size
+            if sx <= 2 * WALL + MIN_SIDE or sy <= 2 * WALL + MIN_SIDE or sz <= WALL:
+                bad(f"{where}.size", f"too small for walls {WALL} m thick, got {c.size!r}")
     return problems
 
 
 class PandaWorld:
-    """A headless pybullet world with its own DIRECT client: the Panda, a table, boxes and their targets.
+    """A headless pybullet world with its own DIRECT client: the Panda, a table, objects, their targets,
+    containers and regions.
 
     Use as a context manager, or call :meth:`close` (idempotent). Abilities beyond
-    :class:`rbt_cli.worlds.base.World`: :meth:`render`, :meth:`retreat`, :meth:`time_breakdown`; for
-    tests and tools also :attr:`stats`, :meth:`positions`, :meth:`joint_velocities`,
-    :meth:`gripper_position`, :meth:`box_pose`, :attr:`scene`, :attr:`arm`.
+    :class:`rbt_cli.worlds.base.World`: :meth:`render`, :meth:`frame`, :meth:`retreat`,
+    :meth:`time_breakdown`; for tests and tools also :attr:`stats`, :meth:`positions`,
+    :meth:`joint_velocities`, :meth:`gripper_position`, :meth:`box_pose`, :attr:`scene`, :attr:`arm`.
 
     Raises :class:`SimError` (naming the field) for an invalid configuration, before connecting.
     """
@@ -186,14 +237,20 @@ class PandaWorld:
         self.settings = settings
         self._steps_per_tick = round(settings.physics_hz / config.tick_hz)
         self._tick_period = self._steps_per_tick / settings.physics_hz
-        self._keys = [(o, tabletop.picked(o), tabletop.placed(o), tabletop.distance(o)) for o in config.names]
+        self._senses = tabletop.Senses(config)
         self._physics_steps = 0
         self._ticks = 0
         self._timing = panda.Timing()
         self._p: Any = None
         self._grasp: _Grasp | None = None
+        self._close_on: str | None = None  # the object closing fingers may grasp (a pick's)
+        self.grasp_width: float | None = None  # the width across the fingers of the pick that closed them
         self._slipped: set[str] = set()
         self._owner: _ArmSkill | None = None
+        self._sensed: tuple[dict[str, bool], dict[str, float]] | None = None
+        self._states: dict[str, BodyState] = {}
+        self._poses: Poses = Poses({})
+        self._tallest: dict[str | None, float] = {}
         try:
             self._build()
         except BaseException:
@@ -226,10 +283,13 @@ class PandaWorld:
                     message=f"out of the arm's reach (IK misses it by {error:.2f} m)",
                 )
             )
-        self._boxes = {
-            o.name: _Box(o.name, self.scene.boxes[o.name], o.size, o.target, o.position, o.yaw)
+        self._bodies = {
+            o.name: _Body(o, self.scene.bodies.get(o.name), o.position, _quat(o.yaw))
             for o in self.config.objects
         }
+        self._names: dict[int, str] = {b.body: n for n, b in self._bodies.items() if b.body is not None}
+        for name, ids in self.scene.containers.items():
+            self._names.update(dict.fromkeys(ids, name))
         self._refresh()
 
     # -- context manager and lifetime --------------------------------------------------------------
@@ -270,27 +330,16 @@ class PandaWorld:
         """This tick's observation; see the module docstring for what each field means."""
         start = time.perf_counter()
         self._client()
-        grasp = self.arm.grasp_position()
-        boxes = self._boxes
-        conditions: dict[str, bool] = {}
-        values: dict[str, float] = {}
-        for name, k_picked, k_placed, k_distance in self._keys:
-            b = boxes[name]
-            conditions[k_picked] = b.picked
-            conditions[k_placed] = b.placed
-            values[k_distance] = math.dist(grasp, b.position)
+        conditions, values = self._sense()
         owner = self._owner
-        skill = owner.info() if owner is not None else None
         obs = Observation(
             time=self.time,
             conditions=conditions,
             values=values,
             holding=self._grasp.name if self._grasp else None,
-            objects=Poses(
-                {n: b.position for n, b in boxes.items()}, {n: b.orientation for n, b in boxes.items()}
-            ),
-            skill=skill,
-            gripper=grasp,
+            objects=self._poses,
+            skill=owner.info() if owner is not None else None,
+            gripper=self._gripper,
         )
         self._timing.sense_s += time.perf_counter() - start
         return obs
@@ -310,61 +359,72 @@ class PandaWorld:
         self._refresh(tick=True)
 
     def skill(self, verb: str, params: Mapping[str, str]) -> Skill:
-        """A new ``pick`` or ``place`` skill for box ``params["obj"]`` (see :mod:`rbt_cli.sim.skills`)."""
-        from rbt_cli.sim.skills import PickSkill, PlaceSkill
+        """A new skill of ``tabletop.SKILLS`` (see :mod:`rbt_cli.sim.skills`): ``pick`` {a}, ``place``
+        {a}, ``place_on`` {a, b}, ``place_in`` {a, c}, ``push`` {a, r}, ``retreat``."""
+        from rbt_cli.sim import skills
 
+        if verb == "retreat":
+            return skills.RetreatSkill(self, "")
+        kind = skills.SKILLS.get(verb)
+        if kind is None:
+            raise SimError(f"unknown skill {verb!r}; expected one of {', '.join(skills.SKILLS)}, retreat")
         obj = params.get("a", "")
-        if obj not in self._boxes:
-            raise SimError(f"unknown box {obj!r}; the world has {', '.join(self._boxes)}")
-        if verb == "pick":
-            return PickSkill(self, obj)
-        if verb == "place":
-            return PlaceSkill(self, obj)
-        raise SimError(f"unknown skill {verb!r}; expected 'pick' or 'place'")
+        if obj not in self._bodies:
+            raise SimError(f"unknown object {obj!r}; the world has {', '.join(self._bodies)}")
+        for key in kind.needs:
+            if key not in params:
+                raise SimError(f"skill {verb!r} needs parameter {key!r}")
+        return kind(self, obj, params)
 
     def retreat(self) -> Skill:
-        """A skill that lifts the gripper straight up to the travel height (e.g. before a final snapshot).
-
-        Driven like the others (start, poll per tick, step); see :class:`rbt_cli.sim.skills.RetreatSkill`.
-        """
+        """A skill that lifts the hand clear of everything and back to ``gripper_start`` (e.g. before a
+        final snapshot); see :class:`rbt_cli.sim.skills.RetreatSkill`."""
         from rbt_cli.sim.skills import RetreatSkill
 
         self._client()
         return RetreatSkill(self, "")
 
     def disturb(self, disturbance: Disturbance) -> None:
-        """Apply a person's action: ``move`` puts a box at ``to``; ``knock`` at ``to`` or its initial pose.
-
-        A held box is released first. The box keeps upright with its current (move) or initial (knock)
-        yaw, and starts at rest.
-        """
+        """Apply a person's action. ``move`` puts an object at ``to`` (keeping its yaw); ``knock`` at
+        ``to`` or its initial pose; ``spawn`` brings an absent object in at ``to`` or its configured
+        position; ``remove`` takes it out of the scene. A held object is released first. Whatever is
+        put down stands upright and starts at rest."""
         p = self._client()
-        box = self._boxes.get(disturbance.object)
-        if box is None:
-            raise SimError(f"disturbance names unknown box {disturbance.object!r}")
-        if disturbance.kind == "move":
-            if disturbance.to is None:
-                raise SimError(f"move {box.name}: needs a destination 'to'")
-            to = disturbance.to
-            yaw = p.getEulerFromQuaternion(p.getBasePositionAndOrientation(box.body)[1])[2]
-        elif disturbance.kind == "knock":
-            to = disturbance.to if disturbance.to is not None else box.initial
-            yaw = box.initial_yaw
-        else:
-            raise SimError(f"unknown disturbance {disturbance.kind!r}; expected 'move' or 'knock'")
+        b = self._bodies.get(disturbance.object)
+        if b is None:
+            raise SimError(f"disturbance names unknown object {disturbance.object!r}")
+        kind, o = disturbance.kind, b.config
+        if kind not in ("move", "knock", "spawn", "remove"):
+            raise SimError(f"unknown disturbance {kind!r}; expected 'move', 'knock', 'spawn' or 'remove'")
+        if kind == "move" and disturbance.to is None:
+            raise SimError(f"move {b.name}: needs a destination 'to'")
+        to = disturbance.to if disturbance.to is not None else o.position
         if len(to) != 3 or not all(math.isfinite(v) for v in to):
-            raise SimError(f"{disturbance.kind} {box.name}: 'to' must be three finite numbers, got {to!r}")
-        if self._grasp is not None and self._grasp.name == box.name:
+            raise SimError(f"{kind} {b.name}: 'to' must be three finite numbers, got {to!r}")
+        if self._grasp is not None and self._grasp.name == b.name:
             self._detach()
             self.arm.open_fingers()
-        p.resetBasePositionAndOrientation(box.body, to, p.getQuaternionFromEuler((0.0, 0.0, yaw)))
-        p.resetBaseVelocity(box.body, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-        # Contact points are otherwise those of the last step, from before the box was moved.
+        if kind == "remove":
+            if b.body is not None:
+                p.removeBody(b.body)
+                del self._names[b.body]
+                self.scene.bodies.pop(b.name, None)
+                b.body = None
+        elif b.body is None:  # a spawn, or a move of an object not in the scene: it appears
+            b.body = scene.make_object(p, o, to, o.yaw)
+            self._names[b.body] = b.name
+            self.scene.bodies[b.name] = b.body
+        else:
+            yaw = geometry.yaw_of(b.orientation) if kind == "move" else o.yaw
+            p.resetBasePositionAndOrientation(b.body, to, p.getQuaternionFromEuler((0.0, 0.0, yaw)))
+            p.resetBaseVelocity(b.body, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        b.picked = False
+        # Contact points are otherwise those of the last step, from before the object was moved.
         p.performCollisionDetection()
         self._refresh()
 
     def halt(self) -> None:
-        """Stop the arm where it is (hold the joints) and end any running skill; a held box stays held."""
+        """Stop the arm where it is (hold the joints) and end any running skill; a held object stays held."""
         self._client()
         owner, self._owner = self._owner, None
         if owner is not None:
@@ -372,10 +432,14 @@ class PandaWorld:
         self.arm.hold()
 
     def positions(self) -> dict[str, Vec3]:
-        """Every box's centre, read from the simulator."""
+        """Every object's centre, read from the simulator (an absent object: where it was last, or
+        will appear)."""
         p = self._client()
         out: dict[str, Vec3] = {}
-        for name, b in self._boxes.items():
+        for name, b in self._bodies.items():
+            if b.body is None:
+                out[name] = b.position
+                continue
             x, y, z = p.getBasePositionAndOrientation(b.body)[0]
             out[name] = (x, y, z)
         return out
@@ -425,14 +489,10 @@ class PandaWorld:
         return self.arm.grasp_position()
 
     def box_pose(self, name: str) -> tuple[Vec3, float]:
-        """Box ``name``'s centre and yaw (radians), as read after the last step or change.
-
-        Skills call this every tick; the cache :meth:`_refresh` keeps after each step, disturbance and
-        release is the world's current state, so nothing is read from pybullet again here."""
+        """Object ``name``'s centre and yaw (radians), as read after the last step or change."""
         self._client()
-        b = self._boxes[name]
-        x, y, z, w = b.orientation
-        return b.position, math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        b = self._bodies[name]
+        return b.position, geometry.yaw_of(b.orientation)
 
     # -- for the skills (rbt_cli.sim.skills) -------------------------------------------------------
 
@@ -440,34 +500,100 @@ class PandaWorld:
     def holding(self) -> str | None:
         return self._grasp.name if self._grasp else None
 
+    def conditions(self) -> dict[str, bool]:
+        """This instant's conditions (the same the tree senses)."""
+        return self._sense()[0]
+
+    def state(self, name: str) -> BodyState:
+        """Object ``name``'s state as sensed now."""
+        return self._states[name]
+
+    def states(self) -> Mapping[str, BodyState]:
+        """Every object's state as sensed now (read-only use)."""
+        return self._states
+
+    def object(self, name: str) -> ObjectConfig:
+        return self._bodies[name].config
+
+    def touches_any(self, name: str) -> bool:
+        """Whether ``name`` touches anything but the robot (its support, say)."""
+        return self._bodies[name].touches_any
+
     def grasp_offset(self) -> Vec3 | None:
-        """The held box's centre minus the grasp point (world axes), as attached; None when empty."""
+        """The held object's centre minus the grasp point (world axes), as attached; None when empty."""
         return self._grasp.offset if self._grasp else None
 
     def is_picked(self, name: str) -> bool:
-        return self._boxes[name].picked
-
-    def is_placed(self, name: str) -> bool:
-        return self._boxes[name].placed
-
-    def box_state(self, name: str) -> tuple[Vec3, float, bool]:
-        """Box ``name``'s cached centre, speed (m/s) and whether any part of the robot touches it."""
-        b = self._boxes[name]
-        return b.position, b.speed, b.touches_robot
-
-    def target(self, name: str) -> Vec3:
-        return self._boxes[name].target
+        return self._bodies[name].picked
 
     def slipped(self, name: str) -> bool:
         """Whether ``name``'s last grasp ended by slipping (rather than by release or a person)."""
         return name in self._slipped
 
-    def release(self) -> None:
-        """Open the fingers and let go of the held box (if any) now."""
+    def close_on(self, name: str | None, width: float | None = None) -> None:
+        """Name the object closing fingers may grasp (None: they grasp nothing, e.g. when pushing), and
+        the width across the fingers they close on (what a place opens them to again)."""
+        self._close_on = name
+        self.grasp_width = width
+
+    def release(self, width: float | None = None) -> None:
+        """Open the fingers (to ``width`` m, default fully) and let go of the held object (if any) now."""
         self._client()
         self._detach()
-        self.arm.open_fingers()
+        self._close_on = None
+        self.arm.open_fingers(width)
         self._refresh()
+
+    def top(self, name: str) -> float:
+        """The height of object ``name``'s highest point, as sensed now."""
+        s = self._states[name]
+        return s.position[2] + geometry.vertical_half(self._bodies[name].config, s.orientation)
+
+    def tallest(self, exclude: str | None = None) -> float:
+        """The height of the highest thing on the table: the table, the storage plate, container walls and
+        the present objects (but ``exclude``, e.g. the held one). Kept until the next change."""
+        memo = self._tallest
+        if exclude in memo:
+            return memo[exclude]
+        z = self.scene.table_area.top
+        if self.scene.storage_area is not None:
+            z = max(z, self.scene.storage_area.top)
+        for c in self.config.containers:
+            z = max(z, self.config.table_height + c.size[2])
+        for name, b in self._bodies.items():
+            if b.body is not None and name != exclude:
+                z = max(z, self.top(name))
+        memo[exclude] = z
+        return z
+
+    def surface_below(
+        self, point: Sequence[float], exclude: str | None = None, below: float = math.inf
+    ) -> float:
+        """The height of the highest surface under ``point`` (x, y) that is no higher than ``below``:
+        the table, the storage plate, a container's floor or wall, the top of an object (not
+        ``exclude``)."""
+        x, y = point[0], point[1]
+        top = self.config.table_height
+        z = self.scene.table_area.top
+        storage = self.scene.storage_area
+        if storage is not None and storage.contains(x, y):
+            z = max(z, storage.top)
+        for c in self.config.containers:
+            if geometry.inside(geometry.container_inner(c), (x, y)):
+                z = max(z, top + WALL)
+            elif (
+                geometry.gap(geometry.container_rect(c), geometry.Footprint((x, y))) <= 0
+                and top + c.size[2] <= below
+            ):
+                z = max(z, top + c.size[2])
+        for name, b in self._bodies.items():
+            if b.body is None or name == exclude:
+                continue
+            s = self._states[name]
+            t = self.top(name)
+            if t <= below and geometry.over_top(b.config, s.position, geometry.yaw_of(s.orientation), (x, y)):
+                z = max(z, t)
+        return z
 
     def claim(self, skill: _ArmSkill) -> None:
         """Make ``skill`` the one commanding the arm; a previous owner is told it was superseded."""
@@ -481,24 +607,31 @@ class PandaWorld:
 
     # -- internals ---------------------------------------------------------------------------------
 
+    def _sense(self) -> tuple[dict[str, bool], dict[str, float]]:
+        sensed = self._sensed
+        if sensed is None:
+            holding = self._grasp.name if self._grasp else None
+            sensed = self._sensed = self._senses.sense(self._states, self._gripper, holding)
+        return sensed
+
     def _detach(self) -> None:
         if self._grasp is not None:
             self._client().removeConstraint(self._grasp.constraint)
             self._grasp = None
 
-    def _attach(self, box: _Box) -> None:
+    def _attach(self, b: _Body) -> None:
         p = self._client()
         # createConstraint's parent frame is relative to the link's centre of mass (state[0:2]), not to
         # its URDF frame (state[4:6]); the hand's centre of mass is 4 cm down its axis.
         hand = p.getLinkState(self.arm.body, self.arm.hand_link, computeForwardKinematics=1)
         hand_pos, hand_orn = hand[0], hand[1]
-        box_pos, box_orn = p.getBasePositionAndOrientation(box.body)
+        box_pos, box_orn = p.getBasePositionAndOrientation(b.body)
         inv_pos, inv_orn = p.invertTransform(hand_pos, hand_orn)
         rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, box_pos, box_orn)
         constraint = p.createConstraint(
             self.arm.body,
             self.arm.hand_link,
-            box.body,
+            b.body,
             -1,
             p.JOINT_FIXED,
             (0.0, 0.0, 0.0),
@@ -510,11 +643,12 @@ class PandaWorld:
         p.changeConstraint(constraint, maxForce=CONSTRAINT_FORCE)
         grasp = self.arm.grasp_position()
         offset = (box_pos[0] - grasp[0], box_pos[1] - grasp[1], box_pos[2] - grasp[2])
-        self._grasp = _Grasp(box.name, constraint, offset)
-        self._slipped.discard(box.name)
+        self._grasp = _Grasp(b.name, constraint, offset)
+        self._slipped.discard(b.name)
 
     def _refresh(self, *, tick: bool = False) -> None:
-        """Read the world after a step (``tick``) or a change: contacts, the grasp model, picked, placed.
+        """Read the world after a step (``tick``) or a change: poses, contacts, the grasp model, the
+        picked latch, and every object's :class:`BodyState`.
 
         The grasp model (attach, slip) advances only on ticks, so its slip count is in ticks.
         """
@@ -522,32 +656,72 @@ class PandaWorld:
         p = self._client()
         robot = self.arm.body
         left, right = self.arm.finger_links
-        for b in self._boxes.values():
+        names = self._names
+        for b in self._bodies.values():
+            if b.body is None:
+                continue
             pos, orn = p.getBasePositionAndOrientation(b.body)
             b.position = (pos[0], pos[1], pos[2])
+            b.orientation = (orn[0], orn[1], orn[2], orn[3])
             lin, ang = p.getBaseVelocity(b.body)
             b.speed = math.sqrt(lin[0] ** 2 + lin[1] ** 2 + lin[2] ** 2)
-            contacts = p.getContactPoints(bodyA=robot, bodyB=b.body)
-            links = {c[3] for c in contacts}
+            b.spin = math.sqrt(ang[0] ** 2 + ang[1] ** 2 + ang[2] ** 2)
+            links: set[int] = set()
+            touched: set[str] = set()
+            other = False
+            for c in p.getContactPoints(bodyA=b.body):
+                if c[2] == robot:
+                    links.add(c[4])
+                else:
+                    other = True
+                    n = names.get(c[2])
+                    if n is not None:
+                        touched.add(n)
             b.touches_left, b.touches_right = left in links, right in links
             b.touches_robot = bool(links)
-            b.orientation = (orn[0], orn[1], orn[2], orn[3])
-            b.spin = math.sqrt(ang[0] ** 2 + ang[1] ** 2 + ang[2] ** 2)
+            b.touches_any = other
+            b.contacts = frozenset(touched) if touched else _NOTHING
 
         if tick:
             self._update_grasp()
 
-        for b in self._boxes.values():
-            held = self._grasp is not None and self._grasp.name == b.name
-            b.picked = held and (b.picked or self._clearance(b) >= PICK_CLEARANCE)
-            b.placed = not held and self._rests_on_target(b)
+        held = self._grasp.name if self._grasp is not None else None
+        states: dict[str, BodyState] = {}
+        positions: dict[str, Vec3] = {}
+        orientations: dict[str, Quat] = {}
+        absent: list[str] = []
+        for name, b in self._bodies.items():
+            if b.body is None:
+                absent.append(name)
+            positions[name], orientations[name] = b.position, b.orientation
+            states[name] = BodyState(
+                b.position,
+                b.orientation,
+                present=b.body is not None,
+                held=held == name,
+                at_rest=b.speed < REST_SPEED and b.spin < REST_SPIN,
+                touches_robot=b.touches_robot,
+                contacts=b.contacts,
+            )
+        self._states = states
+        if held is not None:
+            b = self._bodies[held]
+            b.picked = b.picked or self._clearance(b) >= PICK_CLEARANCE
+            states[held].lifted = b.picked
+        for name, b in self._bodies.items():
+            if name != held:
+                b.picked = False
+        self._poses = Poses(positions, orientations, frozenset(absent))
+        self._gripper = self.arm.grasp_position()
+        self._sensed = None
+        self._tallest = {}
         self._timing.sense_s += time.perf_counter() - start
 
     def _update_grasp(self) -> None:
         grasp = self._grasp
         if grasp is not None:
-            b = self._boxes[grasp.name]
-            if not self.arm.fingers_closing:
+            b = self._bodies[grasp.name]
+            if not self.arm.fingers_closing or b.body is None:
                 self._detach()
             elif b.touches_left and b.touches_right:
                 grasp.lost_ticks = 0
@@ -556,29 +730,14 @@ class PandaWorld:
                 if grasp.lost_ticks >= SLIP_TICKS:
                     self._detach()
                     self._slipped.add(b.name)
-        if self._grasp is None and self.arm.fingers_closing:
-            for b in self._boxes.values():
-                if b.touches_left and b.touches_right:
-                    self._attach(b)
-                    break
+        if self._grasp is None and self.arm.fingers_closing and self._close_on is not None:
+            b = self._bodies[self._close_on]
+            if b.body is not None and b.touches_left and b.touches_right:
+                self._attach(b)
 
-    def _clearance(self, b: _Box) -> float:
-        """Height of the box's lowest point above the surface beneath it (storage plate or table)."""
-        low = self._client().getAABB(b.body)[0][2]
-        x, y = b.position[0], b.position[1]
-        storage = self.scene.storage_area
-        surface = storage.top if storage.contains(x, y) else self.scene.table_area.top
-        return float(low - surface)
-
-    def _rests_on_target(self, b: _Box) -> bool:
-        if b.touches_robot or b.speed >= REST_SPEED or b.spin >= REST_SPIN:
-            return False
-        tx, ty, tz = b.target
-        x, y, z = b.position
-        if math.hypot(x - tx, y - ty) > self.config.place_tolerance or abs(z - tz) > PLACE_HEIGHT_TOLERANCE:
-            return False
-        # A cube rests flat on any face: one of its local axes must be (nearly) vertical. These are the
-        # z components of the local x, y and z axes (the rotation matrix's bottom row).
-        qx, qy, qz, qw = b.orientation
-        vertical = (2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy))
-        return max(abs(v) for v in vertical) >= UPRIGHT_COS
+    def _clearance(self, b: _Body) -> float:
+        """Height of the object's lowest point above the surface beneath it."""
+        if b.body is None:
+            return 0.0
+        low = float(self._client().getAABB(b.body)[0][2])
+        return low - self.surface_below(b.position, exclude=b.name, below=low + 0.005)

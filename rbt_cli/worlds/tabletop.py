@@ -5,12 +5,14 @@ they mean: the instant world and the simulator both sense through :class:`Senses
 each keeps of its objects (poses, what is held, what rests, what touches what). Placeholders: ``{a}``
 and ``{b}`` name objects, ``{c}`` a container or a region, ``{r}`` a region.
 
-Conditions (sensed, never set by actions):
+Conditions (sensed, never set by actions). *Released*: out of the grasp and at rest; a finger brushing
+past a released object does not take it back (the hand leaving a bin full of objects must not make them
+"not in" it for a tick: the tree would go back for them).
 
 - ``{a} picked``: held between the fingers, off its support (the world decides "off": the simulator
   needs 3 cm of clearance).
 - ``{a} placed``: at rest on its ``target`` (within ``place_tolerance`` in the plane, its centre within
-  :data:`HEIGHT_TOLERANCE` of the target's height), upright, released.
+  :data:`HEIGHT_TOLERANCE` of the target's height), upright, released and touching no part of the robot.
 - ``{a} on {b}``: at rest on top of object ``b`` (touching it where the world knows contacts, its
   bottom within :data:`HEIGHT_TOLERANCE` of ``b``'s top, its centre over ``b``'s top face), released.
 - ``{a} in {c}``: a container: at rest, its centre inside the inner footprint and below the wall top;
@@ -225,17 +227,18 @@ class Senses:
         cond: dict[str, bool] = {GRIPPER_EMPTY: holding is None}
         val: dict[str, float] = {}
         table, tol = self.table, self.tolerance
+        # released: out of the grasp (a finger brushing past does not take it back), at rest; placed
+        # also wants no part of the robot touching it (the paper's condition, kept as it was)
         settled: dict[str, bool] = {}  # in the scene, released, at rest
-        rest: dict[str, bool] = {}  # settled and upright: may be placed or on something
+        rest: dict[str, bool] = {}  # settled and upright: may be on something
         half: dict[str, float] = {}
         for o, k_picked, k_present, k_placed, k_dist, k_height, k_target in self._per_object:
             s = states[o.name]
             here = s.present
             cond[k_present] = here
             cond[k_picked] = here and s.lifted
-            still = here and not s.held and not s.touches_robot and s.at_rest
-            settled[o.name] = still
-            resting = rest[o.name] = still and geometry.upright(s.orientation, UPRIGHT_COS) >= 0
+            still = settled[o.name] = here and not s.held and s.at_rest
+            upright = rest[o.name] = still and geometry.upright(s.orientation, UPRIGHT_COS) >= 0
             h = geometry.vertical_half(o, s.orientation)
             half[o.name] = h
             p = s.position
@@ -244,7 +247,7 @@ class Senses:
             if k_placed is not None and k_target is not None and o.target is not None:
                 t = o.target
                 near = math.hypot(p[0] - t[0], p[1] - t[1]) <= tol and abs(p[2] - t[2]) <= HEIGHT_TOLERANCE
-                cond[k_placed] = resting and near
+                cond[k_placed] = upright and near and not s.touches_robot
                 val[k_target] = math.dist(p, t) if here else FAR
         for a, b, k_on, k_dist in self._on:
             sa, sb = states[a.name], states[b.name]

@@ -56,8 +56,8 @@ def test_the_scaffolds_goal_is_the_plugins_condition(task: Path) -> None:
     assert result.exit_code == 1, result.output
     assert result.stdout.splitlines()[1] == (
         "scenario.json: node 'tidy red': subtasks[0].post[0]: 'red in storage' is not a sensed condition "
-        "(known: blue on red, blue picked, blue placed, blue present, gripper empty, red on blue, red picked, "
-        "red placed, red present)"
+        "(known: blue on red, blue picked, blue placed, blue present, gripper empty, red on blue, "
+        "red picked, red placed, red present)"
     )
 
 

@@ -11,6 +11,7 @@ from typing import Any
 
 import pytest
 
+from rbt_cli.events import FailureReason
 from rbt_cli.sim.layout import default_config
 from rbt_cli.worlds.base import Disturbance, SkillState, WorldConfig
 
@@ -118,7 +119,7 @@ def test_moving_a_held_box_releases_it(make_world: Any, drive: Any) -> None:
     obs = world.sense()
     assert obs.holding is None and not obs.conditions["r_box picked"]
     assert place.poll() == replace(place.poll(), state=FAILED)
-    assert place.poll().reason == "box taken from the gripper"
+    assert place.poll().reason == "r_box taken from the gripper"
 
 
 def test_picking_another_box_drops_the_held_one(make_world: Any, drive: Any) -> None:
@@ -140,7 +141,10 @@ def _far_box_config() -> WorldConfig:
 def test_box_out_of_reach_is_unreachable(make_world: Any, drive: Any) -> None:
     world = make_world(_far_box_config())
     status, _ = drive(world, world.skill("pick", {"a": "r_box"}))
-    assert (status.state, status.reason) == (FAILED, "unreachable")
+    assert (status.state, status.code) == (FAILED, FailureReason.UNREACHABLE)
+    assert status.reason == (
+        "unreachable: r_box at [0.970, 0.000, 0.025] is 1.02 m from the shoulder; the Panda reaches 0.80 m"
+    )
 
 
 def test_ik_that_cannot_converge_is_unreachable(

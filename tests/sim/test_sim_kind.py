@@ -1,0 +1,82 @@
+"""The sim kind's checks before any physics: reach (naming the limit), room in containers and regions,
+the physics rate. Pure Python: no pybullet."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from rbt_cli.sim.kind import check
+from rbt_cli.sim.layout import default_config, reach_problem
+from rbt_cli.worlds.base import ContainerConfig, ObjectConfig, Region
+from rbt_cli.worlds.tabletop import COLORS
+
+
+def cube(name: str, x: float, y: float, size: float = 0.05) -> ObjectConfig:
+    return ObjectConfig(name, COLORS["red"], (x, y, size / 2), size=size)
+
+
+def problems(**kw: object) -> list[tuple[str, str]]:
+    return [(p.path, p.message) for p in check(default_config(**kw))]
+
+
+def test_the_default_scene_passes() -> None:
+    assert problems() == []
+
+
+def test_reach_problems_name_the_limit() -> None:
+    assert reach_problem((0.5, 0.0, 0.025)) is None
+    assert reach_problem((0.95, 0.0, 0.025)) == "1.00 m from the shoulder; the Panda reaches 0.80 m"
+    assert reach_problem((0.1, 0.0, 0.025)) == "0.10 m from the base's axis, closer than 0.25 m to the base"
+
+
+def test_objects_and_targets_out_of_reach() -> None:
+    far = ObjectConfig("far", COLORS["red"], (0.9, 0.0, 0.025), (0.1, 0.0, 0.025))
+    assert problems(objects=(far,)) == [
+        (
+            "objects[0].position",
+            "[0.900, 0.000, 0.025] is beyond the Panda's reach from its base at [0.000, 0.000, 0.000]: "
+            "0.95 m from the shoulder; the Panda reaches 0.80 m",
+        ),
+        (
+            "objects[0].target",
+            "[0.100, 0.000, 0.025] is beyond the Panda's reach from its base at [0.000, 0.000, 0.000]: "
+            "0.10 m from the base's axis, closer than 0.25 m to the base",
+        ),
+    ]
+
+
+def test_a_container_out_of_reach_and_one_without_room() -> None:
+    objects = (cube("a", 0.45, 0.1),)
+    far = ContainerConfig("far", (0.95, 0.0), (0.2, 0.2, 0.06))
+    tiny = ContainerConfig("tiny", (0.5, -0.3), (0.08, 0.08, 0.05))  # 6 cm inside: no room for the fingers
+    got = problems(objects=objects, containers=(far, tiny))
+    assert [path for path, _ in got] == ["containers[0].position", "containers[1]"]
+    assert "the Panda reaches 0.80 m" in got[0][1]
+    assert got[1][1].startswith(
+        "no free spot within the Panda's reach for a (radius 0.035 m) in this container"
+    )
+
+
+def test_a_region_whose_reachable_part_is_full() -> None:
+    objects = (cube("a", 0.45, 0.1), cube("b", 0.45, -0.3))
+    half_out = Region((0.72, -0.05), (1.0, 0.05))  # mostly beyond reach: what is left is too small
+    taken = Region((0.40, -0.35), (0.50, -0.25))  # b fills it
+    got = problems(
+        objects=objects, regions={"out": half_out, "taken": taken, "ok": Region((0.3, 0.2), (0.5, 0.35))}
+    )
+    assert [path for path, _ in got] == ["regions.out", "regions.taken"]
+    assert all("no free spot within the Panda's reach" in m and "this region" in m for _, m in got)
+
+
+def test_the_physics_rate_is_still_checked() -> None:
+    assert problems(tick_hz=7.0) == [
+        ("tick_hz", "physics_hz / tick_hz must be a whole number >= 1, got 34.2857 (240 / 7 Hz)")
+    ]
+
+
+def test_the_kind_does_not_import_pybullet() -> None:
+    code = "import sys, rbt_cli.sim.kind; rbt_cli.sim.kind.check(rbt_cli.sim.layout.default_config()); "
+    code += "print('pybullet' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
