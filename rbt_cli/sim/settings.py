@@ -9,8 +9,19 @@ from typing import Any
 
 #: JSON Schema ``properties`` of the simulator's own ``world`` settings.
 SCHEMA: dict[str, Any] = {
-    "physics_hz": {"type": "number", "exclusiveMinimum": 0, "maximum": 10000},
-    "skill_timeout_s": {"type": "number", "exclusiveMinimum": 0},
+    "physics_hz": {
+        "type": "number",
+        "minimum": 60,
+        "maximum": 10000,
+        "description": "Physics steps per sim second, 60-10000 and a whole multiple of tick_hz (the "
+        "shipped scenarios are tuned and measured at 240).",
+    },
+    "skill_timeout_s": {
+        "type": "number",
+        "exclusiveMinimum": 0,
+        "maximum": 600,
+        "description": "Sim seconds before any skill gives up, at most 600 (without it: each verb its own).",
+    },
 }
 
 
