@@ -23,7 +23,7 @@ from rbt_cli.scenario.world import within
 from rbt_cli.tree.instantiate import Instantiator, PlanNode
 from rbt_cli.tree.spec import SubtaskSpec
 from rbt_cli.worlds import geometry, tabletop
-from rbt_cli.worlds.base import ObjectConfig, Region, SkillPattern, WorldConfig
+from rbt_cli.worlds.base import WALL, ObjectConfig, Region, SkillPattern, WorldConfig
 
 GRASP_WIDTH, GRASP_HEIGHT = tabletop.GRASP_WIDTH, tabletop.GRASP_HEIGHT
 REGION_ROOM = geometry.REGION_ROOM
@@ -168,6 +168,17 @@ class _Tasks:
                 for o in world.objects
                 if o.present and o.name not in names and within(geometry.footprint(o), area)
             ]
+            if container is not None:  # '{a} in {c}' wants the centre below the wall top
+                for n in names:
+                    o = world.object(n)
+                    wall = container.size[2]
+                    if WALL + o.height / 2 >= wall:
+                        message = (
+                            f"'{n}' ({o.height:.3f} m tall) resting on its floor has its centre "
+                            f"{WALL + o.height / 2:.3f} m up, not below the {wall:.3f} m wall top: it can "
+                            f"never be 'in {place}' (the walls must be over {WALL + o.height / 2:.3f} m)"
+                        )
+                        self.err(place, f"{where}.size", message)
             radii = [world.object(n).radius for n in names]
             fit = geometry.pack(area, radii, occupied, wall_room=room, room=room)
             if len(fit) < len(radii):

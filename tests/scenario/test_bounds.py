@@ -66,3 +66,17 @@ def test_an_object_no_subtask_mentions_is_a_warning(tmp_path: Path) -> None:
         "leaves it where it is"
         for i, o in ((1, "g_box"), (2, "r_box"))
     ]
+
+
+def test_an_object_too_tall_for_its_bins_walls_can_never_be_in_it(tmp_path: Path) -> None:
+    doc = json.loads((ROOT / "scenarios/clear-table.json").read_text())
+    doc["ltm"] = str(ROOT / "ltm")
+    doc["world"]["containers"][0]["size"][2] = 0.04  # the can is 0.08 m tall: centre 0.05 m up
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    errors = [p.render() for p in check_scenario(path, builtin_registry()).errors]
+    assert errors == [
+        f"{path}: node 'bin': world.containers[0].size: 'can' (0.080 m tall) resting on its floor has its "
+        "centre 0.050 m up, not below the 0.040 m wall top: it can never be 'in bin' (the walls must be "
+        "over 0.050 m)"
+    ]
