@@ -77,11 +77,19 @@ def run(
         help="A live view of the tree coloured by status, the loaded branch, a bar per subtask "
         "priority, the running skill and its phase, the last events (plain lines when not a terminal).",
     ),
-    speed: float = typer.Option(
-        0.0,
+    speed: float | None = typer.Option(
+        None,
         "--speed",
         min=0.0,
-        help="Pace the run to the wall clock: 1 = real time, 2 = twice as fast, 0 = unpaced.",
+        help="Pace the run to the wall clock: 1 = real time, 2 = twice as fast, 0 = unpaced "
+        "(default: unpaced; 1 with --gui).",
+        show_default=False,
+    ),
+    gui: bool = typer.Option(
+        False,
+        "--gui",
+        help="Show the run in pybullet's own window (needs a display; xvfb-run works), paced to real "
+        "time unless --speed says otherwise. The same physics and outcome as headless.",
     ),
     output: OutputFormat = typer.Option(
         OutputFormat.text,
@@ -119,6 +127,8 @@ def run(
       rbt run scenarios/case2.json --live --speed 1     # watch the tree tick, in real time
 
       rbt run scenarios/disturbance.json --video out/disturbance.gif
+
+      rbt run bins --gui                                 # in pybullet's window, in real time
 
       rbt run my_task.json --mode my_world --plugin ./my_world.py   # a world from a plugin
 
@@ -172,9 +182,12 @@ def run(
         video_fps=fps,
         video_size=size,
         preemption=preemption.value if preemption else None,
+        window=gui,
     )
     from rbt_cli.runtime.pacing import Pacer
 
+    if speed is None:
+        speed = 1.0 if gui else 0.0
     observers: list[Observer] = [Pacer(speed)] if speed else []
     if live and text:
         from rbt_cli.live import LiveView

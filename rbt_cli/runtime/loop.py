@@ -49,13 +49,20 @@ class RunOptions:
     video_size: tuple[int, int] = (640, 480)
     trace_statuses: bool = False  # record every visited node's status in each TickRecord
     preemption: PreemptionPolicyName | None = None  # override the scenario's policy
+    window: bool = False  # open the world in a window (rbt run --gui), if its kind has one
 
 
-def open_world(scenario: Scenario, registry: Registry) -> World:
-    """Open a world of the scenario's kind; its configuration errors point into the scenario's ``world``."""
+def open_world(scenario: Scenario, registry: Registry, *, window: bool = False) -> World:
+    """Open a world of the scenario's kind (``window``: one that shows itself, ``rbt run --gui``); its
+    configuration errors point into the scenario's ``world``."""
     kind = registry.world_kind(scenario.kind)
+    opener = kind.open
+    if window:
+        if kind.open_window is None:
+            raise RunError(f"the {kind.name} world has no window (--gui): run it with --mode sim")
+        opener = kind.open_window
     try:
-        return kind.open(scenario.world)
+        return opener(scenario.world)
     except RunError:
         raise
     except RbtError as e:
@@ -86,7 +93,7 @@ def run_scenario(
         if path is not None:
             _refuse_input(option, path, scenario)
     if world is None:
-        world = open_world(scenario, registry)
+        world = open_world(scenario, registry, window=options.window)
     watchers = list(observers)
     try:
         rbt.attach(world)

@@ -91,6 +91,19 @@ def accept(config: WorldConfig, point: Vec3) -> bool:
     return reachable(point, config.robot_base)
 
 
+def open_window(config: WorldConfig) -> World:
+    """The simulated world in pybullet's own window (``rbt run --gui``): the same physics as headless."""
+    import os
+
+    if not os.environ.get("DISPLAY"):
+        raise RunError("--gui needs a display (DISPLAY is not set); without one: xvfb-run rbt run ... --gui")
+    try:
+        from rbt_cli.sim.world import PandaWorld
+    except ImportError as e:
+        raise RunError(f"the simulator is not available: {e}") from None
+    return PandaWorld(config, gui=True)
+
+
 def open_world(config: WorldConfig) -> World:
     try:
         from rbt_cli.sim.world import PandaWorld
@@ -111,4 +124,5 @@ KIND = WorldKind(
     settings=sim_settings.SCHEMA,
     accept=accept,
     tabletop=True,
+    open_window=open_window,
 )

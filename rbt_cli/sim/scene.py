@@ -307,6 +307,35 @@ def camera_matrices(
     return tuple(view), tuple(projection)
 
 
+def camera_pose(config: WorldConfig) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """The eye and target of :func:`camera_matrices` (a 4:3 picture)."""
+    bx, by, _ = config.robot_base
+    top = config.table_height
+    points = [(x - bx, y - by) for x, y in content_points(config)]
+    target = (bx + _DEFAULT_TARGET[0], by + _DEFAULT_TARGET[1], top + _DEFAULT_TARGET[2])
+    eye = (bx + _DEFAULT_EYE[0], by + _DEFAULT_EYE[1], top + _DEFAULT_EYE[2])
+    if not all(geometry.inside(DEFAULT_VIEW, q) for q in points):
+        eye, target = _framing(points, (bx, by, top), 4 / 3)
+    return eye, target
+
+
+#: how much closer than the snapshots' camera pybullet's window looks (its lens is wider)
+WINDOW_ZOOM = 0.55
+
+
+def aim_window(p: Any, config: WorldConfig) -> None:
+    """Point pybullet's window (``rbt run --gui``) where the snapshots look from."""
+    eye, target = camera_pose(config)
+    dx, dy, dz = (e - t for e, t in zip(eye, target, strict=True))
+    distance = math.sqrt(dx * dx + dy * dy + dz * dz)
+    yaw = math.degrees(math.atan2(dy, dx)) + 90.0  # pybullet's yaw 0 looks along +y
+    pitch = -math.degrees(math.asin(dz / distance))
+    # the window's own lens is wider than the snapshots' 45 degrees: come closer to fill it alike
+    p.resetDebugVisualizerCamera(
+        cameraDistance=distance * WINDOW_ZOOM, cameraYaw=yaw, cameraPitch=pitch, cameraTargetPosition=target
+    )
+
+
 def _framing(
     points: list[tuple[float, float]], origin: tuple[float, float, float], aspect: float
 ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:

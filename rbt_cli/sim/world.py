@@ -75,6 +75,7 @@ CONSTRAINT_FORCE = 200.0  # N, the fixed grasp constraint's strength
 # pybullet's default is 50 solver iterations; 20 holds a fixed-base arm and a 0.1 kg box as well, in
 # about half the physics time (20/20 seeds sorted either way).
 SOLVER_ITERATIONS = 20
+GUI_SETTLE_S = 0.5  # wall seconds the GUI window gets to come up (and say what it says) before the run
 # What the simulator can build (the scenario schema's bounds; graspability is the scenario's check).
 MIN_SIDE, MAX_NARROW, MAX_SIDE, MAX_HEIGHT = 0.02, 0.15, 0.3, 0.15
 MIN_MASS, MAX_MASS = 0.05, 0.5
@@ -228,7 +229,10 @@ class PandaWorld:
     Raises :class:`SimError` (naming the field) for an invalid configuration, before connecting.
     """
 
-    def __init__(self, config: WorldConfig) -> None:
+    def __init__(self, config: WorldConfig, *, gui: bool = False) -> None:
+        """``gui``: show pybullet's own window (needs a display) instead of running headless (DIRECT);
+        the physics is the same."""
+        self.gui = gui
         settings = SimSettings.of(config.settings)
         problems = _check_config(config, settings)
         if problems:
@@ -262,8 +266,11 @@ class PandaWorld:
         with quiet_fds():
             from pybullet_utils.bullet_client import BulletClient  # type: ignore[import-untyped]
 
-            self._p = BulletClient(connection_mode=pb.DIRECT)
+            self._p = BulletClient(connection_mode=pb.GUI if self.gui else pb.DIRECT)
             p = self._p
+            if self.gui:  # the scene alone, seen as the snapshots see it; no side panels, no shadows
+                p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)
+                p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 0)
             p.resetSimulation()
             p.setPhysicsEngineParameter(
                 fixedTimeStep=1.0 / self.settings.physics_hz,
@@ -272,6 +279,13 @@ class PandaWorld:
             )
             p.setGravity(0.0, 0.0, -9.81)
             self.scene = scene.build(p, data.getDataPath(), self.config)
+            if self.gui:
+                scene.aim_window(p, self.config)
+                p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 1)
+                # the window's thread prints its OpenGL details on stdout once it draws: let it, here,
+                # where fd 1 goes nowhere (a --format json reader must get only JSON)
+                p.getDebugVisualizerCamera()
+                time.sleep(GUI_SETTLE_S)
         self.arm = panda.PandaArm(p, self.scene.robot, self._tick_period, self._timing)
         self.arm.reset_to(self.config.gripper_start)
         error = self.arm.error_to_goal()
@@ -306,8 +320,9 @@ class PandaWorld:
         """Disconnect the pybullet client. Safe to call more than once."""
         p, self._p = self._p, None
         if p is not None:
-            # Already gone (e.g. the physics server died): then there is nothing left to release.
-            with contextlib.suppress(Exception):
+            # Already gone (e.g. the physics server died): then there is nothing left to release. The
+            # GUI's C code says goodbye on stdout, which a --format json reader must not get.
+            with contextlib.suppress(Exception), quiet_fds():
                 p.disconnect()
 
     def _client(self) -> Any:

@@ -392,6 +392,8 @@ class WorldKind:
     accept: Callable[[WorldConfig, Vec3], bool] | None = None
     vocabulary: Callable[[WorldConfig], Vocabulary] | None = None
     provider: str = "built-in"
+    #: open a world that shows itself in a window (``rbt run --gui``), if the kind can
+    open_window: Callable[[WorldConfig], World] | None = None
     #: objects rest on a table top (SPEC §5): the scenario layer checks that each rests on the table,
     #: a container floor or another object, and is neither inside the table nor floating
     tabletop: bool = False

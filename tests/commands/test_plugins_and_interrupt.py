@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import default_signals
 from typer.testing import CliRunner
 
 from rbt_cli.cli import app
@@ -85,8 +86,9 @@ def test_a_signal_halts_flushes_and_exits_128_plus_its_number(
         str(trace),
     ]
     proc = subprocess.Popen(
-        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env(), cwd=ROOT
-    )
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env(), cwd=ROOT,
+        preexec_fn=default_signals,
+    )  # fmt: skip
     deadline = time.monotonic() + 60
     while (not trace.exists() or trace.stat().st_size < 10_000) and time.monotonic() < deadline:
         time.sleep(0.05)

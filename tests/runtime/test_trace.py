@@ -15,6 +15,7 @@ from typing import Any
 import jsonschema
 import py_trees
 import pytest
+from conftest import default_signals
 from typer.testing import CliRunner
 
 from rbt_cli.cli import app
@@ -179,7 +180,10 @@ def test_ctrl_c_leaves_whole_lines_and_a_summary(tmp_path: Path) -> None:
            "--plugin", "forever_plugin", "--max-ticks", "100000000", "--trace", str(trace)]  # fmt: skip
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(PLUGINS), env.get("PYTHONPATH", "")])
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT)
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT,
+        preexec_fn=default_signals,
+    )  # fmt: skip
     deadline = time.monotonic() + 60
     while (not trace.exists() or trace.stat().st_size < 10_000) and time.monotonic() < deadline:
         time.sleep(0.05)

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import default_signals
 from typer.testing import CliRunner
 
 from rbt_cli.cli import app
@@ -115,7 +116,9 @@ def test_ctrl_c_keeps_every_finished_run_and_resume_finishes_the_sweep(tmp_path:
     out = tmp_path / "r.sqlite"
     args = [CASE2, "-m", "instant", "--seeds", "40", "--out", str(out), "--plugin", SLOW, "--max-ticks", "5"]
     cmd = [sys.executable, "-m", "rbt_cli", "sweep", *args]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_signals
+    )
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         time.sleep(0.05)
