@@ -39,11 +39,17 @@ def load_shipped():  # type: ignore[no-untyped-def]
     return load
 
 
-def default_signals() -> None:
-    """``preexec_fn`` for a child a test will signal: default dispositions for SIGINT and SIGHUP, which a
-    harness may have set to "ignore" (a shell's background job ignores SIGINT; nohup, SIGHUP) and a
-    child would inherit. rbt keeps an inherited "ignore", on purpose (a sweep's workers rely on it)."""
+def _default_signals() -> None:
     import signal
 
     for sig in (signal.SIGINT, signal.SIGHUP, signal.SIGTERM):
         signal.signal(sig, signal.SIG_DFL)
+
+
+@pytest.fixture
+def default_signals():  # type: ignore[no-untyped-def]
+    """A ``preexec_fn`` for a child a test will signal: default dispositions for SIGINT, SIGHUP and
+    SIGTERM, which a harness may have set to "ignore" (a shell's background job ignores SIGINT; nohup,
+    SIGHUP) and a child would inherit. rbt keeps an inherited "ignore", on purpose (a sweep's workers
+    rely on it)."""
+    return _default_signals

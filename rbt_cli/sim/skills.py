@@ -393,6 +393,15 @@ class PickSkill(_ArmSkill):
         self._opened = -1.0  # the width the fingers were last opened to
         self._descend_xy = (0.0, 0.0)  # where the object was when the descent began
         self._chosen = (0.0, 0.0)  # (yaw, width) the descent grasps at
+        self._choice: tuple[tuple[object, ...], tuple[float, float]] | None = None  # (where, _grasp there)
+
+    def _grasp_choice(self, x: float, y: float, orientation: tuple[float, ...]) -> tuple[float, float]:
+        """:func:`_grasp` for the object where it is now, worked out again only when it has moved or
+        turned (it looks at every neighbour: not once per tick while the arm travels above it)."""
+        key = (round(x, 3), round(y, 3), tuple(round(q, 3) for q in orientation))
+        if self._choice is None or self._choice[0] != key:
+            self._choice = (key, _grasp(self._world, self._obj))
+        return self._choice[1]
 
     def _begin(self) -> None:
         world = self._world
@@ -425,7 +434,7 @@ class PickSkill(_ArmSkill):
             far = self._unreachable((x, y, z), self._obj)
             if far is not None:
                 return self._fail(far.reason, FailureReason.UNREACHABLE)
-            yaw, width = _grasp(world, self._obj)
+            yaw, width = self._grasp_choice(x, y, s.orientation)
             if self._opened != width:
                 arm.open_fingers(width)
                 self._opened = width

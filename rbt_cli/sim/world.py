@@ -18,11 +18,11 @@ Sensing (every tick, from the world, never from skill flags; read at the end of 
 skill's ``poll`` and the tree's conditions see the same state within a tick). Each object's
 :class:`~rbt_cli.worlds.tabletop.BodyState` is read from pybullet: its pose, whether it is present and
 held, ``lifted`` (the picked latch below), ``at_rest`` (slower than :data:`REST_SPEED` and
-:data:`REST_SPIN`), ``touches_robot`` and ``contacts`` (the objects and containers it touches, from one
-``getContactPoints`` per object). The conditions and values are then those of one
-:class:`~rbt_cli.worlds.tabletop.Senses`, the same as in the instant world (``{a} placed``, ``{a} on
-{b}``, ``{a} in {c}``, ``{a} present``, ``gripper empty`` and the distances); they are computed once
-per tick, when first asked for.
+:data:`REST_SPIN`) and ``touches_robot`` (from the robot's contact points with it); what else it
+touches (:meth:`PandaWorld.contacts`, the objects and containers) is read only when a condition needs
+it. The conditions and values are then those of one :class:`~rbt_cli.worlds.tabletop.Senses`, the
+same as in the instant world (``{a} placed``, ``{a} on {b}``, ``{a} in {c}``, ``{a} present``,
+``gripper empty`` and the distances); they are computed once per tick, when first asked for.
 
 ``lifted`` (``{a} picked``): held and at least :data:`PICK_CLEARANCE` clear of the surface below it
 (the table, the storage plate, a bin's floor or wall, or the top of another object). Once true it stays
@@ -119,8 +119,9 @@ class _Body:
     touches_left: bool = False
     touches_right: bool = False
     touches_robot: bool = False
-    contacts: frozenset[str] = frozenset()
-    touches_any: bool = False  # anything but the robot (the table, a plate, an object, a bin)
+    # (touches anything but the robot, the named objects and bins it touches); None: not read since the
+    # last refresh (PandaWorld._others reads it when asked)
+    others: tuple[bool, frozenset[str]] | None = None
     picked: bool = False
 
     @property
@@ -532,7 +533,28 @@ class PandaWorld:
 
     def touches_any(self, name: str) -> bool:
         """Whether ``name`` touches anything but the robot (its support, say)."""
-        return self._bodies[name].touches_any
+        return self._others(name)[0]
+
+    def contacts(self, name: str) -> frozenset[str]:
+        """The objects and containers ``name`` touches, as sensed now (``Senses`` asks when it needs)."""
+        return self._others(name)[1]
+
+    def _others(self, name: str) -> tuple[bool, frozenset[str]]:
+        """``(touches anything but the robot, the named things it touches)``, read once per refresh."""
+        b = self._bodies[name]
+        if b.others is None:
+            touched: set[str] = set()
+            other = False
+            if b.body is not None:
+                robot, names = self.arm.body, self._names
+                for c in self._client().getContactPoints(bodyA=b.body):
+                    if c[2] != robot:
+                        other = True
+                        n = names.get(c[2])
+                        if n is not None:
+                            touched.add(n)
+            b.others = (other, frozenset(touched) if touched else _NOTHING)
+        return b.others
 
     def grasp_offset(self) -> Vec3 | None:
         """The held object's centre minus the grasp point (world axes), as attached; None when empty."""
@@ -626,7 +648,7 @@ class PandaWorld:
         sensed = self._sensed
         if sensed is None:
             holding = self._grasp.name if self._grasp else None
-            sensed = self._sensed = self._senses.sense(self._states, self._gripper, holding)
+            sensed = self._sensed = self._senses.sense(self._states, self._gripper, holding, self.contacts)
         return sensed
 
     def _detach(self) -> None:
@@ -671,7 +693,6 @@ class PandaWorld:
         p = self._client()
         robot = self.arm.body
         left, right = self.arm.finger_links
-        names = self._names
         for b in self._bodies.values():
             if b.body is None:
                 continue
@@ -681,21 +702,12 @@ class PandaWorld:
             lin, ang = p.getBaseVelocity(b.body)
             b.speed = math.sqrt(lin[0] ** 2 + lin[1] ** 2 + lin[2] ** 2)
             b.spin = math.sqrt(ang[0] ** 2 + ang[1] ** 2 + ang[2] ** 2)
-            links: set[int] = set()
-            touched: set[str] = set()
-            other = False
-            for c in p.getContactPoints(bodyA=b.body):
-                if c[2] == robot:
-                    links.add(c[4])
-                else:
-                    other = True
-                    n = names.get(c[2])
-                    if n is not None:
-                        touched.add(n)
+            # the robot's contacts now (the grasp model needs them every tick); the others only when
+            # asked (what touches what: a few conditions need it, and most ticks none does)
+            links = {c[4] for c in p.getContactPoints(bodyA=b.body, bodyB=robot)}
             b.touches_left, b.touches_right = left in links, right in links
             b.touches_robot = bool(links)
-            b.touches_any = other
-            b.contacts = frozenset(touched) if touched else _NOTHING
+            b.others = None
 
         if tick:
             self._update_grasp()
@@ -716,7 +728,6 @@ class PandaWorld:
                 held=held == name,
                 at_rest=b.speed < REST_SPEED and b.spin < REST_SPIN,
                 touches_robot=b.touches_robot,
-                contacts=b.contacts,
             )
         self._states = states
         if held is not None:

@@ -33,6 +33,8 @@ def yaw_of(q: Quat) -> float:
 def vertical_half(o: ObjectConfig, q: Quat = (0.0, 0.0, 0.0, 1.0)) -> float:
     """Half the object's vertical extent at orientation ``q`` (its half height when upright)."""
     x, y, z, w = q
+    if x * x + y * y < 1e-12:  # turned about the vertical only (objects at rest, mostly): half its height
+        return o.dims[2] / 2
     # the z components of the object's local axes: the rotation matrix's bottom row
     r20, r21, r22 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
     sx, sy, sz = o.dims
@@ -45,7 +47,10 @@ def vertical_half(o: ObjectConfig, q: Quat = (0.0, 0.0, 0.0, 1.0)) -> float:
 def upright(q: Quat, cos_limit: float) -> int:
     """Which local axis points up (0, 1, 2), or -1 when none is within ``acos(cos_limit)`` of vertical."""
     x, y, z, w = q
-    row = (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
+    r22 = 1 - 2 * (x * x + y * y)
+    if r22 >= cos_limit or -r22 >= cos_limit:  # the usual case, decided without the other two
+        return 2
+    row = (2 * (x * z - w * y), 2 * (y * z + w * x), r22)
     best = max(range(3), key=lambda i: abs(row[i]))
     return best if abs(row[best]) >= cos_limit else -1
 

@@ -31,7 +31,7 @@ Values (metres; an object not in the scene is :data:`FAR` away):
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from rbt_cli.ltm.template import compile_pattern
@@ -221,9 +221,15 @@ class Senses:
         ]
 
     def sense(
-        self, states: Mapping[str, BodyState], gripper: Vec3, holding: str | None
+        self,
+        states: Mapping[str, BodyState],
+        gripper: Vec3,
+        holding: str | None,
+        contacts: Callable[[str], frozenset[str]] | None = None,
     ) -> tuple[dict[str, bool], dict[str, float]]:
-        """``(conditions, values)`` of one instant."""
+        """``(conditions, values)`` of one instant. ``contacts(name)``: what an object touches, asked
+        only where geometry alone does not decide (a world that knows contacts but reads them lazily);
+        otherwise each state's own ``contacts`` (None: geometry alone)."""
         cond: dict[str, bool] = {GRIPPER_EMPTY: holding is None}
         val: dict[str, float] = {}
         table, tol = self.table, self.tolerance
@@ -261,7 +267,11 @@ class Senses:
                 rest[a.name]
                 and abs(pa[2] - half[a.name] - top) <= HEIGHT_TOLERANCE
                 and geometry.over_top(b, pb, geometry.yaw_of(sb.orientation), (pa[0], pa[1]))
-                and (sa.contacts is None or b.name in sa.contacts)
+                and (
+                    b.name in contacts(a.name)
+                    if contacts is not None
+                    else sa.contacts is None or b.name in sa.contacts
+                )
             )
         for a, inner, wall_top, floor, k_in, k_dist, centre in self._containers:
             s = states[a.name]

@@ -9,9 +9,9 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
-from conftest import default_signals
 from typer.testing import CliRunner
 
 from rbt_cli.cli import app
@@ -66,7 +66,7 @@ def test_a_missing_plugin_is_a_clear_error() -> None:
      (signal.SIGHUP, 129, "interrupted by SIGHUP at tick ")],
 )  # fmt: skip
 def test_a_signal_halts_flushes_and_exits_128_plus_its_number(
-    tmp_path: Path, sig: signal.Signals, code: int, said: str
+    tmp_path: Path, sig: signal.Signals, code: int, said: str, default_signals: Any
 ) -> None:
     """Ctrl-C, SIGTERM and SIGHUP all end a run at a tick boundary: summary printed, trace whole."""
     trace = tmp_path / "t.jsonl"

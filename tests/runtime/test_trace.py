@@ -15,7 +15,6 @@ from typing import Any
 import jsonschema
 import py_trees
 import pytest
-from conftest import default_signals
 from typer.testing import CliRunner
 
 from rbt_cli.cli import app
@@ -174,7 +173,7 @@ def test_a_budget_stop_ends_with_the_summary(tmp_path: Path) -> None:
     assert lines[-1]["outcome"] == "budget" and lines[-1]["ticks"] == 3 == len(lines) - 2
 
 
-def test_ctrl_c_leaves_whole_lines_and_a_summary(tmp_path: Path) -> None:
+def test_ctrl_c_leaves_whole_lines_and_a_summary(tmp_path: Path, default_signals: Any) -> None:
     trace = tmp_path / "t.jsonl"
     cmd = [sys.executable, "-m", "rbt_cli", "run", str(ROOT / "scenarios/case1.json"), "-m", "instant",
            "--plugin", "forever_plugin", "--max-ticks", "100000000", "--trace", str(trace)]  # fmt: skip

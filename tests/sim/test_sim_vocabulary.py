@@ -151,7 +151,7 @@ def test_a_tower_of_three(make_world: Any, drive: Any) -> None:
     obs = world.sense()
     assert obs.conditions["b on c"] and obs.conditions["a on b"]
     assert not obs.conditions["a on c"] and not obs.conditions["c on b"]
-    assert {"b"} <= world.state("a").contacts and {"a", "c"} <= world.state("b").contacts  # from contacts
+    assert {"b"} <= world.contacts("a") and {"a", "c"} <= world.contacts("b")  # from contacts
     p = world.positions()
     for upper, lower in (("b", "c"), ("a", "b")):
         assert math.dist(p[upper][:2], p[lower][:2]) < 0.01

@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import default_signals
 from typer.testing import CliRunner
 
 from rbt_cli.cli import app
@@ -112,7 +111,9 @@ def test_a_results_file_of_another_sweep_is_refused(tmp_path: Path) -> None:
     assert result.exit_code == 1 and "is not an rbt sweep results file" in result.stderr
 
 
-def test_ctrl_c_keeps_every_finished_run_and_resume_finishes_the_sweep(tmp_path: Path) -> None:
+def test_ctrl_c_keeps_every_finished_run_and_resume_finishes_the_sweep(
+    tmp_path: Path, default_signals: Any
+) -> None:
     out = tmp_path / "r.sqlite"
     args = [CASE2, "-m", "instant", "--seeds", "40", "--out", str(out), "--plugin", SLOW, "--max-ticks", "5"]
     cmd = [sys.executable, "-m", "rbt_cli", "sweep", *args]
