@@ -23,6 +23,19 @@ def escape(text: str) -> str:
     return "".join(out)
 
 
+#: the longest file, node or path, and the longest message, that one rendered problem shows
+MAX_NAME = 200
+MAX_MESSAGE = 400
+
+
+def shorten(text: str, limit: int) -> str:
+    """``text``, or its start and how many characters were left out when it is longer than ``limit``."""
+    if len(text) <= limit:
+        return text
+    cut = limit - 30
+    return f"{text[:cut]}… ({len(text) - cut} more characters)"
+
+
 def _natural(text: str) -> tuple[tuple[int, int | str], ...]:
     """Sort key that orders digit runs as numbers: ``children[2]`` before ``children[10]``."""
     return tuple((0, int(t)) if t.isascii() and t.isdigit() else (1, t) for t in _DIGITS.split(text) if t)
@@ -51,13 +64,16 @@ class Problem:
         return self.sort_key() < other.sort_key()
 
     def render(self) -> str:
-        parts = [escape(self.file)] if self.file else []
+        """One line: control characters escaped, and no part so long that it buries the rest (a
+        5 MB value echoed back is shortened, saying how much was left out)."""
+        parts = [shorten(escape(self.file), MAX_NAME)] if self.file else []
         if self.node:
-            parts.append(f"node {escape_quoted(self.node)}")
+            parts.append(f"node {shorten(escape_quoted(self.node), MAX_NAME)}")
         if self.path:
-            parts.append(escape(self.path))
+            parts.append(shorten(escape(self.path), MAX_NAME))
         head = ": ".join(parts)
-        return f"{head}: {self.message}" if head else self.message
+        message = shorten(escape(self.message), MAX_MESSAGE)
+        return f"{head}: {message}" if head else message
 
     def as_dict(self) -> dict[str, str]:
         return {"file": self.file, "node": self.node, "path": self.path, "message": self.message}
