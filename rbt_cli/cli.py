@@ -58,4 +58,11 @@ _register()
 
 
 def main() -> None:
+    import os
+    import sys
+
+    # a closed stdout or stderr (`rbt run ... >&-`): Python gives None; what would go there goes nowhere
+    for name in ("stdout", "stderr"):
+        if getattr(sys, name) is None:
+            setattr(sys, name, open(os.devnull, "w", encoding="utf-8"))  # noqa: SIM115 -- for the process
     app()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import functools
 import os
 import sys
@@ -12,7 +13,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape as markup_escape
 
-from rbt_cli.errors import RbtError
+from rbt_cli.errors import RbtError, escape, shorten
 
 if TYPE_CHECKING:
     from rbt_cli.registry import Registry
@@ -77,6 +78,12 @@ def guarded(func: F) -> F:
             raise typer.Exit(141) from None
         except (typer.Exit, typer.Abort, SystemExit):
             raise
+        except OSError as e:  # the system refused (a name too long, a full disk): say what, not "a bug"
+            where = f"{shorten(str(e.filename), 200)}: " if e.filename else ""
+            if not where and e.errno == errno.ENOSPC:
+                where = "cannot write the output: "
+            err_console.print(f"[bold red]error:[/] {markup_escape(escape(where + (e.strerror or str(e))))}")
+            raise typer.Exit(1) from None
         except Exception as e:  # a bug: say so plainly, keep the traceback for RBT_DEBUG=1
             if os.environ.get("RBT_DEBUG"):
                 raise

@@ -234,6 +234,8 @@ def bench(
         render(report, PipeConsole(highlight=False, width=None if stdout_is_tty() else 140))
     if plot is not None:
         err_console.print(f"[dim]plot written to {plot}[/]")
+    if report.rows and all(r.skipped for r in report.rows):  # nothing was measured: not a success
+        raise typer.Exit(1)
 
 
 def _check_plot_target(path: Path) -> None:

@@ -100,7 +100,9 @@ class FolderSource:
         except OSError as e:
             raise LtmError(Problem(self._name, message=f"cannot be read: {e.strerror}")) from None
         if not stat.S_ISDIR(st.st_mode):
-            raise LtmError(Problem(self._name, message="is not a folder: an LTM is a folder of *.json files"))
+            what = "a file" if stat.S_ISREG(st.st_mode) else _kind_of(st.st_mode)
+            message = f"is {what}, not a folder: an LTM is a folder of *.json files (or one .sqlite file)"
+            raise LtmError(Problem(self._name, message=message))
         try:
             with os.scandir(self.path) as it:
                 names = sorted(
@@ -164,3 +166,13 @@ def read_regular_file(
     finally:
         os.close(fd)
     return Document(shown, b"".join(chunks))
+
+
+def _kind_of(mode: int) -> str:
+    """What a non-regular, non-folder file is, for a message."""
+    kinds = ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a character device"),
+             (stat.S_ISBLK, "a block device"))  # fmt: skip
+    for test, name in kinds:
+        if test(mode):
+            return name
+    return "not a regular file"

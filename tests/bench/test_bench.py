@@ -171,7 +171,9 @@ def test_sweep_reports_where_the_bt_stops() -> None:
 
 
 def test_case1_is_swept_up_to_its_limit() -> None:
-    doc = bench_json("case1", "--boxes", str(bench.CASE1_MAX_BOXES + 1), "--repeat", "1")
+    result = invoke("case1", "--boxes", str(bench.CASE1_MAX_BOXES + 1), "--repeat", "1", "--format", "json")
+    assert result.exit_code == 1  # nothing was measured: not a success
+    doc = json.loads(result.stdout)
     assert all("case 1 is swept up to" in r["skipped"] for r in doc["results"])
 
 

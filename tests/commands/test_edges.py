@@ -1,0 +1,63 @@
+"""The system's refusals are said plainly, never as "a bug in rbt": a name too long, a full disk, a
+closed stdout, a FIFO where a folder should be; and a bench that measures nothing does not succeed."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+CASE1 = str(ROOT / "scenarios/case1.json")
+
+
+def _rbt(*args: str, **kw: object) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "rbt_cli", *args], capture_output=True, text=True, cwd=ROOT, timeout=120, **kw
+    )  # type: ignore[call-overload, no-any-return]
+
+
+def test_a_name_too_long_for_the_system_is_an_error_not_a_bug() -> None:
+    name = "a" * 300
+    r = _rbt("validate", name)
+    assert r.returncode == 1 and "internal error" not in r.stderr
+    assert r.stderr.startswith("error: aaaa") and r.stderr.strip().endswith("): File name too long")
+    assert len(r.stderr.strip()) < 300
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
+def test_a_full_disk_on_stdout_is_said() -> None:
+    with open("/dev/full", "w") as full:
+        r = subprocess.run(
+            [sys.executable, "-m", "rbt_cli", "run", CASE1, "-m", "instant"],
+            stdout=full, stderr=subprocess.PIPE, text=True, cwd=ROOT, timeout=120,
+        )  # fmt: skip
+    assert r.returncode == 1
+    assert r.stderr.strip() == "error: cannot write the output: No space left on device"
+
+
+def test_a_closed_stdout_does_not_stop_the_run() -> None:
+    r = subprocess.run(
+        f"{sys.executable} -m rbt_cli run {CASE1} -m instant >&-", shell=True, capture_output=True, text=True,
+        cwd=ROOT, timeout=120,
+    )  # fmt: skip
+    assert r.returncode == 0 and "internal error" not in r.stderr
+
+
+def test_a_fifo_is_named_for_what_it_is(tmp_path: Path) -> None:
+    fifo = tmp_path / "ff"
+    os.mkfifo(fifo)
+    r = _rbt("validate", str(fifo))
+    assert r.returncode == 1
+    assert r.stdout.splitlines()[0] == (
+        f"{fifo}: is a FIFO, not a folder: an LTM is a folder of *.json files (or one .sqlite file)"
+    )
+
+
+def test_a_bench_that_measures_nothing_fails() -> None:
+    r = _rbt("bench", "case1", "--boxes", "100000")
+    assert r.returncode == 1
+    assert "Not run:" in r.stdout and "RBT case 1, 100000 boxes" in r.stdout
