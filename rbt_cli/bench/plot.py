@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 from rbt_cli.bench.results import BenchReport
 from rbt_cli.bench.scenes import CASE1_MAX_BOXES
 from rbt_cli.errors import RunError
+from rbt_cli.files import write_atomic
 from rbt_cli.sweep.plot import pyplot
 from rbt_cli.tree.instantiate import NODE_LIMIT
 
@@ -77,7 +79,9 @@ def plot(report: BenchReport, path: Path) -> None:
         fontsize=10,
     )
     try:
-        fig.savefig(path, dpi=130)
+        buffer = io.BytesIO()
+        fig.savefig(buffer, dpi=130, format=Path(path).suffix.lstrip(".").lower() or "png")
+        write_atomic(Path(path), buffer.getvalue())  # the plot whole, or not at all
     except OSError as e:
         raise RunError(f"cannot write the plot '{path}': {e.strerror}") from None
     finally:

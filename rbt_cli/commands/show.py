@@ -14,6 +14,7 @@ import typer
 from rbt_cli.commands._common import err_console, guarded, registry_with, stdout_is_tty
 from rbt_cli.data import default_ltm
 from rbt_cli.errors import Problem, RbtError, UsageError
+from rbt_cli.files import write_atomic
 
 
 class ShowFormat(str, Enum):
@@ -216,10 +217,7 @@ def _emit(data: str | bytes, output: Path | None) -> None:
     """Write ``data`` to ``output``, or to stdout (binary data only when stdout is not a terminal)."""
     if output is not None:
         try:
-            if isinstance(data, bytes):
-                output.write_bytes(data)
-            else:
-                output.write_text(data, encoding="utf-8")
+            write_atomic(output, data if isinstance(data, bytes) else data.encode("utf-8"))
         except OSError as e:
             raise RbtError(Problem(str(output), message=f"cannot be written: {e.strerror}")) from None
         return

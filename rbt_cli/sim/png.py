@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from rbt_cli.files import write_atomic
+
 
 def _chunk(kind: bytes, data: bytes) -> bytes:
     body = kind + data
@@ -38,5 +40,5 @@ def write_png(path: str | Path, pixels: npt.ArrayLike) -> Path:
     """Write ``pixels`` (see :func:`encode_png`) to ``path``, creating parent folders; returns the path."""
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    target.write_bytes(encode_png(pixels))
+    write_atomic(target, encode_png(pixels))  # a picture is whole or not there
     return target

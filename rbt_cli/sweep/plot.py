@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 from typing import Any
 
 from rbt_cli.errors import RunError
+from rbt_cli.files import write_atomic
 
 
 def pyplot() -> Any:
@@ -51,7 +53,9 @@ def plot(summary: dict[str, Any], rows: list[dict[str, Any]], path: Path) -> Non
         fontsize=10,
     )
     try:
-        fig.savefig(path, dpi=120)
+        buffer = io.BytesIO()
+        fig.savefig(buffer, dpi=120, format=Path(path).suffix.lstrip(".").lower() or "png")
+        write_atomic(Path(path), buffer.getvalue())  # the plot whole, or not at all
     except OSError as e:
         raise RunError(f"cannot write the plot '{path}': {e.strerror}") from None
     finally:
