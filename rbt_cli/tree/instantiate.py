@@ -153,6 +153,7 @@ class Instantiator:
         self.clock = clock
         self._sizes: dict[str, int] = {}
         self._params: dict[str, tuple[str, ...]] = {}
+        self._problems: list[Problem] = []
 
     # -- sizes ------------------------------------------------------------------------------------------
     def size(self, name: str) -> int:
@@ -213,7 +214,11 @@ class Instantiator:
                 )
             )
         self._check_bindings(task, bindings)
+        self._problems = []  # every leaf that cannot be resolved, not only the first
         root = self._compile_node(self._schema(task), bindings)
+        problems, self._problems = self._problems, []
+        if problems:
+            raise InstantiationError(list(dict.fromkeys(problems)))
         return Plan(root, nodes, task, tuple(sorted(bindings.items())))
 
     def _check_bindings(self, task: str, bindings: Mapping[str, str]) -> None:
@@ -281,9 +286,8 @@ class Instantiator:
             factory = self.resolver(kind, label)
         except InstantiationError as e:  # point at the LTM node and field that holds the leaf
             file = where.location.file or self.index.source
-            raise InstantiationError(
-                [Problem(file, where.name, path, p.message) for p in e.problems]
-            ) from None
+            self._problems.extend(Problem(file, where.name, path, p.message) for p in e.problems)
+            return PlanNode(kind, label)  # compiling goes on, to find every other unknown leaf too
         return PlanNode(kind, label, factory=factory)
 
     def _conditions(

@@ -80,3 +80,30 @@ def test_an_object_too_tall_for_its_bins_walls_can_never_be_in_it(tmp_path: Path
         "centre 0.050 m up, not below the 0.040 m wall top: it can never be 'in bin' (the walls must be "
         "over 0.050 m)"
     ]
+
+
+def test_every_unknown_action_of_a_template_is_named_not_only_the_first(tmp_path: Path) -> None:
+    (tmp_path / "ltm").mkdir()
+    (tmp_path / "ltm" / "t.json").write_text(
+        json.dumps(
+            [
+                {
+                    "name": "bad_root",
+                    "type": "sequence",
+                    "children": ["A(grab {box})", "A(drop {box})"],
+                    "params": ["G_11", "{box} placed"],
+                }
+            ]
+        )
+    )
+    doc = json.loads((ROOT / "scenarios/case1.json").read_text())
+    doc["ltm"] = ["rbt:shipped", "ltm"]
+    doc["subtasks"] = [{"name": "s", "template": "bad_root", "bind": {"box": "b_box"}}]
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    lines = [p.render() for p in check_scenario(path, builtin_registry()).errors]
+    where = f"{tmp_path / 'ltm' / 't.json'}: node 'bad_root'"
+    assert lines == [
+        f"{where}: children[0]: unknown action 'grab b_box' in mode 'sim'",
+        f"{where}: children[1]: unknown action 'drop b_box' in mode 'sim'",
+    ]
