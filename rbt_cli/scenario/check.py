@@ -190,7 +190,7 @@ def check_scenario(
         "value": [*world_kind.values, *registry.leaves.sensed_patterns("value")],
     }
     subtasks, problems = parse_subtasks(
-        shown, data["subtasks"], index, vocabulary, senses, world=config, patterns=patterns
+        shown, data["subtasks"], index, vocabulary, senses, world=config, patterns=patterns, task=task
     )
     report.errors.extend(problems)
     report.errors.extend(check_tasks(shown, config, subtasks, index))

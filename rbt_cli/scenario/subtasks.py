@@ -94,11 +94,12 @@ class _Subtasks:
         senses: Senses,
         world: WorldConfig | None,
         patterns: Mapping[str, Sequence[str]],
+        task: str = "rbt_root",
     ) -> None:
         from rbt_cli.tree.instantiate import Instantiator
 
         self.shown, self.index, self.vocabulary, self.senses = shown, index, vocabulary, senses
-        self.world, self.patterns = world, patterns
+        self.world, self.patterns, self.task = world, patterns, task
         self.inst = Instantiator(index) if index is not None else None
         self.errors: list[Problem] = []
         self.seen: dict[str, int] = {}
@@ -119,6 +120,19 @@ class _Subtasks:
                 f"{where}.template",
                 f"no template '{template}' in the LTM{did_you_mean(template, list(index.nodes))}",
             )
+            return None
+        if template not in index.roots:  # an inner node: its goals are a step's, not the subtask's
+            roots = [r for r in index.roots if r != self.task]
+            self.err(
+                name, f"{where}.template",
+                f"'{template}' is not a task of the LTM (a template is a root: {', '.join(roots)})",
+            )  # fmt: skip
+            return None
+        if template == self.task:
+            message = (
+                f"'{template}' is the scenario's task itself (it holds the slot subtasks are loaded into)"
+            )
+            self.err(name, f"{where}.template", message)
             return None
         params = inst.parameters(template)
         for p in params:
@@ -205,14 +219,16 @@ def parse_subtasks(
     *,
     world: WorldConfig | None = None,
     patterns: Mapping[str, Sequence[str]] | None = None,
+    task: str = "rbt_root",
 ) -> tuple[tuple[SubtaskSpec, ...], list[Problem]]:
     """The subtasks of a schema-valid ``subtasks`` array, and every problem found. ``senses(kind,
     label)``: whether a condition or value is sensed (by the world or a plugin). ``patterns``: the
     sensed condition and value patterns, by kind, for the message of an unknown label among many.
+    ``task``: the scenario's task (a template must be another root of the LTM).
 
     A ``goal_distance`` stimulus gets its ``key`` here: the value that says how far its object is from
     the first of the subtask's postconditions about it (:func:`rbt_cli.worlds.tabletop.goal_value`)."""
-    checker = _Subtasks(shown, index, vocabulary, senses, world, patterns or {})
+    checker = _Subtasks(shown, index, vocabulary, senses, world, patterns or {}, task)
     specs = tuple(checker.subtask(i, s) for i, s in enumerate(raw))
     return specs, checker.errors
 
