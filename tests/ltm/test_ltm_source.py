@@ -83,9 +83,11 @@ def test_missing_path_and_file_path(tmp_path: Path) -> None:
     (tmp_path / "f.txt").write_text("x")
     assert rows(check_ltm(tmp_path / "f.txt")) == [
         (
-            f"{tmp_path}/f.txt", "", "",
+            f"{tmp_path}/f.txt",
+            "",
+            "",
             "is a file, not a folder: an LTM is a folder of *.json files (or one .sqlite file)",
-        )  # fmt: skip
+        )
     ]
 
 
