@@ -295,27 +295,23 @@ def camera_matrices(
     box. A scene reaching beyond :data:`DEFAULT_VIEW` (containers, regions, far objects) is framed
     whole: the same direction, aimed at the middle of everything and moved back as far as needed.
     """
-    bx, by, _ = config.robot_base
-    top = config.table_height
-    points = [(x - bx, y - by) for x, y in content_points(config)]
-    target = (bx + _DEFAULT_TARGET[0], by + _DEFAULT_TARGET[1], top + _DEFAULT_TARGET[2])
-    eye = (bx + _DEFAULT_EYE[0], by + _DEFAULT_EYE[1], top + _DEFAULT_EYE[2])
-    if not all(geometry.inside(DEFAULT_VIEW, q) for q in points):
-        eye, target = _framing(points, (bx, by, top), width / height)
+    eye, target = camera_pose(config, width / height)
     view = p.computeViewMatrix(cameraEyePosition=eye, cameraTargetPosition=target, cameraUpVector=(0, 0, 1))
     projection = p.computeProjectionMatrixFOV(fov=_FOV, aspect=width / height, nearVal=0.05, farVal=8.0)
     return tuple(view), tuple(projection)
 
 
-def camera_pose(config: WorldConfig) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    """The eye and target of :func:`camera_matrices` (a 4:3 picture)."""
+def camera_pose(
+    config: WorldConfig, aspect: float = 4 / 3
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """The eye and target of :func:`camera_matrices`, for a picture of ``aspect`` (width / height)."""
     bx, by, _ = config.robot_base
     top = config.table_height
     points = [(x - bx, y - by) for x, y in content_points(config)]
     target = (bx + _DEFAULT_TARGET[0], by + _DEFAULT_TARGET[1], top + _DEFAULT_TARGET[2])
     eye = (bx + _DEFAULT_EYE[0], by + _DEFAULT_EYE[1], top + _DEFAULT_EYE[2])
     if not all(geometry.inside(DEFAULT_VIEW, q) for q in points):
-        eye, target = _framing(points, (bx, by, top), 4 / 3)
+        eye, target = _framing(points, (bx, by, top), aspect)
     return eye, target
 
 
