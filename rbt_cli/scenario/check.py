@@ -69,6 +69,8 @@ def build_rbt(scenario: Scenario, index: LtmIndex, registry: Registry) -> Rbt:
         priority=scenario.priority,
         where=str(scenario.path),
         sensed=[d.when for d in scenario.disturbances if d.when],
+        presence_changes=any(d.kind in ("spawn", "remove") for d in scenario.disturbances)
+        or not all(o.present for o in scenario.world.objects),
     )
 
 

@@ -3,7 +3,9 @@ against the LTM and against what the world senses (its vocabulary), every proble
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Set as AbstractSet
 from typing import Any
 
 import numpy as np
@@ -30,7 +32,7 @@ def listed(names: Sequence[str]) -> str:
     return shown + (f" and {len(names) - MAX_LISTED} more" if len(names) > MAX_LISTED else "")
 
 
-def known_labels(keys: frozenset[str], patterns: Sequence[str], vocabulary: Vocabulary) -> str:
+def known_labels(keys: AbstractSet[str], patterns: Sequence[str], vocabulary: Vocabulary) -> str:
     """`` (known: ...)``: every label when there are few, else the patterns and what they may name."""
     if len(keys) <= MAX_LISTED:
         return f" (known: {', '.join(sorted(keys))})"
@@ -47,10 +49,26 @@ def known_labels(keys: frozenset[str], patterns: Sequence[str], vocabulary: Voca
     return f" ({'; '.join(parts)})"
 
 
+def _near_misses(label: str, keys: AbstractSet[str]) -> str:
+    """A "did you mean" among ``keys``; among those sharing a word with ``label`` when there are many (a
+    scene of N objects has N² pair labels: difflib over a million would take minutes)."""
+    if len(keys) <= MAX_SUGGESTED:
+        return did_you_mean(label, sorted(keys))
+    words = set(label.split(" "))
+    return did_you_mean(
+        label, sorted(k for k in itertools.islice(keys, MAX_SCANNED) if words & set(k.split(" ")))
+    )
+
+
+#: up to how many labels a "did you mean" compares with all of them, and how many it scans at most
+MAX_SUGGESTED = 2000
+MAX_SCANNED = 200_000
+
+
 def _not_sensed(
-    label: str, keys: frozenset[str], patterns: Sequence[str] = (), vocabulary: Vocabulary | None = None
+    label: str, keys: AbstractSet[str], patterns: Sequence[str] = (), vocabulary: Vocabulary | None = None
 ) -> str:
-    hint = did_you_mean(label, sorted(keys))
+    hint = _near_misses(label, keys)
     if not hint:
         hint = (
             known_labels(keys, patterns, vocabulary)
@@ -165,7 +183,7 @@ class _Subtasks:
             self.err(name, f"{where}.stimulus.key", f"only the 'value' stimulus reads a key, not '{kind}'")
         elif key and not self.senses("value", key):
             values = self.vocabulary.values
-            hint = did_you_mean(key, sorted(values)) or known_labels(
+            hint = _near_misses(key, values) or known_labels(
                 values, self.patterns.get("value", ()), self.vocabulary
             )
             self.err(name, f"{where}.stimulus.key", f"'{key}' is not a sensed value{hint}")

@@ -39,6 +39,7 @@ import contextlib
 import math
 import time
 from collections.abc import Mapping, Sequence
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, fields
 from pathlib import Path
 from types import TracebackType
@@ -373,6 +374,11 @@ class PandaWorld:
         self._timing.physics_steps = self._physics_steps
         self._timing.ticks = self._ticks
         self._refresh(tick=True)
+
+    def focus(self, conditions: AbstractSet[str], values: AbstractSet[str]) -> None:
+        """Sense only the pair labels the run reads (the :class:`~rbt_cli.worlds.base.Focuses` ability)."""
+        self._senses.focus(conditions, values)
+        self._sensed = None
 
     def skill(self, verb: str, params: Mapping[str, str]) -> Skill:
         """A new skill of ``tabletop.SKILLS`` (see :mod:`rbt_cli.sim.skills`): ``pick`` {a}, ``place``

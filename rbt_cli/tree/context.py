@@ -4,6 +4,7 @@ read-only :class:`LeafContext` view that plugin leaves get, and each subtask's c
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
@@ -45,6 +46,12 @@ class SubtaskState:
     #: the sensed value that says how far its goal is (``distance a to target``...), or ''
     goal_value: str = ""
 
+    #: what must hold for it to be active: ``requires``, then ``pre`` (one loop in the Emphasizer)
+    gate: tuple[str, ...] = field(init=False, default=())
+
+    def __post_init__(self) -> None:
+        self.gate = (*self.requires, *self.pre)
+
     @property
     def name(self) -> str:
         return self.spec.name
@@ -83,12 +90,18 @@ class RunContext:
     waiting: bool = False
     #: labels of the skills started since the runtime last took them
     starts: list[str] = field(default_factory=list)
+    #: the world's condition labels and values this tree reads (a world that Focuses senses only these
+    #: of its pair labels)
+    reads_conditions: set[str] = field(default_factory=set)
+    reads_values: set[str] = field(default_factory=set)
+    #: a plugin's priority function or stimulus is in play: the Emphasizer checks each priority
+    plugin_priorities: bool = False
     #: plugin-sensed conditions and values this tree reads: label -> function(observation)
     condition_sensors: dict[str, Callable[[Observation], bool]] = field(default_factory=dict)
     value_sensors: dict[str, Callable[[Observation], float]] = field(default_factory=dict)
 
     @property
-    def condition_keys(self) -> frozenset[str]:
+    def condition_keys(self) -> AbstractSet[str]:
         return self.vocabulary.conditions
 
     def goal_holds(self) -> bool:

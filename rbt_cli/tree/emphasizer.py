@@ -37,6 +37,9 @@ class Emphasizer(LeanBehaviour):
         self.policy = policy
         self.priority = priority
         self.deadlocked = False
+        #: whether priorities need checking: a plugin's priority function or stimulus is in play (the
+        #: built-in eps of a built-in stimulus is always in [0, 1]; the check costs ~10 % at 1,000 subtasks)
+        self.checked = ctx.plugin_priorities
 
     def update(self) -> Status:
         ctx, bb = self.ctx, self.ctx.bb
@@ -47,18 +50,13 @@ class Emphasizer(LeanBehaviour):
         loaded_active = False
         # Plain loops and scalar comparisons: this runs for every subtask on every tick (measured at
         # 1,000 subtasks: half the cost of generator expressions and tuple keys).
-        dropped = ctx.dropped
+        dropped, checked = ctx.dropped, self.checked
         for st in ctx.subtasks:
             active = True
-            for k in st.requires:  # its objects are in the scene
+            for k in st.gate:  # its objects are in the scene, and its preconditions hold
                 if not cond.get(k, False):
                     active = False
                     break
-            if active:
-                for k in st.pre:
-                    if not cond.get(k, False):
-                        active = False
-                        break
             if active and dropped and st.name in dropped:
                 active = False
             if active:
@@ -73,7 +71,7 @@ class Emphasizer(LeanBehaviour):
                 continue
             theta = st.theta(bb)
             p = f(theta, st.theta_min, st.theta_max)
-            if not 0.0 <= p <= 1.0:  # also NaN; a plugin's priority function or stimulus can give anything
+            if checked and not 0.0 <= p <= 1.0:  # also NaN: a plugin's function or stimulus can give anything
                 raise PriorityFault(
                     f"the priority function gave {p!r} for subtask '{st.name}' (theta {theta!r}); "
                     "a priority is a number in [0, 1]"
@@ -91,7 +89,7 @@ class Emphasizer(LeanBehaviour):
             if not self.deadlocked and not ctx.waiting and not ctx.goal_holds():
                 self.deadlocked = True
                 unmet = {
-                    st.name: [k for k in (*st.requires, *st.pre) if not cond.get(k, False)]
+                    st.name: [k for k in st.gate if not cond.get(k, False)]
                     for st in ctx.subtasks
                     if not st.done(cond) and st.name not in dropped
                 }

@@ -19,10 +19,10 @@ from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.context import RunContext, SubtaskState
 from rbt_cli.tree.instantiate import Instantiator, Plan, PlanNode
-from rbt_cli.tree.registry import LeafKind, LeafRegistry
+from rbt_cli.tree.registry import BUILTIN, LeafKind, LeafRegistry
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
-from rbt_cli.worlds.base import Observation, Vocabulary, World
-from rbt_cli.worlds.tabletop import goal_value, present
+from rbt_cli.worlds.base import Focuses, Observation, Vocabulary, World
+from rbt_cli.worlds.tabletop import distance, goal_value, present
 
 
 class Rbt:
@@ -47,13 +47,17 @@ class Rbt:
         priority: str = "eps",
         where: str = "",
         sensed: Sequence[str] = (),
+        presence_changes: bool = True,
     ) -> None:
         """``sensed``: condition labels to sense every tick even if no leaf reads them (a disturbance's
-        ``when``)."""
+        ``when``). ``presence_changes``: objects may come and go (a spawn or a removal, or an object
+        not present at the start): subtasks are then inactive while an object they bind is absent."""
         self.registry = registry
+        self.presence_changes = presence_changes
         self.bb = Blackboard()
         function = registry.priority_function(priority, where)
         self.ctx = RunContext(self.bb, vocabulary, mode, index.source, preemption, function)
+        self.ctx.plugin_priorities = registry.priorities[priority].provider != BUILTIN
         inst = Instantiator(index, self._resolve, clock=lambda: self.bb.time)
         problems: list[Problem] = []
         for i, spec in enumerate(subtasks):
@@ -116,8 +120,12 @@ class Rbt:
             raise InstantiationError(Problem("", spec.name, f"subtasks[{i}].stimulus.kind", message))
         s = spec.stimulus
         vocabulary = self.ctx.vocabulary
+        if named.provider != BUILTIN or (s.key and s.key not in vocabulary.values):
+            self.ctx.plugin_priorities = True  # a plugin's stimulus, or a value a plugin senses
         objects = tuple(dict.fromkeys(v for _, v in spec.bindings if v in vocabulary.objects))
-        requires = tuple(present(o) for o in objects if present(o) in vocabulary.conditions)
+        # presence is a condition only where it can change (a spawn, a removal): else nothing to check
+        changes = self.presence_changes
+        requires = tuple(present(o) for o in objects if changes and present(o) in vocabulary.conditions)
         goal = s.key if s.kind == "goal_distance" else ""
         for label in spec.post:
             if goal:
@@ -127,6 +135,12 @@ class Rbt:
                 if key is not None and key in vocabulary.values:
                     goal = key
                     break
+        ctx = self.ctx
+        ctx.reads_conditions.update(requires)
+        if goal:
+            ctx.reads_values.add(goal)
+        if s.kind == "gripper_distance" and distance(s.object) in vocabulary.values:
+            ctx.reads_values.add(distance(s.object))
         return SubtaskState(
             spec, i, root, nodes, named.value(s), spec.pre, spec.post, s.theta_min, s.theta_max,
             requires, objects, goal,
@@ -134,8 +148,11 @@ class Rbt:
 
     # -- running --------------------------------------------------------------------------------------
     def attach(self, world: World) -> None:
-        """The world this RBT senses and whose skills its actions drive."""
+        """The world this RBT senses and whose skills its actions drive. A world that
+        :class:`~rbt_cli.worlds.base.Focuses` is told which of its labels the tree reads."""
         self.ctx.world = world
+        if isinstance(world, Focuses):
+            world.focus(frozenset(self.ctx.reads_conditions), frozenset(self.ctx.reads_values))
 
     def sense(self) -> Observation:
         """Read the attached world into the blackboard; returns the observation."""

@@ -168,6 +168,7 @@ class LeafRegistry:
     def require_value(self, key: str, ctx: RunContext) -> None:
         """Make sure the value ``key`` is sensed every tick (the world's, or a plugin sensor's)."""
         if key in ctx.vocabulary.values:
+            ctx.reads_values.add(key)
             return
         found = self.find_sensor("value", key, ctx.vocabulary.objects)
         if found is None:
@@ -233,6 +234,7 @@ class LeafRegistry:
         if kind == "condition" and self._sensed_builder is not None:
             make_sensed = self._sensed_builder
             if label in vocabulary.conditions:
+                ctx.reads_conditions.add(label)
                 return lambda: make_sensed(ctx, label)
             found = self.find_sensor("condition", label, vocabulary.objects)
             if found is not None:

@@ -19,6 +19,7 @@ import enum
 import itertools
 import math
 from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
@@ -292,6 +293,14 @@ class World(Protocol):
 
 
 @runtime_checkable
+class Focuses(Protocol):
+    """A world that can sense only what a run reads: ``focus(conditions, values)`` names the labels the
+    tree will look at (a tabletop of N objects has N² pair labels; a run reads a few)."""
+
+    def focus(self, conditions: AbstractSet[str], values: AbstractSet[str]) -> None: ...
+
+
+@runtime_checkable
 class Renders(Protocol):
     """A world that can draw itself: a PNG of the scene."""
 
@@ -341,8 +350,8 @@ class Vocabulary:
     """What a configured world offers the tree: sensed condition labels, sensed value names, skills,
     and its objects. Known from the configuration alone, before the world is opened."""
 
-    conditions: frozenset[str]
-    values: frozenset[str]
+    conditions: AbstractSet[str]  # a frozenset, or a set that knows its members without listing them
+    values: AbstractSet[str]
     skills: tuple[SkillPattern, ...]
     objects: tuple[str, ...]
     places: tuple[str, ...] = ()  # containers and regions (``{c}`` of ``{a} in {c}``)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from collections.abc import Set as AbstractSet
 
 from rbt_cli.events import FailureReason
 from rbt_cli.worlds import geometry, tabletop
@@ -94,6 +95,10 @@ class InstantWorld:
 
     def step(self) -> None:
         self._ticks += 1
+
+    def focus(self, conditions: AbstractSet[str], values: AbstractSet[str]) -> None:
+        """Sense only the pair labels the run reads (the :class:`~rbt_cli.worlds.base.Focuses` ability)."""
+        self._senses.focus(conditions, values)
 
     def skill(self, verb: str, params: Mapping[str, str]) -> _InstantSkill:
         return _InstantSkill(self, verb, params)

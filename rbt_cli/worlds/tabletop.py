@@ -31,12 +31,23 @@ Values (metres; an object not in the scene is :data:`FAR` away):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 
 from rbt_cli.ltm.template import compile_pattern
 from rbt_cli.worlds import geometry
-from rbt_cli.worlds.base import WALL, Quat, SkillPattern, Vec3, Vocabulary, WorldConfig
+from rbt_cli.worlds.base import (
+    WALL,
+    ContainerConfig,
+    ObjectConfig,
+    Quat,
+    Region,
+    SkillPattern,
+    Vec3,
+    Vocabulary,
+    WorldConfig,
+)
 
 PICKED = "{a} picked"
 PLACED = "{a} placed"
@@ -147,27 +158,80 @@ def goal_value(label: str, obj: str) -> str | None:
     return None
 
 
+class Labels(AbstractSet[str]):
+    """Every label of the tabletop patterns over one scene, known without listing them: a label is
+    parsed by its words (names are identifiers), so membership costs the same for 3 objects or 1,000
+    (whose pairs alone are a million labels). Iterating lists them all, in a stable order."""
+
+    def __init__(self, config: WorldConfig, kind: str) -> None:
+        self.kind = kind
+        self.names = config.names
+        self.objects = frozenset(self.names)
+        self.targets = frozenset(o.name for o in config.objects if o.target is not None)
+        self.places = config.places
+        self.place_set = frozenset(self.places)
+
+    def __contains__(self, label: object) -> bool:
+        if not isinstance(label, str):
+            return False
+        w = label.split(" ")
+        objects = self.objects
+        if self.kind == "condition":
+            if len(w) == 2:
+                if label == GRIPPER_EMPTY:
+                    return True
+                return w[0] in objects and (
+                    w[1] in ("picked", "present") or (w[1] == "placed" and w[0] in self.targets)
+                )
+            if len(w) == 3 and w[0] in objects:
+                if w[1] == "on":
+                    return w[2] in objects and w[2] != w[0]
+                return w[1] == "in" and w[2] in self.place_set
+            return False
+        if len(w) == 2:
+            return w[0] in ("distance", "height") and w[1] in objects
+        if len(w) == 4 and w[0] == "distance" and w[2] == "to" and w[1] in objects:
+            if w[3] == "target" and w[1] in self.targets:
+                return True
+            return (w[3] in objects and w[3] != w[1]) or w[3] in self.place_set
+        return False
+
+    def __iter__(self) -> Iterator[str]:
+        names, places = self.names, self.places
+        if self.kind == "condition":
+            yield GRIPPER_EMPTY
+        for a in names:
+            if self.kind == "condition":
+                yield from (picked(a), present(a))
+                if a in self.targets:
+                    yield placed(a)
+                yield from (on(a, b) for b in names if b != a)
+                yield from (in_(a, c) for c in places)
+            else:
+                yield from (distance(a), height(a))
+                if a in self.targets:
+                    yield target_distance(a)
+                yield from (distance_to(a, b) for b in names if b != a)
+                yield from (distance_to(a, c) for c in places)
+
+    def __len__(self) -> int:
+        n = len(self.names)
+        per_object = 2 + (n - 1) + len(self.places)
+        return (1 if self.kind == "condition" else 0) + n * per_object + len(self.targets)
+
+
 def vocabulary(config: WorldConfig) -> Vocabulary:
     """What a tabletop world of ``config`` senses and serves: every label of the patterns above, each
-    placeholder bound to what it may name (``{a} placed`` only for objects with a target)."""
-    names, places = config.names, config.places
-    conditions: set[str] = {GRIPPER_EMPTY}
-    values: set[str] = set()
-    for o in config.objects:
-        a = o.name
-        conditions.update((picked(a), present(a)))
-        values.update((distance(a), height(a)))
-        if o.target is not None:
-            conditions.add(placed(a))
-            values.add(target_distance(a))
-        for b in names:
-            if b != a:
-                conditions.add(on(a, b))
-                values.add(distance_to(a, b))
-        for c in places:
-            conditions.add(in_(a, c))
-            values.add(distance_to(a, c))
-    return Vocabulary(frozenset(conditions), frozenset(values), SKILLS, names, places, tuple(config.regions))
+    placeholder bound to what it may name (``{a} placed`` only for objects with a target), as
+    :class:`Labels` (not listed: a scene of N objects has N² pair labels)."""
+    return Vocabulary(
+        Labels(config, "condition"),
+        Labels(config, "value"),
+        SKILLS,
+        config.names,
+        config.places,
+        tuple(config.regions),
+    )
 
 
 # -- sensing ---------------------------------------------------------------------------------------------
@@ -206,19 +270,57 @@ class Senses:
              distance(o.name), height(o.name), target_distance(o.name) if o.target is not None else None)
             for o in objs
         ]  # fmt: skip
-        self._on = [
-            (a, b, on(a.name, b.name), distance_to(a.name, b.name)) for a in objs for b in objs if a is not b
-        ]
+        # the pair entries: those focus() names, or (made at the first sense without a focus) every pair
+        self._on: list[tuple[ObjectConfig, ObjectConfig, str, str]] | None = None
+        self._containers: list[tuple[ObjectConfig, Region, float, float, str, str, tuple[float, float]]] = []
+        self._regions: list[tuple[ObjectConfig, Region, str, str, tuple[float, float]]] = []
+
+    def _every_pair(self) -> None:
+        objs, config = self.config.objects, self.config
+        self._pairs(
+            [(a, b) for a in objs for b in objs if a is not b],
+            [(a, c) for a in objs for c in config.containers],
+            [(a, n, r) for a in objs for n, r in config.regions.items()],
+        )
+
+    def _pairs(
+        self,
+        on_pairs: list[tuple[ObjectConfig, ObjectConfig]],
+        in_containers: list[tuple[ObjectConfig, ContainerConfig]],
+        in_regions: list[tuple[ObjectConfig, str, Region]],
+    ) -> None:
+        """The pair entries :meth:`sense` loops over, labels formatted once."""
+        table = self.table
+        self._on = [(a, b, on(a.name, b.name), distance_to(a.name, b.name)) for a, b in on_pairs]
         self._containers = [
-            (a, geometry.container_inner(c), self.table + c.size[2], self.table + WALL, in_(a.name, c.name),
+            (a, geometry.container_inner(c), table + c.size[2], table + WALL, in_(a.name, c.name),
              distance_to(a.name, c.name), geometry.centre_of(geometry.container_inner(c)))
-            for a in objs for c in config.containers
+            for a, c in in_containers
         ]  # fmt: skip
         self._regions = [
-            (a, r, in_(a.name, n), distance_to(a.name, n), geometry.centre_of(r))
-            for a in objs
-            for n, r in config.regions.items()
+            (a, r, in_(a.name, n), distance_to(a.name, n), geometry.centre_of(r)) for a, n, r in in_regions
         ]
+
+    def focus(self, conditions: AbstractSet[str], values: AbstractSet[str]) -> None:
+        """Sense only these of the pair labels (``{a} on {b}``, ``{a} in {c}``, ``distance {a} to {b}``):
+        a scene of N objects has N² of them, and a run reads a few. The per-object labels (``{a}
+        picked``, ``{a} placed``, ``{a} present``, ``gripper empty``, ``distance {a}``, ``height {a}``,
+        ``distance {a} to target``) are always sensed. Labels are parsed by their words (names are
+        identifiers); those that are not pair labels of this scene are ignored."""
+        objects, config = self.objects, self.config
+        on_pairs: dict[tuple[str, str], None] = {}
+        in_pairs: dict[tuple[str, str], None] = {}
+        for label in (*conditions, *values):
+            w = label.split(" ")
+            if len(w) == 3 and w[1] in ("on", "in") and w[0] in objects:
+                (on_pairs if w[1] == "on" else in_pairs).setdefault((w[0], w[2]))
+            elif len(w) == 4 and w[0] == "distance" and w[2] == "to" and w[1] in objects and w[3] != "target":
+                (on_pairs if w[3] in objects else in_pairs).setdefault((w[1], w[3]))
+        self._pairs(
+            [(objects[a], objects[b]) for a, b in on_pairs if b in objects and a != b],
+            [(objects[a], c) for a, n in in_pairs if (c := config.container(n)) is not None],
+            [(objects[a], n, config.regions[n]) for a, n in in_pairs if n in config.regions],
+        )
 
     def sense(
         self,
@@ -239,14 +341,20 @@ class Senses:
         rest: dict[str, bool] = {}  # settled and upright: may be on something
         half: dict[str, float] = {}
         for o, k_picked, k_present, k_placed, k_dist, k_height, k_target in self._per_object:
-            s = states[o.name]
+            name = o.name
+            s = states[name]
             here = s.present
             cond[k_present] = here
             cond[k_picked] = here and s.lifted
-            still = settled[o.name] = here and not s.held and s.at_rest
-            upright = rest[o.name] = still and geometry.upright(s.orientation, UPRIGHT_COS) >= 0
-            h = geometry.vertical_half(o, s.orientation)
-            half[o.name] = h
+            still = settled[name] = here and not s.held and s.at_rest
+            q = s.orientation
+            if q[0] * q[0] + q[1] * q[1] < 1e-12:  # turned about the vertical only: most objects, most ticks
+                h = o.dims[2] / 2
+                upright = rest[name] = still
+            else:
+                h = geometry.vertical_half(o, q)
+                upright = rest[name] = still and geometry.upright(q, UPRIGHT_COS) >= 0
+            half[name] = h
             p = s.position
             val[k_dist] = math.dist(gripper, p) if here else FAR
             val[k_height] = p[2] - h - table if here else FAR
@@ -255,7 +363,11 @@ class Senses:
                 near = math.hypot(p[0] - t[0], p[1] - t[1]) <= tol and abs(p[2] - t[2]) <= HEIGHT_TOLERANCE
                 cond[k_placed] = upright and near and not s.touches_robot
                 val[k_target] = math.dist(p, t) if here else FAR
-        for a, b, k_on, k_dist in self._on:
+        on_pairs = self._on
+        if on_pairs is None:  # nobody said which pairs: all of them (fine for a few objects)
+            self._every_pair()
+            on_pairs = self._on or []
+        for a, b, k_on, k_dist in on_pairs:
             sa, sb = states[a.name], states[b.name]
             if not (sa.present and sb.present):
                 cond[k_on], val[k_dist] = False, FAR
