@@ -79,12 +79,14 @@ class _Tasks:
         self.errors: list[Problem] = []
         #: place -> the objects bound for it, in the order the subtasks name them
         self.bound: dict[str, dict[str, None]] = {c: {} for c in world.places}
+        self.pre: tuple[str, ...] = ()  # the preconditions of the subtask being checked
 
     def err(self, node: str, where: str, message: str) -> None:
         self.errors.append(Problem(self.shown, node, where, message))
 
     def subtask(self, i: int, spec: SubtaskSpec, plan: PlanNode | None) -> None:
         world, where = self.world, f"subtasks[{i}]"
+        self.pre = spec.pre
         stacks: dict[tuple[str, str], None] = {}
         said: set[str] = set()
         for node in _leaves(plan) if plan is not None else ():
@@ -136,6 +138,12 @@ class _Tasks:
             if world.object(a).target is None:
                 give = f"world.objects[{world.names.index(a)}].target"
                 return f"places '{a}' on its target, but it has none (give {give})"
+            below = _target_below(world, a)
+            if below is not None and f"{below} placed" not in self.pre:
+                return (
+                    f"places '{a}' on its target, which rests on '{below}''s target: '{below}' must be "
+                    f'placed first (add "pre": ["{below} placed"])'
+                )
         elif skill.verb == "place_on":
             b = params["b"]
             if a == b:
@@ -186,6 +194,22 @@ class _Tasks:
                 said = "fits" if len(fit) == 1 else "fit"
                 message = f"{bound} bound for it ({listed(list(names))}), but only {len(fit)} {said}"
                 self.err(place, where, message)
+
+
+def _target_below(world: WorldConfig, a: str) -> str | None:
+    """The object whose target ``a``'s target rests on (a stack of targets), if any."""
+    oa = world.object(a)
+    t = oa.target
+    if t is None:
+        return None
+    for ob in world.objects:
+        tb = ob.target
+        if ob.name == a or tb is None:
+            continue
+        touching = abs((t[2] - oa.height / 2) - (tb[2] + ob.height / 2)) <= tabletop.HEIGHT_TOLERANCE
+        if touching and geometry.over_top(ob, tb, ob.yaw, (t[0], t[1])):
+            return ob.name
+    return None
 
 
 def check_tasks(

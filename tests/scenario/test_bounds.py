@@ -107,3 +107,22 @@ def test_every_unknown_action_of_a_template_is_named_not_only_the_first(tmp_path
         f"{where}: children[0]: unknown action 'grab b_box' in mode 'sim'",
         f"{where}: children[1]: unknown action 'drop b_box' in mode 'sim'",
     ]
+
+
+def test_a_target_on_another_objects_target_needs_that_object_placed_first(tmp_path: Path) -> None:
+    def stack_targets(doc: dict[str, Any]) -> None:
+        doc["subtasks"] = [{"name": f"sort {o}", "template": "sort_box_root", "bind": {"box": o}}
+                           for o in ("b_box", "g_box", "r_box")]  # fmt: skip
+        doc["world"]["objects"][1]["target"] = [0.4, -0.38, 0.085]  # g_box's target on b_box's
+
+    (error,) = _errors(tmp_path, stack_targets)
+    assert error == (
+        "node 'sort g_box': subtasks[1]: places 'g_box' on its target, which rests on 'b_box''s target: "
+        '\'b_box\' must be placed first (add "pre": ["b_box placed"])'
+    )
+
+    def ordered(doc: dict[str, Any]) -> None:
+        stack_targets(doc)
+        doc["subtasks"][1]["pre"] = ["b_box placed"]
+
+    assert _errors(tmp_path, ordered) == []
