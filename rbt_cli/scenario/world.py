@@ -187,7 +187,7 @@ def parse_world(
         )
         objects.append(_replace(obj, position, goal))
     randoms = [i for i, o in enumerate(raw) if o["position"] == "random"]
-    drawn: list[Vec3] = []
+    drawn: list[tuple[Vec3, float]] = []
     if randoms:
         region = w.get("region")
         if region is None:
@@ -208,7 +208,7 @@ def parse_world(
                 )  # fmt: skip
             except ValueError as e:
                 p.err("", "world.region", f"cannot place {len(randoms)} objects in the region: {e}")
-            for i, centre in zip(randoms, drawn, strict=False):
+            for i, (centre, _) in zip(randoms, drawn, strict=False):
                 objects[i] = _replace(objects[i], centre, objects[i].target)
     cfg = WorldConfig(
         objects=tuple(objects),

@@ -37,39 +37,20 @@ def random_layout(
     max_tries: int = 10_000,
     accept: Callable[[Vec3], bool] | None = None,
 ) -> dict[str, Pose]:
-    """Draw one resting pose per name, uniformly in ``region``, deterministic for a given ``seed``.
+    """One resting pose per name for cubes of edge ``size``: :func:`scatter` with nothing to avoid,
+    centres ``min_separation`` apart (no footprint room beyond that), as the paper's layouts are drawn.
+    ``max_yaw`` > 0 also draws a yaw in ``[-max_yaw, max_yaw]``.
 
-    Objects are at least ``min_separation`` apart (centre to centre, in the plane) and every pose
-    passes ``accept`` (default: every pose). ``max_yaw`` > 0 also draws a yaw in ``[-max_yaw, max_yaw]``.
-    Poses are drawn in the order of ``names`` with ``numpy.random.default_rng(seed)``.
-
-    Raises ValueError when the region is empty or the objects do not fit after ``max_tries`` draws.
+    Raises ValueError when the region is empty or the cubes do not fit after ``max_tries`` draws.
     """
-    (x0, y0), (x1, y1) = region.low, region.high
-    if not all(math.isfinite(v) for v in (x0, y0, x1, y1)) or x1 < x0 or y1 < y0:
-        raise ValueError(f"region {region.low}..{region.high} is empty or not finite")
     if len(set(names)) != len(names):
         raise ValueError("box names must be unique")
-    rng = np.random.default_rng(seed)
-    z = table_height + size / 2
-    poses: dict[str, Pose] = {}
-    tries = 0
-    for name in names:
-        while True:
-            tries += 1
-            if tries > max_tries:
-                raise ValueError(
-                    f"cannot fit {len(names)} boxes {min_separation} m apart in region "
-                    f"{region.low}..{region.high} within reach"
-                )
-            x, y = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
-            yaw = float(rng.uniform(-max_yaw, max_yaw)) if max_yaw > 0 else 0.0
-            if accept is not None and not accept((x, y, z)):
-                continue
-            if all(math.dist((x, y), p.position[:2]) >= min_separation for p in poses.values()):
-                poses[name] = Pose((x, y, z), yaw)
-                break
-    return poses
+    cubes = [ObjectConfig(n, (1.0, 1.0, 1.0, 1.0), (0.0, 0.0, 0.0), size=size) for n in names]
+    drawn = scatter(
+        region, cubes, seed, table_height=table_height, min_separation=min_separation, room=-math.inf,
+        max_tries=max_tries, accept=accept, max_yaw=max_yaw, noun="boxes",
+    )  # fmt: skip
+    return {n: Pose(position, yaw) for n, (position, yaw) in zip(names, drawn, strict=True)}
 
 
 def scatter(
@@ -84,15 +65,19 @@ def scatter(
     room: float = geometry.FINGER_ROOM,
     max_tries: int = 10_000,
     accept: Callable[[Vec3], bool] | None = None,
-) -> list[Vec3]:
-    """Resting centres for ``objects`` (at their own yaw), drawn uniformly in ``region`` in their order
+    max_yaw: float = 0.0,
+    noun: str = "objects",
+) -> list[tuple[Vec3, float]]:
+    """Resting centres for ``objects`` (at their own yaw; ``max_yaw`` > 0 also draws a yaw in
+    ``[-max_yaw, max_yaw]`` after each centre), drawn uniformly in ``region`` in their order
     with ``numpy.random.default_rng(seed)``, deterministic for a given seed.
 
     Each drawn object is ``min_separation`` (centre to centre, in the plane) and ``room`` (footprint to
     footprint, :func:`geometry.gap`) from every one drawn before it, ``room`` from every footprint of
     ``avoid`` (fixed objects, containers, targets), outside every footprint of ``keep_out`` (named
-    regions), and passes ``accept``. With nothing to avoid and unturned 0.05 m cubes, these are the
-    draws of :func:`random_layout` with its defaults (two such cubes 0.1 m apart are 0.0207 m apart).
+    regions), and passes ``accept``. Returns ``(centre, yaw)`` per object (yaw 0 unless drawn). With
+    nothing to avoid and unturned 0.05 m cubes, the footprint room adds nothing to the 0.1 m spacing
+    (two such cubes 0.1 m apart are 0.0207 m apart): the paper's layouts (:func:`random_layout`).
 
     Raises ValueError when the region is empty or the objects do not fit after ``max_tries`` draws.
     """
@@ -101,7 +86,7 @@ def scatter(
         raise ValueError(f"region {region.low}..{region.high} is empty or not finite")
     rng = np.random.default_rng(seed)
     drawn: list[geometry.Footprint] = []
-    out: list[Vec3] = []
+    out: list[tuple[Vec3, float]] = []
     tries = 0
     for o in objects:
         z = table_height + o.height / 2
@@ -109,10 +94,11 @@ def scatter(
             tries += 1
             if tries > max_tries:
                 raise ValueError(
-                    f"cannot fit {len(objects)} objects {min_separation} m apart in region "
+                    f"cannot fit {len(objects)} {noun} {min_separation} m apart in region "
                     f"{region.low}..{region.high} within reach"
                 )
             x, y = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
+            yaw = float(rng.uniform(-max_yaw, max_yaw)) if max_yaw > 0 else 0.0
             if accept is not None and not accept((x, y, z)):
                 continue
             here = geometry.footprint(o, (x, y))
@@ -125,6 +111,6 @@ def scatter(
                 and all(geometry.gap(here, f) >= 0 for f in keep_out)
             ):
                 drawn.append(here)
-                out.append((x, y, z))
+                out.append(((x, y, z), yaw))
                 break
     return out
