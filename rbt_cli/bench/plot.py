@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 from rbt_cli.bench.results import BenchReport
 from rbt_cli.bench.scenes import CASE1_MAX_BOXES
-from rbt_cli.errors import RunError
-from rbt_cli.files import write_atomic
-from rbt_cli.sweep.plot import pyplot
+from rbt_cli.sweep.plot import pyplot, save
 from rbt_cli.tree.instantiate import NODE_LIMIT
 
 
@@ -78,11 +75,4 @@ def plot(report: BenchReport, path: Path) -> None:
         f"RBT vs standard BT, sorting N boxes  ({where})",
         fontsize=10,
     )
-    try:
-        buffer = io.BytesIO()
-        fig.savefig(buffer, dpi=130, format=Path(path).suffix.lstrip(".").lower() or "png")
-        write_atomic(Path(path), buffer.getvalue())  # the plot whole, or not at all
-    except OSError as e:
-        raise RunError(f"cannot write the plot '{path}': {e.strerror}") from None
-    finally:
-        plt.close(fig)
+    save(plt, fig, path, dpi=130)

@@ -10,6 +10,19 @@ from rbt_cli.errors import RunError
 from rbt_cli.files import write_atomic
 
 
+def save(plt: Any, fig: Any, path: str | Path, *, dpi: int) -> None:
+    """Write ``fig`` to ``path`` (its format from the suffix) whole or not at all, and close it (for
+    every ``--plot``: this one and rbt bench's)."""
+    try:
+        buffer = io.BytesIO()
+        fig.savefig(buffer, dpi=dpi, format=Path(path).suffix.lstrip(".").lower() or "png")
+        write_atomic(Path(path), buffer.getvalue())
+    except OSError as e:
+        raise RunError(f"cannot write the plot '{path}': {e.strerror}") from None
+    finally:
+        plt.close(fig)
+
+
 def pyplot() -> Any:
     """matplotlib's pyplot on the headless Agg backend, or the ``plot`` extra's install hint (for every
     ``--plot``: this one and rbt bench's)."""
@@ -52,11 +65,4 @@ def plot(summary: dict[str, Any], rows: list[dict[str, Any]], path: Path) -> Non
         f"success {rate:.1%} (95 % CI {lo:.1%}-{hi:.1%}, {summary['runs']} runs)",
         fontsize=10,
     )
-    try:
-        buffer = io.BytesIO()
-        fig.savefig(buffer, dpi=120, format=Path(path).suffix.lstrip(".").lower() or "png")
-        write_atomic(Path(path), buffer.getvalue())  # the plot whole, or not at all
-    except OSError as e:
-        raise RunError(f"cannot write the plot '{path}': {e.strerror}") from None
-    finally:
-        plt.close(fig)
+    save(plt, fig, path, dpi=120)
