@@ -117,6 +117,10 @@ class RunError(RbtError):
     """A run could not start or was aborted by a fault outside the tree (e.g. the simulator)."""
 
 
+class PluginFault(RunError):
+    """A plugin's code failed during a run; the message names the plugin and what it was doing."""
+
+
 class PriorityFault(RunError):
     """A priority function (or the stimulus feeding it) gave something that is not a number in [0, 1]."""
 

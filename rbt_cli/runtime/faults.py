@@ -16,7 +16,7 @@ from types import TracebackType
 
 from py_trees.behaviour import Behaviour
 
-from rbt_cli.errors import PriorityFault, RunError
+from rbt_cli.errors import PluginFault, PriorityFault, RunError
 
 #: What plugin code may raise into the tick loop: any exception, and the two that would end the process
 #: (a plugin calling sys.exit(0), or raising KeyboardInterrupt itself: a real Ctrl-C never raises in the
@@ -94,7 +94,7 @@ def classify(
         return Fault(priority_provider, "", tick, _text(e))
     if plugin:
         return Fault(plugin, leaf, tick, _text(e))
-    if isinstance(e, RunError) and "plugin '" in str(e):  # a plugin sensor's, already named by its wrapper
+    if isinstance(e, PluginFault):  # a plugin sensor's, already named by its wrapper
         return Fault("", leaf, tick, _text(e))
     if isinstance(e, (SystemExit, KeyboardInterrupt)) and files:
         return Fault("", leaf, tick, _text(e))  # no frame of ours raises these in the loop

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from py_trees.behaviour import Behaviour
 
-from rbt_cli.errors import RunError
+from rbt_cli.errors import PluginFault
 from rbt_cli.events import Event, FailureReason
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
@@ -127,7 +127,7 @@ class RunContext:
                 return function(obs, **bound)
             except Exception as e:  # a plugin's code: say whose, and what it was sensing
                 message = f"plugin '{sensor.provider}' failed sensing '{label}': {type(e).__name__}: {e}"
-                raise RunError(message) from None
+                raise PluginFault(message) from None
 
         if kind == "condition":
             self.condition_sensors[label] = sense
