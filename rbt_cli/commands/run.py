@@ -11,7 +11,7 @@ from rich.markup import escape as markup_escape
 
 from rbt_cli.commands._common import MODE_HELP, PipeConsole, err_console, guarded, registry_with
 from rbt_cli.data import scenario_path
-from rbt_cli.errors import Problem, UsageError
+from rbt_cli.errors import UsageError
 from rbt_cli.events import Outcome
 
 
@@ -137,7 +137,6 @@ def run(
     (each at a tick boundary: the arm halted, the trace flushed, the summary printed); 141 when the
     reader of its output left (`rbt run ... | head -1`).
     """
-    from rbt_cli.errors import ScenarioError
     from rbt_cli.report import TraceLines, outcome_line, summary_tables
     from rbt_cli.runtime import Observer, RunOptions, run_scenario
     from rbt_cli.scenario import check_scenario
@@ -153,9 +152,7 @@ def run(
     registry = registry_with(plugin)
     kind = registry.world_kind(mode)  # after the plugins: they may add worlds
     report = check_scenario(scenario, registry, kind=kind.name, seed=seed, ltm_override=ltm)
-    if report.errors or report.scenario is None or report.index is None:
-        raise ScenarioError(report.errors or [Problem(str(scenario), message="invalid scenario")])
-    sc, index = report.scenario, report.index
+    sc, index = report.loaded()
     for warning in report.warnings:  # said before the run, not lost (e.g. an object no subtask moves)
         err_console.print(f"[yellow]warning:[/] {markup_escape(warning.render())}", highlight=False)
     folders = (("--snapshots", snapshots), ("--trace", trace.parent if trace else None),

@@ -53,6 +53,12 @@ class ScenarioReport:
     def valid(self) -> bool:
         return not self.errors
 
+    def loaded(self) -> tuple[Scenario, LtmIndex]:
+        """The checked scenario and its LTMs; ScenarioError with every problem if it is not valid."""
+        if self.errors or self.scenario is None or self.index is None:
+            raise ScenarioError(self.errors or [Problem(self.path, message="invalid scenario")])
+        return self.scenario, self.index
+
 
 def build_rbt(scenario: Scenario, index: LtmIndex, registry: Registry) -> Rbt:
     """The RBT of ``scenario``: its task and subtasks compiled against ``registry`` and the vocabulary
@@ -234,6 +240,4 @@ def load_scenario(
 ) -> tuple[Scenario, LtmIndex]:
     """Load and check a scenario; raise ScenarioError with every problem."""
     report = check_scenario(path, registry, kind=kind, seed=seed, ltm_override=ltm_override, index=index)
-    if report.errors or report.scenario is None or report.index is None:
-        raise ScenarioError(report.errors or [Problem(str(path), message="invalid scenario")])
-    return report.scenario, report.index
+    return report.loaded()
