@@ -131,8 +131,9 @@ def _printable(text: str) -> str:
     return text.encode(encoding, "backslashreplace").decode(encoding)
 
 
-def _as_json(report: Report) -> str:
-    document = {
+def _document(report: Report) -> dict[str, Any]:
+    """The ``--format json`` document of one report."""
+    return {
         "format_version": 1,
         "valid": not report.errors,
         "files": report.files or 0,
@@ -141,8 +142,15 @@ def _as_json(report: Report) -> str:
         "errors": [p.as_dict() for p in report.errors],
         "warnings": [p.as_dict() for p in report.warnings],
     }
-    # ensure_ascii: a name may hold a lone surrogate, which no encoding can write raw
-    return json.dumps(document, indent=2)
+
+
+def _print_text(report: Report, shown: str) -> None:
+    """One line per error and warning, then the summary line."""
+    for problem in report.errors:
+        typer.echo(_printable(problem.render()))
+    for problem in report.warnings:
+        typer.echo(_printable(f"warning: {problem.render()}"))
+    typer.echo(_printable(_summary(report, shown)))
 
 
 def register(app: typer.Typer) -> None:
@@ -214,27 +222,19 @@ def register(app: typer.Typer) -> None:
         if folder:  # rbt validate scenarios/: each scenario file, not the files as LTM nodes
             reports = [(_check([f], tuple(plugin), mode), f) for f in folder]
             if output is OutputFormat.json:
-                typer.echo(json.dumps({"format_version": 1, "scenarios": [
-                    {"path": str(f), **json.loads(_as_json(r))} for (r, _), f in reports
-                ]}, indent=2))  # fmt: skip
+                docs = [{"path": str(f), **_document(r)} for (r, _), f in reports]
+                typer.echo(json.dumps({"format_version": 1, "scenarios": docs}, indent=2))
             else:
                 for (report, shown), _ in reports:
-                    for problem in report.errors:
-                        typer.echo(_printable(problem.render()))
-                    for problem in report.warnings:
-                        typer.echo(_printable(f"warning: {problem.render()}"))
-                    typer.echo(_printable(_summary(report, shown)))
+                    _print_text(report, shown)
             if any(r.errors for (r, _), _ in reports):
                 raise typer.Exit(1)
             return
         report, shown = _check(paths, tuple(plugin), mode)
         if output is OutputFormat.json:
-            typer.echo(_as_json(report))
+            # ensure_ascii: a name may hold a lone surrogate, which no encoding can write raw
+            typer.echo(json.dumps(_document(report), indent=2))
         else:
-            for problem in report.errors:
-                typer.echo(_printable(problem.render()))
-            for problem in report.warnings:
-                typer.echo(_printable(f"warning: {problem.render()}"))
-            typer.echo(_printable(_summary(report, shown)))
+            _print_text(report, shown)
         if report.errors:
             raise typer.Exit(1)
