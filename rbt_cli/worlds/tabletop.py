@@ -158,6 +158,18 @@ def goal_value(label: str, obj: str) -> str | None:
     return None
 
 
+def pair_of(label: str) -> tuple[str, str, str] | None:
+    """``(a, relation, b)`` of a pair label: ``a on b``, ``a in b``, ``distance a to b`` (relation
+    ``"to"``, ``b`` may be the word ``target``); None for any other label. Names are identifiers, so a
+    label's words are its parts."""
+    w = label.split(" ")
+    if len(w) == 3 and w[1] in ("on", "in"):
+        return w[0], w[1], w[2]
+    if len(w) == 4 and w[0] == "distance" and w[2] == "to":
+        return w[1], "to", w[3]
+    return None
+
+
 class Labels(AbstractSet[str]):
     """Every label of the tabletop patterns over one scene, known without listing them: a label is
     parsed by its words (names are identifiers), so membership costs the same for 3 objects or 1,000
@@ -176,25 +188,23 @@ class Labels(AbstractSet[str]):
             return False
         w = label.split(" ")
         objects = self.objects
-        if self.kind == "condition":
-            if len(w) == 2:
-                if label == GRIPPER_EMPTY:
-                    return True
-                return w[0] in objects and (
-                    w[1] in ("picked", "present") or (w[1] == "placed" and w[0] in self.targets)
-                )
-            if len(w) == 3 and w[0] in objects:
-                if w[1] == "on":
-                    return w[2] in objects and w[2] != w[0]
-                return w[1] == "in" and w[2] in self.place_set
-            return False
         if len(w) == 2:
+            if self.kind == "condition":
+                return label == GRIPPER_EMPTY or (w[0] in objects and (
+                    w[1] in ("picked", "present") or (w[1] == "placed" and w[0] in self.targets)
+                ))  # fmt: skip
             return w[0] in ("distance", "height") and w[1] in objects
-        if len(w) == 4 and w[0] == "distance" and w[2] == "to" and w[1] in objects:
-            if w[3] == "target" and w[1] in self.targets:
-                return True
-            return (w[3] in objects and w[3] != w[1]) or w[3] in self.place_set
-        return False
+        if label == target_distance(w[1] if len(w) == 4 else ""):
+            return self.kind == "value" and w[1] in self.targets
+        found = pair_of(label)
+        if found is None or found[0] not in objects or (found[1] == "to") != (self.kind == "value"):
+            return False
+        a, relation, b = found
+        if relation == "on":
+            return b in objects and b != a
+        if relation == "in":
+            return b in self.place_set
+        return (b in objects and b != a) or b in self.place_set
 
     def __iter__(self) -> Iterator[str]:
         names, places = self.names, self.places
@@ -311,11 +321,11 @@ class Senses:
         on_pairs: dict[tuple[str, str], None] = {}
         in_pairs: dict[tuple[str, str], None] = {}
         for label in (*conditions, *values):
-            w = label.split(" ")
-            if len(w) == 3 and w[1] in ("on", "in") and w[0] in objects:
-                (on_pairs if w[1] == "on" else in_pairs).setdefault((w[0], w[2]))
-            elif len(w) == 4 and w[0] == "distance" and w[2] == "to" and w[1] in objects and w[3] != "target":
-                (on_pairs if w[3] in objects else in_pairs).setdefault((w[1], w[3]))
+            found = pair_of(label)
+            if found is not None and found[0] in objects and label != target_distance(found[0]):
+                a, relation, b = found
+                on_object = relation == "on" or (relation == "to" and b in objects)
+                (on_pairs if on_object else in_pairs).setdefault((a, b))
         self._pairs(
             [(objects[a], objects[b]) for a, b in on_pairs if b in objects and a != b],
             [(objects[a], c) for a, n in in_pairs if (c := config.container(n)) is not None],
