@@ -75,40 +75,43 @@ FAR = 100.0
 UPRIGHT_COS = math.cos(math.radians(10.0))
 
 
+# The labels of one object or pair, spelled by the patterns above (one spelling for each).
+
+
 def picked(a: str) -> str:
-    return f"{a} picked"
+    return PICKED.format(a=a)
 
 
 def placed(a: str) -> str:
-    return f"{a} placed"
+    return PLACED.format(a=a)
 
 
 def on(a: str, b: str) -> str:
-    return f"{a} on {b}"
+    return ON.format(a=a, b=b)
 
 
 def in_(a: str, c: str) -> str:
-    return f"{a} in {c}"
+    return IN.format(a=a, c=c)
 
 
 def present(a: str) -> str:
-    return f"{a} present"
+    return PRESENT.format(a=a)
 
 
 def distance(a: str) -> str:
-    return f"distance {a}"
+    return DISTANCE.format(a=a)
 
 
 def height(a: str) -> str:
-    return f"height {a}"
+    return HEIGHT.format(a=a)
 
 
 def target_distance(a: str) -> str:
-    return f"distance {a} to target"
+    return TARGET_DISTANCE.format(a=a)
 
 
 def distance_to(a: str, b: str) -> str:
-    return f"distance {a} to {b}"
+    return DISTANCE_TO.format(a=a, b=b)
 
 
 SKILLS: tuple[SkillPattern, ...] = (
