@@ -79,14 +79,12 @@ class _Tasks:
         self.errors: list[Problem] = []
         #: place -> the objects bound for it, in the order the subtasks name them
         self.bound: dict[str, dict[str, None]] = {c: {} for c in world.places}
-        self.pre: tuple[str, ...] = ()  # the preconditions of the subtask being checked
 
     def err(self, node: str, where: str, message: str) -> None:
         self.errors.append(Problem(self.shown, node, where, message))
 
     def subtask(self, i: int, spec: SubtaskSpec, plan: PlanNode | None) -> None:
         world, where = self.world, f"subtasks[{i}]"
-        self.pre = spec.pre
         stacks: dict[tuple[str, str], None] = {}
         said: set[str] = set()
         for node in _leaves(plan) if plan is not None else ():
@@ -102,7 +100,7 @@ class _Tasks:
             if found is None:
                 continue
             skill, params = found
-            message = self.action(skill, params, stacks)
+            message = self.action(skill, params, stacks, spec.pre)
             if message is not None and message not in said:
                 said.add(message)
                 self.err(spec.name, where, message)
@@ -122,8 +120,13 @@ class _Tasks:
                 self.err(spec.name, where, message)
 
     def action(
-        self, skill: SkillPattern, params: dict[str, str], stacks: dict[tuple[str, str], None]
+        self,
+        skill: SkillPattern,
+        params: dict[str, str],
+        stacks: dict[tuple[str, str], None],
+        pre: Sequence[str],
     ) -> str | None:
+        """What is wrong with one skill a subtask uses (``pre``: the subtask's preconditions), if anything."""
         world = self.world
         a = params.get("a", "")
         if skill.verb == "pick":
@@ -139,7 +142,7 @@ class _Tasks:
                 give = f"world.objects[{world.names.index(a)}].target"
                 return f"places '{a}' on its target, but it has none (give {give})"
             below = _target_below(world, a)
-            if below is not None and f"{below} placed" not in self.pre:
+            if below is not None and tabletop.placed(below) not in pre:
                 return (
                     f"places '{a}' on its target, which rests on '{below}''s target: '{below}' must be "
                     f'placed first (add "pre": ["{below} placed"])'
