@@ -95,9 +95,15 @@ def describe(e: dict[str, Any], markup: bool = False) -> str:
         value = paint("true", "green") if e.get("value") else paint("false", "red")
         return f"{name(e.get('condition', '?'))} -> {value}"
     if kind == EventKind.DISTURBANCE:
-        to = e.get("to")
-        where = f" to [{', '.join(f'{v:.3f}' for v in to)}]" if to else " back to the table"
-        return f"{paint('disturbance', 'magenta')}: {e.get('action', '?')} {name(e.get('object', ''))}{where}"
+        to, action = e.get("to"), e.get("action", "?")
+        if to:
+            where = f" to [{', '.join(f'{v:.3f}' for v in to)}]"
+        else:  # where the object's own configuration says: a knock's initial pose, a spawn's position
+            where = {"knock": " back to the table", "spawn": " at its position"}.get(action, "")
+        dropped = e.get("dropped")
+        if dropped:
+            where += f" (no longer counted: {', '.join(name(d) for d in dropped)})"
+        return f"{paint('disturbance', 'magenta')}: {action} {name(e.get('object', ''))}{where}"
     if kind == EventKind.DEADLOCK:
         return paint("deadlock", "red")
     if kind == EventKind.FAILED:
