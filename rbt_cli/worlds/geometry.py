@@ -21,6 +21,8 @@ FINGER_ROOM = 0.02
 #: Room left between objects, and to a region's edge, on a free spot of a region (m): nothing is
 #: lowered into a region from above between walls, so less than :data:`FINGER_ROOM`.
 REGION_ROOM = 0.01
+#: ``x² + y²`` of an orientation quaternion below which it is a turn about the vertical only
+UNTILTED = 1e-12
 #: The grid a free spot is searched on (m).
 SPOT_STEP = 0.005
 
@@ -33,7 +35,7 @@ def yaw_of(q: Quat) -> float:
 def vertical_half(o: ObjectConfig, q: Quat = (0.0, 0.0, 0.0, 1.0)) -> float:
     """Half the object's vertical extent at orientation ``q`` (its half height when upright)."""
     x, y, z, w = q
-    if x * x + y * y < 1e-12:  # turned about the vertical only (objects at rest, mostly): half its height
+    if x * x + y * y < UNTILTED:  # turned about the vertical only (objects at rest, mostly): half its height
         return o.dims[2] / 2
     # the z components of the object's local axes: the rotation matrix's bottom row
     r20, r21, r22 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)

@@ -361,7 +361,7 @@ class Senses:
             cond[k_picked] = here and s.lifted
             still = settled[name] = here and not s.held and s.at_rest
             q = s.orientation
-            if q[0] * q[0] + q[1] * q[1] < 1e-12:  # turned about the vertical only: most objects, most ticks
+            if q[0] * q[0] + q[1] * q[1] < geometry.UNTILTED:  # about the vertical only: most objects, ticks
                 h = o.dims[2] / 2
                 upright = rest[name] = still
             else:
