@@ -16,27 +16,45 @@ def default_mode() -> int:
     return 0o666 & ~mask
 
 
-def stage(target: Path, data: bytes) -> Path:
-    """``data`` in a temporary file beside ``target`` (same folder, so a rename is atomic), with
-    :func:`default_mode` permissions; the caller renames it into place or removes it."""
+def temp_beside(target: Path) -> tuple[int, Path]:
+    """A new temporary file beside ``target`` (same folder, so a rename is atomic): its open file
+    descriptor and path. Hidden, named after the target, so a leftover says whose it was."""
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    return fd, Path(tmp)
+
+
+def publish(tmp: Path, target: Path) -> None:
+    """Rename the finished ``tmp`` into ``target`` with :func:`default_mode` permissions; on failure
+    ``tmp`` is removed and the error raised (``target`` is then as it was)."""
+    try:
+        os.chmod(tmp, default_mode())
+        os.replace(tmp, target)
+    except BaseException:
+        discard(tmp)
+        raise
+
+
+def discard(tmp: Path) -> None:
+    """Remove an unfinished temporary file, if it is still there."""
+    with contextlib.suppress(OSError):
+        os.unlink(tmp)
+
+
+def stage(target: Path, data: bytes) -> Path:
+    """``data`` in a temporary file beside ``target`` (see :func:`temp_beside`) with
+    :func:`default_mode` permissions; the caller renames it into place (:func:`publish`, or
+    ``os.replace`` for several at once) or :func:`discard`-s it."""
+    fd, tmp = temp_beside(target)
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
         os.chmod(tmp, default_mode())
     except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
+        discard(tmp)
         raise
-    return Path(tmp)
+    return tmp
 
 
 def write_atomic(target: Path, data: bytes) -> None:
     """Write ``target`` whole or not at all (a reader never sees half a file)."""
-    tmp = stage(target, data)
-    try:
-        os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    publish(stage(target, data), target)

@@ -6,8 +6,10 @@ at sim speed), and one of the final state. Under each picture of the scene a cap
 the sim time, the loaded subtree, the top three priorities and the last event (kept on screen for
 ``event_hold`` sim seconds). Frames are streamed to the file: a GIF through Pillow (one palette from the
 first frame; each later frame stores only the pixels that changed), an MP4 (H.264) through imageio-ffmpeg,
-whose wheel bundles ffmpeg. Nothing is downloaded at run time. The libraries are the ``video`` extra:
-without them, constructing the writer raises a :class:`~rbt_cli.errors.RunError` with the hint.
+whose wheel bundles ffmpeg, into a hidden temporary file beside the target that is renamed into place
+when the video is finished (also after Ctrl-C): the file is there whole or not at all. Nothing is
+downloaded at run time. The libraries are the ``video`` extra: without them, constructing the
+writer raises a :class:`~rbt_cli.errors.RunError` with the hint.
 
 A world that does not :class:`~rbt_cli.worlds.base.Films` gets no file: ``frames`` stays 0 and
 ``reason`` says why. ``seconds``: wall time spent here (rendering and encoding), which the loop leaves out
@@ -17,6 +19,7 @@ of the run's wall time and real-time factor, as it does for snapshots.
 from __future__ import annotations
 
 import contextlib
+import os
 import struct
 import subprocess
 import tempfile
@@ -28,6 +31,7 @@ import numpy as np
 
 from rbt_cli.errors import Problem, RunError, UsageError
 from rbt_cli.events import Outcome, describe
+from rbt_cli.files import discard, publish, temp_beside
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import TickRecord
 from rbt_cli.scenario.model import Scenario
@@ -227,7 +231,9 @@ class _GifSink:
     TRANSPARENT = 255
 
     def __init__(self, path: Path, fps: float) -> None:
-        self.file: IO[bytes] = open(path, "wb")  # noqa: SIM115 -- closed in close()
+        self.path = path
+        fd, self.tmp = temp_beside(path)  # renamed into place whole by close(): never half a GIF
+        self.file: IO[bytes] = os.fdopen(fd, "wb")
         self.delay_ms = max(
             20, round(1000.0 / fps / 10) * 10
         )  # GIF delays are centiseconds; < 20 ms plays slow
@@ -284,11 +290,14 @@ class _GifSink:
 
     def close(self) -> None:
         try:
-            if self.palette is not None:
-                self._flush()
-                self.file.write(b";")
-        finally:
-            self.file.close()
+            with self.file:
+                if self.palette is not None:
+                    self._flush()
+                    self.file.write(b";")
+        except BaseException:
+            discard(self.tmp)
+            raise
+        publish(self.tmp, self.path)
 
 
 class _Mp4Sink:
@@ -299,6 +308,8 @@ class _Mp4Sink:
         import imageio_ffmpeg
 
         self.path = path
+        fd, self.tmp = temp_beside(path)  # ffmpeg writes here; close() renames it into place whole
+        os.close(fd)
         self.size = (width - width % 2, height - height % 2)  # yuv420p wants even sides
         w, h = self.size
         command = [
@@ -306,16 +317,20 @@ class _Mp4Sink:
             "-y", "-loglevel", "error", "-hide_banner",
             "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", f"{fps:g}", "-i", "-",
             "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "23", "-movflags", "+faststart",
-            str(path),
+            "-f", "mp4", str(self.tmp),
         ]  # fmt: skip
         self.log = tempfile.TemporaryFile()  # noqa: SIM115 -- closed in close()
-        self.process = subprocess.Popen(
-            command,
-            stdin=subprocess.PIPE,
-            stdout=subprocess.DEVNULL,
-            stderr=self.log,
-            start_new_session=True,  # Ctrl-C stops the run, not ffmpeg: the file is still finished
-        )
+        try:
+            self.process = subprocess.Popen(
+                command,
+                stdin=subprocess.PIPE,
+                stdout=subprocess.DEVNULL,
+                stderr=self.log,
+                start_new_session=True,  # Ctrl-C stops the run, not ffmpeg: the file is still finished
+            )
+        except BaseException:
+            discard(self.tmp)
+            raise
         if self.process.stdin is None:  # Popen(stdin=PIPE) always gives one; for the type checker
             raise RunError(Problem(str(path), message="cannot open a pipe to ffmpeg"))
         self.stdin: IO[bytes] = self.process.stdin
@@ -331,8 +346,14 @@ class _Mp4Sink:
         pass
 
     def _fail(self) -> None:
-        self.stdin.close()
+        """Raise what ffmpeg said; the half-written file is removed. Once: close() after a failed
+        write() has nothing left to do."""
+        if self.log.closed:
+            return
+        with contextlib.suppress(BrokenPipeError):
+            self.stdin.close()
         self.process.wait()
+        discard(self.tmp)
         self.log.seek(0)
         said = self.log.read().decode(errors="replace").strip().splitlines()
         self.log.close()
@@ -341,8 +362,11 @@ class _Mp4Sink:
         )
 
     def close(self) -> None:
+        if self.log.closed:  # a write() failed and said so
+            return
         with contextlib.suppress(BrokenPipeError):
             self.stdin.close()
         if self.process.wait() != 0:
             self._fail()
         self.log.close()
+        publish(self.tmp, self.path)

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import gc
+import os
 import warnings
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -12,9 +14,12 @@ import numpy as np
 import pytest
 
 from rbt_cli.errors import RunError, UsageError
+from rbt_cli.files import default_mode
 from rbt_cli.registry import builtin_registry
 from rbt_cli.runtime import RunOptions, RunResult, run_scenario
 from rbt_cli.runtime.loop import open_world
+from rbt_cli.runtime.observers import Observer
+from rbt_cli.runtime.records import TickRecord
 from rbt_cli.runtime.video import VideoWriter
 
 PIL = pytest.importorskip("PIL.Image")
@@ -23,14 +28,28 @@ imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
 TICKS = 60  # at 30 Hz: ticks at t = 0 .. 59/30 s
 
 
-def film(load_shipped: Any, path: Path, kind: str = "sim", **kw: Any) -> tuple[VideoWriter, RunResult]:
+def film(
+    load_shipped: Any, path: Path, kind: str = "sim", also: Sequence[Observer] = (), **kw: Any
+) -> tuple[VideoWriter, RunResult]:
     sc, index = load_shipped("case2", kind=kind)
     sc = replace(sc, kind=kind)
     registry = builtin_registry()
     world = open_world(sc, registry)
     video = VideoWriter(world, path, **kw)
-    result = run_scenario(sc, index, registry, RunOptions(max_ticks=TICKS), world=world, observers=[video])
+    options = RunOptions(max_ticks=TICKS)
+    result = run_scenario(sc, index, registry, options, world=world, observers=[video, *also])
     return video, result
+
+
+class Listing(Observer):
+    """What the video's folder holds at tick 30, mid-run."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder, self.seen = folder, [""]
+
+    def ticked(self, record: TickRecord) -> None:
+        if record.tick == 30:
+            self.seen = sorted(os.listdir(self.folder))
 
 
 def expected_frames(fps: float) -> int:
@@ -85,6 +104,32 @@ def test_a_short_run_makes_an_mp4(load_shipped, tmp_path: Path) -> None:  # type
     assert len(frames) == video.frames
     caption_is_drawn(frames[-1], video)
     assert video.seconds > 0
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("name", ["run.gif", "run.mp4"])
+def test_the_video_is_there_whole_or_not_at_all(load_shipped, tmp_path: Path, name: str) -> None:  # type: ignore[no-untyped-def]
+    folder = tmp_path / "films"
+    folder.mkdir()
+    listing = Listing(folder)
+    film(load_shipped, folder / name, also=[listing], fps=5.0, width=96, height=96)
+    assert (
+        len(listing.seen) == 1
+        and listing.seen[0].startswith(f".{name}.")
+        and listing.seen[0].endswith(".tmp")
+    )
+    assert sorted(os.listdir(folder)) == [name]  # renamed into place; no temporary file left
+    assert (folder / name).stat().st_mode & 0o777 == default_mode()
+
+
+@pytest.mark.sim
+def test_a_failing_encoder_leaves_no_file(load_shipped, tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    monkeypatch.setattr(imageio_ffmpeg, "get_ffmpeg_exe", lambda: "/bin/false")
+    (tmp_path / "run.mp4").write_bytes(b"an older video")
+    with pytest.raises(RunError, match="ffmpeg could not write the video"):
+        film(load_shipped, tmp_path / "run.mp4", fps=5.0, width=96, height=96)
+    assert sorted(os.listdir(tmp_path)) == ["run.mp4"]  # the older file is as it was, no temporary file
+    assert (tmp_path / "run.mp4").read_bytes() == b"an older video"
 
 
 def test_the_instant_world_films_nothing_and_says_why(load_shipped, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
