@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -53,3 +54,57 @@ def default_signals():  # type: ignore[no-untyped-def]
     SIGHUP) and a child would inherit. rbt keeps an inherited "ignore", on purpose (a sweep's workers
     rely on it)."""
     return _default_signals
+
+
+class Unprivileged:
+    """Calls a function as a user the file modes apply to: this user, or ``nobody`` when the tests run
+    as root (root reads and writes whatever the modes say, so a permission test would prove nothing).
+    ``folder``: a scratch folder that user can reach."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = folder
+
+    def call(self, fn: Callable[[], str]) -> str:
+        """``fn()``, in a forked child that dropped root first (no exec: the interpreter may live where
+        ``nobody`` cannot read; import what ``fn`` needs before calling this)."""
+        if os.geteuid() != 0:
+            return fn()
+        import importlib.readers  # noqa: F401 -- what importlib.resources loads lazily, from the stdlib
+
+        read, write = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover -- the child
+            code = 1
+            try:
+                os.close(read)
+                os.setgroups([])
+                os.setgid(65534)
+                os.setuid(65534)
+                os.write(write, fn().encode())
+                code = 0
+            except BaseException as e:
+                os.write(write, f"{type(e).__name__}: {e}".encode())
+            finally:
+                os._exit(code)
+        os.close(write)
+        with os.fdopen(read, "rb") as f:
+            said = f.read().decode()
+        _, status = os.waitpid(pid, 0)
+        assert os.waitstatus_to_exitcode(status) == 0, said
+        return said
+
+
+@pytest.fixture
+def unprivileged():  # type: ignore[no-untyped-def]
+    import shutil
+    import tempfile
+
+    folder = Path(tempfile.mkdtemp(prefix="rbt-perm-"))
+    folder.chmod(0o777)
+    try:
+        yield Unprivileged(folder)
+    finally:
+        for p in [folder, *folder.rglob("*")]:
+            if p.is_dir() and not p.is_symlink():
+                p.chmod(0o755)
+        shutil.rmtree(folder, ignore_errors=True)

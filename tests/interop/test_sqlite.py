@@ -212,17 +212,15 @@ def test_import_into_another_applications_database_changes_nothing(tmp_path: Pat
     assert not (tmp_path / "app.sqlite-wal").exists()
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
-def test_an_imported_database_reads_from_a_read_only_folder(tmp_path: Path) -> None:
-    folder = tmp_path / "ro"
+def test_an_imported_database_reads_from_a_read_only_folder(unprivileged: Any) -> None:
+    folder = unprivileged.folder / "ro"
     folder.mkdir()
     db = folder / "ltm.sqlite"
     import_folder(LTM, db)
     folder.chmod(0o555)
-    try:
-        assert load_ltm(db).roots == load_ltm(LTM).roots
-    finally:
-        folder.chmod(0o755)
+    said = unprivileged.call(lambda: str(sorted(load_ltm(db).roots)))
+    assert said == str(sorted(load_ltm(LTM).roots))
+    assert sorted(p.name for p in folder.iterdir()) == ["ltm.sqlite"]
 
 
 def test_export_writes_whole_files_with_normal_permissions_and_refuses_a_folder_in_the_way(

@@ -170,11 +170,11 @@ def test_the_folder_itself_may_be_a_symlink(ltm: Ltm, tmp_path: Path) -> None:
     assert check_ltm(tmp_path / "alias").errors == []
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root reads files whatever their mode")
-def test_unreadable_file(ltm: Ltm, tmp_path: Path) -> None:
-    folder = ltm.write(tmp_path / "ltm", {"t.json": ROOT, "u.json": ROOT})
+def test_unreadable_file(ltm: Ltm, unprivileged: Any) -> None:
+    folder = ltm.write(unprivileged.folder / "ltm", {"t.json": ROOT, "u.json": ROOT})
     (folder / "u.json").chmod(0)
-    assert rows(check_ltm(folder)) == [(f"{folder}/u.json", "", "", "cannot be opened: Permission denied")]
+    said = unprivileged.call(lambda: "\n".join(p.render() for p in check_ltm(folder).errors))
+    assert said.splitlines() == [f"{folder}/u.json: cannot be opened: Permission denied"]
 
 
 def test_output_order_does_not_depend_on_listing_order(
