@@ -106,14 +106,29 @@ def summary_tables(result: RunResult, console: Console) -> None:
         rtf = result.sim_time_s / result.wall_time_s if result.wall_time_s else 0.0
         timing.add_row("real-time factor", f"{rtf:.1f}x")
     console.print(timing)
-    if result.world_stats and result.boxes:
-        boxes = Table(title="Boxes", title_justify="left")
-        for col in ("box", "position (m)", "placed"):
-            boxes.add_column(col)
-        for name, b in result.boxes.items():
-            pos = ", ".join(f"{v:.3f}" for v in b["position"])
-            boxes.add_row(escape(name), f"[{pos}]", "[green]yes[/]" if b["placed"] else "[red]no[/]")
-        console.print(boxes)
+    if result.objects:
+        console.print(objects_table(result))
+
+
+def objects_table(result: RunResult) -> Table:
+    """Every object at the end: where it is, and the goals of the subtasks bound to it, each as the
+    world senses it (an object no subtask is bound to has no goal of its own)."""
+    goals: dict[str, list[str]] = {}
+    for st in result.subtasks:
+        for label, holds in st.goal.items():
+            mark = "[green]✓[/]" if holds else "[red]✗[/]"
+            goals.setdefault(st.object, []).append(f"{mark} {escape(label)}")
+    table = Table(title="Objects", title_justify="left")
+    for col in ("object", "position (m)", "goal at the end"):
+        table.add_column(col)
+    for name, o in result.objects.items():
+        where = (
+            "[dim]absent[/]"
+            if o["position"] is None
+            else "[" + ", ".join(f"{v:.3f}" for v in o["position"]) + "]"
+        )
+        table.add_row(escape(name), where, "\n".join(goals.get(name, [])) or "[dim]-[/]")
+    return table
 
 
 def outcome_line(result: RunResult) -> str:

@@ -331,6 +331,8 @@ class _Loop:
         first = 0 if not rbt.reconfigurable else next((i for i, r in enumerate(records) if r.loaded), None)
         counted = ([r.nodes for r in records[first:]] if first is not None else []) or [rbt.nodes]
         obs = world.sense()
+        for st in rbt.subtasks:
+            self.summaries[st.name].goal = {k: bool(obs.conditions.get(k)) for k in st.post}
         boxes = {
             n: {"position": [round(v, 4) for v in s.position], "placed": bool(obs.conditions.get(placed(n)))}
             for n, s in obs.objects.items()

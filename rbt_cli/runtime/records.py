@@ -56,6 +56,8 @@ class SubtaskSummary:
     end: float | None = None
     preemptions: int = 0
     ends: int = field(default=0, repr=False)
+    #: its postconditions, as the world senses them at the end of the run
+    goal: dict[str, bool] = field(default_factory=dict)
 
 
 def _round(t: float | None) -> float | None:
@@ -128,6 +130,7 @@ class RunResult:
                     "start": _round(s.start),
                     "end": _round(s.end),
                     "preemptions": s.preemptions,
+                    "goal": s.goal,
                 }
                 for s in self.subtasks
             ],

@@ -41,6 +41,22 @@ def test_run_text_trace_and_tables() -> None:
     assert lines[-1] == "goal: goal reached after 7 ticks"
 
 
+def test_the_objects_table_shows_each_goal_as_the_world_senses_it_at_the_end() -> None:
+    stack = str(ROOT / "scenarios/stack.json")
+    done = runner.invoke(app, ["run", stack, "--mode", "instant"])
+    assert done.exit_code == 0, done.output
+    rows = {line.split()[1]: line for line in done.stdout.splitlines() if line.startswith("│")}
+    assert "✓ mid_box on base_box" in rows["mid_box"] and "✓ top_box on mid_box" in rows["top_box"]
+    assert rows["base_box"].rstrip(" │").endswith("-")  # no subtask is bound to it: no goal of its own
+    cut = runner.invoke(app, ["run", stack, "--mode", "instant", "--max-ticks", "3", "-f", "json"])
+    assert cut.exit_code == 1
+    goals = {s["name"]: s["goal"] for s in json.loads(cut.stdout)["subtasks"]}
+    assert goals == {
+        "mid on base": {"mid_box on base_box": True},
+        "top on mid": {"top_box on mid_box": False},
+    }
+
+
 def test_run_writes_a_jsonl_trace(tmp_path: Path) -> None:
     trace = tmp_path / "out" / "t.jsonl"
     result = runner.invoke(
