@@ -1,10 +1,16 @@
 """Writing output files whole or not at all: a temporary file beside the target, renamed into place,
-with the permissions a plain ``open()`` would give (``mkstemp`` alone makes them 0600)."""
+with the permissions a plain ``open()`` would give (``mkstemp`` alone makes them 0600).
+
+The target is where the name leads: through a symbolic link, the file it points to is replaced (the
+link stays); a device or a FIFO (``/dev/null``, ``/dev/stdout``, a pipe) is written in place, as
+``open()`` would, since renaming over it would put a file where the device was.
+"""
 
 from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -55,6 +61,25 @@ def stage(target: Path, data: bytes) -> Path:
     return tmp
 
 
+def destination(target: Path) -> Path:
+    """Where writing ``target`` puts the data: the file a symbolic link points to, else ``target``."""
+    return Path(os.path.realpath(target)) if target.is_symlink() else target
+
+
+def is_special(target: Path) -> bool:
+    """An existing device, FIFO or socket: written in place, never renamed over."""
+    try:
+        mode = os.stat(target).st_mode
+    except OSError:
+        return False
+    return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
+
+
 def write_atomic(target: Path, data: bytes) -> None:
-    """Write ``target`` whole or not at all (a reader never sees half a file)."""
+    """Write ``target`` whole or not at all (a reader never sees half a file); see the module."""
+    target = destination(target)
+    if is_special(target):
+        with open(target, "wb") as f:
+            f.write(data)
+        return
     publish(stage(target, data), target)

@@ -9,13 +9,11 @@ it per tick; nothing is emitted per tick but those arrays.
 
 from __future__ import annotations
 
-import contextlib
 import html
 import json
 import math
 import os
 import re
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib.resources import files
@@ -24,6 +22,7 @@ from typing import Any
 
 from rbt_cli.errors import Problem
 from rbt_cli.events import describe
+from rbt_cli.files import write_atomic
 from rbt_cli.webreport.frames import Frames
 from rbt_cli.webreport.layout import KINDS, Drawing, variants
 from rbt_cli.webreport.tracefile import ReportError, Trace
@@ -531,15 +530,9 @@ def build(trace: Trace, frames: Sequence[Frames] = (), notes: Sequence[str] = ()
     )
 
 
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
 def write_atomically(text: str, output: Path) -> int:
-    """Write ``text`` to ``output`` whole or not at all (a temporary file beside it, then a rename);
-    the number of bytes written."""
+    """Write ``text`` to ``output`` whole or not at all (:func:`rbt_cli.files.write_atomic`); the number
+    of bytes written."""
     data = text.encode("utf-8")
     folder = output.parent if str(output.parent) else Path(".")
     shown = os.fspath(output)
@@ -548,20 +541,7 @@ def write_atomically(text: str, output: Path) -> int:
             Problem(shown, message=f"cannot be written: the folder {os.fspath(folder)} does not exist")
         )
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{output.name}.", suffix=".tmp", dir=folder)
+        write_atomic(output, data)
     except OSError as e:
         raise ReportError(Problem(shown, message=f"cannot be written: {e.strerror}")) from None
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o666 & ~_umask())  # as open() would have made it (mkstemp makes 0600)
-        os.replace(tmp, output)
-    except OSError as e:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise ReportError(Problem(shown, message=f"cannot be written: {e.strerror}")) from None
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
     return len(data)
