@@ -75,11 +75,36 @@ def is_special(target: Path) -> bool:
     return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
 
 
+class Staged:
+    """An output file on its way: write to ``path`` (a temporary file beside the target, or the target
+    itself when it is a device or a FIFO), then :meth:`commit` (renamed into place whole) or
+    :meth:`abandon` (the temporary file removed, the target as it was)."""
+
+    def __init__(self, target: Path) -> None:
+        self.target = destination(Path(target))
+        self.in_place = is_special(self.target)
+        if self.in_place:
+            self.path = self.target
+        else:
+            fd, self.path = temp_beside(self.target)
+            os.close(fd)
+
+    def commit(self) -> None:
+        if not self.in_place:
+            publish(self.path, self.target)
+
+    def abandon(self) -> None:
+        if not self.in_place:
+            discard(self.path)
+
+
 def write_atomic(target: Path, data: bytes) -> None:
     """Write ``target`` whole or not at all (a reader never sees half a file); see the module."""
-    target = destination(target)
-    if is_special(target):
-        with open(target, "wb") as f:
+    out = Staged(target)
+    try:
+        with open(out.path, "wb") as f:
             f.write(data)
-        return
-    publish(stage(target, data), target)
+    except BaseException:
+        out.abandon()
+        raise
+    out.commit()

@@ -19,7 +19,6 @@ of the run's wall time and real-time factor, as it does for snapshots.
 from __future__ import annotations
 
 import contextlib
-import os
 import struct
 import subprocess
 import tempfile
@@ -31,7 +30,7 @@ import numpy as np
 
 from rbt_cli.errors import Problem, RunError, UsageError
 from rbt_cli.events import Outcome, describe
-from rbt_cli.files import discard, publish, temp_beside
+from rbt_cli.files import Staged
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import TickRecord
 from rbt_cli.scenario.model import Scenario
@@ -232,8 +231,12 @@ class _GifSink:
 
     def __init__(self, path: Path, fps: float) -> None:
         self.path = path
-        fd, self.tmp = temp_beside(path)  # renamed into place whole by close(): never half a GIF
-        self.file: IO[bytes] = os.fdopen(fd, "wb")
+        self.out = Staged(path)  # renamed into place whole by close(): never half a GIF
+        try:
+            self.file: IO[bytes] = open(self.out.path, "wb")  # noqa: SIM115 -- closed in close()
+        except BaseException:
+            self.out.abandon()
+            raise
         self.delay_ms = max(
             20, round(1000.0 / fps / 10) * 10
         )  # GIF delays are centiseconds; < 20 ms plays slow
@@ -295,9 +298,9 @@ class _GifSink:
                     self._flush()
                     self.file.write(b";")
         except BaseException:
-            discard(self.tmp)
+            self.out.abandon()
             raise
-        publish(self.tmp, self.path)
+        self.out.commit()
 
 
 class _Mp4Sink:
@@ -308,8 +311,7 @@ class _Mp4Sink:
         import imageio_ffmpeg
 
         self.path = path
-        fd, self.tmp = temp_beside(path)  # ffmpeg writes here; close() renames it into place whole
-        os.close(fd)
+        self.out = Staged(path)  # ffmpeg writes here; close() renames it into place whole
         self.size = (width - width % 2, height - height % 2)  # yuv420p wants even sides
         w, h = self.size
         command = [
@@ -317,7 +319,7 @@ class _Mp4Sink:
             "-y", "-loglevel", "error", "-hide_banner",
             "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", f"{fps:g}", "-i", "-",
             "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "23", "-movflags", "+faststart",
-            "-f", "mp4", str(self.tmp),
+            "-f", "mp4", str(self.out.path),
         ]  # fmt: skip
         self.log = tempfile.TemporaryFile()  # noqa: SIM115 -- closed in close()
         try:
@@ -329,7 +331,7 @@ class _Mp4Sink:
                 start_new_session=True,  # Ctrl-C stops the run, not ffmpeg: the file is still finished
             )
         except BaseException:
-            discard(self.tmp)
+            self.out.abandon()
             raise
         if self.process.stdin is None:  # Popen(stdin=PIPE) always gives one; for the type checker
             raise RunError(Problem(str(path), message="cannot open a pipe to ffmpeg"))
@@ -353,7 +355,7 @@ class _Mp4Sink:
         with contextlib.suppress(BrokenPipeError):
             self.stdin.close()
         self.process.wait()
-        discard(self.tmp)
+        self.out.abandon()
         self.log.seek(0)
         said = self.log.read().decode(errors="replace").strip().splitlines()
         self.log.close()
@@ -369,4 +371,4 @@ class _Mp4Sink:
         if self.process.wait() != 0:
             self._fail()
         self.log.close()
-        publish(self.tmp, self.path)
+        self.out.commit()
