@@ -12,6 +12,7 @@ import contextlib
 import os
 import stat
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 
 
@@ -64,6 +65,32 @@ def stage(target: Path, data: bytes) -> Path:
 def destination(target: Path) -> Path:
     """Where writing ``target`` puts the data: the file a symbolic link points to, else ``target``."""
     return Path(os.path.realpath(target)) if target.is_symlink() else target
+
+
+def overwrites(target: Path, inputs: Iterable[str | Path | None]) -> str | None:
+    """Why writing ``target`` would harm an input, or None: it is the same file (also through links),
+    or a ``*.json`` straight inside an input folder (an LTM folder: a new file there joins the LTM).
+    Devices and FIFOs harm nothing (``-o /dev/stdout``)."""
+    try:
+        out = Path(os.path.realpath(target))
+    except (OSError, ValueError):
+        return None
+    if is_special(out):
+        return None
+    for given in inputs:
+        if given is None:
+            continue
+        try:
+            q = Path(os.path.realpath(given))
+        except (OSError, ValueError):
+            continue
+        if out == q:
+            return f"would overwrite an input ({given})"
+        if q.is_dir() and out.parent == q and out.suffix == ".json":
+            if out.exists():
+                return f"would overwrite a file of the LTM folder {given}, an input"
+            return f"would add a file to the LTM folder {given}, an input"
+    return None
 
 
 def is_special(target: Path) -> bool:

@@ -6,14 +6,16 @@ import errno
 import functools
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
 import typer
 from rich.console import Console
 from rich.markup import escape as markup_escape
 
-from rbt_cli.errors import RbtError, escape, shorten
+from rbt_cli.errors import Problem, RbtError, escape, shorten
+from rbt_cli.files import overwrites
 
 if TYPE_CHECKING:
     from rbt_cli.registry import Registry
@@ -46,6 +48,17 @@ def registry_with(plugins: list[str] | tuple[str, ...]) -> Registry:
     from rbt_cli.registry import make_registry
 
     return make_registry(tuple(plugins))
+
+
+def refuse_overwrite(option: str, output: Path | None, inputs: Iterable[str | Path | None]) -> None:
+    """Stop before any work when ``output`` would destroy one of the command's ``inputs``."""
+    if output is None:
+        return
+    harm = overwrites(output, inputs)
+    if harm is not None:
+        raise RbtError(
+            Problem(str(output), message=f"{option} {harm}; nothing was written"), hint="choose another file"
+        )
 
 
 def print_error(error: RbtError) -> None:

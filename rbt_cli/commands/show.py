@@ -11,7 +11,7 @@ from typing import Any
 
 import typer
 
-from rbt_cli.commands._common import err_console, guarded, registry_with, stdout_is_tty
+from rbt_cli.commands._common import err_console, guarded, refuse_overwrite, registry_with, stdout_is_tty
 from rbt_cli.data import default_ltm
 from rbt_cli.errors import Problem, RbtError, UsageError
 from rbt_cli.files import write_atomic
@@ -128,6 +128,7 @@ def show(
     from rbt_cli.tree.instantiate import Instantiator
 
     bindings = parse_bindings(bind)
+    refuse_overwrite("--output", output, [*ltm, default_ltm() if not ltm else None, trace, scenario, *plugin])
     if (trace is None) != (tick is None):
         raise UsageError("--trace and --tick go together: give both, e.g. --trace out/run.jsonl --tick 4")
     if trace is not None and fmt not in (ShowFormat.dot, ShowFormat.svg, ShowFormat.png):

@@ -21,6 +21,7 @@ from py_trees.common import Status
 
 from rbt_cli.errors import Problem, RbtError, RunError
 from rbt_cli.events import Event, EventKind, FailureReason, Outcome
+from rbt_cli.files import overwrites
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.registry import Registry
 from rbt_cli.runtime import faults, outcome
@@ -118,18 +119,9 @@ def run_scenario(
 
 def _refuse_input(option: str, path: Path, scenario: Scenario) -> None:
     """An output file must not be the scenario or a file of its LTMs (a typo would overwrite them)."""
-    try:
-        target = path.resolve()
-    except (OSError, RuntimeError):
-        return
-    inputs = [scenario.path, *scenario.ltm]
-    for p in inputs:
-        try:
-            q = Path(p).resolve()
-        except (OSError, RuntimeError):
-            continue
-        if target == q or (q.is_dir() and target.parent == q and target.suffix == ".json"):
-            raise RunError(Problem(str(path), message=f"{option} would overwrite an input of the run ({p})"))
+    harm = overwrites(path, [scenario.path, *scenario.ltm])
+    if harm is not None:
+        raise RunError(Problem(str(path), message=f"{option} {harm}"))
 
 
 class _Loop:

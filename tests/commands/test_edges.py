@@ -61,3 +61,28 @@ def test_a_bench_that_measures_nothing_fails() -> None:
     r = _rbt("bench", "case1", "--boxes", "100000")
     assert r.returncode == 1
     assert "Not run:" in r.stdout and "RBT case 1, 100000 boxes" in r.stdout
+
+
+def test_no_output_option_writes_over_an_input(tmp_path: Path) -> None:
+    import shutil
+
+    ltm = tmp_path / "ltm"
+    shutil.copytree(ROOT / "ltm", ltm)
+    before = {p.name: p.read_bytes() for p in ltm.iterdir()}
+    trace = tmp_path / "t.jsonl"
+    assert _rbt("run", CASE1, "-m", "instant", "--trace", str(trace)).returncode == 0
+    cases = {
+        ("show", "rbt_root", "--ltm", str(ltm), "-f", "json", "-o", str(ltm / "rbt.json")): (
+            f"{ltm / 'rbt.json'}: --output would overwrite a file of the LTM folder {ltm}, an input"
+        ),
+        ("show", "rbt_root", "--ltm", str(ltm), "-o", str(ltm / "tree.json")): (
+            f"{ltm / 'tree.json'}: --output would add a file to the LTM folder {ltm}, an input"
+        ),
+        ("report", str(trace), "-o", str(trace)): f"{trace}: --output would overwrite an input ({trace})",
+    }
+    for args, said in cases.items():
+        r = _rbt(*args)
+        assert r.returncode == 1, r.stderr
+        assert r.stderr.splitlines() == [f"error: {said}; nothing was written", "hint: choose another file"]
+    assert {p.name: p.read_bytes() for p in ltm.iterdir()} == before
+    assert trace.read_text().startswith('{"record":"header"')

@@ -257,7 +257,13 @@ def test_a_trace_never_overwrites_an_input_of_the_run(load_shipped) -> None:  # 
 
     sc, index = load_shipped("case1", kind="instant")
     before = sc.path.read_bytes()
-    for target in (sc.path, sc.ltm[0] / "rbt.json"):
-        with pytest.raises(RunError, match="--trace would overwrite an input of the run"):
+    said = {
+        sc.path: f"--trace would overwrite an input ({sc.path})",
+        sc.ltm[0] / "rbt.json": f"--trace would overwrite a file of the LTM folder {sc.ltm[0]}, an input",
+        sc.ltm[0] / "new.json": f"--trace would add a file to the LTM folder {sc.ltm[0]}, an input",
+    }
+    for target, message in said.items():
+        with pytest.raises(RunError) as e:
             run_scenario(sc, index, builtin_registry(), RunOptions(trace=target))
-    assert sc.path.read_bytes() == before
+        assert e.value.problems[0].render() == f"{target}: {message}"
+    assert sc.path.read_bytes() == before and not (sc.ltm[0] / "new.json").exists()
