@@ -14,7 +14,7 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from rbt_cli.commands._common import PipeConsole, err_console, guarded, stdout_is_tty
+from rbt_cli.commands._common import PipeConsole, err_console, guarded, refuse_overwrite, stdout_is_tty
 from rbt_cli.data import default_ltm
 from rbt_cli.errors import UsageError
 
@@ -248,6 +248,7 @@ def _check_plot_target(path: Path) -> None:
         raise RunError("--plot needs matplotlib, which is not installed", hint="pip install 'rbt-cli[plot]'")
     if path.parent != Path("") and not path.parent.is_dir():
         raise UsageError(f"--plot: the folder '{path.parent}' does not exist")
+    refuse_overwrite("--plot", path, [default_ltm()])
 
 
 def _nodes(row: Row) -> str:

@@ -14,7 +14,14 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from rbt_cli.commands._common import MODE_HELP, PipeConsole, err_console, guarded, registry_with
+from rbt_cli.commands._common import (
+    MODE_HELP,
+    PipeConsole,
+    err_console,
+    guarded,
+    refuse_overwrite,
+    registry_with,
+)
 from rbt_cli.data import scenario_path
 from rbt_cli.errors import UsageError, escape
 
@@ -196,6 +203,8 @@ def sweep(
             )
     job = SweepJob(str(scenario), kind.name, tuple(plugin), tuple(str(p) for p in ltm), max_ticks)
     target = out or Path(f"{scenario.stem}.sweep.sqlite")
+    refuse_overwrite("--out", target, [scenario, *ltm])
+    refuse_overwrite("--plot", plot, [scenario, *ltm, target])
     options = SweepOptions(
         target, resume, "dask" if executor is ExecutorChoice.dask else "local", jobs, scheduler
     )
