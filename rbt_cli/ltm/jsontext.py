@@ -100,7 +100,15 @@ def _decode_hint(text: str, error: json.JSONDecodeError) -> str:
     return ""
 
 
-def _decode_problem(name: str, text: str, error: json.JSONDecodeError) -> list[Problem]:
+def _decode_problem(name: str, text: str, error: json.JSONDecodeError, nodes: bool = True) -> list[Problem]:
+    if error.msg.startswith("Extra data") and not nodes:
+        return [
+            Problem(
+                name,
+                path=_line_col(text, error.pos),
+                message="invalid JSON: more after the end of the first value (a file holds one)",
+            )
+        ]
     if error.msg.startswith("Extra data") and text.lstrip().startswith("{"):
         message = LISTING_HINT
         # Say at once what else the wrapped text still needs (Listing 1 also misses a comma).
@@ -113,7 +121,10 @@ def _decode_problem(name: str, text: str, error: json.JSONDecodeError) -> list[P
         except (ValueError, RecursionError):
             pass  # anything else is reported after the user has wrapped the objects
         return [Problem(name, path=_line_col(text, error.pos), message=message)]
-    message = f"invalid JSON: {error.msg}{_decode_hint(text, error)}"
+    said = error.msg.removesuffix(" at")  # "Invalid control character at": the position is the path
+    if said == "Invalid control character":
+        said += " in a string (write it escaped, e.g. \\n or \\u0000)"
+    message = f"invalid JSON: {said}{_decode_hint(text, error)}"
     return [Problem(name, path=_line_col(text, error.pos), message=message)]
 
 
@@ -147,14 +158,22 @@ def element_label(element: Any, index: int | None) -> str:
     return f"#{index or 0}"
 
 
-def parse_document(name: str, data: bytes) -> ParsedDocument:
-    """Parse one LTM document strictly. ``name`` is how the file is shown in problems."""
+#: what an LTM file holds, in messages
+LTM_HOLDS = "one node object or an array of node objects"
+
+
+def parse_document(
+    name: str, data: bytes, *, noun: str = "an LTM file", holds: str = LTM_HOLDS
+) -> ParsedDocument:
+    """Parse one document strictly. ``name`` is how the file is shown in problems; ``noun`` and
+    ``holds`` say what the file is and what it holds ("a scenario file", "one JSON object")."""
     offset = 0
     if data.startswith(codecs.BOM_UTF8):
         data = data[len(codecs.BOM_UTF8) :]
         offset = len(codecs.BOM_UTF8)
     elif data[:2] in (codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE) or json.detect_encoding(data) != "utf-8":
-        return _fail(name, "is UTF-16 or UTF-32 encoded; LTM files must be UTF-8 (save the file as UTF-8)")
+        files = noun.split(" ", 1)[1] + "s"
+        return _fail(name, f"is UTF-16 or UTF-32 encoded; {files} must be UTF-8 (save the file as UTF-8)")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
@@ -162,7 +181,7 @@ def parse_document(name: str, data: bytes) -> ParsedDocument:
             name, f"invalid UTF-8 at byte offset {e.start + offset} (byte 0x{data[e.start]:02x}, {e.reason})"
         )
     if not text.strip():
-        return _fail(name, "is empty: a file holds one node object or an array of node objects")
+        return _fail(name, f"is empty: {noun} holds {holds}")
 
     found_duplicates = False
 
@@ -189,7 +208,7 @@ def parse_document(name: str, data: bytes) -> ParsedDocument:
     except _Rejected as e:
         return _fail(name, str(e), path=_line_col(text, _find_bare(text, e.token)))
     except json.JSONDecodeError as e:
-        return ParsedDocument(name, None, tuple(_decode_problem(name, text, e)))
+        return ParsedDocument(name, None, tuple(_decode_problem(name, text, e, holds == LTM_HOLDS)))
     except RecursionError:
         return _fail(name, "invalid JSON: nested too deeply to read")
     except ValueError as e:  # e.g. an integer beyond Python's digit limit

@@ -73,9 +73,9 @@ def _kind(mode: int) -> str:
     return "not a regular file"
 
 
-def _too_big(size: int, limit: int) -> str:
+def _too_big(size: int, limit: int, noun: str) -> str:
     shown = "10 MiB" if limit == MAX_FILE_BYTES else f"{limit:,}-byte"
-    return f"is {size:,} bytes, over the {shown} limit for an LTM file; refused unread"
+    return f"is {size:,} bytes, over the {shown} limit for {noun}; refused unread"
 
 
 class FolderSource:
@@ -121,9 +121,10 @@ class FolderSource:
 
 
 def read_regular_file(
-    path: str | os.PathLike[str], shown: str, *, max_bytes: int = MAX_FILE_BYTES
+    path: str | os.PathLike[str], shown: str, *, max_bytes: int = MAX_FILE_BYTES, noun: str = "an LTM file"
 ) -> Document:
-    """Read one file safely: refuse symlinks, non-regular files and files over ``max_bytes`` unread."""
+    """Read one file safely: refuse symlinks, non-regular files and files over ``max_bytes`` unread.
+    ``noun``: what the file is, in messages ("an LTM file", "a scenario file")."""
 
     def refused(message: str) -> Document:
         return Document(shown, None, Problem(shown, message=message))
@@ -135,11 +136,11 @@ def read_regular_file(
     except OSError as e:
         return refused(f"cannot be read: {e.strerror}")
     if stat.S_ISLNK(st.st_mode):
-        return refused("is a symbolic link; refused (LTM files must be regular files)")
+        return refused(f"is a symbolic link; refused ({noun.split(' ', 1)[1]}s must be regular files)")
     if not stat.S_ISREG(st.st_mode):
         return refused(f"is {_kind(st.st_mode)}, not a regular file; refused unread")
     if st.st_size > max_bytes:
-        return refused(_too_big(st.st_size, max_bytes))
+        return refused(_too_big(st.st_size, max_bytes, noun))
     try:
         fd = os.open(path, _OPEN_FLAGS)
     except OSError as e:
@@ -150,7 +151,7 @@ def read_regular_file(
         if not stat.S_ISREG(now.st_mode):
             return refused(f"is {_kind(now.st_mode)}, not a regular file; refused unread")
         if now.st_size > max_bytes:
-            return refused(_too_big(now.st_size, max_bytes))
+            return refused(_too_big(now.st_size, max_bytes, noun))
         chunks: list[bytes] = []
         total = 0
         while True:

@@ -18,7 +18,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from rbt_cli.errors import Problem
+from rbt_cli.errors import Problem, shorten
 from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.worlds.base import WorldKind
 from rbt_cli.worlds.tabletop import COLORS
@@ -70,10 +70,10 @@ def read(path: Path) -> tuple[Any, list[Problem]]:
     from rbt_cli.ltm.jsontext import parse_document
     from rbt_cli.ltm.source import read_regular_file
 
-    doc = read_regular_file(path, str(path), max_bytes=MAX_BYTES)
+    doc = read_regular_file(path, str(path), max_bytes=MAX_BYTES, noun="a scenario file")
     if doc.data is None:
         return None, [doc.problem] if doc.problem else [Problem(str(path), message="cannot be read")]
-    parsed = parse_document(str(path), doc.data)
+    parsed = parse_document(str(path), doc.data, noun="a scenario file", holds="one JSON object")
     return parsed.value, list(parsed.problems)
 
 
@@ -84,6 +84,33 @@ def schema_problems(shown: str, data: Any, kinds: Mapping[str, WorldKind]) -> li
         Problem(shown, node_of(data, list(e.absolute_path)), json_path(e.absolute_path), _message(e))
         for e in errs
     ]
+
+
+def without_invalid(data: Any, kinds: Mapping[str, WorldKind]) -> Any | None:
+    """``data`` with every value the schema refuses taken out (unknown fields, a wrong value of an
+    optional field, a bad element of a list), when what is left is valid: the checks beyond the schema
+    then still run on the rest, so a file's problems are all reported at once. None when nothing valid
+    is left to check (a required field missing or wrong, the file not an object)."""
+    validator = _validator(kinds)
+    doc = copy.deepcopy(data)
+    cuts: set[tuple[Any, ...]] = set()
+    for e in validator.iter_errors(doc):
+        path = tuple(e.absolute_path)
+        if e.validator == "additionalProperties" and isinstance(e.instance, dict):
+            allowed = set(e.schema.get("properties", {}))
+            cuts.update((*path, k) for k in e.instance if k not in allowed)
+        elif e.validator == "required" or not path:
+            return None
+        else:
+            cuts.add(path)
+    for path in sorted(cuts, reverse=True):  # deepest and last first: list indices stay right
+        parent = doc
+        for part in path[:-1]:
+            parent = parent[part]
+        del parent[path[-1]]
+    if any(True for _ in validator.iter_errors(doc)):
+        return None
+    return doc
 
 
 def node_of(data: Any, parts: list[Any]) -> str:
@@ -106,14 +133,29 @@ def node_of(data: Any, parts: list[Any]) -> str:
     return ""
 
 
+#: validators that say a value has the wrong shape for one alternative of a oneOf/anyOf (not what is
+#: wrong with a value of the right shape)
+_SHAPE = frozenset({"type", "const", "maxItems", "minItems", "required", "additionalProperties"})
+
+
 def _message(e: Any) -> str:
     custom = e.schema.get("x-messages", {}) if isinstance(e.schema, dict) else {}
+    if e.validator in ("oneOf", "anyOf") and e.context:
+        # what is wrong with the value in the alternatives of its shape: "[1e308, 0, 0] ... (the
+        # maximum of 10)" rather than the bare "must be [x, y, z] or ..."
+        found = sorted(
+            {(json_path(c.relative_path), _message(c)) for c in e.context if c.validator not in _SHAPE}
+        )
+        detail = "; ".join(f"{where}: {said}" if where else said for where, said in found)
+        base = str(custom.get(e.validator, "")) if e.validator in custom else ""
+        if base or detail:
+            return f"{base} ({detail})" if base and detail else base or detail
     if e.validator in custom:
         return str(custom[e.validator])
     if e.validator == "enum":
         known = [str(v) for v in e.validator_value]
         hint = did_you_mean(str(e.instance), known) if isinstance(e.instance, str) else ""
-        return f"{json.dumps(e.instance)} is not one of {', '.join(known)}{hint}"
+        return f"{_shown(e.instance)} is not one of {', '.join(known)}{hint}"
     if e.validator == "additionalProperties":
         extra = re.findall(r"'([^']+)'", e.message)
         allowed = list(e.schema.get("properties", {}))
@@ -121,4 +163,16 @@ def _message(e: Any) -> str:
         return "; ".join(msgs) or str(e.message)
     if e.validator == "required":
         return str(e.message).replace("is a required property", "is required")
-    return str(e.message)
+    said, spelled = str(e.message), repr(e.instance)
+    if said.startswith(spelled):  # jsonschema spells the value in Python (None, True, {'a': 1}): JSON
+        said = _shown(e.instance) + said[len(spelled) :]
+    return said
+
+
+def _shown(value: Any) -> str:
+    """A value as the file spells it (JSON), shortened."""
+    try:
+        text = json.dumps(value, ensure_ascii=False)
+    except (TypeError, ValueError):
+        text = repr(value)
+    return shorten(text, 80)

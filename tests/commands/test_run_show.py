@@ -212,7 +212,7 @@ def test_run_refuses_an_output_folder_it_cannot_create(tmp_path: Path) -> None:
 def test_validate_checks_tick_rate_and_gripper_start(tmp_path: Path) -> None:
     doc = json.loads((ROOT / "scenarios/case1.json").read_text())
     doc["ltm"] = str(ROOT / "ltm")
-    doc["world"]["tick_hz"] = 7
+    doc["world"]["tick_hz"] = 70
     doc["world"]["gripper_start"] = [1.5, 0.0, 0.4]
     path = tmp_path / "s.json"
     path.write_text(json.dumps(doc))
@@ -221,6 +221,6 @@ def test_validate_checks_tick_rate_and_gripper_start(tmp_path: Path) -> None:
     assert result.stdout.splitlines() == [
         f"{path}: world.gripper_start: [1.500, 0.000, 0.400] is beyond the Panda's reach from its base "
         "at [0.000, 0.000, 0.000]: 1.50 m from the shoulder; the Panda reaches 0.80 m",
-        f"{path}: world.tick_hz: physics_hz / tick_hz must be a whole number >= 1, got 34.2857 (240 / 7 Hz)",
+        f"{path}: world.tick_hz: physics_hz / tick_hz must be a whole number >= 1, got 3.42857 (240 / 70 Hz)",
         f"{path}: 2 errors",
     ]

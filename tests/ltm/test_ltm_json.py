@@ -133,7 +133,11 @@ def test_duplicate_keys_in_a_nameless_single_object(ltm: Ltm) -> None:
             "invalid JSON: Expecting property name enclosed in double quotes "
             "(JSON strings use double quotes)",
         ),
-        (b'[{"a": "tab\there"}]', "line 1, column 12", "invalid JSON: Invalid control character at"),
+        (
+            b'[{"a": "tab\there"}]',
+            "line 1, column 12",
+            "invalid JSON: Invalid control character in a string (write it escaped, e.g. \\n or \\u0000)",
+        ),
         (b'[{"a" 1}]', "line 1, column 7", "invalid JSON: Expecting ':' delimiter"),
     ],
 )
@@ -147,7 +151,7 @@ def test_empty_file(ltm: Ltm, data: bytes) -> None:
         "ltm/t.json",
         "",
         "",
-        "is empty: a file holds one node object or an array of node objects",
+        "is empty: an LTM file holds one node object or an array of node objects",
     )
 
 

@@ -48,7 +48,8 @@ def test_a_position_beyond_ten_metres_is_an_error_not_an_overflow(tmp_path: Path
     (error,) = _errors(tmp_path, far)
     assert error == (
         "node 'b_box': world.objects[0].position: "
-        'must be [x, y, z], [x, y] (resting on the table) or "random"'
+        'must be [x, y, z], [x, y] (resting on the table) or "random" ([0]: 10000000000000000000… '
+        "(351 more characters) …000000000000000000000000000000 is greater than the maximum of 10)"
     )
 
 
@@ -126,3 +127,43 @@ def test_a_target_on_another_objects_target_needs_that_object_placed_first(tmp_p
         doc["subtasks"][1]["pre"] = ["b_box placed"]
 
     assert _errors(tmp_path, ordered) == []
+
+
+def _schema_leaves(node: Any, path: str = "") -> list[tuple[str, dict[str, Any]]]:
+    out: list[tuple[str, dict[str, Any]]] = []
+    if isinstance(node, dict):
+        out.append((path, node))
+        for k, v in node.items():
+            out += _schema_leaves(v, f"{path}/{k}")
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            out += _schema_leaves(v, f"{path}[{i}]")
+    return out
+
+
+def test_every_number_and_string_of_the_scenario_schema_is_bounded() -> None:
+    """No number a run would read can be astronomically large or small, and no name megabytes long (a
+    5 MB subtask name was printed on every line of a run)."""
+    from rbt_cli.scenario.document import scenario_schema as schema
+
+    unbounded = []
+    for path, node in _schema_leaves(schema(builtin_registry().worlds)):
+        types = node.get("type") if isinstance(node.get("type"), list) else [node.get("type")]
+        if {"number", "integer"} & set(types):
+            low = "minimum" in node or "exclusiveMinimum" in node
+            high = "maximum" in node or "exclusiveMaximum" in node
+            if not (low and high):
+                unbounded.append(f"{path}: number")
+        if (
+            "string" in types
+            and not ({"maxLength", "enum", "const"} & set(node))
+            and not path.endswith("/if")
+        ):
+            unbounded.append(f"{path}: string")
+    assert unbounded == []
+
+
+def test_a_megabyte_name_is_a_located_error(tmp_path: Path) -> None:
+    errors = _errors(tmp_path, lambda d: d["subtasks"][0].__setitem__("name", "s" * 1_000_000))
+    assert len(errors) == 1 and errors[0].startswith("node 'ssss") and len(errors[0]) < 400
+    assert errors[0].endswith("is longer than 100 characters") or "is too long" in errors[0]

@@ -33,11 +33,11 @@ def test_a_scenarios_rbt_is_built_without_a_world() -> None:
 
 
 def test_the_simulators_settings_are_checked_by_the_simulator_only(tmp_path: Path) -> None:
-    path = scenario_with(tmp_path, physics_hz=240, tick_hz=7)
+    path = scenario_with(tmp_path, physics_hz=240, tick_hz=70)
     registry = builtin_registry()
     sim = check_scenario(path, registry, kind="sim")
     assert [(p.path, p.message) for p in sim.errors] == [
-        ("world.tick_hz", "physics_hz / tick_hz must be a whole number >= 1, got 34.2857 (240 / 7 Hz)")
+        ("world.tick_hz", "physics_hz / tick_hz must be a whole number >= 1, got 3.42857 (240 / 70 Hz)")
     ]
     instant = check_scenario(path, registry, kind="instant")
     assert instant.errors == [] and instant.scenario is not None

@@ -141,9 +141,9 @@ def test_low_above_high_is_a_located_error(tmp_path: Path) -> None:
         ("at", {"uniform": [1]}, "disturbances[0].at.uniform", "[1] is too short"),
         ("at", {"uniform": [1, 2, 3]}, "disturbances[0].at.uniform", "[1, 2, 3] is too long"),
         ("at", {"uniform": [-1, 2]}, "disturbances[0].at.uniform[0]", "-1 is less than the minimum of 0"),
-        ("at", {"uniform": ["a", 2]}, "disturbances[0].at.uniform[0]", "'a' is not of type 'number'"),
+        ("at", {"uniform": ["a", 2]}, "disturbances[0].at.uniform[0]", "\"a\" is not of type 'number'"),
         ("at", {}, "disturbances[0].at", "'uniform' is required"),
-        ("at", "soon", "disturbances[0].at", "'soon' is not of type 'number', 'object'"),
+        ("at", "soon", "disturbances[0].at", "\"soon\" is not of type 'number', 'object'"),
         (
             "delay",
             {"normal": [1, 2]},

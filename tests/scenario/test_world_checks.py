@@ -203,7 +203,7 @@ def test_schema_bounds_and_colours_say_what_is_allowed(tmp_path: Path) -> None:
         (s, "b", "world.objects[1].mass", "2 is greater than the maximum of 0.5"),
         (s, "b", "world.objects[1].size",
          "must be an edge from 0.02 to 0.15 m, or [sx, sy, sz] "
-         "(sides from 0.02 to 0.3 m, the height at most 0.15 m)"),
+         "(sides from 0.02 to 0.3 m, the height at most 0.15 m) (0.2 is greater than the maximum of 0.15)"),
         (s, "c", "world.objects[2].position", 'must be [x, y, z], [x, y] (resting on the table) or "random"'),
     ]  # fmt: skip
 

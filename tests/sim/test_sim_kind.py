@@ -70,9 +70,39 @@ def test_a_region_whose_reachable_part_is_full() -> None:
 
 
 def test_the_physics_rate_is_still_checked() -> None:
-    assert problems(tick_hz=7.0) == [
-        ("tick_hz", "physics_hz / tick_hz must be a whole number >= 1, got 34.2857 (240 / 7 Hz)")
+    assert problems(tick_hz=70.0) == [
+        ("tick_hz", "physics_hz / tick_hz must be a whole number >= 1, got 3.42857 (240 / 70 Hz)")
     ]
+
+
+def test_the_simulator_ticks_only_at_the_rates_its_skills_are_measured_at(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import json
+    from pathlib import Path
+
+    from rbt_cli.registry import builtin_registry
+    from rbt_cli.scenario import check_scenario
+
+    assert problems(tick_hz=15.0) == [
+        (
+            "tick_hz",
+            "the simulator ticks at 20-240 Hz (the rates its skills are measured at), not 15 (240 / 15 Hz)",
+        )
+    ]
+    root = Path(__file__).resolve().parents[2]
+    doc = json.loads((root / "scenarios/case1.json").read_text())
+    doc["ltm"] = str(root / "ltm")
+    doc["world"].update(physics_hz=960, skill_timeout_s=1, place_tolerance=1e-6)
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    said = [(p.path, p.message) for p in check_scenario(path, builtin_registry()).errors]
+    assert said == [
+        ("world.physics_hz", "960 is greater than the maximum of 480"),
+        ("world.place_tolerance", "1e-06 is less than the minimum of 0.001"),
+        ("world.skill_timeout_s", "1 is less than the minimum of 5"),
+    ]
+    doc["world"].update(tick_hz=15, physics_hz=240, skill_timeout_s=5, place_tolerance=0.001)
+    path.write_text(json.dumps(doc))  # a rate the instant world may tick at
+    assert check_scenario(path, builtin_registry(), kind="instant").errors == []
 
 
 def test_the_kind_does_not_import_pybullet() -> None:
