@@ -9,11 +9,13 @@ link stays); a device or a FIFO (``/dev/null``, ``/dev/stdout``, a pipe) is writ
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import stat
 import tempfile
 from collections.abc import Iterable
 from pathlib import Path
+from typing import BinaryIO
 
 
 def default_mode() -> int:
@@ -26,7 +28,9 @@ def default_mode() -> int:
 def temp_beside(target: Path) -> tuple[int, Path]:
     """A new temporary file beside ``target`` (same folder, so a rename is atomic): its open file
     descriptor and path. Hidden, named after the target, so a leftover says whose it was."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    # a name the file system allows must still work: 255 bytes less what is added to it
+    prefix = f".{target.name}." if len(os.fsencode(target.name)) <= 200 else ".rbt-"
+    fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=".tmp", dir=target.parent)
     return fd, Path(tmp)
 
 
@@ -84,13 +88,37 @@ def overwrites(target: Path, inputs: Iterable[str | Path | None]) -> str | None:
             q = Path(os.path.realpath(given))
         except (OSError, ValueError):
             continue
-        if out == q:
+        if out == q or _same_file(out, q):  # also a hard link to it
             return f"would overwrite an input ({given})"
         if q.is_dir() and out.parent == q and out.suffix == ".json":
             if out.exists():
                 return f"would overwrite a file of the LTM folder {given}, an input"
             return f"would add a file to the LTM folder {given}, an input"
+        if q.is_dir() and out.exists() and any(_same_file(out, f) for f in q.glob("*.json")):
+            return f"would overwrite a file of the LTM folder {given}, an input (it is a hard link to it)"
     return None
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except (OSError, ValueError):
+        return False
+
+
+def open_special(target: Path) -> int:
+    """A write descriptor of a device or FIFO. A FIFO nobody reads is refused at once (ENXIO), not
+    waited on forever; one with a reader is written as ``open()`` would."""
+    if not stat.S_ISFIFO(os.stat(target).st_mode):
+        return os.open(target, os.O_WRONLY)
+    try:
+        fd = os.open(target, os.O_WRONLY | os.O_NONBLOCK)
+    except OSError as e:
+        if e.errno == errno.ENXIO:
+            raise OSError(errno.ENXIO, "is a FIFO that nobody reads", str(target)) from None
+        raise
+    os.set_blocking(fd, True)
+    return fd
 
 
 def is_special(target: Path) -> bool:
@@ -116,6 +144,10 @@ class Staged:
             fd, self.path = temp_beside(self.target)
             os.close(fd)
 
+    def open(self) -> BinaryIO:
+        """``path`` open for writing (a FIFO nobody reads: an error, see :func:`open_special`)."""
+        return open(open_special(self.path) if self.in_place else self.path, "wb")
+
     def commit(self) -> None:
         if not self.in_place:
             publish(self.path, self.target)
@@ -129,7 +161,7 @@ def write_atomic(target: Path, data: bytes) -> None:
     """Write ``target`` whole or not at all (a reader never sees half a file); see the module."""
     out = Staged(target)
     try:
-        with open(out.path, "wb") as f:
+        with out.open() as f:
             f.write(data)
     except BaseException:
         out.abandon()

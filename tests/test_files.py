@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import stat
-import threading
 from pathlib import Path
 
 import pytest
@@ -34,12 +33,12 @@ def test_through_a_symbolic_link_the_file_it_points_to_is_replaced(tmp_path: Pat
 def test_a_fifo_is_written_in_place_not_renamed_over(tmp_path: Path) -> None:
     fifo = tmp_path / "pipe"
     os.mkfifo(fifo)
-    got: list[bytes] = []
-    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()))
-    reader.start()
-    write_atomic(fifo, b"through the pipe")
-    reader.join(timeout=10)
-    assert got == [b"through the pipe"]
+    reader = os.open(fifo, os.O_RDONLY | os.O_NONBLOCK)  # someone reads it (as `cat pipe` would)
+    try:
+        write_atomic(fifo, b"through the pipe")
+        assert os.read(reader, 100) == b"through the pipe"
+    finally:
+        os.close(reader)
     assert stat.S_ISFIFO(os.stat(fifo).st_mode)  # still the FIFO, not a file in its place
     assert os.listdir(tmp_path) == ["pipe"]
 
@@ -57,3 +56,44 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(
     with pytest.raises(OSError, match="No space"):
         write_atomic(target, b"new")
     assert target.read_bytes() == b"old" and os.listdir(tmp_path) == ["out.txt"]
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs here")
+def test_a_fifo_nobody_reads_is_an_error_not_a_wait(tmp_path: Path) -> None:
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(OSError, match="is a FIFO that nobody reads"):
+        write_atomic(fifo, b"x")
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+
+
+def test_a_long_name_the_file_system_allows_is_written(tmp_path: Path) -> None:
+    target = tmp_path / ("z" * 250)  # 255 bytes is the usual limit; the temporary name must fit too
+    write_atomic(target, b"x")
+    assert target.read_bytes() == b"x" and os.listdir(tmp_path) == [target.name]
+
+
+def test_an_output_that_would_harm_an_input_is_named(tmp_path: Path) -> None:
+    from rbt_cli.files import overwrites
+
+    ltm = tmp_path / "ltm"
+    ltm.mkdir()
+    (ltm / "rbt.json").write_text("[]")
+    scenario = tmp_path / "s.json"
+    scenario.write_text("{}")
+    os.link(ltm / "rbt.json", tmp_path / "hard.json")
+    (tmp_path / "alias.json").symlink_to(scenario)
+    inputs = [scenario, ltm]
+    said = {
+        name: overwrites(tmp_path / name, inputs)
+        for name in ("s.json", "alias.json", "hard.json", "ltm/rbt.json", "ltm/new.json", "out.jsonl")
+    }
+    assert said == {
+        "s.json": f"would overwrite an input ({scenario})",
+        "alias.json": f"would overwrite an input ({scenario})",
+        "hard.json": f"would overwrite a file of the LTM folder {ltm}, an input (it is a hard link to it)",
+        "ltm/rbt.json": f"would overwrite a file of the LTM folder {ltm}, an input",
+        "ltm/new.json": f"would add a file to the LTM folder {ltm}, an input",
+        "out.jsonl": None,
+    }
+    assert overwrites(Path(os.devnull), inputs) is None  # a device harms nothing

@@ -233,7 +233,7 @@ class _GifSink:
         self.path = path
         self.out = Staged(path)  # renamed into place whole by close(): never half a GIF
         try:
-            self.file: IO[bytes] = open(self.out.path, "wb")  # noqa: SIM115 -- closed in close()
+            self.file: IO[bytes] = self.out.open()
         except BaseException:
             self.out.abandon()
             raise
