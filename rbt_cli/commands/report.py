@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 from rich.markup import escape as markup_escape
 
-from rbt_cli.commands._common import err_console, guarded, refuse_overwrite
+from rbt_cli.commands._common import err_console, guarded
 from rbt_cli.errors import UsageError
 
 
@@ -89,7 +89,6 @@ def report(
         output = trace.with_suffix(".html")
         if output == trace:
             raise UsageError(f"{trace} already ends in .html: give -o FILE.html")
-    refuse_overwrite("--output", output, [trace, snapshots, video])
     page, size = make_report(
         trace, output, snapshots=snapshots, video=video, fps=fps, frame_width=frame_width
     )

@@ -13,10 +13,10 @@ build the page (:mod:`~rbt_cli.webreport.page`) and write it whole or not at all
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from rbt_cli.errors import Problem, UsageError
+from rbt_cli.files import overwrites
 from rbt_cli.webreport.frames import Frames, read_gif, read_snapshots
 from rbt_cli.webreport.page import Page, build, write_atomically
 from rbt_cli.webreport.tracefile import ReportError, Trace, read_trace
@@ -24,11 +24,10 @@ from rbt_cli.webreport.tracefile import ReportError, Trace, read_trace
 __all__ = ["Page", "ReportError", "Trace", "make_report", "read_trace"]
 
 
-def _same_file(a: Path, b: Path) -> bool:
-    try:
-        return a.resolve() == b.resolve() or (b.exists() and os.path.samefile(a, b))
-    except OSError:
-        return False
+def _refuse_input(output: Path, inputs: list[Path | None]) -> None:
+    harm = overwrites(output, inputs)
+    if harm is not None:
+        raise UsageError(Problem(str(output), message=f"{harm}: choose another -o FILE.html"))
 
 
 def _recorded(trace: Trace, key: str) -> Path | None:
@@ -53,12 +52,12 @@ def make_report(
 
     ``snapshots``/``video``: scene frames of the same run (else those the trace's header names, if it
     names any). Raises :class:`ReportError` (exit 1) for an unusable file, :class:`UsageError` (exit 2)
-    for an output that is the input."""
-    if _same_file(trace_path, output):
-        raise UsageError(Problem(str(output), message="is the trace itself: choose another -o FILE.html"))
+    for an output that would overwrite an input (the trace, its snapshots or video)."""
+    _refuse_input(output, [trace_path])
     trace = read_trace(trace_path)
     snapshots = snapshots or _recorded(trace, "snapshots")
     video = video or _recorded(trace, "video")
+    _refuse_input(output, [snapshots, video])
     frames: list[Frames] = []
     notes: list[str] = []
     if snapshots is not None:
@@ -76,9 +75,6 @@ def make_report(
         f, n = read_gif(video, times, fps=fps, width=frame_width)
         frames.append(f)
         notes += n
-    for src in (snapshots, video):
-        if src is not None and _same_file(src, output):
-            raise UsageError(Problem(str(output), message="is one of the report's inputs: choose another -o"))
     page = build(trace, frames, notes)
     size = write_atomically(page.html, output)
     return page, size

@@ -318,7 +318,9 @@ def test_the_input_is_never_overwritten(traces: dict[str, Path], tmp_path: Path)
     before = trace.read_bytes()
     result = report(trace, trace)
     assert result.exit_code == 2
-    assert result.stderr == f"error: {trace}: is the trace itself: choose another -o FILE.html\n"
+    assert (
+        result.stderr == f"error: {trace}: would overwrite an input ({trace}): choose another -o FILE.html\n"
+    )
     assert trace.read_bytes() == before
 
 
