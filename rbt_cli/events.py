@@ -77,13 +77,15 @@ class Event:
 def describe(e: dict[str, Any], markup: bool = False) -> str:
     """One trace event (``Event.as_dict()`` or a trace line's event) in words, e.g. ``load sort b_box
     (19 nodes)``. With ``markup``: rich colour markup around the verb, names escaped."""
-    from rbt_cli.errors import escape
+    from rbt_cli.errors import escape, markup_escape
 
     def paint(text: str, style: str) -> str:
         return f"[{style}]{text}[/]" if markup else text
 
     def name(text: object) -> str:
-        return escape(str(text)) if markup else str(text)
+        if not markup:
+            return str(text)
+        return markup_escape(escape(str(text)))  # a name is never read as markup
 
     kind = str(e.get("kind", "?"))
     sub = name(e.get("subtask", ""))

@@ -6,13 +6,19 @@ import os
 from collections.abc import Iterable
 
 from rich.console import Console
+from rich.markup import escape as markup_escape
 from rich.status import Status
 from rich.table import Table
 
-from rbt_cli.errors import escape
+from rbt_cli.errors import escape as _escape
 from rbt_cli.events import describe
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord
+
+
+def escape(text: str) -> str:
+    """User or plugin text as rich prints it verbatim: control characters escaped, never markup."""
+    return markup_escape(_escape(text))
 
 
 def trace_line(rec: TickRecord, *, verbose: bool = False) -> str | None:

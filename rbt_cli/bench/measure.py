@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import signal
 import statistics
 import time
 from dataclasses import dataclass, field
@@ -11,7 +12,8 @@ from rbt_cli.bench.options import DEFAULT_REPEAT, MIN_REPEAT, TIME_BUDGET_S, Ben
 from rbt_cli.bench.results import BenchReport, Row, Stats, machine_info
 from rbt_cli.bench.scenes import CASE1_MAX_BOXES, bench_index, scenario
 from rbt_cli.bench.seeds import sweep_seeds
-from rbt_cli.errors import RunError
+from rbt_cli.errors import RbtError, RunError
+from rbt_cli.events import Outcome
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.registry import Registry, builtin_registry
 from rbt_cli.runtime import RunOptions, RunResult, run_scenario
@@ -27,8 +29,19 @@ class _Config:
     runs: list[RunResult] = field(default_factory=list)
 
 
+class BenchInterrupted(RbtError):
+    """A timed run was stopped by Ctrl-C, SIGTERM or SIGHUP: the whole bench stops (exit 128 + the
+    signal); a cut-short run would make its row a lie."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"interrupted by {signal.Signals(signum).name}: the bench stopped, no table")
+        self.exit_code = 128 + signum
+
+
 def _one_run(cfg: _Config, mode: str, registry: Registry) -> RunResult:
     result = run_scenario(cfg.scenario, cfg.index, registry, RunOptions())
+    if result.outcome is Outcome.INTERRUPTED:
+        raise BenchInterrupted(result.signal or signal.SIGINT)
     if mode == "instant" and not result.goal_reached:
         r = cfg.row
         raise RunError(

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import functools
+import io
 import os
+import signal
 import sys
-from collections.abc import Callable, Iterable
+import threading
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
@@ -14,7 +18,21 @@ import typer
 from rich.console import Console
 from rich.markup import escape as markup_escape
 
-from rbt_cli.errors import Problem, RbtError, escape, shorten
+from rbt_cli.errors import (
+    PLUGIN_FILES,
+    Abort,
+    Problem,
+    RbtError,
+    UsageError,
+    escape,
+    fault_text,
+    forget_signals,
+    not_a_fault,
+    note_signal,
+    plugin_failed,
+    plugin_frame,
+    shorten,
+)
 from rbt_cli.files import overwrites
 
 if TYPE_CHECKING:
@@ -44,10 +62,99 @@ MODE_HELP = (
 
 
 def registry_with(plugins: list[str] | tuple[str, ...]) -> Registry:
-    """The built-ins, installed plugins and ``--plugin`` modules."""
+    """The built-ins, installed plugins and ``--plugin`` modules. What plugins print while they load
+    goes to stderr (stdout is the command's: a JSON document, a table); what loading them has to say
+    (a plugin that changed the working folder) is a warning."""
     from rbt_cli.registry import make_registry
 
-    return make_registry(tuple(plugins))
+    with contextlib.redirect_stdout(_ToStderr()):
+        registry = make_registry(tuple(plugins))
+    for warning in registry.warnings:
+        err_console.print(f"[yellow]warning:[/] {markup_escape(warning)}", highlight=False, emoji=False)
+    return registry
+
+
+class _ToStderr(io.TextIOBase):
+    """What plugin code sees as sys.stdout while its output must not reach stdout: it writes to stderr,
+    and closing it closes nothing (a plugin's ``sys.stdout.close()`` must not close rbt's stderr)."""
+
+    def __init__(self) -> None:
+        self.target = sys.stderr
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, text: str) -> int:
+        self.target.write(text)
+        return len(text)
+
+    def flush(self) -> None:
+        self.target.flush()
+
+    def close(self) -> None:
+        pass
+
+    def isatty(self) -> bool:
+        return False
+
+
+#: the command's stdout, as it was when the command started: where a JSON document goes, whatever
+#: plugin code did to sys.stdout (with --format json, sys.stdout is stderr while the command runs)
+_stdout: list[Any] = []
+
+
+def machine_stdout() -> Any:
+    """Where ``--format json`` output goes: the real stdout (see :func:`guarded`)."""
+    return _stdout[-1] if _stdout else sys.stdout
+
+
+def echo_json(text: str) -> None:
+    """Write a ``--format json`` document to the command's real stdout."""
+    typer.echo(text, file=machine_stdout())
+
+
+def _wants_json(func: Callable[..., Any], kwargs: dict[str, Any]) -> bool:
+    output = kwargs.get("output")
+    return getattr(func, "_json_to_stdout", False) and getattr(output, "value", output) == "json"
+
+
+def json_stdout(func: F) -> F:
+    """Mark a command (under :func:`guarded`) whose ``--format json`` document it writes with
+    :func:`echo_json`: while it runs, whatever else is printed to sys.stdout (plugin code) goes to
+    stderr, so the document stays valid."""
+    func._json_to_stdout = True  # type: ignore[attr-defined]
+    return func
+
+
+@contextlib.contextmanager
+def _recording_sigint() -> Iterator[None]:
+    """A real Ctrl-C is recorded before it raises KeyboardInterrupt, so one raised by plugin code (no
+    signal came) is told apart (``rbt_cli.errors.not_a_fault``). An inherited "ignore" stays."""
+    forget_signals()
+    previous = None
+    main = threading.current_thread() is threading.main_thread()
+    if main and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        previous = signal.signal(signal.SIGINT, _on_sigint)
+    try:
+        yield
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _on_sigint(signum: int, frame: Any) -> None:
+    note_signal(signum)
+    raise KeyboardInterrupt
+
+
+def plugin_fault_line(e: BaseException) -> str | None:
+    """``plugin 'X' failed in HOOK(): TEXT`` when plugin code raised ``e`` (none of rbt's own)."""
+    if not_a_fault(e):
+        return None
+    plugin, hook = plugin_frame(e, PLUGIN_FILES)
+    if not plugin:
+        return None
+    return plugin_failed(plugin, hook, "", None, fault_text(e))
 
 
 def refuse_overwrite(option: str, output: Path | None, inputs: Iterable[str | Path | None]) -> None:
@@ -55,10 +162,15 @@ def refuse_overwrite(option: str, output: Path | None, inputs: Iterable[str | Pa
     if output is None:
         return
     harm = overwrites(output, inputs)
-    if harm is not None:
-        raise RbtError(
+    if harm is not None:  # bad usage (exit 2), as rbt report -o TRACE says
+        raise UsageError(
             Problem(str(output), message=f"{option} {harm}; nothing was written"), hint="choose another file"
         )
+
+
+def plain(text: str) -> str:
+    """User or plugin text as rich prints it verbatim: control characters escaped, never markup."""
+    return markup_escape(escape(text))
 
 
 def print_error(error: RbtError) -> None:
@@ -73,38 +185,60 @@ def print_error(error: RbtError) -> None:
 def guarded(func: F) -> F:
     """Turn RbtError into located one-line messages and an exit code; never show a traceback.
 
-    Set RBT_DEBUG=1 to see the traceback of an unexpected error.
+    What plugin code raised, whatever it is (SystemExit, KeyboardInterrupt with no Ctrl-C, any
+    BaseException), is said as that plugin's fault, exit 1; rbt's own SystemExit and typer.Exit pass.
+    With ``--format json`` whatever is printed to sys.stdout goes to stderr, and the document to the
+    real stdout (:func:`echo_json`). Set RBT_DEBUG=1 to see the traceback of an unexpected error.
     """
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        _stdout.append(sys.stdout)
+        redirect: contextlib.AbstractContextManager[Any] = (
+            contextlib.redirect_stdout(_ToStderr()) if _wants_json(func, kwargs) else contextlib.nullcontext()
+        )
         try:
-            return func(*args, **kwargs)
+            with _recording_sigint(), redirect:
+                return func(*args, **kwargs)
         except RbtError as e:
             print_error(e)
             raise typer.Exit(e.exit_code) from None
-        except KeyboardInterrupt:
-            err_console.print("interrupted")
-            raise typer.Exit(130) from None
         except BrokenPipeError:  # e.g. `rbt run ... | head`: the reader left; not a failure of ours
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             raise typer.Exit(141) from None
-        except (typer.Exit, typer.Abort, SystemExit):
+        except (typer.Exit, typer.Abort):
             raise
-        except OSError as e:  # the system refused (a name too long, a full disk): say what, not "a bug"
-            where = f"{shorten(str(e.filename), 200)}: " if e.filename else ""
-            if not where and e.errno == errno.ENOSPC:
-                where = "cannot write the output: "
-            err_console.print(f"[bold red]error:[/] {markup_escape(escape(where + (e.strerror or str(e))))}")
-            raise typer.Exit(1) from None
-        except Exception as e:  # a bug: say so plainly, keep the traceback for RBT_DEBUG=1
-            if os.environ.get("RBT_DEBUG"):
+        except BaseException as e:
+            line = plugin_fault_line(e)
+            if line is not None:  # plugin code raised it (SystemExit too: never exit 0 for a plugin)
+                err_console.print(f"[bold red]error:[/] {markup_escape(line)}", highlight=False, emoji=False)
+                raise typer.Exit(1) from None
+            if isinstance(e, (KeyboardInterrupt, Abort)):
+                err_console.print("interrupted")
+                raise typer.Exit(130) from None
+            if isinstance(e, SystemExit):  # rbt's own (or click's)
+                raise
+            if isinstance(e, OSError):  # the system refused (a name too long, a full disk): say what
+                where = f"{shorten(str(e.filename), 200)}: " if e.filename else ""
+                if not where and e.errno == errno.ENOSPC:
+                    where = "cannot write the output: "
+                err_console.print(
+                    f"[bold red]error:[/] {markup_escape(escape(where + (e.strerror or str(e))))}"
+                )
+                raise typer.Exit(1) from None
+            if not isinstance(e, Exception):
+                raise
+            if os.environ.get("RBT_DEBUG"):  # a bug: say so plainly, keep the traceback for RBT_DEBUG=1
                 raise
             err_console.print(
-                f"[bold red]internal error:[/] {type(e).__name__}: {e}\n"
-                "[dim]This is a bug in rbt. Re-run with RBT_DEBUG=1 for the traceback.[/]"
+                f"[bold red]internal error:[/] {markup_escape(fault_text(e))}\n"
+                "[dim]This is a bug in rbt. Re-run with RBT_DEBUG=1 for the traceback.[/]",
+                highlight=False,
+                emoji=False,
             )
             raise typer.Exit(1) from None
+        finally:
+            _stdout.pop()
 
     return wrapper  # type: ignore[return-value]
 

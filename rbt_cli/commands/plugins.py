@@ -11,8 +11,15 @@ import typer
 from rich import box
 from rich.table import Table
 
-from rbt_cli.commands._common import PipeConsole, guarded, registry_with, stdout_is_tty
-from rbt_cli.errors import escape
+from rbt_cli.commands._common import (
+    PipeConsole,
+    echo_json,
+    guarded,
+    json_stdout,
+    plain,
+    registry_with,
+    stdout_is_tty,
+)
 
 
 class PluginsFormat(str, Enum):
@@ -80,6 +87,7 @@ def _table(title: str, columns: tuple[str, ...]) -> Table:
 
 
 @guarded
+@json_stdout
 def plugins(
     plugin: list[str] = typer.Option(
         [], "--plugin", metavar="MODULE", help="Also load MODULE (a module name or a .py file). Repeatable."
@@ -107,13 +115,16 @@ def plugins(
     """
     doc = catalogue(plugin)
     if output is PluginsFormat.json:
-        typer.echo(json.dumps(doc, indent=2, ensure_ascii=False))
+        echo_json(json.dumps(doc, indent=2, ensure_ascii=False))
         return
     console = PipeConsole(highlight=False, width=None if stdout_is_tty() else 100)
     worlds = _table("Worlds (--mode)", ("name", "provider", "settings", "description"))
     for w in doc["worlds"]:
         worlds.add_row(
-            escape(w["name"]), escape(w["provider"]), ", ".join(w["settings"]) or "-", w["description"]
+            plain(w["name"]),
+            plain(w["provider"]),
+            plain(", ".join(w["settings"])) or "-",
+            plain(str(w["description"])),
         )
     console.print(worlds)
     for kind, title in (
@@ -129,7 +140,7 @@ def plugins(
                 where = f"{'skill' if p['origin'] == 'skill' else 'sensed'} of {', '.join(p['worlds'])}"
             else:
                 where = "sensed, every world" if p["origin"] == "sensed" else "every world"
-            table.add_row(escape(p["pattern"]), escape(p["provider"]), where)
+            table.add_row(plain(p["pattern"]), plain(p["provider"]), plain(where))
         console.print(table)
     for key, title in (
         ("stimuli", "Stimuli (a subtask's stimulus.kind)"),
@@ -137,5 +148,5 @@ def plugins(
     ):
         table = _table(title, ("name", "provider"))
         for item in doc[key]:
-            table.add_row(escape(item["name"]), escape(item["provider"]))
+            table.add_row(plain(item["name"]), plain(item["provider"]))
         console.print(table)

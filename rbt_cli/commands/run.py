@@ -9,7 +9,15 @@ from pathlib import Path
 import typer
 from rich.markup import escape as markup_escape
 
-from rbt_cli.commands._common import MODE_HELP, PipeConsole, err_console, guarded, registry_with
+from rbt_cli.commands._common import (
+    MODE_HELP,
+    PipeConsole,
+    echo_json,
+    err_console,
+    guarded,
+    json_stdout,
+    registry_with,
+)
 from rbt_cli.data import scenario_path
 from rbt_cli.errors import UsageError
 from rbt_cli.events import Outcome
@@ -31,6 +39,7 @@ def register(app: typer.Typer) -> None:
 
 
 @guarded
+@json_stdout
 def run(
     scenario: Path = typer.Argument(
         ...,
@@ -208,9 +217,9 @@ def run(
         ):
             if path is not None:
                 said = f"{option} in {path}" if wrote else f"the {kind.name} world draws no pictures"
-                out.print(f"[dim]{said}[/]")
+                out.print(f"[dim]{markup_escape(said)}[/]")
     else:
-        typer.echo(json.dumps(result.summary(), indent=2))
+        echo_json(json.dumps(result.summary(), indent=2))
     if result.outcome is Outcome.INTERRUPTED:  # 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP
         raise typer.Exit(128 + (result.signal or 2))
     raise typer.Exit(0 if result.goal_reached else 1)

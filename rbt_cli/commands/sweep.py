@@ -17,13 +17,16 @@ from rich.table import Table
 from rbt_cli.commands._common import (
     MODE_HELP,
     PipeConsole,
+    echo_json,
     err_console,
     guarded,
+    json_stdout,
+    plain,
     refuse_overwrite,
     registry_with,
 )
 from rbt_cli.data import scenario_path
-from rbt_cli.errors import UsageError, escape
+from rbt_cli.errors import UsageError
 
 if TYPE_CHECKING:
     from rbt_cli.sweep.run import Progress
@@ -75,7 +78,8 @@ def _quant(q: dict[str, float] | None, digits: int = 2) -> str:
 
 def render(doc: dict[str, Any], console: Console) -> None:
     rate, ci = doc["success_rate"], doc["wilson95"]
-    head = f"{escape(doc['scenario'])} ({doc['mode']}), seeds {doc['seeds']['start']}:{doc['seeds']['stop']}"
+    seeds = f"{doc['seeds']['start']}:{doc['seeds']['stop']}"
+    head = f"{plain(doc['scenario'])} ({plain(doc['mode'])}), seeds {seeds}"
     console.print(f"[bold]{head}[/]: {doc['runs']} runs ({doc['ran']} now, {doc['resumed']} from the file)")
     if rate is not None:
         console.print(
@@ -96,12 +100,13 @@ def render(doc: dict[str, Any], console: Console) -> None:
     console.print(table)
     for f in doc["failures"]:
         seeds = ", ".join(map(str, f["seeds"])) + (" ..." if f["count"] > len(f["seeds"]) else "")
-        console.print(f"[red]{escape(f['reason'])}[/] ×{f['count']} (seeds {seeds}): {escape(f['example'])}")
-        console.print(f"  [dim]reproduce: {escape(f['reproduce'])}[/]")
-    console.print(f"[dim]results: {escape(doc['results'])}[/]")
+        console.print(f"[red]{plain(f['reason'])}[/] ×{f['count']} (seeds {seeds}): {plain(f['example'])}")
+        console.print(f"  [dim]reproduce: {plain(f['reproduce'])}[/]")
+    console.print(f"[dim]results: {plain(doc['results'])}[/]")
 
 
 @guarded
+@json_stdout
 def sweep(
     scenario: Path = typer.Argument(
         ...,
@@ -220,7 +225,7 @@ def sweep(
         finally:
             store.close()
     if output is SweepFormat.json:
-        typer.echo(json.dumps(doc, indent=2, ensure_ascii=False))
+        echo_json(json.dumps(doc, indent=2, ensure_ascii=False))
     else:
         render(doc, PipeConsole(highlight=False, soft_wrap=True))
     if doc["interrupted"]:

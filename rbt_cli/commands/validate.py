@@ -10,7 +10,7 @@ from typing import Annotated, Any, Protocol
 
 import typer
 
-from rbt_cli.commands._common import guarded, registry_with
+from rbt_cli.commands._common import echo_json, guarded, json_stdout, registry_with
 from rbt_cli.data import scenario_path
 from rbt_cli.errors import LtmError, Problem, UsageError, escape
 from rbt_cli.ltm.jsontext import parse_document
@@ -156,6 +156,7 @@ def _print_text(report: Report, shown: str) -> None:
 def register(app: typer.Typer) -> None:
     @app.command("validate")
     @guarded
+    @json_stdout
     def validate(
         paths: Annotated[
             list[Path],
@@ -223,7 +224,7 @@ def register(app: typer.Typer) -> None:
             reports = [(_check([f], tuple(plugin), mode), f) for f in folder]
             if output is OutputFormat.json:
                 docs = [{"path": str(f), **_document(r)} for (r, _), f in reports]
-                typer.echo(json.dumps({"format_version": 1, "scenarios": docs}, indent=2))
+                echo_json(json.dumps({"format_version": 1, "scenarios": docs}, indent=2))
             else:
                 for (report, shown), _ in reports:
                     _print_text(report, shown)
@@ -233,7 +234,7 @@ def register(app: typer.Typer) -> None:
         report, shown = _check(paths, tuple(plugin), mode)
         if output is OutputFormat.json:
             # ensure_ascii: a name may hold a lone surrogate, which no encoding can write raw
-            typer.echo(json.dumps(_document(report), indent=2))
+            echo_json(json.dumps(_document(report), indent=2))
         else:
             _print_text(report, shown)
         if report.errors:

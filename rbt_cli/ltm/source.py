@@ -161,7 +161,7 @@ def read_regular_file(
             chunks.append(chunk)
             total += len(chunk)
             if total > max_bytes:  # it grew while being read
-                return refused(_too_big(total, max_bytes))
+                return refused(_too_big(total, max_bytes, noun))
     except OSError as e:
         return refused(f"cannot be read: {e.strerror}")
     finally:

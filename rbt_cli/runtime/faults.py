@@ -1,101 +1,100 @@
 """Faults during a run, traced to whose code raised them: a plugin's leaf, stimulus, priority function,
-sensor or world is reported as that plugin's fault (which plugin, which leaf, which tick), and the run
-ends cleanly as failed (reason ``plugin``), never as an internal error of rbt and never as a success.
+sensor or world is reported as that plugin's fault (which plugin, which hook, which leaf, which tick),
+and the run ends cleanly as failed (reason ``plugin``), never as an internal error of rbt and never as
+a success.
 
-Which plugin: the innermost frame of the traceback whose file is one of the plugin's
-(``Registry.plugin_files``). Which leaf: the innermost behaviour (py_trees ``Behaviour``) on the stack.
-An exception that is not a plugin's (a bug in rbt) is not a fault: it goes on up.
+Which plugin and which hook: the innermost frame of the traceback whose file is one of the plugin's
+(``Registry.plugin_files``), and that frame's function (``update()``, ``sense()``). Which leaf: the
+innermost behaviour (py_trees ``Behaviour``) on the stack. A bad value a plugin returned is found at
+the boundary (``rbt_cli.tree.guard``), which raises :class:`~rbt_cli.errors.PluginFault` naming all of
+it. What plugin code may raise is anything: every ``BaseException`` (SystemExit, KeyboardInterrupt,
+GeneratorExit, its own subclasses), but an :class:`~rbt_cli.errors.Abort` and a real Ctrl-C
+(:func:`~rbt_cli.errors.not_a_fault`). An exception that is not a plugin's (a bug in rbt) is not a
+fault: it goes on up.
 """
 
 from __future__ import annotations
 
-import os
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
-from types import TracebackType
 
 from py_trees.behaviour import Behaviour
 
-from rbt_cli.errors import PluginFault, PriorityFault, RunError
+from rbt_cli.errors import (
+    PluginFault,
+    PriorityFault,
+    fault_text,
+    frames,
+    not_a_fault,
+    owner,
+    plugin_failed,
+    plugin_frame,
+)
 
-#: What plugin code may raise into the tick loop: any exception, and the two that would end the process
-#: (a plugin calling sys.exit(0), or raising KeyboardInterrupt itself: a real Ctrl-C never raises in the
-#: loop, it sets a flag).
-FAULTS = (Exception, SystemExit, KeyboardInterrupt)
-
-#: the longest exception text a fault line quotes
-MAX_TEXT = 200
+#: What plugin code may raise into rbt: anything. Guards catch it, then :func:`classify` decides (an
+#: Abort, a real Ctrl-C and rbt's own exceptions go on up).
+FAULTS = (BaseException,)
 
 
 @dataclass(frozen=True)
 class Fault:
-    plugin: str  # '' when the fault is not in a plugin's code but names one (a RunError from a sensor)
+    plugin: str  # '' when the fault is not in a plugin's code (a NaN priority of the built-in eps)
     leaf: str
     tick: int
     text: str
+    hook: str = ""
+    what: str = ""
+
+    @property
+    def untimed(self) -> str:
+        """The message without its tick (a fault while halting or closing, after the ticks)."""
+        if not self.plugin:
+            return self.text
+        what = self.what or (f"of leaf '{self.leaf}'" if self.leaf else "")
+        return plugin_failed(self.plugin, self.hook, what, None, self.text)
 
     @property
     def message(self) -> str:
-        where = f" in leaf '{self.leaf}'" if self.leaf else ""
-        if not self.plugin:  # the text names the plugin already (a sensor's wrapper), or nobody can
+        if not self.plugin:  # nobody's code to name: the text says what went wrong
+            where = f" in leaf '{self.leaf}'" if self.leaf else ""
             return f"{self.text} (tick {self.tick}{where})"
-        return f"plugin '{self.plugin}' failed{where} at tick {self.tick}: {self.text}"
+        what = self.what or (f"of leaf '{self.leaf}'" if self.leaf else "")
+        return plugin_failed(self.plugin, self.hook, what, self.tick, self.text)
 
 
-def _frames(tb: TracebackType | None) -> list[TracebackType]:
-    out = []
-    while tb is not None:
-        out.append(tb)
-        tb = tb.tb_next
-    return out
+def leaf_of(e: BaseException) -> str:
+    """The name of the innermost behaviour on ``e``'s stack, or ''."""
+    return _leaf(e, {})[0]
 
 
-def _owner(filename: str, files: Mapping[str, str]) -> str:
-    try:
-        path = os.path.realpath(filename)
-    except (OSError, ValueError):
-        return ""
-    for name, where in files.items():
-        if path == where or path.startswith(where.rstrip(os.sep) + os.sep):
-            return name
-    return ""
-
-
-def _text(e: BaseException) -> str:
-    if isinstance(e, SystemExit):
-        text = f"SystemExit({e.code!r}): plugin code must not end the process"
-    elif isinstance(e, KeyboardInterrupt):
-        text = "KeyboardInterrupt raised by plugin code"
-    elif isinstance(e, RunError):
-        text = str(e)
-    else:
-        text = f"{type(e).__name__}: {e}"
-    text = text.replace("\n", " ")
-    return text if len(text) <= MAX_TEXT else text[: MAX_TEXT - 1] + "…"
+def _leaf(e: BaseException, files: Mapping[str, str]) -> tuple[str, str]:
+    """The innermost behaviour on ``e``'s stack and how a fault names it: ``of leaf 'X'`` for a leaf of
+    a plugin's, ``called by leaf 'X'`` for one of rbt's (the Emphasizer calling a priority function)."""
+    for tb in reversed(frames(e.__traceback__)):
+        me = tb.tb_frame.f_locals.get("self")
+        if isinstance(me, Behaviour):
+            module = sys.modules.get(type(me).__module__)
+            ours = owner(getattr(module, "__file__", "") or "", files) == "" if files else False
+            return me.name, f"called by leaf '{me.name}'" if ours else f"of leaf '{me.name}'"
+    return "", ""
 
 
 def classify(
     e: BaseException, files: Mapping[str, str], tick: int, priority_provider: str = ""
 ) -> Fault | None:
-    """The fault ``e`` is, raised while running tick ``tick``; None when it is nobody's but rbt's."""
-    frames = _frames(e.__traceback__)
-    plugin = ""
-    for tb in reversed(frames):
-        plugin = _owner(tb.tb_frame.f_code.co_filename, files)
-        if plugin:
-            break
-    leaf = ""
-    for tb in reversed(frames):
-        me = tb.tb_frame.f_locals.get("self")
-        if isinstance(me, Behaviour):
-            leaf = me.name
-            break
+    """The fault ``e`` is, raised while running tick ``tick``; None when it is nobody's but rbt's (or
+    an Abort, or a real Ctrl-C: they go on up)."""
+    if not_a_fault(e):
+        return None
+    leaf, said = _leaf(e, files)
     if isinstance(e, PriorityFault):
-        return Fault(priority_provider, "", tick, _text(e))
+        return Fault(priority_provider, "", tick, fault_text(e))
+    if isinstance(e, PluginFault):  # found at the boundary: it names the plugin and the hook itself
+        return Fault(e.plugin, leaf, tick, e.text, e.hook, e.what or said)
+    plugin, hook = plugin_frame(e, files)
     if plugin:
-        return Fault(plugin, leaf, tick, _text(e))
-    if isinstance(e, PluginFault):  # a plugin sensor's, already named by its wrapper
-        return Fault("", leaf, tick, _text(e))
+        return Fault(plugin, leaf, tick, fault_text(e), hook, said)
     if isinstance(e, (SystemExit, KeyboardInterrupt)) and files:
-        return Fault("", leaf, tick, _text(e))  # no frame of ours raises these in the loop
+        return Fault("", leaf, tick, fault_text(e))  # no frame of ours raises these in the loop
     return None

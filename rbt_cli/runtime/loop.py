@@ -9,17 +9,19 @@ and SIGHUP halt the tree and the arm and end the run as interrupted (at a tick b
 
 from __future__ import annotations
 
+import contextlib
 import signal
+import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from py_trees.common import Status
 
-from rbt_cli.errors import Problem, RbtError, RunError
+from rbt_cli.errors import Abort, Problem, RbtError, RunError, note_signal, plugin_frame
 from rbt_cli.events import Event, EventKind, FailureReason, Outcome
 from rbt_cli.files import overwrites
 from rbt_cli.ltm.model import LtmIndex
@@ -96,6 +98,7 @@ def run_scenario(
     if world is None:
         world = open_world(scenario, registry, window=options.window)
     watchers = list(observers)
+    loop: _Loop | None = None
     try:
         rbt.attach(world)
         if options.trace is not None:
@@ -110,11 +113,23 @@ def run_scenario(
             watchers.insert(
                 0, VideoWriter(world, options.video, fps=options.video_fps, width=width, height=height)
             )
-        return _Loop(scenario, options, world, rbt, watchers, registry).run()
+        loop = _Loop(scenario, options, world, rbt, watchers, registry)
+        return loop.run()
     finally:
         for w in watchers:
             w.close()
+        if loop is None or not loop.closed:  # the loop closes it before the summary (its fault counts)
+            _close_quietly(world, registry)
+
+
+def _close_quietly(world: World, registry: Registry) -> None:
+    """Close ``world`` on the way out of an error: a plugin's fault in close() must not hide that
+    error (rbt's own exceptions still go on up)."""
+    try:
         world.close()
+    except BaseException as e:
+        if faults.classify(e, registry.plugin_files, 0) is None:
+            raise
 
 
 def _refuse_input(option: str, path: Path, scenario: Scenario) -> None:
@@ -159,6 +174,11 @@ class _Loop:
         self.verdict = outcome.Verdict()  # no outcome yet
         self.step_s = 0.0
         self.signum: int | None = None  # the signal that interrupted the run
+        #: faults of plugin code after the first (halting, closing, sensing at the end): said in the
+        #: message, never raised; the first fault is the run's outcome
+        self.notes: list[str] = []
+        self.closed = False  # the world is closed
+        self.first: tuple[str, str, str] = ("", "", "")  # the first fault: plugin, hook, text
 
     # -- the phases of a tick -----------------------------------------------------------------------
     def sense(self) -> Observation:
@@ -218,7 +238,10 @@ class _Loop:
         new_failure = failure if ctx.failures != self.failures_seen else ""
         self.failures_seen = ctx.failures
         starts, ctx.starts = ctx.starts, []
-        stall = self.progress.update(loaded, starts, new_failure, self.bb.conditions, self.bb.values)
+        bb = self.bb
+        stall = self.progress.update(
+            loaded, starts, new_failure, bb.conditions, bb.values, bb.time, rbt.loaded_succeeded
+        )
         verdict = outcome.decide(
             outcome.TickResult(
                 tick, self.bb.time, status, tuple(events), loaded,
@@ -236,35 +259,81 @@ class _Loop:
     # -- the loop -----------------------------------------------------------------------------------
     def run(self) -> RunResult:
         for o in self.observers:
-            o.started(self.scenario)
+            self._after(o.started, self.scenario)
         wall0 = time.perf_counter()
         ticks = self._ticks()
         for o in self.observers:
-            o.ending(self.verdict.outcome or Outcome.INTERRUPTED)
+            self._after(o.ending, self.verdict.outcome or Outcome.INTERRUPTED)
         observers_s = sum(o.seconds for o in self.observers)  # pictures, videos, pacing: not the run's
         wall = time.perf_counter() - wall0 - observers_s
         result = self._result(ticks, wall, observers_s)
+        self.closed = True  # closed here, before the summary: a plugin's fault in close() is in it
+        self._after(self.world.close)
+        if self.notes:
+            result.outcome, result.message, result.reason = self._with_notes()
         for o in self.observers:
-            o.finished(result)
+            self._after(o.finished, result)
         return result
+
+    def _after(self, call: Callable[..., Any], *args: Any) -> Any:
+        """``call(*args)`` outside the tick body (observers, halting, closing): a plugin's fault there
+        is noted (the first fault stays the run's outcome); anything else is rbt's and goes on up."""
+        try:
+            return call(*args)
+        except BaseException as e:
+            fault = faults.classify(e, self.registry.plugin_files, len(self.records), self.priority_provider)
+            if fault is None:
+                raise
+            if (fault.plugin, fault.hook, fault.text) != self.first:  # the same fault again: said once
+                self.notes.append(fault.untimed)
+            return None
+
+    def _with_notes(self) -> tuple[Outcome, str, FailureReason | None]:
+        """The outcome with the faults noted after it: a run that reached its goal and then had a
+        plugin fault (its world's close() raised) fails as the plugin's (exit 1), saying both."""
+        v = self.verdict
+        notes = "; ".join(self.notes)
+        if v.outcome is Outcome.GOAL:
+            return Outcome.FAILED, f"{notes} (after the run: {v.message})", FailureReason.PLUGIN
+        return v.outcome or Outcome.BUDGET, f"{v.message}; then {notes}", v.reason
+
+    def _halt(self) -> None:
+        """Halt the tree (leaves terminate, skills cancel) and the arm; a plugin's fault is noted."""
+        self._after(self.rbt.stop)
+        self._after(self.world.halt)
 
     def _ticks(self) -> int:
         """Tick until the run ends; return the number of ticks. Ctrl-C is taken between ticks, so a
-        tick is either recorded and seen by every observer, or not run at all."""
+        tick is either recorded and seen by every observer, or not run at all. A second Ctrl-C while a
+        plugin's code does not return abandons it (an :class:`~rbt_cli.errors.Abort`)."""
         stop = _Interrupt()
-        try:
-            with stop:
+        with stop:
+            try:
                 self._loop(stop)
-        except KeyboardInterrupt:  # outside the main thread no handler can be installed: Python's own
-            pass
-        if self.verdict.outcome is None:  # stopped by a signal, not by the run's own end
-            self.rbt.stop()
-            self.world.halt()
+            except Abort as e:  # a second signal: stop now, whatever was running
+                self._abandoned(e)
+            except KeyboardInterrupt:  # outside the main thread no handler can be installed: Python's own
+                pass
+            if self.verdict.outcome is None:  # stopped by a signal, not by the run's own end
+                try:
+                    self._halt()
+                except Abort as e:
+                    self._abandoned(e)
+        if self.verdict.outcome is None:
             self.signum = stop.signum or signal.SIGINT
             by = "" if self.signum == signal.SIGINT else f" by {signal.Signals(self.signum).name}"
             message = f"interrupted{by} at tick {len(self.records) + 1}"
             self.verdict = outcome.Verdict(Outcome.INTERRUPTED, message)
         return len(self.records)  # an interrupted tick left no record
+
+    def _abandoned(self, e: Abort) -> None:
+        leaf = faults.leaf_of(e)
+        plugin, hook = plugin_frame(e, self.registry.plugin_files)
+        what = f"plugin leaf '{leaf}'" if leaf else f"plugin '{plugin}' in {hook}" if plugin else "the tick"
+        said = f"stopping now: {what} did not return"
+        self.notes.append(said)
+        with contextlib.suppress(Exception):
+            print(said, file=sys.stderr, flush=True)
 
     def _loop(self, stop: _Interrupt) -> None:
         tick = 0
@@ -277,9 +346,9 @@ class _Loop:
                 fault = faults.classify(e, self.registry.plugin_files, tick, self.priority_provider)
                 if fault is None:
                     raise
-                self.rbt.stop()
-                self.world.halt()
                 self.verdict = outcome.Verdict(Outcome.FAILED, fault.message, FailureReason.PLUGIN)
+                self.first = (fault.plugin, fault.hook, fault.text)
+                self._halt()  # a fault of its own here is noted: the first fault is the outcome
                 return
 
     def _tick(self, tick: int) -> bool:
@@ -322,12 +391,14 @@ class _Loop:
         # baseline BT loads nothing: every tick counts).
         first = 0 if not rbt.reconfigurable else next((i for i, r in enumerate(records) if r.loaded), None)
         counted = ([r.nodes for r in records[first:]] if first is not None else []) or [rbt.nodes]
-        obs = world.sense()
+        obs = self._after(world.sense)  # plugin code too: its fault is noted, the summary kept
+        conditions = obs.conditions if obs is not None else self.bb.conditions
         for st in rbt.subtasks:
-            self.summaries[st.name].goal = {k: bool(obs.conditions.get(k)) for k in st.post}
+            self.summaries[st.name].goal = {k: bool(conditions.get(k)) for k in st.post}
+        states = obs.objects if obs is not None else {}
         boxes = {
-            n: {"position": [round(v, 4) for v in s.position], "placed": bool(obs.conditions.get(placed(n)))}
-            for n, s in obs.objects.items()
+            n: {"position": [round(v, 4) for v in s.position], "placed": bool(conditions.get(placed(n)))}
+            for n, s in states.items()
         }
         objects = {
             n: {
@@ -335,8 +406,9 @@ class _Loop:
                 "orientation": [round(v, 4) for v in s.orientation] if s.present else None,
                 "present": s.present,
             }
-            for n, s in obs.objects.items()
+            for n, s in states.items()
         }
+        stats = self._after(world.time_breakdown) if isinstance(world, ReportsTimes) else {}
         verdict = self.verdict
         return RunResult(
             scenario=str(self.scenario.path),
@@ -363,7 +435,7 @@ class _Loop:
             unfired=[
                 {"action": d.kind, "object": d.object, "label": d.label} for d in self.disturber.pending
             ],
-            world_stats=world.time_breakdown() if isinstance(world, ReportsTimes) else {},
+            world_stats=stats if isinstance(stats, dict) else {},
         )
 
 
@@ -371,16 +443,26 @@ class _Loop:
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
+#: how long the tick may go on after a stop signal before rbt says it waits (and how to stop now)
+GRACE_S = 1.0
+
+
 class _Interrupt:
     """Ctrl-C, SIGTERM or SIGHUP during a run, taken at the next tick boundary: inside the block, the
     signal sets ``requested`` (and ``signum``) instead of ending the process (in the main thread;
     elsewhere Python's KeyboardInterrupt stays, and a process that ignores a signal goes on ignoring
-    it: a sweep's workers ignore SIGINT so that their parent alone stops the sweep)."""
+    it: a sweep's workers ignore SIGINT so that their parent alone stops the sweep).
+
+    A tick that has not ended :data:`GRACE_S` after the signal (a plugin leaf that blocks) makes it say
+    so on stderr (a SIGALRM, set only then: no thread watches the loop); a second signal raises
+    :class:`~rbt_cli.errors.Abort` where the code is, which no guard of plugin code catches."""
 
     def __init__(self) -> None:
         self.requested = False
         self.signum: int | None = None
         self._previous: dict[int, Any] = {}
+        self._alarm: Any = None  # the SIGALRM handler before ours, once ours is set
+        self._done = False
 
     def __enter__(self) -> _Interrupt:
         if threading.current_thread() is threading.main_thread():
@@ -390,9 +472,24 @@ class _Interrupt:
         return self
 
     def _handle(self, signum: int, frame: Any) -> None:
+        note_signal(signum)
+        if self.requested:  # again: stop now
+            raise Abort
         self.requested = True
         self.signum = signum
+        if hasattr(signal, "setitimer") and self._alarm is None:
+            self._alarm = signal.signal(signal.SIGALRM, self._late)
+            signal.setitimer(signal.ITIMER_REAL, GRACE_S)
+
+    def _late(self, signum: int, frame: Any) -> None:
+        if not self._done:
+            with contextlib.suppress(Exception):
+                print("stopping at the end of this tick (again to stop now)", file=sys.stderr, flush=True)
 
     def __exit__(self, *exc: object) -> None:
+        self._done = True
+        if self._alarm is not None:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, self._alarm)
         for sig, previous in self._previous.items():
             signal.signal(sig, previous)

@@ -8,6 +8,11 @@ bin``; :attr:`~rbt_cli.tree.context.SubtaskState.goal_value`) comes :data:`CLOSE
 before. When one skill of a subtask has been started :data:`ATTEMPTS` times since its last progress,
 the run has stalled. A disturbance of one of the subtask's objects starts the count afresh: a person
 who knocks a box off its target legitimately undoes the goal.
+
+A subtree can also stall without starting anything: it succeeds (its own goal holds) while the
+subtask's postconditions do not (a ``post`` that names what the template does not do). Its subtask
+stays the most urgent, nothing is left to start, and the run would wait for the budget: after
+:data:`IDLE_S` sim seconds of that it has stalled too.
 """
 
 from __future__ import annotations
@@ -22,6 +27,9 @@ from rbt_cli.tree.context import SubtaskState
 ATTEMPTS = 5
 #: metres the goal value must improve on its best to count as progress
 CLOSER = 0.01
+#: sim seconds a subtree may succeed while its subtask's postconditions do not hold (the world may
+#: still be settling: a box coming to rest makes "placed" true a few ticks after the skill ended)
+IDLE_S = 2.0
 
 
 @dataclass
@@ -30,6 +38,7 @@ class _Watch:
     best_distance: float = float("inf")
     starts: Counter[str] = field(default_factory=Counter)
     failures: Counter[str] = field(default_factory=Counter)
+    idle_since: float | None = None  # sim time its subtree began to succeed without its goal
 
 
 @dataclass(frozen=True)
@@ -39,9 +48,19 @@ class Stall:
     skill: str
     attempts: int
     failures: tuple[tuple[str, int], ...]
+    #: postconditions that do not hold while its subtree succeeds (an idle stall), else ()
+    missing: tuple[str, ...] = ()
+    idle_s: float = 0.0  # how long (sim seconds) it has been so
 
     @property
     def message(self) -> str:
+        if self.missing:
+            return (
+                f"no progress: the subtree of subtask '{self.subtask}' succeeds but its postcondition "
+                + ", ".join(f"'{k}'" for k in self.missing)
+                + f" does not hold, and nothing is left to start ({self.idle_s:g} s); does its 'post' "
+                "name what its template does?"
+            )
         what = ", ".join(self.objects) or "its goal"
         kept = "; ".join(f"{text} (x{n})" for text, n in self.failures)
         return (
@@ -71,13 +90,23 @@ class ProgressWatch:
         failure: str,
         conditions: Mapping[str, bool],
         values: Mapping[str, float],
+        time: float = 0.0,
+        succeeded: bool = False,
     ) -> Stall | None:
-        """Account one tick: the loaded subtask, the skills it started and a new failure text (or '').
-        Returns the stall, if this tick makes one."""
+        """Account one tick at sim ``time``: the loaded subtask, the skills it started, a new failure
+        text (or '') and whether its subtree returned SUCCESS. Returns the stall, if this tick makes
+        one."""
         if loaded is None or loaded not in self.subtasks:
             return None
         st, w = self.subtasks[loaded], self.watches[loaded]
         done = sum(1 for k in st.post if conditions.get(k, False))
+        if not succeeded or starts or done == len(st.post):
+            w.idle_since = None
+        elif w.idle_since is None:
+            w.idle_since = time
+        elif time - w.idle_since >= IDLE_S:
+            missing = tuple(k for k in st.post if not conditions.get(k, False))
+            return Stall(loaded, st.objects, "", 0, (), missing, round(time - w.idle_since, 3))
         distance = values.get(st.goal_value, float("inf")) if st.goal_value else float("inf")
         if done > w.best_done or distance < w.best_distance - CLOSER:
             w.best_done = max(w.best_done, done)

@@ -58,8 +58,11 @@ def warm(job: SweepJob) -> None:
     from rbt_cli.scenario import load_scenario
 
     registry, index = _prepared(job)
-    sc, _ = load_scenario(job.scenario, registry, kind=job.kind, ltm_override=job.ltm, index=index)
-    open_world(sc, registry).close()
+    try:
+        sc, _ = load_scenario(job.scenario, registry, kind=job.kind, ltm_override=job.ltm, index=index)
+        open_world(sc, registry).close()
+    except RbtError:  # a plugin world that cannot open: each run says so in its row, not a dead worker
+        pass
 
 
 def run_seed(job: SweepJob, seed: int) -> dict[str, Any]:

@@ -7,11 +7,10 @@ from collections.abc import Callable, Mapping
 from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from py_trees.behaviour import Behaviour
 
-from rbt_cli.errors import PluginFault
 from rbt_cli.events import Event, FailureReason
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
@@ -94,8 +93,6 @@ class RunContext:
     #: of its pair labels)
     reads_conditions: set[str] = field(default_factory=set)
     reads_values: set[str] = field(default_factory=set)
-    #: a plugin's priority function or stimulus is in play: the Emphasizer checks each priority
-    plugin_priorities: bool = False
     #: plugin-sensed conditions and values this tree reads: label -> function(observation)
     condition_sensors: dict[str, Callable[[Observation], bool]] = field(default_factory=dict)
     value_sensors: dict[str, Callable[[Observation], float]] = field(default_factory=dict)
@@ -120,19 +117,15 @@ class RunContext:
 
     def add_sensor(self, kind: str, label: str, sensor: Sensor, params: Mapping[str, str]) -> None:
         """Sense ``label`` every tick with a plugin's ``sensor`` (bound to ``params``)."""
-        function, bound = sensor.function, dict(params)
+        from rbt_cli.tree import guard
 
-        def sense(obs: Observation) -> Any:
-            try:
-                return function(obs, **bound)
-            except Exception as e:  # a plugin's code: say whose, and what it was sensing
-                message = f"plugin '{sensor.provider}' failed sensing '{label}': {type(e).__name__}: {e}"
-                raise PluginFault(message) from None
-
+        # a plugin's code: what it raises or returns is checked, and said as its fault
         if kind == "condition":
-            self.condition_sensors[label] = sense
+            self.condition_sensors[label] = guard.condition_sensor(
+                sensor.provider, label, sensor.function, params
+            )
         else:
-            self.value_sensors[label] = sense
+            self.value_sensors[label] = guard.value_sensor(sensor.provider, label, sensor.function, params)
 
     def skill(self, verb: str, params: Mapping[str, str]) -> Skill:
         """A new skill of the world this RBT is attached to."""

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from py_trees.common import Status
 
-from rbt_cli.errors import PriorityFault
+from rbt_cli.errors import PriorityFault, short_value
 from rbt_cli.events import Event, EventKind
 from rbt_cli.tree.context import PriorityFunction, RunContext, SubtaskState
 from rbt_cli.tree.leaves import LeanBehaviour
@@ -37,9 +37,6 @@ class Emphasizer(LeanBehaviour):
         self.policy = policy
         self.priority = priority
         self.deadlocked = False
-        #: whether priorities need checking: a plugin's priority function or stimulus is in play (the
-        #: built-in eps of a built-in stimulus is always in [0, 1]; the check costs ~10 % at 1,000 subtasks)
-        self.checked = ctx.plugin_priorities
 
     def update(self) -> Status:
         ctx, bb = self.ctx, self.ctx.bb
@@ -50,7 +47,7 @@ class Emphasizer(LeanBehaviour):
         loaded_active = False
         # Plain loops and scalar comparisons: this runs for every subtask on every tick (measured at
         # 1,000 subtasks: half the cost of generator expressions and tuple keys).
-        dropped, checked = ctx.dropped, self.checked
+        dropped = ctx.dropped
         for st in ctx.subtasks:
             active = True
             for k in st.gate:  # its objects are in the scene, and its preconditions hold
@@ -71,11 +68,12 @@ class Emphasizer(LeanBehaviour):
                 continue
             theta = st.theta(bb)
             p = f(theta, st.theta_min, st.theta_max)
-            if checked and not 0.0 <= p <= 1.0:  # also NaN: a plugin's function or stimulus can give anything
-                raise PriorityFault(
-                    f"the priority function gave {p!r} for subtask '{st.name}' (theta {theta!r}); "
-                    "a priority is a number in [0, 1]"
-                )
+            try:  # every priority, the built-in's too: a NaN value of a world would otherwise deadlock
+                ok = 0.0 <= p <= 1.0  # False for NaN
+            except (TypeError, ValueError):  # None, a text, an array: not a number at all
+                ok = False
+            if not ok:
+                raise PriorityFault(self._bad(st, theta, p))
             prios[st.name] = p
             # highest priority; ties by raw theta (closest first), then declaration order (first wins)
             if p > best_p or (p == best_p and theta < best_theta):
@@ -98,6 +96,14 @@ class Emphasizer(LeanBehaviour):
         self.deadlocked = False
         bb.priority_changed = self._should_switch(best, loaded, loaded_active)
         return Status.RUNNING
+
+    def _bad(self, st: SubtaskState, theta: float, p: object) -> str:
+        key = st.spec.stimulus.key
+        source = f", from the sensed value '{key}'" if key else ""
+        return (
+            f"the priority function gave {short_value(p)} for subtask '{st.name}' "
+            f"(theta {short_value(theta)}{source}); a priority is a number in [0, 1]"
+        )
 
     def _should_switch(self, best: SubtaskState, loaded: SubtaskState | None, loaded_active: bool) -> bool:
         if self.ctx.reload_requested:

@@ -13,9 +13,10 @@ import py_trees
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
-from rbt_cli.errors import InstantiationError, Problem
+from rbt_cli.errors import InstantiationError, PluginFault, Problem
 from rbt_cli.events import Event, FailureReason
 from rbt_cli.ltm.model import LtmIndex
+from rbt_cli.tree import guard
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.context import RunContext, SubtaskState
 from rbt_cli.tree.instantiate import Instantiator, Plan, PlanNode
@@ -57,12 +58,13 @@ class Rbt:
         self.bb = Blackboard()
         function = registry.priority_function(priority, where)
         self.ctx = RunContext(self.bb, vocabulary, mode, index.source, preemption, function)
-        self.ctx.plugin_priorities = registry.priorities[priority].provider != BUILTIN
         inst = Instantiator(index, self._resolve, clock=lambda: self.bb.time)
         problems: list[Problem] = []
         for i, spec in enumerate(subtasks):
             try:
                 self.ctx.subtasks.append(self._compile_subtask(inst, spec, i))
+            except PluginFault as e:  # a plugin's check or stimulus factory failed: say where
+                problems.append(Problem(where, spec.name, e.path or f"subtasks[{i}]", e.problems[0].message))
             except InstantiationError as e:
                 problems.extend(
                     Problem(p.file or where, p.node or spec.name, p.path or f"subtasks[{i}]", p.message)
@@ -71,18 +73,25 @@ class Rbt:
         for label in sensed:
             try:
                 self._resolve("condition", label)
+            except PluginFault as e:
+                problems.append(Problem(where, "", "disturbances", e.problems[0].message))
             except InstantiationError as e:
                 problems.extend(e.problems)
         if problems:
             raise InstantiationError(problems)
         try:
             static = inst.compile(task)
+        except PluginFault as e:
+            raise InstantiationError(Problem(where, task, "task", e.problems[0].message)) from None
         except InstantiationError as e:  # the task itself: point at the scenario's "task" field
             raise InstantiationError(
                 [Problem(p.file, p.node, p.path or "task", p.message) for p in e.problems]
             ) from None
         self.plan = static  # the static tree as compiled: observers draw and name nodes from it
-        self.root = static.build()
+        try:
+            self.root = static.build()
+        except PluginFault as e:  # a plugin leaf of the static tree failed to build
+            raise InstantiationError(Problem(where, task, "task", e.problems[0].message)) from None
         slot_parent = self.ctx.slot.parent if self.ctx.slot is not None else None
         if self.ctx.slot is not None and not isinstance(slot_parent, py_trees.composites.Composite):
             raise InstantiationError(
@@ -120,8 +129,12 @@ class Rbt:
             raise InstantiationError(Problem("", spec.name, f"subtasks[{i}].stimulus.kind", message))
         s = spec.stimulus
         vocabulary = self.ctx.vocabulary
-        if named.provider != BUILTIN or (s.key and s.key not in vocabulary.values):
-            self.ctx.plugin_priorities = True  # a plugin's stimulus, or a value a plugin senses
+        if named.provider == BUILTIN:
+            theta = named.value(s)
+        else:  # a plugin's factory, and the theta it makes: guarded (rbt_cli.tree.guard)
+            what = f"making the '{s.kind}' stimulus of subtask '{spec.name}'"
+            made = guard.call(named.provider, named.value, what, s)
+            theta = guard.stimulus(named.provider, s.kind, spec.name, made)
         objects = tuple(dict.fromkeys(v for _, v in spec.bindings if v in vocabulary.objects))
         # presence is a condition only where it can change (a spawn, a removal): else nothing to check
         changes = self.presence_changes
@@ -142,7 +155,7 @@ class Rbt:
         if s.kind == "gripper_distance" and distance(s.object) in vocabulary.values:
             ctx.reads_values.add(distance(s.object))
         return SubtaskState(
-            spec, i, root, nodes, named.value(s), spec.pre, spec.post, s.theta_min, s.theta_max,
+            spec, i, root, nodes, theta, spec.pre, spec.post, s.theta_min, s.theta_max,
             requires, objects, goal,
         )  # fmt: skip
 
@@ -162,12 +175,12 @@ class Rbt:
         obs = world.sense()
         bb, ctx = self.bb, self.ctx
         bb.write(obs)
-        if ctx.condition_sensors:
+        if ctx.condition_sensors:  # a plugin's sensors: checked, a bool and a finite float
             for label, sense in ctx.condition_sensors.items():
-                bb.conditions[label] = bool(sense(obs))
+                bb.conditions[label] = sense(obs)
         if ctx.value_sensors:
             for label, value in ctx.value_sensors.items():
-                bb.values[label] = float(value(obs))
+                bb.values[label] = value(obs)
         return obs
 
     def tick(self) -> Status:
@@ -225,6 +238,12 @@ class Rbt:
     @property
     def loaded(self) -> SubtaskState | None:
         return self.ctx.loaded
+
+    @property
+    def loaded_succeeded(self) -> bool:
+        """Whether the loaded subtree returned SUCCESS at the last tick."""
+        slot = self.ctx.slot
+        return self.ctx.loaded is not None and slot is not None and slot.status is Status.SUCCESS
 
     @property
     def nodes(self) -> int:

@@ -12,6 +12,7 @@ Priority functions and stimuli live here too, by name. Filling the registry (bui
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -19,9 +20,10 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from py_trees.behaviour import Behaviour
 
-from rbt_cli.errors import InstantiationError, Problem
+from rbt_cli.errors import InstantiationError, Problem, function_hook, short_value
 from rbt_cli.ltm.syntax import did_you_mean
-from rbt_cli.ltm.template import compile_pattern, placeholders
+from rbt_cli.ltm.template import PLACEHOLDER, compile_pattern, placeholders
+from rbt_cli.tree import guard
 from rbt_cli.tree.context import LeafContext, PriorityFunction, RunContext
 from rbt_cli.tree.spec import Stimulus
 from rbt_cli.worlds.base import SkillPattern, Vocabulary
@@ -92,7 +94,11 @@ class LeafRegistry:
 
     # -- registering ----------------------------------------------------------------------------------
     def add(self, kind: LeafKind, pattern: str, builder: Builder, check: Check | None = None) -> None:
-        entry = Entry(pattern, compile_pattern(pattern), builder, check, self.provider)
+        if self.provider != BUILTIN:
+            _plugin_callable(f"the builder of {kind} '{pattern}'", builder)
+            if check is not None:
+                _plugin_callable(f"the check of {kind} '{pattern}'", check)
+        entry = Entry(pattern, _compile(pattern), builder, check, self.provider)
         self._entries[kind].insert(0, entry)
 
     def action(self, pattern: str, builder: Builder, check: Check | None = None) -> None:
@@ -105,10 +111,14 @@ class LeafRegistry:
 
     def priority(self, name: str, function: PriorityFunction) -> None:
         """Register a priority function: ``f(theta, theta_min, theta_max) -> [0, 1]``."""
+        if self.provider != BUILTIN:
+            _plugin_callable(f"the priority function '{name}'", function)
         self.priorities[name] = Named(function, self.provider)
 
     def stimulus(self, kind: str, factory: StimulusFactory) -> None:
         """Register a stimulus: ``factory(spec) -> (lambda blackboard: theta)``, built once per subtask."""
+        if self.provider != BUILTIN:
+            _plugin_callable(f"the stimulus '{kind}'", factory)
         self.stimuli[kind] = Named(factory, self.provider)
 
     def sensed_condition(
@@ -142,8 +152,11 @@ class LeafRegistry:
         objects: tuple[str, ...] | None,
         description: str,
     ) -> None:
+        if self.provider != BUILTIN:
+            _plugin_callable(f"the sensed {kind} '{pattern}'", function)
+        regex = _compile(pattern)
         names = placeholders(pattern) if objects is None else objects
-        sensor = Sensor(kind, pattern, compile_pattern(pattern), function, names, self.provider, description)
+        sensor = Sensor(kind, pattern, regex, function, names, self.provider, description)
         self.sensors[kind].insert(0, sensor)
 
     def find_sensor(
@@ -206,13 +219,29 @@ class LeafRegistry:
             if m is None:
                 continue
             params: dict[str, Any] = m.groupdict()
-            view: RunContext | LeafContext = ctx if entry.provider == BUILTIN else LeafContext(ctx)
+            builder = entry.builder
+            if entry.provider == BUILTIN:
+                if entry.check is not None:
+                    problem = entry.check(ctx, **params)
+                    if problem:
+                        raise InstantiationError(
+                            Problem(ctx.source, label, "", f"{kind} '{label}': {problem}")
+                        )
+                return lambda: builder(ctx, label, **params)
+            view = LeafContext(ctx)  # a plugin's: its check and builder are guarded (rbt_cli.tree.guard)
             if entry.check is not None:
-                problem = entry.check(view, **params)
+                what = f"checking {kind} '{label}'"
+                found = guard.call(entry.provider, entry.check, what, view, **params)
+                problem = guard.check_result(entry.provider, function_hook(entry.check), what, found)
                 if problem:
                     raise InstantiationError(Problem(ctx.source, label, "", f"{kind} '{label}': {problem}"))
-            builder = entry.builder
-            return lambda: builder(view, label, **params)
+            return guard.builder(
+                entry.provider,
+                kind,
+                label,
+                functools.partial(builder, view, label, **params),
+                function_hook(builder),
+            )
         vocabulary = ctx.vocabulary
         if kind == "action" and self._skill_builder is not None:
             # every skill whose pattern matches: "place c0 in bin" matches "place {a}" too (a = "c0 in
@@ -249,6 +278,35 @@ class LeafRegistry:
         raise InstantiationError(
             Problem(ctx.source, label, "", f"unknown {kind} '{label}' in mode '{ctx.mode}'{hint}")
         )
+
+
+def _compile(pattern: str) -> re.Pattern[str]:
+    """The regex of a label pattern; a pattern that is not text, or names a placeholder twice, is
+    refused in words (not in the regex engine's)."""
+    if not isinstance(pattern, str):
+        raise TypeError(f"a label pattern is text, got {short_value(pattern)}")
+    seen: set[str] = set()
+    for m in PLACEHOLDER.finditer(pattern):
+        name = m.group(1)
+        if name and name in seen:
+            raise ValueError(f"placeholder {{{name}}} appears twice in pattern '{pattern}'")
+        if name:
+            seen.add(name)
+    try:
+        return compile_pattern(pattern)
+    except re.error as e:  # a placeholder name that is no identifier: {a-b}
+        raise ValueError(f"pattern '{pattern}' cannot be matched: {e}") from None
+
+
+def _plugin_callable(what: str, function: object) -> None:
+    """A plugin registers a plain function for ``what``: not a value, not a coroutine function (whose
+    call would only make a coroutine, never run)."""
+    import inspect
+
+    if not callable(function):
+        raise TypeError(f"{what} must be a function, got {short_value(function)}")
+    if inspect.iscoroutinefunction(function) or inspect.isasyncgenfunction(function):
+        raise TypeError(f"{what} must be a plain function, not async")
 
 
 def _skill_params_problem(skill: SkillPattern, params: dict[str, str], vocabulary: Vocabulary) -> str:

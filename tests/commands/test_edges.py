@@ -24,7 +24,7 @@ def test_a_name_too_long_for_the_system_is_an_error_not_a_bug() -> None:
     name = "a" * 300
     r = _rbt("validate", name)
     assert r.returncode == 1 and "internal error" not in r.stderr
-    assert r.stderr.startswith("error: aaaa") and r.stderr.strip().endswith("): File name too long")
+    assert r.stderr.startswith("error: aaaa") and r.stderr.strip().endswith("aaaa: File name too long")
     assert len(r.stderr.strip()) < 300
 
 
@@ -78,11 +78,10 @@ def test_no_output_option_writes_over_an_input(tmp_path: Path) -> None:
         ("show", "rbt_root", "--ltm", str(ltm), "-o", str(ltm / "tree.json")): (
             f"{ltm / 'tree.json'}: --output would add a file to the LTM folder {ltm}, an input"
         ),
-        ("report", str(trace), "-o", str(trace)): f"{trace}: --output would overwrite an input ({trace})",
     }
     for args, said in cases.items():
         r = _rbt(*args)
-        assert r.returncode == 1, r.stderr
+        assert r.returncode == 2, r.stderr
         assert r.stderr.splitlines() == [f"error: {said}; nothing was written", "hint: choose another file"]
     assert {p.name: p.read_bytes() for p in ltm.iterdir()} == before
     assert trace.read_text().startswith('{"record":"header"')

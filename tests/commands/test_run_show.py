@@ -74,7 +74,8 @@ def test_run_writes_a_jsonl_trace(tmp_path: Path) -> None:
 def test_run_deadlock_exits_1(tmp_path: Path) -> None:
     doc = json.loads((ROOT / "scenarios/case1.json").read_text())
     doc["ltm"] = str(ROOT / "ltm")
-    doc["subtasks"][0]["pre"] = ["r_box placed"]
+    # nothing makes 'r_box on g_box' true (a warning: a cycle of preconditions would be an error)
+    doc["subtasks"][0]["pre"] = ["r_box on g_box"]
     path = tmp_path / "dead.json"
     path.write_text(json.dumps(doc))
     result = runner.invoke(app, ["run", str(path), "-m", "instant"])

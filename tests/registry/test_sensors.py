@@ -105,5 +105,6 @@ def test_a_failing_plugin_sensor_is_named(tmp_path: Path) -> None:
     summary = json.loads(result.stdout)
     assert (summary["outcome"], summary["reason"]) == ("failed", "plugin")
     assert summary["message"] == (
-        f"plugin '{plugin}' failed sensing 'broken b_box': ZeroDivisionError: division by zero (tick 1)"
+        f"plugin '{plugin}' failed in a lambda (line 7) sensing 'broken b_box' at tick 1: "
+        "ZeroDivisionError: division by zero"
     )

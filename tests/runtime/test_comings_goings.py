@@ -128,6 +128,48 @@ def test_progress_is_a_postcondition_gained_or_the_goal_coming_closer() -> None:
     assert watch.update("s", ["pick x"], "", {}, far) is None
 
 
+def test_a_subtree_that_succeeds_without_its_subtasks_post_is_a_stall_after_idle_s() -> None:
+    from rbt_cli.runtime.progress import IDLE_S
+    from rbt_cli.tree.context import SubtaskState
+    from rbt_cli.tree.spec import Stimulus, SubtaskSpec
+
+    spec = SubtaskSpec("s", "t", (("a", "x"),), (), ("y placed",), Stimulus())
+    st = SubtaskState(spec, 0, None, 1, lambda bb: 0.0, (), ("y placed",), objects=("x",))  # type: ignore[arg-type]
+    watch = ProgressWatch([st])
+    dt = 1 / 30
+    assert watch.update("s", ["pick x"], "", {}, {}, 0.0, succeeded=False) is None
+    t = dt
+    while t < IDLE_S:  # its subtree succeeds, nothing starts, 'y placed' does not hold: not yet
+        assert watch.update("s", [], "", {}, {}, t, succeeded=True) is None
+        t += dt
+    stall = watch.update("s", [], "", {}, {}, t + dt, succeeded=True)
+    assert stall is not None and stall.missing == ("y placed",)
+    assert stall.message == (
+        "no progress: the subtree of subtask 's' succeeds but its postcondition 'y placed' does not hold, "
+        f"and nothing is left to start ({round(t, 3):g} s); does its 'post' name what its template does?"
+    )
+    # the world settling (post holds a moment later) or a skill starting again is no stall
+    watch = ProgressWatch([st])
+    assert watch.update("s", [], "", {}, {}, 0.0, succeeded=True) is None
+    assert watch.update("s", ["pick x"], "", {}, {}, IDLE_S, succeeded=True) is None
+    assert watch.update("s", [], "", {"y placed": True}, {}, 2 * IDLE_S, succeeded=True) is None
+
+
+def test_a_post_its_template_never_makes_true_ends_the_run_soon_not_at_the_budget(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    from rbt_cli.runtime.progress import IDLE_S
+
+    sc, index = load_shipped("case1", kind="instant")
+    first = replace(sc.subtasks[0], post=("g_box placed",))  # sort_box_root{b_box} places b_box only
+    r = run(replace(sc, subtasks=(first, *sc.subtasks[1:])), index)
+    assert r.outcome == "failed" and r.reason is FailureReason.NO_PROGRESS
+    assert r.message.startswith(
+        "no progress: the subtree of subtask 'sort b_box' succeeds but its postcondition 'g_box placed' "
+        "does not hold, and nothing is left to start"
+    )
+    # b_box is placed at tick 3 (pick at 2, place at 3); then IDLE_S of success without the post
+    assert r.ticks == 3 + round(IDLE_S * sc.world.tick_hz) + 1
+
+
 def test_a_disturbance_the_run_never_reached_is_said_not_dropped(load_shipped) -> None:  # type: ignore[no-untyped-def]
     sc, index = load_shipped("case1", kind="instant")
     sc = replace(sc, disturbances=(Disturbance("move", "r_box", (0.4, 0.3, 0.025), at=60.0, label="late"),))

@@ -77,7 +77,7 @@ def test_a_leaf_that_raises_fails_the_run_as_the_plugins_fault(
     # loaded at tick 1; the plugin's pick runs from tick 2 and raises on its third tick
     assert (
         summary["message"]
-        == f"plugin '{tmp_path / 'badleaf.py'}' failed in leaf 'pick b_box' at tick 4: {said}"
+        == f"plugin '{tmp_path / 'badleaf.py'}' failed in update() of leaf 'pick b_box' at tick 4: {said}"
     )
     assert summary["ticks"] == 3  # the faulty tick left no record
 

@@ -1,0 +1,370 @@
+"""The boundary between rbt and plugin code: what a plugin hands to the registry (a leaf builder, a
+check, a sensor, a stimulus, a world kind) is wrapped here, once, so that what it raises or returns is
+said as the plugin's fault (:class:`~rbt_cli.errors.PluginFault`: plugin, hook, what it was doing).
+
+Only plugin-provided callables are wrapped: the built-ins are called as they are, at no cost. The
+checks are the documented types, at the cost of a call and a type test: a sensed condition is a bool
+(numpy's too; ``"false"``, NaN or 1.0 is not), a sensed value or a stimulus is a finite real number
+(not a bool), a leaf's ``update()`` returns SUCCESS, FAILURE or RUNNING, a builder returns a behaviour,
+a check returns None or a message; a world kind's ``open()`` returns a world whose ``sense()`` gives an
+:class:`~rbt_cli.worlds.base.Observation` of bools and finite numbers and whose skills' ``poll()`` gives
+a :class:`~rbt_cli.worlds.base.SkillStatus`; its ``check()`` returns Problems, its ``vocabulary()`` a
+:class:`~rbt_cli.worlds.base.Vocabulary`.
+
+An exception raised inside a wrapped call at build time (a check, a factory, ``open()``) becomes a
+PluginFault here; at tick time it goes on up with the plugin's frame in its traceback, and the run's
+fault handling (``rbt_cli.runtime.faults``) names plugin, hook, leaf and tick.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping
+from functools import cache
+from typing import Any
+
+from py_trees.behaviour import Behaviour
+from py_trees.common import Status
+
+from rbt_cli.errors import (
+    PLUGIN_FILES,
+    PluginFault,
+    Problem,
+    RbtError,
+    fault_text,
+    function_hook,
+    is_bool,
+    is_real,
+    not_a_fault,
+    plugin_frame,
+    short_value,
+)
+from rbt_cli.worlds.base import Observation, SkillState, SkillStatus, Vocabulary, WorldConfig, WorldKind
+
+#: what a leaf's update() may return
+RESULTS = (Status.SUCCESS, Status.FAILURE, Status.RUNNING)
+
+
+def call(plugin: str, function: Callable[..., Any], what: str, *args: Any, **kwargs: Any) -> Any:
+    """``function(*args, **kwargs)``, plugin code called at build time: what it raises is the plugin's
+    fault, named (an RbtError it raises on purpose goes on as it is; an Abort or a real Ctrl-C too)."""
+    try:
+        return function(*args, **kwargs)
+    except RbtError:
+        raise
+    except BaseException as e:
+        if not_a_fault(e):
+            raise
+        raise PluginFault(plugin, _hook(e, function), fault_text(e), what=what) from e
+
+
+def _hook(e: BaseException, function: Callable[..., Any]) -> str:
+    """The plugin function ``e`` came from: its innermost plugin frame's, else ``function``'s name."""
+    _, hook = plugin_frame(e, PLUGIN_FILES)
+    return hook or function_hook(function)
+
+
+# -- leaves ----------------------------------------------------------------------------------------------
+
+
+def builder(
+    plugin: str, kind: str, label: str, build: Callable[[], Any], hook: str
+) -> Callable[[], Behaviour]:
+    """A factory of the plugin's leaf for ``label``: a behaviour, whose ``update()`` is checked."""
+
+    def make() -> Behaviour:
+        node = call(plugin, build, f"building {kind} '{label}'")
+        if not isinstance(node, Behaviour):
+            raise PluginFault(
+                plugin,
+                hook,
+                f"returned {short_value(node)}, not a behaviour",
+                what=f"building {kind} '{label}'",
+            )
+        update = node.update
+
+        def checked_update() -> Status:
+            status = update()
+            if status not in RESULTS or type(status) is not Status:
+                raise PluginFault(
+                    plugin,
+                    function_hook(update),
+                    f"returned {short_value(status)}, not a Status (SUCCESS, FAILURE or RUNNING)",
+                )
+            return status
+
+        node.update = checked_update  # type: ignore[method-assign]
+        return node
+
+    return make
+
+
+def check_result(plugin: str, hook: str, what: str, result: Any) -> str | None:
+    """A leaf check's result: None (or '') when fine, else the problem's text."""
+    if result is None or isinstance(result, str):
+        return result
+    raise PluginFault(plugin, hook, f"returned {short_value(result)}, not None or a message", what=what)
+
+
+def condition_sensor(
+    plugin: str, label: str, function: Callable[..., Any], bound: Mapping[str, str]
+) -> Callable[[Observation], bool]:
+    hook, what = function_hook(function), f"sensing '{label}'"
+
+    def sense(obs: Observation) -> bool:
+        try:
+            v = function(obs, **bound)
+        except RbtError:
+            raise
+        except BaseException as e:
+            if not_a_fault(e):
+                raise
+            raise PluginFault(plugin, hook, fault_text(e), what=what) from e
+        if v is True or v is False or is_bool(v):
+            return bool(v)
+        raise PluginFault(
+            plugin, hook, f"returned {short_value(v)}; a sensed condition is true or false", what=what
+        )
+
+    return sense
+
+
+def value_sensor(
+    plugin: str, label: str, function: Callable[..., Any], bound: Mapping[str, str]
+) -> Callable[[Observation], float]:
+    hook, what = function_hook(function), f"sensing '{label}'"
+
+    def sense(obs: Observation) -> float:
+        try:
+            v = function(obs, **bound)
+        except RbtError:
+            raise
+        except BaseException as e:
+            if not_a_fault(e):
+                raise
+            raise PluginFault(plugin, hook, fault_text(e), what=what) from e
+        if is_real(v):
+            return float(v)
+        raise PluginFault(
+            plugin, hook, f"returned {short_value(v)}; a sensed value is a finite number", what=what
+        )
+
+    return sense
+
+
+def stimulus(plugin: str, kind: str, subtask: str, theta: Any) -> Callable[[Any], float]:
+    """The theta of a plugin stimulus, checked: a finite real number."""
+    what = f"computing the '{kind}' stimulus of subtask '{subtask}'"
+    if not callable(theta):
+        raise PluginFault(
+            plugin,
+            "its factory",
+            f"returned {short_value(theta)}, not a function of the blackboard",
+            what=f"making the '{kind}' stimulus of subtask '{subtask}'",
+        )
+    hook = function_hook(theta)
+
+    def checked(bb: Any) -> float:
+        v = theta(bb)
+        if type(v) is float and v == v and v not in (float("inf"), float("-inf")):
+            return v
+        if is_real(v):
+            return float(v)
+        raise PluginFault(
+            plugin, hook, f"gave theta {short_value(v)}; a stimulus is a finite number", what=what
+        )
+
+    return checked
+
+
+# -- worlds ----------------------------------------------------------------------------------------------
+
+_OPTIONAL = ("focus", "render", "frame", "retreat", "time_breakdown")
+
+
+def world_kind(kind: WorldKind, plugin: str) -> WorldKind:
+    """``kind`` with every callable of the plugin's guarded (checked here: ``settings`` is a mapping of
+    JSON Schema fragments, so a bad one is the plugin's fault when it registers, not a crash later)."""
+    if not isinstance(kind, WorldKind):
+        raise TypeError(f"registry.world() takes a WorldKind, got {short_value(kind)}")
+    name = kind.name
+    if not isinstance(name, str) or not name or not name.isprintable():
+        raise ValueError(f"a world kind's name is a printable, non-empty text, got {short_value(name)}")
+    settings = kind.settings
+    if not isinstance(settings, Mapping) or not all(
+        isinstance(k, str) and isinstance(v, Mapping) for k, v in settings.items()
+    ):
+        raise TypeError(f"the world '{name}': settings is {{name: JSON Schema}}, got {short_value(settings)}")
+    if settings:
+        from jsonschema import Draft202012Validator, SchemaError
+
+        for key, fragment in settings.items():
+            try:
+                Draft202012Validator.check_schema(dict(fragment))
+            except SchemaError as e:
+                raise ValueError(
+                    f"the world '{name}': setting '{key}' is no JSON Schema: {e.message}"
+                ) from None
+    changes: dict[str, Any] = {"open": _opener(kind.open, plugin, name)}
+    if kind.open_window is not None:
+        changes["open_window"] = _opener(kind.open_window, plugin, name)
+    check = kind.check
+
+    def checked(config: WorldConfig) -> list[Problem]:
+        what = f"checking the world '{name}'"
+        found = call(plugin, check, what, config)
+        try:
+            problems = list(found) if not isinstance(found, (str, bytes)) else None
+        except TypeError:
+            problems = None
+        if problems is None or not all(isinstance(p, Problem) for p in problems):
+            raise PluginFault(
+                plugin,
+                function_hook(check),
+                f"returned {short_value(found)}, not a list of Problem",
+                what=what,
+            )
+        return problems
+
+    changes["check"] = checked
+    if kind.vocabulary is not None:
+        vocabulary = kind.vocabulary
+
+        def vocab(config: WorldConfig) -> Vocabulary:
+            what = f"giving the vocabulary of the world '{name}'"
+            v = call(plugin, vocabulary, what, config)
+            if not isinstance(v, Vocabulary):
+                raise PluginFault(
+                    plugin,
+                    function_hook(vocabulary),
+                    f"returned {short_value(v)}, not a Vocabulary",
+                    what=what,
+                )
+            return v
+
+        changes["vocabulary"] = vocab
+    if kind.accept is not None:
+        accept = kind.accept
+        changes["accept"] = lambda config, point: bool(
+            call(plugin, accept, f"placing objects in the world '{name}'", config, point)
+        )
+    return dataclasses.replace(kind, **changes)
+
+
+def _opener(open_: Callable[[WorldConfig], Any], plugin: str, name: str) -> Callable[[WorldConfig], Any]:
+    def opened(config: WorldConfig) -> Any:
+        what = f"opening the world '{name}'"
+        world = call(plugin, open_, what, config)
+        missing = [
+            m
+            for m in ("sense", "step", "skill", "disturb", "halt", "close")
+            if not callable(getattr(world, m, None))
+        ]
+        if missing:
+            raise PluginFault(
+                plugin,
+                function_hook(open_),
+                f"returned {short_value(world)}, not a World (no {', '.join(missing)})",
+                what=what,
+            )
+        return guarded_world(world, plugin)
+
+    return opened
+
+
+class GuardedWorld:
+    """A plugin's world, its results checked (see the module docstring). Attributes pass through."""
+
+    def __init__(self, world: Any, plugin: str) -> None:
+        self._world, self._plugin = world, plugin
+        self.config = getattr(world, "config", None)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._world, name)
+
+    @property
+    def time(self) -> float:
+        return self._world.time  # type: ignore[no-any-return]
+
+    @property
+    def tick_period(self) -> float:
+        return self._world.tick_period  # type: ignore[no-any-return]
+
+    def sense(self) -> Observation:
+        obs: Observation = self._world.sense()
+        if type(obs) is not Observation and not isinstance(obs, Observation):
+            self._bad("sense()", f"returned {short_value(obs)}, not an Observation")
+        for label, v in obs.conditions.items():
+            if v is not True and v is not False and not is_bool(v):
+                self._bad("sense()", f"condition '{label}' is {short_value(v)}, not true or false")
+        for label, x in obs.values.items():
+            if not is_real(x):
+                self._bad("sense()", f"value '{label}' is {short_value(x)}, not a finite number")
+        return obs
+
+    def step(self) -> None:
+        self._world.step()
+
+    def skill(self, verb: str, params: Mapping[str, str]) -> Any:
+        s = self._world.skill(verb, params)
+        if not all(callable(getattr(s, m, None)) for m in ("start", "poll", "cancel")):
+            self._bad("skill()", f"returned {short_value(s)} for '{verb}', not a Skill (start, poll, cancel)")
+        return GuardedSkill(s, self._plugin, verb)
+
+    def disturb(self, disturbance: Any) -> None:
+        self._world.disturb(disturbance)
+
+    def halt(self) -> None:
+        self._world.halt()
+
+    def close(self) -> None:
+        self._world.close()
+
+    def _bad(self, hook: str, text: str) -> None:
+        raise PluginFault(self._plugin, hook, text)
+
+
+class GuardedSkill:
+    """A plugin world's skill, ``poll()`` checked: a SkillStatus."""
+
+    def __init__(self, skill: Any, plugin: str, verb: str) -> None:
+        self._skill, self._plugin, self._verb = skill, plugin, verb
+
+    def start(self) -> None:
+        self._skill.start()
+
+    def poll(self) -> SkillStatus:
+        s = self._skill.poll()
+        if not isinstance(s, SkillStatus) or not isinstance(s.state, SkillState):
+            raise PluginFault(
+                self._plugin,
+                "poll()",
+                f"the '{self._verb}' skill returned {short_value(s)}, not a SkillStatus",
+            )
+        return s
+
+    def cancel(self) -> None:
+        self._skill.cancel()
+
+
+@cache
+def _proxy(optional: frozenset[str]) -> type[GuardedWorld]:
+    """A GuardedWorld class with the optional protocol methods (Focuses, Renders, ...) its world has:
+    ``isinstance(world, Renders)`` says the same of the proxy as of the world."""
+    body = {m: _passing(m) for m in optional}
+    return type("GuardedWorld", (GuardedWorld,), body)
+
+
+def _passing(name: str) -> Callable[..., Any]:
+    def method(self: GuardedWorld, *args: Any, **kwargs: Any) -> Any:
+        return getattr(self._world, name)(*args, **kwargs)
+
+    method.__name__ = name
+    return method
+
+
+def guarded_world(world: Any, plugin: str) -> GuardedWorld:
+    if isinstance(world, GuardedWorld):
+        return world
+    optional = frozenset(m for m in _OPTIONAL if callable(getattr(world, m, None)))
+    return _proxy(optional)(world, plugin)
