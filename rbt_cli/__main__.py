@@ -1,5 +1,5 @@
 """``python -m rbt_cli`` is the ``rbt`` command."""
 
-from rbt_cli.cli import main
+from rbt_cli.entry import main
 
 main()

@@ -65,4 +65,13 @@ def main() -> None:
     for name in ("stdout", "stderr"):
         if getattr(sys, name) is None:
             setattr(sys, name, open(os.devnull, "w", encoding="utf-8"))  # noqa: SIM115 -- for the process
+    import rich.console
+
+    # rich's answer to a reader that left (`rbt --help | head -1`: typer's own consoles) is
+    # SystemExit(1), which says "failed"; a shell tool's is 141, as rbt's own consoles say
+    rich.console.Console.on_broken_pipe = _broken_pipe  # type: ignore[method-assign]
     app()
+
+
+def _broken_pipe(self: object) -> None:
+    raise BrokenPipeError

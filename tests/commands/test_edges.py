@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -85,3 +86,59 @@ def test_no_output_option_writes_over_an_input(tmp_path: Path) -> None:
         assert r.stderr.splitlines() == [f"error: {said}; nothing was written", "hint: choose another file"]
     assert {p.name: p.read_bytes() for p in ltm.iterdir()} == before
     assert trace.read_text().startswith('{"record":"header"')
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
+@pytest.mark.parametrize("args", [["--version"], ["--help"], ["run", "--help"]])
+def test_typer_s_own_output_on_a_full_disk_is_said_not_a_traceback(args: list[str]) -> None:
+    with open("/dev/full", "w") as full:
+        r = subprocess.run(
+            [sys.executable, "-m", "rbt_cli", *args],
+            stdout=full,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=60,
+        )
+    assert r.returncode == 1
+    assert r.stderr == "error: cannot write the output: No space left on device\n"
+
+
+def test_help_into_a_pipe_that_closes_is_141_quietly() -> None:
+    r = subprocess.run(
+        f"{sys.executable} -m rbt_cli --help | head -c 1 > /dev/null; exit ${{PIPESTATUS[0]}}",
+        shell=True, executable="/bin/bash", capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert r.returncode == 141 and r.stderr == ""
+
+
+def test_ctrl_c_while_the_cli_is_still_starting_is_130_without_a_traceback(default_signals: Any) -> None:
+    import signal
+    import time
+
+    p = subprocess.Popen(
+        [sys.executable, "-m", "rbt_cli", "run", CASE1],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_signals,
+    )  # fmt: skip
+    time.sleep(0.4)  # wherever it lands (importing the CLI, loading, running), the answer is the same
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130 and "Traceback" not in err
+
+
+def test_ctrl_c_while_importing_the_cli_is_said_and_130(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import types
+
+    from rbt_cli import entry
+
+    slow = types.ModuleType("rbt_cli.cli")
+
+    def interrupted() -> None:
+        raise KeyboardInterrupt  # as a Ctrl-C landing while typer and the commands are imported
+
+    slow.main = interrupted  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "rbt_cli.cli", slow)
+    with pytest.raises(SystemExit) as e:
+        entry.main()
+    assert e.value.code == 130 and capsys.readouterr().err == "interrupted\n"

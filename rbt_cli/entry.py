@@ -1,0 +1,41 @@
+"""The ``rbt`` console script. Ctrl-C and an unwritable stdout are handled from its first instant:
+importing the CLI (typer, rich, the commands) takes a moment, and a Ctrl-C or a full disk then would
+otherwise end in a Python traceback. Everything after that is :func:`rbt_cli.cli.main`'s."""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import sys
+
+
+def main() -> None:
+    try:
+        from rbt_cli.cli import main as cli_main
+
+        cli_main()
+    except KeyboardInterrupt:  # before a command's own handling is in place (it says the same)
+        _say("interrupted")
+        raise SystemExit(130) from None
+    except BrokenPipeError:  # `rbt --help | head -1`: the reader left
+        _quiet_stdout()
+        raise SystemExit(141) from None
+    except OSError as e:  # `rbt --version > /dev/full`: typer's own output, outside any command
+        if e.errno not in (errno.ENOSPC, errno.EIO, errno.EBADF):
+            raise
+        _quiet_stdout()
+        _say(f"error: cannot write the output: {e.strerror}")
+        raise SystemExit(1) from None
+
+
+def _say(line: str) -> None:
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        sys.stderr.write(line + "\n")
+        sys.stderr.flush()
+
+
+def _quiet_stdout() -> None:
+    """Point fd 1 at /dev/null, so the interpreter's own flush at exit does not fail again."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
