@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+from collections.abc import Iterable
 from enum import Enum
 from pathlib import Path
 
@@ -166,63 +168,83 @@ def run(
         err_console.print(f"[yellow]warning:[/] {markup_escape(warning.render())}", highlight=False)
     folders = (("--snapshots", snapshots), ("--trace", trace.parent if trace else None),
                ("--video", video.parent if video else None))  # fmt: skip
+    made = _make_folders(folders)  # refused later (before the run), they are removed again
+    try:
+        out = PipeConsole(highlight=False, soft_wrap=True)
+        text = output is OutputFormat.text
+        progress = err_console.status("starting", spinner="dots")
+        lines = TraceLines(
+            out if text else None, verbose, progress, goals=[k for st in sc.subtasks for k in st.post]
+        )
+        opts = RunOptions(
+            max_ticks=max_ticks,
+            trace=trace,
+            trace_statuses=trace_statuses or live,
+            snapshots=snapshots,
+            video=video,
+            video_fps=fps,
+            video_size=size,
+            preemption=preemption.value if preemption else None,
+            window=gui,
+        )
+        from rbt_cli.runtime.pacing import Pacer
+
+        if speed is None:
+            speed = 1.0 if gui else 0.0
+        observers: list[Observer] = [Pacer(speed)] if speed else []
+        if live and text:
+            from rbt_cli.live import LiveView
+
+            observers.append(LiveView(out, index, registry))  # it draws the lines itself: no spinner
+            result = run_scenario(sc, index, registry, opts, observers=observers)
+        elif err_console.is_terminal:
+            with progress:
+                result = run_scenario(sc, index, registry, opts, observers=[*observers, lines])
+        else:
+            result = run_scenario(sc, index, registry, opts, observers=[*observers, lines])
+        if text:
+            summary_tables(result, out)
+            out.print(outcome_line(result))
+            for d in result.unfired:  # said, not dropped without a word
+                what = f"{d['action']} {d['object']}" + (f" ({d['label']})" if d["label"] else "")
+                out.print(f"[dim]not fired (the run ended first): {markup_escape(what)}[/]")
+            for option, path, wrote in (
+                ("snapshots", snapshots, snapshots is not None and any(snapshots.glob("*.png"))),
+                ("video", video, video is not None and video.exists()),
+            ):
+                if path is not None:
+                    said = f"{option} in {path}" if wrote else f"no {option} written"
+                    out.print(f"[dim]{markup_escape(said)}[/]")
+        else:
+            echo_json(json.dumps(result.summary(), indent=2))
+        if result.outcome is Outcome.INTERRUPTED:  # 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP
+            raise typer.Exit(128 + (result.signal or 2))
+        raise typer.Exit(0 if result.goal_reached else 1)
+    finally:
+        _remove_if_empty(made)
+
+
+def _make_folders(folders: Iterable[tuple[str, Path | None]]) -> list[Path]:
+    """Create the output folders that are not there yet; the new ones, outermost first."""
+    made: list[Path] = []
     for option, folder in folders:
         if folder is None:
             continue
+        new = [f for f in (folder, *folder.parents) if not f.exists()][::-1]
         try:
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as e:
+            _remove_if_empty(made)
             raise UsageError(f"{option}: cannot create the folder '{folder}': {e.strerror}") from None
-    out = PipeConsole(highlight=False, soft_wrap=True)
-    text = output is OutputFormat.text
-    progress = err_console.status("starting", spinner="dots")
-    lines = TraceLines(
-        out if text else None, verbose, progress, goals=[k for st in sc.subtasks for k in st.post]
-    )
-    opts = RunOptions(
-        max_ticks=max_ticks,
-        trace=trace,
-        trace_statuses=trace_statuses or live,
-        snapshots=snapshots,
-        video=video,
-        video_fps=fps,
-        video_size=size,
-        preemption=preemption.value if preemption else None,
-        window=gui,
-    )
-    from rbt_cli.runtime.pacing import Pacer
+        made += new
+    return made
 
-    if speed is None:
-        speed = 1.0 if gui else 0.0
-    observers: list[Observer] = [Pacer(speed)] if speed else []
-    if live and text:
-        from rbt_cli.live import LiveView
 
-        observers.append(LiveView(out, index, registry))  # it draws the lines itself: no spinner
-        result = run_scenario(sc, index, registry, opts, observers=observers)
-    elif err_console.is_terminal:
-        with progress:
-            result = run_scenario(sc, index, registry, opts, observers=[*observers, lines])
-    else:
-        result = run_scenario(sc, index, registry, opts, observers=[*observers, lines])
-    if text:
-        summary_tables(result, out)
-        out.print(outcome_line(result))
-        for d in result.unfired:  # said, not dropped without a word
-            what = f"{d['action']} {d['object']}" + (f" ({d['label']})" if d["label"] else "")
-            out.print(f"[dim]not fired (the run ended first): {markup_escape(what)}[/]")
-        for option, path, wrote in (
-            ("snapshots", snapshots, snapshots is not None and any(snapshots.glob("*.png"))),
-            ("video", video, video is not None and video.exists()),
-        ):
-            if path is not None:
-                said = f"{option} in {path}" if wrote else f"the {kind.name} world draws no pictures"
-                out.print(f"[dim]{markup_escape(said)}[/]")
-    else:
-        echo_json(json.dumps(result.summary(), indent=2))
-    if result.outcome is Outcome.INTERRUPTED:  # 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP
-        raise typer.Exit(128 + (result.signal or 2))
-    raise typer.Exit(0 if result.goal_reached else 1)
+def _remove_if_empty(made: list[Path]) -> None:
+    """Remove the folders a run created and left empty (innermost first): a refused run leaves none."""
+    for folder in reversed(made):
+        with contextlib.suppress(OSError):
+            folder.rmdir()
 
 
 def _size(text: str) -> tuple[int, int]:

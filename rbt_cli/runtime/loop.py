@@ -21,7 +21,7 @@ from typing import Any
 
 from py_trees.common import Status
 
-from rbt_cli.errors import Abort, Problem, RbtError, RunError, note_signal, plugin_frame
+from rbt_cli.errors import Abort, Problem, RbtError, RunError, UsageError, note_signal, plugin_frame
 from rbt_cli.events import Event, EventKind, FailureReason, Outcome
 from rbt_cli.files import overwrites
 from rbt_cli.ltm.model import LtmIndex
@@ -37,7 +37,7 @@ from rbt_cli.scenario.check import build_rbt
 from rbt_cli.scenario.model import Scenario
 from rbt_cli.tree.rbt import Rbt
 from rbt_cli.tree.spec import PreemptionPolicyName
-from rbt_cli.worlds.base import Observation, ReportsTimes, World
+from rbt_cli.worlds.base import Films, Observation, Renders, ReportsTimes, World
 from rbt_cli.worlds.tabletop import placed
 
 
@@ -95,11 +95,13 @@ def run_scenario(
     for option, path in (("--trace", options.trace), ("--video", options.video)):
         if path is not None:
             _refuse_input(option, path, scenario)
+    _refuse_shared(options)
     if world is None:
         world = open_world(scenario, registry, window=options.window)
     watchers = list(observers)
     loop: _Loop | None = None
     try:
+        _refuse_pictures(options, world, scenario.kind)
         rbt.attach(world)
         if options.trace is not None:
             plans = {st.name: st.plan for st in rbt.subtasks}
@@ -120,6 +122,29 @@ def run_scenario(
             w.close()
         if loop is None or not loop.closed:  # the loop closes it before the summary (its fault counts)
             _close_quietly(world, registry)
+
+
+def _refuse_shared(options: RunOptions) -> None:
+    """Two outputs of one run on one path: the second would destroy the first (a trace under a video)."""
+    given = [(o, p) for o, p in (("--trace", options.trace), ("--video", options.video),
+                                 ("--snapshots", options.snapshots)) if p is not None]  # fmt: skip
+    for i, (option, path) in enumerate(given):
+        for other, there in given[i + 1 :]:
+            if Path(path).resolve() == Path(there).resolve():
+                raise UsageError(f"{option} and {other} are the same path '{path}': give each its own")
+
+
+def _refuse_pictures(options: RunOptions, world: World, kind: str) -> None:
+    """--snapshots or --video from a world that draws nothing would write nothing: said before the run."""
+    for option, wanted, can in (
+        ("--snapshots", options.snapshots, isinstance(world, Renders)),
+        ("--video", options.video, isinstance(world, Films)),
+    ):
+        if wanted is not None and not can:
+            raise UsageError(
+                f"{option}: the {kind} world draws no pictures; nothing would be written",
+                hint="run it in a world that does (--mode sim)",
+            )
 
 
 def _close_quietly(world: World, registry: Registry) -> None:
@@ -322,7 +347,7 @@ class _Loop:
         if self.verdict.outcome is None:
             self.signum = stop.signum or signal.SIGINT
             by = "" if self.signum == signal.SIGINT else f" by {signal.Signals(self.signum).name}"
-            message = f"interrupted{by} at tick {len(self.records) + 1}"
+            message = f"interrupted{by} after tick {len(self.records)}"  # the cut tick left no record
             self.verdict = outcome.Verdict(Outcome.INTERRUPTED, message)
         return len(self.records)  # an interrupted tick left no record
 

@@ -142,3 +142,26 @@ def test_ctrl_c_while_importing_the_cli_is_said_and_130(
     with pytest.raises(SystemExit) as e:
         entry.main()
     assert e.value.code == 130 and capsys.readouterr().err == "interrupted\n"
+
+
+def test_outputs_that_cannot_be_written_are_refused_before_the_run_and_leave_nothing(tmp_path: Path) -> None:
+    cases = {
+        ("--snapshots", "snaps/deep"): (
+            "error: --snapshots: the instant world draws no pictures; nothing would be written"
+        ),
+        (
+            "--video",
+            "films/v.gif",
+        ): "error: --video: the instant world draws no pictures; nothing would be written",
+        ("--trace", "t.jsonl", "--snapshots", "t.jsonl"): (
+            "error: --trace and --snapshots are the same path 't.jsonl': give each its own"
+        ),
+    }
+    for args, said in cases.items():
+        r = subprocess.run(
+            [sys.executable, "-m", "rbt_cli", "run", CASE1, "-m", "instant", *args],
+            capture_output=True, text=True, cwd=tmp_path, timeout=120,
+        )  # fmt: skip
+        assert r.returncode == 2, r.stderr
+        assert r.stderr.splitlines()[0] == said
+        assert os.listdir(tmp_path) == []  # no folder made for a refused run, no trace begun

@@ -62,8 +62,8 @@ def test_a_missing_plugin_is_a_clear_error() -> None:
 
 @pytest.mark.parametrize(
     ("sig", "code", "said"),
-    [(signal.SIGINT, 130, "interrupted at tick "), (signal.SIGTERM, 143, "interrupted by SIGTERM at tick "),
-     (signal.SIGHUP, 129, "interrupted by SIGHUP at tick ")],
+    [(signal.SIGINT, 130, "interrupted after tick "), (signal.SIGTERM, 143, "interrupted by SIGTERM after tick "),
+     (signal.SIGHUP, 129, "interrupted by SIGHUP after tick ")],
 )  # fmt: skip
 def test_a_signal_halts_flushes_and_exits_128_plus_its_number(
     tmp_path: Path, sig: signal.Signals, code: int, said: str, default_signals: Any
@@ -210,7 +210,7 @@ def test_a_second_ctrl_c_stops_a_plugin_leaf_that_does_not_return(
     assert proc.returncode == 130, (out, err)
     assert err == "stopping now: plugin leaf 'pick b_box' did not return\n"
     assert out.strip().splitlines()[-1] == (
-        "interrupted: interrupted at tick 2; then stopping now: plugin leaf 'pick b_box' did not return"
+        "interrupted: interrupted after tick 1; then stopping now: plugin leaf 'pick b_box' did not return"
     )
     assert "Subtasks" in out and "Traceback" not in out
     last = json.loads(trace.read_text().splitlines()[-1])
@@ -226,7 +226,7 @@ def test_a_plugin_fault_while_stopping_is_noted_and_the_signal_still_decides(
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, (out, err)
     last_line = out.strip().splitlines()[-1]
-    assert last_line.startswith("interrupted: interrupted by SIGTERM at tick ")
+    assert last_line.startswith("interrupted: interrupted by SIGTERM after tick ")
     assert last_line.endswith(
         f"; then plugin '{plugin}' failed in terminate() of leaf 'pick b_box': SystemExit(0): plugin code "
         "must not end the process"
