@@ -21,7 +21,7 @@ from rbt_cli.commands._common import (
     registry_with,
 )
 from rbt_cli.data import scenario_path
-from rbt_cli.errors import UsageError
+from rbt_cli.errors import UsageError, escape
 from rbt_cli.events import Outcome
 
 
@@ -206,7 +206,7 @@ def run(
             summary_tables(result, out)
             out.print(outcome_line(result))
             for d in result.unfired:  # said, not dropped without a word
-                what = f"{d['action']} {d['object']}" + (f" ({d['label']})" if d["label"] else "")
+                what = escape(f"{d['action']} {d['object']}" + (f" ({d['label']})" if d["label"] else ""))
                 out.print(f"[dim]not fired (the run ended first): {markup_escape(what)}[/]")
             for option, path, wrote in (
                 ("snapshots", snapshots, snapshots is not None and any(snapshots.glob("*.png"))),
