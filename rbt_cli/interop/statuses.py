@@ -21,7 +21,6 @@ rebuilt tree (a path it cannot find there is left uncoloured, with a warning).
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -31,7 +30,7 @@ from rbt_cli.errors import Problem, RbtError
 from rbt_cli.events import describe
 from rbt_cli.interop.dot import Colouring
 from rbt_cli.ltm.model import LtmIndex
-from rbt_cli.runtime.trace import plan_paths, split_path
+from rbt_cli.runtime.trace import decode_line, plan_paths, split_path
 from rbt_cli.tree.instantiate import PlanNode, count, find_slot, replace_at
 
 if TYPE_CHECKING:
@@ -61,11 +60,9 @@ def read_tick(path: str | os.PathLike[str], tick: int) -> dict[str, Any]:
             if not raw.strip():
                 continue
             try:
-                record = json.loads(raw)
-            except (ValueError, UnicodeDecodeError) as e:
-                raise TraceError(
-                    Problem(shown, path=f"line {number}", message=f"is not a JSON trace record: {e}")
-                ) from None
+                record = decode_line(raw)
+            except ValueError as e:
+                raise TraceError(Problem(shown, path=f"line {number}", message=str(e))) from None
             kind = record.get("record") if isinstance(record, dict) else None
             if kind == "header":
                 version = record.get("format_version", 1)
@@ -169,8 +166,8 @@ def read_header(path: str | os.PathLike[str]) -> dict[str, Any] | None:
     except OSError as e:
         raise TraceError(Problem(shown, message=f"cannot be read: {e.strerror}")) from None
     try:
-        record = json.loads(first)
-    except (ValueError, UnicodeDecodeError):
+        record = decode_line(first)
+    except ValueError:
         return None
     return record if isinstance(record, dict) and record.get("record") == "header" else None
 

@@ -60,6 +60,25 @@ SETTLE_M = 1e-4
 _ESCAPES = str.maketrans({"\\": "\\\\", "/": "\\/", "#": "\\#"})
 
 
+def _no_constant(token: str) -> Any:
+    raise ValueError(f"{token} is not a number a trace holds (JSON has no NaN or Infinity)")
+
+
+def decode_line(raw: bytes | str) -> Any:
+    """One trace line, read strictly, as the writer writes them: UTF-8 JSON with finite numbers.
+    ValueError says what is wrong (not UTF-8, not JSON, NaN, nested too deeply to be a record)."""
+    try:
+        text = raw.decode("utf-8") if isinstance(raw, bytes) else raw
+    except UnicodeDecodeError:
+        raise ValueError("is not UTF-8 text") from None
+    try:
+        return json.loads(text, parse_constant=_no_constant)
+    except RecursionError:
+        raise ValueError("is nested too deeply to be a trace record") from None
+    except json.JSONDecodeError as e:
+        raise ValueError(f"is not JSON ({e.msg} at column {e.colno})") from None
+
+
 # -- node paths -------------------------------------------------------------------------------------------
 
 

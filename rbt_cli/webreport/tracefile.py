@@ -8,13 +8,13 @@ mid-way (a killed writer) is dropped with a note.
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
 from rbt_cli.errors import Problem, RbtError
+from rbt_cli.runtime.trace import decode_line
 
 #: The trace format this report reads (the header's ``format_version``).
 FORMAT = 2
@@ -106,10 +106,10 @@ def _check_tick(record: dict[str, Any], shown: str, number: int) -> None:
     missing = [k for k in _TICK_FIELDS if k not in record]
     if missing:
         raise _fail(shown, f"tick record without {', '.join(repr(k) for k in missing)}", number)
-    if not isinstance(record["tick"], int) or isinstance(record["tick"], bool):
-        raise _fail(shown, "'tick' is not an integer", number)
-    if not isinstance(record["time"], (int, float)) or isinstance(record["time"], bool):
-        raise _fail(shown, "'time' is not a number", number)
+    if not isinstance(record["tick"], int) or isinstance(record["tick"], bool) or record["tick"] < 1:
+        raise _fail(shown, "'tick' is not a tick number (an integer from 1)", number)
+    if not isinstance(record["time"], (int, float)) or isinstance(record["time"], bool) or record["time"] < 0:
+        raise _fail(shown, "'time' is not a sim time (a number of seconds from 0)", number)
     if record["status"] not in STATUSES:
         raise _fail(shown, f"status {record['status']!r} is not one of {', '.join(STATUSES)}", number)
     if record["loaded"] is not None and not isinstance(record["loaded"], str):
@@ -151,15 +151,18 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
                 continue
             last = not raw.endswith(b"\n")
             try:
-                record = json.loads(raw.decode("utf-8"))
-            except UnicodeDecodeError:
-                raise _fail(shown, "is not UTF-8 text: not a JSON Lines trace", number) from None
-            except json.JSONDecodeError as e:
-                if last and header is not None and ticks:  # a writer killed mid-line: keep what is whole
+                record = decode_line(raw)
+            except ValueError as e:
+                said = str(e)
+                if said.startswith("is not JSON") and last and header is not None and ticks:
+                    # a writer killed mid-line: keep what is whole
                     notes.append(f"line {number} is cut off (the run was killed while writing it): dropped")
                     break
-                what = "is not a trace: its first line is not JSON" if number == 1 else "is not JSON"
-                raise _fail(shown, f"{what} ({e.msg} at column {e.colno})", number) from None
+                if said.startswith("is not JSON") and number == 1:
+                    said = "is not a trace: its first line " + said
+                elif said == "is not UTF-8 text":
+                    said += ": not a JSON Lines trace"
+                raise _fail(shown, said, number) from None
             if header is None:
                 header = _check_header(record, shown)
                 continue

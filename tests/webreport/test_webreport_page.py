@@ -262,6 +262,22 @@ def fmt1(tmp: Path) -> Path:
     return p
 
 
+def _after_header(tmp: Path, line: str) -> Path:
+    """A good trace's header, then ``line``."""
+    from typer.testing import CliRunner
+
+    from rbt_cli.cli import app
+
+    trace = tmp / "g.jsonl"
+    CliRunner().invoke(
+        app, ["run", str(ROOT / "scenarios/case1.json"), "-m", "instant", "--trace", str(trace)]
+    )
+    header = trace.read_text().splitlines()[0]
+    bad = tmp / "bad.jsonl"
+    bad.write_text(header + "\n" + line + "\n")
+    return bad
+
+
 CASES = {
     "missing": (lambda tmp: tmp / "nope.jsonl", "{p}: does not exist"),
     "folder": (lambda tmp: tmp, "{p}: is a folder, not a trace file (rbt run --trace FILE.jsonl writes one)"),
@@ -280,6 +296,22 @@ CASES = {
     "other json": (
         lambda tmp: (tmp / "o.json", (tmp / "o.json").write_text('{"format_version": 1}\n'))[0],
         '{p}: line 1: is not a trace: its first line is not a header ({{"record": "header", ...}})',
+    ),
+    "NaN": (
+        lambda tmp: _after_header(tmp, '{"record": "tick", "tick": 1, "time": NaN}'),
+        "{p}: line 2: NaN is not a number a trace holds (JSON has no NaN or Infinity)",
+    ),
+    "deep": (
+        lambda tmp: _after_header(tmp, "[" * 100_000 + "]" * 100_000),
+        "{p}: line 2: is nested too deeply to be a trace record",
+    ),
+    "tick -5": (
+        lambda tmp: _after_header(
+            tmp,
+            '{"record": "tick", "tick": -5, "time": 0, "status": "RUNNING", "loaded": null, '
+            '"priorities": {}, "events": [], "nodes": 1}',
+        ),
+        "{p}: line 2: 'tick' is not a tick number (an integer from 1)",
     ),
     "format 1": (
         fmt1,
