@@ -233,6 +233,6 @@ def sweep(
             f"interrupted: {doc['runs']} of {doc['seeds']['count']} runs are in {target}; "
             "--resume finishes it"
         )
-        raise typer.Exit(130)
+        raise typer.Exit(128 + (doc["signal"] or 2))  # 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP
     below = min_success is not None and (doc["success_rate"] or 0.0) < min_success
     raise typer.Exit(1 if doc["errors"] or below or not doc["complete"] else 0)

@@ -10,6 +10,7 @@ executor starts a new pool for the tasks that have no result yet. Results are ke
 
 from __future__ import annotations
 
+import contextlib
 import logging
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
@@ -25,10 +26,14 @@ LOCAL_RESTARTS = 3
 
 
 def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which cancels them (no tracebacks from every worker)."""
+    """Workers leave Ctrl-C to the parent, which cancels them (no tracebacks from every worker); the
+    parent's SIGTERM/SIGHUP handler is not theirs: terminated by the parent, they simply end."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        if signal.getsignal(sig) is not signal.SIG_IGN:
+            signal.signal(sig, signal.SIG_DFL)
 
 
 def run_tasks(
@@ -83,8 +88,11 @@ def _local(
                     break
                 on_result(tasks[i], value)
                 pending.remove(i)
-        except KeyboardInterrupt:  # Ctrl-C: drop the queued runs instead of waiting for them
+        except KeyboardInterrupt:  # Ctrl-C, SIGTERM, SIGHUP: drop the queued runs, end the running ones
             pool.shutdown(wait=False, cancel_futures=True)
+            for process in list((getattr(pool, "_processes", None) or {}).values()):
+                with contextlib.suppress(OSError, AttributeError):
+                    process.terminate()  # no worker outlives the sweep (a cut-short run is no result)
             raise
         pool.shutdown(wait=not broken, cancel_futures=broken)
         if not pending:

@@ -65,6 +65,14 @@ def warm(job: SweepJob) -> None:
         pass
 
 
+class Interrupted(KeyboardInterrupt):
+    """A run of the sweep was stopped by ``signum`` (Ctrl-C, SIGTERM, SIGHUP): the sweep stops."""
+
+    def __init__(self, signum: int | None) -> None:
+        super().__init__()
+        self.signum = signum
+
+
 def run_seed(job: SweepJob, seed: int) -> dict[str, Any]:
     """Run ``job`` with ``seed`` (exactly ``rbt run SCENARIO --seed SEED``) and return its row. A seed
     whose scenario is invalid (say, a layout that does not fit) gives a row with outcome "error"."""
@@ -94,7 +102,7 @@ def run_seed(job: SweepJob, seed: int) -> dict[str, Any]:
             "summary": None,
         }
     if result.outcome.value == "interrupted":  # Ctrl-C stops the sweep; a cut-short run is no result
-        raise KeyboardInterrupt
+        raise Interrupted(result.signal)
     summary = result.summary()
     return {
         "seed": seed,

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import shutil
 import signal
 import sqlite3
 import subprocess
@@ -136,6 +137,32 @@ def test_ctrl_c_keeps_every_finished_run_and_resume_finishes_the_sweep(
     doc = json.loads(result.stdout)
     assert (doc["resumed"], doc["ran"], doc["runs"]) == (len(kept), 40 - len(kept), 40)
     assert [r["seed"] for r in rows(out)] == list(range(40))  # none lost, none twice
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
+def test_sigterm_and_sighup_stop_a_parallel_sweep_as_ctrl_c_does_and_leave_no_worker(
+    tmp_path: Path, default_signals: Any, sig: signal.Signals, code: int
+) -> None:
+    out = tmp_path / "r.sqlite"
+    args = [CASE2, "-m", "instant", "--seeds", "40", "--out", str(out), "--plugin", SLOW, "--max-ticks", "5"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rbt_cli", "sweep", *args, "--jobs", "2"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_signals,
+    )  # fmt: skip
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        time.sleep(0.05)
+        if out.exists() and out.stat().st_size and len(rows(out)) >= 3:
+            break
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, err
+    assert "--resume finishes it" in err and "Traceback" not in err
+    kept = rows(out)
+    assert 3 <= len(kept) < 40
+    if shutil.which("pgrep"):
+        left = subprocess.run(["pgrep", "-f", str(out)], capture_output=True, text=True).stdout.split()
+        assert left == []  # its workers ended with it
 
 
 def test_a_killed_local_worker_loses_no_run(tmp_path: Path) -> None:
