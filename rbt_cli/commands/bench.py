@@ -239,15 +239,10 @@ def bench(
 
 
 def _check_plot_target(path: Path) -> None:
-    """Fail before measuring, not after: matplotlib must import and the folder must exist."""
-    import importlib.util
+    """Fail before measuring, not after (sweep.plot.check_target), and never over the LTM."""
+    from rbt_cli.sweep.plot import check_target
 
-    if importlib.util.find_spec("matplotlib") is None:
-        from rbt_cli.errors import RunError
-
-        raise RunError("--plot needs matplotlib, which is not installed", hint="pip install 'rbt-cli[plot]'")
-    if path.parent != Path("") and not path.parent.is_dir():
-        raise UsageError(f"--plot: the folder '{path.parent}' does not exist")
+    check_target(path)
     refuse_overwrite("--plot", path, [default_ltm()])
 
 

@@ -200,12 +200,9 @@ def sweep(
 
         raise ScenarioError(report.errors)
     if plot is not None:
-        import importlib.util
+        from rbt_cli.sweep.plot import check_target
 
-        if importlib.util.find_spec("matplotlib") is None:
-            raise UsageError(
-                "--plot needs matplotlib, which is not installed", hint="pip install 'rbt-cli[plot]'"
-            )
+        check_target(plot)
     job = SweepJob(str(scenario), kind.name, tuple(plugin), tuple(str(p) for p in ltm), max_ticks)
     target = out or Path(f"{scenario.stem}.sweep.sqlite")
     refuse_overwrite("--out", target, [scenario, *ltm])

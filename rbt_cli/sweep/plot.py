@@ -6,7 +6,7 @@ import io
 from pathlib import Path
 from typing import Any
 
-from rbt_cli.errors import RunError
+from rbt_cli.errors import RunError, UsageError
 from rbt_cli.files import write_atomic
 
 
@@ -21,6 +21,27 @@ def save(plt: Any, fig: Any, path: str | Path, *, dpi: int) -> None:
         raise RunError(f"cannot write the plot '{path}': {e.strerror}") from None
     finally:
         plt.close(fig)
+
+
+#: what --plot writes, by the file's suffix (matplotlib's Agg backend writes these without extras)
+FORMATS = ("png", "svg", "pdf")
+
+
+def check_target(path: Path) -> None:
+    """Fail before any run, not after them all: matplotlib must import, the suffix be a picture
+    format and the folder exist (for every ``--plot``: this one and rbt bench's)."""
+    import importlib.util
+
+    if importlib.util.find_spec("matplotlib") is None:
+        raise UsageError(
+            "--plot needs matplotlib, which is not installed", hint="pip install 'rbt-cli[plot]'"
+        )
+    suffix = path.suffix.lstrip(".").lower()
+    if suffix not in FORMATS:
+        shown = f"'.{suffix}'" if suffix else "no suffix"
+        raise UsageError(f"--plot takes FILE.png, FILE.svg or FILE.pdf, not {shown} ('{path}')")
+    if path.parent != Path("") and not path.parent.is_dir():
+        raise UsageError(f"--plot: the folder '{path.parent}' does not exist")
 
 
 def pyplot() -> Any:

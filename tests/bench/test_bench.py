@@ -206,6 +206,12 @@ def test_plot_writes_a_png(tmp_path: Path) -> None:
 def test_plot_into_a_missing_folder_fails_before_measuring(tmp_path: Path) -> None:
     result = invoke("--plot", str(tmp_path / "nope" / "x.png"))
     assert result.exit_code == 2 and "does not exist" in result.output
+    result = invoke("--plot", str(tmp_path / "x.json"))
+    assert result.exit_code == 2
+    assert (
+        f"--plot takes FILE.png, FILE.svg or FILE.pdf, not '.json' ('{tmp_path / 'x.json'}')" in result.output
+    )
+    assert not (tmp_path / "x.json").exists()
 
 
 @pytest.mark.sim
