@@ -4,15 +4,17 @@ plugin with one sensed condition and one action — that validates and runs as w
 from __future__ import annotations
 
 import os
+import shlex
 import shutil
 import tempfile
 from importlib import resources
 from pathlib import Path
 
 import typer
+from rich.markup import escape as markup_escape
 
 from rbt_cli.commands._common import err_console, guarded
-from rbt_cli.errors import Problem, RbtError, UsageError
+from rbt_cli.errors import Problem, RbtError, UsageError, escape
 
 #: What ``rbt init`` writes, relative to DIR, and its source in the package ``rbt_cli.scaffold``.
 FILES = {
@@ -76,8 +78,9 @@ def init(
     """
     written = scaffold(folder)
     for path in written:
-        typer.echo(str(path))
+        typer.echo(escape(str(path)))
+    where = markup_escape(escape(shlex.quote(str(folder))))  # a command to paste: quoted, one line
     err_console.print(
-        f"[dim]next: cd {folder} && rbt validate scenario.json --plugin my_plugin.py && "
+        f"[dim]next: cd {where} && rbt validate scenario.json --plugin my_plugin.py && "
         "rbt run scenario.json --plugin my_plugin.py[/]"
     )

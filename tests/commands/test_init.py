@@ -72,3 +72,19 @@ def test_init_refuses_a_folder_with_files(tmp_path: Path) -> None:
     )
     assert sorted(p.name for p in (tmp_path / "taken").iterdir()) == ["keep.txt"]  # nothing written
     assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]  # no staging folder left
+
+
+def test_the_next_command_can_be_pasted_whatever_the_folder_is_called(tmp_path: Path) -> None:
+    import shlex
+
+    folder = tmp_path / "my task [v2]"
+    result = runner.invoke(app, ["init", str(folder)])
+    assert result.exit_code == 0, result.output
+    assert result.stderr.strip() == (
+        f"next: cd {shlex.quote(str(folder))} && rbt validate scenario.json --plugin my_plugin.py && "
+        "rbt run scenario.json --plugin my_plugin.py"
+    )
+    odd = tmp_path / "new\nline"
+    result = runner.invoke(app, ["init", str(odd)])
+    assert result.exit_code == 0 and "\n" not in result.stdout.splitlines()[0]
+    assert result.stdout.splitlines()[0] == f"{tmp_path}/new\\x0aline/README.md"
