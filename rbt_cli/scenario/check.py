@@ -11,21 +11,21 @@ the tree of a scenario.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from rbt_cli.data import default_ltm
-from rbt_cli.errors import Problem, RbtError, ScenarioError
+from rbt_cli.errors import PluginFault, Problem, RbtError, ScenarioError
 from rbt_cli.ltm.loader import SHIPPED, check_ltms
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.registry import Registry
 from rbt_cli.scenario import document
 from rbt_cli.scenario.model import Budget, Scenario
 from rbt_cli.scenario.random_draws import region_of
-from rbt_cli.scenario.subtasks import parse_disturbances, parse_subtasks
-from rbt_cli.scenario.tasks import check_tasks
-from rbt_cli.scenario.world import fmt, parse_world
+from rbt_cli.scenario.subtasks import goal_problems, parse_disturbances, parse_subtasks
+from rbt_cli.scenario.tasks import check_tasks, task_problem
+from rbt_cli.scenario.world import check_destinations, parse_world
 from rbt_cli.tree.rbt import Rbt
 from rbt_cli.tree.registry import SensedKind
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
@@ -174,8 +174,10 @@ def check_scenario(
         report.errors.extend(problems)
         return report
     report.errors.extend(document.schema_problems(shown, data, registry.worlds))
-    if report.errors:
-        return report
+    if report.errors:  # the other checks still run on what is valid: every problem at once
+        data = document.without_invalid(data, registry.worlds)
+        if data is None:
+            return report
     ltm = _ltm_paths(path, data, ltm_override)
     if index is None:
         index, problems = _load_ltm(shown, ltm)
@@ -186,46 +188,57 @@ def check_scenario(
     task = data.get("task", "rbt_root")
     if index is not None and task not in index.nodes:
         report.errors.append(Problem(shown, "", "task", f"no task '{task}' in the LTM '{index.source}'"))
-    config, problems = parse_world(shown, data.get("world", {}), world_kind, seed)
-    report.errors.extend(problems)
-    vocabulary = world_kind.vocabulary_for(config)
+    elif index is not None and (message := task_problem(index, task)) is not None:
+        report.errors.append(Problem(shown, task, "task", message))
+    try:  # a plugin world's check, vocabulary and accept run here: their fault is a located problem
+        config, problems = parse_world(shown, data.get("world", {}), world_kind, seed)
+        report.errors.extend(problems)
+        vocabulary = world_kind.vocabulary_for(config)
 
-    def senses(kind: SensedKind, label: str) -> bool:
-        return registry.leaves.senses(kind, label, vocabulary)
+        def senses(kind: SensedKind, label: str) -> bool:
+            return registry.leaves.senses(kind, label, vocabulary)
 
-    patterns = {
-        "condition": [*world_kind.conditions, *registry.leaves.sensed_patterns("condition")],
-        "value": [*world_kind.values, *registry.leaves.sensed_patterns("value")],
-    }
-    subtasks, problems = parse_subtasks(
-        shown, data["subtasks"], index, vocabulary, senses, world=config, patterns=patterns, task=task
-    )
-    report.errors.extend(problems)
-    report.errors.extend(check_tasks(shown, config, subtasks, index))
-    disturbances, problems = parse_disturbances(
-        shown,
-        data.get("disturbances", []),
-        vocabulary,
-        senses,
-        world=config,
-        region=region_of(data.get("world", {})),
-        accept=world_kind.accept,
-    )
-    report.errors.extend(problems)
-    for i, d in enumerate(disturbances):
-        if d.to is not None and world_kind.accept is not None and not world_kind.accept(config, d.to):
-            where = f"disturbances[{i}].to"
-            report.warnings.append(Problem(shown, "", where, f"{fmt(d.to)} is beyond the robot's reach"))
-    report.warnings.extend(_unmentioned(shown, config, subtasks))
-    scenario = _scenario(path, data, ltm, task, config, subtasks, disturbances, world_kind.name)
-    if not report.errors and index is not None:
-        try:
-            build_rbt(scenario, index, registry)  # unknown leaves, stimuli, priority functions: now
-        except RbtError as e:
-            report.errors.extend(e.problems)
+        patterns = {
+            "condition": [*world_kind.conditions, *registry.leaves.sensed_patterns("condition")],
+            "value": [*world_kind.values, *registry.leaves.sensed_patterns("value")],
+        }
+        subtasks, problems = parse_subtasks(
+            shown, data["subtasks"], index, vocabulary, senses, world=config, patterns=patterns, task=task
+        )
+        report.errors.extend(problems)
+        for problem in check_tasks(shown, config, subtasks, index, world_kind.accept):
+            (report.warnings if problem.severity == "warning" else report.errors).append(problem)
+        disturbances, problems = parse_disturbances(
+            shown,
+            data.get("disturbances", []),
+            vocabulary,
+            senses,
+            world=config,
+            region=region_of(data.get("world", {})),
+            accept=world_kind.accept,
+        )
+        report.errors.extend(problems)
+        problems, warnings = check_destinations(shown, config, disturbances, world_kind)
+        report.errors.extend(problems)
+        report.warnings.extend(warnings)
+        budget_s = float(data.get("budget", {}).get("sim_time_s", 600.0))
+        problems, warnings = goal_problems(shown, subtasks, disturbances, config, budget_s)
+        report.errors.extend(problems)
+        report.warnings.extend(warnings)
+        report.warnings.extend(_unmentioned(shown, config, subtasks))
+        scenario = _scenario(path, data, ltm, task, config, subtasks, disturbances, world_kind.name)
+        if not report.errors and index is not None:
+            try:
+                build_rbt(scenario, index, registry)  # unknown leaves, stimuli, priority functions: now
+            except RbtError as e:
+                report.errors.extend(replace(p, file=p.file or shown) for p in e.problems)
+    except PluginFault as e:
+        report.errors.append(Problem(shown, "", e.path or "world", e.problems[0].message))
+        report.errors.sort(key=Problem.sort_key)  # each key made once, not at every comparison
+        return report
     if not report.errors:
         report.scenario = scenario
-    report.errors.sort()
+    report.errors.sort(key=Problem.sort_key)
     return report
 
 

@@ -11,13 +11,13 @@ from typing import Any
 import numpy as np
 
 from rbt_cli.errors import Problem
-from rbt_cli.ltm.model import LtmIndex
+from rbt_cli.ltm.model import ActionRef, LtmIndex
 from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.ltm.template import compile_pattern, substitute
 from rbt_cli.scenario import random_draws
 from rbt_cli.tree.registry import SensedKind
-from rbt_cli.tree.spec import Stimulus, SubtaskSpec
-from rbt_cli.worlds import tabletop
+from rbt_cli.tree.spec import SLOT_LABEL, Stimulus, SubtaskSpec
+from rbt_cli.worlds import geometry, tabletop
 from rbt_cli.worlds.base import Disturbance, Region, Vec3, Vocabulary, WorldConfig
 
 Senses = Callable[[SensedKind, str], bool]
@@ -47,6 +47,24 @@ def known_labels(keys: AbstractSet[str], patterns: Sequence[str], vocabulary: Vo
         if names:
             parts.append(f"{title}: {listed(names)}")
     return f" ({'; '.join(parts)})"
+
+
+def holds_slot(index: LtmIndex, task: str) -> bool:
+    """Whether ``task``'s tree holds the ``A(execute subtree)`` slot that subtasks are loaded into."""
+    seen: set[str] = set()
+    todo = [task]
+    while todo:
+        name = todo.pop()
+        if name in seen or name not in index.nodes:
+            continue
+        seen.add(name)
+        for child in index.nodes[name].children:
+            if isinstance(child, ActionRef):
+                if child.label == SLOT_LABEL:
+                    return True
+            else:
+                todo.append(child.name)
+    return False
 
 
 def _near_misses(label: str, keys: AbstractSet[str]) -> str:
@@ -146,7 +164,7 @@ class _Subtasks:
                 f"'{template}' is not a task of the LTM (a template is a root: {', '.join(roots)})",
             )  # fmt: skip
             return None
-        if template == self.task:
+        if template == self.task and holds_slot(index, template):
             message = (
                 f"'{template}' is the scenario's task itself (it holds the slot subtasks are loaded into)"
             )
@@ -278,7 +296,7 @@ def parse_disturbances(
         where = f"disturbances[{i}]"
         kind = next(k for k in DISTURBANCES if k in d)
         obj = d[kind]
-        err = _located(shown, where, errors)
+        err = _located(shown, where, errors, obj)
         if obj not in names:
             err(kind, f"no object '{obj}' in the world")
         elif kind == "spawn" and obj not in absent:
@@ -291,6 +309,21 @@ def parse_disturbances(
             err("to", "a remove takes no 'to': the object leaves the scene")
         if "when" in d and not senses("condition", d["when"]):
             err("when", f"'{d['when']}' is not a sensed condition")
+        if "at" in d and "when" in d:
+            err(
+                "when",
+                "give 'at' (a sim time) or 'when' (a condition, with an optional 'delay'), not both: "
+                "the disturbance would fire at 'at' whatever 'when' says",
+            )
+        elif "delay" in d and "when" not in d:
+            err("delay", "'delay' counts from when 'when' first holds: with 'at', add it to 'at' instead")
+        if kind in ("move", "knock") and d.get("when") == tabletop.picked(obj):
+            err(
+                "when",
+                f"{kind}s '{obj}' while it is held ('{d['when']}'): a person cannot take an object out of "
+                f"the hand here, and the instant world never senses it picked; disturb it at rest instead "
+                f"(e.g. 'when': '{obj} placed' or an object 'in' a place, or 'at' a time)",
+            )
         draws = _Draws(shown, where, world, i, errors)
         at = draws.seconds("at", d.get("at"))
         delay = draws.seconds("delay", d.get("delay", 0.0))
@@ -305,9 +338,9 @@ def parse_disturbances(
     return tuple(out), errors
 
 
-def _located(shown: str, where: str, errors: list[Problem]) -> Callable[[str, str], None]:
+def _located(shown: str, where: str, errors: list[Problem], node: str = "") -> Callable[[str, str], None]:
     def err(field_name: str, message: str) -> None:
-        errors.append(Problem(shown, "", f"{where}.{field_name}", message))
+        errors.append(Problem(shown, node, f"{where}.{field_name}", message))
 
     return err
 
@@ -364,3 +397,194 @@ class _Draws:
         except ValueError as e:
             self.err("to", f"cannot draw a random point for {kind} '{obj}': {e}")
             return None
+
+
+def initially(world: WorldConfig, labels: AbstractSet[str]) -> dict[str, bool]:
+    """Which of ``labels`` hold in the initial scene: every object at rest where it starts, nothing held
+    (sensed as the worlds sense them, :class:`rbt_cli.worlds.tabletop.Senses`)."""
+    senses = tabletop.Senses(world)
+    senses.focus(labels, frozenset())
+    states = {o.name: tabletop.BodyState(o.position, present=o.present) for o in world.objects}
+    cond, _ = senses.sense(states, world.gripper_start, None)
+    return {lbl: cond.get(lbl, False) for lbl in labels}
+
+
+def goal_problems(
+    shown: str,
+    subtasks: Sequence[SubtaskSpec],
+    disturbances: Sequence[Disturbance],
+    world: WorldConfig,
+    sim_time_s: float,
+) -> tuple[list[Problem], list[Problem]]:
+    """``(errors, warnings)`` of goals that can never all be reached: preconditions in a cycle (error);
+    a precondition that no subtask's postcondition, no disturbance and no initial state makes true
+    (warning); an object bound to two goals that cannot both hold (error); a subtask binding an object
+    that is never present (error); a timed disturbance after the sim-time budget (warning)."""
+    errors: list[Problem] = []
+    warnings: list[Problem] = []
+    names = set(world.names)
+    spawned = {d.object for d in disturbances if d.kind == "spawn"}
+    touched = {d.object for d in disturbances}
+    absent = {o.name for o in world.objects if not o.present}
+    for i, st in enumerate(subtasks):
+        for key, value in st.bindings:
+            if value in absent and value not in spawned:
+                message = (
+                    f"'{value}' never appears: it is \"present\": false and no disturbance spawns it (add a "
+                    f'spawn disturbance, or drop "present": false)'
+                )
+                errors.append(Problem(shown, st.name, f"subtasks[{i}].bind.{key}", message))
+    if any(not st.post for st in subtasks):  # a template not known (reported): what it makes true is not
+        subtasks = ()  # known either, so no word on preconditions
+    labels = {lbl for st in subtasks for lbl in (*st.pre, *st.post)}
+    start = initially(world, frozenset(labels))
+    providers: dict[str, list[int]] = {}
+    for i, st in enumerate(subtasks):
+        for lbl in st.post:
+            providers.setdefault(lbl, []).append(i)
+    # a label only one subtask makes true, and nothing else: that subtask must come first
+    needs: dict[int, list[tuple[int, str]]] = {}
+    for i, st in enumerate(subtasks):
+        for j, lbl in enumerate(st.pre):
+            words = set(lbl.split(" "))
+            other = (
+                start.get(lbl, False)
+                or bool(words & touched)
+                or (lbl.endswith(" present") and lbl.split(" ")[0] in spawned)
+            )
+            if lbl not in providers and not other:
+                message = (
+                    f"'{lbl}' may never hold: no subtask's post makes it true, no disturbance touches its "
+                    "objects and it does not hold at the start (add a subtask whose post is it)"
+                )
+                warnings.append(
+                    Problem(shown, st.name, f"subtasks[{i}].pre[{j}]", message, severity="warning")
+                )
+            elif not other and len(providers.get(lbl, ())) == 1:
+                needs.setdefault(i, []).append((providers[lbl][0], lbl))
+    for cycle in _cycles(needs):
+        first = cycle[0]
+        lbl = next(lbl for k, lbl in needs[first] if k == (cycle[1] if len(cycle) > 1 else first))
+        j = subtasks[first].pre.index(lbl)
+        if len(cycle) == 1:
+            message = f"needs its own postcondition '{lbl}' to start: it can never start (drop it from pre)"
+        else:
+            steps = []
+            for a, b in zip(cycle, [*cycle[1:], cycle[0]], strict=True):
+                need = next(x for k, x in needs[a] if k == b)
+                steps.append(f"'{subtasks[a].name}' needs '{need}' (only '{subtasks[b].name}' makes it true)")
+            message = (
+                "the preconditions form a cycle, so none of these can ever start: "
+                + "; ".join(steps)
+                + " (drop one of these preconditions)"
+            )
+        errors.append(Problem(shown, subtasks[first].name, f"subtasks[{first}].pre[{j}]", message))
+    errors.extend(_contradictions(shown, subtasks, world, names))
+    for i, d in enumerate(disturbances):
+        if d.at is not None and d.at > sim_time_s:
+            message = (
+                f"fires at {d.at:g} s of sim time, after the budget's {sim_time_s:g} s: it never happens "
+                "(fire it earlier, or raise budget.sim_time_s)"
+            )
+            warnings.append(Problem(shown, d.object, f"disturbances[{i}].at", message, severity="warning"))
+    return errors, warnings
+
+
+def _cycles(needs: Mapping[int, Sequence[tuple[int, str]]]) -> list[list[int]]:
+    """The cycles of the graph ``needs`` (subtask -> the subtasks it must wait for), each once, found by
+    a depth-first search (iterative), each starting at its lowest subtask."""
+    found: dict[frozenset[int], list[int]] = {}
+    done: set[int] = set()
+    for root in sorted(needs):
+        if root in done:
+            continue
+        path: list[int] = [root]
+        on_path = {root: 0}
+        todo = [iter([k for k, _ in needs.get(root, ())])]
+        while todo:
+            k = next(todo[-1], None)
+            if k is None:
+                todo.pop()
+                done.add(path.pop())
+                on_path = {n: i for i, n in enumerate(path)}
+                continue
+            if k in on_path:
+                cycle = path[on_path[k] :]
+                low = cycle.index(min(cycle))
+                cycle = cycle[low:] + cycle[:low]
+                found.setdefault(frozenset(cycle), cycle)
+            elif k not in done:
+                path.append(k)
+                on_path[k] = len(path) - 1
+                todo.append(iter([n for n, _ in needs.get(k, ())]))
+    return sorted(found.values())
+
+
+def _contradictions(
+    shown: str, subtasks: Sequence[SubtaskSpec], world: WorldConfig, names: AbstractSet[str]
+) -> list[Problem]:
+    """An object bound to two goals that cannot both hold: in two places apart, on ``b`` and ``b`` on
+    it, placed on a target outside the place it is also to be in."""
+    on_re, in_re, placed_re = (compile_pattern(p) for p in (tabletop.ON, tabletop.IN, tabletop.PLACED))
+    goals: list[tuple[int, int, str, str, str]] = []  # (subtask, post index, object, relation, other)
+    for i, st in enumerate(subtasks):
+        for j, lbl in enumerate(st.post):
+            for regex, rel in ((on_re, "on"), (in_re, "in"), (placed_re, "placed")):
+                m = regex.match(lbl)
+                if m is not None and m.group("a") in names:
+                    other = m.groupdict().get("b") or m.groupdict().get("c") or ""
+                    goals.append((i, j, m.group("a"), rel, other))
+    inside = {(a, o): (i, j) for i, j, a, rel, o in goals if rel == "in"}
+    place_of: dict[str, str] = {a: o for (a, o) in inside}
+
+    def area(place: str) -> Region | None:
+        c = world.container(place)
+        if c is not None:
+            return geometry.container_inner(c)
+        return world.regions.get(place)
+
+    def apart(p: str, q: str) -> bool:
+        a, b = area(p), area(q)
+        if a is None or b is None or p == q:
+            return False
+        return (
+            a.high[0] <= b.low[0] or b.high[0] <= a.low[0] or a.high[1] <= b.low[1] or b.high[1] <= a.low[1]
+        )
+
+    out: list[Problem] = []
+    first: dict[str, tuple[int, int, str]] = {}  # object -> where its first place goal is, and the place
+    for i, j, a, rel, o in goals:
+        place = o if rel == "in" else (place_of.get(o, "") if rel == "on" else "")
+        where = f"subtasks[{i}].post[{j}]"
+        label = subtasks[i].post[j]
+        if rel == "on" and (o, a) in {(x, y) for _, _, x, r, y in goals if r == "on"}:
+            if a < o:
+                message = f"'{label}' cannot hold with '{o} on {a}': two objects cannot each be on the other"
+                out.append(Problem(shown, subtasks[i].name, where, message))
+            continue
+        if rel == "placed":
+            t = world.object(a).target
+            for (x, c), (k, n) in inside.items():
+                ar = area(c)
+                if x == a and t is not None and ar is not None and not geometry.inside(ar, t):
+                    message = (
+                        f"'{label}' cannot hold with '{subtasks[k].post[n]}' (subtasks[{k}].post[{n}]): "
+                        f"'{a}''s target {fmt(t)} is not in '{c}'"
+                    )
+                    out.append(Problem(shown, subtasks[i].name, where, message))
+            continue
+        if not place:
+            continue
+        if a in first and apart(first[a][2], place):
+            k, n, _ = first[a]
+            message = (
+                f"'{label}' cannot hold with '{subtasks[k].post[n]}' (subtasks[{k}].post[{n}]): "
+                f"'{a}' can be in one place at a time"
+            )
+            out.append(Problem(shown, subtasks[i].name, where, message))
+        first.setdefault(a, (i, j, place))
+    return out
+
+
+def fmt(p: Sequence[float]) -> str:
+    return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"

@@ -6,24 +6,27 @@ of SPEC §5, and its postconditions.
 - ``place {a}`` of an object without a target; ``place {a} on {b}`` on itself, or on an object whose
   top is smaller than ``a`` (also ``{a} on {b}`` postconditions); ``push {a} into {c}`` of a container;
 - more objects bound for a container or region (``{a} in {c}`` postconditions, ``place {a} in {c}``,
-  ``push {a} into {r}``) than fit: packed as the worlds find free spots (:func:`geometry.pack`);
+  ``push {a} into {r}``) than fit, where the world kind reaches: packed as the worlds find free spots
+  (:func:`geometry.free_spot`); an object that starts there takes its room and needs no spot;
+- a target overlapping another object's start position: an error when no subtask picks or pushes
+  that object, a warning when one does (it must leave first);
 - conditions inside the plan that name an object on itself, or ``{a} placed`` without a target.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 from rbt_cli.errors import InstantiationError, Problem
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.ltm.template import compile_pattern
-from rbt_cli.scenario.subtasks import condition_problem, listed
-from rbt_cli.scenario.world import within
+from rbt_cli.scenario.subtasks import condition_problem, holds_slot, listed
+from rbt_cli.scenario.world import MAX_NAMED, Near, fmt, resting_problem, within
 from rbt_cli.tree.instantiate import Instantiator, PlanNode
 from rbt_cli.tree.spec import SubtaskSpec
 from rbt_cli.worlds import geometry, tabletop
-from rbt_cli.worlds.base import WALL, ObjectConfig, Region, SkillPattern, WorldConfig
+from rbt_cli.worlds.base import WALL, ObjectConfig, Region, SkillPattern, Vec3, WorldConfig
 
 GRASP_WIDTH, GRASP_HEIGHT = tabletop.GRASP_WIDTH, tabletop.GRASP_HEIGHT
 REGION_ROOM = geometry.REGION_ROOM
@@ -79,6 +82,8 @@ class _Tasks:
         self.errors: list[Problem] = []
         #: place -> the objects bound for it, in the order the subtasks name them
         self.bound: dict[str, dict[str, None]] = {c: {} for c in world.places}
+        #: object -> the first subtask whose plan picks or pushes it
+        self.moved: dict[str, str] = {}
 
     def err(self, node: str, where: str, message: str) -> None:
         self.errors.append(Problem(self.shown, node, where, message))
@@ -100,6 +105,8 @@ class _Tasks:
             if found is None:
                 continue
             skill, params = found
+            if skill.verb in ("pick", "push"):
+                self.moved.setdefault(params["a"], spec.name)
             message = self.action(skill, params, stacks, spec.pre)
             if message is not None and message not in said:
                 said.add(message)
@@ -161,8 +168,10 @@ class _Tasks:
             self.bound[r].setdefault(a)
         return None
 
-    def capacity(self) -> None:
-        """More objects bound for a container or region than fit on its floor: an error at the place."""
+    def capacity(self, accept: Callable[[WorldConfig, Vec3], bool] | None = None) -> None:
+        """More objects bound for a container or region than fit on its floor (where ``accept``, the
+        world kind's reach, holds): an error at the place. An object that starts there counts as
+        taking its room, not as needing a spot: its goal holds already."""
         world = self.world
         for place, names in self.bound.items():
             if not names:
@@ -172,12 +181,17 @@ class _Tasks:
                 area: Region = geometry.container_inner(container)
                 room = geometry.FINGER_ROOM
                 where = f"world.containers[{world.containers.index(container)}]"
+                floor = world.table_height + WALL
             else:
                 area, room, where = world.regions[place], REGION_ROOM, f"world.regions.{place}"
+                floor = world.table_height
+            there = {o.name for o in world.objects if o.present and within(geometry.footprint(o), area)}
             occupied = [
                 geometry.footprint(o)
                 for o in world.objects
-                if o.present and o.name not in names and within(geometry.footprint(o), area)
+                if o.present
+                and (o.name not in names or o.name in there)
+                and within(geometry.footprint(o), area)
             ]
             if container is not None:  # '{a} in {c}' wants the centre below the wall top
                 for n in names:
@@ -190,13 +204,83 @@ class _Tasks:
                             f"never be 'in {place}' (the walls must be over {WALL + o.height / 2:.3f} m)"
                         )
                         self.err(place, f"{where}.size", message)
-            radii = [world.object(n).radius for n in names]
-            fit = geometry.pack(area, radii, occupied, wall_room=room, room=room)
-            if len(fit) < len(radii):
-                bound = "1 object is" if len(radii) == 1 else f"{len(radii)} objects are"
-                said = "fits" if len(fit) == 1 else "fit"
-                message = f"{bound} bound for it ({listed(list(names))}), but only {len(fit)} {said}"
+            to_go = [n for n in names if n not in there]
+            fit, left = 0, []
+            for n in to_go:  # as the worlds find spots, one after another; one that does not fit is skipped
+                o = world.object(n)
+                z = floor + o.height / 2
+                spot = geometry.free_spot(
+                    area, o.radius, occupied, wall_room=room, room=room, accept=_at_height(accept, world, z)
+                )
+                if spot is None:
+                    left.append(n)
+                    continue
+                fit += 1
+                occupied.append(geometry.Footprint(spot, radius=o.radius))
+            if left:
+                bound = "1 object is" if len(to_go) == 1 else f"{len(to_go)} objects are"
+                said = "fits" if fit == 1 else "fit"
+                reach = " within the robot's reach" if accept is not None else ""
+                already = (
+                    f" besides {listed(sorted(there & set(names)))}, there already"
+                    if there & set(names)
+                    else ""
+                )
+                message = (
+                    f"{bound} bound for it ({listed(to_go)}){already}, but only {fit} {said}{reach}: "
+                    f"no room left for {listed(left)}"
+                )
                 self.err(place, where, message)
+
+    def blocked_targets(self) -> None:
+        """A target that overlaps another object's start position: an error when no subtask moves that
+        object, a warning when one does (it must leave first)."""
+        world = self.world
+        starts = Near([(i, o, o.position) for i, o in enumerate(world.objects) if o.present])
+        for i, o in enumerate(world.objects):
+            if o.target is None:
+                continue
+            t = o.target
+            if resting_problem(world, o, t, ()) is not None:  # not on the table or a floor: on objects?
+                under = [
+                    q.name
+                    for j, q, at in starts.around(t)
+                    if j != i
+                    and abs(t[2] - o.height / 2 - at[2] - q.height / 2) <= tabletop.HEIGHT_TOLERANCE + EPS
+                    and geometry.over_top(q, at, q.yaw, (t[0], t[1]))
+                ]
+                if under and all(n in self.moved for n in under):
+                    message = (
+                        f"{fmt(t)} rests on '{under[0]}' at its start, which '{self.moved[under[0]]}' moves "
+                        f"away: then the target is in the air (give '{o.name}' a target on the table)"
+                    )
+                    self.err(o.name, f"world.objects[{i}].target", message)
+            count, found = starts.overlapping(o, o.target, skip=i, limit=MAX_NAMED)
+            if not count:
+                continue
+            _, q, at = found[0]
+            where = f"world.objects[{i}].target"
+            if q.name not in self.moved:
+                message = (
+                    f"{fmt(o.target)} overlaps '{q.name}' at its start {fmt(at)}, and no subtask moves "
+                    f"'{q.name}': give '{o.name}' another target"
+                )
+                self.err(o.name, where, message)
+            else:
+                message = (
+                    f"{fmt(o.target)} overlaps '{q.name}' at its start {fmt(at)}: '{q.name}' must leave "
+                    f"first ('{self.moved[q.name]}' moves it; make placing '{o.name}' wait for that)"
+                )
+                self.errors.append(Problem(self.shown, o.name, where, message, severity="warning"))
+
+
+def _at_height(
+    accept: Callable[[WorldConfig, Vec3], bool] | None, world: WorldConfig, z: float
+) -> Callable[[tuple[float, float]], bool] | None:
+    """``accept`` of a spot ``(x, y)`` at height ``z``, or None."""
+    if accept is None:
+        return None
+    return lambda q: accept(world, (q[0], q[1], z))
 
 
 def _target_below(world: WorldConfig, a: str) -> str | None:
@@ -216,11 +300,16 @@ def _target_below(world: WorldConfig, a: str) -> str | None:
 
 
 def check_tasks(
-    shown: str, world: WorldConfig, subtasks: Sequence[SubtaskSpec], index: LtmIndex | None
+    shown: str,
+    world: WorldConfig,
+    subtasks: Sequence[SubtaskSpec],
+    index: LtmIndex | None,
+    accept: Callable[[WorldConfig, Vec3], bool] | None = None,
 ) -> list[Problem]:
     """Every problem of what the subtasks ask of ``world`` (see the module's text), located at the
-    subtask (``subtasks[i]``) or at the container or region. A subtask whose template does not
-    compile is skipped here (building the RBT reports it)."""
+    subtask (``subtasks[i]``) or at the container or region; warnings have severity "warning".
+    ``accept``: the world kind's reach (free spots only where it holds). A subtask whose template does
+    not compile is skipped here (building the RBT reports it)."""
     checker = _Tasks(shown, world)
     inst = Instantiator(index) if index is not None else None
     for i, spec in enumerate(subtasks):
@@ -231,5 +320,34 @@ def check_tasks(
             except InstantiationError:
                 plan = None
         checker.subtask(i, spec, plan)
-    checker.capacity()
+    checker.capacity(accept)
+    checker.blocked_targets()
     return checker.errors
+
+
+def task_problem(index: LtmIndex, task: str) -> str | None:
+    """What makes ``task`` (in the LTM) no scenario task, if anything: a scenario task is a root of the
+    LTM without placeholders (nothing binds them): ``rbt_root``, which holds the slot the subtasks are
+    loaded into, or a standard BT (a baseline) that runs as it is."""
+    if task not in index.nodes:
+        return None  # reported as unknown
+    inst = Instantiator(index)
+    fine = [r for r in index.roots if not inst.parameters(r)]
+    fine.sort(key=lambda r: (not holds_slot(index, r), r))
+    slot = [r for r in fine if holds_slot(index, r)]
+    kinds = f"{', '.join(slot) or 'none'} (with the slot subtasks are loaded into)"
+    others = [r for r in fine if r not in slot]
+    if others:
+        kinds += f", or a standard BT: {listed(others)}"
+    what = f"a scenario task is a root of the LTM without placeholders: {kinds}"
+    if task not in index.roots:
+        return f"'{task}' is not a root of the LTM but a step inside another node; {what}"
+    params = inst.parameters(task)
+    if params:
+        slot_word = "" if holds_slot(index, task) else " and no 'A(execute subtree)' slot"
+        shown = ", ".join("{" + p + "}" for p in params)
+        return (
+            f"'{task}' has placeholders ({shown}){slot_word}: nothing binds a scenario's task; {what} "
+            f"(use '{task}' as a subtask's template, with \"bind\")"
+        )
+    return None

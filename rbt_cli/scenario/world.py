@@ -6,9 +6,12 @@ and the kind's own (e.g. reach)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from typing import Any
+
+import numpy as np
 
 from rbt_cli.errors import Problem
 from rbt_cli.worlds import geometry
@@ -16,6 +19,7 @@ from rbt_cli.worlds.base import (
     GRIPPER_START,
     WALL,
     ContainerConfig,
+    Disturbance,
     ObjectConfig,
     Region,
     Vec3,
@@ -262,14 +266,32 @@ def _overlap(a: ObjectConfig, pa: Vec3, b: ObjectConfig, pb: Vec3) -> bool:
     return geometry.gap(geometry.footprint(a, pa), geometry.footprint(b, pb)) < -EPS
 
 
+#: Up to this many of an object's overlaps are named; the rest are counted ("and 996 more").
+MAX_NAMED = 3
+#: Half the width of the robot's base column (m), around ``robot_base``: nothing can stand there.
+ROBOT_RADIUS = 0.1
+
+
 def resting_problem(
-    cfg: WorldConfig, o: ObjectConfig, p: Vec3, stands: Sequence[tuple[ObjectConfig, Vec3]]
+    cfg: WorldConfig,
+    o: ObjectConfig,
+    p: Vec3,
+    stands: Sequence[tuple[ObjectConfig, Vec3]] | Callable[[], Sequence[tuple[ObjectConfig, Vec3]]],
 ) -> str | None:
-    """What is wrong with ``o`` at ``p`` at rest, if anything: inside the table, a container's wall or
-    floor, or resting on nothing (not the table, a container floor, or the top of one of ``stands``)."""
+    """What is wrong with ``o`` at ``p`` at rest, if anything: inside the robot's base, the table, a
+    container's wall or floor, or resting on nothing (not the table, a container floor, or the top of
+    one of ``stands``: a sequence, or a function giving it, asked only when needed). The one test of a
+    spot that object positions, targets and disturbance destinations all pass."""
     table, half = cfg.table_height, o.height / 2
     bottom = p[2] - half
     f = geometry.footprint(o, p)
+    base = cfg.robot_base
+    if (
+        _finite(base)
+        and bottom < base[2] + ROBOT_SHOULDER
+        and geometry.gap(f, geometry.Footprint((base[0], base[1]), radius=ROBOT_RADIUS)) < -EPS
+    ):
+        return f"is inside the robot's base (a column {ROBOT_RADIUS:.2f} m round {fmt(base[:2])})"
     floors = []
     for c in cfg.containers:
         if bottom >= table + c.size[2] - EPS or geometry.gap(f, geometry.container_rect(c)) >= -EPS:
@@ -286,31 +308,104 @@ def resting_problem(
     tolerance = HEIGHT_TOLERANCE + EPS
     if any(abs(bottom - s) <= tolerance for s in floors or [table]):
         return None
-    for b, q in stands:
+    for b, q in stands() if callable(stands) else stands:
         if abs(bottom - q[2] - b.height / 2) <= tolerance and geometry.over_top(b, q, b.yaw, (p[0], p[1])):
             return None
     return f"is airborne: at z {p[2]:.3f} it rests on nothing (on the table z is {table + half:.3f})"
 
 
-class _Near:
+#: The height (m) over the robot's base up to which its column stands (the shoulder).
+ROBOT_SHOULDER = 0.333
+
+
+class Near:
     """Objects at points, found by the neighbourhood of a point (a grid of the widest one's size), so
-    that checking many objects against each other is not quadratic."""
+    that checking many objects against each other is not quadratic; the overlaps of one object with
+    those near it are tested together (numpy), exactly only where the bounding circles leave it open."""
 
     def __init__(self, items: Sequence[tuple[int, ObjectConfig, Vec3]]) -> None:
         self.items = list(items)
         self.cell = max([2 * o.radius for _, o, _ in self.items] + [0.05])
-        self.grid: dict[tuple[int, int], list[tuple[int, ObjectConfig, Vec3]]] = {}
-        for item in self.items:
-            self.grid.setdefault(self._key(item[2]), []).append(item)
+        grid: dict[tuple[int, int], list[int]] = {}
+        for row, item in enumerate(self.items):
+            grid.setdefault(self._key(item[2]), []).append(row)
+        self.grid = {k: np.asarray(v, dtype=np.int64) for k, v in grid.items()}
+        self.index = np.asarray([i for i, _, _ in self.items], dtype=np.int64)
+        self.at = np.asarray([p for _, _, p in self.items], dtype=float).reshape(-1, 3)
+        self.half_h = np.asarray([o.height / 2 for _, o, _ in self.items], dtype=float)
+        self.outer = np.asarray([o.radius for _, o, _ in self.items], dtype=float)
+        self.inner = np.asarray([_inner(o) for _, o, _ in self.items], dtype=float)
+        self.aligned = np.asarray([_aligned(o) for _, o, _ in self.items], dtype=float).reshape(-1, 2)
 
     def _key(self, p: Sequence[float]) -> tuple[int, int]:
         return (math.floor(p[0] / self.cell), math.floor(p[1] / self.cell))
 
+    def _rows(self, p: Sequence[float]) -> np.ndarray:
+        kx, ky = self._key(p)
+        found = [
+            self.grid[k] for dx in (-1, 0, 1) for dy in (-1, 0, 1) if (k := (kx + dx, ky + dy)) in self.grid
+        ]
+        return np.sort(np.concatenate(found)) if found else np.zeros(0, dtype=np.int64)
+
     def around(self, p: Sequence[float]) -> list[tuple[int, ObjectConfig, Vec3]]:
         """Every item whose bounding circle may meet that of an object at ``p`` (sorted by index)."""
-        kx, ky = self._key(p)
-        found = [it for dx in (-1, 0, 1) for dy in (-1, 0, 1) for it in self.grid.get((kx + dx, ky + dy), ())]
-        return sorted(found, key=lambda it: it[0])
+        return sorted((self.items[int(r)] for r in self._rows(p)), key=lambda it: it[0])
+
+    def overlapping(
+        self, o: ObjectConfig, p: Vec3, *, skip: int = -1, before: int | None = None, limit: int | None = None
+    ) -> tuple[int, list[tuple[int, ObjectConfig, Vec3]]]:
+        """How many items ``o`` at ``p`` shares some volume with, and the first ``limit`` of them (all
+        by default; by index), but item ``skip``, and only those of index below ``before`` when given."""
+        rows = self._rows(p)
+        if before is not None:
+            rows = rows[self.index[rows] < before]
+        rows = rows[self.index[rows] != skip]
+        if rows.size == 0:
+            return 0, []
+        at = self.at[rows]
+        dz = np.abs(at[:, 2] - p[2])
+        d = np.hypot(at[:, 0] - p[0], at[:, 1] - p[1])
+        maybe = (dz < o.height / 2 + self.half_h[rows] - EPS) & (d < o.radius + self.outer[rows])
+        sure = maybe & (d < _inner(o) + self.inner[rows] - EPS)
+        ha = _aligned(o)
+        if not math.isnan(ha[0]):  # axis-aligned boxes against axis-aligned boxes: exact, at once
+            hb = self.aligned[rows]
+            boxes = maybe & ~np.isnan(hb[:, 0])
+            apart_x = np.abs(at[:, 0] - p[0]) >= ha[0] + hb[:, 0] - EPS
+            apart_y = np.abs(at[:, 1] - p[1]) >= ha[1] + hb[:, 1] - EPS
+            sure |= boxes & ~(apart_x | apart_y)
+            maybe &= ~boxes | sure
+        for k in np.flatnonzero(maybe & ~sure):  # the rest, one by one
+            _, q, at_q = self.items[int(rows[k])]
+            sure[k] = _overlap(o, p, q, at_q)
+        hits = rows[sure]  # rows are in index order
+        shown = hits if limit is None else hits[:limit]
+        return int(hits.size), [self.items[int(r)] for r in shown]
+
+
+def _aligned(o: ObjectConfig) -> tuple[float, float]:
+    """A box's half sides along x and y when its yaw is a quarter turn's multiple, else NaN."""
+    turns = o.yaw / (math.pi / 2)
+    if o.shape == "cylinder" or not math.isfinite(turns) or abs(turns - round(turns)) > 1e-9:
+        return (math.nan, math.nan)
+    hx, hy = o.dims[0] / 2, o.dims[1] / 2
+    return (hy, hx) if round(turns) % 2 else (hx, hy)
+
+
+def _inner(o: ObjectConfig) -> float:
+    """The radius of the circle the object's footprint holds, whatever its yaw."""
+    return o.dims[0] / 2 if o.shape == "cylinder" else min(o.dims[0], o.dims[1]) / 2
+
+
+def overlaps_message(count: int, found: Sequence[tuple[int, ObjectConfig, Vec3]], what: str = "") -> str:
+    """``overlaps 'b' at [...]``, or ``overlaps 999 objects: 'a' at [...], ... and 996 more`` (``count``
+    of them, ``found`` the first); ``what`` says what the positions are (e.g. "at its start")."""
+    of = f" {what}" if what else ""
+    named = [f"'{q.name}' at {fmt(at)}" for _, q, at in found[:MAX_NAMED]]
+    if count == 1:
+        return f"overlaps {named[0]}{of}"
+    more = f" and {count - MAX_NAMED} more" if count > MAX_NAMED else ""
+    return f"overlaps {count} objects{of}: {', '.join(named)}{more}"
 
 
 def check_world(shown: str, cfg: WorldConfig, *, resting: bool = True) -> list[Problem]:
@@ -350,29 +445,96 @@ def check_world(shown: str, cfg: WorldConfig, *, resting: bool = True) -> list[P
             err(n, f"world.regions.{n}", "low and high must be finite [x, y]")
         elif not (r.low[0] < r.high[0] and r.low[1] < r.high[1]):
             err(n, f"world.regions.{n}", f"low {fmt(r.low)} must be below high {fmt(r.high)} in x and y")
-    present = _Near([(i, o, o.position) for i, o in enumerate(objs) if ok_pos[i] and o.present])
-    targets = _Near([(i, o, o.target) for i, o in enumerate(objs) if ok_target[i] and o.target is not None])
+    present = Near([(i, o, o.position) for i, o in enumerate(objs) if ok_pos[i] and o.present])
+    targets = Near([(i, o, o.target) for i, o in enumerate(objs) if ok_target[i] and o.target is not None])
     for i, o in enumerate(objs):
         where = f"world.objects[{i}]"
         if ok_pos[i]:
-            near = present.around(o.position)
-            message = resting_problem(cfg, o, o.position, [(b, at) for j, b, at in near if j != i])
+            at_i = o.position
+
+            def stands(p: Vec3 = at_i, i: int = i) -> list[tuple[ObjectConfig, Vec3]]:
+                return [(b, at) for j, b, at in present.around(p) if j != i]
+
+            message = resting_problem(cfg, o, o.position, stands)
             if message is not None and resting:
                 err(o.name, f"{where}.position", message)
-            for j, q, at in near if o.present else ():
-                if j < i and _overlap(o, o.position, q, at):
-                    err(o.name, f"{where}.position", f"overlaps '{q.name}' at {fmt(at)}")
+            count, found = (
+                present.overlapping(o, o.position, before=i, limit=MAX_NAMED) if o.present else (0, [])
+            )
+            if count:
+                err(o.name, f"{where}.position", overlaps_message(count, found))
         t = o.target
         if ok_target[i] and t is not None:
-            near = targets.around(t)
-            stands = [(b, at) for j, b, at in (*present.around(t), *near) if j != i]
-            message = resting_problem(cfg, o, t, stands)
+            at_t: Vec3 = t
+
+            def target_stands(t: Vec3 = at_t, i: int = i) -> list[tuple[ObjectConfig, Vec3]]:
+                return [(b, at) for j, b, at in (*present.around(t), *targets.around(t)) if j != i]
+
+            message = resting_problem(cfg, o, t, target_stands)
             if message is not None and resting:
                 err(o.name, f"{where}.target", message)
-            for j, q, _ in near:
-                if j < i and q.target is not None and _overlap(o, t, q, q.target):
-                    message = (
-                        f"shares its target with '{q.name}' ({fmt(q.target)}); each box needs its own spot"
-                    )
-                    err(o.name, f"{where}.target", message)
+            count, shared = targets.overlapping(o, t, before=i, limit=MAX_NAMED)
+            if count == 1:
+                q = shared[0][1]
+                message = (
+                    f"shares its target with '{q.name}' ({fmt(shared[0][2])}); each box needs its own spot"
+                )
+                err(o.name, f"{where}.target", message)
+            elif count:
+                named = ", ".join(f"'{q.name}'" for _, q, _ in shared)
+                more = f" and {count - MAX_NAMED} more" if count > MAX_NAMED else ""
+                message = (
+                    f"shares its target with {count} objects ({named}{more}); each box needs its own spot"
+                )
+                err(o.name, f"{where}.target", message)
     return errors
+
+
+def check_destinations(
+    shown: str, cfg: WorldConfig, disturbances: Sequence[Disturbance], kind: WorldKind
+) -> tuple[list[Problem], list[Problem]]:
+    """``(errors, warnings)`` of where the disturbances put objects: a ``move``'s or ``knock``'s ``to``
+    and a ``spawn``'s spot (its ``to``, or its position) get the checks of a start position, by the
+    same functions (:func:`resting_problem`; the world kind's own ``check``, e.g. the Panda's reach, of
+    the object standing there). A spawn onto another object's start position is an error; a move or
+    knock onto one a warning (that object may have left by then)."""
+    errors: list[Problem] = []
+    warnings: list[Problem] = []
+    objs = {o.name: (i, o) for i, o in enumerate(cfg.objects)}
+    starts = Near(
+        [(i, o, o.position) for i, o in enumerate(cfg.objects) if o.present and _finite(o.position)]
+    )
+    for k, d in enumerate(disturbances):
+        if d.kind == "remove" or d.object not in objs or (d.to is None and d.kind != "spawn"):
+            continue
+        i, o = objs[d.object]
+        p = d.to if d.to is not None else o.position
+        if not _finite(p):
+            continue
+        where = f"disturbances[{k}].to" if d.to is not None else f"disturbances[{k}].spawn"
+        what = f"{d.kind} {d.object}: {fmt(p)}"
+        if kind.tabletop and d.to is not None:  # a spawn's own position is checked as a position
+
+            def stands(p: Vec3 = p, i: int = i) -> list[tuple[ObjectConfig, Vec3]]:
+                return [(b, at) for j, b, at in starts.around(p) if j != i]
+
+            message = resting_problem(cfg, o, p, stands)
+            if message is not None:
+                errors.append(Problem(shown, d.object, where, f"{what} {message}"))
+        count, found = starts.overlapping(o, p, skip=i, limit=MAX_NAMED)
+        if count and d.kind == "spawn":
+            message = f"{what} {overlaps_message(count, found, 'at its start')}: spawn it on a free spot"
+            errors.append(Problem(shown, d.object, where, message))
+        elif count:
+            message = (
+                f"{what} {overlaps_message(count, found, 'at its start')}: unless that has left by then, "
+                "the two collide"
+            )
+            warnings.append(Problem(shown, d.object, where, message, severity="warning"))
+        if d.to is None:
+            continue  # the spawn's own position: the kind checked it among the objects
+        alone = dataclasses.replace(cfg, objects=(_replace(o, p, None),), containers=(), regions={})
+        for problem in kind.check(alone):
+            if problem.path == "objects[0].position":
+                errors.append(Problem(shown, d.object, where, f"{d.kind} {d.object}: {problem.message}"))
+    return errors, warnings

@@ -10,7 +10,7 @@ from rbt_cli.errors import Problem, RunError
 from rbt_cli.sim import places
 from rbt_cli.sim import settings as sim_settings
 from rbt_cli.sim.layout import reach_problem, reachable
-from rbt_cli.worlds import geometry, tabletop
+from rbt_cli.worlds import tabletop
 from rbt_cli.worlds.base import WALL, Vec3, World, WorldConfig, WorldKind
 
 
@@ -65,23 +65,19 @@ def check(config: WorldConfig) -> list[Problem]:
 
 
 def _room(config: WorldConfig, place: str, path: str) -> list[Problem]:
-    """A problem when the reachable part of ``place`` has no free spot for the smallest object (clear of
-    the objects that start there)."""
+    """A problem when the reachable part of ``place``, empty, has no free spot for the smallest object:
+    nothing can ever be put there. (Whether the objects bound for it fit beside those already in it is
+    the subtasks' question: :mod:`rbt_cli.scenario.tasks`, with this kind's reach.)"""
     if not config.objects:
         return []
     smallest = min(config.objects, key=lambda o: (o.radius, o.height))
-    region, _, _ = places.area(config, place)
-    occupied = [
-        geometry.footprint(o)
-        for o in config.objects
-        if o.present and o.name != smallest.name and places.overlaps(region, geometry.footprint(o))
-    ]
-    if places.spot(config, smallest, place, occupied) is not None:
+    if places.spot(config, smallest, place, ()) is not None:
         return []
     what = "container" if config.container(place) is not None else "region"
     message = (
         f"no free spot within the Panda's reach for {smallest.name} (radius {smallest.radius:.3f} m) in this "
-        f"{what}, keeping {places.area(config, place)[2]:.2f} m of room from its edges and other objects"
+        f"{what}, even empty ({smallest.name} is the smallest object), keeping "
+        f"{places.area(config, place)[2]:.2f} m of room from its edges"
     )
     return [Problem("", place, path, message)]
 

@@ -31,6 +31,12 @@ STORAGE_THICKNESS = 0.01
 SHOULDER_HEIGHT = 0.333
 REACH = 0.80
 MIN_RADIUS = 0.25
+# How far round the base the arm works, in degrees either side of +x: its base joint turns +-170
+# degrees (the URDF's limit). Measured here (pick and place of a 5 cm cube at 0.3, 0.35, 0.6 and 0.7 m
+# from the base axis, `rbt run -f json`): every angle up to +-170 works, 175 and 180 fail; we keep 5
+# degrees short of the joint's limit.
+BASE_JOINT_LIMIT = 170.0
+MAX_ANGLE = 165.0
 
 # Boxes are drawn from this region of the table in front of the robot; the storage area is to its
 # right (-y), out of the region, so a random box never lands on a target.
@@ -58,16 +64,13 @@ def default_config(**overrides: Any) -> WorldConfig:
 def reachable(point: Sequence[float], base: Sequence[float] = (0.0, 0.0, 0.0)) -> bool:
     """Whether a top-down grasp at ``point`` is within the Panda's (conservative) workspace.
 
-    Checks the distance from the shoulder (at most :data:`REACH`) and the horizontal distance from the
-    base axis (at least :data:`MIN_RADIUS`, because closer in the hand would collide with the arm).
-    Non-finite coordinates are never reachable.
+    Checks the distance from the shoulder (at most :data:`REACH`), the horizontal distance from the
+    base axis (at least :data:`MIN_RADIUS`, because closer in the hand would collide with the arm) and
+    the angle round the base from +x (at most :data:`MAX_ANGLE` either way: the base joint's limit).
+    Non-finite coordinates are never reachable. The one reach model: the checks, random layouts, free
+    spots and the skills all ask it.
     """
-    if len(point) != 3 or len(base) != 3 or not all(math.isfinite(v) for v in (*point, *base)):
-        return False
-    dx, dy = point[0] - base[0], point[1] - base[1]
-    dz = point[2] - (base[2] + SHOULDER_HEIGHT)
-    radius = math.hypot(dx, dy)
-    return radius >= MIN_RADIUS and math.sqrt(radius * radius + dz * dz) <= REACH
+    return reach_problem(point, base) is None
 
 
 def reach_problem(point: Sequence[float], base: Sequence[float] = (0.0, 0.0, 0.0)) -> str | None:
@@ -83,6 +86,12 @@ def reach_problem(point: Sequence[float], base: Sequence[float] = (0.0, 0.0, 0.0
     reach = math.sqrt(radius * radius + dz * dz)
     if reach > REACH:
         return f"{reach:.2f} m from the shoulder; the Panda reaches {REACH:.2f} m"
+    angle = math.degrees(math.atan2(dy, dx))
+    if abs(angle) > MAX_ANGLE:
+        return (
+            f"{abs(angle):.0f} degrees round the base from +x (behind the robot); the arm works within "
+            f"{MAX_ANGLE:.0f} degrees either side (its base joint turns {BASE_JOINT_LIMIT:.0f})"
+        )
     return None
 
 

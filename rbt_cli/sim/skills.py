@@ -34,8 +34,9 @@ overrides them all when given.
 
 Results of ``poll``: ``RUNNING`` while the arm moves or waits; ``SUCCEEDED`` as above; ``FAILED`` with a
 reason and its :class:`~rbt_cli.events.FailureReason`: ``"unreachable..."`` (UNREACHABLE: the goal is
-outside the conservative workspace, or the grasp point is still more than 2 cm from a goal after
-waiting there :data:`CONVERGE_S`), ``"grasp missed"`` (MISSED), ``"grasp slipped"`` (SLIPPED), ``"<a>
+outside the conservative workspace, saying which limit; or the grasp point is still more than 2 cm
+from a goal after waiting there :data:`CONVERGE_S`, saying how far short and which joints are at their
+limits), ``"grasp missed"`` (MISSED), ``"grasp slipped"`` (SLIPPED), ``"<a>
 taken from the gripper"`` (TAKEN), ``"not holding <a>"`` (NOT_HOLDING), ``"<a> settled N cm from its
 target"`` / ``"... not on <b>"`` / ``"... outside <c>"`` (MISPLACED), ``"no free spot for <a> in <c>"``
 (FULL), ``"<a> is not in the scene"`` (ABSENT), ``"timeout after T s"`` (TIMEOUT), ``"cancelled"``,
@@ -94,6 +95,7 @@ BACK_OFF = 0.03  # m the hand backs away from a pushed object before rising
 REAIM_LATERAL = 0.02  # m the object may drift off the pushing line before the push re-aims
 REAIM_ANGLE = math.radians(25.0)  # the line to the goal may turn this much before the push re-aims
 MAX_REAIMS = 4
+JOINT_LIMIT_NEAR = 0.02  # rad: a joint this close to its limit is at it (an "unreachable" names it)
 HOVER_CLEARANCE = 0.04  # m over the tallest thing while a push comes round the object again
 
 
@@ -256,6 +258,28 @@ class _ArmSkill:
         return _failed(
             f"unreachable: {what} at {_fmt(point)} is {reach_problem(point, base)}", FailureReason.UNREACHABLE
         )
+
+    def _stuck(self) -> str:
+        """Why the grasp point did not get to its goal (the reach model said it could): how far short it
+        stayed, and the arm's joints that are at their limits, or else the reach model's own word."""
+        arm = self._world.arm
+        goal = arm.goal or arm.waypoint
+        short = arm.error_to_goal()
+        joints = arm.joint_positions()
+        at_limit = [
+            f"joint {j + 1} at {'its lower' if q - lo < hi - q else 'its upper'} limit ({q:.2f} rad)"
+            for j, (q, lo, hi) in enumerate(zip(joints, panda.ARM_LOWER, panda.ARM_UPPER, strict=False))
+            if min(q - lo, hi - q) <= JOINT_LIMIT_NEAR
+        ]
+        why = (
+            ", ".join(at_limit)
+            or reach_problem(goal, self._world.config.robot_base)
+            or (
+                "no joint is at its limit: something holds the arm back, or the motors cannot follow at this "
+                "physics rate"
+            )
+        )
+        return f"unreachable: the hand stayed {short * 100:.1f} cm short of {_fmt(goal)} ({why})"
 
     def _travel_z(self, clearance: float = TRAVEL_CLEARANCE) -> float:
         """The grasp point's height for moving between places: ``clearance`` over the tallest thing on the
@@ -472,7 +496,7 @@ class PickSkill(_ArmSkill):
                 # Lifted the full height and still not clear: the object must be caught on something.
                 return self._fail("grasp slipped", FailureReason.SLIPPED)
         if move is _Move.UNREACHABLE:
-            return self._fail("unreachable", FailureReason.UNREACHABLE)
+            return self._fail(self._stuck(), FailureReason.UNREACHABLE)
         return RUNNING
 
 
@@ -584,7 +608,7 @@ class _PutSkill(_ArmSkill):
             if move is _Move.ARRIVED:
                 return self._succeed()
         if move is _Move.UNREACHABLE:
-            return self._fail("unreachable", FailureReason.UNREACHABLE)
+            return self._fail(self._stuck(), FailureReason.UNREACHABLE)
         return RUNNING
 
 
@@ -871,7 +895,7 @@ class PushSkill(_ArmSkill):
                     FailureReason.MISPLACED,
                 )
         if move is _Move.UNREACHABLE:
-            return self._fail("unreachable", FailureReason.UNREACHABLE)
+            return self._fail(self._stuck(), FailureReason.UNREACHABLE)
         return RUNNING
 
     def _pushed(self) -> SkillStatus:
@@ -922,7 +946,7 @@ class PushSkill(_ArmSkill):
         goal = (x + wx * (lead - back), y + wy * (lead - back), z)
         move = self._move(goal, self._yaw, PUSH_SPEED)
         if move is _Move.UNREACHABLE:
-            return self._fail("unreachable", FailureReason.UNREACHABLE)
+            return self._fail(self._stuck(), FailureReason.UNREACHABLE)
         if move is _Move.ARRIVED:
             # The hand got there and the object did not follow all the way: push again from behind.
             if inside:
@@ -969,7 +993,7 @@ class RetreatSkill(_ArmSkill):
             if move is _Move.ARRIVED:
                 return self._succeed()
         if move is _Move.UNREACHABLE:
-            return self._fail("unreachable", FailureReason.UNREACHABLE)
+            return self._fail(self._stuck(), FailureReason.UNREACHABLE)
         return RUNNING
 
 

@@ -62,7 +62,8 @@ def test_a_missing_plugin_is_a_clear_error() -> None:
 
 @pytest.mark.parametrize(
     ("sig", "code", "said"),
-    [(signal.SIGINT, 130, "interrupted after tick "), (signal.SIGTERM, 143, "interrupted by SIGTERM after tick "),
+    [(signal.SIGINT, 130, "interrupted after tick "),
+     (signal.SIGTERM, 143, "interrupted by SIGTERM after tick "),
      (signal.SIGHUP, 129, "interrupted by SIGHUP after tick ")],
 )  # fmt: skip
 def test_a_signal_halts_flushes_and_exits_128_plus_its_number(

@@ -95,10 +95,11 @@ def test_run_bad_scenario_names_every_problem(tmp_path: Path) -> None:
     result = runner.invoke(app, ["run", str(path), "-m", "instant"])
     assert result.exit_code == 1, result.output
     assert "Traceback" not in result.output
-    # the schema error comes first and alone: semantic checks need a schema-valid document
-    assert result.stderr.strip() == (
-        f"error: {path}: node 'sort r_box': subtasks[2]: unknown field 'chidren'"
-    )
+    # the schema error does not hide the others (the checks beyond the schema run on the rest)
+    said = result.stderr.strip().splitlines()
+    assert f"error: {path}: node 'sort r_box': subtasks[2]: unknown field 'chidren'" in said
+    template = "no template 'sort_bx_root' in the LTM (did you mean 'sort_box_root'?)"
+    assert f"error: {path}: node 'sort g_box': subtasks[1].template: {template}" in said
     del doc["subtasks"][2]["chidren"]
     path.write_text(json.dumps(doc))
     result = runner.invoke(app, ["run", str(path), "-m", "sim"])

@@ -70,3 +70,29 @@ def test_a_layout_that_does_not_fit_is_one_error_not_many(tmp_path: Path) -> Non
     assert [(p.path, p.message.split(":")[0]) for p in report.errors] == [
         ("world.region", "cannot place 3 objects in the region")
     ]
+
+
+def test_a_schema_error_does_not_hide_the_other_problems(tmp_path: Path) -> None:
+    doc = json.loads((ROOT / "scenarios/case1.json").read_text())
+    doc["ltm"] = str(ROOT / "ltm")
+    doc["world"]["tick_hz"] = "30"  # the schema's; the rest are the checks' beyond it
+    doc["world"]["unknown"] = 1
+    doc["world"]["objects"][1]["position"] = doc["world"]["objects"][0]["position"]
+    doc["subtasks"][0]["template"] = "sort_bx_root"
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    report = check_scenario(path, builtin_registry())
+    assert [(p.path, p.message.split(":")[0]) for p in report.errors] == [
+        ("world", "unknown field 'unknown'"),
+        ("world.tick_hz", "\"30\" is not of type 'number'"),
+        ("world.objects[1].position", "overlaps 'b_box' at [0.580, 0.060, 0.025]"),
+        ("subtasks[0].template", "no template 'sort_bx_root' in the LTM (did you mean 'sort_box_root'?)"),
+    ]
+    assert report.scenario is None
+    doc["world"]["objects"][0].pop("position")  # a required field gone: nothing valid to check further
+    path.write_text(json.dumps(doc))
+    assert [p.path for p in check_scenario(path, builtin_registry()).errors] == [
+        "world",
+        "world.objects[0]",
+        "world.tick_hz",
+    ]

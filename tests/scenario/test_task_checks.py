@@ -139,11 +139,11 @@ def test_placing_an_object_without_a_target_is_an_error_twice_located(tmp_path: 
 def test_more_objects_bound_for_a_container_or_region_than_fit(tmp_path: Path) -> None:
     objects = [
         {"name": f"c{i}", "position": [0.3 + 0.07 * i, 0.2], "target": [0.3 + 0.07 * i, -0.3]}
-        for i in range(4)
+        for i in range(7)
     ]
     subtasks = [task(f"bin c{i}", "put_in_root", a=f"c{i}", c="bin") for i in range(4)]
     subtasks += [
-        {"name": "zone c0", "template": "sort_box_root", "bind": {"box": "c0"}, "post": ["c0 in zone"]}
+        {"name": "zone c4", "template": "sort_box_root", "bind": {"box": "c4"}, "post": ["c4 in zone"]}
     ]
     subtasks += [
         {
@@ -152,13 +152,23 @@ def test_more_objects_bound_for_a_container_or_region_than_fit(tmp_path: Path) -
             "bind": {"box": f"c{i}"},
             "post": [f"c{i} in zone"],
         }
-        for i in (1, 2)
+        for i in (5, 6)
     ]
     path = write(tmp_path, objects, subtasks)
     s = str(path)
     assert lines(check(path)) == [
-        (s, "bin", "world.containers[0]", "4 objects are bound for it (c0, c1, c2, c3), but only 2 fit"),
-        (s, "zone", "world.regions.zone", "3 objects are bound for it (c0, c1, c2), but only 2 fit"),
+        (
+            s,
+            "bin",
+            "world.containers[0]",
+            "4 objects are bound for it (c0, c1, c2, c3), but only 2 fit: no room left for c2, c3",
+        ),
+        (
+            s,
+            "zone",
+            "world.regions.zone",
+            "3 objects are bound for it (c4, c5, c6), but only 2 fit: no room left for c6",
+        ),
     ]
     # two fit the bin, two the zone
     path = write(tmp_path, objects, subtasks[:2] + subtasks[4:6])
@@ -198,21 +208,19 @@ def test_disturbances_that_spawn_remove_and_move_are_checked(tmp_path: Path) -> 
         tmp_path, objects, [task("sort cube", "sort_box_root", box="cube")], disturbances=disturbances
     )
     s = str(path)
-    # the schema first: exactly one of move, knock, spawn, remove
-    assert lines(check(path)) == [
-        (s, "", "disturbances[6]", "needs exactly one of move, knock, spawn, remove")
-    ]
+    # exactly one of move, knock, spawn, remove (the schema's); the checks beyond it run on the rest
+    assert (s, "", "disturbances[6]", "needs exactly one of move, knock, spawn, remove") in lines(check(path))
     path = write(
         tmp_path, objects, [task("sort cube", "sort_box_root", box="cube")], disturbances=disturbances[:6]
     )
     assert lines(check(path)) == [
-        (s, "", "disturbances[1].spawn",
+        (s, "cube", "disturbances[1].spawn",
          "'cube' is in the scene from the start (a spawned object has \"present\": false)"),
-        (s, "", "disturbances[2].remove",
+        (s, "late", "disturbances[3].move", "a move needs a 'to': where the object goes"),
+        (s, "late", "disturbances[4].to", "a remove takes no 'to': the object leaves the scene"),
+        (s, "never", "disturbances[2].remove",
          "'never' never appears: it is not present and no disturbance spawns it"),
-        (s, "", "disturbances[3].move", "a move needs a 'to': where the object goes"),
-        (s, "", "disturbances[4].to", "a remove takes no 'to': the object leaves the scene"),
-        (s, "", "disturbances[5].knock",
+        (s, "never", "disturbances[5].knock",
          "'never' never appears: it is not present and no disturbance spawns it"),
     ]  # fmt: skip
     path = write(tmp_path, objects[:2], [task("sort cube", "sort_box_root", box="cube")],

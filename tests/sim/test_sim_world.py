@@ -156,7 +156,12 @@ def test_ik_that_cannot_converge_is_unreachable(
     monkeypatch.setattr(skills, "reachable", lambda point, base: True)
     world = make_world(_far_box_config())
     status, _ = drive(world, world.skill("pick", {"a": "r_box"}))
-    assert (status.state, status.reason) == (FAILED, "unreachable")
+    # the reason says how far short the hand stayed, and which limit (here the reach model's own word)
+    assert status.state == FAILED
+    assert status.reason == (
+        "unreachable: the hand stayed 15.6 cm short of [0.970, 0.000, 0.150] (0.99 m from the shoulder; "
+        "the Panda reaches 0.80 m)"
+    )
     assert max(abs(v) for v in world.joint_velocities()) < 0.05
 
 
