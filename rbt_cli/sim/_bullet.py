@@ -14,7 +14,7 @@ import contextlib
 import ctypes
 import os
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from types import ModuleType
 
 
@@ -51,6 +51,34 @@ def quiet_fds() -> Iterator[None]:
         os.dup2(saved[1], 2)
         for fd in (*saved, devnull):
             os.close(fd)
+
+
+def divert_c_stdout() -> Callable[[], None]:
+    """From now until the returned function is called, what C code writes to fd 1 goes to stderr
+    (the GUI window's thread prints its OpenGL details whenever it gets round to it), while Python's
+    ``sys.stdout`` still writes where fd 1 went: a ``--format json`` reader gets only JSON."""
+    _flush_python()
+    try:
+        saved = os.dup(1)
+        os.dup2(2, 1)
+    except OSError:  # no real fds: nothing to divert
+        return lambda: None
+    before = sys.stdout
+    encoding = getattr(before, "encoding", None) or "utf-8"
+    sys.stdout = open(saved, "w", encoding=encoding, closefd=False)  # noqa: SIM115 -- closed by restore
+
+    def restore() -> None:
+        _flush_python()
+        _flush_c_stdio()
+        diverted = sys.stdout
+        sys.stdout = before
+        with contextlib.suppress(OSError, ValueError):
+            diverted.close()
+        with contextlib.suppress(OSError):
+            os.dup2(saved, 1)
+            os.close(saved)
+
+    return restore
 
 
 def import_pybullet() -> tuple[ModuleType, ModuleType]:

@@ -38,16 +38,16 @@ from __future__ import annotations
 import contextlib
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, fields
 from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
-from rbt_cli.errors import Problem, RbtError
+from rbt_cli.errors import Problem, RbtError, RunError
 from rbt_cli.sim import panda, scene
-from rbt_cli.sim._bullet import import_pybullet, quiet_fds
+from rbt_cli.sim._bullet import divert_c_stdout, import_pybullet, quiet_fds
 from rbt_cli.sim.png import write_png
 from rbt_cli.sim.settings import SimSettings, ratio_problem
 from rbt_cli.worlds import geometry, tabletop
@@ -139,6 +139,10 @@ class _Grasp:
 
 
 _NOTHING: frozenset[str] = frozenset()
+
+
+def _fmt3(p: Sequence[float]) -> str:
+    return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
 
 
 def _quat(yaw: float) -> Quat:
@@ -257,6 +261,7 @@ class PandaWorld:
         self._states: dict[str, BodyState] = {}
         self._poses: Poses = Poses({})
         self._tallest: dict[str | None, float] = {}
+        self._restore_stdout: Callable[[], None] | None = None  # a GUI run: where C's fd 1 went
         try:
             self._build()
         except BaseException:
@@ -265,6 +270,9 @@ class PandaWorld:
 
     def _build(self) -> None:
         pb, data = import_pybullet()
+        if self.gui:  # the window's thread prints its OpenGL details on fd 1 whenever it first draws
+            # (later on a busy machine): for as long as the window is open, C's fd 1 goes to stderr
+            self._restore_stdout = divert_c_stdout()
         with quiet_fds():
             from pybullet_utils.bullet_client import BulletClient  # type: ignore[import-untyped]
 
@@ -284,8 +292,6 @@ class PandaWorld:
             if self.gui:
                 scene.aim_window(p, self.config)
                 p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 1)
-                # the window's thread prints its OpenGL details on stdout once it draws: let it, here,
-                # where fd 1 goes nowhere (a --format json reader must get only JSON)
                 p.getDebugVisualizerCamera()
                 time.sleep(GUI_SETTLE_S)
         self.arm = panda.PandaArm(p, self.scene.robot, self._tick_period, self._timing)
@@ -326,6 +332,9 @@ class PandaWorld:
             # GUI's C code says goodbye on stdout, which a --format json reader must not get.
             with contextlib.suppress(Exception), quiet_fds():
                 p.disconnect()
+        restore, self._restore_stdout = self._restore_stdout, None
+        if restore is not None:
+            restore()
 
     def _client(self) -> Any:
         if self._p is None:
@@ -410,7 +419,9 @@ class PandaWorld:
         """Apply a person's action. ``move`` puts an object at ``to`` (keeping its yaw); ``knock`` at
         ``to`` or its initial pose; ``spawn`` brings an absent object in at ``to`` or its configured
         position; ``remove`` takes it out of the scene. A held object is released first. Whatever is
-        put down stands upright and starts at rest."""
+        put down stands upright and starts at rest. An object that appears (a spawn) where another one
+        is at that moment would be thrown about by the physics: the run fails instead (RunError,
+        naming both), before anything moves."""
         p = self._client()
         b = self._bodies.get(disturbance.object)
         if b is None:
@@ -433,6 +444,13 @@ class PandaWorld:
                 self.scene.bodies.pop(b.name, None)
                 b.body = None
         elif b.body is None:  # a spawn, or a move of an object not in the scene: it appears
+            busy = self._in_the_way(o, to)
+            if busy is not None:  # appearing inside it would throw both about: the run fails, saying so
+                other, at = busy
+                raise RunError(
+                    f"{kind} {b.name}: cannot put {b.name} at {_fmt3(to)}: '{other}' is there (at "
+                    f"{_fmt3(at)}); a {kind} needs a free spot at that moment"
+                )
             b.body = scene.make_object(p, o, to, o.yaw)
             self._names[b.body] = b.name
             self.scene.bodies[b.name] = b.body
@@ -444,6 +462,25 @@ class PandaWorld:
         # Contact points are otherwise those of the last step, from before the object was moved.
         p.performCollisionDetection()
         self._refresh()
+
+    def _in_the_way(self, o: ObjectConfig, at: Vec3) -> tuple[str, Vec3] | None:
+        """The first object in the scene (by name) that ``o`` standing upright at ``at`` would share some
+        volume with, and where that object is; None when the spot is free."""
+        f = geometry.footprint(o, at, o.yaw)
+        half = o.height / 2
+        for name in sorted(self._bodies):
+            other = self._bodies[name]
+            if other.body is None or name == o.name:
+                continue
+            s = self.state(name)
+            q = s.position
+            reach = geometry.vertical_half(other.config, s.orientation)
+            if abs(q[2] - at[2]) >= half + reach - 1e-6:
+                continue
+            g = geometry.footprint(other.config, q, geometry.yaw_of(s.orientation))
+            if geometry.gap(f, g) < -1e-6:
+                return name, q
+        return None
 
     def halt(self) -> None:
         """Stop the arm where it is (hold the joints) and end any running skill; a held object stays held."""
