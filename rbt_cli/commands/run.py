@@ -231,6 +231,9 @@ def _make_folders(folders: Iterable[tuple[str, Path | None]]) -> list[Path]:
         if folder is None:
             continue
         new = [f for f in (folder, *folder.parents) if not f.exists()][::-1]
+        if folder.exists() and not folder.is_dir():
+            _remove_if_empty(made)
+            raise UsageError(f"{option}: '{folder}' is a file, not a folder: give a folder (or a new name)")
         try:
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as e:

@@ -165,3 +165,13 @@ def test_outputs_that_cannot_be_written_are_refused_before_the_run_and_leave_not
         assert r.returncode == 2, r.stderr
         assert r.stderr.splitlines()[0] == said
         assert os.listdir(tmp_path) == []  # no folder made for a refused run, no trace begun
+
+
+def test_a_snapshots_folder_that_is_a_file_is_said_so(tmp_path: Path) -> None:
+    (tmp_path / "taken").write_text("mine")
+    r = _rbt("run", CASE1, "--snapshots", str(tmp_path / "taken"))
+    assert r.returncode == 2
+    assert r.stderr.strip() == (
+        f"error: --snapshots: '{tmp_path / 'taken'}' is a file, not a folder: give a folder (or a new name)"
+    )
+    assert (tmp_path / "taken").read_text() == "mine"
