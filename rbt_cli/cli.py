@@ -61,10 +61,15 @@ def main() -> None:
     import os
     import sys
 
-    # a closed stdout or stderr (`rbt run ... >&-`): Python gives None; what would go there goes nowhere
-    for name in ("stdout", "stderr"):
-        if getattr(sys, name) is None:
-            setattr(sys, name, open(os.devnull, "w", encoding="utf-8"))  # noqa: SIM115 -- for the process
+    # a closed stderr (`2>&-`): Python gives None; what would go there goes nowhere. A closed stdout
+    # (`>&-`) is an error, as for a shell tool: the results would be lost and the exit code say success
+    if sys.stderr is None:
+        sys.stderr = open(os.devnull, "w", encoding="utf-8")  # noqa: SIM115 -- for the process
+    if sys.stdout is None:
+        sys.stderr.write(
+            "error: stdout is closed: the output would be lost (redirect it: > FILE or > /dev/null)\n"
+        )
+        raise SystemExit(1)
     import rich.console
 
     # rich's answer to a reader that left (`rbt --help | head -1`: typer's own consoles) is

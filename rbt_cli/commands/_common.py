@@ -126,25 +126,38 @@ def json_stdout(func: F) -> F:
     return func
 
 
+class Stopped(KeyboardInterrupt):
+    """SIGTERM or SIGHUP outside a run's tick loop (loading, between a bench's runs): the command ends
+    as on Ctrl-C, with 128 + the signal. Inside the loop the run's own handler takes them."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__()
+        self.signum = signum
+
+
 @contextlib.contextmanager
 def _recording_sigint() -> Iterator[None]:
     """A real Ctrl-C is recorded before it raises KeyboardInterrupt, so one raised by plugin code (no
-    signal came) is told apart (``rbt_cli.errors.not_a_fault``). An inherited "ignore" stays."""
+    signal came) is told apart (``rbt_cli.errors.not_a_fault``); SIGTERM and SIGHUP end the command as
+    Ctrl-C does. An inherited "ignore" stays."""
     forget_signals()
-    previous = None
-    main = threading.current_thread() is threading.main_thread()
-    if main and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
-        previous = signal.signal(signal.SIGINT, _on_sigint)
+    previous: dict[int, Any] = {}
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            if signal.getsignal(sig) is not signal.SIG_IGN:
+                previous[sig] = signal.signal(sig, _on_signal)
     try:
         yield
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
-def _on_sigint(signum: int, frame: Any) -> None:
+def _on_signal(signum: int, frame: Any) -> None:
     note_signal(signum)
-    raise KeyboardInterrupt
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
+    raise Stopped(signum)
 
 
 def plugin_fault_line(e: BaseException) -> str | None:
@@ -214,8 +227,10 @@ def guarded(func: F) -> F:
                 err_console.print(f"[bold red]error:[/] {markup_escape(line)}", highlight=False, emoji=False)
                 raise typer.Exit(1) from None
             if isinstance(e, (KeyboardInterrupt, Abort)):
-                err_console.print("interrupted")
-                raise typer.Exit(130) from None
+                signum = getattr(e, "signum", None) or signal.SIGINT
+                by = "" if signum == signal.SIGINT else f" by {signal.Signals(signum).name}"
+                err_console.print(f"interrupted{by}")
+                raise typer.Exit(128 + signum) from None
             if isinstance(e, SystemExit):  # rbt's own (or click's)
                 raise
             if isinstance(e, OSError):  # the system refused (a name too long, a full disk): say what

@@ -283,9 +283,9 @@ class _Loop:
 
     # -- the loop -----------------------------------------------------------------------------------
     def run(self) -> RunResult:
+        wall0 = time.perf_counter()  # before the observers start: a first video frame's time is theirs
         for o in self.observers:
             self._after(o.started, self.scenario)
-        wall0 = time.perf_counter()
         ticks = self._ticks()
         for o in self.observers:
             self._after(o.ending, self.verdict.outcome or Outcome.INTERRUPTED)

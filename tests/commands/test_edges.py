@@ -40,12 +40,16 @@ def test_a_full_disk_on_stdout_is_said() -> None:
     assert r.stderr.strip() == "error: cannot write the output: No space left on device"
 
 
-def test_a_closed_stdout_does_not_stop_the_run() -> None:
+@pytest.mark.parametrize("args", ["run {case1} -m instant", "--version", "scenarios"])
+def test_a_closed_stdout_is_an_error_not_a_silent_success(args: str) -> None:
     r = subprocess.run(
-        f"{sys.executable} -m rbt_cli run {CASE1} -m instant >&-", shell=True, capture_output=True, text=True,
-        cwd=ROOT, timeout=120,
+        f"{sys.executable} -m rbt_cli {args.format(case1=CASE1)} >&-", shell=True, capture_output=True,
+        text=True, cwd=ROOT, timeout=120,
     )  # fmt: skip
-    assert r.returncode == 0 and "internal error" not in r.stderr
+    assert r.returncode == 1
+    assert (
+        r.stderr == "error: stdout is closed: the output would be lost (redirect it: > FILE or > /dev/null)\n"
+    )
 
 
 def test_a_fifo_is_named_for_what_it_is(tmp_path: Path) -> None:
@@ -175,3 +179,27 @@ def test_a_snapshots_folder_that_is_a_file_is_said_so(tmp_path: Path) -> None:
         f"error: --snapshots: '{tmp_path / 'taken'}' is a file, not a folder: give a folder (or a new name)"
     )
     assert (tmp_path / "taken").read_text() == "mine"
+
+
+@pytest.mark.parametrize(
+    ("sig", "code", "said"), [("SIGTERM", 143, "by SIGTERM"), ("SIGHUP", 129, "by SIGHUP")]
+)
+def test_sigterm_outside_a_run_s_ticks_ends_the_command_as_ctrl_c_does(
+    tmp_path: Path, default_signals: Any, sig: str, code: int, said: str
+) -> None:
+    """A bench between its timed runs (or any command while it loads) is not killed silently."""
+    import signal
+    import time
+
+    p = subprocess.Popen(
+        [sys.executable, "-m", "rbt_cli", "bench", "case1", "--repeat", "50", "--boxes", "3", "4", "5"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_signals, cwd=tmp_path,
+    )  # fmt: skip
+    time.sleep(1.5)  # wherever it lands (loading, a timed run, between runs), the answer is the same
+    p.send_signal(getattr(signal, sig))
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == code, err
+    assert err.strip().splitlines()[-1] in (
+        f"interrupted {said}",
+        f"error: interrupted {said}: the bench stopped, no table",
+    )

@@ -83,8 +83,10 @@ def test_a_short_run_makes_a_gif_at_the_fps_rule(load_shipped, tmp_path: Path) -
         first = np.asarray(im.convert("RGB"))
         im.seek(im.n_frames - 1)
         assert (np.asarray(im.convert("RGB")) != first).any(), "the arm moved: frames differ"
-    # rendering (the world's render_s: only the video rendered) and encoding are counted
+    # rendering (the world's render_s: only the video rendered) and encoding are counted, and left
+    # out of the run's wall time, which still holds all its stepping (it came out negative)
     assert video.seconds >= result.world_stats["render_s"] > 0
+    assert result.wall_time_s >= result.step_s > 0
 
 
 @pytest.mark.sim
