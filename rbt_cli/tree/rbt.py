@@ -21,6 +21,7 @@ from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.context import RunContext, SubtaskState
 from rbt_cli.tree.instantiate import Instantiator, Plan, PlanNode
 from rbt_cli.tree.registry import BUILTIN, LeafKind, LeafRegistry
+from rbt_cli.tree.slot import SLOT_LABEL, EmptySlot
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
 from rbt_cli.worlds.base import Focuses, Observation, Vocabulary, World
 from rbt_cli.worlds.tabletop import distance, goal_value, present
@@ -216,6 +217,17 @@ class Rbt:
         and are never active again. Returns their names."""
         names = [st.name for st in self.ctx.subtasks if obj in st.objects and st.name not in self.ctx.dropped]
         self.ctx.dropped.update(names)
+        ctx = self.ctx
+        if ctx.loaded is not None and ctx.loaded.name in names and ctx.slot is not None:
+            # the loaded subtree goes: its skill is cancelled (not left to fail on an object that is
+            # gone) and the slot is empty again, until the Instantiator loads the next winner
+            old = ctx.slot
+            if old.status is Status.RUNNING:
+                old.stop(Status.INVALID)
+            empty = EmptySlot(SLOT_LABEL)
+            if isinstance(old.parent, py_trees.composites.Composite):
+                old.parent.replace_child(old, empty)
+                ctx.slot, ctx.loaded, ctx.nodes = empty, None, ctx.static_nodes + 1
         return names
 
     def retry(self) -> None:

@@ -72,6 +72,24 @@ def test_a_removed_object_no_longer_counts_toward_the_goal(load_shipped) -> None
     assert objects["b_box"]["present"] is True and objects["b_box"]["position"] == [0.4, -0.38, 0.035]
 
 
+def test_removing_the_loaded_subtasks_object_unloads_it_instead_of_failing_the_run(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    sc, index = load_shipped("case2", kind="instant")  # closest first, no preconditions
+    first = run(sc, index).order[0]
+    r = run(replace(sc, disturbances=(Disturbance("remove", first, at=1.5 / 30),)), index)
+    assert r.outcome == "goal" and events(r, "failed") == []
+    (tick, e), *_ = events(r, "disturbance")
+    assert e["dropped"] == [f"sort {first}"] and r.records[tick - 2].loaded == f"sort {first}"
+    assert r.records[tick - 1].loaded != f"sort {first}"  # its subtree went with it; the next one loads
+    assert first not in r.order[1:]
+    # case 1: the others need b_box placed: an honest deadlock saying so, not "pick b_box: not in the scene"
+    sc, index = load_shipped("case1", kind="instant")
+    r = run(replace(sc, disturbances=(Disturbance("remove", "b_box", at=1.5 / 30),)), index)
+    assert r.outcome == "deadlock" and events(r, "failed") == []
+    assert r.message.endswith(
+        "'sort g_box' needs 'b_box placed'; 'sort r_box' needs 'b_box placed', 'g_box placed'"
+    )
+
+
 class _Misplacing(InstantWorld):
     """Every place of ``victim`` succeeds, but puts it 5 cm beside its target: never placed."""
 
