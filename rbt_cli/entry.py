@@ -14,7 +14,12 @@ def main() -> None:
     try:
         from rbt_cli.cli import main as cli_main
 
-        cli_main()
+        try:
+            cli_main()
+        except SystemExit as e:  # typer's way to end: the command is done
+            _leave_stray_threads(e.code if isinstance(e.code, int) else 1)
+            raise
+        _leave_stray_threads(0)
     except KeyboardInterrupt:  # before a command's own handling is in place (it says the same)
         _say("interrupted")
         raise SystemExit(130) from None
@@ -27,6 +32,21 @@ def main() -> None:
         _quiet_stdout()
         _say(f"error: cannot write the output: {e.strerror}")
         raise SystemExit(1) from None
+
+
+def _leave_stray_threads(code: int) -> None:
+    """A thread a plugin started and left running would keep the process alive after the command
+    ended (Python waits for it at exit): say so and end without it, with the command's exit code."""
+    import threading
+
+    stray = [t for t in threading.enumerate() if t is not threading.main_thread() and not t.daemon]
+    if not stray:
+        return
+    names = ", ".join(f"'{t.name}'" for t in stray[:3])
+    _say(f"warning: a thread still runs ({names}), started by plugin code: rbt exits without waiting for it")
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        sys.stdout.flush()
+    os._exit(code)
 
 
 def _say(line: str) -> None:

@@ -57,7 +57,7 @@ def short_value(value: object, limit: int = 60) -> str:
     message whose explanation must survive."""
     try:
         text = repr(value)
-    except Exception:
+    except BaseException:  # plugin code's repr() may raise anything, SystemExit too: never ours to raise
         text = f"<{type(value).__name__} object>"
     return shorten(escape(text), limit)
 
@@ -243,7 +243,7 @@ def fault_text(e: BaseException) -> str:
     else:
         try:
             said = str(e)
-        except Exception:
+        except BaseException:  # its __str__ raised (SystemExit, KeyboardInterrupt...): not ours to raise
             said = "(its message cannot be shown)"
         text = f"{type(e).__name__}: {said}" if said else type(e).__name__
     return shorten(escape(text.replace("\n", " ")), MAX_TEXT)
@@ -320,10 +320,12 @@ def plugin_frame(e: BaseException, files: Mapping[str, str]) -> tuple[str, str]:
 
 
 def is_real(value: object) -> bool:
-    """A finite real number, not a bool (a condition where a number belongs): int, float, numpy's."""
+    """A finite real number, not a bool (a condition where a number belongs): int, float, numpy's.
+    Judged by what ``float(value)`` gives (a float subclass may convert to NaN); callers keep that
+    plain float, never the object itself (numpy scalars do not go into JSON)."""
     if type(value) is float:
         return math.isfinite(value)
-    if isinstance(value, bool) or type(value).__name__ in ("bool_", "bool"):
+    if isinstance(value, bool) or _is_numpy_bool(value):
         return False
     import numbers
 
@@ -331,10 +333,16 @@ def is_real(value: object) -> bool:
         return False
     try:
         return math.isfinite(float(value))
-    except (OverflowError, ValueError, TypeError):
+    except BaseException:  # a plugin's __float__ may raise anything
         return False
 
 
 def is_bool(value: object) -> bool:
-    """A bool, or numpy's: what a sensed condition must be (``"false"``, NaN or 1.0 is not)."""
-    return value is True or value is False or type(value).__name__ in ("bool_", "bool")
+    """A bool, or numpy's: what a sensed condition must be (``"false"``, NaN or 1.0 is not; nor a class
+    that merely calls itself ``bool_``)."""
+    return value is True or value is False or _is_numpy_bool(value)
+
+
+def _is_numpy_bool(value: object) -> bool:
+    kind = type(value)
+    return kind.__module__ == "numpy" and kind.__name__ in ("bool", "bool_")

@@ -149,8 +149,8 @@ def _recording_sigint() -> Iterator[None]:
     try:
         yield
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
 
 
 def _on_signal(signum: int, frame: Any) -> None:
@@ -227,7 +227,7 @@ def guarded(func: F) -> F:
                 err_console.print(f"[bold red]error:[/] {markup_escape(line)}", highlight=False, emoji=False)
                 raise typer.Exit(1) from None
             if isinstance(e, (KeyboardInterrupt, Abort)):
-                signum = getattr(e, "signum", None) or signal.SIGINT
+                signum: int = getattr(e, "signum", None) or signal.SIGINT
                 by = "" if signum == signal.SIGINT else f" by {signal.Signals(signum).name}"
                 err_console.print(f"interrupted{by}")
                 raise typer.Exit(128 + signum) from None

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 from py_trees.behaviour import Behaviour
 
+from rbt_cli.errors import MAX_TEXT, escape, short_value, shorten
 from rbt_cli.events import Event, FailureReason
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
@@ -172,7 +173,9 @@ class LeafContext:
         return self._ctx.skill(verb, params)
 
     def note_failure(self, reason: str, code: FailureReason | None = None) -> None:
-        self._ctx.note_failure(reason, code)
+        # a plugin's reason: text, escaped and shortened (it goes into every trace line and message)
+        text = reason if isinstance(reason, str) else short_value(reason)
+        self._ctx.note_failure(shorten(escape(text), MAX_TEXT), code)
 
     def note_start(self, label: str) -> None:
         self._ctx.note_start(label)

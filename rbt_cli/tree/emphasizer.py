@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from py_trees.common import Status
 
-from rbt_cli.errors import PriorityFault, short_value
+from rbt_cli.errors import PriorityFault, is_real, short_value
 from rbt_cli.events import Event, EventKind
 from rbt_cli.tree.context import PriorityFunction, RunContext, SubtaskState
 from rbt_cli.tree.leaves import LeanBehaviour
@@ -68,6 +68,11 @@ class Emphasizer(LeanBehaviour):
                 continue
             theta = st.theta(bb)
             p = f(theta, st.theta_min, st.theta_max)
+            if type(p) is not float:  # a plugin's (numpy, Fraction, a float subclass): kept as a plain
+                plain = _plain(p)  # float, judged by what float() gives (the trace takes only those)
+                if plain is None:
+                    raise PriorityFault(self._bad(st, theta, p))
+                p = plain
             try:  # every priority, the built-in's too: a NaN value of a world would otherwise deadlock
                 ok = 0.0 <= p <= 1.0  # False for NaN
             except (TypeError, ValueError):  # None, a text, an array: not a number at all
@@ -121,3 +126,10 @@ class Emphasizer(LeanBehaviour):
             return False
         prios = self.ctx.bb.priorities
         return (prios[best.name] or 0.0) - (prios[loaded.name] or 0.0) > policy.margin
+
+
+def _plain(p: object) -> float | None:
+    """A plugin priority as a plain float when it is a finite real number (a bool counts: 0 or 1)."""
+    if isinstance(p, bool) or is_real(p):
+        return float(p)  # type: ignore[arg-type]
+    return None

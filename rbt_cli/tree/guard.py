@@ -21,7 +21,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Mapping
 from functools import cache
-from typing import Any
+from typing import Any, NoReturn
 
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status
@@ -39,7 +39,15 @@ from rbt_cli.errors import (
     plugin_frame,
     short_value,
 )
-from rbt_cli.worlds.base import Observation, SkillState, SkillStatus, Vocabulary, WorldConfig, WorldKind
+from rbt_cli.worlds.base import (
+    ObjectState,
+    Observation,
+    SkillState,
+    SkillStatus,
+    Vocabulary,
+    WorldConfig,
+    WorldKind,
+)
 
 #: what a leaf's update() may return
 RESULTS = (Status.SUCCESS, Status.FAILURE, Status.RUNNING)
@@ -179,6 +187,21 @@ def stimulus(plugin: str, kind: str, subtask: str, theta: Any) -> Callable[[Any]
 
 # -- worlds ----------------------------------------------------------------------------------------------
 
+
+def _plain_pose(state: Any) -> ObjectState | None:
+    """``state`` as an ObjectState of plain floats, or None when it is not a pose of finite numbers."""
+    try:
+        position, orientation = tuple(state.position), tuple(state.orientation)
+        numbers = (*position, *orientation)
+        if len(position) != 3 or len(orientation) != 4 or not all(is_real(v) for v in numbers):
+            return None
+        x, y, z = (float(v) for v in position)
+        qx, qy, qz, qw = (float(v) for v in orientation)
+        return ObjectState((x, y, z), (qx, qy, qz, qw), bool(state.present))
+    except (AttributeError, TypeError, ValueError):
+        return None
+
+
 _OPTIONAL = ("focus", "render", "frame", "retreat", "time_breakdown")
 
 
@@ -291,16 +314,44 @@ class GuardedWorld:
         return self._world.tick_period  # type: ignore[no-any-return]
 
     def sense(self) -> Observation:
+        """The plugin world's observation, checked and rebuilt of plain Python values (a numpy float
+        or bool, a dict subclass, an Observation subclass goes no further than here: the trace and the
+        JSON summary take only plain ones)."""
         obs: Observation = self._world.sense()
-        if type(obs) is not Observation and not isinstance(obs, Observation):
+        if not isinstance(obs, Observation):
             self._bad("sense()", f"returned {short_value(obs)}, not an Observation")
-        for label, v in obs.conditions.items():
-            if v is not True and v is not False and not is_bool(v):
+        conditions, values = obs.conditions, obs.values
+        if not isinstance(conditions, Mapping) or not isinstance(values, Mapping):
+            self._bad("sense()", "conditions and values must be mappings {label: bool} and {name: number}")
+        plain_conditions: dict[str, bool] = {}
+        for label, v in conditions.items():
+            if not is_bool(v):
                 self._bad("sense()", f"condition '{label}' is {short_value(v)}, not true or false")
-        for label, x in obs.values.items():
+            plain_conditions[str(label)] = bool(v)
+        plain_values: dict[str, float] = {}
+        for label, x in values.items():
             if not is_real(x):
                 self._bad("sense()", f"value '{label}' is {short_value(x)}, not a finite number")
-        return obs
+            plain_values[str(label)] = float(x)
+        if not is_real(obs.time) or float(obs.time) < 0:
+            self._bad("sense()", f"time is {short_value(obs.time)}, not a finite number of seconds from 0")
+        objects: dict[str, ObjectState] = {}
+        for name, state in obs.objects.items():
+            pose = _plain_pose(state)
+            if pose is None:
+                self._bad("sense()", f"the pose of '{name}' is not finite numbers ({short_value(state)})")
+            else:
+                objects[str(name)] = pose
+        gripper = obs.gripper
+        if gripper is not None:
+            if len(gripper) != 3 or not all(is_real(v) for v in gripper):
+                self._bad("sense()", f"the gripper is at {short_value(gripper)}, not [x, y, z]")
+            gx, gy, gz = (float(v) for v in gripper)
+            gripper = (gx, gy, gz)
+        holding = obs.holding if obs.holding is None or isinstance(obs.holding, str) else str(obs.holding)
+        return Observation(
+            float(obs.time), plain_conditions, plain_values, holding, objects, obs.skill, gripper
+        )
 
     def step(self) -> None:
         self._world.step()
@@ -320,7 +371,7 @@ class GuardedWorld:
     def close(self) -> None:
         self._world.close()
 
-    def _bad(self, hook: str, text: str) -> None:
+    def _bad(self, hook: str, text: str) -> NoReturn:
         raise PluginFault(self._plugin, hook, text)
 
 

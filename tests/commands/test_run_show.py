@@ -207,7 +207,7 @@ def test_run_refuses_an_output_folder_it_cannot_create(tmp_path: Path) -> None:
         app, ["run", str(ROOT / "scenarios/case1.json"), "-m", "instant", "--trace", str(blocker / "t.jsonl")]
     )
     assert result.exit_code == 2, result.output
-    assert f"--trace: cannot create the folder '{blocker}'" in result.stderr
+    assert f"--trace: '{blocker}' is a file, not a folder: give a folder (or a new name)" in result.stderr
     assert "internal error" not in result.output
 
 
