@@ -99,6 +99,8 @@ def without_invalid(data: Any, kinds: Mapping[str, WorldKind]) -> Any | None:
         if e.validator == "additionalProperties" and isinstance(e.instance, dict):
             allowed = set(e.schema.get("properties", {}))
             cuts.update((*path, k) for k in e.instance if k not in allowed)
+        elif path[:1] == ("disturbances",) and len(path) >= 2:
+            cuts.add(path[:2])  # a disturbance is checked whole: without its bad 'to' it would need one
         elif e.validator == "required" or not path:
             return None
         else:

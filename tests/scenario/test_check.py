@@ -96,3 +96,14 @@ def test_a_schema_error_does_not_hide_the_other_problems(tmp_path: Path) -> None
         "world.objects[0]",
         "world.tick_hz",
     ]
+
+
+def test_a_bad_disturbance_is_one_problem_not_a_follow_on_chain(tmp_path: Path) -> None:
+    doc = json.loads((ROOT / "scenarios/disturbance.json").read_text())
+    doc["ltm"] = str(ROOT / "ltm")
+    doc["disturbances"][0]["to"] = [0.45, 0.2]  # positions take [x, y]; a 'to' does not
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    assert [(p.path, p.message) for p in check_scenario(path, builtin_registry()).errors] == [
+        ("disturbances[0].to", "must be [x, y, z] (three numbers, metres)")  # not also "a move needs a 'to'"
+    ]

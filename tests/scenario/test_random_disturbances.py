@@ -151,7 +151,7 @@ def test_low_above_high_is_a_located_error(tmp_path: Path) -> None:
             "unknown field 'normal' (did you mean 'uniform'?)",
         ),
         ("to", "rand", "disturbances[0].to", "'random' was expected"),
-        ("to", [0.4, 0.3], "disturbances[0].to", "[0.4, 0.3] is too short"),
+        ("to", [0.4, 0.3], "disturbances[0].to", "must be [x, y, z] (three numbers, metres)"),
     ],
 )
 def test_malformed_random_forms_are_located_schema_errors(
