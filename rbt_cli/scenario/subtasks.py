@@ -3,7 +3,9 @@ against the LTM and against what the world senses (its vocabulary), every proble
 
 from __future__ import annotations
 
+import collections
 import itertools
+import math
 from collections.abc import Callable, Mapping, Sequence
 from collections.abc import Set as AbstractSet
 from typing import Any
@@ -15,6 +17,7 @@ from rbt_cli.ltm.model import ActionRef, LtmIndex
 from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.ltm.template import compile_pattern, substitute
 from rbt_cli.scenario import random_draws
+from rbt_cli.scenario.world import floor_under, resting_problem, spawn_overlaps
 from rbt_cli.tree.registry import SensedKind
 from rbt_cli.tree.spec import SLOT_LABEL, Stimulus, SubtaskSpec
 from rbt_cli.worlds import geometry, tabletop
@@ -291,6 +294,7 @@ def parse_disturbances(
     names = set(vocabulary.objects)
     absent = {o.name for o in world.objects if not o.present}
     spawned = {d["spawn"] for d in raw if "spawn" in d}
+    spawns = collections.Counter(d["spawn"] for d in raw if "spawn" in d)
     out = []
     for i, d in enumerate(raw):
         where = f"disturbances[{i}]"
@@ -317,16 +321,29 @@ def parse_disturbances(
             )
         elif "delay" in d and "when" not in d:
             err("delay", "'delay' counts from when 'when' first holds: with 'at', add it to 'at' instead")
-        if kind in ("move", "knock") and d.get("when") == tabletop.picked(obj):
+        when = d.get("when")
+        if kind == "spawn" and when is not None and obj in when.split(" ") and spawns.get(obj, 0) == 1:
             err(
                 "when",
-                f"{kind}s '{obj}' while it is held ('{d['when']}'): a person cannot take an object out of "
-                f"the hand here, and the instant world never senses it picked; disturb it at rest instead "
-                f"(e.g. 'when': '{obj} placed' or an object 'in' a place, or 'at' a time)",
+                f"spawns '{obj}' when '{when}' first holds, but '{obj}' is not in the scene until this "
+                f"spawn: '{when}' can never hold, and the run would idle until its budget runs out (give "
+                f"'at' a time, or a 'when' about other objects)",
             )
         draws = _Draws(shown, where, world, i, errors)
         at = draws.seconds("at", d.get("at"))
         delay = draws.seconds("delay", d.get("delay", 0.0))
+        if (
+            kind in ("move", "knock")
+            and when == tabletop.picked(obj)
+            and not (delay is not None and delay > 0)
+        ):
+            err(
+                "when",
+                f"{kind}s '{obj}' while it is held ('{when}'): a person cannot take an object out of "
+                f"the hand here, and the instant world never senses it picked; disturb it at rest instead "
+                f"(e.g. 'when': '{obj} placed' or an object 'in' a place, 'at' a time, or a 'delay' after "
+                f"the grasp)",
+            )
         to: Vec3 | None = None
         if d.get("to") == "random":
             to = draws.point(kind, obj, region, accept)
@@ -419,12 +436,17 @@ def goal_problems(
     """``(errors, warnings)`` of goals that can never all be reached: preconditions in a cycle (error);
     a precondition that no subtask's postcondition, no disturbance and no initial state makes true
     (warning); an object bound to two goals that cannot both hold (error); a subtask binding an object
-    that is never present (error); a timed disturbance after the sim-time budget (warning)."""
+    that is never present (error); a timed disturbance after the sim-time budget (warning). Also: two
+    objects on one top, ``on`` goals in a cycle of any length, ``a placed`` on the table with ``a on b``
+    (errors); a spawn onto another object's start (an error, a warning when a subtask moves that object
+    away); a ``remove`` of what a remaining subtask's precondition needs (warning; a remove never counts
+    as making a precondition true); a disturbance keyed on ``X picked`` (warning: instant mode never
+    senses it)."""
     errors: list[Problem] = []
     warnings: list[Problem] = []
     names = set(world.names)
     spawned = {d.object for d in disturbances if d.kind == "spawn"}
-    touched = {d.object for d in disturbances}
+    touched = {d.object for d in disturbances if d.kind != "remove"}  # a remove only takes away
     absent = {o.name for o in world.objects if not o.present}
     for i, st in enumerate(subtasks):
         for key, value in st.bindings:
@@ -434,6 +456,10 @@ def goal_problems(
                     f'spawn disturbance, or drop "present": false)'
                 )
                 errors.append(Problem(shown, st.name, f"subtasks[{i}].bind.{key}", message))
+    moves = _movers(subtasks, world)
+    problems, said = spawn_overlaps(shown, world, disturbances, moves)
+    errors.extend(problems)
+    warnings.extend(said)
     if any(not st.post for st in subtasks):  # a template not known (reported): what it makes true is not
         subtasks = ()  # known either, so no word on preconditions
     labels = {lbl for st in subtasks for lbl in (*st.pre, *st.post)}
@@ -480,7 +506,23 @@ def goal_problems(
             )
         errors.append(Problem(shown, subtasks[first].name, f"subtasks[{first}].pre[{j}]", message))
     errors.extend(_contradictions(shown, subtasks, world, names))
+    warnings.extend(_removed_needs(shown, subtasks, disturbances, providers))
+    picked = compile_pattern(tabletop.PICKED)
     for i, d in enumerate(disturbances):
+        m = picked.match(d.when or "")
+        if m is not None and m.group("a") in names and (d.delay > 0 or d.kind in ("spawn", "remove")):
+            after = (
+                f"{d.delay:g} s after '{d.when}' first holds"
+                if d.delay > 0
+                else f"when '{d.when}' first holds"
+            )
+            message = (
+                f"fires {after}: the simulator senses '{m.group('a')}' picked while the hand holds it, but "
+                "the instant world's pick and place finish within one tick, so it never senses it picked "
+                "and in --mode instant this never fires (key it on a condition at rest, e.g. "
+                f"'{m.group('a')} placed', for both worlds to agree)"
+            )
+            warnings.append(Problem(shown, d.object, f"disturbances[{i}].when", message, severity="warning"))
         if d.at is not None and d.at > sim_time_s:
             message = (
                 f"fires at {d.at:g} s of sim time, after the budget's {sim_time_s:g} s: it never happens "
@@ -488,6 +530,63 @@ def goal_problems(
             )
             warnings.append(Problem(shown, d.object, f"disturbances[{i}].at", message, severity="warning"))
     return errors, warnings
+
+
+def _movers(subtasks: Sequence[SubtaskSpec], world: WorldConfig) -> dict[str, str]:
+    """object -> the first subtask that binds it with a postcondition putting it somewhere (placed, in
+    a place, on another object): that subtask moves it away from its start."""
+    names = set(world.names)
+    out: dict[str, str] = {}
+    for st in subtasks:
+        bound = {v for _, v in st.bindings}
+        for lbl in st.post:
+            a = _goal_object(lbl)
+            if a is not None and a in names and a in bound:
+                out.setdefault(a, st.name)
+    return out
+
+
+def _goal_object(label: str) -> str | None:
+    """The object a goal label puts somewhere (``a placed``, ``a on b``, ``a in c``), if it is one."""
+    for pattern in (tabletop.PLACED, tabletop.ON, tabletop.IN):
+        m = compile_pattern(pattern).match(label)
+        if m is not None:
+            return m.group("a")
+    return None
+
+
+def _removed_needs(
+    shown: str,
+    subtasks: Sequence[SubtaskSpec],
+    disturbances: Sequence[Disturbance],
+    providers: Mapping[str, Sequence[int]],
+) -> list[Problem]:
+    """A ``remove`` of an object that a precondition of a subtask that stays (it does not bind the
+    object) needs: the label names the object, or only subtasks binding it (dropped with it) make it
+    true. A warning at the disturbance: unless that subtask is done by then, it can never start."""
+    out: list[Problem] = []
+    for k, d in enumerate(disturbances):
+        if d.kind != "remove":
+            continue
+        x = d.object
+        for i, st in enumerate(subtasks):
+            if x in {v for _, v in st.bindings}:
+                continue  # dropped with it
+            for j, lbl in enumerate(st.pre):
+                givers = providers.get(lbl, ())
+                names_it = x in lbl.split(" ")
+                if not names_it and not (
+                    givers and all(x in {v for _, v in subtasks[g].bindings} for g in givers)
+                ):
+                    continue
+                why = "" if names_it else f" (only subtasks binding '{x}', dropped with it, make it true)"
+                message = (
+                    f"removes '{x}': '{lbl}', which '{st.name}' needs (subtasks[{i}].pre[{j}]), can then "
+                    f"never hold{why}; unless '{st.name}' is done by then, it never starts or its subtree "
+                    f"fails (remove '{x}' later, or drop the precondition)"
+                )
+                out.append(Problem(shown, x, f"disturbances[{k}].remove", message, severity="warning"))
+    return out
 
 
 def _cycles(needs: Mapping[int, Sequence[tuple[int, str]]]) -> list[list[int]]:
@@ -552,18 +651,49 @@ def _contradictions(
         )
 
     out: list[Problem] = []
+    on_goals: dict[tuple[str, str], tuple[int, int]] = {}
+    for i, j, a, rel, o in goals:
+        if rel == "on" and a != o and o in names:
+            on_goals.setdefault((a, o), (i, j))
+    in_cycle = _on_cycles(shown, subtasks, on_goals, out)
+    tops: dict[str, tuple[str, int, int]] = {}  # top -> the first object bound on it, and where
+    for (a, o), (i, j) in on_goals.items():
+        if (a, o) in in_cycle:
+            continue
+        if o in tops and tops[o][0] != a:
+            b, k, n = tops[o]
+            message = (
+                f"'{subtasks[i].post[j]}' cannot hold with '{subtasks[k].post[n]}' "
+                f"(subtasks[{k}].post[{n}]): '{o}''s top holds one object ('place A on B' centres each on "
+                f"it, so '{a}' and '{b}' would take the same spot)"
+            )
+            out.append(Problem(shown, subtasks[i].name, f"subtasks[{i}].post[{j}]", message))
+        tops.setdefault(o, (a, i, j))
     first: dict[str, tuple[int, int, str]] = {}  # object -> where its first place goal is, and the place
     for i, j, a, rel, o in goals:
         place = o if rel == "in" else (place_of.get(o, "") if rel == "on" else "")
         where = f"subtasks[{i}].post[{j}]"
         label = subtasks[i].post[j]
-        if rel == "on" and (o, a) in {(x, y) for _, _, x, r, y in goals if r == "on"}:
-            if a < o:
-                message = f"'{label}' cannot hold with '{o} on {a}': two objects cannot each be on the other"
-                out.append(Problem(shown, subtasks[i].name, where, message))
+        if rel == "on" and (a, o) in in_cycle:
             continue
         if rel == "placed":
-            t = world.object(a).target
+            oa = world.object(a)
+            t = oa.target
+            for (x, b), (k, n) in on_goals.items():
+                if (
+                    x != a
+                    or t is None
+                    or not all(math.isfinite(v) for v in t)
+                    or resting_problem(world, oa, t, ()) is not None
+                ):
+                    continue  # (a target resting on objects, or a bad one: reported elsewhere)
+                floor = floor_under(oa, t, oa.yaw, world.containers)
+                on = "the table" if floor is None else f"the floor of '{floor.name}'"
+                message = (
+                    f"'{label}' cannot hold with '{subtasks[k].post[n]}' (subtasks[{k}].post[{n}]): '{a}''s "
+                    f"target {fmt(t)} rests on {on}, not on '{b}''s top"
+                )
+                out.append(Problem(shown, subtasks[i].name, where, message))
             for (x, c), (k, n) in inside.items():
                 ar = area(c)
                 if x == a and t is not None and ar is not None and not geometry.inside(ar, t):
@@ -584,6 +714,41 @@ def _contradictions(
             out.append(Problem(shown, subtasks[i].name, where, message))
         first.setdefault(a, (i, j, place))
     return out
+
+
+def _on_cycles(
+    shown: str,
+    subtasks: Sequence[SubtaskSpec],
+    on_goals: Mapping[tuple[str, str], tuple[int, int]],
+    out: list[Problem],
+) -> set[tuple[str, str]]:
+    """The ``a on b`` goals that form a cycle of any length (``a on b``, ``b on c``, ``c on a``): one
+    error per cycle, at its goal of the alphabetically first object, into ``out``; the goals in a cycle
+    are returned (no further word on them)."""
+    objects = sorted({x for pair in on_goals for x in pair})
+    number = {n: k for k, n in enumerate(objects)}
+    needs: dict[int, list[tuple[int, str]]] = {}
+    for a, b in on_goals:
+        needs.setdefault(number[a], []).append((number[b], f"{a} on {b}"))
+    found: set[tuple[str, str]] = set()
+    for cycle in _cycles(needs):
+        names = [objects[k] for k in cycle]
+        pairs = list(zip(names, [*names[1:], names[0]], strict=True))
+        found.update(pairs)
+        i, j = on_goals[pairs[0]]
+        label = subtasks[i].post[j]
+        if len(pairs) == 2:
+            other = f"{pairs[1][0]} on {pairs[1][1]}"
+            message = f"'{label}' cannot hold with '{other}': two objects cannot each be on the other"
+        else:
+            rest = [f"'{subtasks[k].post[n]}'" for k, n in (on_goals[p] for p in pairs[1:])]
+            chain = " on ".join([*names, names[0]])
+            message = (
+                f"'{label}' cannot hold with {', '.join(rest[:-1])} and {rest[-1]}: the 'on' goals form a "
+                f"cycle ({chain}), and no object can rest on one that rests on it"
+            )
+        out.append(Problem(shown, subtasks[i].name, f"subtasks[{i}].post[{j}]", message))
+    return found
 
 
 def fmt(p: Sequence[float]) -> str:

@@ -7,7 +7,8 @@ of SPEC §5, and its postconditions.
   top is smaller than ``a`` (also ``{a} on {b}`` postconditions); ``push {a} into {c}`` of a container;
 - more objects bound for a container or region (``{a} in {c}`` postconditions, ``place {a} in {c}``,
   ``push {a} into {r}``) than fit, where the world kind reaches: packed as the worlds find free spots
-  (:func:`geometry.free_spot`); an object that starts there takes its room and needs no spot;
+  (:func:`geometry.free_spot`); an object that starts there takes its room and needs no spot, unless a
+  subtask takes it out (bound for another place, placed on a target outside, or on another object);
 - a target overlapping another object's start position: an error when no subtask picks or pushes
   that object, a warning when one does (it must leave first);
 - conditions inside the plan that name an object on itself, or ``{a} placed`` without a target.
@@ -84,6 +85,10 @@ class _Tasks:
         self.bound: dict[str, dict[str, None]] = {c: {} for c in world.places}
         #: object -> the first subtask whose plan picks or pushes it
         self.moved: dict[str, str] = {}
+        #: the objects some subtask's postcondition wants on their targets
+        self.placed: set[str] = set()
+        #: (a, b): some subtask puts a on b
+        self.stacked: set[tuple[str, str]] = set()
 
     def err(self, node: str, where: str, message: str) -> None:
         self.errors.append(Problem(self.shown, node, where, message))
@@ -107,6 +112,7 @@ class _Tasks:
             skill, params = found
             if skill.verb in ("pick", "push"):
                 self.moved.setdefault(params["a"], spec.name)
+                self.own_pre(i, spec, node.name, skill.verb, params["a"], said)
             message = self.action(skill, params, stacks, spec.pre)
             if message is not None and message not in said:
                 said.add(message)
@@ -120,11 +126,48 @@ class _Tasks:
             m = compile_pattern(tabletop.IN).match(label)
             if m is not None and m.group("a") in names and m.group("c") in self.bound:
                 self.bound[m.group("c")].setdefault(m.group("a"))
+            m = compile_pattern(tabletop.PLACED).match(label)
+            if m is not None and m.group("a") in names:
+                self.placed.add(m.group("a"))
+        self.stacked.update(stacks)
         for a, b in stacks:
             oa, ob = world.object(a), world.object(b)
             if not fits_on(oa, ob):
                 message = f"puts '{a}' ({_dims(oa)}) on '{b}', whose top ({_dims(ob)}) is smaller"
                 self.err(spec.name, where, message)
+
+    def own_pre(self, i: int, spec: SubtaskSpec, action: str, verb: str, x: str, said: set[str]) -> None:
+        """A precondition of the subtask that its own ``pick``/``push`` of ``x`` makes false: ``Y on x``
+        (the pick carries Y: an error), ``gripper empty`` for a pick, or ``x placed``/``x on B``/``x in
+        C`` (x is lifted: warnings). The preconditions are checked at every tick of its subtree."""
+        for j, lbl in enumerate(spec.pre):
+            where = f"subtasks[{i}].pre[{j}]"
+            m = compile_pattern(tabletop.ON).match(lbl)
+            if m is not None and m.group("b") == x and m.group("a") != x:
+                y = m.group("a")
+                message = (
+                    f"'{action}' moves '{x}' while its precondition '{lbl}' keeps '{y}' on it: that would "
+                    f"carry '{y}' along or knock it off (put '{x}' in place before '{y}' goes on it, or drop "
+                    "the precondition)"
+                )
+                if message not in said:
+                    said.add(message)
+                    self.err(spec.name, where, message)
+                continue
+            if verb != "pick":
+                continue
+            about_x = any(
+                (m := compile_pattern(p).match(lbl)) is not None and m.group("a") == x
+                for p in (tabletop.PLACED, tabletop.ON, tabletop.IN)
+            )
+            if lbl == tabletop.GRIPPER_EMPTY or about_x:
+                message = (
+                    f"'{lbl}' is made false by its own '{action}': the preconditions are checked at every "
+                    "tick while the subtask runs, so its subtree fails as soon as it picks (drop it from pre)"
+                )
+                if message not in said:
+                    said.add(message)
+                    self.errors.append(Problem(self.shown, spec.name, where, message, severity="warning"))
 
     def action(
         self,
@@ -185,14 +228,12 @@ class _Tasks:
             else:
                 area, room, where = world.regions[place], REGION_ROOM, f"world.regions.{place}"
                 floor = world.table_height
-            there = {o.name for o in world.objects if o.present and within(geometry.footprint(o), area)}
-            occupied = [
-                geometry.footprint(o)
-                for o in world.objects
-                if o.present
-                and (o.name not in names or o.name in there)
-                and within(geometry.footprint(o), area)
+            inside = [o for o in world.objects if o.present and within(geometry.footprint(o), area)]
+            there = {o.name for o in inside}
+            stays = [
+                o for o in inside if o.name in names or not self.leaves(o, place, area, there | set(names))
             ]
+            occupied = [geometry.footprint(o) for o in stays]
             if container is not None:  # '{a} in {c}' wants the centre below the wall top
                 for n in names:
                     o = world.object(n)
@@ -226,11 +267,28 @@ class _Tasks:
                     if there & set(names)
                     else ""
                 )
+                others = [o.name for o in stays if o.name not in names]
+                beside = (
+                    f" beside {listed(others)}, which {'starts' if len(others) == 1 else 'start'} there and "
+                    "no subtask takes out"
+                    if others
+                    else ""
+                )
                 message = (
-                    f"{bound} bound for it ({listed(to_go)}){already}, but only {fit} {said}{reach}: "
+                    f"{bound} bound for it ({listed(to_go)}){already}, but only {fit} {said}{reach}{beside}: "
                     f"no room left for {listed(left)}"
                 )
                 self.err(place, where, message)
+
+    def leaves(self, o: ObjectConfig, place: str, area: Region, here: set[str]) -> bool:
+        """Whether a subtask takes ``o`` (starting in ``place``) out of it: bound for another place, on
+        its target outside ``area``, or on an object not in ``place`` (``here``: those starting in it or
+        bound for it)."""
+        if any(o.name in names for other, names in self.bound.items() if other != place):
+            return True
+        if o.name in self.placed and o.target is not None and not geometry.inside(area, o.target):
+            return True
+        return any(b not in here for a, b in self.stacked if a == o.name)
 
     def blocked_targets(self) -> None:
         """A target that overlaps another object's start position: an error when no subtask moves that

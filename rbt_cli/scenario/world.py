@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -496,8 +496,8 @@ def check_destinations(
     """``(errors, warnings)`` of where the disturbances put objects: a ``move``'s or ``knock``'s ``to``
     and a ``spawn``'s spot (its ``to``, or its position) get the checks of a start position, by the
     same functions (:func:`resting_problem`; the world kind's own ``check``, e.g. the Panda's reach, of
-    the object standing there). A spawn onto another object's start position is an error; a move or
-    knock onto one a warning (that object may have left by then)."""
+    the object standing there). A move or knock onto another object's start position is a warning
+    (that object may have left by then); a spawn onto one is :func:`spawn_overlaps`'s to say."""
     errors: list[Problem] = []
     warnings: list[Problem] = []
     objs = {o.name: (i, o) for i, o in enumerate(cfg.objects)}
@@ -521,11 +521,8 @@ def check_destinations(
             message = resting_problem(cfg, o, p, stands)
             if message is not None:
                 errors.append(Problem(shown, d.object, where, f"{what} {message}"))
-        count, found = starts.overlapping(o, p, skip=i, limit=MAX_NAMED)
-        if count and d.kind == "spawn":
-            message = f"{what} {overlaps_message(count, found, 'at its start')}: spawn it on a free spot"
-            errors.append(Problem(shown, d.object, where, message))
-        elif count:
+        count, found = (0, []) if d.kind == "spawn" else starts.overlapping(o, p, skip=i, limit=MAX_NAMED)
+        if count:  # (a spawn's: spawn_overlaps, which knows what the subtasks move)
             message = (
                 f"{what} {overlaps_message(count, found, 'at its start')}: unless that has left by then, "
                 "the two collide"
@@ -537,4 +534,42 @@ def check_destinations(
         for problem in kind.check(alone):
             if problem.path == "objects[0].position":
                 errors.append(Problem(shown, d.object, where, f"{d.kind} {d.object}: {problem.message}"))
+    return errors, warnings
+
+
+def spawn_overlaps(
+    shown: str, cfg: WorldConfig, disturbances: Sequence[Disturbance], moved: Mapping[str, str]
+) -> tuple[list[Problem], list[Problem]]:
+    """``(errors, warnings)`` of spawns onto another object's start position (the spawn's ``to``, or its
+    own position): an error when nothing moves that object, a warning when a subtask does (``moved``:
+    object -> the subtask that moves it away; it must have left by then)."""
+    errors: list[Problem] = []
+    warnings: list[Problem] = []
+    objs = {o.name: (i, o) for i, o in enumerate(cfg.objects)}
+    starts = Near(
+        [(i, o, o.position) for i, o in enumerate(cfg.objects) if o.present and _finite(o.position)]
+    )
+    for k, d in enumerate(disturbances):
+        if d.kind != "spawn" or d.object not in objs:
+            continue
+        i, o = objs[d.object]
+        p = d.to if d.to is not None else o.position
+        if not _finite(p):
+            continue
+        count, found = starts.overlapping(o, p, skip=i)
+        if not count:
+            continue
+        where = f"disturbances[{k}].to" if d.to is not None else f"disturbances[{k}].spawn"
+        what = f"spawn {d.object}: {fmt(p)} {overlaps_message(count, found[:MAX_NAMED], 'at its start')}"
+        staying = [q.name for _, q, _ in found if q.name not in moved]
+        if staying:
+            message = f"{what}, and no subtask moves '{staying[0]}': spawn it on a free spot"
+            errors.append(Problem(shown, d.object, where, message))
+        else:
+            q = found[0][1].name
+            message = (
+                f"{what}: '{q}' must leave first ('{moved[q]}' moves it); unless it has left by then, the "
+                "two collide"
+            )
+            warnings.append(Problem(shown, d.object, where, message, severity="warning"))
     return errors, warnings

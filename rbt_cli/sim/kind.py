@@ -13,6 +13,10 @@ from rbt_cli.sim.layout import reach_problem, reachable
 from rbt_cli.worlds import tabletop
 from rbt_cli.worlds.base import WALL, Vec3, World, WorldConfig, WorldKind
 
+#: How far (m) the fingertips reach below the grasp point, with the skills' margin
+#: (``skills.TIP_CLEARANCE``): a ``gripper_start`` lower over the table top puts the hand inside the table.
+FINGERTIPS = 0.013
+
 
 def _fmt(p: tuple[float, ...]) -> str:
     return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
@@ -26,8 +30,8 @@ def _beyond(point: Vec3, base: Vec3) -> str | None:
 
 
 def check(config: WorldConfig) -> list[Problem]:
-    """The physics rate, the Panda's reach and the room in containers and regions (paths relative to
-    the scenario's ``world``)."""
+    """The physics rate, the Panda's reach (also of ``gripper_start``, which must be above the table
+    top) and the room in containers and regions (paths relative to the scenario's ``world``)."""
     problems: list[Problem] = []
     s = sim_settings.SimSettings.of(config.settings)
     message = sim_settings.ratio_problem(s.physics_hz, config.tick_hz)
@@ -36,7 +40,15 @@ def check(config: WorldConfig) -> list[Problem]:
     base = config.robot_base
     if not all(math.isfinite(v) for v in base):
         return problems
-    if not reachable(config.gripper_start, base):
+    start = config.gripper_start
+    low = config.table_height + FINGERTIPS
+    if all(math.isfinite(v) for v in start) and start[2] < low:
+        message = (
+            f"{_fmt(start)} is inside the table: z must be at least {low:.3f} (table_height + "
+            f"{FINGERTIPS:.3f} m: the fingertips reach 1.1 cm below the grasp point)"
+        )
+        problems.append(Problem("", "", "gripper_start", message))
+    elif not reachable(config.gripper_start, base):
         message = f"{_fmt(config.gripper_start)} is beyond the Panda's reach from its base at {_fmt(base)}"
         why = reach_problem(config.gripper_start, base)
         problems.append(Problem("", "", "gripper_start", f"{message}: {why}"))

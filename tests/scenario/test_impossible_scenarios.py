@@ -69,9 +69,6 @@ def test_disturbance_destinations_get_the_checks_of_a_start_position(tmp_path: P
     s = str(path)
     report = check(path)
     assert errors(report) == [
-        (s, "late", "disturbances[3].to",
-         "spawn late: [0.400, 0.000, 0.025] overlaps 'cube' at [0.400, 0.000, 0.025] at its start: spawn it "
-         "on a free spot"),
         (s, "other", "disturbances[0].to",
          "move other: [0.400, 0.300, -0.100] is inside the table: z must be at least 0.025 (table_height + "
          "half its height)"),
@@ -92,11 +89,14 @@ def test_disturbance_destinations_get_the_checks_of_a_start_position(tmp_path: P
         (s, "other", "disturbances[4].to",
          "move other: [0.420, 0.000, 0.025] overlaps 'cube' at [0.400, 0.000, 0.025] at its start: unless "
          "that has left by then, the two collide"),
+        # 'sort cube' moves the cube away: a warning, as for a move (item 7)
+        (s, "late", "disturbances[3].to",
+         "spawn late: [0.400, 0.000, 0.025] overlaps 'cube' at [0.400, 0.000, 0.025] at its start: 'cube' "
+         "must leave first ('sort cube' moves it); unless it has left by then, the two collide"),
     ]  # fmt: skip
     # the reach is the simulator's: the instant world checks the rest only
     instant = [(node, where) for _, node, where, _ in errors(check(path, "instant"))]
     assert instant == [
-        ("late", "disturbances[3].to"),
         ("other", "disturbances[0].to"),
         ("other", "disturbances[2].to"),
         ("other", "disturbances[5].to"),
@@ -105,16 +105,25 @@ def test_disturbance_destinations_get_the_checks_of_a_start_position(tmp_path: P
 
 def test_a_spawn_at_its_own_position_onto_another_objects_start_is_an_error(tmp_path: Path) -> None:
     late = {"name": "late", "position": [0.41, 0.0], "present": False, "target": [0.3, -0.3]}
+    path = write(tmp_path, [CUBE, late], [sort("b", "late")], disturbances=[{"at": 1, "spawn": "late"}])
+    assert errors(check(path)) == [
+        (str(path), "late", "disturbances[0].spawn",
+         "spawn late: [0.410, 0.000, 0.025] overlaps 'cube' at [0.400, 0.000, 0.025] at its start, and no "
+         "subtask moves 'cube': spawn it on a free spot"),
+    ]  # fmt: skip
+    # a subtask moves the cube away first: only a warning, as for a move or knock (the run checks the spot)
     path = write(
         tmp_path,
         [CUBE, late],
         [sort("a", "cube"), sort("b", "late")],
         disturbances=[{"at": 1, "spawn": "late"}],
     )
-    assert errors(check(path)) == [
+    report = check(path)
+    assert errors(report) == []
+    assert warnings(report) == [
         (str(path), "late", "disturbances[0].spawn",
-         "spawn late: [0.410, 0.000, 0.025] overlaps 'cube' at [0.400, 0.000, 0.025] at its start: spawn it "
-         "on a free spot"),
+         "spawn late: [0.410, 0.000, 0.025] overlaps 'cube' at [0.400, 0.000, 0.025] at its start: 'cube' "
+         "must leave first ('a' moves it); unless it has left by then, the two collide"),
     ]  # fmt: skip
 
 
@@ -265,7 +274,7 @@ def test_a_target_on_another_objects_start_position(tmp_path: Path) -> None:
 def test_a_move_or_knock_of_a_held_object_and_at_with_when(tmp_path: Path) -> None:
     disturbances = [
         {"when": "cube picked", "knock": "cube"},
-        {"when": "cube picked", "delay": 0.2, "move": "cube", "to": [0.3, 0.2, 0.025]},
+        {"when": "cube picked", "delay": 0, "move": "cube", "to": [0.3, 0.2, 0.025]},
         {"at": 0.8, "when": "cube placed", "move": "cube", "to": [0.3, 0.2, 0.025]},
         {"at": 0.8, "delay": 0.5, "move": "cube", "to": [0.3, 0.2, 0.025]},
     ]
@@ -274,7 +283,7 @@ def test_a_move_or_knock_of_a_held_object_and_at_with_when(tmp_path: Path) -> No
     held = (
         "while it is held ('cube picked'): a person cannot take an object out of the hand here, and the "
         "instant world never senses it picked; disturb it at rest instead (e.g. 'when': 'cube placed' or an "
-        "object 'in' a place, or 'at' a time)"
+        "object 'in' a place, 'at' a time, or a 'delay' after the grasp)"
     )
     for kind in ("sim", "instant"):  # both worlds refuse it alike
         assert errors(check(path, kind)) == [
@@ -285,6 +294,21 @@ def test_a_move_or_knock_of_a_held_object_and_at_with_when(tmp_path: Path) -> No
              "disturbance would fire at 'at' whatever 'when' says"),
             (s, "cube", "disturbances[3].delay",
              "'delay' counts from when 'when' first holds: with 'at', add it to 'at' instead"),
+        ]  # fmt: skip
+
+
+def test_a_knock_some_time_after_the_grasp_is_accepted_with_a_word_on_instant_mode(tmp_path: Path) -> None:
+    disturbances = [{"when": "cube picked", "delay": 5.0, "knock": "cube"}]  # placed again by then
+    path = write(tmp_path, [CUBE], [sort("sort cube", "cube")], disturbances=disturbances)
+    for kind in ("sim", "instant"):
+        report = check(path, kind)
+        assert errors(report) == []
+        assert warnings(report) == [
+            (str(path), "cube", "disturbances[0].when",
+             "fires 5 s after 'cube picked' first holds: the simulator senses 'cube' picked while the hand "
+             "holds it, but the instant world's pick and place finish within one tick, so it never senses it "
+             "picked and in --mode instant this never fires (key it on a condition at rest, e.g. 'cube "
+             "placed', for both worlds to agree)"),
         ]  # fmt: skip
 
 
@@ -355,3 +379,122 @@ def test_many_overlapping_objects_give_one_line_each_quickly(tmp_path: Path) -> 
         "'o4502' at [0.850, 0.100, 0.025] and 496 more"
     )
     assert took < 20, took
+
+
+# -- scenarios2 4: stack goals that cannot hold ------------------------------------------------------------
+
+
+def boxes(*names: str) -> list[dict[str, Any]]:
+    return [{"name": n, "position": [0.35 + 0.1 * k, 0.15]} for k, n in enumerate(names)]
+
+
+def test_two_objects_on_one_top_and_on_cycles_of_any_length(tmp_path: Path) -> None:
+    a = {"name": "a", "size": 0.06, "position": [0.45, -0.1]}
+    subtasks = [task("b on a", "stack_root", a="b", b="a"), task("c on a", "stack_root", a="c", b="a")]
+    path = write(tmp_path, [a, *boxes("b", "c")], subtasks)
+    assert errors(check(path)) == [
+        (str(path), "c on a", "subtasks[1].post[0]",
+         "'c on a' cannot hold with 'b on a' (subtasks[0].post[0]): 'a''s top holds one object ('place A on "
+         "B' centres each on it, so 'c' and 'b' would take the same spot)"),
+    ]  # fmt: skip
+    subtasks = [
+        task("c on a", "stack_root", a="c", b="a"),
+        task("a on b", "stack_root", a="a", b="b"),
+        task("b on c", "stack_root", a="b", b="c"),
+    ]
+    path = write(tmp_path, boxes("a", "b", "c"), subtasks)
+    assert errors(check(path)) == [
+        (str(path), "a on b", "subtasks[1].post[0]",
+         "'a on b' cannot hold with 'b on c' and 'c on a': the 'on' goals form a cycle (a on b on c on a), "
+         "and no object can rest on one that rests on it"),
+    ]  # fmt: skip
+
+
+def test_placed_on_the_table_against_on_another_object(tmp_path: Path) -> None:
+    objects = [
+        {"name": "a", "position": [0.45, -0.1]},
+        {"name": "b", "position": [0.5, 0.15], "target": [0.4, -0.3]},
+    ]
+    subtasks = [task("b on a", "stack_root", a="b", b="a"), sort("sort b", "b")]
+    path = write(tmp_path, objects, subtasks)
+    assert errors(check(path)) == [
+        (str(path), "sort b", "subtasks[1].post[0]",
+         "'b placed' cannot hold with 'b on a' (subtasks[0].post[0]): 'b''s target [0.400, -0.300, 0.025] "
+         "rests on the table, not on 'a''s top"),
+    ]  # fmt: skip
+
+
+def test_picking_an_object_that_a_precondition_keeps_something_on(tmp_path: Path) -> None:
+    subtasks = [
+        task("c on b", "stack_root", a="c", b="b"),
+        {**task("b on a", "stack_root", a="b", b="a"), "pre": ["c on b"]},
+    ]
+    path = write(
+        tmp_path, [{"name": "a", "size": 0.06, "position": [0.45, -0.1]}, *boxes("b", "c")], subtasks
+    )
+    assert errors(check(path)) == [
+        (str(path), "b on a", "subtasks[1].pre[0]",
+         "'pick b' moves 'b' while its precondition 'c on b' keeps 'c' on it: that would carry 'c' along or "
+         "knock it off (put 'b' in place before 'c' goes on it, or drop the precondition)"),
+    ]  # fmt: skip
+
+
+# -- scenarios2 5, 2, 3: removes, own preconditions, spawns that wait on themselves ----------------------
+
+
+def test_a_remove_of_what_a_remaining_precondition_needs_is_a_warning(tmp_path: Path) -> None:
+    other = {"name": "other", "position": [0.5, 0.2], "target": [0.5, -0.3]}
+    subtasks = [sort("sort cube", "cube"), sort("sort other", "other", pre=["cube placed"])]
+    path = write(tmp_path, [CUBE, other], subtasks, disturbances=[{"at": 0.5, "remove": "cube"}])
+    report = check(path, "instant")
+    assert errors(report) == []
+    assert warnings(report) == [
+        (str(path), "cube", "disturbances[0].remove",
+         "removes 'cube': 'cube placed', which 'sort other' needs (subtasks[1].pre[0]), can then never hold; "
+         "unless 'sort other' is done by then, it never starts or its subtree fails (remove 'cube' later, or "
+         "drop the precondition)"),
+    ]  # fmt: skip
+    # a remove does not count as making a precondition true
+    subtasks = [sort("sort other", "other", pre=["cube in bin"])]
+    path = write(
+        tmp_path,
+        [CUBE, other],
+        subtasks,
+        disturbances=[{"at": 0.5, "remove": "cube"}],
+        world={"containers": [BIN]},
+    )
+    assert [w[3] for w in warnings(check(path, "instant"))] == [
+        "'cube in bin' may never hold: no subtask's post makes it true, no disturbance touches its objects "
+        "and it does not hold at the start (add a subtask whose post is it)",
+        "removes 'cube': 'cube in bin', which 'sort other' needs (subtasks[0].pre[0]), can then never hold; "
+        "unless 'sort other' is done by then, it never starts or its subtree fails (remove 'cube' later, or "
+        "drop the precondition)",
+    ]
+
+
+def test_a_precondition_the_subtasks_own_pick_makes_false_is_a_warning(tmp_path: Path) -> None:
+    path = write(tmp_path, [CUBE], [sort("sort cube", "cube", pre=["gripper empty"])])
+    report = check(path, "instant")
+    assert errors(report) == []
+    assert warnings(report) == [
+        (str(path), "sort cube", "subtasks[0].pre[0]",
+         "'gripper empty' is made false by its own 'pick cube': the preconditions are checked at every tick "
+         "while the subtask runs, so its subtree fails as soon as it picks (drop it from pre)"),
+    ]  # fmt: skip
+
+
+def test_a_spawn_that_waits_on_its_own_object_is_an_error(tmp_path: Path) -> None:
+    late = {"name": "late", "position": [0.5, 0.2], "present": False, "target": [0.5, -0.3]}
+    disturbances = [{"when": "late placed", "spawn": "late"}]
+    path = write(
+        tmp_path,
+        [CUBE, late],
+        [sort("sort cube", "cube"), sort("sort late", "late")],
+        disturbances=disturbances,
+    )
+    assert errors(check(path, "instant")) == [
+        (str(path), "late", "disturbances[0].when",
+         "spawns 'late' when 'late placed' first holds, but 'late' is not in the scene until this spawn: "
+         "'late placed' can never hold, and the run would idle until its budget runs out (give 'at' a time, "
+         "or a 'when' about other objects)"),
+    ]  # fmt: skip

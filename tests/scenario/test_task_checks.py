@@ -113,6 +113,9 @@ def test_a_stack_on_a_smaller_top_or_on_itself_is_an_error(tmp_path: Path) -> No
          "puts 'cube' (0.050 x 0.050 m) on 'can', whose top (0.060 m across) is smaller"),
         (s, "cube on cube", "subtasks[1]", "places 'cube' on itself"),
         (s, "cube on cube", "subtasks[1].post[0]", "'cube on cube': an object cannot be on itself"),
+        (s, "cube on plate", "subtasks[4].post[0]",
+         "'cube on plate' cannot hold with 'can on plate' (subtasks[3].post[0]): 'plate''s top holds one "
+         "object ('place A on B' centres each on it, so 'cube' and 'can' would take the same spot)"),
     ]  # fmt: skip
 
 
@@ -283,4 +286,24 @@ def test_goal_distance_without_a_goal_about_its_object_is_an_error(tmp_path: Pat
         (s, "odd", "subtasks[1].stimulus.object", "no object 'nobody' in the world"),
         (s, "sort", "subtasks[0].stimulus",
          "goal_distance needs a postcondition about 'base': 'base placed', 'base on B' or 'base in C'"),
+    ]  # fmt: skip
+
+
+def test_an_object_a_subtask_takes_out_frees_its_room_and_one_that_stays_is_named(tmp_path: Path) -> None:
+    small = {"name": "small", "position": [0.4, -0.36], "size": [0.14, 0.14, 0.06]}  # one cube's room
+    other = {"name": "other", "position": [0.4, 0.36], "size": [0.28, 0.28, 0.06]}
+    x = {"name": "x", "position": [0.4, -0.36]}
+    p = {"name": "p", "position": [0.5, 0.1]}
+    leaves = [
+        task("x in other", "put_in_root", a="x", c="other"),
+        {**task("p in small", "put_in_root", a="p", c="small"), "pre": ["x in other"]},
+    ]
+    path = write(tmp_path, [x, p], leaves, containers=[small, other])
+    assert lines(check(path)) == []
+    stays = [task("p in small", "put_in_root", a="p", c="small")]  # nothing takes x out
+    path = write(tmp_path, [x, p], stays, containers=[small, other])
+    assert lines(check(path)) == [
+        (str(path), "small", "world.containers[0]",
+         "1 object is bound for it (p), but only 0 fit beside x, which starts there and no subtask takes "
+         "out: no room left for p"),
     ]  # fmt: skip

@@ -110,3 +110,27 @@ def test_the_kind_does_not_import_pybullet() -> None:
     code += "print('pybullet' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_a_gripper_start_inside_the_table_or_out_of_reach_is_an_error() -> None:
+    inside = (
+        "is inside the table: z must be at least {z} (table_height + 0.013 m: the fingertips reach 1.1 cm "
+        "below the grasp point)"
+    )
+    assert problems(gripper_start=(0.3, 0.0, -0.2)) == [
+        ("gripper_start", "[0.300, 0.000, -0.200] " + inside.format(z="0.013"))
+    ]
+    assert problems(gripper_start=(0.3, 0.0, 0.0)) == [
+        ("gripper_start", "[0.300, 0.000, 0.000] " + inside.format(z="0.013"))
+    ]
+    assert problems(gripper_start=(0.3, 0.0, 0.2), table_height=0.2) == [
+        ("gripper_start", "[0.300, 0.000, 0.200] " + inside.format(z="0.213"))
+    ]
+    assert problems(gripper_start=(0.3, 0.0, 0.02)) == []  # just above the table top
+    assert problems(gripper_start=(1.5, 0.0, 0.45)) == [
+        (
+            "gripper_start",
+            "[1.500, 0.000, 0.450] is beyond the Panda's reach from its base at [0.000, 0.000, 0.000]: "
+            "1.50 m from the shoulder; the Panda reaches 0.80 m",
+        )
+    ]
