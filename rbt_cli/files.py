@@ -121,6 +121,38 @@ def open_special(target: Path) -> int:
     return fd
 
 
+def unwritable(target: Path) -> str:
+    """Why a whole-file output cannot be written at ``target``, said before the work that makes it
+    (a folder in its place, a folder that is not there or not writable), or ""."""
+    target = destination(target)
+    if target.is_dir():
+        return "is a folder, not a file"
+    if is_special(target):
+        return ""
+    folder = target.parent
+    if not folder.is_dir():
+        return f"cannot be written: the folder {folder} does not exist"
+    if not os.access(folder, os.W_OK):
+        return f"cannot be written: the folder {folder} is not writable"
+    return ""
+
+
+def not_regular(path: Path) -> str:
+    """What ``path`` is when it exists and is neither a regular file nor a folder ("a FIFO", "a
+    device", "a socket"), else "": an input read as a file is refused unread, never waited on."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return ""
+    if stat.S_ISFIFO(mode):
+        return "a FIFO"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return ""
+
+
 def is_special(target: Path) -> bool:
     """An existing device, FIFO or socket: written in place, never renamed over."""
     try:

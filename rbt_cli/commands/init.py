@@ -76,6 +76,8 @@ def init(
 
     Then edit: DIR/README.md says what each file holds.
     """
+    if escape(str(folder)) != str(folder):  # a name a command line cannot carry as it is
+        raise UsageError(f"DIR must not contain control characters: '{escape(str(folder))}'")
     written = scaffold(folder)
     for path in written:
         typer.echo(escape(str(path)))

@@ -24,10 +24,12 @@ from __future__ import annotations
 import os
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 from rbt_cli.errors import Problem, RbtError
 from rbt_cli.events import describe
+from rbt_cli.files import not_regular
 from rbt_cli.interop.dot import Colouring
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.runtime.trace import decode_line, plan_paths, split_path
@@ -44,10 +46,18 @@ class TraceError(RbtError):
     """A trace file is unreadable, or has no usable record at the tick asked for."""
 
 
+def _refuse_special(path: str | os.PathLike[str], shown: str) -> None:
+    """A FIFO (or a device) is refused unread: nobody writing it, reading would wait forever."""
+    kind = not_regular(Path(path))
+    if kind:
+        raise TraceError(Problem(shown, message=f"is {kind}, not a trace file; refused unread"))
+
+
 def read_tick(path: str | os.PathLike[str], tick: int) -> dict[str, Any]:
     """The record of ``tick`` in the JSON Lines trace at ``path``; :class:`TraceError` names the line."""
     shown = os.fspath(path)
     seen: list[int] = []
+    _refuse_special(path, shown)
     try:
         f: IO[bytes] = open(path, "rb")  # noqa: SIM115 -- closed below
     except FileNotFoundError:
@@ -160,6 +170,7 @@ class TickView:
 def read_header(path: str | os.PathLike[str]) -> dict[str, Any] | None:
     """The header record of a format-2 trace (its first line), or None for a format-1 trace."""
     shown = os.fspath(path)
+    _refuse_special(path, shown)
     try:
         with open(path, "rb") as f:
             first = f.readline(MAX_TRACE_LINE)

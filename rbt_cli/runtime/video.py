@@ -61,6 +61,8 @@ def check_video(path: Path) -> str:
     """What the CLI checks before a run: ``path``'s format (:func:`video_format`) and that its libraries
     are installed (else a :class:`~rbt_cli.errors.RunError` with the hint to install the extra)."""
     fmt = video_format(path)
+    if Path(path).is_dir():  # found now, not when the finished video is renamed into place
+        raise UsageError(f"--video: '{path}' is a folder, not a file")
     _require(fmt, path)
     return fmt
 

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from rbt_cli.errors import RunError, UsageError
-from rbt_cli.files import write_atomic
+from rbt_cli.files import unwritable, write_atomic
 
 
 def save(plt: Any, fig: Any, path: str | Path, *, dpi: int) -> None:
@@ -42,6 +42,9 @@ def check_target(path: Path) -> None:
         raise UsageError(f"--plot takes FILE.png, FILE.svg or FILE.pdf, not {shown} ('{path}')")
     if path.parent != Path("") and not path.parent.is_dir():
         raise UsageError(f"--plot: the folder '{path.parent}' does not exist")
+    why = unwritable(path)
+    if why:
+        raise UsageError(f"--plot: '{path}' {why}")
 
 
 def pyplot() -> Any:

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from rbt_cli.errors import Problem, RbtError
+from rbt_cli.files import not_regular
 
 FORMAT = "rbt-sweep"
 FORMAT_VERSION = 1
@@ -57,6 +58,11 @@ class ResultsStore:
     def __init__(self, path: Path, meta: dict[str, str], *, resume: bool) -> None:
         self.path = path
         existed = path.exists()
+        kind = "a folder" if path.is_dir() else not_regular(path)
+        if kind:  # not a results file: neither "already exists, add --resume" nor a wait on a FIFO
+            raise StoreError(
+                Problem(str(path), message=f"is {kind}, not a results file: choose another --out FILE.sqlite")
+            )
         if existed and not resume:
             raise StoreError(
                 Problem(

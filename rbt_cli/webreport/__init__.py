@@ -13,6 +13,7 @@ build the page (:mod:`~rbt_cli.webreport.page`) and write it whole or not at all
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from rbt_cli.errors import Problem, UsageError
@@ -28,6 +29,25 @@ def _refuse_input(output: Path, inputs: list[Path | None]) -> None:
     harm = overwrites(output, inputs)
     if harm is not None:
         raise UsageError(Problem(str(output), message=f"{harm}: choose another -o FILE.html"))
+
+
+def _run_inputs(trace: Trace) -> list[Path]:
+    """The scenario the trace names and that scenario's LTMs (as it names them, relative to it): the
+    report must not be written over the run's inputs either."""
+    named = trace.header.get("scenario")
+    if not isinstance(named, str) or not named:
+        return []
+    scenario = Path(named)
+    out = [scenario]
+    try:
+        doc = json.loads(scenario.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return out
+    ltm = doc.get("ltm") if isinstance(doc, dict) else None
+    for entry in [ltm] if isinstance(ltm, str) else ltm if isinstance(ltm, list) else []:
+        if isinstance(entry, str) and not entry.startswith("rbt:"):
+            out.append(scenario.parent / entry)
+    return out
 
 
 def _recorded(trace: Trace, key: str) -> Path | None:
@@ -57,7 +77,7 @@ def make_report(
     trace = read_trace(trace_path)
     snapshots = snapshots or _recorded(trace, "snapshots")
     video = video or _recorded(trace, "video")
-    _refuse_input(output, [snapshots, video])
+    _refuse_input(output, [snapshots, video, *_run_inputs(trace)])
     frames: list[Frames] = []
     notes: list[str] = []
     if snapshots is not None:

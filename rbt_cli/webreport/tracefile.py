@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from rbt_cli.errors import Problem, RbtError
+from rbt_cli.files import not_regular
 from rbt_cli.runtime.trace import decode_line
 
 #: The trace format this report reads (the header's ``format_version``).
@@ -53,6 +54,9 @@ def _fail(shown: str, message: str, line: int | None = None) -> ReportError:
 def _open(path: Path, shown: str) -> IO[bytes]:
     if path.is_dir():
         raise _fail(shown, "is a folder, not a trace file (rbt run --trace FILE.jsonl writes one)")
+    kind = not_regular(path)
+    if kind:  # a FIFO nobody writes would be waited on forever
+        raise _fail(shown, f"is {kind}, not a trace file; refused unread")
     try:
         return open(path, "rb")
     except FileNotFoundError:

@@ -203,3 +203,62 @@ def test_sigterm_outside_a_run_s_ticks_ends_the_command_as_ctrl_c_does(
         f"interrupted {said}",
         f"error: interrupted {said}: the bench stopped, no table",
     )
+
+
+def test_inputs_that_are_fifos_and_outputs_that_are_folders_are_refused_at_once(tmp_path: Path) -> None:
+    fifo = tmp_path / "ff"
+    os.mkfifo(fifo)
+    (tmp_path / "p.png").mkdir()
+    (tmp_path / "d.gif").mkdir()
+    cases = {  # each would have waited forever on the FIFO, or failed only after all the work
+        ("report", "ff", "-o", "x.html"): "error: ff: is a FIFO, not a trace file; refused unread",
+        (
+            "show",
+            "--trace",
+            "ff",
+            "--tick",
+            "1",
+            "-f",
+            "dot",
+        ): "error: ff: is a FIFO, not a trace file; refused unread",
+        ("sweep", CASE1, "-m", "instant", "--seeds", "1", "--out", "ff", "--resume"): (
+            "error: ff: is a FIFO, not a results file: choose another --out FILE.sqlite"
+        ),
+        ("sweep", CASE1, "-m", "instant", "--seeds", "1", "--out", "s.sqlite", "--plot", "p.png"): (
+            "error: --plot: 'p.png' is a folder, not a file"
+        ),
+        (
+            "run",
+            CASE1,
+            "--max-ticks",
+            "3",
+            "--video",
+            "d.gif",
+        ): "error: --video: 'd.gif' is a folder, not a file",
+    }
+    for args, said in cases.items():
+        r = subprocess.run(
+            [sys.executable, "-m", "rbt_cli", *args], capture_output=True, text=True, cwd=tmp_path, timeout=60
+        )
+        assert r.returncode in (1, 2), (args, r.stderr)
+        assert r.stderr.strip().splitlines()[0] == said
+    assert sorted(os.listdir(tmp_path)) == ["d.gif", "ff", "p.png"]  # no results file begun
+
+
+def test_a_report_is_never_written_over_the_run_s_scenario_or_ltm(tmp_path: Path) -> None:
+    import shutil
+
+    shutil.copytree(ROOT / "ltm", tmp_path / "ltm")
+    doc = (ROOT / "scenarios/case1.json").read_text().replace('"../ltm"', '"ltm"')
+    (tmp_path / "s.json").write_text(doc)
+    assert (
+        _rbt(
+            "run", str(tmp_path / "s.json"), "-m", "instant", "--trace", str(tmp_path / "t.jsonl")
+        ).returncode
+        == 0
+    )
+    before = {p: p.read_bytes() for p in [tmp_path / "s.json", *sorted((tmp_path / "ltm").iterdir())]}
+    for target in ("s.json", "ltm/rbt.json"):
+        r = _rbt("report", str(tmp_path / "t.jsonl"), "-o", str(tmp_path / target))
+        assert r.returncode == 2 and "choose another -o FILE.html" in r.stderr, r.stderr
+    assert {p: p.read_bytes() for p in before} == before

@@ -86,5 +86,6 @@ def test_the_next_command_can_be_pasted_whatever_the_folder_is_called(tmp_path: 
     )
     odd = tmp_path / "new\nline"
     result = runner.invoke(app, ["init", str(odd)])
-    assert result.exit_code == 0 and "\n" not in result.stdout.splitlines()[0]
-    assert result.stdout.splitlines()[0] == f"{tmp_path}/new\\x0aline/README.md"
+    assert result.exit_code == 2 and not odd.exists()
+    said = f"error: DIR must not contain control characters: '{tmp_path}/new\\x0aline'"
+    assert result.stderr.strip() == said
