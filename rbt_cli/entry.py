@@ -34,12 +34,20 @@ def main() -> None:
         raise SystemExit(1) from None
 
 
+#: modules whose threads are the libraries' own and end with them (a process pool's manager thread)
+_OURS = ("concurrent.", "multiprocessing", "distributed", "tornado", "asyncio", "rbt_cli")
+
+
 def _leave_stray_threads(code: int) -> None:
     """A thread a plugin started and left running would keep the process alive after the command
     ended (Python waits for it at exit): say so and end without it, with the command's exit code."""
     import threading
 
-    stray = [t for t in threading.enumerate() if t is not threading.main_thread() and not t.daemon]
+    stray = [
+        t
+        for t in threading.enumerate()
+        if t is not threading.main_thread() and not t.daemon and not type(t).__module__.startswith(_OURS)
+    ]
     if not stray:
         return
     names = ", ".join(f"'{t.name}'" for t in stray[:3])

@@ -108,3 +108,35 @@ def unprivileged():  # type: ignore[no-untyped-def]
             if p.is_dir() and not p.is_symlink():
                 p.chmod(0o755)
         shutil.rmtree(folder, ignore_errors=True)
+
+
+@pytest.fixture
+def rail_scenario(tmp_path: Path) -> Path:
+    """``tmp_path/rail.json``: two tokens for the rail world of ``tests/plugins/rail_world.py`` (``--mode
+    rail``), with an LTM of the shipped generic RBT plus its one template in ``tmp_path/ltm``."""
+    import json
+    import shutil
+
+    ltm = tmp_path / "ltm"
+    ltm.mkdir()
+    shutil.copy(LTM / "rbt.json", ltm / "rbt.json")
+    template = [{"name": "home_token_root", "type": "fallback", "children": ["A(slide {tok})"],
+                 "params": ["G_11", "{tok} home"]}]  # fmt: skip
+    (ltm / "rail.json").write_text(json.dumps(template))
+    doc = {
+        "ltm": "ltm",
+        "world": {
+            "tick_hz": 10,
+            "rail_speed": 0.1,
+            "objects": [
+                {"name": "near", "position": [0.2, 0, 0], "target": [0.0, 0, 0]},
+                {"name": "far", "position": [0.5, 0, 0], "target": [0.8, 0, 0]},
+            ],
+        },
+        "subtasks": [
+            {"name": f"home {t}", "template": "home_token_root", "bind": {"tok": t}} for t in ("far", "near")
+        ],
+    }
+    path = tmp_path / "rail.json"
+    path.write_text(json.dumps(doc))
+    return path

@@ -27,10 +27,12 @@ from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
 from rbt_cli.errors import (
+    MAX_TEXT,
     PLUGIN_FILES,
     PluginFault,
     Problem,
     RbtError,
+    escape,
     fault_text,
     function_hook,
     is_bool,
@@ -38,7 +40,9 @@ from rbt_cli.errors import (
     not_a_fault,
     plugin_frame,
     short_value,
+    shorten,
 )
+from rbt_cli.events import FailureReason
 from rbt_cli.worlds.base import (
     ObjectState,
     Observation,
@@ -114,20 +118,33 @@ def check_result(plugin: str, hook: str, what: str, result: Any) -> str | None:
     raise PluginFault(plugin, hook, f"returned {short_value(result)}, not None or a message", what=what)
 
 
+def _sensed(
+    plugin: str,
+    hook: str,
+    what: str,
+    function: Callable[..., Any],
+    obs: Observation,
+    bound: Mapping[str, str],
+) -> Any:
+    """A plugin sensor's raw result; what it raises is its fault, named (an RbtError, an Abort or a
+    real Ctrl-C goes on as it is)."""
+    try:
+        return function(obs, **bound)
+    except RbtError:
+        raise
+    except BaseException as e:
+        if not_a_fault(e):
+            raise
+        raise PluginFault(plugin, hook, fault_text(e), what=what) from e
+
+
 def condition_sensor(
     plugin: str, label: str, function: Callable[..., Any], bound: Mapping[str, str]
 ) -> Callable[[Observation], bool]:
     hook, what = function_hook(function), f"sensing '{label}'"
 
     def sense(obs: Observation) -> bool:
-        try:
-            v = function(obs, **bound)
-        except RbtError:
-            raise
-        except BaseException as e:
-            if not_a_fault(e):
-                raise
-            raise PluginFault(plugin, hook, fault_text(e), what=what) from e
+        v = _sensed(plugin, hook, what, function, obs, bound)
         if v is True or v is False or is_bool(v):
             return bool(v)
         raise PluginFault(
@@ -143,14 +160,7 @@ def value_sensor(
     hook, what = function_hook(function), f"sensing '{label}'"
 
     def sense(obs: Observation) -> float:
-        try:
-            v = function(obs, **bound)
-        except RbtError:
-            raise
-        except BaseException as e:
-            if not_a_fault(e):
-                raise
-            raise PluginFault(plugin, hook, fault_text(e), what=what) from e
+        v = _sensed(plugin, hook, what, function, obs, bound)
         if is_real(v):
             return float(v)
         raise PluginFault(
@@ -392,6 +402,15 @@ class GuardedSkill:
                 "poll()",
                 f"the '{self._verb}' skill returned {short_value(s)}, not a SkillStatus",
             )
+        if s.code is not None and not isinstance(s.code, FailureReason):
+            raise PluginFault(
+                self._plugin,
+                "poll()",
+                f"the '{self._verb}' skill's code is {short_value(s.code)}, not a FailureReason",
+            )
+        if s.state is SkillState.FAILED:  # its reason goes into every line that reports it: text, short
+            reason = s.reason if isinstance(s.reason, str) else short_value(s.reason)
+            s = SkillStatus(s.state, shorten(escape(reason), MAX_TEXT), s.code)
         return s
 
     def cancel(self) -> None:

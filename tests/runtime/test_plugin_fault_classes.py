@@ -7,7 +7,6 @@ from the plugin's text. Build-time faults are located problems (``rbt validate``
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 from typing import Any
 
@@ -377,30 +376,8 @@ WORLD_HOOKS: dict[str, tuple[str, str, str]] = {
 
 
 @pytest.fixture
-def rail(tmp_path: Path) -> Path:
-    ltm = tmp_path / "ltm"
-    ltm.mkdir()
-    shutil.copy(ROOT / "ltm" / "rbt.json", ltm / "rbt.json")
-    template = [{"name": "home_token_root", "type": "fallback", "children": ["A(slide {tok})"],
-                 "params": ["G_11", "{tok} home"]}]  # fmt: skip
-    (ltm / "rail.json").write_text(json.dumps(template))
-    doc = {
-        "ltm": "ltm",
-        "world": {
-            "tick_hz": 10,
-            "rail_speed": 0.1,
-            "objects": [
-                {"name": "near", "position": [0.2, 0, 0], "target": [0.0, 0, 0]},
-                {"name": "far", "position": [0.5, 0, 0], "target": [0.8, 0, 0]},
-            ],
-        },
-        "subtasks": [
-            {"name": f"home {t}", "template": "home_token_root", "bind": {"tok": t}} for t in ("far", "near")
-        ],
-    }
-    path = tmp_path / "rail.json"
-    path.write_text(json.dumps(doc))
-    return path
+def rail(rail_scenario: Path) -> Path:
+    return rail_scenario
 
 
 def _rail_plugin(tmp_path: Path, methods: str, kind: str = "") -> Path:

@@ -6,7 +6,6 @@ leaves running does not keep rbt alive."""
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -41,27 +40,6 @@ def _rbt(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "rbt_cli", *args], capture_output=True, text=True, cwd=cwd, timeout=120
     )
-
-
-@pytest.fixture
-def rail_scenario(tmp_path: Path) -> Path:
-    ltm = tmp_path / "ltm"
-    ltm.mkdir()
-    shutil.copy(ROOT / "ltm" / "rbt.json", ltm / "rbt.json")
-    template = [{"name": "home_token_root", "type": "fallback", "children": ["A(slide {tok})"],
-                 "params": ["G_11", "{tok} home"]}]  # fmt: skip
-    (ltm / "rail.json").write_text(json.dumps(template))
-    doc = {
-        "ltm": "ltm",
-        "world": {"tick_hz": 10, "rail_speed": 0.1, "objects": [
-            {"name": "near", "position": [0.2, 0, 0], "target": [0.0, 0, 0]},
-            {"name": "far", "position": [0.5, 0, 0], "target": [0.8, 0, 0]}]},
-        "subtasks": [{"name": f"home {t}", "template": "home_token_root", "bind": {"tok": t}}
-                     for t in ("far", "near")],
-    }  # fmt: skip
-    path = tmp_path / "rail.json"
-    path.write_text(json.dumps(doc))
-    return path
 
 
 def test_a_numpy_world_traces_and_summarises_like_any_other(rail_scenario: Path, tmp_path: Path) -> None:
@@ -143,3 +121,38 @@ def test_a_thread_a_plugin_leaves_running_does_not_keep_rbt_alive(tmp_path: Path
     assert r.stderr.strip().splitlines()[-1] == (
         "warning: a thread still runs ('stray'), started by plugin code: rbt exits without waiting for it"
     )
+
+
+FAILING_RAIL = f"""
+import importlib.util
+from rbt_cli.plugin import SkillState, SkillStatus
+spec = importlib.util.spec_from_file_location("rail_world_base", {str(RAIL)!r})
+rail = importlib.util.module_from_spec(spec); spec.loader.exec_module(rail)
+
+class Jammed(rail.Slide):
+    def poll(self):
+        return SkillStatus(SkillState.FAILED, "jam " * 2_000_000, CODE)
+
+class JammedRail(rail.RailWorld):
+    def skill(self, verb, params):
+        return Jammed(self, params["tok"])
+
+def register(registry):
+    from dataclasses import replace
+    registry.world(replace(rail.KIND, open=JammedRail))
+"""
+
+
+@pytest.mark.parametrize("code", ["None", "999"])
+def test_a_plugin_skill_s_failure_is_checked_and_its_reason_shortened(
+    rail_scenario: Path, tmp_path: Path, code: str
+) -> None:
+    (tmp_path / "jam.py").write_text(FAILING_RAIL.replace("CODE", code))
+    r = _rbt("run", "rail.json", "-m", "rail", "--plugin", "jam.py", "-f", "json", cwd=tmp_path)
+    assert r.returncode == 1 and len(r.stdout) < 100_000, r.stderr
+    message = json.loads(r.stdout)["message"]
+    assert len(message) < 400
+    if code == "999":
+        assert message.endswith("the 'slide' skill's code is 999, not a FailureReason")
+    else:
+        assert "jam jam" in message

@@ -4,9 +4,7 @@ scenario through ``rbt run --mode rail``, with its own skills, conditions and se
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
-from typing import Any
 
 import pytest
 from typer.testing import CliRunner
@@ -17,40 +15,11 @@ ROOT = Path(__file__).resolve().parents[2]
 PLUGIN = ROOT / "tests" / "plugins" / "rail_world.py"
 runner = CliRunner()
 
-TEMPLATE = [
-    {
-        "name": "home_token_root",
-        "type": "fallback",
-        "children": ["A(slide {tok})"],
-        "params": ["G_11", "{tok} home"],
-    }
-]
-
 
 @pytest.fixture
-def scenario(tmp_path: Path) -> Path:
-    """An LTM of the shipped generic RBT plus one template, and a scenario of two tokens."""
-    ltm = tmp_path / "ltm"
-    ltm.mkdir()
-    shutil.copy(ROOT / "ltm" / "rbt.json", ltm / "rbt.json")
-    (ltm / "rail.json").write_text(json.dumps(TEMPLATE))
-    doc: dict[str, Any] = {
-        "ltm": "ltm",
-        "world": {
-            "tick_hz": 10,
-            "rail_speed": 0.1,
-            "objects": [
-                {"name": "near", "position": [0.2, 0, 0], "target": [0.0, 0, 0]},
-                {"name": "far", "position": [0.5, 0, 0], "target": [0.8, 0, 0]},
-            ],
-        },
-        "subtasks": [
-            {"name": f"home {t}", "template": "home_token_root", "bind": {"tok": t}} for t in ("far", "near")
-        ],
-    }
-    path = tmp_path / "rail.json"
-    path.write_text(json.dumps(doc))
-    return path
+def scenario(rail_scenario: Path) -> Path:
+    """An LTM of the shipped generic RBT plus one template, and a scenario of two tokens (conftest)."""
+    return rail_scenario
 
 
 def test_a_plugin_world_runs_a_scenario_closest_token_first(scenario: Path) -> None:
@@ -91,7 +60,7 @@ def test_the_plugin_world_checks_its_own_settings(scenario: Path) -> None:
 def test_the_plugin_worlds_skills_are_its_own(scenario: Path) -> None:
     # the rail world has no 'pick': a template asking for it is an error at load time, naming the mode
     ltm = scenario.parent / "ltm"
-    (ltm / "rail.json").write_text(json.dumps(TEMPLATE).replace("slide {tok}", "pick {tok}"))
+    (ltm / "rail.json").write_text((ltm / "rail.json").read_text().replace("slide {tok}", "pick {tok}"))
     result = runner.invoke(app, ["run", str(scenario), "--mode", "rail", "--plugin", str(PLUGIN)])
     assert result.exit_code == 1, result.output
     assert result.stderr.splitlines()[0].endswith("children[0]: unknown action 'pick far' in mode 'rail'")
