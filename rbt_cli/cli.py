@@ -70,6 +70,11 @@ def main() -> None:
             "error: stdout is closed: the output would be lost (redirect it: > FILE or > /dev/null)\n"
         )
         raise SystemExit(1)
+    if not os.environ.get("RBT_DEBUG"):  # a plugin's __del__ or thread that raises: one line, no traceback
+        import threading
+
+        sys.unraisablehook = _ignored
+        threading.excepthook = _thread_raised
     import rich.console
 
     # rich's answer to a reader that left (`rbt --help | head -1`: typer's own consoles) is
@@ -80,3 +85,31 @@ def main() -> None:
 
 def _broken_pipe(self: object) -> None:
     raise BrokenPipeError
+
+
+def _ignored(unraisable: object) -> None:
+    """Python's report of an exception it had to ignore (a ``__del__`` that raised): one line."""
+    from rbt_cli.errors import fault_text
+
+    e = getattr(unraisable, "exc_value", None)
+    what = fault_text(e) if isinstance(e, BaseException) else "an exception"
+    _warn(f"warning: an exception was ignored ({what})")
+
+
+def _thread_raised(args: object) -> None:
+    """A thread (a plugin's) ended by an exception: one line, not its traceback."""
+    from rbt_cli.errors import escape, fault_text
+
+    e = getattr(args, "exc_value", None)
+    thread = getattr(args, "thread", None)
+    name = escape(thread.name) if thread is not None else "?"
+    what = fault_text(e) if isinstance(e, BaseException) else "an exception"
+    _warn(f"warning: thread '{name}' ended with {what}")
+
+
+def _warn(line: str) -> None:
+    import contextlib
+    import sys
+
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        sys.stderr.write(line + "\n")

@@ -46,6 +46,7 @@ from rbt_cli.events import FailureReason
 from rbt_cli.worlds.base import (
     ObjectState,
     Observation,
+    SkillInfo,
     SkillState,
     SkillStatus,
     Vocabulary,
@@ -312,6 +313,11 @@ class GuardedWorld:
         self._world, self._plugin = world, plugin
         self.config = getattr(world, "config", None)
 
+    @property
+    def plugin(self) -> str:
+        """The plugin whose world this is (a fault found outside it names it)."""
+        return self._plugin
+
     def __getattr__(self, name: str) -> Any:
         return getattr(self._world, name)
 
@@ -358,6 +364,8 @@ class GuardedWorld:
                 self._bad("sense()", f"the gripper is at {short_value(gripper)}, not [x, y, z]")
             gx, gy, gz = (float(v) for v in gripper)
             gripper = (gx, gy, gz)
+        if obs.skill is not None and not isinstance(obs.skill, SkillInfo):
+            self._bad("sense()", f"skill is {short_value(obs.skill)}, not a SkillInfo or None")
         holding = obs.holding if obs.holding is None or isinstance(obs.holding, str) else str(obs.holding)
         return Observation(
             float(obs.time), plain_conditions, plain_values, holding, objects, obs.skill, gripper

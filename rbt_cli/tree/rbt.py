@@ -175,6 +175,13 @@ class Rbt:
             raise RuntimeError("the RBT is not attached to a world (Rbt.attach)")
         obs = world.sense()
         bb, ctx = self.bb, self.ctx
+        if isinstance(world, guard.GuardedWorld) and not ctx.reads_values <= obs.values.keys():
+            missing = sorted(ctx.reads_values - obs.values.keys())
+            raise PluginFault(
+                world.plugin,
+                "sense()",
+                f"gave no value '{missing[0]}', which the tree reads (a stimulus needs it)",
+            )
         bb.write(obs)
         if ctx.condition_sensors:  # a plugin's sensors: checked, a bool and a finite float
             for label, sense in ctx.condition_sensors.items():

@@ -156,3 +156,51 @@ def test_a_plugin_skill_s_failure_is_checked_and_its_reason_shortened(
         assert message.endswith("the 'slide' skill's code is 999, not a FailureReason")
     else:
         assert "jam jam" in message
+
+
+def test_a_plugin_s_del_or_thread_that_raises_is_one_warning_line_not_a_traceback(tmp_path: Path) -> None:
+    _leaf_plugin(tmp_path, (
+        "class Doomed:\n    def __del__(self):\n        raise RuntimeError('del boom')\n\n"
+        "def boom():\n    raise ValueError('thread boom')\n\n"
+        "class Bad(LeanBehaviour):\n    def __init__(self, name, ctx):\n        super().__init__(name)\n"
+        "    def update(self):\n        Doomed()\n"
+        "        t = threading.Thread(target=boom, name='worker')\n        t.start()\n        t.join()\n"
+        "        return Status.FAILURE"))  # fmt: skip
+    r = _rbt("run", "s.json", "-m", "instant", "--plugin", "leaf.py", "-f", "json", cwd=tmp_path)
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert "warning: an exception was ignored (RuntimeError: del boom)" in lines
+    assert "warning: thread 'worker' ended with ValueError: thread boom" in lines
+
+
+ODD_RAIL = f"""
+import importlib.util
+from dataclasses import replace as copy
+from rbt_cli.plugin import Observation
+spec = importlib.util.spec_from_file_location("rail_world_base", {str(RAIL)!r})
+rail = importlib.util.module_from_spec(spec); spec.loader.exec_module(rail)
+
+class OddRail(rail.RailWorld):
+    def sense(self):
+        o = super().sense()
+        return ODD
+
+def register(registry):
+    registry.world(copy(rail.KIND, open=OddRail))
+"""
+
+
+@pytest.mark.parametrize(
+    ("odd", "said"),
+    [
+        ("copy(o, values={})", "gave no value 'distance far', which the tree reads (a stimulus needs it)"),
+        ("copy(o, skill='slide')", "skill is 'slide', not a SkillInfo or None"),
+    ],
+)
+def test_an_observation_missing_what_the_tree_reads_is_the_world_s_fault(
+    rail_scenario: Path, tmp_path: Path, odd: str, said: str
+) -> None:
+    (tmp_path / "odd.py").write_text(ODD_RAIL.replace("ODD", odd))
+    r = _rbt("run", "rail.json", "-m", "rail", "--plugin", "odd.py", "-f", "json", cwd=tmp_path)
+    assert r.returncode == 1 and "internal error" not in r.stderr, r.stderr
+    assert json.loads(r.stdout)["message"] == f"plugin 'odd.py' failed in sense() at tick 1: {said}"
