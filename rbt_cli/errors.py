@@ -196,6 +196,16 @@ def collect(problems: Iterable[Problem], error: type[RbtError] = LtmError) -> No
 MAX_TEXT = 300
 
 
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C, SIGTERM or SIGHUP, as the signal ``signum`` it was (None: Ctrl-C): what ends a command
+    outside a run's tick loop (the CLI's handler) or a sweep whose run was stopped (the run's own
+    handler took it); the command exits 128 + the signal."""
+
+    def __init__(self, signum: int | None) -> None:
+        super().__init__()
+        self.signum = signum
+
+
 class Abort(BaseException):
     """Abandon what runs now: a second stop signal while plugin code blocks (``rbt_cli.runtime.loop``).
     No guard of plugin code catches it (:func:`not_a_fault`)."""

@@ -21,6 +21,7 @@ from rich.markup import escape as markup_escape
 from rbt_cli.errors import (
     PLUGIN_FILES,
     Abort,
+    Interrupted,
     Problem,
     RbtError,
     UsageError,
@@ -126,15 +127,6 @@ def json_stdout(func: F) -> F:
     return func
 
 
-class Stopped(KeyboardInterrupt):
-    """SIGTERM or SIGHUP outside a run's tick loop (loading, between a bench's runs): the command ends
-    as on Ctrl-C, with 128 + the signal. Inside the loop the run's own handler takes them."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__()
-        self.signum = signum
-
-
 @contextlib.contextmanager
 def _recording_sigint() -> Iterator[None]:
     """A real Ctrl-C is recorded before it raises KeyboardInterrupt, so one raised by plugin code (no
@@ -157,7 +149,7 @@ def _on_signal(signum: int, frame: Any) -> None:
     note_signal(signum)
     if signum == signal.SIGINT:
         raise KeyboardInterrupt
-    raise Stopped(signum)
+    raise Interrupted(signum)  # outside a run's ticks; inside them the run's own handler takes it
 
 
 def plugin_fault_line(e: BaseException) -> str | None:

@@ -13,7 +13,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from rbt_cli.errors import Problem, RbtError, ScenarioError
+from rbt_cli.errors import Interrupted, Problem, RbtError, ScenarioError
 
 
 @dataclass(frozen=True)
@@ -63,14 +63,6 @@ def warm(job: SweepJob) -> None:
         open_world(sc, registry).close()
     except RbtError:  # a plugin world that cannot open: each run says so in its row, not a dead worker
         pass
-
-
-class Interrupted(KeyboardInterrupt):
-    """A run of the sweep was stopped by ``signum`` (Ctrl-C, SIGTERM, SIGHUP): the sweep stops."""
-
-    def __init__(self, signum: int | None) -> None:
-        super().__init__()
-        self.signum = signum
 
 
 def run_seed(job: SweepJob, seed: int) -> dict[str, Any]:

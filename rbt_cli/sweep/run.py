@@ -6,7 +6,6 @@ from __future__ import annotations
 import functools
 import shlex
 import signal
-import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -91,54 +90,25 @@ def run_sweep(
             if progress is not None:
                 progress(finished, len(seeds), succeeded)
 
-        interrupted = False
-        stop = _StopSignals()
-        try:
-            with stop:
-                run_tasks(
-                    _task,
-                    [(job, s) for s in todo],
-                    on_result,
-                    executor=options.executor,
-                    jobs=options.jobs,
-                    scheduler=options.scheduler,
-                    warm=functools.partial(warm, job) if todo else None,
-                )
+        signum: int | None = None  # what stopped it: Ctrl-C, or SIGTERM/SIGHUP (the CLI's handler, or
+        try:  # a run's own, whose interrupted result the job turns into errors.Interrupted)
+            run_tasks(
+                _task,
+                [(job, s) for s in todo],
+                on_result,
+                executor=options.executor,
+                jobs=options.jobs,
+                scheduler=options.scheduler,
+                warm=functools.partial(warm, job) if todo else None,
+            )
         except KeyboardInterrupt as e:  # what finished is in the file; say what is there
-            interrupted = True
-            stop.signum = stop.signum or getattr(e, "signum", None)
+            signum = getattr(e, "signum", None) or signal.SIGINT
         out = report(job, seeds, store, options, ran=finished - len(done), resumed=len(done))
-        out["interrupted"] = interrupted
-        out["signal"] = (stop.signum or signal.SIGINT) if interrupted else None
+        out["interrupted"] = signum is not None
+        out["signal"] = signum
         return out
     finally:
         store.close()
-
-
-class _StopSignals:
-    """SIGTERM and SIGHUP stop a sweep as Ctrl-C does (the pool cancelled, its workers ended, what
-    finished kept and reported) instead of killing the parent alone and leaving its workers running.
-    In the main thread only; an inherited "ignore" stays."""
-
-    def __init__(self) -> None:
-        self.signum: int | None = None
-        self._previous: dict[int, Any] = {}
-
-    def __enter__(self) -> _StopSignals:
-        if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGTERM, signal.SIGHUP):
-                if signal.getsignal(sig) is not signal.SIG_IGN:
-                    self._previous[sig] = signal.signal(sig, self._handle)
-        return self
-
-    def _handle(self, signum: int, frame: Any) -> None:
-        if self.signum is None:
-            self.signum = signum
-            raise KeyboardInterrupt
-
-    def __exit__(self, *exc: object) -> None:
-        for sig, previous in self._previous.items():
-            signal.signal(sig, previous)
 
 
 def report(
