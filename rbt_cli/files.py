@@ -137,6 +137,20 @@ def unwritable(target: Path) -> str:
     return ""
 
 
+def kind_of(mode: int) -> str:
+    """What a file that is not a regular one is, for a message: "a folder", "a FIFO", "a socket",
+    "a device", else "not a regular file" (the one home of these words)."""
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    return "not a regular file"
+
+
 def not_regular(path: Path) -> str:
     """What ``path`` is when it exists and is neither a regular file nor a folder ("a FIFO", "a
     device", "a socket"), else "": an input read as a file is refused unread, never waited on."""
@@ -144,13 +158,7 @@ def not_regular(path: Path) -> str:
         mode = os.stat(path).st_mode
     except OSError:
         return ""
-    if stat.S_ISFIFO(mode):
-        return "a FIFO"
-    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
-        return "a device"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    return ""
+    return "" if stat.S_ISREG(mode) or stat.S_ISDIR(mode) else kind_of(mode)
 
 
 def is_special(target: Path) -> bool:

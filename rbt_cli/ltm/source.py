@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Protocol
 
 from rbt_cli.errors import LtmError, Problem
+from rbt_cli.files import kind_of
 
 MAX_FILE_BYTES = 10 * 1024 * 1024  # 10 MiB (SPEC §1)
 LTM_SUFFIX = ".json"
@@ -61,18 +62,6 @@ def display_folder(path: str | os.PathLike[str]) -> str:
     return text if text.endswith(("/", os.sep)) else text + "/"
 
 
-def _kind(mode: int) -> str:
-    if stat.S_ISDIR(mode):
-        return "a folder"
-    if stat.S_ISFIFO(mode):
-        return "a FIFO"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
-        return "a device"
-    return "not a regular file"
-
-
 def _too_big(size: int, limit: int, noun: str) -> str:
     shown = "10 MiB" if limit == MAX_FILE_BYTES else f"{limit:,}-byte"
     return f"is {size:,} bytes, over the {shown} limit for {noun}; refused unread"
@@ -100,7 +89,7 @@ class FolderSource:
         except OSError as e:
             raise LtmError(Problem(self._name, message=f"cannot be read: {e.strerror}")) from None
         if not stat.S_ISDIR(st.st_mode):
-            what = "a file" if stat.S_ISREG(st.st_mode) else _kind_of(st.st_mode)
+            what = "a file" if stat.S_ISREG(st.st_mode) else kind_of(st.st_mode)
             message = f"is {what}, not a folder: an LTM is a folder of *.json files (or one .sqlite file)"
             raise LtmError(Problem(self._name, message=message))
         try:
@@ -138,7 +127,7 @@ def read_regular_file(
     if stat.S_ISLNK(st.st_mode):
         return refused(f"is a symbolic link; refused ({noun.split(' ', 1)[1]}s must be regular files)")
     if not stat.S_ISREG(st.st_mode):
-        return refused(f"is {_kind(st.st_mode)}, not a regular file; refused unread")
+        return refused(f"is {kind_of(st.st_mode)}, not a regular file; refused unread")
     if st.st_size > max_bytes:
         return refused(_too_big(st.st_size, max_bytes, noun))
     try:
@@ -149,7 +138,7 @@ def read_regular_file(
         now = os.fstat(fd)
         # The entry may have been replaced between lstat and open: check what was really opened.
         if not stat.S_ISREG(now.st_mode):
-            return refused(f"is {_kind(now.st_mode)}, not a regular file; refused unread")
+            return refused(f"is {kind_of(now.st_mode)}, not a regular file; refused unread")
         if now.st_size > max_bytes:
             return refused(_too_big(now.st_size, max_bytes, noun))
         chunks: list[bytes] = []
@@ -167,13 +156,3 @@ def read_regular_file(
     finally:
         os.close(fd)
     return Document(shown, b"".join(chunks))
-
-
-def _kind_of(mode: int) -> str:
-    """What a non-regular, non-folder file is, for a message."""
-    kinds = ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a character device"),
-             (stat.S_ISBLK, "a block device"))  # fmt: skip
-    for test, name in kinds:
-        if test(mode):
-            return name
-    return "not a regular file"
