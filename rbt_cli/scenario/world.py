@@ -490,6 +490,16 @@ def check_world(shown: str, cfg: WorldConfig, *, resting: bool = True) -> list[P
     return errors
 
 
+def _starts(cfg: WorldConfig) -> tuple[dict[str, tuple[int, ObjectConfig]], Near]:
+    """The objects by name (with their index), and a :class:`Near` of where the present ones start:
+    what a disturbance's destination is checked against."""
+    objs = {o.name: (i, o) for i, o in enumerate(cfg.objects)}
+    starts = Near(
+        [(i, o, o.position) for i, o in enumerate(cfg.objects) if o.present and _finite(o.position)]
+    )
+    return objs, starts
+
+
 def check_destinations(
     shown: str, cfg: WorldConfig, disturbances: Sequence[Disturbance], kind: WorldKind
 ) -> tuple[list[Problem], list[Problem]]:
@@ -500,10 +510,7 @@ def check_destinations(
     (that object may have left by then); a spawn onto one is :func:`spawn_overlaps`'s to say."""
     errors: list[Problem] = []
     warnings: list[Problem] = []
-    objs = {o.name: (i, o) for i, o in enumerate(cfg.objects)}
-    starts = Near(
-        [(i, o, o.position) for i, o in enumerate(cfg.objects) if o.present and _finite(o.position)]
-    )
+    objs, starts = _starts(cfg)
     for k, d in enumerate(disturbances):
         if d.kind == "remove" or d.object not in objs or (d.to is None and d.kind != "spawn"):
             continue
@@ -545,10 +552,7 @@ def spawn_overlaps(
     object -> the subtask that moves it away; it must have left by then)."""
     errors: list[Problem] = []
     warnings: list[Problem] = []
-    objs = {o.name: (i, o) for i, o in enumerate(cfg.objects)}
-    starts = Near(
-        [(i, o, o.position) for i, o in enumerate(cfg.objects) if o.present and _finite(o.position)]
-    )
+    objs, starts = _starts(cfg)
     for k, d in enumerate(disturbances):
         if d.kind != "spawn" or d.object not in objs:
             continue
