@@ -171,7 +171,7 @@ def patterns(registry: Registry, world: str | None = None) -> list[Pattern]:
 def builtin_registry() -> Registry:
     """The built-in leaves and the two built-in worlds, ``sim`` and ``instant``."""
     from rbt_cli.sim.kind import KIND as SIM
-    from rbt_cli.worlds.instant import KIND as INSTANT
+    from rbt_cli.tabletop.instant import KIND as INSTANT
 
     reg = Registry()
     builtins.register(reg.leaves)

@@ -24,10 +24,10 @@ from py_trees.composites import Parallel, Selector, Sequence
 from rbt_cli.data import shipped
 from rbt_cli.registry import builtin_registry
 from rbt_cli.scenario import build_rbt, load_scenario
+from rbt_cli.tabletop.instant import InstantWorld
 from rbt_cli.tree.leaves import LeanBehaviour
 from rbt_cli.tree.slot import LoadSubtree
 from rbt_cli.worlds.base import RUNNING
-from rbt_cli.worlds.instant import InstantWorld
 
 
 def median_ns(f: Callable[[], object], n: int) -> float:

@@ -12,13 +12,14 @@ from rbt_cli.errors import InstantiationError, LtmError, Problem, UsageError
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.scenario.model import Budget, Scenario
 from rbt_cli.scenario.world import draw_positions
-from rbt_cli.sim.layout import DEFAULT_REGION, reachable
+from rbt_cli.tabletop.layout import DEFAULT_REGION
+from rbt_cli.tabletop.reach import reachable
+from rbt_cli.tabletop.vocabulary import COLORS, placed
 from rbt_cli.tree import baselines
 from rbt_cli.tree.baselines import Case
 from rbt_cli.tree.instantiate import NODE_LIMIT, Instantiator
 from rbt_cli.tree.spec import Stimulus, SubtaskSpec
 from rbt_cli.worlds.base import GRIPPER_START, ObjectConfig, Vec3, WorldConfig
-from rbt_cli.worlds.tabletop import COLORS, placed
 
 Method = Literal["RBT", "BT"]
 METHODS: tuple[Method, ...] = ("RBT", "BT")

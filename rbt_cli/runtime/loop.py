@@ -35,10 +35,10 @@ from rbt_cli.runtime.records import RunResult, SubtaskSummary, TickRecord
 from rbt_cli.runtime.trace import TraceWriter
 from rbt_cli.scenario.check import build_rbt
 from rbt_cli.scenario.model import Scenario
+from rbt_cli.tabletop.vocabulary import placed
 from rbt_cli.tree.rbt import Rbt
 from rbt_cli.tree.spec import PreemptionPolicyName
 from rbt_cli.worlds.base import Films, Observation, Renders, ReportsTimes, World
-from rbt_cli.worlds.tabletop import placed
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@ Schema, with every problem located (file, subtask or object, JSON path) and word
 
 The schema is the file ``rbt_cli/schemas/scenario.schema.json`` plus, under ``world``, the settings
 of every registered world kind (a kind's own settings, e.g. the simulator's ``physics_hz``), and the
-colour names of :data:`rbt_cli.worlds.tabletop.COLORS` (their one home). A schema fragment may carry
+colour names of :data:`rbt_cli.tabletop.vocabulary.COLORS` (their one home). A schema fragment may carry
 ``"x-messages": {validator: text}``: what to say when that validator fails there, instead of
 jsonschema's own words (``oneOf`` failures, say, which name no field).
 """
@@ -20,8 +20,8 @@ from typing import Any
 
 from rbt_cli.errors import Problem, shorten
 from rbt_cli.ltm.syntax import did_you_mean
+from rbt_cli.tabletop.vocabulary import COLORS
 from rbt_cli.worlds.base import WorldKind
-from rbt_cli.worlds.tabletop import COLORS
 
 SCHEMA_FILE = Path(__file__).resolve().parents[1] / "schemas" / "scenario.schema.json"
 MAX_BYTES = 10 * 1024 * 1024

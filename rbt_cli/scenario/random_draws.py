@@ -2,7 +2,7 @@
 ``delay``, and ``"random"`` points on the table for ``to``.
 
 The disturbances draw from streams of their own, independent of the layout's
-(``numpy.random.default_rng(seed)``, :mod:`rbt_cli.worlds.layout`): disturbance ``i`` draws from
+(``numpy.random.default_rng(seed)``, :mod:`rbt_cli.tabletop.layout`): disturbance ``i`` draws from
 ``SeedSequence(seed, spawn_key=(1, i))``, which is ``SeedSequence(seed).spawn(2)[1].spawn(i + 1)[i]``
 (numpy's way of spawning independent streams). So adding, removing or changing a disturbance changes
 neither the layout nor the draws of any other disturbance. Within a disturbance the draws are made in a

@@ -18,9 +18,10 @@ from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.ltm.template import compile_pattern, substitute
 from rbt_cli.scenario import random_draws
 from rbt_cli.scenario.world import floor_under, resting_problem, spawn_overlaps
+from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop import vocabulary as tabletop
 from rbt_cli.tree.registry import SensedKind
 from rbt_cli.tree.spec import SLOT_LABEL, Stimulus, SubtaskSpec
-from rbt_cli.worlds import geometry, tabletop
 from rbt_cli.worlds.base import Disturbance, Region, Vec3, Vocabulary, WorldConfig
 
 Senses = Callable[[SensedKind, str], bool]
@@ -266,7 +267,7 @@ def parse_subtasks(
     ``task``: the scenario's task (a template must be another root of the LTM).
 
     A ``goal_distance`` stimulus gets its ``key`` here: the value that says how far its object is from
-    the first of the subtask's postconditions about it (:func:`rbt_cli.worlds.tabletop.goal_value`)."""
+    the first of the subtask's postconditions about it (:func:`rbt_cli.tabletop.vocabulary.goal_value`)."""
     checker = _Subtasks(shown, index, vocabulary, senses, world, patterns or {}, task)
     specs = tuple(checker.subtask(i, s) for i, s in enumerate(raw))
     return specs, checker.errors
@@ -418,7 +419,7 @@ class _Draws:
 
 def initially(world: WorldConfig, labels: AbstractSet[str]) -> dict[str, bool]:
     """Which of ``labels`` hold in the initial scene: every object at rest where it starts, nothing held
-    (sensed as the worlds sense them, :class:`rbt_cli.worlds.tabletop.Senses`)."""
+    (sensed as the worlds sense them, :class:`rbt_cli.tabletop.vocabulary.Senses`)."""
     senses = tabletop.Senses(world)
     senses.focus(labels, frozenset())
     states = {o.name: tabletop.BodyState(o.position, present=o.present) for o in world.objects}

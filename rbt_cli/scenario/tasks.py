@@ -24,12 +24,12 @@ from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.ltm.template import compile_pattern
 from rbt_cli.scenario.subtasks import condition_problem, holds_slot, listed
 from rbt_cli.scenario.world import MAX_NAMED, Near, fmt, resting_problem, within
+from rbt_cli.tabletop import geometry, vocabulary
 from rbt_cli.tree.instantiate import Instantiator, PlanNode
 from rbt_cli.tree.spec import SubtaskSpec
-from rbt_cli.worlds import geometry, tabletop
 from rbt_cli.worlds.base import WALL, ObjectConfig, Region, SkillPattern, Vec3, WorldConfig
 
-GRASP_WIDTH, GRASP_HEIGHT = tabletop.GRASP_WIDTH, tabletop.GRASP_HEIGHT
+GRASP_WIDTH, GRASP_HEIGHT = vocabulary.GRASP_WIDTH, vocabulary.GRASP_HEIGHT
 REGION_ROOM = geometry.REGION_ROOM
 EPS = 1e-6
 
@@ -47,7 +47,7 @@ def skill_of(label: str, world: WorldConfig) -> tuple[SkillPattern, dict[str, st
     """The tabletop skill action ``label`` asks for, with its parameters (objects naming objects,
     places naming containers or regions); None for any other label."""
     names, places = set(world.names), set(world.places)
-    for skill in tabletop.SKILLS:
+    for skill in vocabulary.SKILLS:
         m = compile_pattern(skill.pattern).match(label)
         if m is None:
             continue
@@ -119,14 +119,14 @@ class _Tasks:
                 self.err(spec.name, where, message)
         names = set(world.names)
         for label in spec.post:
-            m = compile_pattern(tabletop.ON).match(label)
+            m = compile_pattern(vocabulary.ON).match(label)
             # (an object on itself is the postcondition's own error)
             if m is not None and m.group("a") != m.group("b") and {m.group("a"), m.group("b")} <= names:
                 stacks.setdefault((m.group("a"), m.group("b")))
-            m = compile_pattern(tabletop.IN).match(label)
+            m = compile_pattern(vocabulary.IN).match(label)
             if m is not None and m.group("a") in names and m.group("c") in self.bound:
                 self.bound[m.group("c")].setdefault(m.group("a"))
-            m = compile_pattern(tabletop.PLACED).match(label)
+            m = compile_pattern(vocabulary.PLACED).match(label)
             if m is not None and m.group("a") in names:
                 self.placed.add(m.group("a"))
         self.stacked.update(stacks)
@@ -142,7 +142,7 @@ class _Tasks:
         C`` (x is lifted: warnings). The preconditions are checked at every tick of its subtree."""
         for j, lbl in enumerate(spec.pre):
             where = f"subtasks[{i}].pre[{j}]"
-            m = compile_pattern(tabletop.ON).match(lbl)
+            m = compile_pattern(vocabulary.ON).match(lbl)
             if m is not None and m.group("b") == x and m.group("a") != x:
                 y = m.group("a")
                 message = (
@@ -158,9 +158,9 @@ class _Tasks:
                 continue
             about_x = any(
                 (m := compile_pattern(p).match(lbl)) is not None and m.group("a") == x
-                for p in (tabletop.PLACED, tabletop.ON, tabletop.IN)
+                for p in (vocabulary.PLACED, vocabulary.ON, vocabulary.IN)
             )
-            if lbl == tabletop.GRIPPER_EMPTY or about_x:
+            if lbl == vocabulary.GRIPPER_EMPTY or about_x:
                 message = (
                     f"'{lbl}' is made false by its own '{action}': the preconditions are checked at every "
                     "tick while the subtask runs, so its subtree fails as soon as it picks (drop it from pre)"
@@ -192,7 +192,7 @@ class _Tasks:
                 give = f"world.objects[{world.names.index(a)}].target"
                 return f"places '{a}' on its target, but it has none (give {give})"
             below = _target_below(world, a)
-            if below is not None and tabletop.placed(below) not in pre:
+            if below is not None and vocabulary.placed(below) not in pre:
                 return (
                     f"places '{a}' on its target, which rests on '{below}''s target: '{below}' must be "
                     f'placed first (add "pre": ["{below} placed"])'
@@ -304,7 +304,7 @@ class _Tasks:
                     q.name
                     for j, q, at in starts.around(t)
                     if j != i
-                    and abs(t[2] - o.height / 2 - at[2] - q.height / 2) <= tabletop.HEIGHT_TOLERANCE + EPS
+                    and abs(t[2] - o.height / 2 - at[2] - q.height / 2) <= vocabulary.HEIGHT_TOLERANCE + EPS
                     and geometry.over_top(q, at, q.yaw, (t[0], t[1]))
                 ]
                 if under and all(n in self.moved for n in under):
@@ -351,7 +351,7 @@ def _target_below(world: WorldConfig, a: str) -> str | None:
         tb = ob.target
         if ob.name == a or tb is None:
             continue
-        touching = abs((t[2] - oa.height / 2) - (tb[2] + ob.height / 2)) <= tabletop.HEIGHT_TOLERANCE
+        touching = abs((t[2] - oa.height / 2) - (tb[2] + ob.height / 2)) <= vocabulary.HEIGHT_TOLERANCE
         if touching and geometry.over_top(ob, tb, ob.yaw, (t[0], t[1])):
             return ob.name
     return None

@@ -14,7 +14,9 @@ from typing import Any
 import numpy as np
 
 from rbt_cli.errors import Problem
-from rbt_cli.worlds import geometry
+from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop.layout import random_layout, scatter
+from rbt_cli.tabletop.vocabulary import COLORS, HEIGHT_TOLERANCE
 from rbt_cli.worlds.base import (
     GRIPPER_START,
     WALL,
@@ -26,8 +28,6 @@ from rbt_cli.worlds.base import (
     WorldConfig,
     WorldKind,
 )
-from rbt_cli.worlds.layout import random_layout, scatter
-from rbt_cli.worlds.tabletop import COLORS, HEIGHT_TOLERANCE
 
 #: The narrowest horizontal side an object may have at most (m): wider ones cannot be pushed stably.
 MAX_WIDTH = 0.15

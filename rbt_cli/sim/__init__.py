@@ -2,7 +2,7 @@
 skills (pick, place, place on, place in, push, retreat) and sensing.
 
 This package is the only place pybullet is imported, and only by :mod:`rbt_cli.sim.world` and the
-modules it uses, so ``rbt_cli.sim.layout`` (numpy, no pybullet) stays cheap to import. ``PandaWorld`` is
+modules it uses, so ``rbt_cli.sim.kind`` (the kind's checks) stays cheap to import. ``PandaWorld`` is
 loaded lazily on first access.
 """
 

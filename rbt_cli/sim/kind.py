@@ -5,17 +5,26 @@ when a world is opened."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from rbt_cli.errors import Problem, RunError
-from rbt_cli.sim import places
 from rbt_cli.sim import settings as sim_settings
-from rbt_cli.sim.layout import reach_problem, reachable
-from rbt_cli.worlds import tabletop
+from rbt_cli.tabletop import places, vocabulary
+from rbt_cli.tabletop.layout import DEFAULT_OBJECTS
+from rbt_cli.tabletop.reach import reach_problem, reachable
 from rbt_cli.worlds.base import WALL, Vec3, World, WorldConfig, WorldKind
 
 #: How far (m) the fingertips reach below the grasp point, with the skills' margin
 #: (``skills.TIP_CLEARANCE``): a ``gripper_start`` lower over the table top puts the hand inside the table.
 FINGERTIPS = 0.013
+
+
+def default_config(**overrides: Any) -> WorldConfig:
+    """The shipped three-box scene; keyword arguments override :class:`WorldConfig` fields (and the
+    simulator's own settings, e.g. ``skill_timeout_s``)."""
+    settings = {k: overrides.pop(k) for k in list(overrides) if k in sim_settings.SCHEMA}
+    overrides.setdefault("objects", DEFAULT_OBJECTS)
+    return WorldConfig(**overrides, settings=settings)
 
 
 def _fmt(p: tuple[float, ...]) -> str:
@@ -124,10 +133,10 @@ KIND = WorldKind(
     name="sim",
     description="pybullet physics: a Franka Panda on a table, headless",
     open=open_world,
-    conditions=tabletop.CONDITIONS,
-    values=tabletop.VALUES,
-    skills=tabletop.SKILLS,
-    vocabulary=tabletop.vocabulary,
+    conditions=vocabulary.CONDITIONS,
+    values=vocabulary.VALUES,
+    skills=vocabulary.SKILLS,
+    vocabulary=vocabulary.vocabulary,
     check=check,
     settings=sim_settings.SCHEMA,
     accept=accept,

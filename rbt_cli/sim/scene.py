@@ -23,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from rbt_cli.sim import panda
-from rbt_cli.worlds import geometry
+from rbt_cli.tabletop import geometry
 from rbt_cli.worlds.base import WALL, ContainerConfig, ObjectConfig, Region, WorldConfig
 
 OBJECT_FRICTION = 1.0

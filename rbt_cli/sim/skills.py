@@ -3,14 +3,14 @@
 
 A skill only sets goals for the arm (:class:`rbt_cli.sim.panda.PandaArm`); the world's :meth:`step`
 moves it. Every decision reads the world's sensing of the last step, the same the tree sees. Verbs and
-parameters are those of :data:`rbt_cli.worlds.tabletop.SKILLS`:
+parameters are those of :data:`rbt_cli.tabletop.vocabulary.SKILLS`:
 
 - ``pick`` {a}: rise, move above ``a``, open the fingers to its width (plus a margin), descend (a tall
   object is grasped near its top, so the palm never touches it), close, lift; succeeds on the tick
   ``{a} picked`` holds. A held other object is dropped first.
 - ``place`` {a} (to its target), ``place_on`` {a, b} (on top of object ``b``), ``place_in`` {a, c} (a
   free spot of container or region ``c`` within reach, chosen deterministically by
-  :func:`rbt_cli.sim.places.spot`; none: fails "full"): rise, move over the goal, lower until the
+  :func:`rbt_cli.tabletop.places.spot`; none: fails "full"): rise, move over the goal, lower until the
   object rests on its support (the target plate, the top of ``b``, a bin's floor), release (the
   fingers open to the object, not fully), wait for it to settle, retreat upwards. Stays RUNNING from
   the release until the object has settled (so a memoryless tree keeps ticking it rather than
@@ -52,9 +52,9 @@ from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, ClassVar
 
 from rbt_cli.events import FailureReason
-from rbt_cli.sim import panda, places
-from rbt_cli.sim.layout import reach_problem, reachable
-from rbt_cli.worlds import geometry, tabletop
+from rbt_cli.sim import panda
+from rbt_cli.tabletop import geometry, places, vocabulary
+from rbt_cli.tabletop.reach import reach_problem, reachable
 from rbt_cli.worlds.base import RUNNING, SUCCEEDED, SkillInfo, SkillState, SkillStatus, Vec3
 
 if TYPE_CHECKING:
@@ -346,7 +346,7 @@ def _grasp(world: PandaWorld, name: str) -> tuple[float, float]:
     # a cuboid across its narrow side; across the other one too when the hand would hit a neighbour
     # and that side still fits the hand
     sides = sorted(((sx, yaw), (sy, yaw + math.pi / 2)))
-    options = [(w, panda.closing_yaw(a)) for w, a in sides if w <= tabletop.GRASP_WIDTH] or [
+    options = [(w, panda.closing_yaw(a)) for w, a in sides if w <= vocabulary.GRASP_WIDTH] or [
         (sides[0][0], panda.closing_yaw(sides[0][1]))
     ]
     chosen = _clear_yaw(world, name, options[-1][0], [a for _, a in options])
@@ -621,7 +621,7 @@ class PlaceSkill(_PutSkill):
         o = self._world.object(self._obj)
         if o.target is None:
             return _failed(f"{self._obj} has no target", FailureReason.OTHER)
-        self._done = tabletop.placed(self._obj)
+        self._done = vocabulary.placed(self._obj)
         return None
 
     def _rest(self) -> Vec3:
@@ -649,7 +649,7 @@ class PlaceOnSkill(_PutSkill):
         s = world.state(b)
         if not s.present or s.held:
             return _failed(f"{b} is not on the table to place {self._obj} on", FailureReason.ABSENT)
-        self._done = tabletop.on(self._obj, b)
+        self._done = vocabulary.on(self._obj, b)
         return None
 
     def _rest(self) -> Vec3:
@@ -691,7 +691,7 @@ class PlaceInSkill(_PutSkill):
         o, s = world.object(self._obj), world.state(self._obj)
         half = geometry.vertical_half(o, s.orientation)
         self._spot = (spot[0], spot[1], world.surface_below(spot, exclude=self._obj) + half)
-        self._done = tabletop.in_(self._obj, c)
+        self._done = vocabulary.in_(self._obj, c)
         return None
 
     def _rest(self) -> Vec3:
@@ -709,7 +709,7 @@ def free_spot(
     wall_room: float | None = None,
     also: Callable[[tuple[float, float]], bool] | None = None,
 ) -> Vec3 | None:
-    """Where ``name`` goes in container or region ``place`` now (:func:`rbt_cli.sim.places.spot`): clear
+    """Where ``name`` goes in container or region ``place`` now (:func:`rbt_cli.tabletop.places.spot`): clear
     of every other object on the table that reaches into it, within reach, with room for ``hand``'s
     fingers (and ``wall_room`` from the edges, and passing ``also``, if given); None when full."""
     region, _, _ = places.area(world.config, place)
@@ -782,7 +782,7 @@ class PushSkill(_ArmSkill):
         if world.holding is not None:
             self._end(_failed(f"cannot push {self._obj} while holding {world.holding}", FailureReason.OTHER))
             return
-        if world.conditions()[tabletop.in_(self._obj, r)]:
+        if world.conditions()[vocabulary.in_(self._obj, r)]:
             self._end(SUCCEEDED)
             return
 
@@ -883,7 +883,7 @@ class PushSkill(_ArmSkill):
             if move is _Move.ARRIVED:
                 self._enter(_Phase.SETTLE)
         elif phase is _Phase.SETTLE:
-            if world.conditions()[tabletop.in_(self._obj, self._region)]:
+            if world.conditions()[vocabulary.in_(self._obj, self._region)]:
                 return self._succeed()
             s = world.state(self._obj)
             if s.at_rest and not s.touches_robot:

@@ -16,11 +16,11 @@ matches what is held. Closed fingers that push an object never grasp it.
 
 Sensing (every tick, from the world, never from skill flags; read at the end of :meth:`step` so that a
 skill's ``poll`` and the tree's conditions see the same state within a tick). Each object's
-:class:`~rbt_cli.worlds.tabletop.BodyState` is read from pybullet: its pose, whether it is present and
+:class:`~rbt_cli.tabletop.vocabulary.BodyState` is read from pybullet: its pose, whether it is present and
 held, ``lifted`` (the picked latch below), ``at_rest`` (slower than :data:`REST_SPEED` and
 :data:`REST_SPIN`) and ``touches_robot`` (from the robot's contact points with it); what else it
 touches (:meth:`PandaWorld.contacts`, the objects and containers) is read only when a condition needs
-it. The conditions and values are then those of one :class:`~rbt_cli.worlds.tabletop.Senses`, the
+it. The conditions and values are then those of one :class:`~rbt_cli.tabletop.vocabulary.Senses`, the
 same as in the instant world (``{a} placed``, ``{a} on {b}``, ``{a} in {c}``, ``{a} present``,
 ``gripper empty`` and the distances); they are computed once per tick, when first asked for.
 
@@ -50,7 +50,8 @@ from rbt_cli.sim import panda, scene
 from rbt_cli.sim._bullet import divert_c_stdout, import_pybullet, quiet_fds
 from rbt_cli.sim.png import write_png
 from rbt_cli.sim.settings import SimSettings, ratio_problem
-from rbt_cli.worlds import geometry, tabletop
+from rbt_cli.tabletop import geometry, vocabulary
+from rbt_cli.tabletop.vocabulary import BodyState
 from rbt_cli.worlds.base import (
     SHAPES,
     WALL,
@@ -63,7 +64,6 @@ from rbt_cli.worlds.base import (
     Vec3,
     WorldConfig,
 )
-from rbt_cli.worlds.tabletop import BodyState
 
 if TYPE_CHECKING:
     from rbt_cli.sim.skills import _ArmSkill
@@ -247,7 +247,7 @@ class PandaWorld:
         self.settings = settings
         self._steps_per_tick = round(settings.physics_hz / config.tick_hz)
         self._tick_period = self._steps_per_tick / settings.physics_hz
-        self._senses = tabletop.Senses(config)
+        self._senses = vocabulary.Senses(config)
         self._physics_steps = 0
         self._ticks = 0
         self._timing = panda.Timing()
@@ -390,7 +390,7 @@ class PandaWorld:
         self._sensed = None
 
     def skill(self, verb: str, params: Mapping[str, str]) -> Skill:
-        """A new skill of ``tabletop.SKILLS`` (see :mod:`rbt_cli.sim.skills`): ``pick`` {a}, ``place``
+        """A new skill of ``vocabulary.SKILLS`` (see :mod:`rbt_cli.sim.skills`): ``pick`` {a}, ``place``
         {a}, ``place_on`` {a, b}, ``place_in`` {a, c}, ``push`` {a, r}, ``retreat``."""
         from rbt_cli.sim import skills
 

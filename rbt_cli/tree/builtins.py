@@ -9,6 +9,7 @@ from collections.abc import Callable
 
 from py_trees.behaviour import Behaviour
 
+from rbt_cli.tabletop.vocabulary import distance
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.context import RunContext
 from rbt_cli.tree.emphasizer import Emphasizer, eps
@@ -24,7 +25,6 @@ from rbt_cli.tree.registry import LeafRegistry
 from rbt_cli.tree.slot import SLOT_LABEL, EmptySlot, LoadSubtree
 from rbt_cli.tree.spec import Stimulus
 from rbt_cli.worlds.base import SkillPattern
-from rbt_cli.worlds.tabletop import distance
 
 
 def _gripper_distance(spec: Stimulus) -> Callable[[Blackboard], float]:

@@ -16,6 +16,7 @@ from py_trees.common import Status
 from rbt_cli.errors import InstantiationError, PluginFault, Problem
 from rbt_cli.events import Event, FailureReason
 from rbt_cli.ltm.model import LtmIndex
+from rbt_cli.tabletop.vocabulary import distance, goal_value, present
 from rbt_cli.tree import guard
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.context import RunContext, SubtaskState
@@ -24,7 +25,6 @@ from rbt_cli.tree.registry import BUILTIN, LeafKind, LeafRegistry
 from rbt_cli.tree.slot import SLOT_LABEL, EmptySlot
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
 from rbt_cli.worlds.base import Focuses, Observation, Vocabulary, World
-from rbt_cli.worlds.tabletop import distance, goal_value, present
 
 
 class Rbt:

@@ -14,7 +14,7 @@ from rbt_cli.bench import scenes as bench
 from rbt_cli.cli import app
 from rbt_cli.commands.bench import parse_selection
 from rbt_cli.errors import UsageError
-from rbt_cli.sim.layout import reachable
+from rbt_cli.tabletop.reach import reachable
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULT_KEYS = {

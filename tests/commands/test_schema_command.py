@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 from rbt_cli.cli import app
 from rbt_cli.events import FailureReason, Outcome
-from rbt_cli.worlds.tabletop import COLORS
+from rbt_cli.tabletop.vocabulary import COLORS
 
 ROOT = Path(__file__).resolve().parents[2]
 runner = CliRunner()

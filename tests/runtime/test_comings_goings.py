@@ -10,8 +10,8 @@ from rbt_cli.registry import builtin_registry
 from rbt_cli.runtime import RunOptions, RunResult, run_scenario
 from rbt_cli.runtime.progress import ATTEMPTS, ProgressWatch
 from rbt_cli.scenario import Scenario
+from rbt_cli.tabletop.instant import InstantWorld
 from rbt_cli.worlds.base import Disturbance, SkillStatus, Vec3
-from rbt_cli.worlds.instant import InstantWorld
 
 
 def run(scenario: Scenario, index: Any, world: Any = None) -> RunResult:

@@ -13,9 +13,9 @@ from rbt_cli.events import FailureReason
 from rbt_cli.registry import builtin_registry
 from rbt_cli.runtime import RunOptions, RunResult, run_scenario
 from rbt_cli.scenario import Scenario
+from rbt_cli.tabletop.instant import InstantWorld
 from rbt_cli.tree.spec import Preemption
 from rbt_cli.worlds.base import RUNNING, SUCCEEDED, Disturbance, SkillState, SkillStatus, World
-from rbt_cli.worlds.instant import InstantWorld
 
 
 def run(scenario: Scenario, index: Any, world: World | None = None, **kw: Any) -> RunResult:

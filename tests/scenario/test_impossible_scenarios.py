@@ -13,7 +13,7 @@ from typing import Any
 
 from rbt_cli.registry import builtin_registry
 from rbt_cli.scenario import ScenarioReport, check_scenario
-from rbt_cli.sim.layout import reach_problem, reachable
+from rbt_cli.tabletop.reach import reach_problem, reachable
 
 ROOT = Path(__file__).resolve().parents[2]
 CUBE: dict[str, Any] = {"name": "cube", "position": [0.4, 0.0], "target": [0.4, -0.3]}

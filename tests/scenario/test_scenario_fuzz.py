@@ -22,7 +22,7 @@ from rbt_cli.errors import RbtError
 from rbt_cli.registry import builtin_registry
 from rbt_cli.runtime import RunOptions, run_scenario
 from rbt_cli.scenario import check_scenario
-from rbt_cli.worlds.instant import InstantWorld
+from rbt_cli.tabletop.instant import InstantWorld
 
 ROOT = Path(__file__).resolve().parents[2]
 BASES = {name: json.loads((ROOT / "scenarios" / f"{name}.json").read_text()) for name in
@@ -220,7 +220,7 @@ def test_tasks_from_the_readme_run_to_a_true_end(tmp_path: Path, doc: Any) -> No
 
 def _judge_poses(sc: Any, summary: dict[str, Any]) -> None:
     """A reached goal in the simulator, judged from the final poses it reported, geometrically."""
-    from rbt_cli.worlds import geometry
+    from rbt_cli.tabletop import geometry
 
     objects = summary["objects"]
     for spec in sc.subtasks:

@@ -11,9 +11,9 @@ from typing import Any
 
 from rbt_cli.registry import builtin_registry
 from rbt_cli.scenario import ScenarioReport, check_scenario
-from rbt_cli.worlds import geometry
+from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop.vocabulary import COLORS
 from rbt_cli.worlds.base import ContainerConfig, ObjectConfig, Region
-from rbt_cli.worlds.tabletop import COLORS
 
 ROOT = Path(__file__).resolve().parents[2]
 A: dict[str, Any] = {"name": "a", "position": [0.4, 0.0], "target": [0.4, -0.3]}

@@ -18,7 +18,7 @@ Drive = Callable[..., tuple[SkillStatus, list[Observation]]]
 @pytest.fixture
 def make_world() -> Iterator[MakeWorld]:
     """``make_world(config=None, **overrides)`` -> a PandaWorld, closed at teardown whatever happens."""
-    from rbt_cli.sim.layout import default_config
+    from rbt_cli.sim.kind import default_config
     from rbt_cli.sim.world import PandaWorld
 
     worlds: list[PandaWorld] = []

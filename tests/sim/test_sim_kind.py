@@ -6,10 +6,10 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from rbt_cli.sim.kind import check
-from rbt_cli.sim.layout import default_config, reach_problem
+from rbt_cli.sim.kind import check, default_config
+from rbt_cli.tabletop.reach import reach_problem
+from rbt_cli.tabletop.vocabulary import COLORS
 from rbt_cli.worlds.base import ContainerConfig, ObjectConfig, Region
-from rbt_cli.worlds.tabletop import COLORS
 
 
 def cube(name: str, x: float, y: float, size: float = 0.05) -> ObjectConfig:
@@ -106,7 +106,7 @@ def test_the_simulator_ticks_only_at_the_rates_its_skills_are_measured_at(tmp_pa
 
 
 def test_the_kind_does_not_import_pybullet() -> None:
-    code = "import sys, rbt_cli.sim.kind; rbt_cli.sim.kind.check(rbt_cli.sim.layout.default_config()); "
+    code = "import sys, rbt_cli.sim.kind; rbt_cli.sim.kind.check(rbt_cli.sim.kind.default_config()); "
     code += "print('pybullet' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

@@ -8,16 +8,18 @@ import sys
 
 import pytest
 
-from rbt_cli.sim.layout import (
-    DEFAULT_OBJECTS,
-    DEFAULT_REGION,
-    default_config,
-    random_layout,
-    reachable,
-)
+from rbt_cli.sim.kind import default_config
+from rbt_cli.tabletop import layout
+from rbt_cli.tabletop.layout import DEFAULT_OBJECTS, DEFAULT_REGION
+from rbt_cli.tabletop.reach import reachable
 from rbt_cli.worlds.base import Region
 
 NAMES = ("r_box", "g_box", "b_box")
+
+
+def random_layout(region: Region, names: tuple[str, ...], seed: int, **kw: object) -> dict[str, layout.Pose]:
+    """The paper's layouts within the Panda's reach from the origin."""
+    return layout.random_layout(region, names, seed, accept=reachable, **kw)  # type: ignore[arg-type]
 
 
 def test_same_seed_same_layout_and_different_seeds_differ() -> None:
@@ -84,7 +86,10 @@ def test_default_scene_is_reachable_and_separated() -> None:
     assert all(math.dist(a, b) >= 0.1 - 1e-9 for i, a in enumerate(targets) for b in targets[i + 1 :])
 
 
-def test_layout_module_does_not_import_pybullet() -> None:
-    code = "import sys, rbt_cli.sim.layout, rbt_cli.sim; print('pybullet' in sys.modules)"
+def test_tabletop_package_and_sim_kind_do_not_import_pybullet() -> None:
+    code = (
+        "import sys, rbt_cli.tabletop.layout, rbt_cli.tabletop.reach, rbt_cli.tabletop.instant, "
+        "rbt_cli.sim.kind, rbt_cli.sim; print('pybullet' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

@@ -8,9 +8,10 @@ from typing import Any
 import pytest
 
 from rbt_cli.errors import RunError
-from rbt_cli.sim.layout import DEFAULT_OBJECTS, default_config
+from rbt_cli.sim.kind import default_config
+from rbt_cli.tabletop.layout import DEFAULT_OBJECTS
+from rbt_cli.tabletop.vocabulary import COLORS
 from rbt_cli.worlds.base import Disturbance, ObjectConfig
-from rbt_cli.worlds.tabletop import COLORS
 
 LATE = ObjectConfig("late", COLORS["red"], (0.45, 0.3, 0.025), present=False)
 

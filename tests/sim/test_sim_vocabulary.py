@@ -11,7 +11,8 @@ from typing import Any
 import pytest
 
 from rbt_cli.events import FailureReason
-from rbt_cli.worlds import geometry
+from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop.vocabulary import COLORS
 from rbt_cli.worlds.base import (
     WALL,
     ContainerConfig,
@@ -21,7 +22,6 @@ from rbt_cli.worlds.base import (
     SkillState,
     WorldConfig,
 )
-from rbt_cli.worlds.tabletop import COLORS
 
 pytestmark = pytest.mark.sim
 

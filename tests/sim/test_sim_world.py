@@ -12,7 +12,7 @@ from typing import Any
 import pytest
 
 from rbt_cli.events import FailureReason
-from rbt_cli.sim.layout import default_config
+from rbt_cli.sim.kind import default_config
 from rbt_cli.worlds.base import Disturbance, SkillState, WorldConfig
 
 pytestmark = pytest.mark.sim
@@ -251,7 +251,7 @@ def test_close_is_idempotent_and_construction_errors_disconnect(monkeypatch: pyt
 def test_no_banner_on_stdout_or_stderr() -> None:
     code = (
         "from rbt_cli.sim.world import PandaWorld\n"
-        "from rbt_cli.sim.layout import default_config\n"
+        "from rbt_cli.sim.kind import default_config\n"
         "PandaWorld(default_config()).close()\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -13,7 +13,7 @@ import pytest
 from rbt_cli.registry import builtin_registry
 from rbt_cli.runtime import RunOptions, run_scenario
 from rbt_cli.scenario import Scenario, load_scenario
-from rbt_cli.worlds import geometry
+from rbt_cli.tabletop import geometry
 from rbt_cli.worlds.base import WorldConfig
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"

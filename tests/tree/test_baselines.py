@@ -118,7 +118,7 @@ def test_case2_bt_and_rbt_sort_the_bench_layout_in_the_same_order() -> None:
     """On the bench's fixed layout only: the BT's order is fixed by the initial distances, the RBT
     re-decides after each place, and on about a quarter of random layouts they differ (README)."""
     from rbt_cli.bench import bench_index, scenario
-    from rbt_cli.worlds.instant import InstantWorld
+    from rbt_cli.tabletop.instant import InstantWorld
 
     calls: list[tuple[str, str]] = []
 

@@ -1,7 +1,7 @@
 """The instant world: the paper's timing protocol. Every action succeeds at once, and no physics runs.
 
 It is still a world, not a script: it keeps object poses and the gripper's position, and conditions are
-sensed from them through the same :class:`~rbt_cli.worlds.tabletop.Senses` as in the simulator (without
+sensed from them through the same :class:`~rbt_cli.tabletop.vocabulary.Senses` as in the simulator (without
 contacts: geometry alone says what rests on what). A pick holds the object (the gripper goes to it); a
 place puts it down where the skill says (its target, on top of another object, on a free spot of a
 container or region, chosen as the simulator chooses it); a push slides it to a free spot of a region.
@@ -15,7 +15,8 @@ from collections.abc import Mapping
 from collections.abc import Set as AbstractSet
 
 from rbt_cli.events import FailureReason
-from rbt_cli.worlds import geometry, tabletop
+from rbt_cli.tabletop import geometry, vocabulary
+from rbt_cli.tabletop.vocabulary import BodyState
 from rbt_cli.worlds.base import (
     SUCCEEDED,
     WALL,
@@ -30,7 +31,6 @@ from rbt_cli.worlds.base import (
     WorldKind,
     failed,
 )
-from rbt_cli.worlds.tabletop import BodyState
 
 
 def _quat(yaw: float) -> Quat:
@@ -68,7 +68,7 @@ class InstantWorld:
         self.holding: str | None = None
         self._ticks = 0
         self._period = 1.0 / config.tick_hz
-        self._senses = tabletop.Senses(config)
+        self._senses = vocabulary.Senses(config)
 
     @property
     def boxes(self) -> dict[str, Vec3]:
@@ -206,9 +206,9 @@ KIND = WorldKind(
     name="instant",
     description="every action succeeds at once, no physics (the paper's timing protocol)",
     open=InstantWorld,
-    conditions=tabletop.CONDITIONS,
-    values=tabletop.VALUES,
-    skills=tabletop.SKILLS,
-    vocabulary=tabletop.vocabulary,
+    conditions=vocabulary.CONDITIONS,
+    values=vocabulary.VALUES,
+    skills=vocabulary.SKILLS,
+    vocabulary=vocabulary.vocabulary,
     tabletop=True,
 )

@@ -36,7 +36,7 @@ from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 
 from rbt_cli.ltm.template import compile_pattern
-from rbt_cli.worlds import geometry
+from rbt_cli.tabletop import geometry
 from rbt_cli.worlds.base import (
     WALL,
     ContainerConfig,

@@ -1,8 +1,8 @@
 """Free spots in containers and regions for the simulator, in pure Python (no pybullet).
 
 ``place {a} in {c}`` and ``push {a} into {r}`` put an object on a free spot of a container's floor or a
-region, chosen by :func:`rbt_cli.worlds.geometry.free_spot` as the instant world chooses it, and only
-where the Panda reaches (:func:`rbt_cli.sim.layout.reachable` of the object's centre resting there).
+region, chosen by :func:`rbt_cli.tabletop.geometry.free_spot` as the instant world chooses it, and only
+where the Panda reaches (:func:`rbt_cli.tabletop.reach.reachable` of the object's centre resting there).
 The kind's checks ask the same question of the initial scene, so a scene whose bin has no reachable
 spot is refused before any physics starts.
 """
@@ -13,12 +13,12 @@ import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
-from rbt_cli.sim.layout import reachable
-from rbt_cli.worlds import geometry
+from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop.reach import reachable
 from rbt_cli.worlds.base import WALL, ContainerConfig, ObjectConfig, Region, Vec3, WorldConfig
 
 #: Room a spot in a region keeps from its edges and from other objects (m); a bin keeps
-#: :data:`~rbt_cli.worlds.geometry.FINGER_ROOM` for the fingers.
+#: :data:`~rbt_cli.tabletop.geometry.FINGER_ROOM` for the fingers.
 REGION_ROOM = 0.01
 
 # The Panda hand of pybullet_data (its collision meshes, measured), relative to the grasp point with the

@@ -1,9 +1,13 @@
-"""Seeded random layouts: object poses drawn in a region of the table, in pure Python (numpy): for the
-paper's cubes (:func:`random_layout`) and for objects of any shape, clear of what a scene already holds
-(:func:`scatter`, what a scenario's ``"position": "random"`` uses).
+"""Layouts of the table: the shipped three-box scene (:data:`DEFAULT_OBJECTS`, the boxes drawn from
+:data:`DEFAULT_REGION`), and seeded random layouts, object poses drawn in a region of the table in pure
+Python (numpy): for the paper's cubes (:func:`random_layout`) and for objects of any shape, clear of
+what a scene already holds (:func:`scatter`, what a scenario's ``"position": "random"`` uses).
 
-World-neutral: which points are allowed (e.g. within an arm's reach) is the world kind's ``accept``.
-Coordinates are world coordinates in metres; a pose's position is the object's centre.
+Which points are allowed (e.g. within the Panda's reach, :func:`rbt_cli.tabletop.reach.reachable`) is
+the world kind's ``accept``. Coordinates are world coordinates in metres: the robot stands at the
+origin on the table top (``z = 0``), ``+x`` points away from it over the table; a pose's position is
+the object's centre, so a 5 cm box resting on the table has ``z = 0.025`` and one resting on the 1 cm
+storage plate ``z = 0.035``.
 """
 
 from __future__ import annotations
@@ -14,8 +18,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rbt_cli.worlds import geometry
+from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop.vocabulary import COLORS
 from rbt_cli.worlds.base import ObjectConfig, Region, Vec3
+
+BOX_SIZE = 0.05
+TABLE_HEIGHT = 0.0
+# The storage area is a white plate this thick on the table, so the targets sit on a visibly distinct surface.
+STORAGE_THICKNESS = 0.01
+
+# Boxes are drawn from this region of the table in front of the robot; the storage area is to its
+# right (-y), out of the region, so a random box never lands on a target.
+DEFAULT_REGION = Region(low=(0.35, -0.10), high=(0.60, 0.30))
+
+_ON_TABLE = TABLE_HEIGHT + BOX_SIZE / 2
+_ON_STORAGE = TABLE_HEIGHT + STORAGE_THICKNESS + BOX_SIZE / 2
+
+#: The shipped three-box scene (``scenarios/case2.json``'s boxes and targets).
+DEFAULT_OBJECTS: tuple[ObjectConfig, ...] = (
+    ObjectConfig("r_box", COLORS["red"], (0.55, 0.22, _ON_TABLE), (0.60, -0.38, _ON_STORAGE)),
+    ObjectConfig("g_box", COLORS["green"], (0.42, -0.02, _ON_TABLE), (0.50, -0.38, _ON_STORAGE)),
+    ObjectConfig("b_box", COLORS["blue"], (0.58, 0.06, _ON_TABLE), (0.40, -0.38, _ON_STORAGE)),
+)
 
 
 @dataclass(frozen=True)

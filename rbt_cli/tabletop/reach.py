@@ -1,29 +1,14 @@
-"""The default sorting scene and the Panda's reach, in pure Python (no pybullet).
+"""The Panda's reach, in pure Python (no pybullet): the one reach model that the kinds' checks, random
+layouts, free spots and the skills all ask.
 
-The sim world kind imports this module to check reach before any physics starts, so it must stay
-cheap: the standard library and numpy only.
-
-Coordinates are world coordinates in metres. The robot stands at the origin on the table top
-(``z = 0``); ``+x`` points away from the robot, over the table. A box position is its centre, so a
-5 cm box resting on the table has ``z = 0.025`` and one resting on the 1 cm storage plate ``z = 0.035``.
+Coordinates are world coordinates in metres. The robot stands at ``base`` on the table top; ``+x``
+points away from the robot, over the table.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
-
-from rbt_cli.sim.settings import SCHEMA
-from rbt_cli.worlds import layout
-from rbt_cli.worlds.base import ObjectConfig, Region, Vec3, WorldConfig
-from rbt_cli.worlds.layout import Pose
-from rbt_cli.worlds.tabletop import COLORS
-
-BOX_SIZE = 0.05
-TABLE_HEIGHT = 0.0
-# The storage area is a white plate this thick on the table, so the targets sit on a visibly distinct surface.
-STORAGE_THICKNESS = 0.01
 
 # The Panda's shoulder (joint 2) sits 0.333 m above its base; the arm reaches 0.855 m from it. We
 # stay a few centimetres short of both the outer limit and the base, where a top-down grasp at
@@ -37,28 +22,6 @@ MIN_RADIUS = 0.25
 # degrees short of the joint's limit.
 BASE_JOINT_LIMIT = 170.0
 MAX_ANGLE = 165.0
-
-# Boxes are drawn from this region of the table in front of the robot; the storage area is to its
-# right (-y), out of the region, so a random box never lands on a target.
-DEFAULT_REGION = Region(low=(0.35, -0.10), high=(0.60, 0.30))
-
-
-_ON_TABLE = TABLE_HEIGHT + BOX_SIZE / 2
-_ON_STORAGE = TABLE_HEIGHT + STORAGE_THICKNESS + BOX_SIZE / 2
-
-DEFAULT_OBJECTS: tuple[ObjectConfig, ...] = (
-    ObjectConfig("r_box", COLORS["red"], (0.55, 0.22, _ON_TABLE), (0.60, -0.38, _ON_STORAGE)),
-    ObjectConfig("g_box", COLORS["green"], (0.42, -0.02, _ON_TABLE), (0.50, -0.38, _ON_STORAGE)),
-    ObjectConfig("b_box", COLORS["blue"], (0.58, 0.06, _ON_TABLE), (0.40, -0.38, _ON_STORAGE)),
-)
-
-
-def default_config(**overrides: Any) -> WorldConfig:
-    """The shipped three-box scene; keyword arguments override :class:`WorldConfig` fields (and the
-    simulator's own settings, e.g. ``skill_timeout_s``)."""
-    settings = {k: overrides.pop(k) for k in list(overrides) if k in SCHEMA}  # the simulator's own
-    overrides.setdefault("objects", DEFAULT_OBJECTS)
-    return WorldConfig(**overrides, settings=settings)
 
 
 def reachable(point: Sequence[float], base: Sequence[float] = (0.0, 0.0, 0.0)) -> bool:
@@ -93,17 +56,3 @@ def reach_problem(point: Sequence[float], base: Sequence[float] = (0.0, 0.0, 0.0
             f"{MAX_ANGLE:.0f} degrees either side (its base joint turns {BASE_JOINT_LIMIT:.0f})"
         )
     return None
-
-
-def random_layout(
-    region: Region,
-    names: Sequence[str],
-    seed: int,
-    min_separation: float = 0.1,
-    base: Vec3 = (0.0, 0.0, 0.0),
-    **kw: Any,
-) -> dict[str, Pose]:
-    """:func:`rbt_cli.worlds.layout.random_layout` within the Panda's reach from ``base``."""
-    return layout.random_layout(
-        region, names, seed, min_separation, accept=lambda p: reachable(p, base), **kw
-    )
