@@ -26,7 +26,7 @@ from typing import Any
 from rbt_cli.errors import PLUGIN_FILES, RbtError, RunError, UsageError, escape, fault_text, not_a_fault
 from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.ltm.template import placeholders
-from rbt_cli.tree import builtins, guard
+from rbt_cli.tree import guard
 from rbt_cli.tree.context import PriorityFunction
 from rbt_cli.tree.registry import BUILTIN, Builder, Check, LeafRegistry, StimulusFactory
 from rbt_cli.worlds.base import WorldKind
@@ -52,6 +52,9 @@ class Registry:
         self.plugin_files: dict[str, str] = {}
         #: what loading the plugins has to say (a plugin that changed the working folder), for the CLI
         self.warnings: list[str] = []
+        #: how a scenario is read and checked for a world kind that says nothing of its own
+        #: (``WorldKind.scenario``; ``rbt_cli.scenario.model.ScenarioChecks``): set by the built-ins
+        self.scenario_checks: Any = None
 
     @property
     def provider(self) -> str:
@@ -166,18 +169,6 @@ def patterns(registry: Registry, world: str | None = None) -> list[Pattern]:
         for p in kind_.values:
             out.append(Pattern("value", p, placeholders(p), kind_.provider, "sensed", kind_.name))
     return out
-
-
-def builtin_registry() -> Registry:
-    """The built-in leaves and the two built-in worlds, ``sim`` and ``instant``."""
-    from rbt_cli.sim.kind import KIND as SIM
-    from rbt_cli.tabletop.instant import KIND as INSTANT
-
-    reg = Registry()
-    builtins.register(reg.leaves)
-    reg.world(SIM)
-    reg.world(INSTANT)
-    return reg
 
 
 @functools.cache
@@ -337,20 +328,11 @@ def load_plugins(registry: Registry, modules: Iterable[str] = (), *, entry_point
     return registry.plugins
 
 
-def make_registry(plugins: Iterable[str] = (), *, entry_points: bool = True) -> Registry:
-    """The built-ins, then every plugin (entry points, then ``plugins`` modules)."""
-    reg = builtin_registry()
-    load_plugins(reg, plugins, entry_points=entry_points)
-    return reg
-
-
 __all__ = [
     "API_VERSION",
     "BUILTIN",
     "Pattern",
     "Registry",
-    "builtin_registry",
     "load_plugins",
-    "make_registry",
     "patterns",
 ]

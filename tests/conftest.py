@@ -31,7 +31,7 @@ def shipped_index():  # type: ignore[no-untyped-def]
 @pytest.fixture
 def load_shipped():  # type: ignore[no-untyped-def]
     """load_shipped("case1", kind="sim") -> (Scenario, LtmIndex) from scenarios/, checked for that world."""
-    from rbt_cli.registry import builtin_registry
+    from rbt_cli.builtin import builtin_registry
     from rbt_cli.scenario import load_scenario
 
     def load(name: str, kind: str = "sim", **kw):  # type: ignore[no-untyped-def]

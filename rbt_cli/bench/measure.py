@@ -12,10 +12,11 @@ from rbt_cli.bench.options import DEFAULT_REPEAT, MIN_REPEAT, TIME_BUDGET_S, Ben
 from rbt_cli.bench.results import BenchReport, Row, Stats, machine_info
 from rbt_cli.bench.scenes import CASE1_MAX_BOXES, bench_index, scenario
 from rbt_cli.bench.seeds import sweep_seeds
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.errors import RbtError, RunError
 from rbt_cli.events import Outcome
 from rbt_cli.ltm.model import LtmIndex
-from rbt_cli.registry import Registry, builtin_registry
+from rbt_cli.registry import Registry
 from rbt_cli.runtime import RunOptions, RunResult, run_scenario
 from rbt_cli.scenario.model import Scenario
 

@@ -21,8 +21,8 @@ from py_trees.behaviours import Failure, Running, Success
 from py_trees.common import ParallelPolicy, Status
 from py_trees.composites import Parallel, Selector, Sequence
 
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.data import shipped
-from rbt_cli.registry import builtin_registry
 from rbt_cli.scenario import build_rbt, load_scenario
 from rbt_cli.tabletop.instant import InstantWorld
 from rbt_cli.tree.leaves import LeanBehaviour

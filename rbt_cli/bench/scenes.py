@@ -11,9 +11,9 @@ from typing import Literal
 from rbt_cli.errors import InstantiationError, LtmError, Problem, UsageError
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.scenario.model import Budget, Scenario
-from rbt_cli.scenario.world import draw_positions
 from rbt_cli.tabletop.layout import DEFAULT_REGION
 from rbt_cli.tabletop.reach import reachable
+from rbt_cli.tabletop.scene import draw_positions
 from rbt_cli.tabletop.vocabulary import COLORS, placed
 from rbt_cli.tree import baselines
 from rbt_cli.tree.baselines import Case

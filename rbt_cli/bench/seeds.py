@@ -8,7 +8,7 @@ from typing import Any
 from rbt_cli.bench.options import BenchOptions, Progress
 from rbt_cli.bench.results import Row, Stats
 from rbt_cli.bench.scenes import bench_index, scenario
-from rbt_cli.registry import builtin_registry
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.runtime import RunOptions, run_scenario
 from rbt_cli.sweep.executors import run_tasks
 

@@ -66,7 +66,7 @@ def registry_with(plugins: list[str] | tuple[str, ...]) -> Registry:
     """The built-ins, installed plugins and ``--plugin`` modules. What plugins print while they load
     goes to stderr (stdout is the command's: a JSON document, a table); what loading them has to say
     (a plugin that changed the working folder) is a warning."""
-    from rbt_cli.registry import make_registry
+    from rbt_cli.builtin import make_registry
 
     with contextlib.redirect_stdout(_ToStderr()):
         registry = make_registry(tuple(plugins))

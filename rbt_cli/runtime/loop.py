@@ -14,7 +14,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -35,7 +35,6 @@ from rbt_cli.runtime.records import RunResult, SubtaskSummary, TickRecord
 from rbt_cli.runtime.trace import TraceWriter
 from rbt_cli.scenario.check import build_rbt
 from rbt_cli.scenario.model import Scenario
-from rbt_cli.tabletop.vocabulary import placed
 from rbt_cli.tree.rbt import Rbt
 from rbt_cli.tree.spec import PreemptionPolicyName
 from rbt_cli.worlds.base import Films, Observation, Renders, ReportsTimes, World
@@ -421,10 +420,8 @@ class _Loop:
         for st in rbt.subtasks:
             self.summaries[st.name].goal = {k: bool(conditions.get(k)) for k in st.post}
         states = obs.objects if obs is not None else {}
-        boxes = {
-            n: {"position": [round(v, 4) for v in s.position], "placed": bool(conditions.get(placed(n)))}
-            for n, s in states.items()
-        }
+        summary = self.registry.world_kind(self.scenario.kind).summary
+        extra = self._after(summary, obs) if summary is not None and obs is not None else None
         objects = {
             n: {
                 "position": [round(v, 4) for v in s.position] if s.present else None,
@@ -454,7 +451,7 @@ class _Loop:
             observers_s=observers_s,
             subtasks=list(self.summaries.values()),
             reason=verdict.reason,
-            boxes=boxes,
+            extra=dict(extra) if isinstance(extra, Mapping) else {},
             objects=objects,
             signal=self.signum,
             unfired=[

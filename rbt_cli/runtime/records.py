@@ -87,7 +87,8 @@ class RunResult:
     observers_s: float  # wall seconds observers spent on their own (pictures, videos, pacing)
     subtasks: list[SubtaskSummary]
     reason: FailureReason | None = None
-    boxes: dict[str, dict[str, Any]] = field(default_factory=dict)
+    #: what the world kind adds to the summary from the last observation (the simulator: ``boxes``)
+    extra: dict[str, Any] = field(default_factory=dict)
     #: every object at the end: {name: {"position", "orientation", "present"}} (SPEC §5)
     objects: dict[str, dict[str, Any]] = field(default_factory=dict)
     signal: int | None = None  # the signal that interrupted the run (SIGINT for Ctrl-C)
@@ -137,10 +138,11 @@ class RunResult:
             "objects": self.objects,
             "unfired": self.unfired,
         }
+        for key, value in self.extra.items():  # the kind's own fields: never in place of these
+            out.setdefault(key, value)
         if self.world_stats:  # a world that keeps a time breakdown: the simulator
             out.update(
                 {
-                    "boxes": self.boxes,
                     "sim_time_s": round(self.sim_time_s, 6),
                     "wall_time_s": round(self.wall_time_s, 6),
                     "physics_time_s": round(self.world_stats.get("physics_s", self.step_s), 6),

@@ -2,7 +2,8 @@
 
 :func:`check_scenario` reads the file, checks it against the schema, builds the world configuration
 for the chosen world kind, checks subtasks and disturbances against the LTM and the world's
-vocabulary, checks what the subtasks ask of the world's objects (``rbt_cli.scenario.tasks``), and
+vocabulary, checks what the subtasks ask of the world's objects (the kind's own ``scenario`` checks:
+the tabletop's are ``rbt_cli.tabletop.checks``), and
 compiles the whole RBT against the registry (so an unknown action, condition, stimulus or priority
 function is found now). :func:`build_rbt` is how validate, run, show and bench all build
 the tree of a scenario.
@@ -21,11 +22,7 @@ from rbt_cli.ltm.loader import SHIPPED, check_ltms
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.registry import Registry
 from rbt_cli.scenario import document
-from rbt_cli.scenario.model import Budget, Scenario
-from rbt_cli.scenario.random_draws import region_of
-from rbt_cli.scenario.subtasks import goal_problems, parse_disturbances, parse_subtasks
-from rbt_cli.scenario.tasks import check_tasks, task_problem
-from rbt_cli.scenario.world import check_destinations, parse_world
+from rbt_cli.scenario.model import Budget, Scenario, ScenarioChecks
 from rbt_cli.tree.rbt import Rbt
 from rbt_cli.tree.registry import SensedKind
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
@@ -169,6 +166,7 @@ def check_scenario(
     shown = str(path)
     report = ScenarioReport(shown, None, None)
     world_kind = registry.world_kind(kind or DEFAULT_KIND)
+    checks: ScenarioChecks = world_kind.scenario or registry.scenario_checks
     data, problems = document.read(path)
     if problems:
         report.errors.extend(problems)
@@ -188,10 +186,10 @@ def check_scenario(
     task = data.get("task", "rbt_root")
     if index is not None and task not in index.nodes:
         report.errors.append(Problem(shown, "", "task", f"no task '{task}' in the LTM '{index.source}'"))
-    elif index is not None and (message := task_problem(index, task)) is not None:
+    elif index is not None and (message := checks.task_problem(index, task)) is not None:
         report.errors.append(Problem(shown, task, "task", message))
     try:  # a plugin world's check, vocabulary and accept run here: their fault is a located problem
-        config, problems = parse_world(shown, data.get("world", {}), world_kind, seed)
+        config, problems = checks.parse_world(shown, data.get("world", {}), world_kind, seed)
         report.errors.extend(problems)
         vocabulary = world_kind.vocabulary_for(config)
 
@@ -202,27 +200,27 @@ def check_scenario(
             "condition": [*world_kind.conditions, *registry.leaves.sensed_patterns("condition")],
             "value": [*world_kind.values, *registry.leaves.sensed_patterns("value")],
         }
-        subtasks, problems = parse_subtasks(
+        subtasks, problems = checks.parse_subtasks(
             shown, data["subtasks"], index, vocabulary, senses, world=config, patterns=patterns, task=task
         )
         report.errors.extend(problems)
-        for problem in check_tasks(shown, config, subtasks, index, world_kind.accept):
+        for problem in checks.check_tasks(shown, config, subtasks, index, world_kind.accept):
             (report.warnings if problem.severity == "warning" else report.errors).append(problem)
-        disturbances, problems = parse_disturbances(
+        disturbances, problems = checks.parse_disturbances(
             shown,
             data.get("disturbances", []),
             vocabulary,
             senses,
             world=config,
-            region=region_of(data.get("world", {})),
+            region=checks.region_of(data.get("world", {})),
             accept=world_kind.accept,
         )
         report.errors.extend(problems)
-        problems, warnings = check_destinations(shown, config, disturbances, world_kind)
+        problems, warnings = checks.check_destinations(shown, config, disturbances, world_kind)
         report.errors.extend(problems)
         report.warnings.extend(warnings)
         budget_s = float(data.get("budget", {}).get("sim_time_s", 600.0))
-        problems, warnings = goal_problems(shown, subtasks, disturbances, config, budget_s)
+        problems, warnings = checks.goal_problems(shown, subtasks, disturbances, config, budget_s)
         report.errors.extend(problems)
         report.warnings.extend(warnings)
         report.warnings.extend(_unmentioned(shown, config, subtasks))

@@ -3,7 +3,8 @@ Schema, with every problem located (file, subtask or object, JSON path) and word
 
 The schema is the file ``rbt_cli/schemas/scenario.schema.json`` plus, under ``world``, the settings
 of every registered world kind (a kind's own settings, e.g. the simulator's ``physics_hz``), and the
-colour names of :data:`rbt_cli.tabletop.vocabulary.COLORS` (their one home). A schema fragment may carry
+colour names of the kinds' scenario checks (``WorldKind.scenario.COLORS``; the tabletop's are their
+one home). A schema fragment may carry
 ``"x-messages": {validator: text}``: what to say when that validator fails there, instead of
 jsonschema's own words (``oneOf`` failures, say, which name no field).
 """
@@ -20,7 +21,6 @@ from typing import Any
 
 from rbt_cli.errors import Problem, shorten
 from rbt_cli.ltm.syntax import did_you_mean
-from rbt_cli.tabletop.vocabulary import COLORS
 from rbt_cli.worlds.base import WorldKind
 
 SCHEMA_FILE = Path(__file__).resolve().parents[1] / "schemas" / "scenario.schema.json"
@@ -31,13 +31,14 @@ MAX_BYTES = 10 * 1024 * 1024
 def base_schema() -> dict[str, Any]:
     """The scenario schema as shipped: the fields every world kind reads."""
     data: dict[str, Any] = json.loads(SCHEMA_FILE.read_text(encoding="utf-8"))
-    data["$defs"]["color"]["then"]["enum"] = list(COLORS)
     return data
 
 
 def scenario_schema(kinds: Mapping[str, WorldKind]) -> dict[str, Any]:
     """The schema with the world settings of ``kinds`` added under ``world.properties``."""
     schema = copy.deepcopy(base_schema())
+    colors = {name: None for k in kinds.values() if k.scenario is not None for name in k.scenario.COLORS}
+    schema["$defs"]["color"]["then"]["enum"] = list(colors)
     props = schema["properties"]["world"]["properties"]
     for kind in kinds.values():
         for key, fragment in kind.settings.items():
@@ -52,7 +53,7 @@ def _validator(kinds: Mapping[str, WorldKind]) -> Any:
     from jsonschema import Draft202012Validator
 
     schema = scenario_schema(kinds)
-    key = json.dumps(schema["properties"]["world"]["properties"], sort_keys=True)
+    key = json.dumps([schema["properties"]["world"]["properties"], schema["$defs"]["color"]], sort_keys=True)
     if key not in _validators:  # compiled once per set of world settings
         _validators[key] = Draft202012Validator(schema)
     return _validators[key]

@@ -9,10 +9,11 @@ from typing import Any
 
 from rbt_cli.errors import Problem, RunError
 from rbt_cli.sim import settings as sim_settings
-from rbt_cli.tabletop import places, vocabulary
+from rbt_cli.tabletop import places
+from rbt_cli.tabletop.kind import boxes, tabletop_kind
 from rbt_cli.tabletop.layout import DEFAULT_OBJECTS
 from rbt_cli.tabletop.reach import reach_problem, reachable
-from rbt_cli.worlds.base import WALL, Vec3, World, WorldConfig, WorldKind
+from rbt_cli.worlds.base import WALL, Vec3, World, WorldConfig
 
 #: How far (m) the fingertips reach below the grasp point, with the skills' margin
 #: (``skills.TIP_CLEARANCE``): a ``gripper_start`` lower over the table top puts the hand inside the table.
@@ -88,7 +89,7 @@ def check(config: WorldConfig) -> list[Problem]:
 def _room(config: WorldConfig, place: str, path: str) -> list[Problem]:
     """A problem when the reachable part of ``place``, empty, has no free spot for the smallest object:
     nothing can ever be put there. (Whether the objects bound for it fit beside those already in it is
-    the subtasks' question: :mod:`rbt_cli.scenario.tasks`, with this kind's reach.)"""
+    the subtasks' question: :mod:`rbt_cli.tabletop.tasks`, with this kind's reach.)"""
     if not config.objects:
         return []
     smallest = min(config.objects, key=lambda o: (o.radius, o.height))
@@ -129,17 +130,13 @@ def open_world(config: WorldConfig) -> World:
     return PandaWorld(config)
 
 
-KIND = WorldKind(
-    name="sim",
-    description="pybullet physics: a Franka Panda on a table, headless",
-    open=open_world,
-    conditions=vocabulary.CONDITIONS,
-    values=vocabulary.VALUES,
-    skills=vocabulary.SKILLS,
-    vocabulary=vocabulary.vocabulary,
+KIND = tabletop_kind(
+    "sim",
+    "pybullet physics: a Franka Panda on a table, headless",
+    open_world,
     check=check,
     settings=sim_settings.SCHEMA,
     accept=accept,
-    tabletop=True,
     open_window=open_window,
+    summary=boxes,
 )

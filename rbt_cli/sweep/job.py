@@ -41,7 +41,7 @@ class SweepJob:
 @cache
 def _prepared(job: SweepJob) -> tuple[Any, Any]:
     """The registry and the LTM index of ``job``, once per process."""
-    from rbt_cli.registry import make_registry
+    from rbt_cli.builtin import make_registry
     from rbt_cli.scenario import check_scenario
 
     registry = make_registry(job.plugins)

@@ -28,7 +28,6 @@ from rbt_cli.worlds.base import (
     SkillStatus,
     Vec3,
     WorldConfig,
-    WorldKind,
     failed,
 )
 
@@ -200,15 +199,3 @@ class InstantWorld:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-KIND = WorldKind(
-    name="instant",
-    description="every action succeeds at once, no physics (the paper's timing protocol)",
-    open=InstantWorld,
-    conditions=vocabulary.CONDITIONS,
-    values=vocabulary.VALUES,
-    skills=vocabulary.SKILLS,
-    vocabulary=vocabulary.vocabulary,
-    tabletop=True,
-)

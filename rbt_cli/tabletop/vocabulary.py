@@ -114,21 +114,30 @@ def distance_to(a: str, b: str) -> str:
     return DISTANCE_TO.format(a=a, b=b)
 
 
-SKILLS: tuple[SkillPattern, ...] = (
-    SkillPattern("pick {a}", "pick", ("a",), "grasp the object and lift it off its support"),
-    SkillPattern("place {a}", "place", ("a",), "put the held object down on its target"),
-    SkillPattern("place {a} on {b}", "place_on", ("a", "b"), "put the held object on top of object b"),
-    SkillPattern(
+@dataclass(frozen=True)
+class Skill(SkillPattern):
+    """A tabletop skill: parameters in ``places`` name a container or a region, those in ``regions`` a
+    region (``push {a} into {r}``); those in ``objects`` an object, as for every world's skills."""
+
+    places: tuple[str, ...] = ()
+    regions: tuple[str, ...] = ()
+
+
+SKILLS: tuple[Skill, ...] = (
+    Skill("pick {a}", "pick", ("a",), "grasp the object and lift it off its support"),
+    Skill("place {a}", "place", ("a",), "put the held object down on its target"),
+    Skill("place {a} on {b}", "place_on", ("a", "b"), "put the held object on top of object b"),
+    Skill(
         "place {a} in {c}",
         "place_in",
         ("a",),
         "put the held object on a free spot in a container or region",
         places=("c",),
     ),
-    SkillPattern(
+    Skill(
         "push {a} into {r}", "push", ("a",), "slide the object along the table into a region", regions=("r",)
     ),
-    SkillPattern("retreat", "retreat", (), "raise the hand clear of everything, back to gripper_start"),
+    Skill("retreat", "retreat", (), "raise the hand clear of everything, back to gripper_start"),
 )
 
 COLORS: dict[str, tuple[float, float, float, float]] = {
@@ -236,14 +245,40 @@ class Labels(AbstractSet[str]):
 def vocabulary(config: WorldConfig) -> Vocabulary:
     """What a tabletop world of ``config`` senses and serves: every label of the patterns above, each
     placeholder bound to what it may name (``{a} placed`` only for objects with a target), as
-    :class:`Labels` (not listed: a scene of N objects has N² pair labels)."""
+    :class:`Labels` (not listed: a scene of N objects has N² pair labels); an object's presence is
+    ``{a} present``, its goal's distance :func:`goal_value`, and a skill's ``{c}`` / ``{r}`` must name
+    a container or region / a region of the scene."""
+    places, regions = config.places, tuple(config.regions)
+
+    def skill_problem(skill: SkillPattern, params: Mapping[str, str]) -> str:
+        if not isinstance(skill, Skill):
+            return ""
+        for p in skill.places:
+            if params.get(p) not in places:
+                known = ", ".join(places) or "none"
+                return (
+                    f"no container or region '{params.get(p)}' in the world (containers and regions: {known})"
+                )
+        for p in skill.regions:
+            if params.get(p) not in regions:
+                known = ", ".join(regions) or "none"
+                kind = "a container, not a region" if params.get(p) in places else "not a region"
+                return f"'{params.get(p)}' is {kind} of the world (regions: {known})"
+        return ""
+
     return Vocabulary(
         Labels(config, "condition"),
         Labels(config, "value"),
         SKILLS,
         config.names,
-        config.places,
-        tuple(config.regions),
+        presence=present,
+        goal_value=goal_value,
+        skill_problem=skill_problem,
+        names={
+            "objects": config.names,
+            "containers": tuple(c.name for c in config.containers),
+            "regions": regions,
+        },
     )
 
 

@@ -1,5 +1,5 @@
 """The built-in leaves: the generic RBT of Listing 1 (goal, blackboard, Emphasizer, Instantiator, slot),
-how a world's skills and sensed conditions become leaves, the baselines' value guards, the ``eps``
+how a world's skills and sensed conditions become leaves, the ``eps``
 priority function and the built-in stimuli. Plugins add to (or replace) these; see ``rbt_cli.plugin``.
 """
 
@@ -9,7 +9,6 @@ from collections.abc import Callable
 
 from py_trees.behaviour import Behaviour
 
-from rbt_cli.tabletop.vocabulary import distance
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.context import RunContext
 from rbt_cli.tree.emphasizer import Emphasizer, eps
@@ -19,17 +18,11 @@ from rbt_cli.tree.leaves import (
     GoalReached,
     InitializeBlackboard,
     SkillAction,
-    ValueAtMost,
 )
 from rbt_cli.tree.registry import LeafRegistry
 from rbt_cli.tree.slot import SLOT_LABEL, EmptySlot, LoadSubtree
 from rbt_cli.tree.spec import Stimulus
 from rbt_cli.worlds.base import SkillPattern
-
-
-def _gripper_distance(spec: Stimulus) -> Callable[[Blackboard], float]:
-    key = distance(spec.object)
-    return lambda bb: bb.values[key]
 
 
 def _value(spec: Stimulus) -> Callable[[Blackboard], float]:
@@ -57,18 +50,9 @@ def _sensed(ctx: RunContext, label: str) -> Behaviour:
     return BlackboardCondition(label, ctx.bb.conditions)
 
 
-def _nearer_check(ctx: RunContext, a: str, b: str) -> str | None:
-    names = ctx.vocabulary.objects
-    for obj in (a, b):
-        if distance(obj) not in ctx.vocabulary.values:
-            return f"no object '{obj}' in the world (objects: {', '.join(names)})"
-    return None
-
-
 def register(reg: LeafRegistry) -> None:
     """Add the built-ins to ``reg``."""
     reg.priority("eps", eps)
-    reg.stimulus("gripper_distance", _gripper_distance)
     reg.stimulus("none", _constant)
     reg.stimulus("value", _value)
     reg.stimulus("goal_distance", _value)  # the scenario resolves its key: the value of the object's goal
@@ -79,16 +63,11 @@ def register(reg: LeafRegistry) -> None:
     reg.action("handle priority", lambda ctx, label: Emphasizer(label, ctx, ctx.preemption, ctx.priority))
     reg.action("load subtree", lambda ctx, label: LoadSubtree(label, ctx))
     reg.action(SLOT_LABEL, _slot)
-    reg.condition(
-        "d({a}) <= d({b})",
-        lambda ctx, label, a, b: ValueAtMost(label, ctx.bb.values, distance(a), distance(b)),
-        _nearer_check,
-    )
     reg.world_leaves(_skill, _sensed)
 
 
 def builtin_registry() -> LeafRegistry:
-    """A registry holding only the built-ins (no plugins: see ``rbt_cli.registry.make_registry``)."""
+    """A registry holding only the built-ins (no plugins: see ``rbt_cli.builtin.make_registry``)."""
     reg = LeafRegistry()
     register(reg)
     return reg

@@ -16,7 +16,6 @@ from py_trees.common import Status
 from rbt_cli.errors import InstantiationError, PluginFault, Problem
 from rbt_cli.events import Event, FailureReason
 from rbt_cli.ltm.model import LtmIndex
-from rbt_cli.tabletop.vocabulary import distance, goal_value, present
 from rbt_cli.tree import guard
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.context import RunContext, SubtaskState
@@ -138,23 +137,22 @@ class Rbt:
             theta = guard.stimulus(named.provider, s.kind, spec.name, made)
         objects = tuple(dict.fromkeys(v for _, v in spec.bindings if v in vocabulary.objects))
         # presence is a condition only where it can change (a spawn, a removal): else nothing to check
-        changes = self.presence_changes
-        requires = tuple(present(o) for o in objects if changes and present(o) in vocabulary.conditions)
+        presence = vocabulary.presence if self.presence_changes else None
+        requires = (
+            tuple(p for o in objects if (p := presence(o)) in vocabulary.conditions) if presence else ()
+        )
         goal = s.key if s.kind == "goal_distance" else ""
-        for label in spec.post:
-            if goal:
-                break
-            for o in objects:
-                key = goal_value(label, o)
-                if key is not None and key in vocabulary.values:
-                    goal = key
-                    break
+        goal_of = vocabulary.goal_value
+        if not goal and goal_of is not None:  # the first postcondition about a bound object, sensed
+            found = (goal_of(label, o) for label in spec.post for o in objects)
+            goal = next((k for k in found if k is not None and k in vocabulary.values), "")
         ctx = self.ctx
         ctx.reads_conditions.update(requires)
         if goal:
             ctx.reads_values.add(goal)
-        if s.kind == "gripper_distance" and distance(s.object) in vocabulary.values:
-            ctx.reads_values.add(distance(s.object))
+        read = named.reads(s) if named.reads is not None else ""
+        if read in vocabulary.values:
+            ctx.reads_values.add(read)
         return SubtaskState(
             spec, i, root, nodes, theta, spec.pre, spec.post, s.theta_min, s.theta_max,
             requires, objects, goal,

@@ -77,6 +77,9 @@ class Named:
 
     value: Any
     provider: str = BUILTIN
+    #: a stimulus: the sensed value its theta reads for a subtask, ``reads(spec)`` (a world that
+    #: focuses senses it), or None
+    reads: Callable[[Stimulus], str] | None = None
 
 
 class LeafRegistry:
@@ -115,11 +118,14 @@ class LeafRegistry:
             _plugin_callable(f"the priority function '{name}'", function)
         self.priorities[name] = Named(function, self.provider)
 
-    def stimulus(self, kind: str, factory: StimulusFactory) -> None:
-        """Register a stimulus: ``factory(spec) -> (lambda blackboard: theta)``, built once per subtask."""
+    def stimulus(
+        self, kind: str, factory: StimulusFactory, reads: Callable[[Stimulus], str] | None = None
+    ) -> None:
+        """Register a stimulus: ``factory(spec) -> (lambda blackboard: theta)``, built once per subtask;
+        ``reads(spec)``: the sensed value it reads, if it names one the key does not (built-ins)."""
         if self.provider != BUILTIN:
             _plugin_callable(f"the stimulus '{kind}'", factory)
-        self.stimuli[kind] = Named(factory, self.provider)
+        self.stimuli[kind] = Named(factory, self.provider, reads if self.provider == BUILTIN else None)
 
     def sensed_condition(
         self,
@@ -314,13 +320,6 @@ def _skill_params_problem(skill: SkillPattern, params: dict[str, str], vocabular
     for p in skill.objects:
         if params.get(p) not in vocabulary.objects:
             return f"no object '{params.get(p)}' in the world (objects: {', '.join(vocabulary.objects)})"
-    for p in skill.places:
-        if params.get(p) not in vocabulary.places:
-            known = ", ".join(vocabulary.places) or "none"
-            return f"no container or region '{params.get(p)}' in the world (containers and regions: {known})"
-    for p in skill.regions:
-        if params.get(p) not in vocabulary.regions:
-            known = ", ".join(vocabulary.regions) or "none"
-            kind = "a container, not a region" if params.get(p) in vocabulary.places else "not a region"
-            return f"'{params.get(p)}' is {kind} of the world (regions: {known})"
+    if vocabulary.skill_problem is not None:
+        return vocabulary.skill_problem(skill, params)
     return ""

@@ -341,21 +341,30 @@ class SkillPattern:
     verb: str
     objects: tuple[str, ...] = ()
     description: str = ""
-    places: tuple[str, ...] = ()  # parameters that must name a container or a region
-    regions: tuple[str, ...] = ()  # parameters that must name a region (``push {a} into {r}``)
 
 
 @dataclass(frozen=True)
 class Vocabulary:
     """What a configured world offers the tree: sensed condition labels, sensed value names, skills,
-    and its objects. Known from the configuration alone, before the world is opened."""
+    and its objects. Known from the configuration alone, before the world is opened.
+
+    What the labels mean, where the tree needs to know it, the world kind says (each None: the world has
+    no such notion): ``presence(obj)``, the condition that holds while ``obj`` is in the scene (a subtask
+    binding an absent object is inactive); ``goal_value(label, obj)``, the value that says how far
+    ``obj`` is from postcondition ``label`` (a stall names it; ``goal_distance`` reads it), or None;
+    ``skill_problem(skill, params)``, why a skill label's parameters beyond its ``objects`` name
+    nothing of the world (``place a in nowhere``), or ''."""
 
     conditions: AbstractSet[str]  # a frozenset, or a set that knows its members without listing them
     values: AbstractSet[str]
     skills: tuple[SkillPattern, ...]
     objects: tuple[str, ...]
-    places: tuple[str, ...] = ()  # containers and regions (``{c}`` of ``{a} in {c}``)
-    regions: tuple[str, ...] = ()  # regions alone (``{r}`` of ``push {a} into {r}``)
+    presence: Callable[[str], str] | None = None
+    goal_value: Callable[[str, str], str | None] | None = None
+    skill_problem: Callable[[SkillPattern, Mapping[str, str]], str] | None = None
+    #: what the labels' placeholders may name, by what they are (``{"objects": ..., "regions": ...}``),
+    #: for messages; empty: the objects alone
+    names: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
 
 
 def _no_problems(config: WorldConfig) -> list[Problem]:
@@ -403,6 +412,13 @@ class WorldKind:
     provider: str = "built-in"
     #: open a world that shows itself in a window (``rbt run --gui``), if the kind can
     open_window: Callable[[WorldConfig], World] | None = None
+    #: fields the kind adds to a run's JSON summary, from the run's last observation (the tabletop's
+    #: simulator adds ``boxes``, derived from the observation's objects and conditions)
+    summary: Callable[[Observation], Mapping[str, Any]] | None = None
+    #: how a scenario for this kind is read and checked beyond the schema: an object (or module) of
+    #: the protocol ``rbt_cli.scenario.model.ScenarioChecks``; None: the registry's default
+    #: (``Registry.scenario_checks``, rbt's tabletop: ``rbt_cli.tabletop.checks``)
+    scenario: Any = None
     #: objects rest on a table top (SPEC §5): the scenario layer checks that each rests on the table,
     #: a container floor or another object, and is neither inside the table nor floating
     tabletop: bool = False

@@ -8,8 +8,8 @@ from pathlib import Path
 
 from rich.console import Console
 
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.live import LiveView
-from rbt_cli.registry import builtin_registry
 from rbt_cli.runtime import RunOptions, run_scenario
 from rbt_cli.runtime.pacing import Pacer
 

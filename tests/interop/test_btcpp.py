@@ -13,13 +13,14 @@ from typing import Any, ClassVar
 import pytest
 from typer.testing import CliRunner
 
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.cli import app
 from rbt_cli.commands.show import plan_json
 from rbt_cli.errors import LtmError
 from rbt_cli.interop.btcpp import BtcppExport, export_btcpp, import_btcpp, leaf_id, pattern_id
 from rbt_cli.ltm.loader import build_index
 from rbt_cli.ltm.template import substitute
-from rbt_cli.registry import builtin_registry, patterns
+from rbt_cli.registry import patterns
 from rbt_cli.tree.instantiate import Instantiator, Plan, PlanNode
 
 ROOT = Path(__file__).resolve().parents[2]

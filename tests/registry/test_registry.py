@@ -10,9 +10,10 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from rbt_cli.builtin import builtin_registry, make_registry
 from rbt_cli.cli import app
 from rbt_cli.errors import RunError
-from rbt_cli.registry import API_VERSION, builtin_registry, make_registry
+from rbt_cli.registry import API_VERSION
 
 ROOT = Path(__file__).resolve().parents[2]
 runner = CliRunner()

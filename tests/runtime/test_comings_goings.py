@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.events import FailureReason
-from rbt_cli.registry import builtin_registry
 from rbt_cli.runtime import RunOptions, RunResult, run_scenario
 from rbt_cli.runtime.progress import ATTEMPTS, ProgressWatch
 from rbt_cli.scenario import Scenario

@@ -9,8 +9,8 @@ from typing import Any
 
 import pytest
 
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.events import FailureReason
-from rbt_cli.registry import builtin_registry
 from rbt_cli.runtime import RunOptions, RunResult, run_scenario
 from rbt_cli.scenario import Scenario
 from rbt_cli.tabletop.instant import InstantWorld

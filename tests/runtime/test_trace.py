@@ -251,8 +251,8 @@ def test_a_second_writer_of_one_trace_is_refused_and_the_first_trace_stays_whole
 
 
 def test_a_trace_never_overwrites_an_input_of_the_run(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    from rbt_cli.builtin import builtin_registry
     from rbt_cli.errors import RunError
-    from rbt_cli.registry import builtin_registry
     from rbt_cli.runtime import RunOptions, run_scenario
 
     sc, index = load_shipped("case1", kind="instant")

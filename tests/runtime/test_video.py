@@ -13,9 +13,9 @@ from typing import Any
 import numpy as np
 import pytest
 
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.errors import RunError, UsageError
 from rbt_cli.files import default_mode
-from rbt_cli.registry import builtin_registry
 from rbt_cli.runtime import RunOptions, RunResult, run_scenario
 from rbt_cli.runtime.loop import open_world
 from rbt_cli.runtime.observers import Observer

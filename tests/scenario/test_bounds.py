@@ -10,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from rbt_cli.registry import builtin_registry
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.scenario import check_scenario
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from rbt_cli.registry import builtin_registry
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.scenario import build_rbt, check_scenario, load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]

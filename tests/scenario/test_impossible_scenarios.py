@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from rbt_cli.registry import builtin_registry
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.scenario import ScenarioReport, check_scenario
 from rbt_cli.tabletop.reach import reach_problem, reachable
 

@@ -12,9 +12,9 @@ from typing import Any
 import pytest
 from typer.testing import CliRunner
 
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.cli import app
 from rbt_cli.errors import Problem
-from rbt_cli.registry import builtin_registry
 from rbt_cli.scenario import ScenarioReport, check_scenario
 from rbt_cli.sim.kind import accept as sim_accept
 from rbt_cli.worlds.base import Disturbance, WorldConfig

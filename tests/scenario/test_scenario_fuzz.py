@@ -18,8 +18,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.errors import RbtError
-from rbt_cli.registry import builtin_registry
 from rbt_cli.runtime import RunOptions, run_scenario
 from rbt_cli.scenario import check_scenario
 from rbt_cli.tabletop.instant import InstantWorld

@@ -8,13 +8,13 @@ import json
 from pathlib import Path
 from typing import Any
 
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.errors import Problem
 from rbt_cli.ltm.loader import check_ltms
-from rbt_cli.registry import builtin_registry
 from rbt_cli.scenario import ScenarioReport, check_scenario
-from rbt_cli.scenario.subtasks import parse_subtasks
-from rbt_cli.scenario.tasks import check_tasks
-from rbt_cli.scenario.world import parse_world
+from rbt_cli.tabletop.scene import parse_world
+from rbt_cli.tabletop.subtasks import parse_subtasks
+from rbt_cli.tabletop.tasks import check_tasks
 from rbt_cli.tree.spec import Stimulus, SubtaskSpec
 from rbt_cli.worlds.base import Disturbance
 

@@ -9,7 +9,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from rbt_cli.registry import builtin_registry
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.scenario import ScenarioReport, check_scenario
 from rbt_cli.tabletop import geometry
 from rbt_cli.tabletop.vocabulary import COLORS

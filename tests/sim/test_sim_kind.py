@@ -79,7 +79,7 @@ def test_the_simulator_ticks_only_at_the_rates_its_skills_are_measured_at(tmp_pa
     import json
     from pathlib import Path
 
-    from rbt_cli.registry import builtin_registry
+    from rbt_cli.builtin import builtin_registry
     from rbt_cli.scenario import check_scenario
 
     assert problems(tick_hz=15.0) == [

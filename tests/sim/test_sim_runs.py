@@ -7,7 +7,7 @@ from typing import Any
 
 import pytest
 
-from rbt_cli.registry import builtin_registry
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.runtime import Observer, RunOptions, RunResult, TickRecord, run_scenario
 
 pytestmark = pytest.mark.sim
@@ -38,10 +38,10 @@ def sim_run(load_shipped: Any, name: str, **kw: Any) -> tuple[RunResult, Any, li
 
 def assert_all_on_target(result: RunResult, sc: Any) -> None:
     for o in sc.world.objects:
-        pos = result.boxes[o.name]["position"]
+        pos = result.extra["boxes"][o.name]["position"]
         assert math.dist(pos[:2], o.target[:2]) <= sc.world.place_tolerance, (o.name, pos, o.target)
         assert abs(pos[2] - o.target[2]) < 0.01, (o.name, pos)
-        assert result.boxes[o.name]["placed"] is True
+        assert result.extra["boxes"][o.name]["placed"] is True
 
 
 def test_case1_sorts_in_the_fixed_order(load_shipped) -> None:  # type: ignore[no-untyped-def]
@@ -90,4 +90,4 @@ def test_same_seed_same_sim_trace(load_shipped) -> None:  # type: ignore[no-unty
         [{k: v for k, v in rec.as_dict().items() if k != "tick_ns"} for rec in r.records] for r in (a, b)
     ]
     assert strip[0] == strip[1]
-    assert a.boxes == b.boxes
+    assert a.extra["boxes"] == b.extra["boxes"]

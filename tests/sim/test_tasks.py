@@ -10,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from rbt_cli.registry import builtin_registry
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.runtime import RunOptions, run_scenario
 from rbt_cli.scenario import Scenario, load_scenario
 from rbt_cli.tabletop import geometry

@@ -10,9 +10,9 @@ from typing import Any
 import pytest
 from typer.testing import CliRunner
 
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.errors import InstantiationError
 from rbt_cli.ltm.loader import build_index, check_ltm
-from rbt_cli.registry import builtin_registry
 from rbt_cli.runtime import RunOptions, RunResult, run_scenario
 from rbt_cli.tree import baselines
 from rbt_cli.tree.instantiate import Instantiator, PlanNode, count_nodes

@@ -73,7 +73,7 @@ def test_without_the_plugin_the_mode_is_unknown(scenario: Path) -> None:
 
 
 def test_the_registry_remembers_who_provided_each_world() -> None:
-    from rbt_cli.registry import make_registry
+    from rbt_cli.builtin import make_registry
 
     registry = make_registry([str(PLUGIN)], entry_points=False)
     assert {k: v.provider for k, v in registry.worlds.items()} == {

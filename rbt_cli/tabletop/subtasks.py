@@ -16,10 +16,9 @@ from rbt_cli.errors import Problem
 from rbt_cli.ltm.model import ActionRef, LtmIndex
 from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.ltm.template import compile_pattern, substitute
-from rbt_cli.scenario import random_draws
-from rbt_cli.scenario.world import floor_under, resting_problem, spawn_overlaps
-from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop import geometry, random_draws
 from rbt_cli.tabletop import vocabulary as tabletop
+from rbt_cli.tabletop.scene import floor_under, resting_problem, spawn_overlaps
 from rbt_cli.tree.registry import SensedKind
 from rbt_cli.tree.spec import SLOT_LABEL, Stimulus, SubtaskSpec
 from rbt_cli.worlds.base import Disturbance, Region, Vec3, Vocabulary, WorldConfig
@@ -41,13 +40,7 @@ def known_labels(keys: AbstractSet[str], patterns: Sequence[str], vocabulary: Vo
     if len(keys) <= MAX_LISTED:
         return f" (known: {', '.join(sorted(keys))})"
     parts = [f"sensed: {', '.join(patterns)}"] if patterns else []
-    places = set(vocabulary.places)
-    containers = [c for c in vocabulary.places if c not in vocabulary.regions]
-    for title, names in (
-        ("objects", list(vocabulary.objects)),
-        ("containers", containers),
-        ("regions", [r for r in vocabulary.regions if r in places]),
-    ):
+    for title, names in (vocabulary.names or {"objects": vocabulary.objects}).items():
         if names:
             parts.append(f"{title}: {listed(names)}")
     return f" ({'; '.join(parts)})"
@@ -287,7 +280,7 @@ def parse_disturbances(
 
     ``{"uniform": [low, high]}`` times (``at``, ``delay``) and ``"to": "random"`` points are drawn from
     the seed of ``world`` (its resolved seed: the scenario's or ``--seed``), in a stream of each
-    disturbance's own (:mod:`rbt_cli.scenario.random_draws`). A random point lies in ``region`` on the
+    disturbance's own (:mod:`rbt_cli.tabletop.random_draws`). A random point lies in ``region`` on the
     table (``world.table_height`` + the object's size / 2), 0.1 m from every object's initial position
     in ``world`` and every target, where ``accept(world, point)`` holds (the world kind's, if any).
     """

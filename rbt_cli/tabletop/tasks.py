@@ -22,9 +22,9 @@ from collections.abc import Callable, Iterator, Sequence
 from rbt_cli.errors import InstantiationError, Problem
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.ltm.template import compile_pattern
-from rbt_cli.scenario.subtasks import condition_problem, holds_slot, listed
-from rbt_cli.scenario.world import MAX_NAMED, Near, fmt, resting_problem, within
 from rbt_cli.tabletop import geometry, vocabulary
+from rbt_cli.tabletop.scene import MAX_NAMED, Near, fmt, resting_problem, within
+from rbt_cli.tabletop.subtasks import condition_problem, holds_slot, listed
 from rbt_cli.tree.instantiate import Instantiator, PlanNode
 from rbt_cli.tree.spec import SubtaskSpec
 from rbt_cli.worlds.base import WALL, ObjectConfig, Region, SkillPattern, Vec3, WorldConfig
