@@ -810,7 +810,7 @@ class PushSkill(_ArmSkill):
         def behind(q: tuple[float, float]) -> bool:
             return reachable(self._start_point(self._toward(q)), world.config.robot_base)
 
-        spot = free_spot(world, self._obj, r, wall_room=places.REGION_ROOM + PUSH_MARGIN, also=behind)
+        spot = free_spot(world, self._obj, r, wall_room=geometry.REGION_ROOM + PUSH_MARGIN, also=behind)
         spot = spot or free_spot(world, self._obj, r, also=behind) or free_spot(world, self._obj, r)
         return None if spot is None else (spot[0], spot[1])
 

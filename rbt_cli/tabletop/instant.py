@@ -15,11 +15,10 @@ from collections.abc import Mapping
 from collections.abc import Set as AbstractSet
 
 from rbt_cli.events import FailureReason
-from rbt_cli.tabletop import geometry, vocabulary
+from rbt_cli.tabletop import geometry, places, vocabulary
 from rbt_cli.tabletop.vocabulary import BodyState
 from rbt_cli.worlds.base import (
     SUCCEEDED,
-    WALL,
     Disturbance,
     ObjectConfig,
     Observation,
@@ -152,13 +151,8 @@ class InstantWorld:
 
     def spot(self, name: str, place: str) -> Vec3 | None:
         """Where ``name`` goes in container or region ``place`` (:func:`geometry.free_spot`), or None."""
-        o, cfg = self.objects[name], self.config
-        container = cfg.container(place)
-        if container is not None:
-            area, floor = geometry.container_inner(container), cfg.table_height + WALL
-            room = geometry.FINGER_ROOM
-        else:
-            area, floor, room = cfg.regions[place], cfg.table_height, geometry.REGION_ROOM
+        o = self.objects[name]
+        area, floor, room = places.area(self.config, place)
         occupied = [
             geometry.footprint(self.objects[n], s.position, geometry.yaw_of(s.orientation))
             for n, s in self.states.items()

@@ -17,10 +17,6 @@ from rbt_cli.tabletop import geometry
 from rbt_cli.tabletop.reach import reachable
 from rbt_cli.worlds.base import WALL, ContainerConfig, ObjectConfig, Region, Vec3, WorldConfig
 
-#: Room a spot in a region keeps from its edges and from other objects (m); a bin keeps
-#: :data:`~rbt_cli.tabletop.geometry.FINGER_ROOM` for the fingers.
-REGION_ROOM = 0.01
-
 # The Panda hand of pybullet_data (its collision meshes, measured), relative to the grasp point with the
 # hand pointing down: each finger is FINGER_THICK thick outwards from its inner face and FINGER_WIDE
 # wide, its tip FINGER_BELOW below the grasp point; the palm's bottom is PALM_LOW above it, PALM_HALF
@@ -65,11 +61,13 @@ def walls(c: ContainerConfig) -> list[geometry.Footprint]:
 
 def area(config: WorldConfig, place: str) -> tuple[Region, float, float]:
     """``(area, floor, room)`` of container or region ``place``: where spots are searched, the height of
-    the surface there, and the room a spot keeps from edges and objects."""
+    the surface there, and the room a spot keeps from edges and objects (a bin's
+    :data:`~rbt_cli.tabletop.geometry.FINGER_ROOM`, a region's
+    :data:`~rbt_cli.tabletop.geometry.REGION_ROOM`)."""
     container = config.container(place)
     if container is not None:
         return geometry.container_inner(container), config.table_height + WALL, geometry.FINGER_ROOM
-    return config.regions[place], config.table_height, REGION_ROOM
+    return config.regions[place], config.table_height, geometry.REGION_ROOM
 
 
 def spot(
