@@ -16,6 +16,9 @@ parameters are those of :data:`rbt_cli.tabletop.vocabulary.SKILLS`:
   the release until the object has settled (so a memoryless tree keeps ticking it rather than
   restarting ``pick``); succeeds after the retreat, with the goal condition (``{a} placed``, ``{a} on
   {b}``, ``{a} in {c}``) true.
+- ``drop`` {a, c}: as ``place_in`` into container ``c``, but the object is let go above the rim (its
+  bottom 2 cm over it: :func:`rbt_cli.tabletop.places.drop_point`) and falls onto the free spot: for
+  bins too deep to lower it into. Succeeds after the retreat, with ``{a} in {c}`` true.
 - ``push`` {a, r}: slide ``a`` along the table to a free spot of region ``r``: the closed fingers come
   down low (their tips about 1 cm above the table) on the side away from the goal, turned so that
   their broad side faces the object, and move slowly along the line from the object through the goal,
@@ -29,7 +32,7 @@ on the table (objects, container walls, the storage plate) plus what the held ob
 hand.
 
 Timeouts (sim seconds from ``start``), per verb (:data:`TIMEOUTS`): ``pick`` 15, ``place`` 15,
-``place_on`` 20, ``place_in`` 20, ``push`` 40, ``retreat`` 10. A scenario's ``skill_timeout_s``
+``place_on`` 20, ``place_in`` 20, ``drop`` 20, ``push`` 40, ``retreat`` 10. A scenario's ``skill_timeout_s``
 overrides them all when given.
 
 Results of ``poll``: ``RUNNING`` while the arm moves or waits; ``SUCCEEDED`` as above; ``FAILED`` with a
@@ -66,6 +69,7 @@ TIMEOUTS: dict[str, float] = {
     "place": 15.0,
     "place_on": 20.0,
     "place_in": 20.0,
+    "drop": 20.0,
     "push": 40.0,
     "retreat": 10.0,
 }
@@ -678,6 +682,7 @@ class PlaceInSkill(_PutSkill):
     def __init__(self, world: PandaWorld, obj: str, params: Mapping[str, str] | None = None) -> None:
         super().__init__(world, obj, params)
         self._spot: Vec3 = (0.0, 0.0, 0.0)
+        self._release: Vec3 = (0.0, 0.0, 0.0)  # a drop's: where the object is let go
 
     def _choose(self) -> SkillStatus | None:
         c = self._params["c"]
@@ -699,6 +704,29 @@ class PlaceInSkill(_PutSkill):
 
     def _missed(self, position: Vec3) -> str:
         return f"{self._obj} settled at {_fmt(position)}, outside {self._params['c']}"
+
+
+class DropSkill(PlaceInSkill):
+    """``drop {a} into {c}``: let the held object fall onto a free spot of container ``c``'s floor
+    (chosen at start, within reach), let go above it at :func:`rbt_cli.tabletop.places.drop_point`:
+    for bins too deep for the hand to lower the object into. Done when ``{a} in {c}`` holds."""
+
+    verb = "drop"
+
+    def _choose(self) -> SkillStatus | None:
+        c = self._params["c"]
+        world = self._world
+        container = world.config.container(c)
+        if container is None:
+            return _failed(f"{c} is not a container", FailureReason.OTHER)
+        problem = super()._choose()
+        if problem is None:
+            self._release = places.drop_point(world.config, world.object(self._obj), container, self._spot)
+        return problem
+
+    def _rest(self) -> Vec3:
+        """Where the held object's centre is let go (it comes to rest on the floor below)."""
+        return self._release
 
 
 def free_spot(
@@ -1003,5 +1031,6 @@ SKILLS: dict[str, type[_ArmSkill]] = {
     "place": PlaceSkill,
     "place_on": PlaceOnSkill,
     "place_in": PlaceInSkill,
+    "drop": DropSkill,
     "push": PushSkill,
 }

@@ -391,7 +391,7 @@ class PandaWorld:
 
     def skill(self, verb: str, params: Mapping[str, str]) -> Skill:
         """A new skill of ``vocabulary.SKILLS`` (see :mod:`rbt_cli.sim.skills`): ``pick`` {a}, ``place``
-        {a}, ``place_on`` {a, b}, ``place_in`` {a, c}, ``push`` {a, r}, ``retreat``."""
+        {a}, ``place_on`` {a, b}, ``place_in`` {a, c}, ``drop`` {a, c}, ``push`` {a, r}, ``retreat``."""
         from rbt_cli.sim import skills
 
         if verb == "retreat":

@@ -4,7 +4,8 @@ It is still a world, not a script: it keeps object poses and the gripper's posit
 sensed from them through the same :class:`~rbt_cli.tabletop.vocabulary.Senses` as in the simulator (without
 contacts: geometry alone says what rests on what). A pick holds the object (the gripper goes to it); a
 place puts it down where the skill says (its target, on top of another object, on a free spot of a
-container or region, chosen as the simulator chooses it); a push slides it to a free spot of a region.
+container or region, chosen as the simulator chooses it); a drop puts it on a free spot of a container's
+floor, as a place in it does; a push slides it to a free spot of a region.
 So case study 2's closest-first order means the same here as in the simulator.
 """
 
@@ -129,6 +130,7 @@ class InstantWorld:
         if self.holding != name:
             return failed(f"not holding {name}", FailureReason.NOT_HOLDING)
         o = self.objects[name]
+        hand: Vec3 | None = None  # where the hand ends, if not where the object does
         if verb == "place":
             if o.target is None:
                 return failed(f"{name} has no target", FailureReason.OTHER)
@@ -139,13 +141,18 @@ class InstantWorld:
                 return failed(f"{params['b']} is not on the table to place {name} on", FailureReason.ABSENT)
             top = below.position[2] + geometry.vertical_half(self.objects[params["b"]], below.orientation)
             goal = (below.position[0], below.position[1], top + o.height / 2)
-        else:  # place_in
+        else:  # place_in, drop: a free spot of the floor (a drop falls onto it)
+            container = self.config.container(params["c"])
+            if verb == "drop" and container is None:
+                return failed(f"{params['c']} is not a container", FailureReason.OTHER)
             spot = self.spot(name, params["c"])
             if spot is None:
                 return failed(f"no free spot for {name} in {params['c']}", FailureReason.FULL)
             goal = spot
+            if verb == "drop" and container is not None:  # the hand stays where it let go, over the rim
+                hand = places.drop_point(self.config, o, container, spot)
         s.position = goal
-        self.gripper = goal
+        self.gripper = goal if hand is None else hand
         self._release()
         return SUCCEEDED
 

@@ -99,6 +99,16 @@ def spot(
     return None if xy is None else (xy[0], xy[1], z)
 
 
+#: m between a dropped object's bottom and the container's rim when it is let go (``drop {a} into {c}``)
+DROP_CLEARANCE = 0.02
+
+
+def drop_point(config: WorldConfig, o: ObjectConfig, container: ContainerConfig, spot: Vec3) -> Vec3:
+    """Where ``drop {a} into {c}`` lets ``o`` go over ``spot`` on ``container``'s floor: its centre
+    above the spot, its bottom :data:`DROP_CLEARANCE` over the rim (upright)."""
+    return (spot[0], spot[1], config.table_height + container.size[2] + DROP_CLEARANCE + o.height / 2)
+
+
 def overlaps(region: Region, f: geometry.Footprint) -> bool:
     """Whether footprint ``f`` reaches into ``region``."""
     (x0, y0), (x1, y1) = region.low, region.high

@@ -53,7 +53,7 @@ def skill_of(label: str, world: WorldConfig) -> tuple[SkillPattern, dict[str, st
             continue
         params = m.groupdict()
         if all(params[k] in names for k in skill.objects) and all(
-            params[k] in places for k in (*skill.places, *skill.regions)
+            params[k] in places for k in (*skill.places, *skill.regions, *skill.containers)
         ):
             return skill, params
     return None
@@ -202,7 +202,7 @@ class _Tasks:
             if a == b:
                 return f"places '{a}' on itself"
             stacks.setdefault((a, b))
-        elif skill.verb == "place_in":
+        elif skill.verb in ("place_in", "drop"):
             self.bound[params["c"]].setdefault(a)
         elif skill.verb == "push":
             r = params["r"]

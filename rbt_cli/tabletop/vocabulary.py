@@ -117,10 +117,12 @@ def distance_to(a: str, b: str) -> str:
 @dataclass(frozen=True)
 class Skill(SkillPattern):
     """A tabletop skill: parameters in ``places`` name a container or a region, those in ``regions`` a
-    region (``push {a} into {r}``); those in ``objects`` an object, as for every world's skills."""
+    region (``push {a} into {r}``), those in ``containers`` a container (``drop {a} into {c}``); those
+    in ``objects`` an object, as for every world's skills."""
 
     places: tuple[str, ...] = ()
     regions: tuple[str, ...] = ()
+    containers: tuple[str, ...] = ()
 
 
 SKILLS: tuple[Skill, ...] = (
@@ -133,6 +135,13 @@ SKILLS: tuple[Skill, ...] = (
         ("a",),
         "put the held object on a free spot in a container or region",
         places=("c",),
+    ),
+    Skill(
+        "drop {a} into {c}",
+        "drop",
+        ("a",),
+        "let the held object fall onto a free spot of a container, released above its rim",
+        containers=("c",),
     ),
     Skill(
         "push {a} into {r}", "push", ("a",), "slide the object along the table into a region", regions=("r",)
@@ -249,6 +258,7 @@ def vocabulary(config: WorldConfig) -> Vocabulary:
     ``{a} present``, its goal's distance :func:`goal_value`, and a skill's ``{c}`` / ``{r}`` must name
     a container or region / a region of the scene."""
     places, regions = config.places, tuple(config.regions)
+    containers = tuple(c.name for c in config.containers)
 
     def skill_problem(skill: SkillPattern, params: Mapping[str, str]) -> str:
         if not isinstance(skill, Skill):
@@ -259,6 +269,11 @@ def vocabulary(config: WorldConfig) -> Vocabulary:
                 return (
                     f"no container or region '{params.get(p)}' in the world (containers and regions: {known})"
                 )
+        for p in skill.containers:
+            if params.get(p) not in containers:
+                known = ", ".join(containers) or "none"
+                kind = "a region, not a container" if params.get(p) in places else "not a container"
+                return f"'{params.get(p)}' is {kind} of the world (containers: {known})"
         for p in skill.regions:
             if params.get(p) not in regions:
                 known = ", ".join(regions) or "none"
@@ -276,7 +291,7 @@ def vocabulary(config: WorldConfig) -> Vocabulary:
         skill_problem=skill_problem,
         names={
             "objects": config.names,
-            "containers": tuple(c.name for c in config.containers),
+            "containers": containers,
             "regions": regions,
         },
     )
