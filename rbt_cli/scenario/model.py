@@ -21,7 +21,7 @@ Found = tuple[list[Problem], list[Problem]]  # (errors, warnings)
 
 class ScenarioChecks(Protocol):
     """How a world kind reads and checks a scenario, before anything is opened (``WorldKind.scenario``:
-    the tabletop's is the module ``rbt_cli.tabletop.checks``). Every problem is located (file, node,
+    the tabletop kinds' is ``rbt_cli.tabletop.checks.TABLETOP``). Every problem is located (file, node,
     JSON path); :func:`rbt_cli.scenario.check_scenario` calls these in this order."""
 
     COLORS: Mapping[str, tuple[float, float, float, float]]  # colour names the schema allows

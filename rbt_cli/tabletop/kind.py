@@ -8,7 +8,8 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from rbt_cli.errors import Problem
-from rbt_cli.tabletop import checks, vocabulary
+from rbt_cli.tabletop import vocabulary
+from rbt_cli.tabletop.checks import TABLETOP
 from rbt_cli.tabletop.instant import InstantWorld
 from rbt_cli.worlds.base import Observation, Vec3, World, WorldConfig, WorldKind
 
@@ -57,8 +58,7 @@ def tabletop_kind(
         accept=accept,
         open_window=open_window,
         summary=summary,
-        scenario=checks,
-        tabletop=True,
+        scenario=TABLETOP,
     )
 
 

@@ -163,9 +163,10 @@ class _World:
 
 
 def parse_world(
-    shown: str, w: dict[str, Any], kind: WorldKind, seed_override: int | None
+    shown: str, w: dict[str, Any], kind: WorldKind, seed_override: int | None, *, resting: bool = True
 ) -> tuple[WorldConfig, list[Problem]]:
-    """The world configuration of a schema-valid ``world`` object, and every problem found."""
+    """The world configuration of a schema-valid ``world`` object, and every problem found (``resting``:
+    :func:`check_world`'s)."""
     p = _World(shown, w)
     seed = seed_override if seed_override is not None else int(w.get("seed", 0))
     base = _vec3(w.get("robot", {}).get("base", [0.0, 0.0, 0.0]))
@@ -231,7 +232,7 @@ def parse_world(
     errors = p.errors
     if randoms and not drawn:  # no layout: the objects' stand-in poses would only add follow-on errors
         return cfg, errors
-    errors.extend(check_world(shown, cfg, resting=kind.tabletop))
+    errors.extend(check_world(shown, cfg, resting=resting))
     for problem in kind.check(cfg):  # the kind's own checks, located under "world"
         errors.append(
             Problem(
@@ -501,7 +502,12 @@ def _starts(cfg: WorldConfig) -> tuple[dict[str, tuple[int, ObjectConfig]], Near
 
 
 def check_destinations(
-    shown: str, cfg: WorldConfig, disturbances: Sequence[Disturbance], kind: WorldKind
+    shown: str,
+    cfg: WorldConfig,
+    disturbances: Sequence[Disturbance],
+    kind: WorldKind,
+    *,
+    resting: bool = True,
 ) -> tuple[list[Problem], list[Problem]]:
     """``(errors, warnings)`` of where the disturbances put objects: a ``move``'s or ``knock``'s ``to``
     and a ``spawn``'s spot (its ``to``, or its position) get the checks of a start position, by the
@@ -520,7 +526,7 @@ def check_destinations(
             continue
         where = f"disturbances[{k}].to" if d.to is not None else f"disturbances[{k}].spawn"
         what = f"{d.kind} {d.object}: {fmt(p)}"
-        if kind.tabletop and d.to is not None:  # a spawn's own position is checked as a position
+        if resting and d.to is not None:  # a spawn's own position is checked as a position
 
             def stands(p: Vec3 = p, i: int = i) -> list[tuple[ObjectConfig, Vec3]]:
                 return [(b, at) for j, b, at in starts.around(p) if j != i]

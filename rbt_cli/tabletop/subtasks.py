@@ -202,10 +202,16 @@ class _Subtasks:
                 values, self.patterns.get("value", ()), self.vocabulary
             )
             self.err(name, f"{where}.stimulus.key", f"'{key}' is not a sensed value{hint}")
+        goal_of = self.vocabulary.goal_value  # the world's: how far an object is from a postcondition
         if kind == "goal_distance" and not key and obj in self.vocabulary.objects:
-            key = next((v for v in (tabletop.goal_value(lbl, obj) for lbl in post) if v is not None), "")
+            found = (goal_of(lbl, obj) for lbl in post) if goal_of is not None else iter(())
+            key = next((v for v in found if v is not None), "")
             if not key:
-                wants = f"'{obj} placed', '{obj} on B' or '{obj} in C'"
+                wants = "one whose distance the world names"
+                if goal_of is tabletop.goal_value:
+                    wants = f"'{obj} placed', '{obj} on B' or '{obj} in C'"
+                elif goal_of is None:
+                    wants += " (it names none)"
                 message = f"goal_distance needs a postcondition about '{obj}': {wants}"
                 self.err(name, f"{where}.stimulus", message)
         tmin, tmax = float(st.get("theta_min", 0.05)), float(st.get("theta_max", 1.0))
@@ -260,7 +266,8 @@ def parse_subtasks(
     ``task``: the scenario's task (a template must be another root of the LTM).
 
     A ``goal_distance`` stimulus gets its ``key`` here: the value that says how far its object is from
-    the first of the subtask's postconditions about it (:func:`rbt_cli.tabletop.vocabulary.goal_value`)."""
+    the first of the subtask's postconditions about it (the vocabulary's ``goal_value``: the tabletop's is
+    :func:`rbt_cli.tabletop.vocabulary.goal_value`)."""
     checker = _Subtasks(shown, index, vocabulary, senses, world, patterns or {}, task)
     specs = tuple(checker.subtask(i, s) for i, s in enumerate(raw))
     return specs, checker.errors

@@ -19,6 +19,7 @@ fault handling (``rbt_cli.runtime.faults``) names plugin, hook, leaf and tick.
 from __future__ import annotations
 
 import dataclasses
+import json
 from collections.abc import Callable, Mapping
 from functools import cache
 from typing import Any, NoReturn
@@ -274,15 +275,71 @@ def world_kind(kind: WorldKind, plugin: str) -> WorldKind:
                     f"returned {short_value(v)}, not a Vocabulary",
                     what=what,
                 )
-            return v
+            meanings: dict[str, Any] = {  # what the labels mean: the plugin's too, guarded and checked
+                f: _meaning(plugin, name, f, getattr(v, f), optional)
+                for f, optional in (("presence", False), ("goal_value", True), ("skill_problem", False))
+                if getattr(v, f) is not None
+            }
+            return dataclasses.replace(v, **meanings) if meanings else v
 
         changes["vocabulary"] = vocab
+    if kind.summary is not None:
+        summary = kind.summary
+
+        def summarized(obs: Observation) -> dict[str, Any]:
+            what = f"summarizing a run of the world '{name}'"
+            found = call(plugin, summary, what, obs)
+            try:  # kept as plain JSON values
+                ok = isinstance(found, Mapping) and all(isinstance(k, str) for k in found)
+                out = json.loads(json.dumps(dict(found), allow_nan=False)) if ok else None
+            except (TypeError, ValueError):
+                out = None
+            if not isinstance(out, dict):
+                message = f"returned {short_value(found)}, not a JSON object of fields"
+                raise PluginFault(plugin, function_hook(summary), message, what=what)
+            return out
+
+        changes["summary"] = summarized
+    if kind.scenario is not None:
+        changes["scenario"] = _GuardedChecks(plugin, name, kind.scenario)
     if kind.accept is not None:
         accept = kind.accept
         changes["accept"] = lambda config, point: bool(
             call(plugin, accept, f"placing objects in the world '{name}'", config, point)
         )
     return dataclasses.replace(kind, **changes)
+
+
+def _meaning(plugin: str, name: str, field: str, f: Callable[..., Any], optional: bool) -> Callable[..., Any]:
+    """A plugin vocabulary's ``presence``, ``goal_value`` or ``skill_problem``, guarded: a text (or None
+    where ``optional``) or it is the plugin's fault."""
+
+    def guarded(*args: Any) -> Any:
+        what = f"naming the {field.replace('_', ' ')} of the world '{name}'"
+        found = call(plugin, f, what, *args)
+        if not (isinstance(found, str) or (optional and found is None)):
+            wanted = "a text or None" if optional else "a text"
+            raise PluginFault(
+                plugin, function_hook(f), f"returned {short_value(found)}, not {wanted}", what=what
+            )
+        return found
+
+    return guarded
+
+
+class _GuardedChecks:
+    """A plugin kind's own scenario checks (``WorldKind.scenario``): every function of them guarded."""
+
+    def __init__(self, plugin: str, name: str, checks: Any) -> None:
+        self._plugin, self._name, self._checks = plugin, name, checks
+
+    def __getattr__(self, attr: str) -> Any:
+        found = call(self._plugin, getattr, f"reading the scenario checks of the world '{self._name}'",
+                     self._checks, attr)  # fmt: skip
+        if not callable(found):
+            return found
+        what = f"checking a scenario for the world '{self._name}' ({attr})"
+        return lambda *args, **kwargs: call(self._plugin, found, what, *args, **kwargs)
 
 
 def _opener(open_: Callable[[WorldConfig], Any], plugin: str, name: str) -> Callable[[WorldConfig], Any]:

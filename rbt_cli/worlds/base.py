@@ -415,13 +415,10 @@ class WorldKind:
     #: fields the kind adds to a run's JSON summary, from the run's last observation (the tabletop's
     #: simulator adds ``boxes``, derived from the observation's objects and conditions)
     summary: Callable[[Observation], Mapping[str, Any]] | None = None
-    #: how a scenario for this kind is read and checked beyond the schema: an object (or module) of
-    #: the protocol ``rbt_cli.scenario.model.ScenarioChecks``; None: the registry's default
-    #: (``Registry.scenario_checks``, rbt's tabletop: ``rbt_cli.tabletop.checks``)
+    #: how a scenario for this kind is read and checked beyond the schema: an object of the protocol
+    #: ``rbt_cli.scenario.model.ScenarioChecks`` (the tabletop kinds': ``rbt_cli.tabletop.checks``);
+    #: None: the registry's default (``Registry.scenario_checks``)
     scenario: Any = None
-    #: objects rest on a table top (SPEC §5): the scenario layer checks that each rests on the table,
-    #: a container floor or another object, and is neither inside the table nor floating
-    tabletop: bool = False
 
     def vocabulary_for(self, config: WorldConfig) -> Vocabulary:
         """What a world of this kind with ``config`` senses and serves."""
