@@ -1,3 +1,3 @@
-"""Worlds: the seam between the tree and a robot. ``base`` is the protocol every world implements;
-``tabletop`` the shared vocabulary of pick-and-place worlds; ``instant`` the kinematic world of the
-paper's timing protocol. The pybullet world lives in ``rbt_cli.sim``; plugins add more."""
+"""Worlds: the seam between the tree and a robot. ``base`` is the protocol every world implements and
+what a kind of world is; it knows no domain. rbt's own worlds are tabletop worlds: the kinematic one
+in ``rbt_cli.tabletop.instant``, the pybullet one in ``rbt_cli.sim``; plugins add more."""
