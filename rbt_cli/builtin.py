@@ -10,7 +10,6 @@ from collections.abc import Iterable
 from rbt_cli.registry import Registry, load_plugins
 from rbt_cli.sim.kind import KIND as SIM
 from rbt_cli.tabletop import leaves
-from rbt_cli.tabletop.checks import UNRESTING
 from rbt_cli.tabletop.kind import INSTANT
 from rbt_cli.tree import builtins
 
@@ -22,7 +21,6 @@ def builtin_registry() -> Registry:
     leaves.register(reg.leaves)
     reg.world(SIM)
     reg.world(INSTANT)
-    reg.scenario_checks = UNRESTING  # a plugin world's kind without checks of its own
     return reg
 
 

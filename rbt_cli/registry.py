@@ -52,9 +52,6 @@ class Registry:
         self.plugin_files: dict[str, str] = {}
         #: what loading the plugins has to say (a plugin that changed the working folder), for the CLI
         self.warnings: list[str] = []
-        #: how a scenario is read and checked for a world kind that says nothing of its own
-        #: (``WorldKind.scenario``; ``rbt_cli.scenario.model.ScenarioChecks``): set by the built-ins
-        self.scenario_checks: Any = None
 
     @property
     def provider(self) -> str:

@@ -3,7 +3,8 @@
 :func:`check_scenario` reads the file, checks it against the schema, builds the world configuration
 for the chosen world kind, checks subtasks and disturbances against the LTM and the world's
 vocabulary, checks what the subtasks ask of the world's objects (the kind's own ``scenario`` checks:
-the tabletop's are ``rbt_cli.tabletop.checks``), and
+the tabletop's are ``rbt_cli.tabletop.checks``; a kind without them is read by
+``rbt_cli.scenario.world.GENERIC``), and
 compiles the whole RBT against the registry (so an unknown action, condition, stimulus or priority
 function is found now). :func:`build_rbt` is how validate, run, show and bench all build
 the tree of a scenario.
@@ -23,6 +24,8 @@ from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.registry import Registry
 from rbt_cli.scenario import document
 from rbt_cli.scenario.model import Budget, Scenario, ScenarioChecks
+from rbt_cli.scenario.subtasks import task_problem
+from rbt_cli.scenario.world import GENERIC
 from rbt_cli.tree.rbt import Rbt
 from rbt_cli.tree.registry import SensedKind
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
@@ -166,7 +169,7 @@ def check_scenario(
     shown = str(path)
     report = ScenarioReport(shown, None, None)
     world_kind = registry.world_kind(kind or DEFAULT_KIND)
-    checks: ScenarioChecks = world_kind.scenario or registry.scenario_checks
+    checks: ScenarioChecks = world_kind.scenario or GENERIC
     data, problems = document.read(path)
     if problems:
         report.errors.extend(problems)
@@ -186,7 +189,7 @@ def check_scenario(
     task = data.get("task", "rbt_root")
     if index is not None and task not in index.nodes:
         report.errors.append(Problem(shown, "", "task", f"no task '{task}' in the LTM '{index.source}'"))
-    elif index is not None and (message := checks.task_problem(index, task)) is not None:
+    elif index is not None and (message := task_problem(index, task)) is not None:
         report.errors.append(Problem(shown, task, "task", message))
     try:  # a plugin world's check, vocabulary and accept run here: their fault is a located problem
         config, problems = checks.parse_world(shown, data.get("world", {}), world_kind, seed)

@@ -26,7 +26,6 @@ class ScenarioChecks(Protocol):
 
     COLORS: Mapping[str, tuple[float, float, float, float]]  # colour names the schema allows
 
-    def task_problem(self, index: LtmIndex, task: str) -> str | None: ...
     def parse_world(
         self, shown: str, w: dict[str, Any], kind: WorldKind, seed_override: int | None
     ) -> tuple[WorldConfig, list[Problem]]: ...

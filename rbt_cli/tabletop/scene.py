@@ -1,8 +1,8 @@
-"""A scenario's ``world`` -> :class:`~rbt_cli.worlds.base.WorldConfig`: objects (their shapes, and
-positions drawn from the seed where ``"random"``), containers, regions, rates and tolerances, and the
-settings of the chosen world kind; then the checks every kind shares (finite numbers, one use of each
-name, objects that overlap, lie inside the table or a wall, or float; targets likewise, and shared)
-and the kind's own (e.g. reach)."""
+"""A tabletop scenario's ``world`` -> :class:`~rbt_cli.worlds.base.WorldConfig`: objects (their shapes,
+and positions drawn from the seed where ``"random"``), containers, regions, rates and tolerances, and
+the settings of the chosen world kind; then the checks of a tabletop scene (finite numbers, one use of
+each name, objects that overlap, lie inside the table or a wall, or float; targets likewise, and
+shared) and the kind's own (e.g. reach)."""
 
 from __future__ import annotations
 
@@ -163,10 +163,9 @@ class _World:
 
 
 def parse_world(
-    shown: str, w: dict[str, Any], kind: WorldKind, seed_override: int | None, *, resting: bool = True
+    shown: str, w: dict[str, Any], kind: WorldKind, seed_override: int | None
 ) -> tuple[WorldConfig, list[Problem]]:
-    """The world configuration of a schema-valid ``world`` object, and every problem found (``resting``:
-    :func:`check_world`'s)."""
+    """The world configuration of a schema-valid ``world`` object, and every problem found."""
     p = _World(shown, w)
     seed = seed_override if seed_override is not None else int(w.get("seed", 0))
     base = _vec3(w.get("robot", {}).get("base", [0.0, 0.0, 0.0]))
@@ -232,7 +231,7 @@ def parse_world(
     errors = p.errors
     if randoms and not drawn:  # no layout: the objects' stand-in poses would only add follow-on errors
         return cfg, errors
-    errors.extend(check_world(shown, cfg, resting=resting))
+    errors.extend(check_world(shown, cfg))
     for problem in kind.check(cfg):  # the kind's own checks, located under "world"
         errors.append(
             Problem(
@@ -409,12 +408,11 @@ def overlaps_message(count: int, found: Sequence[tuple[int, ObjectConfig, Vec3]]
     return f"overlaps {count} objects{of}: {', '.join(named)}{more}"
 
 
-def check_world(shown: str, cfg: WorldConfig, *, resting: bool = True) -> list[Problem]:
-    """What every kind of world needs: finite numbers; objects that neither overlap each other nor lie
+def check_world(shown: str, cfg: WorldConfig) -> list[Problem]:
+    """What a tabletop scene needs: finite numbers; objects that neither overlap each other nor lie
     inside the table or a container, and rest on something; targets likewise, one spot per object;
     containers apart; regions with ``low`` below ``high``. An object not present (until a spawn) is
-    not checked against the other objects' initial positions. ``resting`` False (a world kind that is
-    not a tabletop, e.g. a plugin's rail): no check that objects rest on the table or on each other."""
+    not checked against the other objects' initial positions."""
     errors: list[Problem] = []
 
     def err(node: str, where: str, message: str) -> None:
@@ -457,7 +455,7 @@ def check_world(shown: str, cfg: WorldConfig, *, resting: bool = True) -> list[P
                 return [(b, at) for j, b, at in present.around(p) if j != i]
 
             message = resting_problem(cfg, o, o.position, stands)
-            if message is not None and resting:
+            if message is not None:
                 err(o.name, f"{where}.position", message)
             count, found = (
                 present.overlapping(o, o.position, before=i, limit=MAX_NAMED) if o.present else (0, [])
@@ -472,7 +470,7 @@ def check_world(shown: str, cfg: WorldConfig, *, resting: bool = True) -> list[P
                 return [(b, at) for j, b, at in (*present.around(t), *targets.around(t)) if j != i]
 
             message = resting_problem(cfg, o, t, target_stands)
-            if message is not None and resting:
+            if message is not None:
                 err(o.name, f"{where}.target", message)
             count, shared = targets.overlapping(o, t, before=i, limit=MAX_NAMED)
             if count == 1:
@@ -506,8 +504,6 @@ def check_destinations(
     cfg: WorldConfig,
     disturbances: Sequence[Disturbance],
     kind: WorldKind,
-    *,
-    resting: bool = True,
 ) -> tuple[list[Problem], list[Problem]]:
     """``(errors, warnings)`` of where the disturbances put objects: a ``move``'s or ``knock``'s ``to``
     and a ``spawn``'s spot (its ``to``, or its position) get the checks of a start position, by the
@@ -526,7 +522,7 @@ def check_destinations(
             continue
         where = f"disturbances[{k}].to" if d.to is not None else f"disturbances[{k}].spawn"
         what = f"{d.kind} {d.object}: {fmt(p)}"
-        if resting and d.to is not None:  # a spawn's own position is checked as a position
+        if d.to is not None:  # a spawn's own position is checked as a position
 
             def stands(p: Vec3 = p, i: int = i) -> list[tuple[ObjectConfig, Vec3]]:
                 return [(b, at) for j, b, at in starts.around(p) if j != i]

@@ -22,9 +22,10 @@ from collections.abc import Callable, Iterator, Sequence
 from rbt_cli.errors import InstantiationError, Problem
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.ltm.template import compile_pattern
+from rbt_cli.scenario.subtasks import listed
 from rbt_cli.tabletop import geometry, vocabulary
 from rbt_cli.tabletop.scene import MAX_NAMED, Near, fmt, resting_problem, within
-from rbt_cli.tabletop.subtasks import condition_problem, holds_slot, listed
+from rbt_cli.tabletop.subtasks import condition_problem
 from rbt_cli.tree.instantiate import Instantiator, PlanNode
 from rbt_cli.tree.spec import SubtaskSpec
 from rbt_cli.worlds.base import WALL, ObjectConfig, Region, SkillPattern, Vec3, WorldConfig
@@ -381,31 +382,3 @@ def check_tasks(
     checker.capacity(accept)
     checker.blocked_targets()
     return checker.errors
-
-
-def task_problem(index: LtmIndex, task: str) -> str | None:
-    """What makes ``task`` (in the LTM) no scenario task, if anything: a scenario task is a root of the
-    LTM without placeholders (nothing binds them): ``rbt_root``, which holds the slot the subtasks are
-    loaded into, or a standard BT (a baseline) that runs as it is."""
-    if task not in index.nodes:
-        return None  # reported as unknown
-    inst = Instantiator(index)
-    fine = [r for r in index.roots if not inst.parameters(r)]
-    fine.sort(key=lambda r: (not holds_slot(index, r), r))
-    slot = [r for r in fine if holds_slot(index, r)]
-    kinds = f"{', '.join(slot) or 'none'} (with the slot subtasks are loaded into)"
-    others = [r for r in fine if r not in slot]
-    if others:
-        kinds += f", or a standard BT: {listed(others)}"
-    what = f"a scenario task is a root of the LTM without placeholders: {kinds}"
-    if task not in index.roots:
-        return f"'{task}' is not a root of the LTM but a step inside another node; {what}"
-    params = inst.parameters(task)
-    if params:
-        slot_word = "" if holds_slot(index, task) else " and no 'A(execute subtree)' slot"
-        shown = ", ".join("{" + p + "}" for p in params)
-        return (
-            f"'{task}' has placeholders ({shown}){slot_word}: nothing binds a scenario's task; {what} "
-            f"(use '{task}' as a subtask's template, with \"bind\")"
-        )
-    return None

@@ -417,7 +417,7 @@ class WorldKind:
     summary: Callable[[Observation], Mapping[str, Any]] | None = None
     #: how a scenario for this kind is read and checked beyond the schema: an object of the protocol
     #: ``rbt_cli.scenario.model.ScenarioChecks`` (the tabletop kinds': ``rbt_cli.tabletop.checks``);
-    #: None: the registry's default (``Registry.scenario_checks``)
+    #: None: the generic reading (``rbt_cli.scenario.world.GENERIC``: no tabletop fields)
     scenario: Any = None
 
     def vocabulary_for(self, config: WorldConfig) -> Vocabulary:

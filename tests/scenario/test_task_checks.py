@@ -12,8 +12,8 @@ from rbt_cli.builtin import builtin_registry
 from rbt_cli.errors import Problem
 from rbt_cli.ltm.loader import check_ltms
 from rbt_cli.scenario import ScenarioReport, check_scenario
+from rbt_cli.tabletop.checks import TABLETOP
 from rbt_cli.tabletop.scene import parse_world
-from rbt_cli.tabletop.subtasks import parse_subtasks
 from rbt_cli.tabletop.tasks import check_tasks
 from rbt_cli.tree.spec import Stimulus, SubtaskSpec
 from rbt_cli.worlds.base import Disturbance
@@ -55,7 +55,7 @@ def parsed(path: Path) -> tuple[tuple[SubtaskSpec, ...], list[Problem]]:
     index = check_ltms([ROOT / "ltm"]).index
     world, errors = parse_world(str(path), data["world"], kind, None)
     vocabulary = kind.vocabulary_for(world)
-    specs, more = parse_subtasks(
+    specs, more = TABLETOP.parse_subtasks(
         str(path), data["subtasks"], index, vocabulary,
         lambda k, label: registry.leaves.senses(k, label, vocabulary), world=world,
     )  # fmt: skip

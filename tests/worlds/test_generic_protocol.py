@@ -116,3 +116,40 @@ def test_a_plugin_vocabularys_goal_value_names_what_the_tree_reads(
     code, out = _run(rail_scenario, _plugin(tmp_path, "{}", 'return f"distance {obj}"'))
     assert code == 0, out
     assert json.loads(out)["order"] == ["near", "far"]
+
+
+def _validate_rail(scenario: Path) -> tuple[int, list[str]]:
+    plugin = RAIL / "rail_world.py"
+    result = CliRunner().invoke(app, ["validate", str(scenario), "--mode", "rail", "--plugin", str(plugin)])
+    return result.exit_code, result.output.splitlines()
+
+
+def test_a_plugin_world_inherits_no_tabletop_fields(rail_scenario: Path) -> None:
+    doc = json.loads(rail_scenario.read_text())
+    doc["world"]["containers"] = [{"name": "bin", "position": [0.4, 0.3], "size": [0.2, 0.2, 0.1]}]
+    doc["world"]["gripper_start"] = [0.3, 0.0, 0.45]
+    doc["world"]["objects"][0].update(shape="cylinder", color="red")
+    doc["world"]["objects"][1]["position"] = [0.5, 0.0]  # a tabletop's "resting on the table"
+    rail_scenario.write_text(json.dumps(doc))
+    code, lines = _validate_rail(rail_scenario)
+    assert code == 1
+    s = rail_scenario
+    no = "an object of the 'rail' world has no"
+    assert lines == [
+        f"{s}: world.containers: the 'rail' world has no containers (a tabletop world's field)",
+        f"{s}: world.gripper_start: the 'rail' world has no gripper_start (a tabletop world's field)",
+        f"{s}: node 'far': world.objects[1].position: must be a finite [x, y, z] (the 'rail' world has no "
+        "table to rest it on)",
+        f"{s}: node 'near': world.objects[0].color: {no} color (a tabletop field)",
+        f"{s}: node 'near': world.objects[0].shape: {no} shape (a tabletop field)",
+        f"{s}: 5 errors",
+    ]
+
+
+def test_a_plugin_worlds_objects_are_points_not_tabletop_cubes(rail_scenario: Path) -> None:
+    # 1 cm apart: two 5 cm cubes of a tabletop would overlap; a rail's tokens are where they are
+    doc = json.loads(rail_scenario.read_text())
+    doc["world"]["objects"][1]["position"] = [0.21, 0.0, 0.0]
+    rail_scenario.write_text(json.dumps(doc))
+    code, lines = _validate_rail(rail_scenario)
+    assert code == 0, lines
