@@ -11,6 +11,7 @@ from typing import Literal
 from rbt_cli.errors import InstantiationError, LtmError, Problem, UsageError
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.scenario.model import Budget, Scenario
+from rbt_cli.tabletop.config import GRIPPER_START, TabletopConfig
 from rbt_cli.tabletop.layout import DEFAULT_REGION
 from rbt_cli.tabletop.reach import reachable
 from rbt_cli.tabletop.scene import draw_positions
@@ -19,7 +20,7 @@ from rbt_cli.tree import baselines
 from rbt_cli.tree.baselines import Case
 from rbt_cli.tree.instantiate import NODE_LIMIT, Instantiator
 from rbt_cli.tree.spec import Stimulus, SubtaskSpec
-from rbt_cli.worlds.base import GRIPPER_START, ObjectConfig, Vec3, WorldConfig
+from rbt_cli.worlds.base import ObjectConfig, Vec3
 
 Method = Literal["RBT", "BT"]
 METHODS: tuple[Method, ...] = ("RBT", "BT")
@@ -118,7 +119,7 @@ def scenario(
         )
         for k, o in enumerate(names)
     )
-    world = WorldConfig(objects=objects, gripper_start=GRIPPER_START, seed=seed or 0)
+    world = TabletopConfig(objects=objects, gripper_start=GRIPPER_START, seed=seed or 0)
     budget = (
         Budget(ticks=max(20_000, 4 * n + 10), sim_time_s=20.0 * n + 20.0)
         if mode == "sim"

@@ -312,15 +312,17 @@ def parse_disturbances(
     region: Region | None = None,
     accept: Callable[[WorldConfig, Vec3], bool] | None = None,
     disturbance_problem: DisturbanceProblem | None = None,
+    rest_z: Callable[[WorldConfig, str], float] | None = None,
 ) -> tuple[tuple[Disturbance, ...], list[Problem]]:
     """The disturbances of a schema-valid ``disturbances`` array, and every problem found.
 
     ``{"uniform": [low, high]}`` times (``at``, ``delay``) and ``"to": "random"`` points are drawn from
     the seed of ``world`` (its resolved seed: the scenario's or ``--seed``), in a stream of each
-    disturbance's own (:mod:`rbt_cli.scenario.random_draws`). A random point lies in ``region`` on the
-    table (``world.table_height`` + the object's size / 2), 0.1 m from every object's initial position
-    in ``world`` and every target, where ``accept(world, point)`` holds (the world kind's, if any).
-    ``disturbance_problem(kind, obj, when, delay)``: the world kind's own check of one, if any.
+    disturbance's own (:mod:`rbt_cli.scenario.random_draws`). A random point lies in ``region`` at the
+    height ``rest_z(world, obj)`` (the kind's: a tabletop's, on the table; without it, the object's own
+    height), 0.1 m from every object's initial position in ``world`` and every target, where
+    ``accept(world, point)`` holds (the world kind's, if any). ``disturbance_problem(kind, obj, when,
+    delay)``: the world kind's own check of one, if any.
     """
     errors: list[Problem] = []
     names = set(vocabulary.objects)
@@ -361,7 +363,7 @@ def parse_disturbances(
                 f"spawn: '{when}' can never hold, and the run would idle until its budget runs out (give "
                 f"'at' a time, or a 'when' about other objects)",
             )
-        draws = _Draws(shown, where, world, i, errors)
+        draws = _Draws(shown, where, world, i, errors, rest_z)
         at = draws.seconds("at", d.get("at"))
         delay = draws.seconds("delay", d.get("delay", 0.0))
         problem = disturbance_problem(kind, obj, when, delay) if disturbance_problem is not None else None
@@ -389,8 +391,17 @@ class _Draws:
     """The random parts of one disturbance, drawn in a fixed order (``at``, ``delay``, ``to``) from its
     own stream, made when first needed; problems go to ``errors``, located."""
 
-    def __init__(self, shown: str, where: str, world: WorldConfig, index: int, errors: list[Problem]) -> None:
+    def __init__(
+        self,
+        shown: str,
+        where: str,
+        world: WorldConfig,
+        index: int,
+        errors: list[Problem],
+        rest_z: Callable[[WorldConfig, str], float] | None,
+    ) -> None:
         self.shown, self.where, self.world, self.index, self.errors = shown, where, world, index, errors
+        self.rest_z = rest_z
         self._rng: np.random.Generator | None = None
 
     def err(self, field_name: str, message: str) -> None:
@@ -428,9 +439,11 @@ class _Draws:
         if rng is None:
             return None
         world = self.world
-        height = next((o.height for o in world.objects if o.name == obj), 0.05)
         avoid = [(p[0], p[1]) for o in world.objects for p in (o.position, o.target) if p is not None]
-        z = world.table_height + height / 2
+        if self.rest_z is not None:  # the kind's: where the object rests there (a tabletop: on the table)
+            z = self.rest_z(world, obj)
+        else:  # at its own height
+            z = next((o.position[2] for o in world.objects if o.name == obj), 0.0)
         inside = (lambda p: accept(world, p)) if accept is not None else None
         try:
             return random_draws.draw_point(rng, region, z, avoid, inside)

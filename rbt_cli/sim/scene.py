@@ -24,7 +24,8 @@ import numpy.typing as npt
 
 from rbt_cli.sim import panda
 from rbt_cli.tabletop import geometry
-from rbt_cli.worlds.base import WALL, ContainerConfig, ObjectConfig, Region, WorldConfig
+from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig
+from rbt_cli.worlds.base import ObjectConfig, Region
 
 OBJECT_FRICTION = 1.0
 TABLE_THICKNESS = 0.04
@@ -106,7 +107,7 @@ def _corners(region: Region) -> list[tuple[float, float]]:
     return [region.low, region.high]
 
 
-def content_points(config: WorldConfig) -> list[tuple[float, float]]:
+def content_points(config: TabletopConfig) -> list[tuple[float, float]]:
     """Points of the plane the table and the pictures must cover: the base, every object (its footprint's
     corners), target, container and region."""
     base = config.robot_base
@@ -124,7 +125,7 @@ def content_points(config: WorldConfig) -> list[tuple[float, float]]:
     return points
 
 
-def build(p: Any, data_path: str, config: WorldConfig) -> Scene:
+def build(p: Any, data_path: str, config: TabletopConfig) -> Scene:
     """Create the plane, table, storage plate, target markers, containers, regions, Panda and the
     present objects of ``config`` in ``p``."""
     top = config.table_height
@@ -234,7 +235,7 @@ def _region(p: Any, r: Region, top: float, rgba: tuple[float, float, float, floa
     return _box(p, half, ((x0 + x1) / 2, (y0 + y1) / 2, top + 0.0004), rgba, collide=False)
 
 
-def _storage(p: Any, config: WorldConfig) -> tuple[Footprint | None, int | None]:
+def _storage(p: Any, config: TabletopConfig) -> tuple[Footprint | None, int | None]:
     top = config.table_height
     targeted = [o for o in config.objects if o.target is not None]
     if not targeted:
@@ -285,7 +286,7 @@ _FOV = 45.0
 
 
 def camera_matrices(
-    p: Any, config: WorldConfig, width: int, height: int
+    p: Any, config: TabletopConfig, width: int, height: int
 ) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """View and projection matrices of a camera on the storage side of the table, looking down at it.
 
@@ -302,7 +303,7 @@ def camera_matrices(
 
 
 def camera_pose(
-    config: WorldConfig, aspect: float = 4 / 3
+    config: TabletopConfig, aspect: float = 4 / 3
 ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """The eye and target of :func:`camera_matrices`, for a picture of ``aspect`` (width / height)."""
     bx, by, _ = config.robot_base
@@ -319,7 +320,7 @@ def camera_pose(
 WINDOW_ZOOM = 0.55
 
 
-def aim_window(p: Any, config: WorldConfig) -> None:
+def aim_window(p: Any, config: TabletopConfig) -> None:
     """Point pybullet's window (``rbt run --gui``) where the snapshots look from."""
     eye, target = camera_pose(config)
     dx, dy, dz = (e - t for e, t in zip(eye, target, strict=True))
@@ -355,7 +356,7 @@ def _framing(
     return (eye[0] + bx, eye[1] + by, eye[2] + top), (target[0] + bx, target[1] + by, target[2] + top)
 
 
-def render(p: Any, config: WorldConfig, width: int, height: int) -> npt.NDArray[np.uint8]:
+def render(p: Any, config: TabletopConfig, width: int, height: int) -> npt.NDArray[np.uint8]:
     """An ``(height, width, 3)`` RGB image of the scene from :func:`camera_matrices`, CPU-rendered."""
     view, projection = camera_matrices(p, config, width, height)
     _, _, rgba, _, _ = p.getCameraImage(

@@ -51,10 +51,10 @@ from rbt_cli.sim._bullet import divert_c_stdout, import_pybullet, quiet_fds
 from rbt_cli.sim.png import write_png
 from rbt_cli.sim.settings import SimSettings, ratio_problem
 from rbt_cli.tabletop import geometry, vocabulary
+from rbt_cli.tabletop.config import WALL, TabletopConfig, tabletop_config
 from rbt_cli.tabletop.vocabulary import BodyState
 from rbt_cli.worlds.base import (
     SHAPES,
-    WALL,
     Disturbance,
     ObjectConfig,
     Observation,
@@ -149,7 +149,7 @@ def _quat(yaw: float) -> Quat:
     return (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
 
 
-def _check_config(config: WorldConfig, settings: SimSettings) -> list[Problem]:
+def _check_config(config: TabletopConfig, settings: SimSettings) -> list[Problem]:
     problems: list[Problem] = []
 
     def bad(path: str, message: str) -> None:
@@ -235,15 +235,16 @@ class PandaWorld:
     Raises :class:`SimError` (naming the field) for an invalid configuration, before connecting.
     """
 
-    def __init__(self, config: WorldConfig, *, gui: bool = False) -> None:
+    def __init__(self, scene: WorldConfig, *, gui: bool = False) -> None:
         """``gui``: show pybullet's own window (needs a display) instead of running headless (DIRECT);
         the physics is the same."""
         self.gui = gui
+        config = tabletop_config(scene)
         settings = SimSettings.of(config.settings)
         problems = _check_config(config, settings)
         if problems:
             raise SimError(problems)
-        self.config = config
+        self.config: TabletopConfig = config
         self.settings = settings
         self._steps_per_tick = round(settings.physics_hz / config.tick_hz)
         self._tick_period = self._steps_per_tick / settings.physics_hz

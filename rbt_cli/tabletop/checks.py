@@ -37,7 +37,11 @@ class TabletopChecks:
     check_tasks = staticmethod(tasks.check_tasks)
     region_of = staticmethod(region_of)
     parse_disturbances = staticmethod(
-        functools.partial(generic.parse_disturbances, disturbance_problem=subtasks.disturbance_problem)
+        functools.partial(
+            generic.parse_disturbances,
+            disturbance_problem=subtasks.disturbance_problem,
+            rest_z=subtasks.rest_z,
+        )
     )
     check_destinations = staticmethod(scene.check_destinations)
     goal_problems = staticmethod(subtasks.goal_problems)

@@ -13,7 +13,8 @@ import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
-from rbt_cli.worlds.base import WALL, ContainerConfig, ObjectConfig, Quat, Region
+from rbt_cli.tabletop.config import WALL, ContainerConfig
+from rbt_cli.worlds.base import ObjectConfig, Quat, Region
 
 #: Room left for the fingers between a spot and a wall or another object (m): the Panda's finger pads
 #: stick out about 1 cm beyond what they hold, on both sides.

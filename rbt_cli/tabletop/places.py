@@ -14,8 +14,9 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig
 from rbt_cli.tabletop.reach import reachable
-from rbt_cli.worlds.base import WALL, ContainerConfig, ObjectConfig, Region, Vec3, WorldConfig
+from rbt_cli.worlds.base import ObjectConfig, Region, Vec3
 
 # The Panda hand of pybullet_data (its collision meshes, measured), relative to the grasp point with the
 # hand pointing down: each finger is FINGER_THICK thick outwards from its inner face and FINGER_WIDE
@@ -59,7 +60,7 @@ def walls(c: ContainerConfig) -> list[geometry.Footprint]:
     ]
 
 
-def area(config: WorldConfig, place: str) -> tuple[Region, float, float]:
+def area(config: TabletopConfig, place: str) -> tuple[Region, float, float]:
     """``(area, floor, room)`` of container or region ``place``: where spots are searched, the height of
     the surface there, and the room a spot keeps from edges and objects (a bin's
     :data:`~rbt_cli.tabletop.geometry.FINGER_ROOM`, a region's
@@ -71,7 +72,7 @@ def area(config: WorldConfig, place: str) -> tuple[Region, float, float]:
 
 
 def spot(
-    config: WorldConfig,
+    config: TabletopConfig,
     o: ObjectConfig,
     place: str,
     occupied: Iterable[geometry.Footprint],
@@ -103,7 +104,7 @@ def spot(
 DROP_CLEARANCE = 0.02
 
 
-def drop_point(config: WorldConfig, o: ObjectConfig, container: ContainerConfig, spot: Vec3) -> Vec3:
+def drop_point(config: TabletopConfig, o: ObjectConfig, container: ContainerConfig, spot: Vec3) -> Vec3:
     """Where ``drop {a} into {c}`` lets ``o`` go over ``spot`` on ``container``'s floor: its centre
     above the spot, its bottom :data:`DROP_CLEARANCE` over the rim (upright)."""
     return (spot[0], spot[1], config.table_height + container.size[2] + DROP_CLEARANCE + o.height / 2)

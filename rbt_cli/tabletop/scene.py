@@ -1,4 +1,4 @@
-"""A tabletop scenario's ``world`` -> :class:`~rbt_cli.worlds.base.WorldConfig`: objects (their shapes,
+"""A tabletop scenario's ``world`` -> :class:`~rbt_cli.worlds.base.TabletopConfig`: objects (their shapes,
 and positions drawn from the seed where ``"random"``), containers, regions, rates and tolerances, and
 the settings of the chosen world kind; then the checks of a tabletop scene (finite numbers, one use of
 each name, objects that overlap, lie inside the table or a wall, or float; targets likewise, and
@@ -15,19 +15,10 @@ import numpy as np
 
 from rbt_cli.errors import Problem
 from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop.config import GRIPPER_START, WALL, ContainerConfig, TabletopConfig
 from rbt_cli.tabletop.layout import random_layout, scatter
 from rbt_cli.tabletop.vocabulary import COLORS, HEIGHT_TOLERANCE
-from rbt_cli.worlds.base import (
-    GRIPPER_START,
-    WALL,
-    ContainerConfig,
-    Disturbance,
-    ObjectConfig,
-    Region,
-    Vec3,
-    WorldConfig,
-    WorldKind,
-)
+from rbt_cli.worlds.base import Disturbance, ObjectConfig, Region, Vec3, WorldKind
 
 #: The narrowest horizontal side an object may have at most (m): wider ones cannot be pushed stably.
 MAX_WIDTH = 0.15
@@ -164,7 +155,7 @@ class _World:
 
 def parse_world(
     shown: str, w: dict[str, Any], kind: WorldKind, seed_override: int | None
-) -> tuple[WorldConfig, list[Problem]]:
+) -> tuple[TabletopConfig, list[Problem]]:
     """The world configuration of a schema-valid ``world`` object, and every problem found."""
     p = _World(shown, w)
     seed = seed_override if seed_override is not None else int(w.get("seed", 0))
@@ -202,7 +193,7 @@ def parse_world(
             avoid = [geometry.footprint(o) for o in fixed]
             avoid += [geometry.container_rect(c) for c in containers]
             avoid += [geometry.footprint(o, o.target) for o in objects if o.target is not None]
-            where = WorldConfig(objects=(), robot_base=base, table_height=table_h)
+            where = TabletopConfig(objects=(), robot_base=base, table_height=table_h)
             accept = kind.accept
             try:
                 drawn = scatter(
@@ -214,7 +205,7 @@ def parse_world(
                 p.err("", "world.region", f"cannot place {len(randoms)} objects in the region: {e}")
             for i, (centre, _) in zip(randoms, drawn, strict=False):
                 objects[i] = _replace(objects[i], centre, objects[i].target)
-    cfg = WorldConfig(
+    cfg = TabletopConfig(
         objects=tuple(objects),
         robot_base=base,
         gripper_start=_vec3(
@@ -273,7 +264,7 @@ ROBOT_RADIUS = 0.1
 
 
 def resting_problem(
-    cfg: WorldConfig,
+    cfg: TabletopConfig,
     o: ObjectConfig,
     p: Vec3,
     stands: Sequence[tuple[ObjectConfig, Vec3]] | Callable[[], Sequence[tuple[ObjectConfig, Vec3]]],
@@ -408,7 +399,7 @@ def overlaps_message(count: int, found: Sequence[tuple[int, ObjectConfig, Vec3]]
     return f"overlaps {count} objects{of}: {', '.join(named)}{more}"
 
 
-def check_world(shown: str, cfg: WorldConfig) -> list[Problem]:
+def check_world(shown: str, cfg: TabletopConfig) -> list[Problem]:
     """What a tabletop scene needs: finite numbers; objects that neither overlap each other nor lie
     inside the table or a container, and rest on something; targets likewise, one spot per object;
     containers apart; regions with ``low`` below ``high``. An object not present (until a spawn) is
@@ -489,7 +480,7 @@ def check_world(shown: str, cfg: WorldConfig) -> list[Problem]:
     return errors
 
 
-def _starts(cfg: WorldConfig) -> tuple[dict[str, tuple[int, ObjectConfig]], Near]:
+def _starts(cfg: TabletopConfig) -> tuple[dict[str, tuple[int, ObjectConfig]], Near]:
     """The objects by name (with their index), and a :class:`Near` of where the present ones start:
     what a disturbance's destination is checked against."""
     objs = {o.name: (i, o) for i, o in enumerate(cfg.objects)}
@@ -501,7 +492,7 @@ def _starts(cfg: WorldConfig) -> tuple[dict[str, tuple[int, ObjectConfig]], Near
 
 def check_destinations(
     shown: str,
-    cfg: WorldConfig,
+    cfg: TabletopConfig,
     disturbances: Sequence[Disturbance],
     kind: WorldKind,
 ) -> tuple[list[Problem], list[Problem]]:
@@ -547,7 +538,7 @@ def check_destinations(
 
 
 def spawn_overlaps(
-    shown: str, cfg: WorldConfig, disturbances: Sequence[Disturbance], moved: Mapping[str, str]
+    shown: str, cfg: TabletopConfig, disturbances: Sequence[Disturbance], moved: Mapping[str, str]
 ) -> tuple[list[Problem], list[Problem]]:
     """``(errors, warnings)`` of spawns onto another object's start position (the spawn's ``to``, or its
     own position): an error when nothing moves that object, a warning when a subtask does (``moved``:

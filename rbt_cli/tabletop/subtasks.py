@@ -13,6 +13,7 @@ from rbt_cli.errors import Problem
 from rbt_cli.ltm.template import compile_pattern
 from rbt_cli.tabletop import geometry
 from rbt_cli.tabletop import vocabulary as tabletop
+from rbt_cli.tabletop.config import TabletopConfig, tabletop_config
 from rbt_cli.tabletop.scene import floor_under, resting_problem, spawn_overlaps
 from rbt_cli.tree.spec import SubtaskSpec
 from rbt_cli.worlds.base import Disturbance, Region, WorldConfig
@@ -38,6 +39,12 @@ def goal_hint(obj: str) -> str:
     return f"'{obj} placed', '{obj} on B' or '{obj} in C'"
 
 
+def rest_z(world: WorldConfig, obj: str) -> float:
+    """The height of ``obj``'s centre resting on the table (a random disturbance destination)."""
+    height = next((o.height for o in world.objects if o.name == obj), 0.05)
+    return tabletop_config(world).table_height + height / 2
+
+
 def disturbance_problem(kind: str, obj: str, when: str | None, delay: float | None) -> str | None:
     """A ``move`` or ``knock`` of an object while it is held (``when`` its ``picked``, no delay): a person
     cannot take it out of the hand, and the instant world never senses it picked."""
@@ -51,7 +58,7 @@ def disturbance_problem(kind: str, obj: str, when: str | None, delay: float | No
     return None
 
 
-def initially(world: WorldConfig, labels: AbstractSet[str]) -> dict[str, bool]:
+def initially(world: TabletopConfig, labels: AbstractSet[str]) -> dict[str, bool]:
     """Which of ``labels`` hold in the initial scene: every object at rest where it starts, nothing held
     (sensed as the worlds sense them, :class:`rbt_cli.tabletop.vocabulary.Senses`)."""
     senses = tabletop.Senses(world)
@@ -65,7 +72,7 @@ def goal_problems(
     shown: str,
     subtasks: Sequence[SubtaskSpec],
     disturbances: Sequence[Disturbance],
-    world: WorldConfig,
+    world: TabletopConfig,
     sim_time_s: float,
 ) -> tuple[list[Problem], list[Problem]]:
     """``(errors, warnings)`` of goals that can never all be reached: preconditions in a cycle (error);
@@ -167,7 +174,7 @@ def goal_problems(
     return errors, warnings
 
 
-def _movers(subtasks: Sequence[SubtaskSpec], world: WorldConfig) -> dict[str, str]:
+def _movers(subtasks: Sequence[SubtaskSpec], world: TabletopConfig) -> dict[str, str]:
     """object -> the first subtask that binds it with a postcondition putting it somewhere (placed, in
     a place, on another object): that subtask moves it away from its start."""
     names = set(world.names)
@@ -255,7 +262,7 @@ def _cycles(needs: Mapping[int, Sequence[tuple[int, str]]]) -> list[list[int]]:
 
 
 def _contradictions(
-    shown: str, subtasks: Sequence[SubtaskSpec], world: WorldConfig, names: AbstractSet[str]
+    shown: str, subtasks: Sequence[SubtaskSpec], world: TabletopConfig, names: AbstractSet[str]
 ) -> list[Problem]:
     """An object bound to two goals that cannot both hold: in two places apart, on ``b`` and ``b`` on
     it, placed on a target outside the place it is also to be in."""

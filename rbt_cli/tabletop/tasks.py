@@ -24,11 +24,12 @@ from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.ltm.template import compile_pattern
 from rbt_cli.scenario.subtasks import listed
 from rbt_cli.tabletop import geometry, vocabulary
+from rbt_cli.tabletop.config import WALL, TabletopConfig
 from rbt_cli.tabletop.scene import MAX_NAMED, Near, fmt, resting_problem, within
 from rbt_cli.tabletop.subtasks import condition_problem
 from rbt_cli.tree.instantiate import Instantiator, PlanNode
 from rbt_cli.tree.spec import SubtaskSpec
-from rbt_cli.worlds.base import WALL, ObjectConfig, Region, SkillPattern, Vec3, WorldConfig
+from rbt_cli.worlds.base import ObjectConfig, Region, SkillPattern, Vec3
 
 GRASP_WIDTH, GRASP_HEIGHT = vocabulary.GRASP_WIDTH, vocabulary.GRASP_HEIGHT
 REGION_ROOM = geometry.REGION_ROOM
@@ -44,7 +45,7 @@ def _leaves(node: PlanNode) -> Iterator[PlanNode]:
         stack.extend(reversed(n.children))
 
 
-def skill_of(label: str, world: WorldConfig) -> tuple[SkillPattern, dict[str, str]] | None:
+def skill_of(label: str, world: TabletopConfig) -> tuple[SkillPattern, dict[str, str]] | None:
     """The tabletop skill action ``label`` asks for, with its parameters (objects naming objects,
     places naming containers or regions); None for any other label."""
     names, places = set(world.names), set(world.places)
@@ -79,7 +80,7 @@ def fits_on(a: ObjectConfig, b: ObjectConfig) -> bool:
 
 
 class _Tasks:
-    def __init__(self, shown: str, world: WorldConfig) -> None:
+    def __init__(self, shown: str, world: TabletopConfig) -> None:
         self.shown, self.world = shown, world
         self.errors: list[Problem] = []
         #: place -> the objects bound for it, in the order the subtasks name them
@@ -212,7 +213,7 @@ class _Tasks:
             self.bound[r].setdefault(a)
         return None
 
-    def capacity(self, accept: Callable[[WorldConfig, Vec3], bool] | None = None) -> None:
+    def capacity(self, accept: Callable[[TabletopConfig, Vec3], bool] | None = None) -> None:
         """More objects bound for a container or region than fit on its floor (where ``accept``, the
         world kind's reach, holds): an error at the place. An object that starts there counts as
         taking its room, not as needing a spot: its goal holds already."""
@@ -334,7 +335,7 @@ class _Tasks:
 
 
 def _at_height(
-    accept: Callable[[WorldConfig, Vec3], bool] | None, world: WorldConfig, z: float
+    accept: Callable[[TabletopConfig, Vec3], bool] | None, world: TabletopConfig, z: float
 ) -> Callable[[tuple[float, float]], bool] | None:
     """``accept`` of a spot ``(x, y)`` at height ``z``, or None."""
     if accept is None:
@@ -342,7 +343,7 @@ def _at_height(
     return lambda q: accept(world, (q[0], q[1], z))
 
 
-def _target_below(world: WorldConfig, a: str) -> str | None:
+def _target_below(world: TabletopConfig, a: str) -> str | None:
     """The object whose target ``a``'s target rests on (a stack of targets), if any."""
     oa = world.object(a)
     t = oa.target
@@ -360,10 +361,10 @@ def _target_below(world: WorldConfig, a: str) -> str | None:
 
 def check_tasks(
     shown: str,
-    world: WorldConfig,
+    world: TabletopConfig,
     subtasks: Sequence[SubtaskSpec],
     index: LtmIndex | None,
-    accept: Callable[[WorldConfig, Vec3], bool] | None = None,
+    accept: Callable[[TabletopConfig, Vec3], bool] | None = None,
 ) -> list[Problem]:
     """Every problem of what the subtasks ask of ``world`` (see the module's text), located at the
     subtask (``subtasks[i]``) or at the container or region; warnings have severity "warning".

@@ -37,17 +37,8 @@ from dataclasses import dataclass
 
 from rbt_cli.ltm.template import compile_pattern
 from rbt_cli.tabletop import geometry
-from rbt_cli.worlds.base import (
-    WALL,
-    ContainerConfig,
-    ObjectConfig,
-    Quat,
-    Region,
-    SkillPattern,
-    Vec3,
-    Vocabulary,
-    WorldConfig,
-)
+from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig, tabletop_config
+from rbt_cli.worlds.base import ObjectConfig, Quat, Region, SkillPattern, Vec3, Vocabulary, WorldConfig
 
 PICKED = "{a} picked"
 PLACED = "{a} placed"
@@ -196,7 +187,7 @@ class Labels(AbstractSet[str]):
     parsed by its words (names are identifiers), so membership costs the same for 3 objects or 1,000
     (whose pairs alone are a million labels). Iterating lists them all, in a stable order."""
 
-    def __init__(self, config: WorldConfig, kind: str) -> None:
+    def __init__(self, config: TabletopConfig, kind: str) -> None:
         self.kind = kind
         self.names = config.names
         self.objects = frozenset(self.names)
@@ -251,12 +242,13 @@ class Labels(AbstractSet[str]):
         return (1 if self.kind == "condition" else 0) + n * per_object + len(self.targets)
 
 
-def vocabulary(config: WorldConfig) -> Vocabulary:
-    """What a tabletop world of ``config`` senses and serves: every label of the patterns above, each
+def vocabulary(world: WorldConfig) -> Vocabulary:
+    """What a tabletop world of ``world`` senses and serves: every label of the patterns above, each
     placeholder bound to what it may name (``{a} placed`` only for objects with a target), as
     :class:`Labels` (not listed: a scene of N objects has N² pair labels); an object's presence is
     ``{a} present``, its goal's distance :func:`goal_value`, and a skill's ``{c}`` / ``{r}`` must name
     a container or region / a region of the scene."""
+    config = tabletop_config(world)
     places, regions = config.places, tuple(config.regions)
     containers = tuple(c.name for c in config.containers)
 
@@ -322,7 +314,7 @@ class Senses:
     Every label is formatted once, here; :meth:`sense` is plain loops over prepared tuples (it runs on
     every tick)."""
 
-    def __init__(self, config: WorldConfig) -> None:
+    def __init__(self, config: TabletopConfig) -> None:
         self.config = config
         self.table = config.table_height
         self.tolerance = config.place_tolerance

@@ -34,10 +34,6 @@ Quat = tuple[float, float, float, float]
 #: Seconds below which two sim times are the same instant (sim time is steps / rate, rounded in floats).
 TIME_EPS = 1e-9
 
-#: Where the gripper starts unless a scenario says otherwise: 30 cm in front of the robot, 45 cm above
-#: the table top (z is relative to the table in scenarios).
-GRIPPER_START: Vec3 = (0.3, 0.0, 0.45)
-
 # -- skills ----------------------------------------------------------------------------------------------
 
 
@@ -195,23 +191,8 @@ class ObjectConfig:
 
 
 @dataclass(frozen=True)
-class ContainerConfig:
-    """An open-top bin fixed to the table: outer ``size`` ``(sx, sy, sz)`` (sz: the wall height), its
-    centre at ``position`` ``(x, y)`` on the table top. Walls and floor are :data:`WALL` thick."""
-
-    name: str
-    position: tuple[float, float]
-    size: Vec3
-    color: Rgba = (0.55, 0.55, 0.6, 1.0)
-
-
-#: Wall and floor thickness of a container (m).
-WALL = 0.01
-
-
-@dataclass(frozen=True)
 class Region:
-    """An axis-aligned rectangle on the table (x, y), e.g. where random object positions are drawn."""
+    """An axis-aligned rectangle (x, y), e.g. where random positions are drawn."""
 
     low: tuple[float, float]
     high: tuple[float, float]
@@ -219,38 +200,26 @@ class Region:
 
 @dataclass(frozen=True)
 class WorldConfig:
-    """A scene, as every kind of world reads it. Settings that only one kind reads (the simulator's
-    ``physics_hz``, say) stay in ``settings`` as given in the scenario, checked by that kind."""
+    """A scene, as every kind of world reads it: its objects, the tree's tick rate, the seed of its
+    random draws. Settings that only one kind reads (the simulator's ``physics_hz``, say) stay in
+    ``settings`` as given in the scenario, checked by that kind; a domain's own scene is a subclass
+    (the tabletop's: :class:`rbt_cli.tabletop.config.TabletopConfig`, with its table, robot,
+    containers and regions)."""
 
     objects: tuple[ObjectConfig, ...]
-    robot_base: Vec3 = (0.0, 0.0, 0.0)
-    gripper_start: Vec3 = GRIPPER_START
     tick_hz: float = 30.0
     seed: int = 0
-    table_height: float = 0.0
-    place_tolerance: float = 0.02
     settings: Mapping[str, Any] = field(default_factory=dict, compare=False, hash=False)
-    containers: tuple[ContainerConfig, ...] = ()
-    #: named areas of the table top (SPEC §5 ``regions``), in declaration order
-    regions: Mapping[str, Region] = field(default_factory=dict, compare=False, hash=False)
 
     @property
     def names(self) -> tuple[str, ...]:
         return tuple(o.name for o in self.objects)
-
-    @property
-    def places(self) -> tuple[str, ...]:
-        """Containers, then regions: what ``{a} in {c}`` and ``place {a} in {c}`` may name."""
-        return tuple(c.name for c in self.containers) + tuple(self.regions)
 
     def object(self, name: str) -> ObjectConfig:
         for o in self.objects:
             if o.name == name:
                 return o
         raise KeyError(name)
-
-    def container(self, name: str) -> ContainerConfig | None:
-        return next((c for c in self.containers if c.name == name), None)
 
 
 @dataclass(frozen=True)
@@ -278,8 +247,8 @@ class Disturbance:
 class World(Protocol):
     """A robot and its scene. Every call is cheap except :meth:`step` in simulation."""
 
-    config: WorldConfig
-
+    @property
+    def config(self) -> WorldConfig: ...
     @property
     def time(self) -> float: ...
     @property

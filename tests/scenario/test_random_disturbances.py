@@ -16,7 +16,7 @@ from rbt_cli.builtin import builtin_registry
 from rbt_cli.cli import app
 from rbt_cli.errors import Problem
 from rbt_cli.scenario import ScenarioReport, check_scenario
-from rbt_cli.sim.kind import accept as sim_accept
+from rbt_cli.tabletop.workspace import accept as sim_accept
 from rbt_cli.worlds.base import Disturbance, WorldConfig
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -12,8 +12,9 @@ from typing import Any
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.scenario import ScenarioReport, check_scenario
 from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop.config import ContainerConfig
 from rbt_cli.tabletop.vocabulary import COLORS
-from rbt_cli.worlds.base import ContainerConfig, ObjectConfig, Region
+from rbt_cli.worlds.base import ObjectConfig, Region
 
 ROOT = Path(__file__).resolve().parents[2]
 A: dict[str, Any] = {"name": "a", "position": [0.4, 0.0], "target": [0.4, -0.3]}

@@ -7,9 +7,10 @@ import subprocess
 import sys
 
 from rbt_cli.sim.kind import check, default_config
+from rbt_cli.tabletop.config import ContainerConfig
 from rbt_cli.tabletop.reach import reach_problem
 from rbt_cli.tabletop.vocabulary import COLORS
-from rbt_cli.worlds.base import ContainerConfig, ObjectConfig, Region
+from rbt_cli.worlds.base import ObjectConfig, Region
 
 
 def cube(name: str, x: float, y: float, size: float = 0.05) -> ObjectConfig:

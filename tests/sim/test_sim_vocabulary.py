@@ -12,16 +12,9 @@ import pytest
 
 from rbt_cli.events import FailureReason
 from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig
 from rbt_cli.tabletop.vocabulary import COLORS
-from rbt_cli.worlds.base import (
-    WALL,
-    ContainerConfig,
-    Disturbance,
-    ObjectConfig,
-    Region,
-    SkillState,
-    WorldConfig,
-)
+from rbt_cli.worlds.base import Disturbance, ObjectConfig, Region, SkillState
 
 pytestmark = pytest.mark.sim
 
@@ -58,8 +51,8 @@ def thing(
     )
 
 
-def scene(*objects: ObjectConfig, **kw: Any) -> WorldConfig:
-    return WorldConfig(objects=objects, **kw)
+def scene(*objects: ObjectConfig, **kw: Any) -> TabletopConfig:
+    return TabletopConfig(objects=objects, **kw)
 
 
 def run(world: Any, drive: Any, verb: str, **params: str) -> Any:

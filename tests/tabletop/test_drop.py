@@ -15,9 +15,9 @@ from rbt_cli.cli import app
 from rbt_cli.runtime import RunOptions, run_scenario
 from rbt_cli.scenario import build_rbt, load_scenario
 from rbt_cli.tabletop import geometry, places
+from rbt_cli.tabletop.config import WALL
 from rbt_cli.tabletop.instant import InstantWorld
 from rbt_cli.tabletop.vocabulary import SKILLS
-from rbt_cli.worlds.base import WALL
 
 
 def test_drop_is_a_tabletop_skill_whose_c_names_a_container() -> None:

@@ -1,0 +1,99 @@
+"""What the Panda reaches of a tabletop scene, checked before anything is opened (the ``sim`` kind's
+checks, :func:`problems`, and where its random layouts may put objects, :func:`accept`): its
+``gripper_start`` above the table top and within reach, every object's position and target within
+reach, every container's centre within reach, and room for the smallest object in every container
+and region. The one reach model is :mod:`rbt_cli.tabletop.reach`; free spots are
+:func:`rbt_cli.tabletop.places.spot`'s."""
+
+from __future__ import annotations
+
+import math
+
+from rbt_cli.errors import Problem
+from rbt_cli.tabletop import places
+from rbt_cli.tabletop.config import WALL, TabletopConfig, tabletop_config
+from rbt_cli.tabletop.reach import reach_problem, reachable
+from rbt_cli.worlds.base import Vec3, WorldConfig
+
+#: How far (m) the fingertips reach below the grasp point, with the skills' margin
+#: (``skills.TIP_CLEARANCE``): a ``gripper_start`` lower over the table top puts the hand inside the table.
+FINGERTIPS = 0.013
+
+
+def _fmt(p: tuple[float, ...]) -> str:
+    return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
+
+
+def _beyond(point: Vec3, base: Vec3) -> str | None:
+    why = reach_problem(point, base)
+    if why is None:
+        return None
+    return f"{_fmt(point)} is beyond the Panda's reach from its base at {_fmt(base)}: {why}"
+
+
+def problems(scene: WorldConfig) -> list[Problem]:
+    """What the Panda cannot reach of ``scene``, as problems whose paths are relative to the scenario's
+    ``world`` (``gripper_start``, ``objects[0].target``, ``containers[1].position``, ``regions.dock``)."""
+    config = tabletop_config(scene)
+    problems: list[Problem] = []
+    message: str | None
+    base = config.robot_base
+    if not all(math.isfinite(v) for v in base):
+        return problems
+    start = config.gripper_start
+    low = config.table_height + FINGERTIPS
+    if all(math.isfinite(v) for v in start) and start[2] < low:
+        message = (
+            f"{_fmt(start)} is inside the table: z must be at least {low:.3f} (table_height + "
+            f"{FINGERTIPS:.3f} m: the fingertips reach 1.1 cm below the grasp point)"
+        )
+        problems.append(Problem("", "", "gripper_start", message))
+    elif not reachable(config.gripper_start, base):
+        message = f"{_fmt(config.gripper_start)} is beyond the Panda's reach from its base at {_fmt(base)}"
+        why = reach_problem(config.gripper_start, base)
+        problems.append(Problem("", "", "gripper_start", f"{message}: {why}"))
+    for i, o in enumerate(config.objects):
+        for field_name, p in (("position", o.position), ("target", o.target)):
+            if p is None or not all(math.isfinite(v) for v in p):
+                continue
+            message = _beyond(p, base)
+            if message:
+                problems.append(Problem("", o.name, f"objects[{i}].{field_name}", message))
+    top = config.table_height
+    for i, c in enumerate(config.containers):
+        centre = (
+            c.position[0],
+            c.position[1],
+            top + WALL + min((o.height for o in config.objects), default=0.05) / 2,
+        )
+        message = _beyond(centre, base)
+        if message:
+            problems.append(Problem("", c.name, f"containers[{i}].position", f"its centre {message}"))
+        else:
+            problems += _room(config, c.name, f"containers[{i}]")
+    for name in config.regions:
+        problems += _room(config, name, f"regions.{name}")
+    return problems
+
+
+def _room(config: TabletopConfig, place: str, path: str) -> list[Problem]:
+    """A problem when the reachable part of ``place``, empty, has no free spot for the smallest object:
+    nothing can ever be put there. (Whether the objects bound for it fit beside those already in it is
+    the subtasks' question: :mod:`rbt_cli.tabletop.tasks`, with this kind's reach.)"""
+    if not config.objects:
+        return []
+    smallest = min(config.objects, key=lambda o: (o.radius, o.height))
+    if places.spot(config, smallest, place, ()) is not None:
+        return []
+    what = "container" if config.container(place) is not None else "region"
+    message = (
+        f"no free spot within the Panda's reach for {smallest.name} (radius {smallest.radius:.3f} m) in this "
+        f"{what}, even empty ({smallest.name} is the smallest object), keeping "
+        f"{places.area(config, place)[2]:.2f} m of room from its edges"
+    )
+    return [Problem("", place, path, message)]
+
+
+def accept(config: WorldConfig, point: Vec3) -> bool:
+    """Random layouts stay within the Panda's reach."""
+    return reachable(point, tabletop_config(config).robot_base)
