@@ -261,7 +261,8 @@ def test_timeouts_fit_the_verb(make_world: Any, drive: Any) -> None:
         scene(thing(), thing("b", at=(0.55, 0.0)), containers=(BIN,), regions={"r": BIN_REGION})
     )
     params = {"pick": {"a": "a"}, "place": {"a": "a"}, "place_on": {"a": "a", "b": "b"}}
-    params |= {"place_in": {"a": "a", "c": "bin"}, "push": {"a": "a", "r": "r"}, "retreat": {}}
+    params |= {"place_in": {"a": "a", "c": "bin"}, "drop": {"a": "a", "c": "bin"}}
+    params |= {"push": {"a": "a", "r": "r"}, "retreat": {}}
     timeouts = {verb: world.skill(verb, p).timeout for verb, p in params.items()}
     assert timeouts == TIMEOUTS
     assert timeouts["push"] > timeouts["place_on"] > timeouts["pick"]
