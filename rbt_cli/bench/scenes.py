@@ -11,7 +11,7 @@ from typing import Literal
 from rbt_cli.errors import InstantiationError, LtmError, Problem, UsageError
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.scenario.model import Budget, Scenario
-from rbt_cli.tabletop.config import GRIPPER_START, TabletopConfig
+from rbt_cli.tabletop.config import GRIPPER_START, TabletopConfig, TabletopObject
 from rbt_cli.tabletop.layout import DEFAULT_REGION
 from rbt_cli.tabletop.reach import reachable
 from rbt_cli.tabletop.scene import draw_positions
@@ -20,7 +20,7 @@ from rbt_cli.tree import baselines
 from rbt_cli.tree.baselines import Case
 from rbt_cli.tree.instantiate import NODE_LIMIT, Instantiator
 from rbt_cli.tree.spec import Stimulus, SubtaskSpec
-from rbt_cli.worlds.base import ObjectConfig, Vec3
+from rbt_cli.worlds.base import Vec3
 
 Method = Literal["RBT", "BT"]
 METHODS: tuple[Method, ...] = ("RBT", "BT")
@@ -64,7 +64,7 @@ def _grid(region: tuple[tuple[float, float], tuple[float, float]], n: int, z: fl
     return [(round(xs[k % cols], 4), round(ys[k // cols], 4), z) for k in range(n)]
 
 
-def layout(n: int, seed: int | None = None) -> tuple[ObjectConfig, ...]:
+def layout(n: int, seed: int | None = None) -> tuple[TabletopObject, ...]:
     """The boxes of an N-object bench scene.
 
     ``seed=None``: the paper's layout for N = 3, else a grid on the table; targets on a grid in the
@@ -87,7 +87,7 @@ def layout(n: int, seed: int | None = None) -> tuple[ObjectConfig, ...]:
         except ValueError as e:
             raise UsageError(f"cannot scatter {n} boxes for seed {seed}: {e}") from None
     return tuple(
-        ObjectConfig(o, COLORS[c], p, t, size=BOX_SIZE)
+        TabletopObject(o, p, t, size=BOX_SIZE, color=COLORS[c])
         for o, p, t, c in zip(names, positions, targets, colours, strict=True)
     )
 

@@ -25,8 +25,6 @@ TABLETOP_WORLD = (
     "table_height", "place_tolerance", "robot", "gripper_start", "region", "containers", "regions",
 )  # fmt: skip
 TABLETOP_OBJECT = ("shape", "size", "radius", "height", "mass", "color", "yaw")
-#: an object's colour where a world has none (pictures of it, if any, are the world's own)
-WHITE = (1.0, 1.0, 1.0, 1.0)
 
 
 def _point(p: Any) -> Vec3 | None:
@@ -68,7 +66,7 @@ def parse_world(
         if "target" in o and target is None:
             err(name, f"{where}.target", "must be a finite [x, y, z]")
         here = position or (0.0, 0.0, 0.0)
-        objects.append(ObjectConfig(name, WHITE, here, target, present=bool(o.get("present", True))))
+        objects.append(ObjectConfig(name, here, target, bool(o.get("present", True))))
     cfg = WorldConfig(
         objects=tuple(objects),
         tick_hz=float(w.get("tick_hz", 30.0)),

@@ -24,8 +24,8 @@ import numpy.typing as npt
 
 from rbt_cli.sim import panda
 from rbt_cli.tabletop import geometry
-from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig
-from rbt_cli.worlds.base import ObjectConfig, Region
+from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig, TabletopObject
+from rbt_cli.worlds.base import Region
 
 OBJECT_FRICTION = 1.0
 TABLE_THICKNESS = 0.04
@@ -179,7 +179,7 @@ def build(p: Any, data_path: str, config: TabletopConfig) -> Scene:
     )
 
 
-def make_object(p: Any, o: ObjectConfig, position: tuple[float, float, float], yaw: float) -> int:
+def make_object(p: Any, o: TabletopObject, position: tuple[float, float, float], yaw: float) -> int:
     """A dynamic body for object ``o`` (a box or an upright cylinder, its mass and friction) at
     ``position``, turned by ``yaw``, at rest."""
     if o.shape == "cylinder":
@@ -255,7 +255,7 @@ def _storage(p: Any, config: TabletopConfig) -> tuple[Footprint | None, int | No
     return Footprint(low, high, max(surface, top)), body
 
 
-def _marker(p: Any, o: ObjectConfig, surface: float) -> int:
+def _marker(p: Any, o: TabletopObject, surface: float) -> int:
     assert o.target is not None
     tx, ty, tz = o.target
     # Visual only, a hair above the plate so the renderer does not z-fight with it.

@@ -51,19 +51,9 @@ from rbt_cli.sim._bullet import divert_c_stdout, import_pybullet, quiet_fds
 from rbt_cli.sim.png import write_png
 from rbt_cli.sim.settings import SimSettings, ratio_problem
 from rbt_cli.tabletop import geometry, vocabulary
-from rbt_cli.tabletop.config import WALL, TabletopConfig, tabletop_config
+from rbt_cli.tabletop.config import SHAPES, WALL, TabletopConfig, TabletopObject, tabletop_config
 from rbt_cli.tabletop.vocabulary import BodyState
-from rbt_cli.worlds.base import (
-    SHAPES,
-    Disturbance,
-    ObjectConfig,
-    Observation,
-    Poses,
-    Quat,
-    Skill,
-    Vec3,
-    WorldConfig,
-)
+from rbt_cli.worlds.base import Disturbance, Observation, Poses, Quat, Skill, Vec3, WorldConfig
 
 if TYPE_CHECKING:
     from rbt_cli.sim.skills import _ArmSkill
@@ -111,7 +101,7 @@ class SimStats:
 class _Body:
     """One configured object and what was read of it after the last step or change."""
 
-    config: ObjectConfig
+    config: TabletopObject
     body: int | None  # None: not in the scene
     position: Vec3
     orientation: Quat
@@ -464,7 +454,7 @@ class PandaWorld:
         p.performCollisionDetection()
         self._refresh()
 
-    def _in_the_way(self, o: ObjectConfig, at: Vec3) -> tuple[str, Vec3] | None:
+    def _in_the_way(self, o: TabletopObject, at: Vec3) -> tuple[str, Vec3] | None:
         """The first object in the scene (by name) that ``o`` standing upright at ``at`` would share some
         volume with, and where that object is; None when the spot is free."""
         f = geometry.footprint(o, at, o.yaw)
@@ -572,7 +562,7 @@ class PandaWorld:
         """Every object's state as sensed now (read-only use)."""
         return self._states
 
-    def object(self, name: str) -> ObjectConfig:
+    def object(self, name: str) -> TabletopObject:
         return self._bodies[name].config
 
     def touches_any(self, name: str) -> bool:

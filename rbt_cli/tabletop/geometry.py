@@ -13,8 +13,8 @@ import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
-from rbt_cli.tabletop.config import WALL, ContainerConfig
-from rbt_cli.worlds.base import ObjectConfig, Quat, Region
+from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopObject
+from rbt_cli.worlds.base import Quat, Region
 
 #: Room left for the fingers between a spot and a wall or another object (m): the Panda's finger pads
 #: stick out about 1 cm beyond what they hold, on both sides.
@@ -33,7 +33,7 @@ def yaw_of(q: Quat) -> float:
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
-def vertical_half(o: ObjectConfig, q: Quat = (0.0, 0.0, 0.0, 1.0)) -> float:
+def vertical_half(o: TabletopObject, q: Quat = (0.0, 0.0, 0.0, 1.0)) -> float:
     """Half the object's vertical extent at orientation ``q`` (its half height when upright)."""
     x, y, z, w = q
     if x * x + y * y < UNTILTED:  # turned about the vertical only (objects at rest, mostly): half its height
@@ -59,7 +59,7 @@ def upright(q: Quat, cos_limit: float) -> int:
 
 
 def over_top(
-    o: ObjectConfig, centre: Sequence[float], yaw: float, point: tuple[float, float], inset: float = 0.0
+    o: TabletopObject, centre: Sequence[float], yaw: float, point: tuple[float, float], inset: float = 0.0
 ) -> bool:
     """Whether ``point`` (x, y) lies over the top face of upright object ``o`` at ``centre`` and ``yaw``
     (at least ``inset`` inside its edge)."""
@@ -90,7 +90,7 @@ class Footprint:
 
 
 def footprint(
-    o: ObjectConfig, position: Sequence[float] | None = None, yaw: float | None = None
+    o: TabletopObject, position: Sequence[float] | None = None, yaw: float | None = None
 ) -> Footprint:
     p = o.position if position is None else position
     if o.shape == "cylinder":

@@ -17,12 +17,11 @@ from collections.abc import Set as AbstractSet
 
 from rbt_cli.events import FailureReason
 from rbt_cli.tabletop import geometry, places, vocabulary
-from rbt_cli.tabletop.config import TabletopConfig, tabletop_config
+from rbt_cli.tabletop.config import TabletopConfig, TabletopObject, tabletop_config
 from rbt_cli.tabletop.vocabulary import BodyState
 from rbt_cli.worlds.base import (
     SUCCEEDED,
     Disturbance,
-    ObjectConfig,
     Observation,
     Poses,
     Quat,
@@ -61,7 +60,7 @@ class InstantWorld:
     def __init__(self, scene: WorldConfig) -> None:
         self.config: TabletopConfig = tabletop_config(scene)
         config = self.config
-        self.objects: dict[str, ObjectConfig] = {o.name: o for o in config.objects}
+        self.objects: dict[str, TabletopObject] = {o.name: o for o in config.objects}
         self.states: dict[str, BodyState] = {
             o.name: BodyState(o.position, _quat(o.yaw), present=o.present) for o in config.objects
         }

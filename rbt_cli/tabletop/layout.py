@@ -19,8 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop.config import TabletopObject
 from rbt_cli.tabletop.vocabulary import COLORS
-from rbt_cli.worlds.base import ObjectConfig, Region, Vec3
+from rbt_cli.worlds.base import Region, Vec3
 
 BOX_SIZE = 0.05
 TABLE_HEIGHT = 0.0
@@ -35,10 +36,10 @@ _ON_TABLE = TABLE_HEIGHT + BOX_SIZE / 2
 _ON_STORAGE = TABLE_HEIGHT + STORAGE_THICKNESS + BOX_SIZE / 2
 
 #: The shipped three-box scene (``scenarios/case2.json``'s boxes and targets).
-DEFAULT_OBJECTS: tuple[ObjectConfig, ...] = (
-    ObjectConfig("r_box", COLORS["red"], (0.55, 0.22, _ON_TABLE), (0.60, -0.38, _ON_STORAGE)),
-    ObjectConfig("g_box", COLORS["green"], (0.42, -0.02, _ON_TABLE), (0.50, -0.38, _ON_STORAGE)),
-    ObjectConfig("b_box", COLORS["blue"], (0.58, 0.06, _ON_TABLE), (0.40, -0.38, _ON_STORAGE)),
+DEFAULT_OBJECTS: tuple[TabletopObject, ...] = (
+    TabletopObject("r_box", (0.55, 0.22, _ON_TABLE), (0.60, -0.38, _ON_STORAGE), color=COLORS["red"]),
+    TabletopObject("g_box", (0.42, -0.02, _ON_TABLE), (0.50, -0.38, _ON_STORAGE), color=COLORS["green"]),
+    TabletopObject("b_box", (0.58, 0.06, _ON_TABLE), (0.40, -0.38, _ON_STORAGE), color=COLORS["blue"]),
 )
 
 
@@ -69,7 +70,7 @@ def random_layout(
     """
     if len(set(names)) != len(names):
         raise ValueError("box names must be unique")
-    cubes = [ObjectConfig(n, (1.0, 1.0, 1.0, 1.0), (0.0, 0.0, 0.0), size=size) for n in names]
+    cubes = [TabletopObject(n, (0.0, 0.0, 0.0), size=size, color=(1.0, 1.0, 1.0, 1.0)) for n in names]
     drawn = scatter(
         region, cubes, seed, table_height=table_height, min_separation=min_separation, room=-math.inf,
         max_tries=max_tries, accept=accept, max_yaw=max_yaw, noun="boxes",
@@ -79,7 +80,7 @@ def random_layout(
 
 def scatter(
     region: Region,
-    objects: Sequence[ObjectConfig],
+    objects: Sequence[TabletopObject],
     seed: int,
     *,
     table_height: float = 0.0,

@@ -14,9 +14,9 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 from rbt_cli.tabletop import geometry
-from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig
+from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig, TabletopObject
 from rbt_cli.tabletop.reach import reachable
-from rbt_cli.worlds.base import ObjectConfig, Region, Vec3
+from rbt_cli.worlds.base import Region, Vec3
 
 # The Panda hand of pybullet_data (its collision meshes, measured), relative to the grasp point with the
 # hand pointing down: each finger is FINGER_THICK thick outwards from its inner face and FINGER_WIDE
@@ -73,7 +73,7 @@ def area(config: TabletopConfig, place: str) -> tuple[Region, float, float]:
 
 def spot(
     config: TabletopConfig,
-    o: ObjectConfig,
+    o: TabletopObject,
     place: str,
     occupied: Iterable[geometry.Footprint],
     hand: Hand | None = None,
@@ -104,7 +104,7 @@ def spot(
 DROP_CLEARANCE = 0.02
 
 
-def drop_point(config: TabletopConfig, o: ObjectConfig, container: ContainerConfig, spot: Vec3) -> Vec3:
+def drop_point(config: TabletopConfig, o: TabletopObject, container: ContainerConfig, spot: Vec3) -> Vec3:
     """Where ``drop {a} into {c}`` lets ``o`` go over ``spot`` on ``container``'s floor: its centre
     above the spot, its bottom :data:`DROP_CLEARANCE` over the rim (upright)."""
     return (spot[0], spot[1], config.table_height + container.size[2] + DROP_CLEARANCE + o.height / 2)

@@ -15,10 +15,10 @@ import numpy as np
 
 from rbt_cli.errors import Problem
 from rbt_cli.tabletop import geometry
-from rbt_cli.tabletop.config import GRIPPER_START, WALL, ContainerConfig, TabletopConfig
+from rbt_cli.tabletop.config import GRIPPER_START, WALL, ContainerConfig, TabletopConfig, TabletopObject
 from rbt_cli.tabletop.layout import random_layout, scatter
 from rbt_cli.tabletop.vocabulary import COLORS, HEIGHT_TOLERANCE
-from rbt_cli.worlds.base import Disturbance, ObjectConfig, Region, Vec3, WorldKind
+from rbt_cli.worlds.base import Disturbance, Region, Vec3, WorldKind
 
 #: The narrowest horizontal side an object may have at most (m): wider ones cannot be pushed stably.
 MAX_WIDTH = 0.15
@@ -73,7 +73,7 @@ def region_rect(r: Region) -> geometry.Footprint:
 
 
 def floor_under(
-    o: ObjectConfig, xy: Sequence[float], yaw: float, containers: Sequence[ContainerConfig]
+    o: TabletopObject, xy: Sequence[float], yaw: float, containers: Sequence[ContainerConfig]
 ) -> ContainerConfig | None:
     """The container whose inner floor holds ``o``'s footprint at ``xy``, if any."""
     f = geometry.footprint(o, xy, yaw)
@@ -147,7 +147,7 @@ class _World:
             return shape, sx, None
         return shape, sz, (sx, sy, sz)
 
-    def rest(self, o: ObjectConfig, xy: Sequence[float], containers: Sequence[ContainerConfig]) -> Vec3:
+    def rest(self, o: TabletopObject, xy: Sequence[float], containers: Sequence[ContainerConfig]) -> Vec3:
         """Where ``[x, y]`` puts ``o``: resting on the table, or on the floor of a container that holds it."""
         floor = self.table + (WALL if floor_under(o, xy, o.yaw, containers) is not None else 0.0)
         return (float(xy[0]), float(xy[1]), floor + o.height / 2)
@@ -164,12 +164,13 @@ def parse_world(
     containers, regions = p.containers(), p.regions()
     p.names()
     raw = w.get("objects", [])
-    objects: list[ObjectConfig] = []
+    objects: list[TabletopObject] = []
     for i, o in enumerate(raw):
         shape, size, extent = p.shape(i, o)
-        obj = ObjectConfig(
-            o["name"], _color(o.get("color"), "white"), (0.0, 0.0, 0.0), None, float(o.get("yaw", 0.0)), size,
-            shape, extent, float(o.get("mass", 0.1)), bool(o.get("present", True)),
+        obj = TabletopObject(
+            o["name"], (0.0, 0.0, 0.0), None, bool(o.get("present", True)),
+            color=_color(o.get("color"), "white"), yaw=float(o.get("yaw", 0.0)), size=size, shape=shape,
+            extent=extent, mass=float(o.get("mass", 0.1)),
         )  # fmt: skip
         pos, target = o["position"], o.get("target")
         position = (0.0, 0.0, table_h + obj.height / 2) if pos == "random" else (
@@ -235,10 +236,8 @@ def parse_world(
     return cfg, errors
 
 
-def _replace(o: ObjectConfig, position: Vec3, target: Vec3 | None) -> ObjectConfig:
-    return ObjectConfig(
-        o.name, o.color, position, target, o.yaw, o.size, o.shape, o.extent, o.mass, o.present
-    )
+def _replace(o: TabletopObject, position: Vec3, target: Vec3 | None) -> TabletopObject:
+    return dataclasses.replace(o, position=position, target=target)
 
 
 # -- the checks every kind shares ------------------------------------------------------------------------
@@ -248,7 +247,7 @@ def _finite(p: Sequence[float]) -> bool:
     return all(math.isfinite(v) for v in p)
 
 
-def _overlap(a: ObjectConfig, pa: Vec3, b: ObjectConfig, pb: Vec3) -> bool:
+def _overlap(a: TabletopObject, pa: Vec3, b: TabletopObject, pb: Vec3) -> bool:
     """Whether ``a`` at ``pa`` and ``b`` at ``pb`` (upright, at their yaws) share some volume."""
     if abs(pa[2] - pb[2]) >= (a.height + b.height) / 2 - EPS:
         return False
@@ -265,9 +264,9 @@ ROBOT_RADIUS = 0.1
 
 def resting_problem(
     cfg: TabletopConfig,
-    o: ObjectConfig,
+    o: TabletopObject,
     p: Vec3,
-    stands: Sequence[tuple[ObjectConfig, Vec3]] | Callable[[], Sequence[tuple[ObjectConfig, Vec3]]],
+    stands: Sequence[tuple[TabletopObject, Vec3]] | Callable[[], Sequence[tuple[TabletopObject, Vec3]]],
 ) -> str | None:
     """What is wrong with ``o`` at ``p`` at rest, if anything: inside the robot's base, the table, a
     container's wall or floor, or resting on nothing (not the table, a container floor, or the top of
@@ -314,7 +313,7 @@ class Near:
     that checking many objects against each other is not quadratic; the overlaps of one object with
     those near it are tested together (numpy), exactly only where the bounding circles leave it open."""
 
-    def __init__(self, items: Sequence[tuple[int, ObjectConfig, Vec3]]) -> None:
+    def __init__(self, items: Sequence[tuple[int, TabletopObject, Vec3]]) -> None:
         self.items = list(items)
         self.cell = max([2 * o.radius for _, o, _ in self.items] + [0.05])
         grid: dict[tuple[int, int], list[int]] = {}
@@ -338,13 +337,19 @@ class Near:
         ]
         return np.sort(np.concatenate(found)) if found else np.zeros(0, dtype=np.int64)
 
-    def around(self, p: Sequence[float]) -> list[tuple[int, ObjectConfig, Vec3]]:
+    def around(self, p: Sequence[float]) -> list[tuple[int, TabletopObject, Vec3]]:
         """Every item whose bounding circle may meet that of an object at ``p`` (sorted by index)."""
         return sorted((self.items[int(r)] for r in self._rows(p)), key=lambda it: it[0])
 
     def overlapping(
-        self, o: ObjectConfig, p: Vec3, *, skip: int = -1, before: int | None = None, limit: int | None = None
-    ) -> tuple[int, list[tuple[int, ObjectConfig, Vec3]]]:
+        self,
+        o: TabletopObject,
+        p: Vec3,
+        *,
+        skip: int = -1,
+        before: int | None = None,
+        limit: int | None = None,
+    ) -> tuple[int, list[tuple[int, TabletopObject, Vec3]]]:
         """How many items ``o`` at ``p`` shares some volume with, and the first ``limit`` of them (all
         by default; by index), but item ``skip``, and only those of index below ``before`` when given."""
         rows = self._rows(p)
@@ -374,7 +379,7 @@ class Near:
         return int(hits.size), [self.items[int(r)] for r in shown]
 
 
-def _aligned(o: ObjectConfig) -> tuple[float, float]:
+def _aligned(o: TabletopObject) -> tuple[float, float]:
     """A box's half sides along x and y when its yaw is a quarter turn's multiple, else NaN."""
     turns = o.yaw / (math.pi / 2)
     if o.shape == "cylinder" or not math.isfinite(turns) or abs(turns - round(turns)) > 1e-9:
@@ -383,12 +388,12 @@ def _aligned(o: ObjectConfig) -> tuple[float, float]:
     return (hy, hx) if round(turns) % 2 else (hx, hy)
 
 
-def _inner(o: ObjectConfig) -> float:
+def _inner(o: TabletopObject) -> float:
     """The radius of the circle the object's footprint holds, whatever its yaw."""
     return o.dims[0] / 2 if o.shape == "cylinder" else min(o.dims[0], o.dims[1]) / 2
 
 
-def overlaps_message(count: int, found: Sequence[tuple[int, ObjectConfig, Vec3]], what: str = "") -> str:
+def overlaps_message(count: int, found: Sequence[tuple[int, TabletopObject, Vec3]], what: str = "") -> str:
     """``overlaps 'b' at [...]``, or ``overlaps 999 objects: 'a' at [...], ... and 996 more`` (``count``
     of them, ``found`` the first); ``what`` says what the positions are (e.g. "at its start")."""
     of = f" {what}" if what else ""
@@ -442,7 +447,7 @@ def check_world(shown: str, cfg: TabletopConfig) -> list[Problem]:
         if ok_pos[i]:
             at_i = o.position
 
-            def stands(p: Vec3 = at_i, i: int = i) -> list[tuple[ObjectConfig, Vec3]]:
+            def stands(p: Vec3 = at_i, i: int = i) -> list[tuple[TabletopObject, Vec3]]:
                 return [(b, at) for j, b, at in present.around(p) if j != i]
 
             message = resting_problem(cfg, o, o.position, stands)
@@ -457,7 +462,7 @@ def check_world(shown: str, cfg: TabletopConfig) -> list[Problem]:
         if ok_target[i] and t is not None:
             at_t: Vec3 = t
 
-            def target_stands(t: Vec3 = at_t, i: int = i) -> list[tuple[ObjectConfig, Vec3]]:
+            def target_stands(t: Vec3 = at_t, i: int = i) -> list[tuple[TabletopObject, Vec3]]:
                 return [(b, at) for j, b, at in (*present.around(t), *targets.around(t)) if j != i]
 
             message = resting_problem(cfg, o, t, target_stands)
@@ -480,7 +485,7 @@ def check_world(shown: str, cfg: TabletopConfig) -> list[Problem]:
     return errors
 
 
-def _starts(cfg: TabletopConfig) -> tuple[dict[str, tuple[int, ObjectConfig]], Near]:
+def _starts(cfg: TabletopConfig) -> tuple[dict[str, tuple[int, TabletopObject]], Near]:
     """The objects by name (with their index), and a :class:`Near` of where the present ones start:
     what a disturbance's destination is checked against."""
     objs = {o.name: (i, o) for i, o in enumerate(cfg.objects)}
@@ -515,7 +520,7 @@ def check_destinations(
         what = f"{d.kind} {d.object}: {fmt(p)}"
         if d.to is not None:  # a spawn's own position is checked as a position
 
-            def stands(p: Vec3 = p, i: int = i) -> list[tuple[ObjectConfig, Vec3]]:
+            def stands(p: Vec3 = p, i: int = i) -> list[tuple[TabletopObject, Vec3]]:
                 return [(b, at) for j, b, at in starts.around(p) if j != i]
 
             message = resting_problem(cfg, o, p, stands)

@@ -41,8 +41,9 @@ def goal_hint(obj: str) -> str:
 
 def rest_z(world: WorldConfig, obj: str) -> float:
     """The height of ``obj``'s centre resting on the table (a random disturbance destination)."""
-    height = next((o.height for o in world.objects if o.name == obj), 0.05)
-    return tabletop_config(world).table_height + height / 2
+    scene = tabletop_config(world)
+    height = next((o.height for o in scene.objects if o.name == obj), 0.05)
+    return scene.table_height + height / 2
 
 
 def disturbance_problem(kind: str, obj: str, when: str | None, delay: float | None) -> str | None:

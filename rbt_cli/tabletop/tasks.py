@@ -24,12 +24,12 @@ from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.ltm.template import compile_pattern
 from rbt_cli.scenario.subtasks import listed
 from rbt_cli.tabletop import geometry, vocabulary
-from rbt_cli.tabletop.config import WALL, TabletopConfig
+from rbt_cli.tabletop.config import WALL, TabletopConfig, TabletopObject
 from rbt_cli.tabletop.scene import MAX_NAMED, Near, fmt, resting_problem, within
 from rbt_cli.tabletop.subtasks import condition_problem
 from rbt_cli.tree.instantiate import Instantiator, PlanNode
 from rbt_cli.tree.spec import SubtaskSpec
-from rbt_cli.worlds.base import ObjectConfig, Region, SkillPattern, Vec3
+from rbt_cli.worlds.base import Region, SkillPattern, Vec3
 
 GRASP_WIDTH, GRASP_HEIGHT = vocabulary.GRASP_WIDTH, vocabulary.GRASP_HEIGHT
 REGION_ROOM = geometry.REGION_ROOM
@@ -61,13 +61,13 @@ def skill_of(label: str, world: TabletopConfig) -> tuple[SkillPattern, dict[str,
     return None
 
 
-def _dims(o: ObjectConfig) -> str:
+def _dims(o: TabletopObject) -> str:
     if o.shape == "cylinder":
         return f"{o.dims[0]:.3f} m across"
     return f"{o.dims[0]:.3f} x {o.dims[1]:.3f} m"
 
 
-def fits_on(a: ObjectConfig, b: ObjectConfig) -> bool:
+def fits_on(a: TabletopObject, b: TabletopObject) -> bool:
     """Whether ``a``'s footprint fits on ``b``'s top face (some turn of ``a`` will do)."""
     if b.shape == "cylinder":
         reach = a.dims[0] if a.shape == "cylinder" else math.hypot(a.dims[0], a.dims[1])
@@ -282,7 +282,7 @@ class _Tasks:
                 )
                 self.err(place, where, message)
 
-    def leaves(self, o: ObjectConfig, place: str, area: Region, here: set[str]) -> bool:
+    def leaves(self, o: TabletopObject, place: str, area: Region, here: set[str]) -> bool:
         """Whether a subtask takes ``o`` (starting in ``place``) out of it: bound for another place, on
         its target outside ``area``, or on an object not in ``place`` (``here``: those starting in it or
         bound for it)."""

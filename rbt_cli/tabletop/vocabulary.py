@@ -37,8 +37,8 @@ from dataclasses import dataclass
 
 from rbt_cli.ltm.template import compile_pattern
 from rbt_cli.tabletop import geometry
-from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig, tabletop_config
-from rbt_cli.worlds.base import ObjectConfig, Quat, Region, SkillPattern, Vec3, Vocabulary, WorldConfig
+from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig, TabletopObject, tabletop_config
+from rbt_cli.worlds.base import Quat, Region, SkillPattern, Vec3, Vocabulary, WorldConfig
 
 PICKED = "{a} picked"
 PLACED = "{a} placed"
@@ -326,9 +326,11 @@ class Senses:
             for o in objs
         ]  # fmt: skip
         # the pair entries: those focus() names, or (made at the first sense without a focus) every pair
-        self._on: list[tuple[ObjectConfig, ObjectConfig, str, str]] | None = None
-        self._containers: list[tuple[ObjectConfig, Region, float, float, str, str, tuple[float, float]]] = []
-        self._regions: list[tuple[ObjectConfig, Region, str, str, tuple[float, float]]] = []
+        self._on: list[tuple[TabletopObject, TabletopObject, str, str]] | None = None
+        self._containers: list[
+            tuple[TabletopObject, Region, float, float, str, str, tuple[float, float]]
+        ] = []
+        self._regions: list[tuple[TabletopObject, Region, str, str, tuple[float, float]]] = []
 
     def _every_pair(self) -> None:
         objs, config = self.config.objects, self.config
@@ -340,9 +342,9 @@ class Senses:
 
     def _pairs(
         self,
-        on_pairs: list[tuple[ObjectConfig, ObjectConfig]],
-        in_containers: list[tuple[ObjectConfig, ContainerConfig]],
-        in_regions: list[tuple[ObjectConfig, str, Region]],
+        on_pairs: list[tuple[TabletopObject, TabletopObject]],
+        in_containers: list[tuple[TabletopObject, ContainerConfig]],
+        in_regions: list[tuple[TabletopObject, str, Region]],
     ) -> None:
         """The pair entries :meth:`sense` loops over, labels formatted once."""
         table = self.table

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import enum
 import itertools
-import math
 from collections.abc import Callable, Iterator, Mapping
 from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
@@ -144,50 +143,17 @@ class Observation:
 # -- configuration ---------------------------------------------------------------------------------------
 
 
-Rgba = tuple[float, float, float, float]
-
-#: Object shapes (SPEC §5): a box (a cube or a cuboid) or an upright cylinder.
-SHAPES = ("box", "cylinder")
-
-
 @dataclass(frozen=True)
 class ObjectConfig:
-    """An object of the scene. ``extent`` is its full size ``(sx, sy, sz)`` in metres (a cylinder's is
-    ``(2 r, 2 r, h)``); without it, a cube of edge ``size`` (the paper's boxes). ``target``: where
-    ``place {a}`` puts it and ``{a} placed`` wants it (None: it has none). ``present`` False: not in
-    the scene until a ``spawn`` disturbance brings it."""
+    """An object of the scene: its ``name``, where it is (``position``, its centre), where a task wants
+    it (``target``; None: nowhere in particular) and whether it is in the scene from the start
+    (``present`` False: not until a ``spawn`` disturbance brings it). A domain's objects are a subclass
+    (the tabletop's: :class:`rbt_cli.tabletop.config.TabletopObject`, with its shape and colour)."""
 
     name: str
-    color: Rgba
     position: Vec3
     target: Vec3 | None = None
-    yaw: float = 0.0
-    size: float = 0.05
-    shape: str = "box"
-    extent: Vec3 | None = None
-    mass: float = 0.1
     present: bool = True
-
-    @property
-    def dims(self) -> Vec3:
-        """``(sx, sy, sz)``: the full extent along the object's own axes."""
-        return self.extent if self.extent is not None else (self.size, self.size, self.size)
-
-    @property
-    def height(self) -> float:
-        return self.dims[2]
-
-    @property
-    def width(self) -> float:
-        """The narrowest horizontal dimension: what the fingers must close on."""
-        d = self.dims
-        return min(d[0], d[1])
-
-    @property
-    def radius(self) -> float:
-        """The radius of the circle that holds the object's footprint, whatever its yaw."""
-        d = self.dims
-        return d[0] / 2 if self.shape == "cylinder" else math.hypot(d[0], d[1]) / 2
 
 
 @dataclass(frozen=True)

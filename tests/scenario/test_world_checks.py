@@ -12,9 +12,9 @@ from typing import Any
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.scenario import ScenarioReport, check_scenario
 from rbt_cli.tabletop import geometry
-from rbt_cli.tabletop.config import ContainerConfig
+from rbt_cli.tabletop.config import ContainerConfig, TabletopObject
 from rbt_cli.tabletop.vocabulary import COLORS
-from rbt_cli.worlds.base import ObjectConfig, Region
+from rbt_cli.worlds.base import Region
 
 ROOT = Path(__file__).resolve().parents[2]
 A: dict[str, Any] = {"name": "a", "position": [0.4, 0.0], "target": [0.4, -0.3]}
@@ -51,9 +51,15 @@ def test_the_paper_scenarios_draw_the_layouts_they_drew_before() -> None:
     assert report.scenario is not None, report.errors
     blue, green, red = (0.1, 0.25, 0.9, 1.0), (0.1, 0.7, 0.15, 1.0), (0.85, 0.1, 0.1, 1.0)
     assert report.scenario.world.objects == (
-        ObjectConfig("b_box", blue, (0.551250730936345, 0.2231763158945975, 0.025), (0.4, -0.38, 0.035)),
-        ObjectConfig("g_box", green, (0.47883139026053545, 0.014320552035256645, 0.025), (0.5, -0.38, 0.035)),
-        ObjectConfig("r_box", red, (0.3634826755954141, 0.05334755231420729, 0.025), (0.6, -0.38, 0.035)),
+        TabletopObject(
+            "b_box", (0.551250730936345, 0.2231763158945975, 0.025), (0.4, -0.38, 0.035), color=blue
+        ),
+        TabletopObject(
+            "g_box", (0.47883139026053545, 0.014320552035256645, 0.025), (0.5, -0.38, 0.035), color=green
+        ),
+        TabletopObject(
+            "r_box", (0.3634826755954141, 0.05334755231420729, 0.025), (0.6, -0.38, 0.035), color=red
+        ),
     )
     case1 = check(ROOT / "scenarios/case1.json", "sim").scenario
     assert case1 is not None

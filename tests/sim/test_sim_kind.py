@@ -7,14 +7,14 @@ import subprocess
 import sys
 
 from rbt_cli.sim.kind import check, default_config
-from rbt_cli.tabletop.config import ContainerConfig
+from rbt_cli.tabletop.config import ContainerConfig, TabletopObject
 from rbt_cli.tabletop.reach import reach_problem
 from rbt_cli.tabletop.vocabulary import COLORS
-from rbt_cli.worlds.base import ObjectConfig, Region
+from rbt_cli.worlds.base import Region
 
 
-def cube(name: str, x: float, y: float, size: float = 0.05) -> ObjectConfig:
-    return ObjectConfig(name, COLORS["red"], (x, y, size / 2), size=size)
+def cube(name: str, x: float, y: float, size: float = 0.05) -> TabletopObject:
+    return TabletopObject(name, (x, y, size / 2), size=size, color=COLORS["red"])
 
 
 def problems(**kw: object) -> list[tuple[str, str]]:
@@ -32,7 +32,7 @@ def test_reach_problems_name_the_limit() -> None:
 
 
 def test_objects_and_targets_out_of_reach() -> None:
-    far = ObjectConfig("far", COLORS["red"], (0.9, 0.0, 0.025), (0.1, 0.0, 0.025))
+    far = TabletopObject("far", (0.9, 0.0, 0.025), (0.1, 0.0, 0.025), color=COLORS["red"])
     assert problems(objects=(far,)) == [
         (
             "objects[0].position",

@@ -9,11 +9,12 @@ import pytest
 
 from rbt_cli.errors import RunError
 from rbt_cli.sim.kind import default_config
+from rbt_cli.tabletop.config import TabletopObject
 from rbt_cli.tabletop.layout import DEFAULT_OBJECTS
 from rbt_cli.tabletop.vocabulary import COLORS
-from rbt_cli.worlds.base import Disturbance, ObjectConfig
+from rbt_cli.worlds.base import Disturbance
 
-LATE = ObjectConfig("late", COLORS["red"], (0.45, 0.3, 0.025), present=False)
+LATE = TabletopObject("late", (0.45, 0.3, 0.025), present=False, color=COLORS["red"])
 
 
 def test_a_spawn_onto_an_occupied_spot_fails_naming_what_is_there(make_world: Any) -> None:

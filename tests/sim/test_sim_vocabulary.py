@@ -12,9 +12,9 @@ import pytest
 
 from rbt_cli.events import FailureReason
 from rbt_cli.tabletop import geometry
-from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig
+from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig, TabletopObject
 from rbt_cli.tabletop.vocabulary import COLORS
-from rbt_cli.worlds.base import Disturbance, ObjectConfig, Region, SkillState
+from rbt_cli.worlds.base import Disturbance, Region, SkillState
 
 pytestmark = pytest.mark.sim
 
@@ -34,12 +34,11 @@ def thing(
     yaw: float = 0.0,
     present: bool = True,
     color: str = "red",
-) -> ObjectConfig:
+) -> TabletopObject:
     """An object resting on the table at ``at`` (its target, if any, on the table too)."""
     z = dims[2] / 2
-    return ObjectConfig(
+    return TabletopObject(
         name,
-        COLORS[color],
         (at[0], at[1], z),
         None if target is None else (target[0], target[1], z),
         yaw=yaw,
@@ -48,10 +47,11 @@ def thing(
         extent=dims,
         mass=mass,
         present=present,
+        color=COLORS[color],
     )
 
 
-def scene(*objects: ObjectConfig, **kw: Any) -> TabletopConfig:
+def scene(*objects: TabletopObject, **kw: Any) -> TabletopConfig:
     return TabletopConfig(objects=objects, **kw)
 
 
@@ -92,7 +92,7 @@ def test_pick_and_place_on_the_target(make_world: Any, drive: Any, case: str) ->
     assert z == pytest.approx(o.target[2], abs=0.004)
 
 
-def bin_for(o: ObjectConfig) -> ContainerConfig:
+def bin_for(o: TabletopObject) -> ContainerConfig:
     """A 20 cm bin as deep as ``o`` needs: its centre below the walls' top, the palm above them."""
     return replace(BIN, size=(0.2, 0.2, round(o.height / 2 + 0.03, 3)))
 
