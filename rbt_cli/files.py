@@ -2,8 +2,10 @@
 with the permissions a plain ``open()`` would give (``mkstemp`` alone makes them 0600).
 
 The target is where the name leads: through a symbolic link, the file it points to is replaced (the
-link stays); a device or a FIFO (``/dev/null``, ``/dev/stdout``, a pipe) is written in place, as
-``open()`` would, since renaming over it would put a file where the device was.
+link stays); a device or a FIFO (``/dev/null``, a pipe) is written in place, as ``open()`` would,
+since renaming over it would put a file where the device was; so is an open descriptor
+(``/dev/stdout``, ``/proc/self/fd/N``: whatever it is open on, a pipe, a file, a terminal). Nothing
+here waits on a FIFO that nobody reads (:func:`open_output`).
 """
 
 from __future__ import annotations
@@ -13,7 +15,8 @@ import errno
 import os
 import stat
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
@@ -67,16 +70,70 @@ def stage(target: Path, data: bytes) -> Path:
 
 
 def destination(target: Path) -> Path:
-    """Where writing ``target`` puts the data: the file a symbolic link points to, else ``target``."""
-    return Path(os.path.realpath(target)) if target.is_symlink() else target
+    """Where writing ``target`` puts the data: the file a symbolic link points to, else ``target``; a
+    link to an open descriptor (``/dev/stdout`` -> ``/proc/self/fd/1``) stops at the descriptor, whose
+    own link names no file (``pipe:[...]``)."""
+    if not target.is_symlink():
+        return target
+    step = target
+    for _ in range(40):  # the kernel's own limit on links followed
+        if is_descriptor(step) or not step.is_symlink():
+            return step
+        step = step.parent / os.readlink(step)
+    return Path(os.path.realpath(target))
 
 
-def overwrites(target: Path, inputs: Iterable[str | Path | None]) -> str | None:
-    """Why writing ``target`` would harm an input, or None: it is the same file (also through links),
-    or a ``*.json`` straight inside an input folder (an LTM folder: a new file there joins the LTM).
-    Devices and FIFOs harm nothing (``-o /dev/stdout``)."""
+def is_descriptor(path: Path) -> bool:
+    """A name of an open file descriptor: ``/proc/PID/fd/N`` (``self``, ``thread-self``) or
+    ``/dev/fd/N``. Written in place, as what it is open on."""
+    folder = os.path.normpath(os.path.abspath(path.parent))
+    parts = folder.split(os.sep)
+    return path.name.isdigit() and (
+        folder == "/dev/fd" or (len(parts) == 4 and parts[1] == "proc" and parts[3] == "fd")
+    )
+
+
+def is_stdout(path: Path) -> bool:
+    """Whether writing ``path`` writes this process's stdout (``-o /dev/stdout``, or the very file
+    stdout is redirected to): what the command would print there must go to stderr instead."""
     try:
-        out = Path(os.path.realpath(target))
+        a, b = os.stat(path), os.fstat(1)
+    except (OSError, ValueError):
+        return False
+    return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)
+
+
+def _own_descriptor(path: Path) -> int | None:
+    """N when ``path`` names this process's descriptor N (``/dev/fd/N``, ``/proc/self/fd/N``)."""
+    if not is_descriptor(path):
+        return None
+    pid = Path(os.path.abspath(path)).parent.parent.name
+    mine = pid in ("self", "thread-self", str(os.getpid())) or str(path.parent) == "/dev/fd"
+    return int(path.name) if mine else None
+
+
+@dataclass(frozen=True)
+class Code:
+    """A plugin's code as an input of a command: its module's file, or a package's folder (every file
+    under it is its code)."""
+
+    plugin: str
+    where: str
+
+
+def plugin_code(plugin_files: Mapping[str, str]) -> list[Code]:
+    """The code of the loaded plugins (``Registry.plugin_files``), as inputs for :func:`overwrites`."""
+    return [Code(name, where) for name, where in plugin_files.items()]
+
+
+def overwrites(target: Path, inputs: Iterable[str | Path | Code | None]) -> str | None:
+    """Why writing ``target`` would harm an input, or None: it is the same file (also through links),
+    a ``*.json`` straight inside an input folder (an LTM folder: a new file there joins the LTM), or a
+    plugin's code (its module, or any file in its package's folder). The one judge of an output over
+    an input: every command asks it, for every output it writes. Devices, FIFOs and open descriptors
+    harm nothing (``-o /dev/stdout``), unless the descriptor is open on an input."""
+    try:
+        out = Path(os.path.realpath(destination(target)))
     except (OSError, ValueError):
         return None
     if is_special(out):
@@ -84,9 +141,16 @@ def overwrites(target: Path, inputs: Iterable[str | Path | None]) -> str | None:
     for given in inputs:
         if given is None:
             continue
+        where = given.where if isinstance(given, Code) else given
         try:
-            q = Path(os.path.realpath(given))
+            q = Path(os.path.realpath(where))
         except (OSError, ValueError):
+            continue
+        if isinstance(given, Code):
+            if out == q or _same_file(out, q):
+                return f"would overwrite the code of plugin '{given.plugin}' ({where}), an input"
+            if q.is_dir() and q in out.parents:
+                return f"would write into the package folder of plugin '{given.plugin}' ({where}), an input"
             continue
         if out == q or _same_file(out, q):  # also a hard link to it
             return f"would overwrite an input ({given})"
@@ -106,13 +170,15 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
-def open_special(target: Path) -> int:
-    """A write descriptor of a device or FIFO. A FIFO nobody reads is refused at once (ENXIO), not
-    waited on forever; one with a reader is written as ``open()`` would."""
-    if not stat.S_ISFIFO(os.stat(target).st_mode):
-        return os.open(target, os.O_WRONLY)
+def open_output(target: Path, flags: int = 0) -> int:
+    """A write descriptor of ``target`` (``flags`` added, e.g. ``O_CREAT``), opened without waiting:
+    a FIFO nobody reads is refused at once (ENXIO, "is a FIFO that nobody reads"), never waited on
+    forever; anything else is written as ``open()`` would (the descriptor is blocking again)."""
+    own = _own_descriptor(target)
+    if own is not None:  # this process's stdout: the same open file, at its offset, in its mode (>>)
+        return os.dup(own)
     try:
-        fd = os.open(target, os.O_WRONLY | os.O_NONBLOCK)
+        fd = os.open(target, os.O_WRONLY | os.O_NONBLOCK | flags, 0o666)
     except OSError as e:
         if e.errno == errno.ENXIO:
             raise OSError(errno.ENXIO, "is a FIFO that nobody reads", str(target)) from None
@@ -127,7 +193,7 @@ def unwritable(target: Path) -> str:
     target = destination(target)
     if target.is_dir():
         return "is a folder, not a file"
-    if is_special(target):
+    if is_special(target) or is_descriptor(target):
         return ""
     folder = target.parent
     if not folder.is_dir():
@@ -172,12 +238,12 @@ def is_special(target: Path) -> bool:
 
 class Staged:
     """An output file on its way: write to ``path`` (a temporary file beside the target, or the target
-    itself when it is a device or a FIFO), then :meth:`commit` (renamed into place whole) or
-    :meth:`abandon` (the temporary file removed, the target as it was)."""
+    itself when it is a device, a FIFO or an open descriptor), then :meth:`commit` (renamed into place
+    whole) or :meth:`abandon` (the temporary file removed, the target as it was)."""
 
     def __init__(self, target: Path) -> None:
         self.target = destination(Path(target))
-        self.in_place = is_special(self.target)
+        self.in_place = is_special(self.target) or is_descriptor(self.target)
         if self.in_place:
             self.path = self.target
         else:
@@ -185,8 +251,8 @@ class Staged:
             os.close(fd)
 
     def open(self) -> BinaryIO:
-        """``path`` open for writing (a FIFO nobody reads: an error, see :func:`open_special`)."""
-        return open(open_special(self.path) if self.in_place else self.path, "wb")
+        """``path`` open for writing (a FIFO nobody reads: an error, see :func:`open_output`)."""
+        return open(open_output(self.path) if self.in_place else self.path, "wb")
 
     def commit(self) -> None:
         if not self.in_place:

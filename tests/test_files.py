@@ -97,3 +97,38 @@ def test_an_output_that_would_harm_an_input_is_named(tmp_path: Path) -> None:
         "out.jsonl": None,
     }
     assert overwrites(Path(os.devnull), inputs) is None  # a device harms nothing
+
+
+def test_a_plugin_s_module_and_every_file_of_its_package_are_inputs(tmp_path: Path) -> None:
+    from rbt_cli.files import Code, overwrites
+
+    (tmp_path / "p.py").write_text("")
+    (tmp_path / "pkg" / "sub").mkdir(parents=True)
+    code = [Code("p", str(tmp_path / "p.py")), Code("pkg", str(tmp_path / "pkg"))]
+    assert (
+        overwrites(tmp_path / "p.py", code)
+        == f"would overwrite the code of plugin 'p' ({tmp_path}/p.py), an input"
+    )
+    for inside in ("pkg/__init__.py", "pkg/sub/new.txt"):
+        assert overwrites(tmp_path / inside, code) == (
+            f"would write into the package folder of plugin 'pkg' ({tmp_path}/pkg), an input"
+        )
+    assert overwrites(tmp_path / "beside.py", code) is None
+
+
+def test_dev_stdout_is_written_in_place_as_the_descriptor_it_names(tmp_path: Path) -> None:
+    from rbt_cli.files import destination, is_descriptor
+
+    assert destination(Path("/dev/stdout")) == Path("/proc/self/fd/1")
+    assert is_descriptor(Path("/proc/self/fd/1")) and is_descriptor(Path("/dev/fd/2"))
+    assert is_descriptor(Path(f"/proc/{os.getpid()}/fd/1"))
+    assert not is_descriptor(tmp_path / "1") and not is_descriptor(Path("/proc/self/fdinfo/1"))
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs here")
+def test_a_fifo_that_nobody_reads_is_refused_at_once(tmp_path: Path) -> None:
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(OSError, match="is a FIFO that nobody reads"):
+        write_atomic(fifo, b"lost")
+    assert os.listdir(tmp_path) == ["pipe"]

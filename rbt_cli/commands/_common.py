@@ -34,7 +34,7 @@ from rbt_cli.errors import (
     plugin_frame,
     shorten,
 )
-from rbt_cli.files import overwrites
+from rbt_cli.files import overwrites, plugin_code
 
 if TYPE_CHECKING:
     from rbt_cli.registry import Registry
@@ -162,11 +162,15 @@ def plugin_fault_line(e: BaseException) -> str | None:
     return plugin_failed(plugin, hook, "", None, fault_text(e))
 
 
-def refuse_overwrite(option: str, output: Path | None, inputs: Iterable[str | Path | None]) -> None:
-    """Stop before any work when ``output`` would destroy one of the command's ``inputs``."""
+def refuse_overwrite(
+    option: str, output: Path | None, inputs: Iterable[str | Path | None], registry: Registry | None = None
+) -> None:
+    """Stop before any work when ``output`` would destroy one of the command's ``inputs`` or the code
+    of a plugin ``registry`` loaded (``--plugin`` modules and installed ones)."""
     if output is None:
         return
-    harm = overwrites(output, inputs)
+    code = plugin_code(registry.plugin_files) if registry is not None else []
+    harm = overwrites(output, [*inputs, *code])
     if harm is not None:  # bad usage (exit 2), as rbt report -o TRACE says
         raise UsageError(
             Problem(str(output), message=f"{option} {harm}; nothing was written"), hint="choose another file"

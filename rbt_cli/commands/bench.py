@@ -14,7 +14,7 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from rbt_cli.commands._common import PipeConsole, err_console, guarded, refuse_overwrite, stdout_is_tty
+from rbt_cli.commands._common import PipeConsole, err_console, guarded, plain, refuse_overwrite, stdout_is_tty
 from rbt_cli.data import default_ltm
 from rbt_cli.errors import UsageError
 
@@ -233,7 +233,7 @@ def bench(
     else:
         render(report, PipeConsole(highlight=False, width=None if stdout_is_tty() else 140))
     if plot is not None:
-        err_console.print(f"[dim]plot written to {plot}[/]")
+        err_console.print(f"[dim]plot written to {plain(str(plot))}[/]")
     if report.rows and all(r.skipped for r in report.rows):  # nothing was measured: not a success
         raise typer.Exit(1)
 

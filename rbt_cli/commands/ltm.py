@@ -6,7 +6,8 @@ from pathlib import Path
 
 import typer
 
-from rbt_cli.commands._common import err_console, guarded
+from rbt_cli.commands._common import err_console, guarded, refuse_overwrite
+from rbt_cli.errors import escape
 
 ltm_app = typer.Typer(
     name="ltm",
@@ -41,11 +42,13 @@ def import_(
     """
     from rbt_cli.ltm.sqlite_source import import_folder
 
+    refuse_overwrite("DATABASE", database, [folder])
     summary = import_folder(folder, database)
     again = f", replacing {summary.replaced} document(s)" if summary.replaced else ""
     typer.echo(
-        f"{database}: imported {summary.documents} document(s) from {folder} — {summary.nodes} nodes, "
-        f"{len(summary.tasks)} task(s) ({', '.join(summary.tasks)}){again}"
+        f"{escape(str(database))}: imported {summary.documents} document(s) from {escape(str(folder))} — "
+        f"{summary.nodes} nodes, "
+        f"{len(summary.tasks)} task(s) ({escape(', '.join(summary.tasks))}){again}"
     )
 
 
@@ -72,8 +75,10 @@ def export(
     from rbt_cli.ltm.sqlite_source import SqliteSource
 
     docs = SqliteSource(database).raw()
+    for name in sorted(docs):
+        refuse_overwrite("OUT_DIR", folder / name, [database])
     written = write_documents(folder, docs, force=force)
-    typer.echo(f"{folder}: wrote {len(written)} file(s) from {database}")
+    typer.echo(f"{escape(str(folder))}: wrote {len(written)} file(s) from {escape(str(database))}")
 
 
 @ltm_app.command("import-btcpp")
@@ -113,6 +118,10 @@ def import_btcpp(
     result = convert(doc.data, str(xml_file), display_folder(folder))
     for w in result.warnings:
         err_console.print(f"[yellow]warning:[/] {w.render()}", markup=True, highlight=False)
+    for name in sorted(result.documents):
+        refuse_overwrite("OUT_DIR", folder / name, [xml_file])
     written = write_documents(folder, result.documents, force=force)
-    tasks = ", ".join(f"{t} ({n} nodes)" for t, n in result.tasks)
-    typer.echo(f"{folder}: wrote {len(written)} file(s) from {xml_file} — task(s): {tasks}")
+    tasks = escape(", ".join(f"{t} ({n} nodes)" for t, n in result.tasks))
+    typer.echo(
+        f"{escape(str(folder))}: wrote {len(written)} file(s) from {escape(str(xml_file))} — task(s): {tasks}"
+    )

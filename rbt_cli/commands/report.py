@@ -8,7 +8,8 @@ import typer
 from rich.markup import escape as markup_escape
 
 from rbt_cli.commands._common import err_console, guarded
-from rbt_cli.errors import UsageError
+from rbt_cli.errors import UsageError, escape
+from rbt_cli.files import is_special, is_stdout
 
 
 def register(app: typer.Typer) -> None:
@@ -93,7 +94,8 @@ def report(
         trace, output, snapshots=snapshots, video=video, fps=fps, frame_width=frame_width
     )
     notes = list(page.notes)
-    if output.suffix.lower() not in (".html", ".htm"):
+    to_stdout = is_stdout(output)  # -o /dev/stdout: the page is stdout, the summary goes to stderr
+    if output.suffix.lower() not in (".html", ".htm") and not (to_stdout or is_special(output)):
         notes.append(f"{output} does not end in .html: a browser may not open it as a page")
     for note in notes:
         err_console.print(
@@ -105,4 +107,4 @@ def report(
         parts.append(f"{page.frames} frames")
     if page.interrupted:
         parts.append("interrupted run")
-    typer.echo(f"wrote {output} ({size / 1024:,.0f} KiB): {', '.join(parts)}")
+    typer.echo(f"wrote {escape(str(output))} ({size / 1024:,.0f} KiB): {', '.join(parts)}", err=to_stdout)

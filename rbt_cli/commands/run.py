@@ -23,6 +23,7 @@ from rbt_cli.commands._common import (
 from rbt_cli.data import scenario_path
 from rbt_cli.errors import UsageError, escape
 from rbt_cli.events import Outcome
+from rbt_cli.files import not_regular
 
 
 class PolicyChoice(str, Enum):
@@ -213,7 +214,7 @@ def run(
                 ("video", video, video is not None and video.exists()),
             ):
                 if path is not None:
-                    said = f"{option} in {path}" if wrote else f"no {option} written"
+                    said = f"{option} in {escape(str(path))}" if wrote else f"no {option} written"
                     out.print(f"[dim]{markup_escape(said)}[/]")
         else:
             echo_json(json.dumps(result.summary(), indent=2))
@@ -233,7 +234,8 @@ def _make_folders(folders: Iterable[tuple[str, Path | None]]) -> list[Path]:
         new = [f for f in (folder, *folder.parents) if not f.exists()][::-1]
         if folder.exists() and not folder.is_dir():
             _remove_if_empty(made)
-            raise UsageError(f"{option}: '{folder}' is a file, not a folder: give a folder (or a new name)")
+            what = not_regular(folder) or "a file"
+            raise UsageError(f"{option}: '{folder}' is {what}, not a folder: give a folder (or a new name)")
         try:
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as e:

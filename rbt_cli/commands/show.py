@@ -7,7 +7,7 @@ import json
 import sys
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
 
@@ -15,6 +15,9 @@ from rbt_cli.commands._common import err_console, guarded, refuse_overwrite, reg
 from rbt_cli.data import default_ltm
 from rbt_cli.errors import Problem, RbtError, UsageError
 from rbt_cli.files import write_atomic
+
+if TYPE_CHECKING:
+    from rbt_cli.registry import Registry
 
 
 class ShowFormat(str, Enum):
@@ -128,7 +131,11 @@ def show(
     from rbt_cli.tree.instantiate import Instantiator
 
     bindings = parse_bindings(bind)
-    refuse_overwrite("--output", output, [*ltm, default_ltm() if not ltm else None, trace, scenario, *plugin])
+    # loaded before any output (a plugin's code is an input too), and only when needed: show stays fast
+    registry = registry_with(plugin) if plugin or fmt is ShowFormat.btcpp or scenario else None
+    refuse_overwrite(
+        "--output", output, [*ltm, default_ltm() if not ltm else None, trace, scenario], registry
+    )
     if (trace is None) != (tick is None):
         raise UsageError("--trace and --tick go together: give both, e.g. --trace out/run.jsonl --tick 4")
     if trace is not None and fmt not in (ShowFormat.dot, ShowFormat.svg, ShowFormat.png):
@@ -171,10 +178,15 @@ def show(
                 *([f"-m {mode}"] if mode else []),
             ]
         )
-        _emit(export_btcpp(plan, command=command, patterns=_leaf_patterns(plugin, mode)).text, output)
+        _emit(
+            export_btcpp(
+                plan, command=command, patterns=_leaf_patterns(registry or registry_with(plugin), mode)
+            ).text,
+            output,
+        )
         return
     if fmt in (ShowFormat.dot, ShowFormat.svg, ShowFormat.png):
-        _picture(task, index, plan, bindings, fmt, output, trace, tick, scenario, ltms, plugin)
+        _picture(task, index, plan, bindings, fmt, output, trace, tick, scenario, ltms, registry)
         return
     import py_trees
 
@@ -184,11 +196,10 @@ def show(
     _emit(f"{text}\n{plan.nodes} nodes{note}\n", output)
 
 
-def _leaf_patterns(plugins: list[str], mode: str | None) -> list[tuple[str, str]]:
+def _leaf_patterns(registry: Registry, mode: str | None) -> list[tuple[str, str]]:
     """The ``(kind, pattern)`` of every action and condition the registry and the world ``mode`` serve."""
     from rbt_cli.registry import patterns
 
-    registry = registry_with(plugins)
     world = registry.world_kind(mode or "sim").name
     return [(p.kind, p.pattern) for p in patterns(registry, world) if p.kind in ("action", "condition")]
 
@@ -242,7 +253,7 @@ def _picture(
     tick: int | None,
     scenario: Path | None,
     ltms: tuple[Path, ...],
-    plugins: list[str],
+    registry: Registry | None,
 ) -> None:
     from rbt_cli.interop.dot import Colouring, render, to_dot
 
@@ -251,7 +262,9 @@ def _picture(
         from rbt_cli.interop.statuses import read_tick, tick_view
 
         record = read_tick(trace, tick)
-        plans = _subtask_plans(scenario, ltms, plugins) if scenario is not None else None
+        plans = (
+            _subtask_plans(scenario, ltms, registry or registry_with([])) if scenario is not None else None
+        )
         view = tick_view(index, task, record, bindings=bindings, subtask_plans=plans)
         for w in view.warnings:
             err_console.print(f"[yellow]warning:[/] {w}", markup=True, highlight=False)
@@ -263,10 +276,9 @@ def _picture(
     _emit(render(text, "svg" if fmt is ShowFormat.svg else "png", source=task), output)
 
 
-def _subtask_plans(scenario: Path, ltms: tuple[Path, ...], plugins: list[str]) -> dict[str, Any]:
+def _subtask_plans(scenario: Path, ltms: tuple[Path, ...], registry: Registry) -> dict[str, Any]:
     """The plan of every subtask of ``scenario``, built the way ``rbt run`` builds them."""
     from rbt_cli.scenario import build_rbt, load_scenario
 
-    registry = registry_with(plugins)
     sc, index = load_scenario(scenario, registry, ltm_override=ltms)
     return {st.name: st.plan for st in build_rbt(sc, index, registry).subtasks}

@@ -205,8 +205,9 @@ def sweep(
         check_target(plot)
     job = SweepJob(str(scenario), kind.name, tuple(plugin), tuple(str(p) for p in ltm), max_ticks)
     target = out or Path(f"{scenario.stem}.sweep.sqlite")
-    refuse_overwrite("--out", target, [scenario, *ltm])
-    refuse_overwrite("--plot", plot, [scenario, *ltm, target])
+    inputs = [scenario, *ltm, *(report.scenario.ltm if report.scenario is not None else ())]
+    refuse_overwrite("--out", target, inputs, registry)
+    refuse_overwrite("--plot", plot, [*inputs, target], registry)
     options = SweepOptions(
         target, resume, "dask" if executor is ExecutorChoice.dask else "local", jobs, scheduler
     )

@@ -23,7 +23,7 @@ from py_trees.common import Status
 
 from rbt_cli.errors import Abort, Problem, RbtError, RunError, UsageError, note_signal, plugin_frame
 from rbt_cli.events import Event, EventKind, FailureReason, Outcome
-from rbt_cli.files import overwrites
+from rbt_cli.files import overwrites, plugin_code
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.registry import Registry
 from rbt_cli.runtime import faults, outcome
@@ -94,7 +94,7 @@ def run_scenario(
     rbt = build_rbt(scenario, index, registry)
     for option, path in (("--trace", options.trace), ("--video", options.video)):
         if path is not None:
-            _refuse_input(option, path, scenario)
+            _refuse_input(option, path, scenario, registry)
     _refuse_shared(options)
     if world is None:
         world = open_world(scenario, registry, window=options.window)
@@ -157,9 +157,10 @@ def _close_quietly(world: World, registry: Registry) -> None:
             raise
 
 
-def _refuse_input(option: str, path: Path, scenario: Scenario) -> None:
-    """An output file must not be the scenario or a file of its LTMs (a typo would overwrite them)."""
-    harm = overwrites(path, [scenario.path, *scenario.ltm])
+def _refuse_input(option: str, path: Path, scenario: Scenario, registry: Registry) -> None:
+    """An output file must not be the scenario, a file of its LTMs or a plugin's code (a typo would
+    overwrite them)."""
+    harm = overwrites(path, [scenario.path, *scenario.ltm, *plugin_code(registry.plugin_files)])
     if harm is not None:
         raise RunError(Problem(str(path), message=f"{option} {harm}"))
 

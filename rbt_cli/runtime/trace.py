@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 from rbt_cli.errors import Problem, RunError
+from rbt_cli.files import open_output
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord
 from rbt_cli.scenario.model import Scenario
@@ -333,7 +334,7 @@ def _open_locked(path: Path) -> IO[str]:
     """``path`` opened for writing a trace, locked against a second writer (another run given the same
     ``--trace``): taken before the file is truncated, so the other run's trace stays whole."""
     try:
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT, 0o666)
+        fd = open_output(path, os.O_CREAT)  # a FIFO nobody reads: refused, not waited on
     except OSError as e:
         raise RunError(Problem(str(path), message=f"cannot write the trace: {e.strerror}")) from None
     try:
