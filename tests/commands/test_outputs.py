@@ -64,8 +64,8 @@ def _sources(folder: Path) -> dict[str, bytes]:
         ),
         (  # any file of a package's folder
             ["show", "rbt_root", "--plugin", "pkg", "-f", "json", "-o", "lib/pkg/tree.json"],
-            "lib/pkg/tree.json: --output would write into the package folder of plugin 'pkg' ({d}/lib/pkg), an input; "
-            "nothing was written",
+            "lib/pkg/tree.json: --output would write into the package folder of plugin 'pkg' ({d}/lib/pkg), "
+            "an input; nothing was written",
         ),
         (
             ["sweep", CASE1, "-m", "instant", "--seeds", "1", "--plugin", "p.py", "--out", "p.py"],
@@ -84,8 +84,8 @@ def _sources(folder: Path) -> dict[str, bytes]:
                 "--plot",
                 "lib/pkg/plot.png",
             ],
-            "lib/pkg/plot.png: --plot would write into the package folder of plugin 'pkg' ({d}/lib/pkg), an input; "
-            "nothing was written",
+            "lib/pkg/plot.png: --plot would write into the package folder of plugin 'pkg' ({d}/lib/pkg), "
+            "an input; nothing was written",
         ),
     ],
 )
