@@ -30,26 +30,42 @@ def register(app: typer.Typer) -> None:
 
 
 def scaffold(folder: Path) -> list[Path]:
-    """Write the scaffold into ``folder`` (which must not exist, or be empty): all files or none."""
+    """Write the scaffold into ``folder`` (which must not exist, or be empty): all files or none.
+
+    A new folder is made whole beside its place and renamed there; an empty one (``rbt init .``) is
+    kept (the shell may stand in it; its owner and permissions are the user's) and the files are
+    made whole in a hidden folder inside it, then moved out of it, each by a rename."""
     if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
         raise UsageError(f"'{folder}' already exists and is not an empty folder: choose a new one")
-    source = resources.files("rbt_cli.scaffold")
-    parent = folder.resolve().parent
+    place = Path(os.path.abspath(folder))  # "." and "./" have no name of their own
+    keep = place.is_dir()
+    parent = place if keep else place.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
-        staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}-", dir=parent))
+        staging = Path(tempfile.mkdtemp(prefix=f".{place.name}-", dir=parent))
     except OSError as e:
         raise RbtError(Problem(str(folder), message=f"cannot be created: {e.strerror}")) from None
+    source = resources.files("rbt_cli.scaffold")
+    moved: list[Path] = []
     try:
         for name, packaged in FILES.items():
             target = staging / name
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_bytes(source.joinpath(packaged).read_bytes())
         os.chmod(staging, 0o755)  # mkdtemp makes it 0700
-        if folder.exists():
-            folder.rmdir()  # empty, checked above
-        staging.rename(folder)
+        if not keep:
+            staging.rename(place)
+        else:
+            for entry in sorted({Path(name).parts[0] for name in FILES}):
+                (staging / entry).rename(place / entry)
+                moved.append(place / entry)
+            staging.rmdir()
     except OSError as e:
+        for done in moved:  # the folder is left empty, as it was
+            if done.is_dir():
+                shutil.rmtree(done, ignore_errors=True)
+            else:
+                done.unlink(missing_ok=True)
         shutil.rmtree(staging, ignore_errors=True)
         raise RbtError(Problem(str(folder), message=f"cannot be written: {e.strerror}")) from None
     return [folder / name for name in FILES]
@@ -82,7 +98,8 @@ def init(
     for path in written:
         typer.echo(escape(str(path)))
     where = markup_escape(escape(shlex.quote(str(folder))))  # a command to paste: quoted, one line
+    cd = "" if Path(os.path.abspath(folder)) == Path.cwd() else f"cd {where} && "  # rbt init .
     err_console.print(
-        f"[dim]next: cd {where} && rbt validate scenario.json --plugin my_plugin.py && "
+        f"[dim]next: {cd}rbt validate scenario.json --plugin my_plugin.py && "
         "rbt run scenario.json --plugin my_plugin.py[/]"
     )

@@ -89,3 +89,32 @@ def test_the_next_command_can_be_pasted_whatever_the_folder_is_called(tmp_path: 
     assert result.exit_code == 2 and not odd.exists()
     said = f"error: DIR must not contain control characters: '{tmp_path}/new\\x0aline'"
     assert result.stderr.strip() == said
+
+
+@pytest.mark.parametrize("name", [".", "./", "ABSOLUTE"])
+def test_init_writes_into_an_empty_folder_named_any_way(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, name: str
+) -> None:
+    folder = tmp_path / "empty"
+    folder.mkdir(mode=0o750)
+    monkeypatch.chdir(folder)
+    result = runner.invoke(app, ["init", str(folder) if name == "ABSOLUTE" else name])
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in folder.iterdir()) == ["README.md", "ltm", "my_plugin.py", "scenario.json"]
+    assert (folder / "ltm" / "my_task.json").is_file()
+    assert folder.stat().st_mode & 0o777 == 0o750  # the user's folder is kept, not replaced
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty"]  # no staging folder left
+    assert result.stderr.strip() == (
+        "next: rbt validate scenario.json --plugin my_plugin.py && rbt run scenario.json --plugin my_plugin.py"
+    )
+
+
+def test_init_refuses_the_current_folder_when_it_holds_a_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    (tmp_path / ".hidden").write_text("mine")
+    monkeypatch.chdir(tmp_path)
+    result = runner.invoke(app, ["init", "."])
+    assert result.exit_code == 2
+    assert result.stderr.strip() == "error: '.' already exists and is not an empty folder: choose a new one"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".hidden"]
