@@ -105,7 +105,8 @@ def test_init_writes_into_an_empty_folder_named_any_way(
     assert folder.stat().st_mode & 0o777 == 0o750  # the user's folder is kept, not replaced
     assert sorted(p.name for p in tmp_path.iterdir()) == ["empty"]  # no staging folder left
     assert result.stderr.strip() == (
-        "next: rbt validate scenario.json --plugin my_plugin.py && rbt run scenario.json --plugin my_plugin.py"
+        "next: rbt validate scenario.json --plugin my_plugin.py && "
+        "rbt run scenario.json --plugin my_plugin.py"
     )
 
 
