@@ -669,6 +669,7 @@ def _contradictions(
             )
             out.append(Problem(shown, subtasks[i].name, f"subtasks[{i}].post[{j}]", message))
         tops.setdefault(o, (a, i, j))
+    out.extend(_taken_tops(shown, subtasks, world, {k: v for k, v in on_goals.items() if k not in in_cycle}))
     first: dict[str, tuple[int, int, str]] = {}  # object -> where its first place goal is, and the place
     for i, j, a, rel, o in goals:
         place = o if rel == "in" else (place_of.get(o, "") if rel == "on" else "")
@@ -713,6 +714,31 @@ def _contradictions(
             )
             out.append(Problem(shown, subtasks[i].name, where, message))
         first.setdefault(a, (i, j, place))
+    return out
+
+
+def _taken_tops(
+    shown: str,
+    subtasks: Sequence[SubtaskSpec],
+    world: WorldConfig,
+    on_goals: Mapping[tuple[str, str], tuple[int, int]],
+) -> list[Problem]:
+    """``a on b`` goals whose top another object rests on from the start (sensed as the worlds sense
+    it) that no subtask moves away: a top holds one object, so the goal can never hold."""
+    moved = _movers(subtasks, world)
+    present = [o.name for o in world.objects if o.present]
+    tops = {b for _, b in on_goals}
+    start = initially(world, frozenset(tabletop.on(c, b) for b in tops for c in present if c != b))
+    out: list[Problem] = []
+    for (a, b), (i, j) in on_goals.items():
+        c = next((c for c in present if c not in (a, b) and start.get(tabletop.on(c, b))), None)
+        if c is None or c in moved:
+            continue
+        message = (
+            f"'{subtasks[i].post[j]}' cannot hold: '{c}' rests on '{b}''s top from the start and no subtask "
+            f"moves it ('{b}''s top holds one object, so '{a}' and '{c}' would take the same spot)"
+        )
+        out.append(Problem(shown, subtasks[i].name, f"subtasks[{i}].post[{j}]", message))
     return out
 
 

@@ -139,6 +139,9 @@ class InstantWorld:
             below = self.states.get(params["b"])
             if below is None or not below.present or below.held:
                 return failed(f"{params['b']} is not on the table to place {name} on", FailureReason.ABSENT)
+            taken = self._resting_on(params["b"], name)
+            if taken is not None:  # the simulator would set it down on that object, not on b
+                return failed(f"{params['b']}'s top is taken by {taken}", FailureReason.FULL)
             top = below.position[2] + geometry.vertical_half(self.objects[params["b"]], below.orientation)
             goal = (below.position[0], below.position[1], top + o.height / 2)
         else:  # place_in
@@ -150,6 +153,14 @@ class InstantWorld:
         self.gripper = goal
         self._release()
         return SUCCEEDED
+
+    def _resting_on(self, b: str, moving: str) -> str | None:
+        """Another object than ``moving`` on ``b``'s top, sensed as every world senses ``X on b``."""
+        others = [n for n, s in self.states.items() if n not in (b, moving) and s.present and not s.held]
+        senses = tabletop.Senses(self.config)
+        senses.focus({tabletop.on(n, b) for n in others}, set())
+        conditions, _ = senses.sense(self.states, self.gripper, self.holding)
+        return next((n for n in others if conditions.get(tabletop.on(n, b))), None)
 
     def spot(self, name: str, place: str) -> Vec3 | None:
         """Where ``name`` goes in container or region ``place`` (:func:`geometry.free_spot`), or None."""
