@@ -9,7 +9,9 @@ checks are the documented types, at the cost of a call and a type test: a sensed
 a check returns None or a message; a world kind's ``open()`` returns a world whose ``sense()`` gives an
 :class:`~rbt_cli.worlds.base.Observation` of bools and finite numbers and whose skills' ``poll()`` gives
 a :class:`~rbt_cli.worlds.base.SkillStatus`; its ``check()`` returns Problems, its ``vocabulary()`` a
-:class:`~rbt_cli.worlds.base.Vocabulary`.
+:class:`~rbt_cli.worlds.base.Vocabulary`; each ``sense()`` reports every condition of that vocabulary
+the tree reads (one set comparison a tick: else the tree would wait on it, a "no progress" blamed on a
+subtask).
 
 An exception raised inside a wrapped call at build time (a check, a factory, ``open()``) becomes a
 PluginFault here; at tick time it goes on up with the plugin's frame in its traceback, and the run's
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Mapping
+from collections.abc import Set as AbstractSet
 from functools import cache
 from typing import Any, NoReturn
 
@@ -44,6 +47,7 @@ from rbt_cli.errors import (
 )
 from rbt_cli.events import FailureReason
 from rbt_cli.worlds.base import (
+    Focuses,
     ObjectState,
     Observation,
     SkillInfo,
@@ -312,6 +316,8 @@ class GuardedWorld:
     def __init__(self, world: Any, plugin: str) -> None:
         self._world, self._plugin = world, plugin
         self.config = getattr(world, "config", None)
+        #: the conditions of its vocabulary the tree reads (told by focus()): each sense() reports them
+        self._reads: frozenset[str] = frozenset()
 
     @property
     def plugin(self) -> str:
@@ -364,12 +370,22 @@ class GuardedWorld:
                 self._bad("sense()", f"the gripper is at {short_value(gripper)}, not [x, y, z]")
             gx, gy, gz = (float(v) for v in gripper)
             gripper = (gx, gy, gz)
+        if not self._reads <= plain_conditions.keys():
+            label = min(self._reads - plain_conditions.keys())
+            self._bad("sense()", f"its vocabulary promises '{label}', but sense() did not report it")
         if obs.skill is not None and not isinstance(obs.skill, SkillInfo):
             self._bad("sense()", f"skill is {short_value(obs.skill)}, not a SkillInfo or None")
         holding = obs.holding if obs.holding is None or isinstance(obs.holding, str) else str(obs.holding)
         return Observation(
             float(obs.time), plain_conditions, plain_values, holding, objects, obs.skill, gripper
         )
+
+    def focus(self, conditions: AbstractSet[str], values: AbstractSet[str]) -> None:
+        """Which labels the tree reads (``Rbt.attach``): passed on to a world that
+        :class:`~rbt_cli.worlds.base.Focuses`; the conditions are checked in every :meth:`sense`."""
+        self._reads = frozenset(conditions)
+        if isinstance(self._world, Focuses):
+            self._world.focus(conditions, values)
 
     def step(self) -> None:
         self._world.step()

@@ -82,3 +82,37 @@ def test_the_registry_remembers_who_provided_each_world() -> None:
         "rail": str(PLUGIN),
     }
     assert {e.pattern: e.provider for e in registry.leaves.entries("action")}["handle priority"] == "built-in"
+
+
+FORGETFUL = f"""
+import importlib.util
+from dataclasses import replace
+from rbt_cli.plugin import Observation
+spec = importlib.util.spec_from_file_location("rail_world_base", {str(PLUGIN)!r})
+rail = importlib.util.module_from_spec(spec); spec.loader.exec_module(rail)
+
+class Forgetful(rail.RailWorld):
+    def sense(self):  # 'far home' is in the vocabulary, but never sensed
+        o = super().sense()
+        conditions = {{k: v for k, v in o.conditions.items() if k != "far home"}}
+        return replace(o, conditions=conditions)
+
+def register(registry):
+    registry.world(replace(rail.KIND, open=Forgetful))
+"""
+
+
+def test_a_condition_the_vocabulary_promises_and_sense_never_reports_is_the_world_s_fault(
+    scenario: Path, tmp_path: Path
+) -> None:
+    (tmp_path / "forgetful.py").write_text(FORGETFUL)
+    result = runner.invoke(
+        app, ["run", str(scenario), "-m", "rail", "--plugin", str(tmp_path / "forgetful.py"), "-f", "json"]
+    )
+    assert result.exit_code == 1, result.output
+    doc = json.loads(result.stdout)
+    assert doc["outcome"] == "failed" and doc["reason"] == "plugin"  # not "no progress" of a subtask
+    assert doc["message"] == (
+        f"plugin '{tmp_path / 'forgetful.py'}' failed in sense() at tick 1: its vocabulary promises "
+        "'far home', but sense() did not report it"
+    )
