@@ -19,6 +19,7 @@ of the run's wall time and real-time factor, as it does for snapshots.
 from __future__ import annotations
 
 import contextlib
+import os
 import struct
 import subprocess
 import tempfile
@@ -30,7 +31,7 @@ import numpy as np
 
 from rbt_cli.errors import Problem, RunError, UsageError
 from rbt_cli.events import Outcome, describe
-from rbt_cli.files import Staged
+from rbt_cli.files import Staged, open_output
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import TickRecord
 from rbt_cli.scenario.model import Scenario
@@ -316,12 +317,20 @@ class _Mp4Sink:
         self.out = Staged(path)  # ffmpeg writes here; close() renames it into place whole
         self.size = (width - width % 2, height - height % 2)  # yuv420p wants even sides
         w, h = self.size
+        # a FIFO or a device is opened here, never waited on (a FIFO nobody reads is an error), and gets
+        # a fragmented MP4, which needs no seeking back; a file gets the moov atom first (faststart)
+        self.fd = open_output(self.out.path) if self.out.in_place else -1
+        into, flags = (
+            (f"pipe:{self.fd}", "frag_keyframe+empty_moov")
+            if self.fd >= 0
+            else (str(self.out.path), "+faststart")
+        )
         command = [
             imageio_ffmpeg.get_ffmpeg_exe(),
             "-y", "-loglevel", "error", "-hide_banner",
             "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", f"{fps:g}", "-i", "-",
-            "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "23", "-movflags", "+faststart",
-            "-f", "mp4", str(self.out.path),
+            "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "23", "-movflags", flags,
+            "-f", "mp4", into,
         ]  # fmt: skip
         self.log = tempfile.TemporaryFile()  # noqa: SIM115 -- closed in close()
         try:
@@ -331,10 +340,13 @@ class _Mp4Sink:
                 stdout=subprocess.DEVNULL,
                 stderr=self.log,
                 start_new_session=True,  # Ctrl-C stops the run, not ffmpeg: the file is still finished
+                pass_fds=(self.fd,) if self.fd >= 0 else (),
             )
         except BaseException:
+            self._close_fd()
             self.out.abandon()
             raise
+        self._close_fd()  # ffmpeg has its own copy
         if self.process.stdin is None:  # Popen(stdin=PIPE) always gives one; for the type checker
             raise RunError(Problem(str(path), message="cannot open a pipe to ffmpeg"))
         self.stdin: IO[bytes] = self.process.stdin
@@ -348,6 +360,11 @@ class _Mp4Sink:
 
     def hold_last(self) -> None:
         pass
+
+    def _close_fd(self) -> None:
+        if self.fd >= 0:
+            os.close(self.fd)
+            self.fd = -1
 
     def _fail(self) -> None:
         """Raise what ffmpeg said; the half-written file is removed. Once: close() after a failed

@@ -274,3 +274,31 @@ def test_an_output_name_with_a_newline_is_printed_on_one_line(tmp_path: Path, tr
     r = _rbt("ltm", "export", str(db), str(folder))
     assert r.returncode == 0, r.stderr
     assert r.stdout == f"{tmp_path}/o\\x0aut: wrote 4 file(s) from {tmp_path}/d\\x0ab.sqlite\n"
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("name", ["v.gif", "v.mp4"])
+def test_a_video_into_a_fifo_nobody_reads_is_an_error_not_a_wait(tmp_path: Path, name: str) -> None:
+    if name.endswith(".mp4"):
+        pytest.importorskip("imageio_ffmpeg")
+    os.mkfifo(tmp_path / name)
+    r = _rbt("run", CASE1, "--max-ticks", "2", "--video", name, cwd=tmp_path)
+    assert r.returncode == 1, r.stderr
+    assert r.stderr.splitlines()[0] == f"error: {name}: cannot write the video: is a FIFO that nobody reads"
+    assert os.listdir(tmp_path) == [name]
+
+
+@pytest.mark.sim
+def test_an_mp4_into_a_fifo_someone_reads_is_a_playable_stream(tmp_path: Path) -> None:
+    pytest.importorskip("imageio_ffmpeg")
+    fifo = tmp_path / "v.mp4"
+    os.mkfifo(fifo)
+    reader = subprocess.Popen(["cat", str(fifo)], stdout=subprocess.PIPE)
+    try:
+        r = _rbt("run", CASE1, "--max-ticks", "3", "--video", str(fifo))
+        out, _ = reader.communicate(timeout=60)
+    finally:
+        reader.kill()
+    assert r.returncode == 1, r.stderr  # the tick budget: the goal is not reached in 3 ticks
+    assert "video" not in r.stderr
+    assert out[4:8] == b"ftyp" and len(out) > 1000  # a fragmented MP4: no seeking back into a pipe
