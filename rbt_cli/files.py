@@ -174,7 +174,7 @@ def open_output(target: Path, flags: int = 0) -> int:
     """A write descriptor of ``target`` (``flags`` added, e.g. ``O_CREAT``), opened without waiting:
     a FIFO nobody reads is refused at once (ENXIO, "is a FIFO that nobody reads"), never waited on
     forever; anything else is written as ``open()`` would (the descriptor is blocking again)."""
-    own = _own_descriptor(target)
+    own = _own_descriptor(destination(target))
     if own is not None:  # this process's stdout: the same open file, at its offset, in its mode (>>)
         return os.dup(own)
     try:

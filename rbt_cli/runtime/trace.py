@@ -43,7 +43,7 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 from rbt_cli.errors import Problem, RunError
-from rbt_cli.files import open_output
+from rbt_cli.files import destination, is_descriptor, open_output
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord
 from rbt_cli.scenario.model import Scenario
@@ -344,6 +344,7 @@ def _open_locked(path: Path) -> IO[str]:
         raise RunError(
             Problem(str(path), message="another run is writing this trace; give each its own")
         ) from None
-    with contextlib.suppress(OSError):  # a pipe or a device (/dev/stdout): nothing to truncate
-        os.ftruncate(fd, 0)
+    if not is_descriptor(destination(path)):  # /dev/stdout is written as it is open (>> appends)
+        with contextlib.suppress(OSError):  # a pipe or a device: nothing to truncate
+            os.ftruncate(fd, 0)
     return os.fdopen(fd, "w", encoding="utf-8")

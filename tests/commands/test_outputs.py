@@ -223,6 +223,19 @@ def test_show_and_report_write_dev_stdout_into_a_redirected_file(trace: Path, tm
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.txt", "page.html", "t.jsonl"]  # no temporary
 
 
+def test_a_trace_into_dev_stdout_appended_to_a_file_keeps_what_was_there(tmp_path: Path) -> None:
+    out = tmp_path / "out.txt"
+    out.write_text("kept\n")
+    with open(out, "a") as f:
+        r = subprocess.run(
+            [sys.executable, "-m", "rbt_cli", "run", CASE1, "-m", "instant", "--trace", "/dev/stdout", "-f",
+             "json"], stdout=f, stderr=subprocess.PIPE, text=True, cwd=ROOT, timeout=120,
+        )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    lines = out.read_text().splitlines()
+    assert lines[0] == "kept" and lines[1].startswith('{"record":"header"')
+
+
 def test_show_writes_dev_stdout_into_a_terminal() -> None:
     controller, terminal = pty.openpty()
     try:
