@@ -132,7 +132,7 @@ def show(
 
     bindings = parse_bindings(bind)
     # loaded before any output (a plugin's code is an input too), and only when needed: show stays fast
-    registry = registry_with(plugin) if plugin or fmt is ShowFormat.btcpp or scenario else None
+    registry = registry_with(plugin) if (plugin and output) or fmt is ShowFormat.btcpp else None
     refuse_overwrite(
         "--output", output, [*ltm, default_ltm() if not ltm else None, trace, scenario], registry
     )
@@ -178,15 +178,11 @@ def show(
                 *([f"-m {mode}"] if mode else []),
             ]
         )
-        _emit(
-            export_btcpp(
-                plan, command=command, patterns=_leaf_patterns(registry or registry_with(plugin), mode)
-            ).text,
-            output,
-        )
+        leaves = _leaf_patterns(registry or registry_with(plugin), mode)
+        _emit(export_btcpp(plan, command=command, patterns=leaves).text, output)
         return
     if fmt in (ShowFormat.dot, ShowFormat.svg, ShowFormat.png):
-        _picture(task, index, plan, bindings, fmt, output, trace, tick, scenario, ltms, registry)
+        _picture(task, index, plan, bindings, fmt, output, trace, tick, scenario, ltms, plugin)
         return
     import py_trees
 
@@ -253,7 +249,7 @@ def _picture(
     tick: int | None,
     scenario: Path | None,
     ltms: tuple[Path, ...],
-    registry: Registry | None,
+    plugins: list[str],
 ) -> None:
     from rbt_cli.interop.dot import Colouring, render, to_dot
 
@@ -262,9 +258,7 @@ def _picture(
         from rbt_cli.interop.statuses import read_tick, tick_view
 
         record = read_tick(trace, tick)
-        plans = (
-            _subtask_plans(scenario, ltms, registry or registry_with([])) if scenario is not None else None
-        )
+        plans = _subtask_plans(scenario, ltms, plugins) if scenario is not None else None
         view = tick_view(index, task, record, bindings=bindings, subtask_plans=plans)
         for w in view.warnings:
             err_console.print(f"[yellow]warning:[/] {w}", markup=True, highlight=False)
@@ -276,9 +270,10 @@ def _picture(
     _emit(render(text, "svg" if fmt is ShowFormat.svg else "png", source=task), output)
 
 
-def _subtask_plans(scenario: Path, ltms: tuple[Path, ...], registry: Registry) -> dict[str, Any]:
+def _subtask_plans(scenario: Path, ltms: tuple[Path, ...], plugins: list[str]) -> dict[str, Any]:
     """The plan of every subtask of ``scenario``, built the way ``rbt run`` builds them."""
     from rbt_cli.scenario import build_rbt, load_scenario
 
+    registry = registry_with(plugins)
     sc, index = load_scenario(scenario, registry, ltm_override=ltms)
     return {st.name: st.plan for st in build_rbt(sc, index, registry).subtasks}
