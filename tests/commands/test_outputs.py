@@ -315,3 +315,12 @@ def test_an_mp4_into_a_fifo_someone_reads_is_a_playable_stream(tmp_path: Path) -
     assert r.returncode == 1, r.stderr  # the tick budget: the goal is not reached in 3 ticks
     assert "video" not in r.stderr
     assert out[4:8] == b"ftyp" and len(out) > 1000  # a fragmented MP4: no seeking back into a pipe
+
+
+@pytest.mark.sim
+def test_a_snapshot_whose_name_is_a_fifo_nobody_reads_is_an_error_not_a_wait(tmp_path: Path) -> None:
+    (tmp_path / "shots").mkdir()
+    os.mkfifo(tmp_path / "shots" / "initial.png")
+    r = _rbt("run", CASE1, "--max-ticks", "2", "--snapshots", "shots", cwd=tmp_path)
+    assert r.returncode == 1, r.stderr
+    assert r.stderr.splitlines()[0] == "error: shots/initial.png: is a FIFO that nobody reads"
