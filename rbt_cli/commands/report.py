@@ -5,9 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from rich.markup import escape as markup_escape
 
-from rbt_cli.commands._common import err_console, guarded
+from rbt_cli.commands._common import err_console, guarded, plain
 from rbt_cli.errors import UsageError, escape
 from rbt_cli.files import is_special, is_stdout
 
@@ -98,9 +97,7 @@ def report(
     if output.suffix.lower() not in (".html", ".htm") and not (to_stdout or is_special(output)):
         notes.append(f"{output} does not end in .html: a browser may not open it as a page")
     for note in notes:
-        err_console.print(
-            f"[yellow]note:[/] {markup_escape(note)}", markup=True, highlight=False, emoji=False
-        )
+        err_console.print(f"[yellow]note:[/] {plain(note)}", markup=True, highlight=False, emoji=False)
     parts = [f"{page.ticks} ticks", f"{page.events} events"]
     parts.append("node statuses" if page.statuses else "no node statuses (record with --trace-statuses)")
     if page.frames:

@@ -279,6 +279,12 @@ def test_an_output_name_with_a_newline_is_printed_on_one_line(tmp_path: Path, tr
     r = _rbt("report", str(trace), "-o", str(name))
     assert r.returncode == 0, r.stderr
     assert r.stdout.startswith(f"wrote {tmp_path}/a\\x0ab.html (") and r.stdout.count("\n") == 1
+    r = _rbt("report", str(trace), "-o", str(tmp_path / "p\nage.txt"))
+    assert r.returncode == 0, r.stderr
+    assert (
+        r.stderr
+        == f"note: {tmp_path}/p\\x0aage.txt does not end in .html: a browser may not open it as a page\n"
+    )
     db = tmp_path / "d\nb.sqlite"
     r = _rbt("ltm", "import", str(ROOT / "ltm"), str(db))
     assert r.returncode == 0, r.stderr
