@@ -7,7 +7,7 @@ import json
 import sys
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
 
@@ -15,6 +15,9 @@ from rbt_cli.commands._common import err_console, guarded, refuse_overwrite, reg
 from rbt_cli.data import default_ltm
 from rbt_cli.errors import Problem, RbtError, UsageError
 from rbt_cli.files import write_atomic
+
+if TYPE_CHECKING:
+    from rbt_cli.registry import Registry
 
 
 class ShowFormat(str, Enum):
@@ -128,7 +131,11 @@ def show(
     from rbt_cli.tree.instantiate import Instantiator
 
     bindings = parse_bindings(bind)
-    refuse_overwrite("--output", output, [*ltm, default_ltm() if not ltm else None, trace, scenario, *plugin])
+    # loaded before any output (a plugin's code is an input too), and only when needed: show stays fast
+    registry = registry_with(plugin) if (plugin and output) or fmt is ShowFormat.btcpp else None
+    refuse_overwrite(
+        "--output", output, [*ltm, default_ltm() if not ltm else None, trace, scenario], registry
+    )
     if (trace is None) != (tick is None):
         raise UsageError("--trace and --tick go together: give both, e.g. --trace out/run.jsonl --tick 4")
     if trace is not None and fmt not in (ShowFormat.dot, ShowFormat.svg, ShowFormat.png):
@@ -171,7 +178,8 @@ def show(
                 *([f"-m {mode}"] if mode else []),
             ]
         )
-        _emit(export_btcpp(plan, command=command, patterns=_leaf_patterns(plugin, mode)).text, output)
+        leaves = _leaf_patterns(registry or registry_with(plugin), mode)
+        _emit(export_btcpp(plan, command=command, patterns=leaves).text, output)
         return
     if fmt in (ShowFormat.dot, ShowFormat.svg, ShowFormat.png):
         _picture(task, index, plan, bindings, fmt, output, trace, tick, scenario, ltms, plugin)
@@ -184,11 +192,10 @@ def show(
     _emit(f"{text}\n{plan.nodes} nodes{note}\n", output)
 
 
-def _leaf_patterns(plugins: list[str], mode: str | None) -> list[tuple[str, str]]:
+def _leaf_patterns(registry: Registry, mode: str | None) -> list[tuple[str, str]]:
     """The ``(kind, pattern)`` of every action and condition the registry and the world ``mode`` serve."""
     from rbt_cli.registry import patterns
 
-    registry = registry_with(plugins)
     world = registry.world_kind(mode or "sim").name
     return [(p.kind, p.pattern) for p in patterns(registry, world) if p.kind in ("action", "condition")]
 
