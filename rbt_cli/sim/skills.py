@@ -129,10 +129,6 @@ def _failed(reason: str, code: FailureReason) -> SkillStatus:
     return SkillStatus(SkillState.FAILED, reason, code)
 
 
-def _fmt(p: tuple[float, ...]) -> str:
-    return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
-
-
 class _ArmSkill:
     """What every skill shares: the lifecycle, timeouts, arm ownership and guarded moves."""
 
@@ -260,7 +256,8 @@ class _ArmSkill:
         if reachable(point, base):
             return None
         return _failed(
-            f"unreachable: {what} at {_fmt(point)} is {reach_problem(point, base)}", FailureReason.UNREACHABLE
+            f"unreachable: {what} at {geometry.fmt(point)} is {reach_problem(point, base)}",
+            FailureReason.UNREACHABLE,
         )
 
     def _stuck(self) -> str:
@@ -283,7 +280,7 @@ class _ArmSkill:
                 "physics rate"
             )
         )
-        return f"unreachable: the hand stayed {short * 100:.1f} cm short of {_fmt(goal)} ({why})"
+        return f"unreachable: the hand stayed {short * 100:.1f} cm short of {geometry.fmt(goal)} ({why})"
 
     def _travel_z(self, clearance: float = TRAVEL_CLEARANCE) -> float:
         """The grasp point's height for moving between places: ``clearance`` over the tallest thing on the
@@ -669,7 +666,7 @@ class PlaceOnSkill(_PutSkill):
         return super()._advance()
 
     def _missed(self, position: Vec3) -> str:
-        return f"{self._obj} settled at {_fmt(position)}, not on {self._params['b']}"
+        return f"{self._obj} settled at {geometry.fmt(position)}, not on {self._params['b']}"
 
 
 class PlaceInSkill(_PutSkill):
@@ -703,7 +700,7 @@ class PlaceInSkill(_PutSkill):
         return self._spot
 
     def _missed(self, position: Vec3) -> str:
-        return f"{self._obj} settled at {_fmt(position)}, outside {self._params['c']}"
+        return f"{self._obj} settled at {geometry.fmt(position)}, outside {self._params['c']}"
 
 
 class DropSkill(PlaceInSkill):
@@ -918,7 +915,7 @@ class PushSkill(_ArmSkill):
                 x, y, _ = s.position
                 d = math.dist((x, y), self._spot)
                 return self._fail(
-                    f"{self._obj} stopped at {_fmt(s.position)}, {d * 100:.1f} cm from its spot, "
+                    f"{self._obj} stopped at {geometry.fmt(s.position)}, {d * 100:.1f} cm from its spot, "
                     f"outside {self._region}",
                     FailureReason.MISPLACED,
                 )

@@ -131,10 +131,6 @@ class _Grasp:
 _NOTHING: frozenset[str] = frozenset()
 
 
-def _fmt3(p: Sequence[float]) -> str:
-    return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
-
-
 def _quat(yaw: float) -> Quat:
     return (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
 
@@ -439,8 +435,8 @@ class PandaWorld:
             if busy is not None:  # appearing inside it would throw both about: the run fails, saying so
                 other, at = busy
                 raise RunError(
-                    f"{kind} {b.name}: cannot put {b.name} at {_fmt3(to)}: '{other}' is there (at "
-                    f"{_fmt3(at)}); a {kind} needs a free spot at that moment"
+                    f"{kind} {b.name}: cannot put {b.name} at {geometry.fmt(to)}: '{other}' is there (at "
+                    f"{geometry.fmt(at)}); a {kind} needs a free spot at that moment"
                 )
             b.body = scene.make_object(p, o, to, o.yaw)
             self._names[b.body] = b.name

@@ -28,6 +28,11 @@ UNTILTED = 1e-12
 SPOT_STEP = 0.005
 
 
+def fmt(p: Sequence[float]) -> str:
+    """A point as messages spell it: ``[0.550, 0.220, 0.025]`` (mm)."""
+    return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
+
+
 def yaw_of(q: Quat) -> float:
     x, y, z, w = q
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))

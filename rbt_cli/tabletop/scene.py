@@ -16,6 +16,7 @@ import numpy as np
 from rbt_cli.errors import Problem
 from rbt_cli.tabletop import geometry
 from rbt_cli.tabletop.config import GRIPPER_START, WALL, ContainerConfig, TabletopConfig, TabletopObject
+from rbt_cli.tabletop.geometry import fmt
 from rbt_cli.tabletop.layout import random_layout, scatter
 from rbt_cli.tabletop.vocabulary import COLORS, HEIGHT_TOLERANCE
 from rbt_cli.worlds.base import Disturbance, Region, Vec3, WorldKind
@@ -39,10 +40,6 @@ def _rgba(v: Any) -> Rgba:
 def _color(v: Any, default: str) -> Rgba:
     v = default if v is None else v
     return COLORS[v] if isinstance(v, str) else _rgba(v)
-
-
-def fmt(p: tuple[float, ...]) -> str:
-    return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
 
 
 def draw_positions(

@@ -14,6 +14,7 @@ from rbt_cli.ltm.template import compile_pattern
 from rbt_cli.tabletop import geometry
 from rbt_cli.tabletop import vocabulary as tabletop
 from rbt_cli.tabletop.config import TabletopConfig, tabletop_config
+from rbt_cli.tabletop.geometry import fmt
 from rbt_cli.tabletop.scene import floor_under, resting_problem, spawn_overlaps
 from rbt_cli.tree.spec import SubtaskSpec
 from rbt_cli.worlds.base import Disturbance, Region, WorldConfig
@@ -418,7 +419,3 @@ def _on_cycles(
             )
         out.append(Problem(shown, subtasks[i].name, f"subtasks[{i}].post[{j}]", message))
     return found
-
-
-def fmt(p: Sequence[float]) -> str:
-    return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"

@@ -25,7 +25,8 @@ from rbt_cli.ltm.template import compile_pattern
 from rbt_cli.scenario.subtasks import listed
 from rbt_cli.tabletop import geometry, vocabulary
 from rbt_cli.tabletop.config import WALL, TabletopConfig, TabletopObject
-from rbt_cli.tabletop.scene import MAX_NAMED, Near, fmt, resting_problem, within
+from rbt_cli.tabletop.geometry import fmt
+from rbt_cli.tabletop.scene import MAX_NAMED, Near, resting_problem, within
 from rbt_cli.tabletop.subtasks import condition_problem
 from rbt_cli.tree.instantiate import Instantiator, PlanNode
 from rbt_cli.tree.spec import SubtaskSpec

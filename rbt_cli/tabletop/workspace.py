@@ -12,6 +12,7 @@ import math
 from rbt_cli.errors import Problem
 from rbt_cli.tabletop import places
 from rbt_cli.tabletop.config import WALL, TabletopConfig, tabletop_config
+from rbt_cli.tabletop.geometry import fmt
 from rbt_cli.tabletop.reach import reach_problem, reachable
 from rbt_cli.worlds.base import Vec3, WorldConfig
 
@@ -20,15 +21,11 @@ from rbt_cli.worlds.base import Vec3, WorldConfig
 FINGERTIPS = 0.013
 
 
-def _fmt(p: tuple[float, ...]) -> str:
-    return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
-
-
 def _beyond(point: Vec3, base: Vec3) -> str | None:
     why = reach_problem(point, base)
     if why is None:
         return None
-    return f"{_fmt(point)} is beyond the Panda's reach from its base at {_fmt(base)}: {why}"
+    return f"{fmt(point)} is beyond the Panda's reach from its base at {fmt(base)}: {why}"
 
 
 def problems(scene: WorldConfig) -> list[Problem]:
@@ -44,12 +41,12 @@ def problems(scene: WorldConfig) -> list[Problem]:
     low = config.table_height + FINGERTIPS
     if all(math.isfinite(v) for v in start) and start[2] < low:
         message = (
-            f"{_fmt(start)} is inside the table: z must be at least {low:.3f} (table_height + "
+            f"{fmt(start)} is inside the table: z must be at least {low:.3f} (table_height + "
             f"{FINGERTIPS:.3f} m: the fingertips reach 1.1 cm below the grasp point)"
         )
         problems.append(Problem("", "", "gripper_start", message))
     elif not reachable(config.gripper_start, base):
-        message = f"{_fmt(config.gripper_start)} is beyond the Panda's reach from its base at {_fmt(base)}"
+        message = f"{fmt(config.gripper_start)} is beyond the Panda's reach from its base at {fmt(base)}"
         why = reach_problem(config.gripper_start, base)
         problems.append(Problem("", "", "gripper_start", f"{message}: {why}"))
     for i, o in enumerate(config.objects):
