@@ -205,8 +205,9 @@ def sweep(
         check_target(plot)
     job = SweepJob(str(scenario), kind.name, tuple(plugin), tuple(str(p) for p in ltm), max_ticks)
     target = out or Path(f"{scenario.stem}.sweep.sqlite")
-    refuse_overwrite("--out", target, [scenario, *ltm])
-    refuse_overwrite("--plot", plot, [scenario, *ltm, target])
+    inputs: list[str | Path] = [scenario, *ltm, *registry.plugin_files.values()]  # plugins are inputs
+    refuse_overwrite("--out", target, inputs)
+    refuse_overwrite("--plot", plot, [*inputs, target])
     options = SweepOptions(
         target, resume, "dask" if executor is ExecutorChoice.dask else "local", jobs, scheduler
     )
@@ -214,13 +215,10 @@ def sweep(
         doc = run_sweep(job, seed_range, options, progress)
     if plot is not None:
         from rbt_cli.sweep.plot import plot as write_plot
-        from rbt_cli.sweep.store import ResultsStore
+        from rbt_cli.sweep.store import read_results
 
-        store = ResultsStore(target, {"fingerprint": job.fingerprint()}, resume=True)
-        try:
-            write_plot(doc, store.rows(seed_range), plot)
-        finally:
-            store.close()
+        rows = [r for r in read_results(target).rows if r["seed"] in seed_range]
+        write_plot(doc, rows, plot)
     if output is SweepFormat.json:
         echo_json(json.dumps(doc, indent=2, ensure_ascii=False))
     else:

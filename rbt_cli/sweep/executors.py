@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import contextlib
 import logging
-from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Literal
 
@@ -38,7 +38,7 @@ def _ignore_sigint() -> None:
 
 def run_tasks(
     fn: Callable[[Any], Any],
-    tasks: Sequence[Any],
+    tasks: Iterable[Any],
     on_result: OnResult,
     *,
     executor: ExecutorName = "local",
@@ -48,7 +48,8 @@ def run_tasks(
 ) -> None:
     """``on_result(task, fn(task))`` for every task. ``jobs``: worker processes (local, or the
     LocalCluster's workers); ``scheduler``: a running Dask scheduler (``tcp://HOST:8786``). ``warm``:
-    run once in every worker process before its first task (loading what every task needs)."""
+    run once in every worker process before its first task (loading what every task needs).
+    ``tasks`` is taken one by one, a few ahead of the workers (never listed: it may be endless)."""
     if executor == "dask":
         _dask(fn, tasks, on_result, jobs, scheduler, warm)
     elif jobs <= 1:
@@ -66,38 +67,65 @@ def _initialise(warm: Callable[[], Any] | None) -> None:
         warm()
 
 
+#: tasks handed to the local pool per worker ahead of their results: each worker has its next run
+#: queued while the parent writes a result, and no more
+LOCAL_AHEAD = 2
+
+
 def _local(
     fn: Callable[[Any], Any],
-    tasks: Sequence[Any],
+    tasks: Iterable[Any],
     on_result: OnResult,
     jobs: int,
     warm: Callable[[], Any] | None,
 ) -> None:
-    pending = list(range(len(tasks)))
+    queue = iter(tasks)
+    again: list[Any] = []  # the tasks of a broken pool that have no result
     for _ in range(LOCAL_RESTARTS + 1):
         pool = ProcessPoolExecutor(max_workers=jobs, initializer=_initialise, initargs=(warm,))
-        futures: dict[Future[Any], int] = {pool.submit(fn, tasks[i]): i for i in pending}
+        running: dict[Future[Any], Any] = {}
         broken = False
         try:
-            for fut in as_completed(futures):
-                i = futures[fut]
-                try:
-                    value = fut.result()
-                except BrokenProcessPool:
-                    broken = True  # a worker died: the tasks without a result go to a new pool
+            while True:
+                while len(running) < jobs * LOCAL_AHEAD:
+                    task = again.pop(0) if again else next(queue, _END)
+                    if task is _END:
+                        break
+                    try:
+                        running[pool.submit(fn, task)] = task
+                    except BrokenProcessPool:
+                        again.insert(0, task)
+                        broken = True
+                        break
+                if broken or not running:
                     break
-                on_result(tasks[i], value)
-                pending.remove(i)
+                finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    try:
+                        value = fut.result()
+                    except BrokenProcessPool:
+                        broken = True  # a worker died: the tasks without a result go to a new pool
+                        continue
+                    on_result(running.pop(fut), value)
+                if broken:
+                    break
         except KeyboardInterrupt:  # Ctrl-C, SIGTERM, SIGHUP: drop the queued runs, end the running ones
             pool.shutdown(wait=False, cancel_futures=True)
             for process in list((getattr(pool, "_processes", None) or {}).values()):
                 with contextlib.suppress(OSError, AttributeError):
                     process.terminate()  # no worker outlives the sweep (a cut-short run is no result)
             raise
+        again[:0] = list(running.values())
         pool.shutdown(wait=not broken, cancel_futures=broken)
-        if not pending:
+        if not broken:
             return
-    raise RunError(f"worker processes kept dying: {len(pending)} runs could not be carried out")
+    raise RunError(
+        f"worker processes kept dying ({LOCAL_RESTARTS + 1} pools): {len(again)} runs under way had no "
+        "result, and the rest were not started"
+    )
+
+
+_END = object()
 
 
 def require(executor: ExecutorName) -> None:
@@ -112,27 +140,94 @@ def require(executor: ExecutorName) -> None:
             ) from None
 
 
+#: tasks handed to Dask ahead of their results: enough to keep a cluster of hundreds of workers busy,
+#: few enough that a range of billions of seeds is never submitted at once
+DASK_AHEAD = 1000
+#: how often (s) the Dask executor looks whether a stop signal came while it waits for results
+_POLL_S = 0.2
+
+
+@contextlib.contextmanager
+def _deferred_signals() -> Iterator[list[int]]:
+    """Ctrl-C, SIGTERM and SIGHUP recorded, not raised, while Dask code runs: raised in the middle of
+    its event loop or of a LocalCluster's start, they leave its tasks failing and its loggers printing
+    tracebacks (``CommClosedError``); the executor looks at the list between results, stops cleanly,
+    and raises :class:`~rbt_cli.errors.Interrupted` itself. An inherited "ignore" stays."""
+    import signal
+    import threading
+
+    from rbt_cli.errors import note_signal
+
+    came: list[int] = []
+    previous: dict[int, Any] = {}
+
+    def record(signum: int, frame: Any) -> None:
+        note_signal(signum)
+        came.append(signum)  # nothing else here: a lock taken in a signal handler can deadlock
+
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            if signal.getsignal(sig) is not signal.SIG_IGN:
+                previous[sig] = signal.signal(sig, record)
+    try:
+        yield came
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
+def _quiet_dask() -> None:
+    """Dask's loggers (and asyncio's, whose tasks it leaves failing) silenced for good: after a stop,
+    its shutdown has nothing the user needs (what finished is said by the sweep)."""
+    for name in ("distributed", "asyncio", "tornado"):
+        logging.getLogger(name).disabled = True
+
+
 def _dask(
     fn: Callable[[Any], Any],
-    tasks: Sequence[Any],
+    tasks: Iterable[Any],
     on_result: OnResult,
     jobs: int,
     scheduler: str | None,
     warm: Callable[[], Any] | None,
 ) -> None:
     require("dask")
-    from distributed import Client
+    from rbt_cli.errors import Interrupted
 
-    cluster = None
-    try:
-        if scheduler is None:
-            cluster = local_cluster(jobs)
-            client = Client(cluster)
-        else:
-            client = Client(scheduler, timeout=30)
-    except OSError as e:
-        raise RunError(f"cannot reach the Dask scheduler {scheduler or '(local)'}: {e}") from None
-    _submit_all(client, fn, tasks, on_result, warm, cluster)
+    with _deferred_signals() as came:
+        client = cluster = None
+        try:
+            from distributed import Client
+
+            try:
+                if scheduler is None:
+                    cluster = local_cluster(jobs)
+                    client = Client(cluster)
+                else:
+                    client = Client(scheduler, timeout=30)
+            except OSError as e:
+                if not came:
+                    raise RunError(f"cannot reach the Dask scheduler {scheduler or '(local)'}: {e}") from None
+            except Exception:
+                if not came:
+                    raise
+            if client is not None and not came:
+                _submit_all(client, fn, tasks, on_result, warm, came)
+        except Exception:
+            if not came:  # a failure of Dask's after a stop is the stop's doing: not said
+                raise
+        finally:
+            if came:
+                _quiet_dask()
+            for closing in (client, cluster):
+                if closing is not None:
+                    try:
+                        closing.close()
+                    except Exception:
+                        if not came:
+                            raise
+    if came:
+        raise Interrupted(came[0])
 
 
 def local_cluster(workers: int) -> Any:
@@ -152,24 +247,44 @@ def local_cluster(workers: int) -> Any:
 def _submit_all(
     client: Any,
     fn: Callable[[Any], Any],
-    tasks: Sequence[Any],
+    tasks: Iterable[Any],
     on_result: OnResult,
     warm: Callable[[], Any] | None,
-    cluster: Any,
+    came: list[int],
 ) -> None:
-    from distributed import as_completed as dask_completed
+    """Keep :data:`DASK_AHEAD` tasks submitted, hand each result on as it arrives; return early (the
+    submitted tasks cancelled) when a stop signal came."""
+    import collections
+    import threading
+
+    if warm is not None:
+        client.run(warm)  # every worker there now; one that joins later warms on its first task
+    if came:
+        return
+    queue = iter(tasks)
+    running: dict[Any, Any] = {}
+    finished: collections.deque[Any] = collections.deque()
+    wake = threading.Event()
+
+    def on_done(fut: Any) -> None:  # in Dask's thread
+        finished.append(fut)
+        wake.set()
 
     try:
-        if warm is not None:
-            client.run(warm)  # every worker there now; one that joins later warms on its first task
-        futures = {client.submit(fn, t, pure=False, retries=2): i for i, t in enumerate(tasks)}
-        try:
-            for fut in dask_completed(futures):
-                on_result(tasks[futures[fut]], fut.result())
-        except KeyboardInterrupt:
-            client.cancel(list(futures))
-            raise
+        while not came:
+            while len(running) < DASK_AHEAD and (task := next(queue, _END)) is not _END:
+                fut = client.submit(fn, task, pure=False, retries=2)
+                running[fut] = task
+                fut.add_done_callback(on_done)
+            if not running:
+                return
+            wake.wait(_POLL_S)
+            wake.clear()
+            while finished and not came:
+                fut = finished.popleft()
+                task = running.pop(fut)
+                on_result(task, fut.result())
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        if came and running:
+            with contextlib.suppress(Exception):
+                client.cancel(list(running))

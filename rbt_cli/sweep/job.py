@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import time
 from dataclasses import dataclass
 from functools import cache
@@ -26,29 +27,57 @@ class SweepJob:
     ltm: tuple[str, ...] = ()
     max_ticks: int | None = None
 
-    def fingerprint(self) -> str:
-        """What makes results comparable: the scenario file's bytes, the world kind, the plugins, the
-        LTMs named and the tick budget. A results file of another fingerprint is refused."""
-        try:
-            data = Path(self.scenario).read_bytes()
-        except OSError as e:
-            raise ScenarioError(Problem(self.scenario, message=f"cannot be read: {e.strerror}")) from None
-        h = hashlib.sha256(data)
-        h.update(json.dumps([self.kind, self.plugins, self.ltm, self.max_ticks]).encode())
-        return h.hexdigest()
+
+def _sha256(path: str | os.PathLike[str]) -> str:
+    h = hashlib.sha256()
+    try:
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+    except OSError as e:
+        raise ScenarioError(Problem(str(path), message=f"cannot be read: {e.strerror}")) from None
+    return h.hexdigest()
+
+
+def inputs(job: SweepJob) -> list[list[str]]:
+    """What makes the results of ``job`` comparable, as ``[what, key, shown, sha256]``: the scenario
+    file's bytes, every LTM file's (a folder's JSON files, an SQLite LTM's documents), every plugin
+    file's (a package plugin: its every ``.py`` file), and the tick budget (``what`` "setting", the
+    value in place of a digest). ``key`` is what stays the same from another folder (a resolved path)."""
+    from rbt_cli.ltm.loader import open_source, resolve
+
+    registry, _, ltm = _prepared(job)
+    out = [["scenario", os.path.realpath(job.scenario), job.scenario, _sha256(job.scenario)]]
+    for given in ltm:
+        for doc in open_source(resolve(given)).documents():
+            data = doc.data if doc.data is not None else b""
+            key = os.path.join(os.path.realpath(resolve(given)), os.path.basename(doc.name))
+            out.append(["LTM file", key, doc.name, hashlib.sha256(data).hexdigest()])
+    for where in sorted(set(registry.plugin_files.values())):
+        files = sorted(Path(where).rglob("*.py")) if Path(where).is_dir() else [Path(where)]
+        for file in files:
+            out.append(["plugin file", str(file), str(file), _sha256(file)])
+    budget = "none" if job.max_ticks is None else str(job.max_ticks)
+    out.append(["setting", "max_ticks", "the tick budget (--max-ticks)", budget])
+    return out
+
+
+def fingerprint(entries: list[list[str]], kind: str) -> str:
+    """One digest of :func:`inputs` and the world kind: equal digests, comparable results."""
+    return hashlib.sha256(json.dumps([kind, entries]).encode()).hexdigest()
 
 
 @cache
-def _prepared(job: SweepJob) -> tuple[Any, Any]:
-    """The registry and the LTM index of ``job``, once per process."""
+def _prepared(job: SweepJob) -> tuple[Any, Any, tuple[Path, ...]]:
+    """The registry, the LTM index and the LTM paths of ``job``, once per process."""
     from rbt_cli.registry import make_registry
     from rbt_cli.scenario import check_scenario
 
     registry = make_registry(job.plugins)
     report = check_scenario(job.scenario, registry, kind=job.kind, ltm_override=job.ltm)
-    if report.errors or report.index is None:
+    if report.errors or report.index is None or report.scenario is None:
         raise ScenarioError(report.errors or [Problem(job.scenario, message="invalid scenario")])
-    return registry, report.index
+    return registry, report.index, report.scenario.ltm
 
 
 def warm(job: SweepJob) -> None:
@@ -57,7 +86,7 @@ def warm(job: SweepJob) -> None:
     from rbt_cli.runtime import open_world
     from rbt_cli.scenario import load_scenario
 
-    registry, index = _prepared(job)
+    registry, index, _ = _prepared(job)
     try:
         sc, _ = load_scenario(job.scenario, registry, kind=job.kind, ltm_override=job.ltm, index=index)
         open_world(sc, registry).close()
@@ -71,7 +100,7 @@ def run_seed(job: SweepJob, seed: int) -> dict[str, Any]:
     from rbt_cli.runtime import RunOptions, run_scenario
     from rbt_cli.scenario import load_scenario
 
-    registry, index = _prepared(job)
+    registry, index, _ = _prepared(job)
     t0 = time.perf_counter()
     try:
         sc, _ = load_scenario(

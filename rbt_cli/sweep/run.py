@@ -4,6 +4,7 @@ finishes, and summarise every seed of the range from the file."""
 from __future__ import annotations
 
 import functools
+import json
 import shlex
 import signal
 from collections.abc import Callable
@@ -14,7 +15,7 @@ from typing import Any
 from rbt_cli.errors import UsageError
 from rbt_cli.sweep import stats
 from rbt_cli.sweep.executors import ExecutorName, require, run_tasks
-from rbt_cli.sweep.job import SweepJob, run_seed, warm
+from rbt_cli.sweep.job import SweepJob, fingerprint, inputs, run_seed, warm
 from rbt_cli.sweep.store import ResultsStore
 
 FORMAT_VERSION = 1
@@ -22,16 +23,32 @@ FORMAT_VERSION = 1
 Progress = Callable[[int, int, int], None]
 
 
+#: the largest seed: what a scenario's ``world.seed`` and ``rbt run --seed`` take (a row's seed must
+#: reproduce with rbt run), well inside what SQLite stores (signed 64-bit)
+MAX_SEED = 2**32 - 1
+_BOUND = f"a seed is at most {MAX_SEED} (2^32-1, what rbt run --seed takes)"
+
+
 def parse_seeds(text: str) -> range:
-    """``"A:B"`` (half-open, as Python ranges) or ``"N"`` (``0:N``)."""
+    """``"A:B"`` (half-open, as Python ranges) or ``"N"`` (``0:N``), seeds 0 to :data:`MAX_SEED`. A
+    range, never a list: a sweep takes its seeds one by one."""
     start, sep, stop = text.partition(":")
+    if len(text) > 40:  # no int() of a 5000-digit number (Python refuses it, after the work)
+        raise UsageError(f"--seeds {text[:30]}…: {_BOUND}")
     try:
         seeds = range(int(start), int(stop)) if sep else range(int(text))
     except ValueError:
         raise UsageError(f"--seeds takes N or A:B (half-open, e.g. 0:100), got '{text}'") from None
-    if not seeds or seeds.start < 0:
+    if seeds.start >= seeds.stop or seeds.start < 0:
         raise UsageError(f"--seeds {text} holds no seed: give N >= 1, or A:B with 0 <= A < B")
+    if seeds.stop - 1 > MAX_SEED:
+        raise UsageError(f"--seeds {text}: {_BOUND}")
     return seeds
+
+
+def count(seeds: range) -> int:
+    """How many seeds ``seeds`` holds (``len()`` fails beyond 2^63)."""
+    return max(0, seeds.stop - seeds.start)
 
 
 def _task(arg: tuple[SweepJob, int]) -> dict[str, Any]:
@@ -68,19 +85,23 @@ def run_sweep(
     from rbt_cli import __version__
 
     require(options.executor)  # before the results file is made
+    entries = inputs(job)
     meta = {
         "scenario": job.scenario,
         "kind": job.kind,
-        "fingerprint": job.fingerprint(),
+        "fingerprint": fingerprint(entries, job.kind),
+        "inputs": json.dumps(entries),
         "rbt_version": __version__,
     }
     store = ResultsStore(options.out, meta, resume=options.resume)
     try:
-        done = store.done() & set(seeds)
-        todo = [s for s in seeds if s not in done]
-        finished, succeeded = len(done), sum(1 for r in store.rows(done) if r["goal_reached"])
+        held = store.rows(seeds)
+        done = {r["seed"] for r in held}
+        todo = ((job, s) for s in seeds if s not in done)  # one by one: a range of 4e9 seeds is no list
+        total = count(seeds)
+        finished, succeeded = len(done), sum(1 for r in held if r["goal_reached"])
         if progress is not None:
-            progress(finished, len(seeds), succeeded)
+            progress(finished, total, succeeded)
 
         def on_result(task: tuple[SweepJob, int], row: dict[str, Any]) -> None:
             nonlocal finished, succeeded
@@ -88,18 +109,18 @@ def run_sweep(
             finished += 1
             succeeded += bool(row["goal_reached"])
             if progress is not None:
-                progress(finished, len(seeds), succeeded)
+                progress(finished, total, succeeded)
 
         signum: int | None = None  # what stopped it: Ctrl-C, or SIGTERM/SIGHUP (the CLI's handler, or
         try:  # a run's own, whose interrupted result the job turns into errors.Interrupted)
             run_tasks(
                 _task,
-                [(job, s) for s in todo],
+                todo,
                 on_result,
                 executor=options.executor,
                 jobs=options.jobs,
                 scheduler=options.scheduler,
-                warm=functools.partial(warm, job) if todo else None,
+                warm=functools.partial(warm, job) if finished < total else None,
             )
         except KeyboardInterrupt as e:  # what finished is in the file; say what is there
             signum = getattr(e, "signum", None) or signal.SIGINT
@@ -119,12 +140,12 @@ def report(
         "format_version": FORMAT_VERSION,
         "scenario": job.scenario,
         "mode": job.kind,
-        "seeds": {"start": seeds.start, "stop": seeds.stop, "count": len(seeds)},
+        "seeds": {"start": seeds.start, "stop": seeds.stop, "count": count(seeds)},
         "results": str(options.out),
         "executor": options.executor,
         "jobs": options.jobs,
         "ran": ran,
         "resumed": resumed,
-        "complete": len(rows) == len(seeds),
+        "complete": len(rows) == count(seeds),
         **stats.summarize(rows, reproduce_command(job)),
     }

@@ -104,12 +104,15 @@ def test_a_results_file_of_another_sweep_is_refused(tmp_path: Path) -> None:
     result = sweep(case1, "-m", "instant", "--seeds", "2", "--out", str(out), "--resume")
     assert result.exit_code == 1
     assert result.stderr.strip() == (
-        f"error: {out}: holds the results of another sweep ({CASE2}, mode instant, or the scenario file "
-        "changed since): choose another --out"
+        f"error: {out}: holds the results of another sweep ({CASE2}, mode instant): choose another --out"
     )
     (tmp_path / "junk.sqlite").write_text("not a database")
     result = sweep(CASE2, "-m", "instant", "--seeds", "2", "--out", str(tmp_path / "junk.sqlite"), "--resume")
-    assert result.exit_code == 1 and "is not an rbt sweep results file" in result.stderr
+    assert result.exit_code == 1
+    assert result.stderr == (
+        f"error: {tmp_path / 'junk.sqlite'}: is not an SQLite file, so not an rbt sweep results file: "
+        "choose another --out\n"
+    )
 
 
 def test_ctrl_c_keeps_every_finished_run_and_resume_finishes_the_sweep(
