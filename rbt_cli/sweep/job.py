@@ -63,8 +63,10 @@ def inputs(job: SweepJob) -> list[list[str]]:
 
 
 def fingerprint(entries: list[list[str]], kind: str) -> str:
-    """One digest of :func:`inputs` and the world kind: equal digests, comparable results."""
-    return hashlib.sha256(json.dumps([kind, entries]).encode()).hexdigest()
+    """One digest of :func:`inputs` and the world kind: equal digests, comparable results (whatever
+    names the files were given)."""
+    what = [[e[0], e[1], e[3]] for e in entries]
+    return hashlib.sha256(json.dumps([kind, what]).encode()).hexdigest()
 
 
 @cache

@@ -76,6 +76,12 @@ _TABLES: dict[str, dict[str, tuple[str, bool]]] = {
         "finished_at": ("TEXT", False),
     },
 }
+#: the CREATE TABLE statements of _SCHEMA as SQLite keeps them, whitespace collapsed
+_DEFINITIONS = {
+    sql.split("(")[0].split()[-1]: " ".join(sql.replace("IF NOT EXISTS ", "").split())
+    for sql in _SCHEMA.strip().split(";")
+    if sql.strip()
+}
 _META_KEYS = ("format", "format_version", "scenario", "kind", "fingerprint", "inputs", "rbt_version")
 _OUTCOMES = frozenset(o.value for o in Outcome if o is not Outcome.INTERRUPTED) | {"error"}
 _REASONS = frozenset(r.value for r in FailureReason)
@@ -183,12 +189,12 @@ def _check_schema(db: sqlite3.Connection, path: Path) -> None:
     trigger (it would run on every write), no view, no virtual or other table."""
     problems = _Problems(path)
     objects = db.execute("SELECT type, name, tbl_name, sql FROM sqlite_master ORDER BY type, name").fetchall()
-    tables = set()
+    tables: dict[str, str] = {}
     for kind, name, table, sql in objects:
         kind, name, table, sql = _text(kind), _text(name), _text(table), _text(sql or b"")
         where = f"{kind} {short_value(name)}"
         if kind == "table" and name in _TABLES and sql.upper().startswith("CREATE TABLE"):
-            tables.add(name)
+            tables[name] = " ".join(sql.split())
         elif (kind == "index" and table in _TABLES) or (kind == "table" and name.startswith("sqlite_")):
             continue  # an index of a user's, SQLite's own tables (sqlite_stat1 of ANALYZE)
         elif kind == "trigger":
@@ -214,6 +220,8 @@ def _check_schema(db: sqlite3.Connection, path: Path) -> None:
                 problems.add(where, "allows NULL (a results file's is NOT NULL)")
         for column in sorted(set(found) - set(columns)):
             problems.add(f"table {table}, column {short_value(column)}", "is not a column of a results file")
+        if not problems.found and tables[table] != _DEFINITIONS[table]:  # a CHECK, a default, STRICT...
+            problems.add(f"table {table}", "is not defined as a results file's (its constraints differ)")
     problems.raise_any()
 
 
@@ -222,7 +230,7 @@ def _read_meta(db: sqlite3.Connection, path: Path) -> dict[str, str]:
     meta: dict[str, str] = {}
     for kind, key, value in db.execute("SELECT typeof(value), key, value FROM meta"):
         if not isinstance(key, bytes):
-            problems.add(f"table meta, key {short_value(key)}", "a key is text")
+            problems.add(f"table meta, key {'NULL' if key is None else short_value(key)}", "a key is text")
             continue
         where = f"table meta, key {short_value(_text(key))}"
         if _text(kind) != "text":
@@ -347,7 +355,7 @@ def check_same_sweep(path: Path, theirs: dict[str, str], ours: dict[str, str]) -
     ``ours`` would not mix: another scenario or world kind, or an input file whose contents changed,
     appeared or went since the results were started, or another tick budget (each one said)."""
     shown = str(path)
-    if theirs["fingerprint"] == ours["fingerprint"]:
+    if theirs["fingerprint"] == ours["fingerprint"] and theirs["kind"] == ours["kind"]:
         return
     old = {key: (what, seen, digest) for what, key, seen, digest in _inputs(theirs["inputs"]) or []}
     new = {key: (what, seen, digest) for what, key, seen, digest in _inputs(ours["inputs"]) or []}
