@@ -191,41 +191,36 @@ def _dask(
     scheduler: str | None,
     warm: Callable[[], Any] | None,
 ) -> None:
-    require("dask")
     from rbt_cli.errors import Interrupted
 
     with _deferred_signals() as came:
         client = cluster = None
+        failed = False
         try:
-            from distributed import Client
+            require("dask")
+            from distributed import Client  # a second or more: a signal then is deferred too
 
             try:
-                if scheduler is None:
-                    cluster = local_cluster(jobs)
-                    client = Client(cluster)
-                else:
-                    client = Client(scheduler, timeout=30)
+                cluster = local_cluster(jobs) if scheduler is None else None
+                client = Client(cluster) if cluster is not None else Client(scheduler, timeout=30)
             except OSError as e:
-                if not came:
-                    raise RunError(f"cannot reach the Dask scheduler {scheduler or '(local)'}: {e}") from None
-            except Exception:
-                if not came:
-                    raise
-            if client is not None and not came:
+                raise RunError(f"cannot reach the Dask scheduler {scheduler or '(local)'}: {e}") from None
+            if not came:
                 _submit_all(client, fn, tasks, on_result, warm, came)
-        except Exception:
+        except BaseException:
+            failed = True
             if not came:  # a failure of Dask's after a stop is the stop's doing: not said
                 raise
         finally:
             if came:
                 _quiet_dask()
             for closing in (client, cluster):
-                if closing is not None:
-                    try:
+                try:
+                    if closing is not None:
                         closing.close()
-                    except Exception:
-                        if not came:
-                            raise
+                except Exception:
+                    if not (came or failed):  # never hides the error that ended it
+                        raise
     if came:
         raise Interrupted(came[0])
 

@@ -420,16 +420,29 @@ class ResultsStore:
                 self._rows = {r["seed"]: r for r in found.rows}
             self.db = sqlite3.connect(path, isolation_level=None)
             self.db.execute("PRAGMA trusted_schema = OFF")
-            if fresh:
-                self.db.executescript(_SCHEMA)
+            if fresh:  # one transaction: a file is a results file whole, or empty
                 rows = [("format", FORMAT), ("format_version", str(FORMAT_VERSION)), *meta.items()]
+                self.db.execute("BEGIN IMMEDIATE")
+                for statement in _SCHEMA.strip().split(";"):
+                    if statement.strip():
+                        self.db.execute(statement)
                 self.db.executemany("INSERT INTO meta VALUES (?, ?)", rows)
-        except sqlite3.DatabaseError as e:
-            self._close_lock()
-            raise _refuse(path, f"is not an rbt sweep results file ({e})") from None
-        except BaseException:
-            self._close_lock()
+                self.db.execute("COMMIT")
+        except BaseException as e:
+            self._abandon(made=not existed)
+            if isinstance(e, sqlite3.DatabaseError):
+                raise _refuse(path, f"cannot be made a results file ({e})") from None
             raise
+
+    def _abandon(self, *, made: bool) -> None:
+        """Undo an open that failed (a signal too): the lock let go, a file this call made removed."""
+        db = getattr(self, "db", None)
+        if db is not None:
+            db.close()
+        self._close_lock()
+        if made:
+            for suffix in ("", "-journal"):
+                Path(f"{self.path}{suffix}").unlink(missing_ok=True)
 
     def _close_lock(self) -> None:
         if self._lock is not None:

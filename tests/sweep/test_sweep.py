@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import multiprocessing
 import os
@@ -36,6 +37,14 @@ def rows(path: Path) -> list[dict[str, Any]]:
     with sqlite3.connect(path) as db:
         db.row_factory = sqlite3.Row
         return [dict(r) for r in db.execute("SELECT * FROM runs ORDER BY seed")]
+
+
+def rows_or_none(path: Path) -> list[dict[str, Any]] | None:
+    """The rows, or None while the file is being made."""
+    try:
+        return rows(path)
+    except sqlite3.Error:
+        return None
 
 
 def sweep(*args: str) -> Any:
@@ -251,3 +260,42 @@ def test_a_worker_loads_the_ltm_once_for_all_its_seeds(
     monkeypatch.setattr("rbt_cli.scenario.check.check_ltms", lambda paths: calls.append(paths) or real(paths))
     doc = run_sweep(SweepJob(CASE2, "instant"), range(5), SweepOptions(tmp_path / "r.sqlite"))
     assert doc["runs"] == 5 and len(calls) == 1
+
+
+@pytest.mark.parametrize("when", ["while the cluster starts", "while runs are under way"])
+def test_sigterm_stops_a_dask_sweep_with_rbts_message_only_and_leaves_no_process(
+    tmp_path: Path, default_signals: Any, when: str
+) -> None:
+    pytest.importorskip("distributed")
+    psutil = pytest.importorskip("psutil")
+    out = tmp_path / "r.sqlite"
+    args = [CASE2, "-m", "instant", "--seeds", "40", "--out", str(out), "--plugin", SLOW, "--max-ticks", "5"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rbt_cli", "sweep", *args, "-e", "dask", "--jobs", "2"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_signals,
+    )  # fmt: skip
+    seen: set[int] = set()
+
+    def note_children() -> None:
+        with contextlib.suppress(psutil.Error):
+            seen.update(c.pid for c in psutil.Process(proc.pid).children(recursive=True))
+
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:  # the file is made before the cluster; rows come after it
+        time.sleep(0.05)
+        note_children()
+        made = out.exists() and out.stat().st_size and rows_or_none(out) is not None
+        if made and (when == "while the cluster starts" or len(rows(out)) >= 2):
+            break
+    proc.send_signal(signal.SIGTERM)
+    while proc.poll() is None and time.monotonic() < deadline:
+        note_children()
+        time.sleep(0.05)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    kept = len(rows(out))
+    assert err == f"interrupted: {kept} of 40 runs are in {out}; --resume finishes it\n"
+    gone = time.monotonic() + 10
+    while time.monotonic() < gone and any(psutil.pid_exists(p) for p in seen):
+        time.sleep(0.1)
+    assert [p for p in seen if psutil.pid_exists(p)] == []  # the scheduler's nannies and workers ended too
