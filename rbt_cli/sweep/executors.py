@@ -232,10 +232,12 @@ def local_cluster(workers: int) -> Any:
     import dask
     from distributed import LocalCluster
 
+    # the scheduler's HTTP server (no dashboard) on a free port of this host only: its default, 8787 on
+    # every interface, taken by another cluster, is a UserWarning on rbt's stderr
     with dask.config.set({"distributed.worker.profile.enabled": False}):
         return LocalCluster(
             n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-            silence_logs=logging.ERROR,
+            silence_logs=logging.ERROR, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
         )  # fmt: skip
 
 
