@@ -28,7 +28,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from rbt_cli.errors import LtmError, Problem
+from rbt_cli.errors import LtmError, Problem, short_value
 from rbt_cli.ltm.source import MAX_FILE_BYTES, Document, FolderSource, display_folder
 
 SCHEMA_VERSION = 1
@@ -80,8 +80,9 @@ class SqliteSource:
         out: list[Document] = []
         for name, body in rows:
             shown = f"{self._name}/{name}"
-            if not isinstance(body, bytes):
-                out.append(Document(shown, None, Problem(shown, message="is stored as text, not as bytes")))
+            if not isinstance(body, bytes):  # what it is stored as, instead
+                message = f"is stored as {body}, not as bytes"
+                out.append(Document(shown, None, Problem(shown, message=message)))
             elif len(body) > self.max_bytes:
                 out.append(
                     Document(
@@ -97,23 +98,33 @@ class SqliteSource:
         return out
 
     def raw(self) -> dict[str, bytes]:
-        """``{original file name: bytes}`` of every stored document (for ``rbt ltm export``)."""
+        """``{original file name: bytes}`` of every stored document (for ``rbt ltm export``): the
+        same checks as :meth:`documents` but for the JSON in them, every problem at once."""
         out: dict[str, bytes] = {}
-        for name, body in self._rows():
-            if not isinstance(body, bytes):
-                raise self._problem(f"document {name!r} is stored as text, not as bytes")
-            out[name] = body
+        problems = []
+        for doc in self.documents():
+            if doc.data is None:
+                problems.append(doc.problem or Problem(doc.name, message="cannot be read"))
+            else:
+                out[doc.name[len(self._name) + 1 :]] = doc.data
+        if problems:
+            raise LtmError(problems, hint="nothing was exported")
         return out
 
-    def _read(self, uri: str) -> list[tuple[str, object]]:
+    def _read(self, uri: str) -> list[tuple[object, object]]:
+        """(name, body) of every row: a name is text (invalid UTF-8 stays bytes, for the caller to
+        name), a body is bytes (a BLOB), or else what it is stored as ("text", "an integer")."""
         try:
             conn = sqlite3.connect(uri, uri=True, timeout=_BUSY_TIMEOUT_S)
         except sqlite3.Error as e:
             raise self._problem(f"cannot be opened: {e}") from None
+        conn.text_factory = bytes  # decoded here: invalid UTF-8 is a located problem, not an exception
         try:
+            conn.execute("PRAGMA trusted_schema = OFF")
             check_schema(conn, self._name)
-            query = "SELECT name, body FROM documents ORDER BY name"
-            rows: list[tuple[str, object]] = conn.execute(query).fetchall()
+            query = "SELECT typeof(name), name, typeof(body), body FROM documents ORDER BY name"
+            rows = [(_decoded(n) if kn == b"text" else n, b if kb == b"blob" else _STORED_AS.get(kb, kb))
+                    for kn, n, kb, b in conn.execute(query)]  # fmt: skip
         except sqlite3.OperationalError:
             raise
         except sqlite3.DatabaseError as e:
@@ -128,24 +139,44 @@ class SqliteSource:
         if not self.path.is_file():
             raise self._problem("is not a file: an SQLite LTM is one .sqlite file")
         try:
-            rows = self._read(_ro_uri(self.path))
-        except sqlite3.OperationalError:
-            if os.access(self.path.parent, os.W_OK):
-                raise
-            # a WAL database in a folder we cannot write: SQLite cannot create its -shm file there,
-            # and nobody can be writing it from here; read it as the immutable file it is to us
-            rows = self._read(_ro_uri(self.path) + "&immutable=1")
+            try:
+                rows = self._read(_ro_uri(self.path))
+            except sqlite3.OperationalError:
+                if os.access(self.path.parent, os.W_OK):
+                    raise
+                # a WAL database in a folder we cannot write: SQLite cannot create its -shm file there,
+                # and nobody can be writing it from here; read it as the immutable file it is to us
+                rows = self._read(_ro_uri(self.path) + "&immutable=1")
+        except sqlite3.OperationalError as e:
+            raise self._problem(f"cannot be read: {e}") from None
         for name, _ in rows:
             if not isinstance(name, str) or not _is_document_name(name):
-                raise self._problem(f"holds a document named {name!r}, which is not a plain *.json file name")
+                shown = short_value(name)
+                raise self._problem(f"holds a document named {shown}, which is not a plain *.json file name")
         return [(str(n), b) for n, b in rows]
+
+
+def _decoded(name: bytes) -> str | bytes:
+    try:
+        return name.decode("utf-8")
+    except UnicodeDecodeError:
+        return name
+
+
+#: what a document stored as another SQLite type than a BLOB is, for a message
+_STORED_AS = {b"text": "text", b"integer": "an integer", b"real": "a number", b"null": "NULL"}
+#: the columns of the rbt schema's tables (what a reader and an import use)
+_COLUMNS = {"documents": ("name", "body"), "meta": ("key", "value")}
 
 
 def check_schema(conn: sqlite3.Connection, shown: str) -> bool:
     """True when ``conn`` holds the rbt schema; False when it is an empty database. Raises
-    :class:`LtmError` for a database of something else or of another schema version."""
-    tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-    if not tables:
+    :class:`LtmError` for a database of something else or of another schema version, with a
+    table's column missing, or with a trigger or view (an rbt LTM has none; a trigger would run on
+    an import's writes)."""
+    objects = [(_text(t), _text(n)) for t, n in conn.execute("SELECT type, name FROM sqlite_master")]
+    tables = {n for t, n in objects if t == "table"}
+    if not objects:
         return False
     if not {"documents", "meta"} <= tables:
         raise LtmError(
@@ -154,13 +185,38 @@ def check_schema(conn: sqlite3.Connection, shown: str) -> bool:
                 message=f"is an SQLite database but not an rbt LTM (tables: {', '.join(sorted(tables))})",
             )
         )
-    row = conn.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
-    if row is None or row[0] != str(SCHEMA_VERSION):
-        found = "none" if row is None else row[0]
+    problems = [
+        Problem(shown, path=f"{kind} {short_value(name)}", message=f"an rbt LTM holds no {kind}: refused")
+        for kind, name in sorted(objects)
+        if kind in ("trigger", "view")
+    ]
+    for table, columns in _COLUMNS.items():
+        have = {_text(r[1]) for r in conn.execute(f"PRAGMA table_info({table})")}
+        problems += [
+            Problem(shown, path=f"table {table}, column {c}", message="is missing: this is not an rbt LTM")
+            for c in columns
+            if c not in have
+        ]
+    if problems:
+        raise LtmError(problems)
+    row = conn.execute("SELECT typeof(value), value FROM meta WHERE key = 'schema_version'").fetchone()
+    if row is None or _text(row[0]) != "text" or _text(row[1]) != str(SCHEMA_VERSION):
+        found = (
+            "none"
+            if row is None
+            else _text(row[1])
+            if _text(row[0]) == "text"
+            else f"of type {_text(row[0])}"
+        )
         raise LtmError(
             Problem(shown, message=f"has LTM schema version {found}; this rbt reads version {SCHEMA_VERSION}")
         )
     return True
+
+
+def _text(value: object) -> str:
+    """A value of a connection whose text comes as bytes (or not), as text."""
+    return value.decode("utf-8", "replace") if isinstance(value, bytes) else str(value)
 
 
 def open_source(path: str | os.PathLike[str]) -> SqliteSource:
@@ -219,6 +275,7 @@ def store(database: str | os.PathLike[str], documents: Mapping[str, bytes], meta
         try:
             # the schema first: another application's database is refused before anything is changed,
             # not even its journal mode; WAL only while writing (open readers do not block the import)
+            conn.execute("PRAGMA trusted_schema = OFF")
             check_schema(conn, shown)
             conn.execute("PRAGMA journal_mode=WAL")
             conn.execute("BEGIN IMMEDIATE")
