@@ -118,7 +118,7 @@ def sweep(
         "--seeds",
         "-n",
         metavar="N|A:B",
-        help="Seeds to run: N means 0:N; A:B is half-open, as Python ranges.",
+        help="Seeds to run: N means 0:N; A:B is half-open, as Python ranges; a seed is at most 2^32-1.",
     ),
     mode: str = typer.Option("sim", "--mode", "-m", metavar="WORLD", help=MODE_HELP),
     out: Path | None = typer.Option(
@@ -182,7 +182,9 @@ def sweep(
       rbt sweep scenarios/case2.json --seeds 1000 --executor dask --scheduler tcp://head:8786
 
     Exit status: 0 when every run was carried out (whatever their outcomes), 1 when one could not be
-    (an invalid seed) or the success rate is below --min-success, 130 when interrupted.
+    (an invalid seed), the success rate is below --min-success or the results file cannot be used
+    (another sweep's, inputs changed since, not a results file), 2 for bad usage, 130/143/129 when
+    interrupted by Ctrl-C/SIGTERM/SIGHUP.
     """
     from rbt_cli.scenario import check_scenario
     from rbt_cli.sweep.job import SweepJob
@@ -225,7 +227,7 @@ def sweep(
         render(doc, PipeConsole(highlight=False, soft_wrap=True))
     if doc["interrupted"]:
         err_console.print(
-            f"interrupted: {doc['runs']} of {doc['seeds']['count']} runs are in {target}; "
+            f"interrupted: {doc['runs']} of {doc['seeds']['count']} runs are in {plain(str(target))}; "
             "--resume finishes it"
         )
         raise typer.Exit(128 + (doc["signal"] or 2))  # 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP

@@ -236,6 +236,9 @@ def _read_meta(db: sqlite3.Connection, path: Path) -> dict[str, str]:
         if _text(kind) != "text":
             problems.add(where, f"the value is {_text(kind)}, not text")
             continue
+        if len(value) > MAX_TEXT_BYTES:
+            problems.add(where, f"the value is {len(value):,} bytes, over the {MAX_TEXT_BYTES // 2**20} MiB")
+            continue
         try:
             meta[key.decode()] = value.decode()
         except UnicodeDecodeError:

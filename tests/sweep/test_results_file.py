@@ -118,6 +118,8 @@ def redefine(columns: str) -> str:
         ("UPDATE meta SET value = x'05' WHERE key = 'kind'",
          "table meta, key 'kind': the value is blob, not text"),
         ("INSERT INTO meta VALUES (NULL, 'x')", "table meta, key NULL: a key is text"),
+        ("UPDATE meta SET value = CAST(zeroblob(11000000) AS TEXT) WHERE key = 'inputs'",
+         "table meta, key 'inputs': the value is 11,000,000 bytes, over the 10 MiB"),
         (TRIGGER, "trigger 't': a results file holds no trigger (it would run on every write): refused"),
         ("CREATE VIEW v AS SELECT 1", "view 'v': a results file holds no view: refused"),
         ("CREATE TABLE extra (a)", f"table 'extra': {NOT_PART}"),
