@@ -308,6 +308,13 @@ def _read_rows(db: sqlite3.Connection, path: Path) -> list[dict[str, Any]]:
     return out
 
 
+def _no_constant(token: str) -> Any:
+    raise ValueError(f"{token} is not JSON")
+
+
+_SUMMARY = json.JSONDecoder(parse_constant=_no_constant)
+
+
 def _row_problems(
     kinds: dict[str, str], raw: dict[str, Any], row: dict[str, Any]
 ) -> Iterator[tuple[str, str]]:
@@ -333,11 +340,15 @@ def _row_problems(
     if row.get("reason") is not None and row["reason"] not in _REASONS:
         yield "reason", f"{short_value(row['reason'])} is not a failure reason"
     if row.get("summary") is not None:
-        parsed = parse_document("", raw["summary"], noun="a run summary", holds="one JSON object")
-        if parsed.problems:
-            yield "summary", f"is not JSON: {parsed.problems[0].message}"
-        elif not isinstance(parsed.value, dict):
-            yield "summary", "is not a JSON object"
+        try:  # the C parser first (a file of 100,000 rows); the strict reader says what is wrong
+            value = _SUMMARY.decode(row["summary"])
+        except (ValueError, RecursionError):
+            parsed = parse_document("", raw["summary"], noun="a run summary", holds="one JSON object")
+            value = None
+            yield "summary", f"is not JSON: {parsed.problems[0].message if parsed.problems else 'invalid'}"
+        else:
+            if not isinstance(value, dict):
+                yield "summary", "is not a JSON object"
     row.pop("summary", None)
     row.pop("finished_at", None)
     for column in (*_INTEGERS, *_REALS):
