@@ -413,8 +413,10 @@ class ResultsStore:
         if existed and not resume:
             raise _refuse(path, "already exists: add --resume to finish that sweep, or choose another --out")
         why = unwritable(path)
-        if why:  # SQLite writes a journal beside the file: its folder must be writable too
-            raise _refuse(path, f"{why} (SQLite writes its journal beside the results file)")
+        if why.endswith("is not writable"):  # SQLite writes a journal beside the file, in its folder
+            why += " (SQLite writes its journal beside the results file)"
+        if why:
+            raise _refuse(path, why)
         self._rows: dict[int, dict[str, Any]] = {}
         self._lock: IO[bytes] | None = None
         try:

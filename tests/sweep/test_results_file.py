@@ -442,3 +442,10 @@ def test_the_dask_executor_keeps_a_bounded_number_of_tasks_submitted(monkeypatch
     with cluster, pytest.raises(KeyboardInterrupt):
         executors.run_tasks(abs, endless(), on_result, executor="dask", scheduler=cluster.scheduler_address)
     assert 10 <= len(taken) <= 10 + 4
+
+
+def test_a_results_file_in_a_missing_folder_is_refused_naming_it(tmp_path: Path) -> None:
+    out = tmp_path / "nowhere" / "r.sqlite"
+    result = sweep(CASE1, "-m", "instant", "--seeds", "2", "--out", str(out))
+    assert result.exit_code == 1
+    assert result.stderr == f"error: {out}: cannot be written: the folder {out.parent} does not exist\n"
