@@ -185,8 +185,9 @@ def _text(value: object) -> str:
 
 
 def _check_schema(db: sqlite3.Connection, path: Path) -> None:
-    """Exactly the tables ``meta`` and ``runs`` of :data:`_SCHEMA` (indexes on them allowed); no
-    trigger (it would run on every write), no view, no virtual or other table."""
+    """Exactly the tables ``meta`` and ``runs`` of :data:`_SCHEMA`; no trigger (it would run on every
+    write), no index of its own (a UNIQUE or an expression one can refuse a write mid-sweep), no view,
+    no virtual or other table."""
     problems = _Problems(path)
     objects = db.execute("SELECT type, name, tbl_name, sql FROM sqlite_master ORDER BY type, name").fetchall()
     tables: dict[str, str] = {}
@@ -195,8 +196,10 @@ def _check_schema(db: sqlite3.Connection, path: Path) -> None:
         where = f"{kind} {short_value(name)}"
         if kind == "table" and name in _TABLES and sql.upper().startswith("CREATE TABLE"):
             tables[name] = " ".join(sql.split())
-        elif (kind == "index" and table in _TABLES) or (kind == "table" and name.startswith("sqlite_")):
-            continue  # an index of a user's, SQLite's own tables (sqlite_stat1 of ANALYZE)
+        elif (kind == "index" and not sql) or (kind == "table" and name.startswith("sqlite_")):
+            continue  # SQLite's own: a primary key's index, sqlite_stat1 of ANALYZE
+        elif kind == "index":
+            problems.add(where, "a results file holds no index of its own (a UNIQUE one would refuse writes)")
         elif kind == "trigger":
             problems.add(where, "a results file holds no trigger (it would run on every write): refused")
         elif kind == "view":

@@ -122,6 +122,8 @@ def redefine(columns: str) -> str:
          "table meta, key 'inputs': the value is 11,000,000 bytes, over the 10 MiB"),
         (TRIGGER, "trigger 't': a results file holds no trigger (it would run on every write): refused"),
         ("CREATE VIEW v AS SELECT 1", "view 'v': a results file holds no view: refused"),
+        ("CREATE UNIQUE INDEX i ON runs (seed, ticks)",
+         "index 'i': a results file holds no index of its own (a UNIQUE one would refuse writes)"),
         ("CREATE TABLE extra (a)", f"table 'extra': {NOT_PART}"),
         ("CREATE VIRTUAL TABLE vt USING rtree(id, a, b)",
          f"table 'vt': {NOT_PART}"),
