@@ -16,16 +16,13 @@ from rbt_cli.errors import UsageError
 from rbt_cli.sweep import stats
 from rbt_cli.sweep.executors import ExecutorName, require, run_tasks
 from rbt_cli.sweep.job import SweepJob, fingerprint, inputs, run_seed, warm
-from rbt_cli.sweep.store import ResultsStore
+from rbt_cli.sweep.store import MAX_SEED, ResultsStore
 
 FORMAT_VERSION = 1
 #: progress(done, total, succeeded): after every finished run
 Progress = Callable[[int, int, int], None]
 
 
-#: the largest seed: what a scenario's ``world.seed`` and ``rbt run --seed`` take (a row's seed must
-#: reproduce with rbt run), well inside what SQLite stores (signed 64-bit)
-MAX_SEED = 2**32 - 1
 _BOUND = f"a seed is at most {MAX_SEED} (2^32-1, what rbt run --seed takes)"
 
 

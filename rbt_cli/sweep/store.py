@@ -85,6 +85,9 @@ _DEFINITIONS = {
 _META_KEYS = ("format", "format_version", "scenario", "kind", "fingerprint", "inputs", "rbt_version")
 _OUTCOMES = frozenset(o.value for o in Outcome if o is not Outcome.INTERRUPTED) | {"error"}
 _REASONS = frozenset(r.value for r in FailureReason)
+#: the largest seed: what a scenario's ``world.seed`` and ``rbt run --seed`` take (a row's seed must
+#: reproduce with rbt run), well inside what SQLite stores (signed 64-bit)
+MAX_SEED = 2**32 - 1
 #: the largest count (ticks, preemptions) or measure (seconds, milliseconds) a row may hold: far above
 #: any run, small enough that sums and medians of a whole file stay finite
 MAX_MEASURE = 10**12
@@ -298,8 +301,8 @@ def _read_rows(db: sqlite3.Connection, path: Path) -> list[dict[str, Any]]:
         raw = {c: values[2 * i + 1] for i, c in enumerate(names)}
         seed = raw["seed"]
         row_at = f"table runs, seed {seed}"
-        if not isinstance(seed, int) or seed < 0:
-            problems.add(row_at, "a seed is an integer >= 0")
+        if not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+            problems.add(row_at, f"a seed is an integer from 0 to {MAX_SEED}")
             continue
         row, ok = {"seed": seed}, True
         for column, message in _row_problems(kinds, raw, row):
