@@ -118,7 +118,7 @@ def sweep(
         "--seeds",
         "-n",
         metavar="N|A:B",
-        help="Seeds to run: N means 0:N; A:B is half-open, as Python ranges.",
+        help="Seeds to run: N means 0:N; A:B is half-open, as Python ranges; a seed is at most 2^32-1.",
     ),
     mode: str = typer.Option("sim", "--mode", "-m", metavar="WORLD", help=MODE_HELP),
     out: Path | None = typer.Option(
@@ -182,7 +182,9 @@ def sweep(
       rbt sweep scenarios/case2.json --seeds 1000 --executor dask --scheduler tcp://head:8786
 
     Exit status: 0 when every run was carried out (whatever their outcomes), 1 when one could not be
-    (an invalid seed) or the success rate is below --min-success, 130 when interrupted.
+    (an invalid seed), the success rate is below --min-success or the results file cannot be used
+    (another sweep's, inputs changed since, not a results file), 2 for bad usage, 130/143/129 when
+    interrupted by Ctrl-C/SIGTERM/SIGHUP.
     """
     from rbt_cli.scenario import check_scenario
     from rbt_cli.sweep.job import SweepJob
@@ -205,7 +207,7 @@ def sweep(
         check_target(plot)
     job = SweepJob(str(scenario), kind.name, tuple(plugin), tuple(str(p) for p in ltm), max_ticks)
     target = out or Path(f"{scenario.stem}.sweep.sqlite")
-    inputs = [scenario, *ltm, *(report.scenario.ltm if report.scenario is not None else ())]
+    inputs: list[str | Path] = [scenario, *ltm, *(report.scenario.ltm if report.scenario is not None else ())]
     refuse_overwrite("--out", target, inputs, registry)
     refuse_overwrite("--plot", plot, [*inputs, target], registry)
     options = SweepOptions(
@@ -215,20 +217,17 @@ def sweep(
         doc = run_sweep(job, seed_range, options, progress)
     if plot is not None:
         from rbt_cli.sweep.plot import plot as write_plot
-        from rbt_cli.sweep.store import ResultsStore
+        from rbt_cli.sweep.store import read_results
 
-        store = ResultsStore(target, {"fingerprint": job.fingerprint()}, resume=True)
-        try:
-            write_plot(doc, store.rows(seed_range), plot)
-        finally:
-            store.close()
+        rows = [r for r in read_results(target).rows if r["seed"] in seed_range]
+        write_plot(doc, rows, plot)
     if output is SweepFormat.json:
         echo_json(json.dumps(doc, indent=2, ensure_ascii=False))
     else:
         render(doc, PipeConsole(highlight=False, soft_wrap=True))
     if doc["interrupted"]:
         err_console.print(
-            f"interrupted: {doc['runs']} of {doc['seeds']['count']} runs are in {target}; "
+            f"interrupted: {doc['runs']} of {doc['seeds']['count']} runs are in {plain(str(target))}; "
             "--resume finishes it"
         )
         raise typer.Exit(128 + (doc["signal"] or 2))  # 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP
