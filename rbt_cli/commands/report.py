@@ -92,6 +92,10 @@ def report(
     page, size = make_report(
         trace, output, snapshots=snapshots, video=video, fps=fps, frame_width=frame_width
     )
+    for warning in page.warnings:  # what the trace named and the page was made without
+        err_console.print(
+            f"[yellow]warning:[/] {markup_escape(warning)}", markup=True, highlight=False, emoji=False
+        )
     notes = list(page.notes)
     if output.suffix.lower() not in (".html", ".htm"):
         notes.append(f"{output} does not end in .html: a browser may not open it as a page")

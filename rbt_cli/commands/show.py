@@ -198,13 +198,12 @@ def _trace_alone(trace: Path, tick: int, fmt: ShowFormat, output: Path | None) -
     from rbt_cli.interop.dot import render, to_dot
     from rbt_cli.interop.statuses import plans_from_header, read_header, read_tick, tick_view
 
+    record = read_tick(trace, tick)  # every line up to the tick checked: a bad trace is exit 1, not usage
     header = read_header(trace)
-    if header is None or not header.get("tree"):
+    if header is None:
         raise UsageError(f"{trace} has no header with its tree (a format-1 trace): give TASK and its --ltm")
     static, plans = plans_from_header(header)
-    view = tick_view(
-        None, str(header["task"]), read_tick(trace, tick), subtask_plans=plans, static_root=static
-    )
+    view = tick_view(None, str(header["task"]), record, subtask_plans=plans, static_root=static)
     for w in view.warnings:
         err_console.print(f"[yellow]warning:[/] {w}", markup=True, highlight=False)
     text = to_dot(view.root, view.colouring, title=view.title)

@@ -32,65 +32,47 @@ from rbt_cli.events import describe
 from rbt_cli.files import not_regular
 from rbt_cli.interop.dot import Colouring
 from rbt_cli.ltm.model import LtmIndex
-from rbt_cli.runtime.trace import decode_line, plan_paths, split_path
+from rbt_cli.runtime.trace import (
+    MAX_LINE,
+    TRACE_FORMAT_VERSION,
+    decode_line,
+    located,
+    plan_paths,
+    record_problems,
+    spelled,
+)
 from rbt_cli.tree.instantiate import PlanNode, count, find_slot, replace_at
 
 if TYPE_CHECKING:
     pass
-
-STATUSES = ("SUCCESS", "FAILURE", "RUNNING", "INVALID")
-MAX_TRACE_LINE = 16 * 1024 * 1024  # one record; a tree of 100,000 nodes stays well below
 
 
 class TraceError(RbtError):
     """A trace file is unreadable, or has no usable record at the tick asked for."""
 
 
-def _refuse_special(path: str | os.PathLike[str], shown: str) -> None:
-    """A FIFO (or a device) is refused unread: nobody writing it, reading would wait forever."""
-    kind = not_regular(Path(path))
-    if kind:
-        raise TraceError(Problem(shown, message=f"is {kind}, not a trace file; refused unread"))
-
-
 def read_tick(path: str | os.PathLike[str], tick: int) -> dict[str, Any]:
-    """The record of ``tick`` in the JSON Lines trace at ``path``; :class:`TraceError` names the line."""
+    """The record of ``tick`` in the JSON Lines trace at ``path``, with ``format_version`` added.
+    Every line read up to it is checked (:func:`rbt_cli.runtime.trace.record_problems`): a bad one is a
+    :class:`TraceError` naming the line and the field."""
     shown = os.fspath(path)
     seen: list[int] = []
-    _refuse_special(path, shown)
-    try:
-        f: IO[bytes] = open(path, "rb")  # noqa: SIM115 -- closed below
-    except FileNotFoundError:
-        raise TraceError(Problem(shown, message="does not exist")) from None
-    except OSError as e:
-        raise TraceError(Problem(shown, message=f"cannot be read: {e.strerror}")) from None
     version = 1
-    with f:
+    with _open(path, shown) as f:
         for number, raw in enumerate(_lines(f, shown), start=1):
             if not raw.strip():
                 continue
-            try:
-                record = decode_line(raw)
-            except ValueError as e:
-                raise TraceError(Problem(shown, path=f"line {number}", message=str(e))) from None
-            kind = record.get("record") if isinstance(record, dict) else None
-            if kind == "header":
-                version = record.get("format_version", 1)
-                if not isinstance(version, int) or version > 2:
-                    raise TraceError(
-                        Problem(
-                            shown, path=f"line {number}", message=f"trace format {version!r} is not 1 or 2"
-                        )
-                    )
+            record = _decoded(raw, shown, number)
+            if number == 1 and isinstance(record, dict) and record.get("record") == "header":
+                version = _version(record, shown)
+            problems = record_problems(record, version)
+            if problems:
+                raise TraceError(located(shown, number, problems))
+            if version >= 2 and record["record"] != "tick":
+                if record["record"] == "header" and number > 1:
+                    raise TraceError(Problem(shown, path=f"line {number}", message="a second header line"))
                 continue
-            if kind == "summary":
-                continue
-            if not isinstance(record, dict) or not isinstance(record.get("tick"), int):
-                raise TraceError(
-                    Problem(shown, path=f"line {number}", message="is not a trace record (no integer 'tick')")
-                )
             if record["tick"] == tick:
-                _check_record(record, shown, number, version)
                 return {**record, "format_version": version}
             seen.append(record["tick"])
     if not seen:
@@ -100,42 +82,50 @@ def read_tick(path: str | os.PathLike[str], tick: int) -> dict[str, Any]:
     )
 
 
+def _open(path: str | os.PathLike[str], shown: str) -> IO[bytes]:
+    """The trace at ``path`` open for reading; a FIFO or a device is refused unopened (nobody writing
+    it, reading would wait forever, or never end)."""
+    kind = not_regular(Path(path))
+    if kind:
+        raise TraceError(Problem(shown, message=f"is {kind}, not a trace file; refused unread"))
+    if Path(path).is_dir():
+        raise TraceError(Problem(shown, message="is a folder, not a trace file"))
+    try:
+        return open(path, "rb")
+    except FileNotFoundError:
+        raise TraceError(Problem(shown, message="does not exist")) from None
+    except OSError as e:
+        raise TraceError(Problem(shown, message=f"cannot be read: {e.strerror}")) from None
+
+
+def _decoded(raw: bytes, shown: str, number: int) -> Any:
+    try:
+        return decode_line(raw)
+    except ValueError as e:
+        raise TraceError(Problem(shown, path=f"line {number}", message=str(e))) from None
+
+
+def _version(header: Mapping[str, Any], shown: str) -> int:
+    version = header.get("format_version", 1)
+    if version != TRACE_FORMAT_VERSION:
+        raise TraceError(
+            Problem(shown, path="line 1", message=f"trace format {spelled(version)} is not 1 or 2")
+        )
+    return TRACE_FORMAT_VERSION
+
+
 def _lines(f: IO[bytes], shown: str) -> Iterator[bytes]:
+    number = 0
     while True:
-        line = f.readline(MAX_TRACE_LINE + 1)
+        line = f.readline(MAX_LINE + 1)
         if not line:
             return
-        if len(line) > MAX_TRACE_LINE:
-            raise TraceError(Problem(shown, message=f"has a line over {MAX_TRACE_LINE:,} bytes"))
-        yield line
-
-
-def _check_record(record: Mapping[str, Any], shown: str, number: int, version: int = 1) -> None:
-    def bad(message: str) -> TraceError:
-        return TraceError(Problem(shown, path=f"line {number}", message=message))
-
-    if record.get("status") not in STATUSES:
-        raise bad(f"status {record.get('status')!r} is not one of {', '.join(STATUSES)}")
-    loaded = record.get("loaded")
-    if loaded is not None and not isinstance(loaded, str):
-        raise bad("'loaded' must be a subtask name or null")
-    statuses = record.get("statuses")
-    if statuses is None:
-        return
-    if not isinstance(statuses, dict):
-        raise bad("'statuses' must be an object {path: status}")
-    for key, value in statuses.items():
-        if version >= 2:
-            try:
-                split_path(key)
-            except ValueError as e:
-                raise bad(f"'statuses' entry {key!r}: {e}") from None
-            if value not in STATUSES:
-                raise bad(f"'statuses' entry {key!r}: {value!r} is not SUCCESS|FAILURE|RUNNING|INVALID")
-        elif not all(part.isdigit() for part in key.split(".")) or value not in STATUSES:
-            raise bad(
-                f"'statuses' entry {key!r}: {value!r} is not 'dotted.path': SUCCESS|FAILURE|RUNNING|INVALID"
+        number += 1
+        if len(line) > MAX_LINE:
+            raise TraceError(
+                Problem(shown, path=f"line {number}", message=f"is longer than {MAX_LINE:,} bytes")
             )
+        yield line
 
 
 # -- one tick of a trace as a picture ---------------------------------------------------------------------
@@ -168,19 +158,21 @@ class TickView:
 
 
 def read_header(path: str | os.PathLike[str]) -> dict[str, Any] | None:
-    """The header record of a format-2 trace (its first line), or None for a format-1 trace."""
+    """The header record of a format-2 trace (its first line, checked), or None for a format-1 trace."""
     shown = os.fspath(path)
-    _refuse_special(path, shown)
-    try:
-        with open(path, "rb") as f:
-            first = f.readline(MAX_TRACE_LINE)
-    except OSError as e:
-        raise TraceError(Problem(shown, message=f"cannot be read: {e.strerror}")) from None
+    with _open(path, shown) as f:
+        first = next(_lines(f, shown), b"")
     try:
         record = decode_line(first)
     except ValueError:
+        return None  # read_tick says what is wrong with it
+    if not isinstance(record, dict) or record.get("record") != "header":
         return None
-    return record if isinstance(record, dict) and record.get("record") == "header" else None
+    _version(record, shown)
+    problems = record_problems(record)
+    if problems:
+        raise TraceError(located(shown, 1, problems))
+    return record
 
 
 def _plan_of(nodes: Sequence[Mapping[str, Any]]) -> PlanNode:

@@ -36,13 +36,15 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import functools
 import json
+import math
 import os
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
-from rbt_cli.errors import Problem, RunError
+from rbt_cli.errors import Problem, RunError, shorten
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord
 from rbt_cli.scenario.model import Scenario
@@ -60,13 +62,24 @@ SETTLE_M = 1e-4
 _ESCAPES = str.maketrans({"\\": "\\\\", "/": "\\/", "#": "\\#"})
 
 
+#: One line of a trace; a tree of 100,000 nodes stays well below.
+MAX_LINE = 16 * 1024 * 1024
+#: No number of a trace reaches this magnitude (a tick's nanoseconds stay below it for 292 years): a
+#: reader refuses a line with a larger one, or a JSON number a parser reads as infinity (1e400).
+MAX_NUMBER = 2**63
+#: The shape of each record kind: the trace's JSON Schema (``rbt schema trace``), the summary's own
+#: (``rbt schema run``).
+_SCHEMAS = {"header": "trace", "tick": "trace", "summary": "run"}
+
+
 def _no_constant(token: str) -> Any:
     raise ValueError(f"{token} is not a number a trace holds (JSON has no NaN or Infinity)")
 
 
 def decode_line(raw: bytes | str) -> Any:
     """One trace line, read strictly, as the writer writes them: UTF-8 JSON with finite numbers.
-    ValueError says what is wrong (not UTF-8, not JSON, NaN, nested too deeply to be a record)."""
+    ValueError says what is wrong (not UTF-8, not JSON, NaN, nested too deeply to be a record, an
+    integer too long to read). What the line holds is checked by :func:`record_problems`."""
     try:
         text = raw.decode("utf-8") if isinstance(raw, bytes) else raw
     except UnicodeDecodeError:
@@ -77,6 +90,190 @@ def decode_line(raw: bytes | str) -> Any:
         raise ValueError("is nested too deeply to be a trace record") from None
     except json.JSONDecodeError as e:
         raise ValueError(f"is not JSON ({e.msg} at column {e.colno})") from None
+    except ValueError as e:  # Python's limit on the digits of an integer read from text
+        if "digits" not in str(e):
+            raise
+        raise ValueError("holds an integer too long to be a number a trace holds") from None
+
+
+def _schema_file(name: str) -> dict[str, Any]:
+    from importlib import resources
+
+    text = resources.files("rbt_cli.schemas").joinpath(f"{name}.schema.json").read_text(encoding="utf-8")
+    data: dict[str, Any] = json.loads(text)
+    return data
+
+
+def _inlined(node: Any, defs: Mapping[str, Any]) -> Any:
+    """``node`` with every local ``$ref`` replaced by what it names: the schemas have no cycles, and
+    jsonschema checks an inlined schema about twice as fast (a trace has a record per tick)."""
+    if isinstance(node, dict):
+        ref = node.get("$ref")
+        rest = {k: _inlined(v, defs) for k, v in node.items() if k not in ("$ref", "$defs")}
+        if isinstance(ref, str) and ref.startswith("#/$defs/"):
+            return {**_inlined(defs[ref.removeprefix("#/$defs/")], defs), **rest}
+        return rest
+    if isinstance(node, list):
+        return [_inlined(v, defs) for v in node]
+    return node
+
+
+@functools.cache
+def _validator(kind: str) -> Any:
+    """The compiled validator of one record kind, built once per process."""
+    from jsonschema import Draft202012Validator  # imported late: it is slow to import
+
+    schema = _schema_file(_SCHEMAS.get(kind, "trace"))
+    defs = schema.get("$defs", {})
+    if kind == "summary":  # the run summary, and the trace's "record" field
+        body = _inlined(schema, defs)
+        body["properties"]["record"] = {"const": "summary"}
+    elif kind == "tick1":  # format 1: a tick record of fewer fields, statuses by dotted child indices
+        body = _inlined(defs["tick"], defs)
+        body["required"] = ["tick", "status"]
+        del body["properties"]["record"]
+        body["properties"]["statuses"]["propertyNames"] = {"type": "string", "pattern": r"^0(\.[0-9]+)*$"}
+    else:
+        body = _inlined(defs[kind], defs)
+    return Draft202012Validator(body)
+
+
+def _where(parts: Iterable[str | int]) -> str:
+    """``priorities['sort b_box']``, ``events[0].to``: a JSON path inside a record."""
+    out = ""
+    for part in parts:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif part.isidentifier():
+            out += f".{part}" if out else part
+        else:
+            out += f"[{json.dumps(part, ensure_ascii=False)}]"
+    return out
+
+
+def spelled(value: Any) -> str:
+    """A value as the file spells it (JSON), shortened: a message never quotes a huge value whole."""
+    if isinstance(value, (dict, list)):
+        return "an object" if isinstance(value, dict) else "a list"
+    return shorten(json.dumps(value, ensure_ascii=False), 60)
+
+
+_TYPES = {
+    "integer": "an integer",
+    "number": "a number",
+    "string": "a string",
+    "boolean": "true or false",
+    "array": "a list",
+    "object": "an object",
+    "null": "null",
+}
+
+
+def _message(e: Any) -> str:
+    """One jsonschema error in words, naming the value as JSON."""
+    value, keyword = e.instance, e.validator
+    if keyword == "type":
+        wanted = e.validator_value if isinstance(e.validator_value, list) else [e.validator_value]
+        return f"{spelled(value)} is not {' or '.join(_TYPES.get(str(t), str(t)) for t in wanted)}"
+    if keyword == "required":  # one error per missing field
+        return str(e.message).replace(" is a required property", " is missing")
+    if keyword == "additionalProperties":
+        known = set(e.schema.get("properties", {}))
+        extra = [k for k in value if k not in known] if isinstance(value, dict) else []
+        return "unknown field " + ", ".join(f"'{shorten(k, 60)}'" for k in extra)
+    if keyword == "enum":
+        return f"{spelled(value)} is not one of {', '.join(str(a) for a in e.validator_value)}"
+    if keyword == "const":
+        return f"{spelled(value)} is not {json.dumps(e.validator_value)}"
+    if keyword == "minimum":
+        return f"{spelled(value)} is below {e.validator_value}"
+    if keyword in ("minItems", "maxItems"):
+        shape = {3: "[x, y, z]", 4: "[x, y, z, w]"}.get(e.schema.get("maxItems"))
+        if shape and e.schema.get("minItems") == e.schema.get("maxItems"):
+            return f"a list of {len(value)} is not {shape}"
+        return f"a list of {len(value)} is " + ("empty" if not value else "too long")
+    if keyword == "pattern":
+        what = "a node path" if "/" in str(e.validator_value) else "a dotted path of child indices"
+        return f"{spelled(value)} is not {what} (see rbt schema trace)"
+    if keyword == "propertyNames":
+        return "a key " + _message(e.context[0]) if e.context else "a key is not a node path"
+    if keyword == "anyOf" and e.context:
+        return _message(min(e.context, key=lambda c: c.validator == "type"))
+    return shorten(str(e.message), 200)
+
+
+def _numbers(value: Any, path: list[str | int]) -> Iterator[tuple[list[str | int], str]]:
+    """Every number of ``value`` the writer never writes: not finite (1e400), or beyond MAX_NUMBER."""
+    if isinstance(value, float) and not (math.isfinite(value) and abs(value) < MAX_NUMBER):
+        said = (
+            "is too large a number (it reads as infinity)" if math.isinf(value) else f"{value:g} is too large"
+        )
+        yield path, f"{said}: a trace's numbers stay below 2^63"
+    elif isinstance(value, int) and not isinstance(value, bool) and abs(value) >= MAX_NUMBER:
+        yield path, f"{shorten(str(value), 40)} is too large: a trace's numbers stay below 2^63"
+    elif isinstance(value, dict):
+        for k, v in value.items():
+            yield from _numbers(v, [*path, k])
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            yield from _numbers(v, [*path, i])
+
+
+def _tree_problems(nodes: Sequence[Any], where: str) -> list[tuple[str, str]]:
+    """A header's node list that is not one tree, depth first (the schema checked each node): each
+    node's parent comes before it, one root first, no path twice."""
+    seen: set[str] = set()
+    for i, n in enumerate(nodes):
+        steps = split_path(n["path"])
+        if i == 0 and len(steps) != 1:
+            return [(f"{where}[0].path", f"{spelled(n['path'])} is not a root (the first node is the root)")]
+        if i > 0 and (len(steps) == 1 or node_path(steps[:-1]) not in seen):
+            said = "a second root" if len(steps) == 1 else "comes before its parent (or has none)"
+            return [(f"{where}[{i}].path", f"{spelled(n['path'])}: {said}")]
+        if n["path"] in seen:
+            return [(f"{where}[{i}].path", f"{spelled(n['path'])} is there twice")]
+        seen.add(n["path"])
+    return []
+
+
+def record_problems(record: Any, version: int = TRACE_FORMAT_VERSION) -> list[tuple[str, str]]:
+    """``(JSON path, message)`` of what is wrong with one decoded line of a trace, in a stable order,
+    or ``[]``: its shape and types against the schema of its kind, numbers the writer never writes, a
+    header's trees. The one checker every trace reader runs on what it reads. ``version`` 1: a line
+    of a format-1 trace (tick records only, statuses by dotted child indices)."""
+    if not isinstance(record, dict):
+        return [("", f"{spelled(record)} is not a trace record (a JSON object)")]
+    kind = record.get("record") if version >= 2 else "tick1"
+    if kind not in (*_SCHEMAS, "tick1"):
+        return [("record", f'{spelled(kind)} is not "header", "tick" or "summary"')]
+    out = [(_where(p), m) for p, m in _numbers(record, [])]
+    said = {where for where, _ in out}  # a number too large is not also "not an integer"
+    errors = sorted(_validator(kind).iter_errors(record), key=lambda e: (_where(e.absolute_path), e.message))
+    out += [(w, _message(e)) for e in errors if (w := _where(e.absolute_path)) not in said]
+    if kind == "header" and not out:
+        out += _tree_problems(record["tree"], "tree")
+        for name, nodes in record["subtrees"].items():
+            if nodes:
+                out += _tree_problems(nodes, _where(["subtrees", name]))
+    return sorted(dict.fromkeys(out))
+
+
+#: The problems of one line shown at most (a tick of 100,000 bad statuses is not 100,000 lines).
+MAX_SHOWN = 10
+
+
+def located(shown: str, number: int, problems: Sequence[tuple[str, str]]) -> list[Problem]:
+    """``problems`` of line ``number`` of the trace ``shown`` (from :func:`record_problems`), one
+    :class:`Problem` each, at most :data:`MAX_SHOWN` and then how many more there are."""
+    out = [
+        Problem(shown, path=f"line {number}", message=f"{where}: {said}" if where else said)
+        for where, said in problems[:MAX_SHOWN]
+    ]
+    if len(problems) > MAX_SHOWN:
+        out.append(
+            Problem(shown, path=f"line {number}", message=f"and {len(problems) - MAX_SHOWN} more problems")
+        )
+    return out
 
 
 # -- node paths -------------------------------------------------------------------------------------------

@@ -13,14 +13,16 @@ build the page (:mod:`~rbt_cli.webreport.page`) and write it whole or not at all
 
 from __future__ import annotations
 
-import json
+import os
+import stat
 from pathlib import Path
 
 from rbt_cli.errors import Problem, UsageError
 from rbt_cli.files import overwrites
+from rbt_cli.runtime.trace import spelled
 from rbt_cli.webreport.frames import Frames, read_gif, read_snapshots
 from rbt_cli.webreport.page import Page, build, write_atomically
-from rbt_cli.webreport.tracefile import ReportError, Trace, read_trace
+from rbt_cli.webreport.tracefile import ReportError, Trace, read_trace, refusal
 
 __all__ = ["Page", "ReportError", "Trace", "make_report", "read_trace"]
 
@@ -32,31 +34,66 @@ def _refuse_input(output: Path, inputs: list[Path | None]) -> None:
 
 
 def _run_inputs(trace: Trace) -> list[Path]:
-    """The scenario the trace names and that scenario's LTMs (as it names them, relative to it): the
-    report must not be written over the run's inputs either."""
+    """The scenario the trace names, when it is a file: the report is not written over it either. It is
+    compared with the output by name and inode, never opened (a trace is data: what it names is not
+    read)."""
     named = trace.header.get("scenario")
     if not isinstance(named, str) or not named:
         return []
     scenario = Path(named)
-    out = [scenario]
     try:
-        doc = json.loads(scenario.read_text(encoding="utf-8"))
-    except (OSError, ValueError, RecursionError):
-        return out
-    ltm = doc.get("ltm") if isinstance(doc, dict) else None
-    for entry in [ltm] if isinstance(ltm, str) else ltm if isinstance(ltm, list) else []:
-        if isinstance(entry, str) and not entry.startswith("rbt:"):
-            out.append(scenario.parent / entry)
-    return out
+        return [scenario] if scenario.is_file() else []
+    except (OSError, ValueError):  # a name the file system refuses (a NUL byte, too long)
+        return []
 
 
-def _recorded(trace: Trace, key: str) -> Path | None:
-    """A frame source the trace's header names (a path relative to the trace's folder), if any."""
+def _inside(folder: Path, value: str) -> str:
+    """Why the path ``value`` a trace's header names is not a file under ``folder``, or ""."""
+    named = Path(value)
+    if named.is_absolute():
+        return "is an absolute path, not one in the trace's folder"
+    if ".." in named.parts:
+        return "climbs out of the trace's folder ('..')"
+    try:
+        real, home = Path(os.path.realpath(folder / named)), Path(os.path.realpath(folder))
+    except (OSError, ValueError):
+        return "is not a path this system can read"
+    if not real.is_relative_to(home):
+        return "is outside the trace's folder (through a symbolic link)"
+    return ""
+
+
+def _recorded(trace: Trace, key: str, warnings: list[str]) -> Path | None:
+    """The frame source the trace's header names (``snapshots``, ``video``: a path relative to the
+    trace's folder), when it is under that folder and fit to read; else None, with one located warning
+    (the page is made without it). A trace is data: it never makes the report read elsewhere."""
     value = trace.header.get(key)
-    if not isinstance(value, str) or not value:
+    if value is None:
         return None
-    path = Path(value)
-    return path if path.is_absolute() else trace.path.parent / path
+    path = trace.path.parent / str(value)
+    why = _inside(trace.path.parent, str(value))
+    if not why and key == "snapshots":
+        why = "" if path.is_dir() else refusal(path, "a folder") or "is a file, not a folder"
+    elif not why:
+        why = refusal(path, "a GIF")
+        if not why and path.suffix.lower() != ".gif":
+            why = "is not a .gif (the report reads the GIF of rbt run --video FILE.gif)"
+    if not why and _linked(path):
+        why = "has other hard links (it may be a file outside the trace's folder)"
+    if why:
+        said = f"header field '{key}': {spelled(value)} {why}; left out"
+        warnings.append(Problem(os.fspath(trace.path), path="line 1", message=said).render())
+        return None
+    return path
+
+
+def _linked(path: Path) -> bool:
+    """A file with other hard links: the same bytes may be a file anywhere on the file system."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return False
+    return not stat.S_ISDIR(st.st_mode) and st.st_nlink > 1
 
 
 def make_report(
@@ -71,30 +108,39 @@ def make_report(
     """Write the report of the trace at ``trace_path`` to ``output``; the page and its size in bytes.
 
     ``snapshots``/``video``: scene frames of the same run (else those the trace's header names, if it
-    names any). Raises :class:`ReportError` (exit 1) for an unusable file, :class:`UsageError` (exit 2)
-    for an output that would overwrite an input (the trace, its snapshots or video)."""
+    names any under its own folder: see :func:`_recorded`). Raises :class:`ReportError` (exit 1) for an
+    unusable file, :class:`UsageError` (exit 2) for an output that would overwrite an input (the trace,
+    its snapshots or video, the scenario it names) or a ``--video`` that is not a GIF."""
+    if video is not None and video.suffix.lower() != ".gif":
+        raise UsageError(
+            Problem(str(video), message="--video takes the GIF of rbt run --video FILE.gif (MP4 is not read)")
+        )
     _refuse_input(output, [trace_path])
     trace = read_trace(trace_path)
-    snapshots = snapshots or _recorded(trace, "snapshots")
-    video = video or _recorded(trace, "video")
-    _refuse_input(output, [snapshots, video, *_run_inputs(trace)])
+    warnings: list[str] = []
+    sources = {"snapshots": snapshots, "video": video}  # given on the command line
+    recorded = {k: _recorded(trace, k, warnings) for k, v in sources.items() if v is None}
+    chosen = {k: v or recorded.get(k) for k, v in sources.items()}
+    _refuse_input(output, [*chosen.values(), *_run_inputs(trace)])
     frames: list[Frames] = []
     notes: list[str] = []
-    if snapshots is not None:
-        f, n = read_snapshots(snapshots, int(trace.ticks[-1]["tick"]))
+    times = [(int(r["tick"]), float(r["time"])) for r in trace.ticks]
+    for key, path in chosen.items():
+        if path is None:
+            continue
+        try:
+            if key == "snapshots":
+                f, n = read_snapshots(path, times[-1][0], confined=key in recorded)
+            else:
+                f, n = read_gif(path, times, fps=fps, width=frame_width)
+        except ReportError as e:
+            if key not in recorded:
+                raise
+            said = f"header field '{key}': {'; '.join(p.render() for p in e.problems)}; left out"
+            warnings.append(Problem(os.fspath(trace.path), path="line 1", message=said).render())
+            continue
         frames.append(f)
         notes += n
-    if video is not None:
-        if video.suffix.lower() != ".gif":
-            raise UsageError(
-                Problem(
-                    str(video), message="--video takes the GIF of rbt run --video FILE.gif (MP4 is not read)"
-                )
-            )
-        times = [(int(r["tick"]), float(r["time"])) for r in trace.ticks]
-        f, n = read_gif(video, times, fps=fps, width=frame_width)
-        frames.append(f)
-        notes += n
-    page = build(trace, frames, notes)
+    page = build(trace, frames, notes, warnings)
     size = write_atomically(page.html, output)
     return page, size

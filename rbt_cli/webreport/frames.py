@@ -19,13 +19,14 @@ import io
 import math
 import os
 import re
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from rbt_cli.errors import Problem
-from rbt_cli.webreport.tracefile import ReportError
+from rbt_cli.webreport.tracefile import MAX_FILE, ReportError, refusal, refused
 
 _SNAPSHOT = re.compile(r"^tick(\d+)\.png$")
 _PNG = b"\x89PNG\r\n\x1a\n"
@@ -56,8 +57,24 @@ def _uri(mime: str, data: bytes) -> str:
     return f"data:{mime};base64," + base64.b64encode(data).decode("ascii")
 
 
-def read_snapshots(folder: Path, last_tick: int) -> tuple[Frames, list[str]]:
-    """The snapshots in ``folder`` (``rbt run --snapshots``) and notes on what was left out."""
+def _unfit(path: Path, home: Path, confined: bool) -> str:
+    """Why the snapshot ``path`` is left out, or "": not a regular file or too big (:func:`refusal`);
+    ``confined`` (a folder the trace named): also a file elsewhere, through a symbolic link, or with
+    other hard links (it may be a file from anywhere)."""
+    why = refusal(path, "a PNG")
+    if why or not confined:
+        return why
+    if not Path(os.path.realpath(path)).is_relative_to(home):
+        return "is outside the snapshots' folder (through a symbolic link)"
+    if os.stat(path).st_nlink > 1:
+        return "has other hard links (it may be a file from elsewhere)"
+    return ""
+
+
+def read_snapshots(folder: Path, last_tick: int, *, confined: bool = False) -> tuple[Frames, list[str]]:
+    """The snapshots in ``folder`` (``rbt run --snapshots``) and notes on what was left out. Each is a
+    regular file of at most :data:`MAX_FILE` bytes, and so are they all together; ``confined`` (a
+    folder a trace named, not the command line): each also inside ``folder`` (see :func:`_unfit`)."""
     shown = os.fspath(folder)
     if not folder.exists():
         raise ReportError(
@@ -88,6 +105,22 @@ def read_snapshots(folder: Path, last_tick: int) -> tuple[Frames, list[str]]:
             Problem(shown, message="holds no snapshots (initial.png, tickNNNNN.png, final.png)")
         )
     found.sort(key=lambda f: (f[0], f[1]))
+    home = Path(os.path.realpath(folder))
+    kept: list[tuple[float, int, str, Path]] = []
+    total = 0
+    for entry in found:
+        path = entry[3]
+        why = _unfit(path, home, confined)
+        if not why and total + path.stat().st_size > MAX_FILE:
+            why = f"would take the snapshots over {MAX_FILE // 2**20} MiB together"
+        if why:
+            notes.append(f"{path.name} {why}: left out")
+            continue
+        total += path.stat().st_size
+        kept.append(entry)
+    if not kept:
+        raise ReportError(Problem(shown, message="holds no snapshot that can be read: " + "; ".join(notes)))
+    found = kept
     uris: list[str] = []
     for _, _, _, path in found:
         try:
@@ -158,6 +191,9 @@ def read_gif(
     shown = os.fspath(path)
     if not path.exists():
         raise ReportError(Problem(shown, message="does not exist (give the GIF rbt run --video wrote)"))
+    error = refused(path, "a GIF")
+    if error:
+        raise error
     try:
         from PIL import Image, UnidentifiedImageError
     except ImportError:
@@ -165,8 +201,15 @@ def read_gif(
             Problem(shown, message="reading a video needs Pillow"), hint="pip install 'rbt-cli[video]'"
         ) from None
     try:
-        image = Image.open(path)
-    except (UnidentifiedImageError, OSError) as e:
+        with warnings.catch_warnings():  # a frame of a billion pixels is not rbt's: refused, not decoded
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            image = Image.open(path)
+    except (
+        UnidentifiedImageError,
+        OSError,
+        Image.DecompressionBombWarning,
+        Image.DecompressionBombError,
+    ) as e:
         message = "is not an image" if isinstance(e, UnidentifiedImageError) else f"cannot be read: {e}"
         raise ReportError(Problem(shown, message=message)) from None
     notes: list[str] = []

@@ -76,6 +76,7 @@ class Page:
     interrupted: bool
     frames: int
     notes: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)  # what the trace named that was left out
 
 
 # -- per tick data ----------------------------------------------------------------------------------------
@@ -355,11 +356,12 @@ def _cell(v: Any) -> str:
     if isinstance(v, float):
         return f"{v:.3f}".rstrip("0").rstrip(".") if abs(v) < 1e6 else f"{v:.4g}"
     if isinstance(v, (list, tuple)):
-        return (
-            ", ".join(_cell(x) for x in v)
-            if all(not isinstance(x, float) for x in v)
-            else ("[" + ", ".join(f"{x:.3f}" for x in v) + "]")
-        )
+        numbers = v and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+        if numbers and any(isinstance(x, float) for x in v):
+            return "[" + ", ".join(f"{x:.3f}" for x in v) + "]"
+        return ", ".join(_cell(x) for x in v)
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k}: {_cell(x)}" for k, x in v.items()) + "}"
     return str(v)
 
 
@@ -444,8 +446,11 @@ def _script_json(value: Any) -> str:
     return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 
-def build(trace: Trace, frames: Sequence[Frames] = (), notes: Sequence[str] = ()) -> Page:
-    """The report page of ``trace``, with the scene ``frames`` and ``notes`` to show."""
+def build(
+    trace: Trace, frames: Sequence[Frames] = (), notes: Sequence[str] = (), warnings: Sequence[str] = ()
+) -> Page:
+    """The report page of ``trace``, with the scene ``frames``, and ``notes`` and ``warnings`` to show
+    (both in the page; the command prints them too)."""
     data, subtasks, tick_notes = _tick_data(trace)
     all_notes = [*trace.notes, *notes, *tick_notes]
     header = trace.header
@@ -475,7 +480,7 @@ def build(trace: Trace, frames: Sequence[Frames] = (), notes: Sequence[str] = ()
             "<code>--trace-statuses</code>): the root is coloured by the tick's status; the loaded "
             "subtask, priorities and events are shown.</p>"
         )
-    banners += [f'<p class="banner note">{html.escape(n)}</p>' for n in all_notes]
+    banners += [f'<p class="banner note">{html.escape(n)}</p>' for n in [*warnings, *all_notes]]
     outcome = trace.summary.get("outcome") if trace.summary else "interrupted"
     facts = [
         ("scenario", scenario),
@@ -527,6 +532,7 @@ def build(trace: Trace, frames: Sequence[Frames] = (), notes: Sequence[str] = ()
         interrupted=trace.interrupted,
         frames=sum(len(f.images) for f in frames),
         notes=all_notes,
+        warnings=list(warnings),
     )
 
 

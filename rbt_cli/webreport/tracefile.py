@@ -9,20 +9,22 @@ mid-way (a killed writer) is dropped with a note.
 from __future__ import annotations
 
 import os
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
 from rbt_cli.errors import Problem, RbtError
-from rbt_cli.files import not_regular
-from rbt_cli.runtime.trace import decode_line
+from rbt_cli.files import kind_of
+from rbt_cli.runtime.trace import MAX_LINE, decode_line, located, record_problems, spelled
 
 #: The trace format this report reads (the header's ``format_version``).
 FORMAT = 2
-#: One line of a trace; a tree of 100,000 nodes stays well below.
-MAX_LINE = 16 * 1024 * 1024
-STATUSES = ("SUCCESS", "FAILURE", "RUNNING", "INVALID")
-_TICK_FIELDS = ("tick", "time", "status", "loaded", "priorities", "events")
+#: The largest file the report reads (the trace, a GIF, a snapshot; the snapshots of a run together): a
+#: sim trace takes about 2.3 KB a tick, so this is a run of 100,000 ticks (almost an hour of sim time
+#: at 30 Hz, ninety times the longest run the README measures), and a GIF or a PNG of rbt run is a few
+#: MB. A bigger file is not one rbt wrote, and reading it would fill the memory the page is built in.
+MAX_FILE = 256 * 1024 * 1024
 
 
 class ReportError(RbtError):
@@ -51,18 +53,51 @@ def _fail(shown: str, message: str, line: int | None = None) -> ReportError:
     return ReportError(Problem(shown, path=f"line {line}" if line is not None else "", message=message))
 
 
+def refusal(path: Path, noun: str) -> str:
+    """Why the file at ``path`` is not read as ``noun`` ("a GIF"), or "": a folder, a FIFO (nobody
+    writing it, reading would wait forever), a device (``/dev/zero`` never ends), anything over
+    :data:`MAX_FILE`. Asked of the file itself (``stat``), never by opening it."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return "does not exist"
+    except OSError as e:
+        return f"cannot be read: {e.strerror}"
+    if not stat.S_ISREG(st.st_mode):
+        return f"is {kind_of(st.st_mode)}, not {noun}"
+    if st.st_size > MAX_FILE:
+        return f"is {st.st_size:,} bytes, more than rbt writes ({MAX_FILE // 2**20} MiB at most)"
+    return ""
+
+
+def refused(path: Path, noun: str) -> ReportError | None:
+    """The error for an input the command line names that :func:`refusal` refuses, or None."""
+    why = refusal(path, noun)
+    if not why:
+        return None
+    there = not why.startswith(("does not exist", "cannot be read"))
+    return ReportError(Problem(os.fspath(path), message=why + ("; refused unread" if there else "")))
+
+
 def _open(path: Path, shown: str) -> IO[bytes]:
     if path.is_dir():
         raise _fail(shown, "is a folder, not a trace file (rbt run --trace FILE.jsonl writes one)")
-    kind = not_regular(path)
-    if kind:  # a FIFO nobody writes would be waited on forever
-        raise _fail(shown, f"is {kind}, not a trace file; refused unread")
+    error = refused(path, "a trace file")
+    if error:
+        raise error
     try:
         return open(path, "rb")
     except FileNotFoundError:
         raise _fail(shown, "does not exist") from None
     except OSError as e:
         raise _fail(shown, f"cannot be read: {e.strerror}") from None
+
+
+def _check(record: Any, shown: str, number: int) -> None:
+    """Every problem the one trace checker finds on line ``number``, located: the report stops there."""
+    problems = record_problems(record)
+    if problems:
+        raise ReportError(located(shown, number, problems))
 
 
 def _check_header(record: Any, shown: str) -> dict[str, Any]:
@@ -79,59 +114,11 @@ def _check_header(record: Any, shown: str) -> dict[str, Any]:
         raise _fail(shown, 'is not a trace: its first line is not a header ({"record": "header", ...})', 1)
     version = record.get("format_version")
     if version != FORMAT:
-        raise _fail(shown, f"trace format {version!r} is not supported (this rbt reads format {FORMAT})", 1)
-    tree = record.get("tree")
-    if not isinstance(tree, list) or not tree or not all(_node_ok(n) for n in tree):
-        raise _fail(shown, "the header's 'tree' is missing or not a list of {path, name, kind}", 1)
-    subtrees = record.get("subtrees", {})
-    if not isinstance(subtrees, dict) or not all(
-        isinstance(v, list) and all(_node_ok(n) for n in v) for v in subtrees.values()
-    ):
-        raise _fail(shown, "the header's 'subtrees' is not an object of node lists", 1)
-    subtasks = record.get("subtasks", [])
-    if not isinstance(subtasks, list) or not all(isinstance(s, str) for s in subtasks):
-        raise _fail(shown, "the header's 'subtasks' is not a list of names", 1)
-    slot = record.get("slot")
-    if slot is not None and not isinstance(slot, str):
-        raise _fail(shown, "the header's 'slot' is not a node path or null", 1)
+        raise _fail(
+            shown, f"trace format {spelled(version)} is not supported (this rbt reads format {FORMAT})", 1
+        )
+    _check(record, shown, 1)
     return record
-
-
-def _node_ok(node: Any) -> bool:
-    return (
-        isinstance(node, dict)
-        and isinstance(node.get("path"), str)
-        and isinstance(node.get("name"), str)
-        and isinstance(node.get("kind"), str)
-    )
-
-
-def _check_tick(record: dict[str, Any], shown: str, number: int) -> None:
-    missing = [k for k in _TICK_FIELDS if k not in record]
-    if missing:
-        raise _fail(shown, f"tick record without {', '.join(repr(k) for k in missing)}", number)
-    if not isinstance(record["tick"], int) or isinstance(record["tick"], bool) or record["tick"] < 1:
-        raise _fail(shown, "'tick' is not a tick number (an integer from 1)", number)
-    if not isinstance(record["time"], (int, float)) or isinstance(record["time"], bool) or record["time"] < 0:
-        raise _fail(shown, "'time' is not a sim time (a number of seconds from 0)", number)
-    if record["status"] not in STATUSES:
-        raise _fail(shown, f"status {record['status']!r} is not one of {', '.join(STATUSES)}", number)
-    if record["loaded"] is not None and not isinstance(record["loaded"], str):
-        raise _fail(shown, "'loaded' is not a subtask name or null", number)
-    prios = record["priorities"]
-    if not isinstance(prios, dict) or not all(
-        v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in prios.values()
-    ):
-        raise _fail(shown, "'priorities' is not an object {subtask: number or null}", number)
-    if not isinstance(record["events"], list) or not all(
-        isinstance(e, dict) and isinstance(e.get("kind"), str) for e in record["events"]
-    ):
-        raise _fail(shown, "'events' is not a list of {kind, ...}", number)
-    statuses = record.get("statuses")
-    if statuses is not None and (
-        not isinstance(statuses, dict) or not all(v in STATUSES for v in statuses.values())
-    ):
-        raise _fail(shown, "'statuses' is not an object {node path: status}", number)
 
 
 def read_trace(path: str | os.PathLike[str]) -> Trace:
@@ -171,8 +158,8 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
                 header = _check_header(record, shown)
                 continue
             kind = record.get("record") if isinstance(record, dict) else None
+            _check(record, shown, number)
             if kind == "tick":
-                _check_tick(record, shown, number)
                 if summary is not None:
                     raise _fail(shown, "a tick record after the summary line", number)
                 ticks.append(record)

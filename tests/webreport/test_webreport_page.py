@@ -309,9 +309,9 @@ CASES = {
         lambda tmp: _after_header(
             tmp,
             '{"record": "tick", "tick": -5, "time": 0, "status": "RUNNING", "loaded": null, '
-            '"priorities": {}, "events": [], "nodes": 1}',
+            '"priorities": {}, "events": [], "nodes": 1, "tick_ns": 5, "world": null, "skill_events": []}',
         ),
-        "{p}: line 2: 'tick' is not a tick number (an integer from 1)",
+        "{p}: line 2: tick: -5 is below 1",
     ),
     "format 1": (
         fmt1,
@@ -340,7 +340,7 @@ def test_a_broken_line_is_named(traces: dict[str, Path], tmp_path: Path) -> None
     result = report(bad, tmp_path / "bad.html")
     assert result.exit_code == 1
     assert result.stderr == (
-        f"error: {bad}: line 3: status 'RUN' is not one of SUCCESS, FAILURE, RUNNING, INVALID\n"
+        f'error: {bad}: line 3: status: "RUN" is not one of SUCCESS, FAILURE, RUNNING, INVALID\n'
     )
 
 
