@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -267,3 +268,181 @@ def test_a_trace_never_overwrites_an_input_of_the_run(load_shipped) -> None:  # 
             run_scenario(sc, index, builtin_registry(), RunOptions(trace=target))
         assert e.value.problems[0].render() == f"{target}: {message}"
     assert sc.path.read_bytes() == before and not (sc.ltm[0] / "new.json").exists()
+
+
+# -- reading: a line the writer never makes is one located error, in every reader -------------------------
+
+
+def _mutated(lines: list[str], number: int, edit: Any) -> list[str]:
+    """``lines`` with line ``number`` (1-based) decoded, changed by ``edit`` (in place) and encoded;
+    ``edit`` a string: that text in place of the line."""
+    out = list(lines)
+    if isinstance(edit, str):
+        out[number - 1] = edit
+    else:
+        record = json.loads(out[number - 1])
+        edit(record)
+        out[number - 1] = json.dumps(record, ensure_ascii=False)
+    return out
+
+
+def _set(*path: Any, to: Any) -> Any:
+    def edit(record: Any) -> None:
+        for part in path[:-1]:
+            record = record[part]
+        record[path[-1]] = to
+
+    return edit
+
+
+def _text(number: int, field: str, new: str) -> Any:
+    """Line ``number`` with the number of its first ``field`` spelled ``new`` (what json.dumps cannot
+    spell: 1e400, 5000 digits)."""
+    pattern = re.compile(f'("{re.escape(field)}":)-?[0-9.e+-]+')
+
+    def edit(lines: list[str]) -> list[str]:
+        return _mutated(lines, number, pattern.sub(lambda m: m.group(1) + new, lines[number - 1], 1))
+
+    edit.whole = True  # type: ignore[attr-defined]
+    return edit
+
+
+def _line(number: int, text: str) -> Any:
+    """Line ``number`` replaced by ``text``."""
+
+    def edit(lines: list[str]) -> list[str]:
+        return _mutated(lines, number, text)
+
+    edit.whole = True  # type: ignore[attr-defined]
+    return edit
+
+
+def _event(event: dict[str, Any]) -> Any:
+    return _set("events", to=[event])
+
+
+_DISTURBANCE = {"kind": "disturbance", "action": "move", "object": "b_box", "label": None}
+# (how the trace is changed, the line, what the error says): each a line rbt run never writes
+WRITER_NEVER_MAKES: dict[str, tuple[Any, int, str]] = {
+    "tick 1e400": (_text(3, "tick", "1e400"), 3,
+                   "tick: is too large a number (it reads as infinity): a trace's numbers stay below 2^63"),
+    "time 1e400": (_text(3, "time", "1e400"), 3,
+                   "time: is too large a number (it reads as infinity): a trace's numbers stay below 2^63"),
+    "priority -1e400": (_text(2, "sort b_box", "-1e400"), 2,
+                        "priorities[\"sort b_box\"]: is too large a number (it reads as infinity): a trace's "
+                        "numbers stay below 2^63"),
+    "a 30-digit tick_ns": (_set("tick_ns", to=10**30), 2,
+                           f"tick_ns: {10**30} is too large: a trace's numbers stay below 2^63"),
+    "a 5000-digit number": (_text(2, "tick_ns", "9" * 5000), 2,
+                            "holds an integer too long to be a number a trace holds"),
+    "a negative tick": (_set("tick", to=-3), 2, "tick: -3 is below 1"),
+    "a tick of 1.5": (_set("tick", to=1.5), 2, "tick: 1.5 is not an integer"),
+    "a disturbance 'to' object": (_event({**_DISTURBANCE, "to": {"x": 1}}), 2,
+                                  "events[0].to: an object is not a list or null"),
+    "a disturbance 'to' of two": (_event({**_DISTURBANCE, "to": [0.1, 0.2]}), 2,
+                                  "events[0].to: a list of 2 is not [x, y, z]"),
+    "a disturbance 'to' of text": (_event({**_DISTURBANCE, "to": ["a", 0, 0]}), 2,
+                                   'events[0].to[0]: "a" is not a number'),
+    "a retry's retries_left text": (_event({"kind": "retry", "reason": "r", "retries_left": "2"}), 2,
+                                    'events[0].retries_left: "2" is not an integer'),
+    "an event without a kind": (_event({"subtask": "x"}), 2, "events[0]: 'kind' is missing"),
+    "events an object": (_set("events", to={"kind": "goal"}), 2, "events: an object is not a list"),
+    "priorities a list": (_set("priorities", to=[1]), 2, "priorities: a list is not an object"),
+    "a priority text": (_set("priorities", "sort b_box", to="high"), 2,
+                        'priorities["sort b_box"]: "high" is not a number or null'),
+    "a status": (_set("status", to="DONE"), 2,
+                 'status: "DONE" is not one of SUCCESS, FAILURE, RUNNING, INVALID'),
+    "a node status": (_set("statuses", "rbt_root", to=1), 2,
+                      "statuses.rbt_root: 1 is not one of SUCCESS, FAILURE, RUNNING, INVALID"),
+    "a node path": (_set("statuses", to={"a#0": "SUCCESS"}), 2,
+                    'statuses: "a#0" is not a node path (see rbt schema trace)'),
+    "a gripper text": (_set("world", "gripper", to="up"), 2, 'world.gripper: "up" is not a list or null'),
+    "an object's position": (_set("world", "objects", "b_box", "position", to=[0, 0]), 2,
+                             "world.objects.b_box.position: a list of 2 is not [x, y, z]"),
+    "a skill event's time": (_set("skill_events", to=[{"kind": "grasped", "object": "b", "time": -1}]), 2,
+                             "skill_events[0].time: -1 is below 0"),
+    "an unknown field": (_set("colour", to="red"), 2, "unknown field 'colour'"),
+    "a record list": (_set("record", to=None), 2, 'record: null is not "header", "tick" or "summary"'),
+    "a line a list": (_line(2, "[1, 2]"), 2,
+                      "a list is not a trace record (a JSON object)"),
+    "a record kind": (_set("record", to="tock"), 2, 'record: "tock" is not "header", "tick" or "summary"'),
+    "header seed 1e400": (_text(1, "seed", "1e400"), 1,
+                          "seed: is too large a number (it reads as infinity): a trace's numbers stay below "
+                          "2^63"),
+    "header node kind": (_set("tree", 0, "kind", to="loop"), 1,
+                         'tree[0].kind: "loop" is not one of sequence, fallback, parallel, decorator, '
+                         "condition, action"),
+    "header node path": (_set("tree", 1, "path", to="rbt_root/a\\x"), 1,
+                         'tree[1].path: "rbt_root/a\\\\x" is not a node path (see rbt schema trace)'),
+    "header second root": (_set("tree", 1, "path", to="other"), 1, 'tree[1].path: "other": a second root'),
+    "header orphan": (_set("tree", 1, "path", to="rbt_root/nowhere/x"), 1,
+                      'tree[1].path: "rbt_root/nowhere/x": comes before its parent (or has none)'),
+    "header empty tree": (_set("tree", to=[]), 1, "tree: a list of 0 is empty"),
+    "header subtrees": (_set("subtrees", "sort b_box", to={"path": "x"}), 1,
+                        'subtrees["sort b_box"]: an object is not a list'),
+    "header video": (_set("video", to=5), 1, "video: 5 is not a string"),
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def good_lines(tmp_path_factory: pytest.TempPathFactory) -> list[str]:
+    trace = tmp_path_factory.mktemp("good") / "t.jsonl"
+    args = [
+        "run",
+        str(ROOT / "scenarios/case1.json"),
+        "-m",
+        "instant",
+        "--trace",
+        str(trace),
+        "--trace-statuses",
+    ]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    return trace.read_text(encoding="utf-8").splitlines()
+
+
+@pytest.mark.parametrize("case", list(WRITER_NEVER_MAKES))
+def test_a_line_the_writer_never_makes_is_one_located_error_in_every_reader(
+    good_lines: list[str], tmp_path: Path, case: str
+) -> None:
+    change, number, said = WRITER_NEVER_MAKES[case]
+    lines = change(good_lines) if getattr(change, "whole", False) else _mutated(good_lines, number, change)
+    trace = tmp_path / "t.jsonl"
+    trace.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    expected = f"error: {trace}: line {number}: {said}\n"
+    report = CliRunner().invoke(app, ["report", str(trace), "-o", str(tmp_path / "t.html")])
+    assert (report.exit_code, report.stderr) == (1, expected)
+    show = CliRunner().invoke(app, ["show", "--trace", str(trace), "--tick", "2", "-f", "dot"])
+    assert (show.exit_code, show.stderr) == (1, expected)
+    with_task = CliRunner().invoke(
+        app, ["show", "rbt_root", "--trace", str(trace), "--tick", "2", "-f", "dot"]
+    )
+    assert (with_task.exit_code, with_task.stderr) == (1, expected)
+
+
+def test_a_summary_the_writer_never_makes_is_a_located_error(good_lines: list[str], tmp_path: Path) -> None:
+    last = len(good_lines)
+    for edit, said in [
+        (_set("ticks", to="7"), 'ticks: "7" is not an integer'),
+        (_set("subtasks", 0, "loads", to=1.5), "subtasks[0].loads: 1.5 is not an integer"),
+        (
+            _set("subtasks", 0, "loads", to=1e300),
+            "subtasks[0].loads: 1e+300 is too large: a trace's numbers stay below 2^63",
+        ),
+        (_set("tick_ms", to=[]), "tick_ms: a list is not an object"),
+    ]:
+        trace = tmp_path / "t.jsonl"
+        trace.write_text("\n".join(_mutated(good_lines, last, edit)) + "\n", encoding="utf-8")
+        result = CliRunner().invoke(app, ["report", str(trace), "-o", str(tmp_path / "t.html")])
+        assert (result.exit_code, result.stderr) == (1, f"error: {trace}: line {last}: {said}\n")
+
+
+def test_the_schema_holds_what_the_writer_writes_of_objects_not_yet_in_the_scene(tmp_path: Path) -> None:
+    """bins.json spawns an object later: until then the trace says ``"present": false``, which the
+    schema did not allow."""
+    trace = tmp_path / "bins.jsonl"
+    args = ["run", str(ROOT / "scenarios/bins.json"), "-m", "instant", "--trace", str(trace)]
+    CliRunner().invoke(app, args)
+    lines = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
+    assert any(o.get("present") is False for r in lines[1:-1] for o in r["world"]["objects"].values())
+    _check_lines(lines)
