@@ -138,6 +138,14 @@ def _validator(kind: str) -> Any:
     return Draft202012Validator(body)
 
 
+@functools.lru_cache(maxsize=4096)
+def _object_problems(state: str) -> tuple[tuple[tuple[str | int, ...], str], ...]:
+    """``(path inside it, message)`` of one ``world.objects`` entry of a tick, given as sorted JSON."""
+    schema = _validator("tick").schema["properties"]["world"]["properties"]["objects"]
+    check = _validator("tick").evolve(schema=schema["additionalProperties"])
+    return tuple((tuple(e.absolute_path), _message(e)) for e in check.iter_errors(json.loads(state)))
+
+
 def _where(parts: Iterable[str | int]) -> str:
     """``priorities['sort b_box']``, ``events[0].to``: a JSON path inside a record."""
     out = ""
@@ -246,10 +254,17 @@ def record_problems(record: Any, version: int = TRACE_FORMAT_VERSION) -> list[tu
     kind = record.get("record") if version >= 2 else "tick1"
     if kind not in (*_SCHEMAS, "tick1"):
         return [("record", f'{spelled(kind)} is not "header", "tick" or "summary"')]
-    out = [(_where(p), m) for p, m in _numbers(record, [])]
-    said = {where for where, _ in out}  # a number too large is not also "not an integer"
-    errors = sorted(_validator(kind).iter_errors(record), key=lambda e: (_where(e.absolute_path), e.message))
-    out += [(w, _message(e)) for e in errors if (w := _where(e.absolute_path)) not in said]
+    found = [(p, m) for p, m in _numbers(record, [])]
+    said = {tuple(p) for p, _ in found}  # a number too large is not also "not an integer"
+    objects = record.get("world", {}).get("objects") if kind == "tick" and record.get("world") else None
+    if isinstance(objects, dict):  # each checked once per distinct state: most rest most of the time
+        record = {**record, "world": {**record["world"], "objects": {}}}
+        for name, state in objects.items():
+            for p, m in _object_problems(json.dumps(state, sort_keys=True)):
+                found += [] if (where := ("world", "objects", name, *p)) in said else [(list(where), m)]
+    errors = _validator(kind).iter_errors(record)
+    found += [(list(e.absolute_path), _message(e)) for e in errors if tuple(e.absolute_path) not in said]
+    out = [(_where(p), m) for p, m in found]
     if kind == "header" and not out:
         out += _tree_problems(record["tree"], "tree")
         for name, nodes in record["subtrees"].items():
