@@ -74,6 +74,12 @@ def report(
     the root is coloured). A trace cut short (an interrupted run) is shown up
     to its last tick, and the page says so.
 
+    A trace is data: every line is checked against rbt schema trace (a bad
+    one is an error naming the line and the field), and only the files the
+    command line names are read, or, without --snapshots / --video, those the
+    trace's header names inside the trace's own folder (anything else it
+    names is a warning, and the page is made without it).
+
     Examples:
 
       rbt run scenarios/disturbance.json --trace out/d.jsonl \\

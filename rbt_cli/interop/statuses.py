@@ -14,7 +14,8 @@ instantiated plan, so a renderer that rebuilds the same tree finds each node aga
 Both trace formats are read. Format 1 (no header line, tick lines only) keys ``statuses`` by the
 dotted paths above. Format 2 (``rbt_cli.runtime.trace``: a header line with ``format_version`` 2,
 ``"record": "tick"`` lines, a summary line) keys them by node paths of names (``rbt_root/sequence_1``,
-see :func:`rbt_cli.runtime.trace.split_path`); :func:`read_tick` skips the header and summary and
+see :func:`rbt_cli.runtime.trace.split_path`); :func:`read_tick` checks every line up to the tick with
+the one trace checker (:func:`rbt_cli.runtime.trace.record_problems`), skips the header and summary and
 returns the tick record with ``format_version`` added, and :func:`tick_view` maps node paths onto the
 rebuilt tree (a path it cannot find there is left uncoloured, with a warning).
 """

@@ -17,6 +17,11 @@ Every line is a record with a ``"record"`` field (the JSON Schema: ``rbt schema 
 
 Each line is written with one ``write`` and flushed at once, so a killed run leaves whole lines.
 
+**Reading.** A trace is data from anyone (traces are shared for review): every reader decodes a line
+with :func:`decode_line` and checks it with :func:`record_problems` (the schema of its kind, numbers
+finite and below :data:`MAX_NUMBER`, a header's trees), and reports :func:`located` problems: file,
+line, the field's JSON path. Nothing a trace names is opened here.
+
 **Node paths.** A node's path is its steps from the root joined by ``/``; a step is the node's name
 with ``\\`` , ``/`` and ``#`` escaped by a backslash (``\\\\``, ``\\/``, ``\\#``), followed by ``#k``
 when it is the (k+1)-th of its siblings with that name (k >= 1; the first has no suffix). So
