@@ -321,3 +321,20 @@ def test_show_refuses_a_trace_that_is_not_a_file_unread(tmp_path: Path, kind: st
     result = _rbt("show", "--trace", str(trace), "--tick", "1", "-f", "dot")
     assert result.returncode == 1
     assert result.stderr == f"error: {trace}: {said}\n"
+
+
+def test_a_gif_claiming_a_frame_of_a_hundred_million_pixels_is_refused_not_decoded(
+    good: Path, tmp_path: Path
+) -> None:
+    """PIL only warns (a Python warning on stderr) up to twice its limit, and decodes: refused instead.
+    In a process of its own: pytest makes warnings errors, rbt does not."""
+    video = gif(tmp_path / "v.gif", frames=1)
+    data = bytearray(video.read_bytes())
+    data[6:10] = (10_000).to_bytes(2, "little") * 2  # the logical screen: 10,000 x 10,000
+    video.write_bytes(bytes(data))
+    result = _rbt("report", str(good), "-o", str(tmp_path / "r.html"), "--video", str(video))
+    assert result.returncode == 1
+    assert result.stderr == (
+        f"error: {video}: cannot be read: Image size (100000000 pixels) exceeds limit of 89478485 pixels, "
+        "could be decompression bomb DOS attack.\n"
+    )
