@@ -261,7 +261,8 @@ def record_problems(record: Any, version: int = TRACE_FORMAT_VERSION) -> list[tu
         return [("record", f'{spelled(kind)} is not "header", "tick" or "summary"')]
     found = [(p, m) for p, m in _numbers(record, [])]
     said = {tuple(p) for p, _ in found}  # a number too large is not also "not an integer"
-    objects = record.get("world", {}).get("objects") if kind == "tick" and record.get("world") else None
+    world = record.get("world") if kind == "tick" else None
+    objects = world.get("objects") if isinstance(world, dict) else None
     if isinstance(objects, dict):  # each checked once per distinct state: most rest most of the time
         record = {**record, "world": {**record["world"], "objects": {}}}
         for name, state in objects.items():

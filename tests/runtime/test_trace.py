@@ -356,6 +356,8 @@ WRITER_NEVER_MAKES: dict[str, tuple[Any, int, str]] = {
                       "statuses.rbt_root: 1 is not one of SUCCESS, FAILURE, RUNNING, INVALID"),
     "a node path": (_set("statuses", to={"a#0": "SUCCESS"}), 2,
                     'statuses: "a#0" is not a node path (see rbt schema trace)'),
+    "a world number": (_set("world", to=3), 2, "world: 3 is not an object or null"),
+    "objects a list": (_set("world", "objects", to=[]), 2, "world.objects: a list is not an object"),
     "a gripper text": (_set("world", "gripper", to="up"), 2, 'world.gripper: "up" is not a list or null'),
     "an object's position": (_set("world", "objects", "b_box", "position", to=[0, 0]), 2,
                              "world.objects.b_box.position: a list of 2 is not [x, y, z]"),
