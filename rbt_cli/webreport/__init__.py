@@ -13,6 +13,7 @@ build the page (:mod:`~rbt_cli.webreport.page`) and write it whole or not at all
 
 from __future__ import annotations
 
+import json
 import os
 import stat
 from pathlib import Path
@@ -33,18 +34,38 @@ def _refuse_input(output: Path, inputs: list[Path | None]) -> None:
         raise UsageError(Problem(str(output), message=f"{harm}: choose another -o FILE.html"))
 
 
+#: The largest scenario file read for its LTMs: a scenario is a few KB.
+MAX_SCENARIO = 1024 * 1024
+
+
 def _run_inputs(trace: Trace) -> list[Path]:
-    """The scenario the trace names, when it is a file: the report is not written over it either. It is
-    compared with the output by name and inode, never opened (a trace is data: what it names is not
-    read)."""
+    """The scenario the trace names and that scenario's LTMs (as it names them, relative to it): the
+    report is not written over the run's inputs either. This is the one read of a file a trace names
+    outside its folder, and it only ever refuses an output: nothing of it goes in the page, and it is
+    read only when it is a regular file of at most :data:`MAX_SCENARIO` bytes (never a FIFO waited
+    on, never /dev/zero read without end)."""
     named = trace.header.get("scenario")
     if not isinstance(named, str) or not named:
         return []
     scenario = Path(named)
     try:
-        return [scenario] if scenario.is_file() else []
+        size = os.stat(scenario).st_size if scenario.is_file() else None
     except (OSError, ValueError):  # a name the file system refuses (a NUL byte, too long)
         return []
+    if size is None:
+        return []
+    if size > MAX_SCENARIO:
+        return [scenario]
+    try:
+        doc = json.loads(scenario.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return [scenario]
+    ltm = doc.get("ltm") if isinstance(doc, dict) else None
+    entries = [ltm] if isinstance(ltm, str) else ltm if isinstance(ltm, list) else []
+    return [
+        scenario,
+        *(scenario.parent / e for e in entries if isinstance(e, str) and not e.startswith("rbt:")),
+    ]
 
 
 def _inside(folder: Path, value: str) -> str:

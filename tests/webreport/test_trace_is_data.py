@@ -260,7 +260,8 @@ def _rbt(*args: str) -> subprocess.CompletedProcess[str]:
 
 @pytest.mark.parametrize("named", ["fifo", "/dev/zero", "folder"])
 def test_the_header_scenario_is_never_opened(good: Path, tmp_path: Path, named: str) -> None:
-    """It was read to find the run's LTMs: /dev/zero was read without end, a FIFO waited on forever."""
+    """It is read to find the run's LTMs (the page is not written over them): /dev/zero was read
+    without end, a FIFO waited on forever. Now only a regular file of at most 1 MiB is."""
     scenario = {"fifo": tmp_path / "s.json", "/dev/zero": Path("/dev/zero"), "folder": tmp_path}[named]
     if named == "fifo":
         os.mkfifo(scenario)
