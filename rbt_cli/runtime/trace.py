@@ -496,7 +496,6 @@ class TraceWriter(Observer):
                 "format_version": TRACE_FORMAT_VERSION,
                 "rbt": __version__,
                 "scenario": str(scenario.path),
-                "ltm": [os.fspath(p) for p in scenario.ltm],
                 "mode": scenario.kind,
                 "seed": scenario.world.seed,
                 "task": scenario.task,

@@ -13,13 +13,13 @@ build the page (:mod:`~rbt_cli.webreport.page`) and write it whole or not at all
 
 from __future__ import annotations
 
+import json
 import os
 import stat
 from pathlib import Path
 
 from rbt_cli.errors import Problem, UsageError
 from rbt_cli.files import overwrites
-from rbt_cli.ltm.loader import SHIPPED
 from rbt_cli.runtime.trace import spelled
 from rbt_cli.webreport.frames import Frames, read_gif, read_snapshots
 from rbt_cli.webreport.page import Page, build, write_atomically
@@ -34,12 +34,38 @@ def _refuse_input(output: Path, inputs: list[Path | None]) -> None:
         raise UsageError(Problem(str(output), message=f"{harm}: choose another -o FILE.html"))
 
 
+#: The largest scenario file read for its LTMs: a scenario is a few KB.
+MAX_SCENARIO = 1024 * 1024
+
+
 def _run_inputs(trace: Trace) -> list[Path]:
-    """The scenario and the LTMs the trace's header names: the report is not written over the run's
-    inputs either. They are compared with the output by name and inode, never opened: a trace is data,
-    and what it names outside its own folder is not read (a trace of an older rbt names no LTMs)."""
-    named = [trace.header.get("scenario"), *(trace.header.get("ltm") or [])]
-    return [Path(n) for n in named if isinstance(n, str) and n and n != SHIPPED]
+    """The scenario the trace names and that scenario's LTMs (as it names them, relative to it): the
+    report is not written over the run's inputs either. This is the one read of a file a trace names
+    outside its folder, and it only ever refuses an output: nothing of it goes in the page, and it is
+    read only when it is a regular file of at most :data:`MAX_SCENARIO` bytes (never a FIFO waited
+    on, never /dev/zero read without end)."""
+    named = trace.header.get("scenario")
+    if not isinstance(named, str) or not named:
+        return []
+    scenario = Path(named)
+    try:
+        size = os.stat(scenario).st_size if scenario.is_file() else None
+    except (OSError, ValueError):  # a name the file system refuses (a NUL byte, too long)
+        return []
+    if size is None:
+        return []
+    if size > MAX_SCENARIO:
+        return [scenario]
+    try:
+        doc = json.loads(scenario.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return [scenario]
+    ltm = doc.get("ltm") if isinstance(doc, dict) else None
+    entries = [ltm] if isinstance(ltm, str) else ltm if isinstance(ltm, list) else []
+    return [
+        scenario,
+        *(scenario.parent / e for e in entries if isinstance(e, str) and not e.startswith("rbt:")),
+    ]
 
 
 def _inside(folder: Path, value: str) -> str:
