@@ -13,13 +13,12 @@ build the page (:mod:`~rbt_cli.webreport.page`) and write it whole or not at all
 
 from __future__ import annotations
 
-import json
 import os
 import stat
 from pathlib import Path
 
 from rbt_cli.errors import Problem, UsageError
-from rbt_cli.files import overwrites
+from rbt_cli.files import destination, is_descriptor, overwrites
 from rbt_cli.runtime.trace import spelled
 from rbt_cli.webreport.frames import Frames, read_gif, read_snapshots
 from rbt_cli.webreport.page import Page, build, write_atomically
@@ -34,38 +33,35 @@ def _refuse_input(output: Path, inputs: list[Path | None]) -> None:
         raise UsageError(Problem(str(output), message=f"{harm}: choose another -o FILE.html"))
 
 
-#: The largest scenario file read for its LTMs: a scenario is a few KB.
-MAX_SCENARIO = 1024 * 1024
+#: What every page of rbt report carries in its head (page.html): a file that has it is a page to replace.
+GENERATOR = b'<meta name="generator" content="rbt report">'
 
 
 def _run_inputs(trace: Trace) -> list[Path]:
-    """The scenario the trace names and that scenario's LTMs (as it names them, relative to it): the
-    report is not written over the run's inputs either. This is the one read of a file a trace names
-    outside its folder, and it only ever refuses an output: nothing of it goes in the page, and it is
-    read only when it is a regular file of at most :data:`MAX_SCENARIO` bytes (never a FIFO waited
-    on, never /dev/zero read without end)."""
+    """The scenario the trace names: compared with the output by name and inode, never opened (a
+    trace is data: what it names outside its folder is not read)."""
     named = trace.header.get("scenario")
-    if not isinstance(named, str) or not named:
-        return []
-    scenario = Path(named)
+    return [Path(named)] if isinstance(named, str) and named else []
+
+
+def _refuse_other_files(output: Path) -> None:
+    """``-o`` replaces a page rbt report wrote, or an empty file, never anything else (the run's LTM
+    files, its scenario: the report cannot know them without reading what the trace names, so it
+    keeps off every file that is not a page). A device, FIFO or descriptor is written in place."""
     try:
-        size = os.stat(scenario).st_size if scenario.is_file() else None
-    except (OSError, ValueError):  # a name the file system refuses (a NUL byte, too long)
-        return []
-    if size is None:
-        return []
-    if size > MAX_SCENARIO:
-        return [scenario]
-    try:
-        doc = json.loads(scenario.read_text(encoding="utf-8"))
-    except (OSError, ValueError, RecursionError):
-        return [scenario]
-    ltm = doc.get("ltm") if isinstance(doc, dict) else None
-    entries = [ltm] if isinstance(ltm, str) else ltm if isinstance(ltm, list) else []
-    return [
-        scenario,
-        *(scenario.parent / e for e in entries if isinstance(e, str) and not e.startswith("rbt:")),
-    ]
+        if is_descriptor(destination(output)) or not stat.S_ISREG(os.stat(output).st_mode):
+            return
+        with open(output, "rb") as f:
+            head = f.read(4096)
+    except (OSError, ValueError):  # not there (a new file), or a name the file system refuses: said later
+        return
+    if head and GENERATOR not in head:
+        raise UsageError(
+            Problem(
+                str(output),
+                message="exists and is not a page of rbt report: choose another -o FILE.html (or remove it)",
+            )
+        )
 
 
 def _inside(folder: Path, value: str) -> str:
@@ -143,6 +139,7 @@ def make_report(
     recorded = {k: _recorded(trace, k, warnings) for k, v in sources.items() if v is None}
     chosen = {k: v or recorded.get(k) for k, v in sources.items()}
     _refuse_input(output, [*chosen.values(), *_run_inputs(trace)])
+    _refuse_other_files(output)
     frames: list[Frames] = []
     notes: list[str] = []
     times = [(int(r["tick"]), float(r["time"])) for r in trace.ticks]

@@ -260,8 +260,8 @@ def _rbt(*args: str) -> subprocess.CompletedProcess[str]:
 
 @pytest.mark.parametrize("named", ["fifo", "/dev/zero", "folder"])
 def test_the_header_scenario_is_never_opened(good: Path, tmp_path: Path, named: str) -> None:
-    """It is read to find the run's LTMs (the page is not written over them): /dev/zero was read
-    without end, a FIFO waited on forever. Now only a regular file of at most 1 MiB is."""
+    """/dev/zero was read without end, a FIFO waited on forever: the scenario a header names is only
+    compared with the output, never opened."""
     scenario = {"fifo": tmp_path / "s.json", "/dev/zero": Path("/dev/zero"), "folder": tmp_path}[named]
     if named == "fifo":
         os.mkfifo(scenario)
@@ -269,6 +269,44 @@ def test_the_header_scenario_is_never_opened(good: Path, tmp_path: Path, named: 
     result = _rbt("report", str(trace), "-o", str(tmp_path / "r.html"))
     assert result.returncode == 0, result.stderr
     assert result.stderr == ""
+
+
+def test_the_run_s_files_are_kept_off_the_output_without_opening_what_the_header_names(
+    good: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The report cannot know the run's LTMs without reading the scenario the header names (which a
+    received trace may point anywhere): it never opens it, and replaces only a page it wrote."""
+    import builtins
+
+    scenario = tmp_path / "elsewhere" / "s.json"
+    scenario.parent.mkdir()
+    scenario.write_text('{"ltm": "../ltm"}')
+    ltm = tmp_path / "ltm"
+    ltm.mkdir()
+    (ltm / "rbt.json").write_text("{}")
+    trace = with_header(good, tmp_path, scenario=str(scenario))
+    opened: list[str] = []
+    real_open = builtins.open
+
+    def spy(file: object, *args: object, **kwargs: object) -> object:
+        opened.append(os.fspath(file) if isinstance(file, (str, os.PathLike)) else repr(file))
+        return real_open(file, *args, **kwargs)  # type: ignore[call-overload]
+
+    monkeypatch.setattr(builtins, "open", spy)
+    for target in (ltm / "rbt.json", scenario):
+        result = runner.invoke(app, ["report", str(trace), "-o", str(target)])
+        assert result.exit_code == 2, result.output
+    assert (ltm / "rbt.json").read_text() == "{}"
+    assert str(scenario) not in opened
+    page = tmp_path / "r.html"
+    for _ in range(2):  # a page it wrote is replaced
+        assert runner.invoke(app, ["report", str(trace), "-o", str(page)]).exit_code == 0
+    other = tmp_path / "notes.html"
+    other.write_text("<p>mine</p>")
+    result = runner.invoke(app, ["report", str(trace), "-o", str(other)])
+    assert result.exit_code == 2
+    assert "notes.html: exists and is not a page of rbt report: choose another -o FILE.html" in result.output
+    assert other.read_text() == "<p>mine</p>"
 
 
 def test_the_report_is_not_written_over_the_scenario_the_header_names(good: Path, tmp_path: Path) -> None:
