@@ -40,7 +40,7 @@ class BenchInterrupted(RbtError):
 
 def _one_run(cfg: _Config, mode: str, registry: Registry) -> RunResult:
     result = run_scenario(cfg.scenario, cfg.index, registry, RunOptions())
-    if result.outcome is Outcome.INTERRUPTED:
+    if result.outcome is Outcome.INTERRUPTED or result.signal is not None:  # also one in its last tick
         raise BenchInterrupted(result.signal or signal.SIGINT)
     if mode == "instant" and not result.goal_reached:
         r = cfg.row

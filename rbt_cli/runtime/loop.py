@@ -350,6 +350,8 @@ class _Loop:
             by = "" if self.signum == signal.SIGINT else f" by {signal.Signals(self.signum).name}"
             message = f"interrupted{by} after tick {len(self.records)}"  # the cut tick left no record
             self.verdict = outcome.Verdict(Outcome.INTERRUPTED, message)
+        elif stop.requested:  # it came in the last tick: the run ended on its own, the stop is still owed
+            self.signum = stop.signum
         return len(self.records)  # an interrupted tick left no record
 
     def _abandoned(self, e: Abort) -> None:

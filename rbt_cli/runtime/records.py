@@ -90,7 +90,9 @@ class RunResult:
     boxes: dict[str, dict[str, Any]] = field(default_factory=dict)
     #: every object at the end: {name: {"position", "orientation", "present"}} (SPEC §5)
     objects: dict[str, dict[str, Any]] = field(default_factory=dict)
-    signal: int | None = None  # the signal that interrupted the run (SIGINT for Ctrl-C)
+    #: the stop signal that came during the run (SIGINT for Ctrl-C): it interrupted it, or came in its
+    #: last tick (the run ended on its own; a bench or a sweep still stops)
+    signal: int | None = None
     #: disturbances that never fired (the run ended first): {"action", "object", "label"} each
     unfired: list[dict[str, str]] = field(default_factory=list)
     world_stats: dict[str, float] = field(default_factory=dict)

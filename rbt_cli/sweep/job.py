@@ -126,6 +126,8 @@ def run_seed(job: SweepJob, seed: int) -> dict[str, Any]:
         }
     if result.outcome.value == "interrupted":  # Ctrl-C stops the sweep; a cut-short run is no result
         raise Interrupted(result.signal)
+    if result.signal is not None:  # it came in the run's last tick: the run is whole, the stop still owed
+        raise Interrupted(result.signal)
     summary = result.summary()
     return {
         "seed": seed,
