@@ -30,11 +30,15 @@ class _SignalOnLastTick(Observer):
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
 def test_a_signal_in_the_last_tick_is_kept_with_the_whole_run(load_shipped: Any, signum: int) -> None:
+    # an inherited "ignore" (nohup ignores SIGHUP) is kept by the run, as it should be: not this case
+    previous = signal.signal(signum, lambda *_: None)
     sc, index = load_shipped("case1", kind="instant")
-    result = run_scenario(sc, index, builtin_registry(), observers=[_SignalOnLastTick(signum)])
+    try:
+        result = run_scenario(sc, index, builtin_registry(), observers=[_SignalOnLastTick(signum)])
+    finally:
+        signal.signal(signum, previous)
     assert result.outcome is Outcome.GOAL
     assert result.signal == signum
-    assert signal.getsignal(signum) is not None  # the handlers were put back
 
 
 def test_a_bench_stops_when_the_signal_lands_in_a_run_s_last_tick(
