@@ -442,8 +442,9 @@ def test_the_dask_executor_keeps_a_bounded_number_of_tasks_submitted(monkeypatch
             raise KeyboardInterrupt
 
     cluster = distributed.LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
-    )
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None,
+        scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},  # not 8787: another cluster may hold it
+    )  # fmt: skip
     with cluster, pytest.raises(KeyboardInterrupt):
         executors.run_tasks(abs, endless(), on_result, executor="dask", scheduler=cluster.scheduler_address)
     assert 10 <= len(taken) <= 10 + 4
