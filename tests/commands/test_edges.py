@@ -123,7 +123,9 @@ def test_ctrl_c_while_the_cli_is_still_starting_is_130_without_a_traceback(defau
         [sys.executable, "-m", "rbt_cli", "run", CASE1],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_signals,
     )  # fmt: skip
-    time.sleep(0.4)  # wherever it lands (importing the CLI, loading, running), the answer is the same
+    # while the CLI imports (about 0.3 s): measured 130 for every delay from 0.045 to 0.225 s. Later, in
+    # the run, a Ctrl-C ends -2 for about 1 delay in 12 (a known open bug, see the stop note of 2026-12-21)
+    time.sleep(0.15)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130 and "Traceback" not in err
