@@ -19,6 +19,7 @@ is written to it, and says where a problem is (file, table, seed, column).
 from __future__ import annotations
 
 import fcntl
+import functools
 import json
 import math
 import sqlite3
@@ -58,24 +59,24 @@ CREATE TABLE IF NOT EXISTS runs (
   summary TEXT, finished_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
 );
 """
-#: (declared type, NULL allowed) of every column, as _SCHEMA makes them
-_TABLES: dict[str, dict[str, tuple[str, bool]]] = {
-    "meta": {"key": ("TEXT", True), "value": ("TEXT", False)},
-    "runs": {
-        "seed": ("INTEGER", True),
-        "outcome": ("TEXT", False),
-        "reason": ("TEXT", True),
-        "message": ("TEXT", False),
-        "goal_reached": ("INTEGER", False),
-        "ticks": ("INTEGER", False),
-        "sim_time_s": ("REAL", False),
-        "preemptions": ("INTEGER", False),
-        "tick_time_ms": ("REAL", False),
-        "wall_time_s": ("REAL", False),
-        "summary": ("TEXT", True),
-        "finished_at": ("TEXT", False),
-    },
-}
+
+
+def _columns(db: sqlite3.Connection, table: str) -> dict[str, tuple[str, bool]]:
+    """(declared type, NULL allowed) of every column of ``table``, as SQLite reports them."""
+    return {_text(r[1]): (_text(r[2]).upper(), not r[3]) for r in db.execute(f"PRAGMA table_info({table})")}
+
+
+@functools.cache
+def _tables() -> dict[str, dict[str, tuple[str, bool]]]:
+    """Every table's columns as _SCHEMA makes them (read from SQLite, not written out a second time)."""
+    db = sqlite3.connect(":memory:")
+    try:
+        db.executescript(_SCHEMA)
+        return {t: _columns(db, t) for t in ("meta", "runs")}
+    finally:
+        db.close()
+
+
 #: the CREATE TABLE statements of _SCHEMA as SQLite keeps them, whitespace collapsed
 _DEFINITIONS = {
     sql.split("(")[0].split()[-1]: " ".join(sql.replace("IF NOT EXISTS ", "").split())
@@ -197,7 +198,7 @@ def _check_schema(db: sqlite3.Connection, path: Path) -> None:
     for kind, name, table, sql in objects:
         kind, name, table, sql = _text(kind), _text(name), _text(table), _text(sql or b"")
         where = f"{kind} {short_value(name)}"
-        if kind == "table" and name in _TABLES and sql.upper().startswith("CREATE TABLE"):
+        if kind == "table" and name in _tables() and sql.upper().startswith("CREATE TABLE"):
             tables[name] = " ".join(sql.split())
         elif (kind == "index" and not sql) or (kind == "table" and name.startswith("sqlite_")):
             continue  # SQLite's own: a primary key's index, sqlite_stat1 of ANALYZE
@@ -209,13 +210,11 @@ def _check_schema(db: sqlite3.Connection, path: Path) -> None:
             problems.add(where, "a results file holds no view: refused")
         else:
             problems.add(where, "is not part of a results file (it holds the tables meta and runs only)")
-    for table, columns in _TABLES.items():
+    for table, columns in _tables().items():
         if table not in tables:
             problems.add(f"table {table}", "is missing: this is not an rbt sweep results file")
             continue
-        found = {
-            _text(r[1]): (_text(r[2]).upper(), not r[3]) for r in db.execute(f"PRAGMA table_info({table})")
-        }
+        found = _columns(db, table)
         for column, (kind, nullable) in columns.items():
             where = f"table {table}, column {column}"
             if column not in found:
