@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import os
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -225,6 +226,25 @@ def _dask(
         raise Interrupted(came[0])
 
 
+@contextlib.contextmanager
+def _quiet_worker_processes() -> Iterator[None]:
+    """The worker processes a LocalCluster starts log only what is CRITICAL. Their loggers are set up
+    when ``distributed`` is imported in the new process, before the parent's Dask configuration reaches
+    it, so the level goes by the environment they inherit. A worker whose heartbeat meets a scheduler
+    already closed by a stop logs an ERROR with a traceback (``CommClosedError``) on rbt's stderr;
+    what a run raises reaches rbt through its future, not through these logs."""
+    key = "DASK_LOGGING__DISTRIBUTED"
+    before = os.environ.get(key)
+    os.environ[key] = "critical"
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ[key]
+        else:
+            os.environ[key] = before
+
+
 def local_cluster(workers: int) -> Any:
     """A Dask LocalCluster of ``workers`` single-threaded worker processes, with the workers' statistical
     profiler off: it samples every 10 ms, and on a small machine that costs runs (measured: 0.88x of the
@@ -234,7 +254,7 @@ def local_cluster(workers: int) -> Any:
 
     # the scheduler's HTTP server (no dashboard) on a free port of this host only: its default, 8787 on
     # every interface, taken by another cluster, is a UserWarning on rbt's stderr
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
+    with dask.config.set({"distributed.worker.profile.enabled": False}), _quiet_worker_processes():
         return LocalCluster(
             n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
             silence_logs=logging.ERROR, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},

@@ -194,14 +194,26 @@ def test_a_killed_local_worker_loses_no_run(tmp_path: Path) -> None:
 
 @pytest.fixture(scope="module")
 def cluster() -> Any:
-    distributed = pytest.importorskip("distributed")
+    pytest.importorskip("distributed")
+    from rbt_cli.sweep.executors import local_cluster
+
+    with local_cluster(2) as c:  # the cluster rbt starts itself, addressed as a running one
+        yield c
+
+
+def test_the_local_clusters_workers_log_only_what_is_critical(cluster: Any) -> None:
+    """A worker whose heartbeat meets a scheduler a stop already closed logs an ERROR with a traceback:
+    on rbt's stderr after its own "interrupted" line (seen in CI)."""
     import logging
 
-    with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR,
-        scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},  # not 8787: another cluster may hold it
-    ) as c:  # fmt: skip
-        yield c
+    from distributed import Client
+
+    def levels() -> list[int]:
+        return [logging.getLogger(n).getEffectiveLevel() for n in ("distributed", "distributed.worker")]
+
+    with Client(cluster) as client:
+        assert list(client.run(levels).values()) == [[logging.CRITICAL] * 2] * 2
+    assert "DASK_LOGGING__DISTRIBUTED" not in os.environ  # the parent's environment is left as it was
 
 
 def test_dask_runs_the_same_rows_as_the_local_executor(tmp_path: Path, cluster: Any) -> None:
