@@ -19,6 +19,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from rbt_cli.tabletop import places
+
 URDF = "franka_panda/panda.urdf"
 
 ARM_JOINTS: tuple[int, ...] = (0, 1, 2, 3, 4, 5, 6)
@@ -36,7 +38,6 @@ ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 FINGER_LOWER, FINGER_UPPER = 0.0, 0.04
 FINGER_OPEN = 0.04  # metres per finger: the hand's full 8 cm opening
 FINGER_CLOSED = 0.0
-FINGER_MARGIN = 0.01  # m per finger beyond the object's side when the fingers open to an object
 FINGER_FORCE = 20.0  # N, the URDF's effort limit
 
 # The usual "ready" configuration: elbow up, hand above the table pointing down. The arm starts from
@@ -67,8 +68,9 @@ def grasp_yaw(box_yaw: float) -> float:
 
 
 def finger_opening(width: float) -> float:
-    """How far each finger opens (m from the middle) for an object ``width`` across the fingers."""
-    return min(FINGER_OPEN, width / 2 + FINGER_MARGIN)
+    """How far each finger opens (m from the middle) for an object ``width`` across the fingers
+    (:func:`rbt_cli.tabletop.places.opening`, SPEC §6)."""
+    return places.opening(width)
 
 
 def half_turn(yaw: float) -> float:
@@ -219,8 +221,8 @@ class PandaArm:
         self._command()
 
     def open_fingers(self, width: float | None = None) -> None:
-        """Open to ``width`` plus :data:`FINGER_MARGIN` on each side (capped at the hand's 8 cm), or
-        fully when no width is given."""
+        """Open to ``width`` plus the room of :func:`finger_opening` on each side, or fully when no width
+        is given."""
         self._finger_target = FINGER_OPEN if width is None else finger_opening(width)
         self._command_fingers()
 

@@ -76,8 +76,8 @@ TIMEOUTS: dict[str, float] = {
 
 TRAVEL_CLEARANCE = 0.10  # m of the grasp point (or the held object's bottom) above the tallest thing
 LIFT_HEIGHT = 0.06  # m a picked object is lifted; picked needs PICK_CLEARANCE (3 cm) of it
-GRASP_DEPTH = 0.025  # m at most between an object's top and the grasp point (the palm is 3.5 cm up)
-TIP_CLEARANCE = 0.013  # m at least between the grasp point and the support (the fingertips reach 1.1 cm)
+GRASP_DEPTH = places.GRASP_DEPTH  # m at most between an object's top and the grasp point
+TIP_CLEARANCE = places.TIP_CLEARANCE  # m at least between the grasp point and the support
 LOWER_HEIGHT = 0.03  # m above the resting height where a place slows down for the touch-down
 TOUCH_NEAR = 0.015  # m: a held object touching something this close to its rest is down
 ARRIVE_TOLERANCE = 0.005  # m: the grasp point is at the goal
@@ -398,9 +398,7 @@ def _grasp_height(world: PandaWorld, name: str) -> float:
     :data:`GRASP_DEPTH` below its top, so the palm stays clear of it), never closer than
     :data:`TIP_CLEARANCE` to what it stands on."""
     s = world.state(name)
-    half = geometry.vertical_half(world.object(name), s.orientation)
-    z = s.position[2]
-    return max(z, z + half - GRASP_DEPTH, z - half + TIP_CLEARANCE)
+    return places.grasp_height(s.position[2], geometry.vertical_half(world.object(name), s.orientation))
 
 
 class PickSkill(_ArmSkill):
@@ -551,8 +549,13 @@ class _PutSkill(_ArmSkill):
         return (x, y, max(tz - oz, cached[1]) + height_above_rest)
 
     def _hand(self) -> places.Hand:
-        """The hand as it holds the object: its yaw, and its fingers as they open at the release."""
-        return places.Hand(self._world.arm.yaw, panda.finger_opening(self._width()))
+        """The hand as it holds the object: its yaw at the release, and its fingers as they open there."""
+        yaw = self._yaw()
+        return places.Hand(self._world.arm.yaw if yaw is None else yaw, panda.finger_opening(self._width()))
+
+    def _yaw(self) -> float | None:
+        """The hand's yaw where it lets go, if the skill chose one (None: as it holds the object)."""
+        return None
 
     def _width(self) -> float:
         """The width across the fingers: what the pick closed on, while it is held."""
@@ -573,13 +576,12 @@ class _PutSkill(_ArmSkill):
                 self._enter(_Phase.OVER)
         elif phase is _Phase.OVER:
             x, y, _ = self._grasp_goal(0.0)
-            move = self._move(
-                (x, y, max(self._travel_z(), self._grasp_goal(LOWER_HEIGHT)[2])), None, panda.TRAVEL_SPEED
-            )
+            z = max(self._travel_z(), self._grasp_goal(LOWER_HEIGHT)[2])
+            move = self._move((x, y, z), self._yaw(), panda.TRAVEL_SPEED)
             if move is _Move.ARRIVED:
                 self._enter(_Phase.LOWER)
         elif phase is _Phase.LOWER:
-            move = self._move(self._grasp_goal(LOWER_HEIGHT), None, panda.TRAVEL_SPEED)
+            move = self._move(self._grasp_goal(LOWER_HEIGHT), self._yaw(), panda.TRAVEL_SPEED)
             if move is _Move.ARRIVED:
                 self._enter(_Phase.TOUCH)
         elif phase is _Phase.TOUCH:
@@ -587,7 +589,7 @@ class _PutSkill(_ArmSkill):
             # near it): it is settled on the very next tick. Where the hand must stop above walls or
             # other objects, it lets go there. After CONVERGE_S at the goal it lets go anyway.
             s = world.state(self._obj)
-            move = self._move(self._grasp_goal(0.0), None, panda.TOUCH_SPEED)
+            move = self._move(self._grasp_goal(0.0), self._yaw(), panda.TOUCH_SPEED)
             near = move is _Move.ARRIVED or (
                 world.touches_any(self._obj) and world.arm.error_to_goal() <= TOUCH_NEAR
             )
@@ -680,15 +682,17 @@ class PlaceInSkill(_PutSkill):
         super().__init__(world, obj, params)
         self._spot: Vec3 = (0.0, 0.0, 0.0)
         self._release: Vec3 = (0.0, 0.0, 0.0)  # a drop's: where the object is let go
+        self._release_yaw: float | None = None  # the hand's yaw there, chosen with the spot
 
     def _choose(self) -> SkillStatus | None:
         c = self._params["c"]
         world = self._world
         if c not in world.config.places:
             return _failed(f"{c} is neither a container nor a region", FailureReason.OTHER)
-        spot = free_spot(world, self._obj, c, self._hand())
-        if spot is None:
+        found = free_spot(world, self._obj, c, held=True)
+        if found is None:
             return _failed(f"no free spot for {self._obj} in {c}", FailureReason.FULL)
+        spot, self._release_yaw = found.centre, found.yaw
         # The centre rests at the spot; the surface there decides the height (the floor of a bin).
         o, s = world.object(self._obj), world.state(self._obj)
         half = geometry.vertical_half(o, s.orientation)
@@ -698,6 +702,9 @@ class PlaceInSkill(_PutSkill):
 
     def _rest(self) -> Vec3:
         return self._spot
+
+    def _yaw(self) -> float | None:
+        return self._release_yaw
 
     def _missed(self, position: Vec3) -> str:
         return f"{self._obj} settled at {geometry.fmt(position)}, outside {self._params['c']}"
@@ -730,13 +737,16 @@ def free_spot(
     world: PandaWorld,
     name: str,
     place: str,
-    hand: places.Hand | None = None,
-    wall_room: float | None = None,
+    *,
+    held: bool = False,
+    hand: bool = True,
+    room: float | None = None,
     also: Callable[[tuple[float, float]], bool] | None = None,
-) -> Vec3 | None:
-    """Where ``name`` goes in container or region ``place`` now (:func:`rbt_cli.tabletop.places.spot`): clear
-    of every other object on the table that reaches into it, within reach, with room for ``hand``'s
-    fingers (and ``wall_room`` from the edges, and passing ``also``, if given); None when full."""
+) -> places.Placement | None:
+    """Where ``name`` goes in container or region ``place`` now, and the hand's yaw there
+    (:func:`rbt_cli.tabletop.places.spot`): clear of every other object on the table that reaches into
+    it, within reach, with room for the hand (``hand``; ``held``: as it holds the object now, else as a
+    pick would), ``room`` from the edges and passing ``also``, if given; None when full."""
     region, _, _ = places.area(world.config, place)
     occupied = []
     for n in world.config.names:
@@ -745,34 +755,23 @@ def free_spot(
             continue
         f = geometry.footprint(world.object(n), s.position, geometry.yaw_of(s.orientation))
         if geometry.inside(region, s.position) or places.overlaps(region, f):
-            occupied.append(f)
-    return places.spot(world.config, world.object(name), place, occupied, hand, wall_room, also)
+            occupied.append(places.Obstacle(f, world.top(n)))
+    o, grip, prefer = world.object(name), None, world.arm.yaw
+    if held and world.holding == name and world.grasp_width is not None:
+        grip = places.Grip(world.grasp_width, geometry.yaw_of(world.state(name).orientation) - prefer)
+    return places.spot(world.config, o, place, occupied, grip, prefer=prefer, room=room, hand=hand, also=also)
 
 
 def hand_floor(world: PandaWorld, xy: tuple[float, float], hand: places.Hand, held: str) -> float:
-    """The lowest the grasp point may go at ``xy``: the palm stays above the container walls and objects
-    under it, the fingertips above those under the fingers (-inf when nothing is under the hand)."""
-    z = -math.inf
-    palm, fingers = hand.palm(xy), hand.fingers(xy)
-    top = world.config.table_height
-    obstacles = [(w, top + c.size[2]) for c in world.config.containers for w in places.walls(c)]
+    """The lowest the grasp point may go at ``xy`` (:func:`rbt_cli.tabletop.places.hand_floor`): the palm
+    above the container walls and objects under it, the fingertips above those under the fingers."""
+    obstacles = places.wall_obstacles(world.config)
     for n in world.config.names:
         s = world.state(n)
         if n != held and s.present and not s.held:
             f = geometry.footprint(world.object(n), s.position, geometry.yaw_of(s.orientation))
-            obstacles.append((f, world.top(n)))
-    gap = places.HAND_GAP
-    reach = (
-        math.hypot(*places.PALM_HALF) + gap
-    )  # nothing farther than this from the grasp point is under the hand
-    for f, height in obstacles:
-        if math.dist(f.centre, xy) > reach + (f.radius or math.hypot(*f.half)):
-            continue
-        if geometry.gap(palm, f) < gap:
-            z = max(z, height - places.PALM_LOW + gap)
-        if any(geometry.gap(finger, f) < gap for finger in fingers):
-            z = max(z, height + places.FINGER_BELOW + gap)
-    return z
+            obstacles.append(places.Obstacle(f, world.top(n)))
+    return places.hand_floor(xy, hand, obstacles)
 
 
 def _support(o_dims: Vec3, shape: str, yaw: float, direction: tuple[float, float]) -> float:
@@ -835,9 +834,11 @@ class PushSkill(_ArmSkill):
         def behind(q: tuple[float, float]) -> bool:
             return reachable(self._start_point(self._toward(q)), world.config.robot_base)
 
-        spot = free_spot(world, self._obj, r, wall_room=geometry.REGION_ROOM + PUSH_MARGIN, also=behind)
-        spot = spot or free_spot(world, self._obj, r, also=behind) or free_spot(world, self._obj, r)
-        return None if spot is None else (spot[0], spot[1])
+        # the closed fingers push from behind: no pads open around the object where it stops
+        found = free_spot(world, self._obj, r, hand=False, room=places.REGION_ROOM + PUSH_MARGIN, also=behind)
+        found = found or free_spot(world, self._obj, r, hand=False, also=behind)
+        found = found or free_spot(world, self._obj, r, hand=False)
+        return None if found is None else (found.centre[0], found.centre[1])
 
     def _aim(self) -> SkillStatus | None:
         """Set the stroke's direction, from the object to the goal; a failure when the hand could not

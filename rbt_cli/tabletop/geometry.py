@@ -3,34 +3,40 @@
 Objects are boxes (their own axes turned by a yaw about the vertical) or upright cylinders; containers
 are axis-aligned open bins; regions are axis-aligned rectangles. This module answers the questions the
 sensing, the skills and the checks all ask, so that each has one answer: where an object's top and
-bottom are, whether a point is over a face, whether two footprints overlap, the inner floor of a bin,
-and where a free spot for one more object is (deterministic: the same scene gives the same spot).
+bottom are, whether a point is over a face, whether two footprints overlap, the inner floor of a bin.
+Where a free spot for one more object is, is :mod:`rbt_cli.tabletop.places`'s question.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopObject
 from rbt_cli.worlds.base import Quat, Region
 
-#: Room left for the fingers between a spot and a wall or another object (m): the Panda's finger pads
-#: stick out about 1 cm beyond what they hold, on both sides.
+#: Room random layouts leave between an object and what they avoid (m), so that the hand has room to
+#: pick it (where things are *put* is :mod:`rbt_cli.tabletop.places`'s).
 FINGER_ROOM = 0.02
-#: Room left between objects, and to a region's edge, on a free spot of a region (m): nothing is
-#: lowered into a region from above between walls, so less than :data:`FINGER_ROOM`.
+#: Room left between a footprint and a region's edge where something is put (m).
 REGION_ROOM = 0.01
 #: ``x² + y²`` of an orientation quaternion below which it is a turn about the vertical only
 UNTILTED = 1e-12
-#: The grid a free spot is searched on (m).
+#: The grid a free spot is searched on (m; :func:`rbt_cli.tabletop.places.spot`).
 SPOT_STEP = 0.005
 
 
 def fmt(p: Sequence[float]) -> str:
     """A point as messages spell it: ``[0.550, 0.220, 0.025]`` (mm)."""
     return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
+
+
+def outline(o: TabletopObject) -> str:
+    """An object's footprint as messages spell it: ``0.050 m across`` (a cylinder), ``0.040 x 0.060 m``."""
+    if o.shape == "cylinder":
+        return f"{o.dims[0]:.3f} m across"
+    return f"{o.dims[0]:.3f} x {o.dims[1]:.3f} m"
 
 
 def yaw_of(q: Quat) -> float:
@@ -146,56 +152,3 @@ def inside(region: Region, point: Sequence[float], inset: float = 0.0) -> bool:
 
 def centre_of(region: Region) -> tuple[float, float]:
     return ((region.low[0] + region.high[0]) / 2, (region.low[1] + region.high[1]) / 2)
-
-
-def free_spot(
-    area: Region,
-    radius: float,
-    occupied: Iterable[Footprint],
-    *,
-    wall_room: float = FINGER_ROOM,
-    room: float = FINGER_ROOM,
-    accept: Callable[[tuple[float, float]], bool] | None = None,
-    step: float = SPOT_STEP,
-) -> tuple[float, float] | None:
-    """The first point of ``area`` (scanning a grid of ``step`` from the corner nearest the robot at the
-    origin: increasing x, then y) where a circle of ``radius`` keeps ``wall_room`` from the area's edges,
-    ``room`` from every ``occupied`` footprint, and passes ``accept``; None when there is none.
-    Deterministic: the same scene gives the same spot."""
-    taken = list(occupied)
-    (x0, y0), (x1, y1) = area.low, area.high
-    lo_x, hi_x = x0 + wall_room + radius, x1 - wall_room - radius
-    lo_y, hi_y = y0 + wall_room + radius, y1 - wall_room - radius
-    if lo_x > hi_x + 1e-12 or lo_y > hi_y + 1e-12:
-        return None
-    nx, ny = int((hi_x - lo_x) / step + 1e-9) + 1, int((hi_y - lo_y) / step + 1e-9) + 1
-    for i in range(nx):
-        x = lo_x + i * step
-        for j in range(ny):
-            y = lo_y + j * step
-            spot = Footprint((x, y), radius=radius)
-            if all(gap(spot, f) >= room for f in taken) and (accept is None or accept((x, y))):
-                return (x, y)
-    return None
-
-
-def pack(
-    area: Region,
-    radii: Sequence[float],
-    occupied: Iterable[Footprint] = (),
-    *,
-    wall_room: float = FINGER_ROOM,
-    room: float = FINGER_ROOM,
-    accept: Callable[[tuple[float, float]], bool] | None = None,
-) -> list[tuple[float, float]]:
-    """Spots for objects of ``radii`` put into ``area`` one after another (as ``free_spot`` would find
-    them at run time); stops at the first that does not fit, so ``len(result) < len(radii)`` means full."""
-    taken = list(occupied)
-    out: list[tuple[float, float]] = []
-    for r in radii:
-        spot = free_spot(area, r, taken, wall_room=wall_room, room=room, accept=accept)
-        if spot is None:
-            break
-        out.append(spot)
-        taken.append(Footprint(spot, radius=r))
-    return out

@@ -122,11 +122,10 @@ class InstantWorld:
         if verb == "push":
             if self.holding is not None:
                 return failed(f"cannot push {name} while holding {self.holding}", FailureReason.OTHER)
-            spot = self.spot(name, params["r"])
-            if spot is None:
+            found = self.spot(name, params["r"], hand=False)  # pushed: no fingers open around it
+            if found is None:
                 return failed(f"no free spot for {name} in {params['r']}", FailureReason.FULL)
-            s.position = spot
-            self.gripper = spot
+            s.position = self.gripper = found.centre
             return SUCCEEDED
         if self.holding != name:
             return failed(f"not holding {name}", FailureReason.NOT_HOLDING)
@@ -149,12 +148,13 @@ class InstantWorld:
             container = self.config.container(params["c"])
             if verb == "drop" and container is None:
                 return failed(f"{params['c']} is not a container", FailureReason.OTHER)
-            spot = self.spot(name, params["c"])
-            if spot is None:
+            found = self.spot(name, params["c"])
+            if found is None:
                 return failed(f"no free spot for {name} in {params['c']}", FailureReason.FULL)
-            goal = spot
+            goal = found.centre
+            s.orientation = _quat(found.object_yaw)  # the hand turned it to its spot's yaw
             if verb == "drop" and container is not None:  # the hand stays where it let go, over the rim
-                hand = places.drop_point(self.config, o, container, spot)
+                hand = places.drop_point(self.config, o, container, goal)
         s.position = goal
         self.gripper = goal if hand is None else hand
         self._release()
@@ -168,17 +168,21 @@ class InstantWorld:
         conditions, _ = senses.sense(self.states, self.gripper, self.holding)
         return next((n for n in others if conditions.get(vocabulary.on(n, b))), None)
 
-    def spot(self, name: str, place: str) -> Vec3 | None:
-        """Where ``name`` goes in container or region ``place`` (:func:`geometry.free_spot`), or None."""
+    def spot(self, name: str, place: str, *, hand: bool = True) -> places.Placement | None:
+        """Where ``name`` goes in container or region ``place``, and the hand's yaw there
+        (:func:`places.spot`, as the simulator chooses it; ``hand``: room for the open fingers), or None."""
         o = self.objects[name]
-        area, floor, room = places.area(self.config, place)
-        occupied = [
-            geometry.footprint(self.objects[n], s.position, geometry.yaw_of(s.orientation))
-            for n, s in self.states.items()
-            if n != name and s.present and not s.held and geometry.inside(area, s.position)
-        ]
-        xy = geometry.free_spot(area, o.radius, occupied, wall_room=room, room=room)
-        return None if xy is None else (xy[0], xy[1], floor + o.height / 2)
+        area, _, _ = places.area(self.config, place)
+        occupied = []
+        for n, s in self.states.items():
+            if n == name or not s.present or s.held:
+                continue
+            f = geometry.footprint(self.objects[n], s.position, geometry.yaw_of(s.orientation))
+            if geometry.inside(area, s.position) or places.overlaps(area, f):
+                top = s.position[2] + geometry.vertical_half(self.objects[n], s.orientation)
+                occupied.append(places.Obstacle(f, top))
+        # kinematic: no reach (the instant kind's checks have none either)
+        return places.spot(self.config, o, place, occupied, hand=hand, reach=False)
 
     def _release(self) -> None:
         if self.holding is not None:

@@ -1,39 +1,98 @@
-"""Free spots in containers and regions for the simulator, in pure Python (no pybullet).
+"""Where things go: the one placement planner of the tabletop (SPEC §6), in pure Python (no pybullet).
 
-``place {a} in {c}`` and ``push {a} into {r}`` put an object on a free spot of a container's floor or a
-region, chosen by :func:`rbt_cli.tabletop.geometry.free_spot` as the instant world chooses it, and only
-where the Panda reaches (:func:`rbt_cli.tabletop.reach.reachable` of the object's centre resting there).
-The kind's checks ask the same question of the initial scene, so a scene whose bin has no reachable
-spot is refused before any physics starts.
+``place {a} in {c}``, ``drop {a} into {c}`` and ``push {a} into {r}`` put an object on a free spot of a
+container's floor or a region. :func:`spot` chooses that spot *and* the hand's yaw there, together:
+the object's real footprint (a box its rectangle at the yaw the hand turns it to, a cylinder its
+circle) clear of the walls and the neighbours, the two finger pads on the grasp axis, opened as they
+open at the release (:func:`opening`), clear of them too, and the palm (21 cm along the closing
+axis) clear of whatever stands higher than its bottom there (:func:`hand_floor`), within the Panda's
+reach. A box's grasps repeat every 90 degrees, so the hand may set it down turned by quarter turns;
+a cylinder may be set down at any yaw. The checks (:mod:`rbt_cli.tabletop.tasks`,
+:mod:`rbt_cli.tabletop.workspace`), the instant world and the simulator's skills all ask :func:`spot`
+(or :func:`pack`, its answer for several objects one after another), so what validate promises is
+what the worlds do.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 from rbt_cli.tabletop import geometry
 from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig, TabletopObject
-from rbt_cli.tabletop.reach import reachable
+from rbt_cli.tabletop.reach import reach_problem
 from rbt_cli.worlds.base import Region, Vec3
 
-# The Panda hand of pybullet_data (its collision meshes, measured), relative to the grasp point with the
-# hand pointing down: each finger is FINGER_THICK thick outwards from its inner face and FINGER_WIDE
-# wide, its tip FINGER_BELOW below the grasp point; the palm's bottom is PALM_LOW above it, PALM_HALF
-# across and along the fingers' closing axis.
-FINGER_THICK = 0.025
-FINGER_WIDE = 0.022
-FINGER_BELOW = 0.012
+# The Panda hand of pybullet_data, measured (pybullet's link AABBs of panda_hand, panda_leftfinger and
+# panda_rightfinger, collision margin included, with the hand pointing down, relative to the grasp
+# point): each finger's outline reaches FINGER_INSET inside its opening and FINGER_THICK from there
+# outwards along the closing axis, FINGER_WIDE across it, its tip FINGER_BELOW below the grasp point;
+# the palm's bottom is PALM_LOW above the grasp point, PALM_HALF across and along the closing axis.
+FINGER_INSET = 0.0041
+FINGER_THICK = 0.0345
+FINGER_WIDE = 0.029
+FINGER_BELOW = 0.0112
 PALM_LOW = 0.035
-PALM_HALF = (0.036, 0.105)
-HAND_GAP = 0.003  # m the fingers keep from walls and other objects at a spot
+PALM_HALF = (0.0356, 0.108)
+HAND_GAP = 0.003  # m the hand keeps from walls and other objects
+#: m between an object's footprint and the walls or its neighbours where it is set down (the hand sets
+#: it down within a few millimetres of the spot)
+OBJECT_GAP = 0.005
+#: m between a footprint and a region's edge: the whole object inside, with a little to spare
+REGION_ROOM = geometry.REGION_ROOM
+#: m the hand may have to let go above an object's rest (over a low wall or neighbour under the palm)
+MAX_LIFT = 0.02
+#: The hand's widest opening (m from the middle, per finger) and the room it leaves a side (SPEC §6).
+MAX_OPENING = 0.04
+PAD_MARGIN = 0.01
+GRASP_DEPTH = 0.025  # m at most between an object's top and the grasp point (the palm is 3.5 cm up)
+TIP_CLEARANCE = 0.013  # m at least between the grasp point and the support (the fingertips reach 1.1 cm)
+#: yaws a cylinder may be set down at, over a half turn (the hand is symmetric under a half turn)
+CYLINDER_TURNS = 12
+
+
+def opening(width: float) -> float:
+    """How far each finger opens from the middle for an object ``width`` across the fingers: its side
+    plus min(1 cm, (8 cm - width) / 2) (SPEC §6; the hand opens 8 cm at most)."""
+    return min(MAX_OPENING, width / 2 + PAD_MARGIN)
+
+
+def grasp_height(centre: float, half: float) -> float:
+    """The grasp point's height for an object whose centre is at ``centre`` and ``half`` its vertical
+    extent: its centre, or higher for a tall one (at most :data:`GRASP_DEPTH` below its top, so the palm
+    stays clear of it), never closer than :data:`TIP_CLEARANCE` to what it stands on."""
+    return max(centre, centre + half - GRASP_DEPTH, centre - half + TIP_CLEARANCE)
+
+
+def half_turn(yaw: float) -> float:
+    """``yaw`` as the same hand yaw in [-pi/2, pi/2) (the hand is symmetric under a half turn)."""
+    return (yaw + math.pi / 2) % math.pi - math.pi / 2
+
+
+@dataclass(frozen=True)
+class Grip:
+    """How the hand holds an object: ``across``, its width between the fingers, and ``turn``, the
+    object's yaw minus the hand's (a box held on two opposite faces: a multiple of a quarter turn)."""
+
+    across: float
+    turn: float = 0.0
+
+
+def grip_of(o: TabletopObject) -> Grip:
+    """How ``pick`` grasps ``o`` as it stands: a cylinder anywhere, a box across its narrow side (the
+    fingers close along the hand's yaw + 90 degrees)."""
+    sx, sy, _ = o.dims
+    if o.shape == "cylinder" or sy <= sx:
+        return Grip(sy if o.shape != "cylinder" else sx, 0.0)
+    return Grip(sx, math.pi / 2)
 
 
 @dataclass(frozen=True)
 class Hand:
-    """The hand as it will come down at a spot: its yaw (fingers closing along yaw + 90 degrees) and
-    how far each finger is open from the middle."""
+    """The hand as it comes down at a spot: its yaw (fingers closing along yaw + 90 degrees) and how far
+    each finger is open from the middle."""
 
     yaw: float
     opening: float
@@ -41,12 +100,30 @@ class Hand:
     def fingers(self, xy: Sequence[float]) -> list[geometry.Footprint]:
         """The two fingers' footprints with the grasp point at ``xy``."""
         ax, ay = -math.sin(self.yaw), math.cos(self.yaw)
-        d = self.opening + FINGER_THICK / 2
+        d = self.opening - FINGER_INSET + FINGER_THICK / 2
         half = (FINGER_WIDE / 2, FINGER_THICK / 2)
         return [geometry.Footprint((xy[0] + k * ax * d, xy[1] + k * ay * d), half, self.yaw) for k in (1, -1)]
 
     def palm(self, xy: Sequence[float]) -> geometry.Footprint:
         return geometry.Footprint((xy[0], xy[1]), PALM_HALF, self.yaw)
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """Something standing on the table or a floor: its footprint and the height of its top."""
+
+    footprint: geometry.Footprint
+    top: float
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where :func:`spot` puts an object: its centre at rest, the hand's yaw at the release and the
+    object's yaw it rests at."""
+
+    centre: Vec3
+    yaw: float
+    object_yaw: float
 
 
 def walls(c: ContainerConfig) -> list[geometry.Footprint]:
@@ -60,44 +137,224 @@ def walls(c: ContainerConfig) -> list[geometry.Footprint]:
     ]
 
 
-def area(config: TabletopConfig, place: str) -> tuple[Region, float, float]:
-    """``(area, floor, room)`` of container or region ``place``: where spots are searched, the height of
-    the surface there, and the room a spot keeps from edges and objects (a bin's
-    :data:`~rbt_cli.tabletop.geometry.FINGER_ROOM`, a region's
-    :data:`~rbt_cli.tabletop.geometry.REGION_ROOM`)."""
+def wall_obstacles(config: TabletopConfig) -> list[Obstacle]:
+    """Every container's walls, as obstacles."""
+    return [o for c in config.containers for o in _container_walls(config, c)]
+
+
+def _walls_around(config: TabletopConfig, place: str, region: Region) -> list[Obstacle]:
+    """Every container's walls but ``place``'s own, and, when ``place`` is a container, walls around
+    ``region`` (its inner floor, or a bigger one tried by :func:`needed`) as high as its own."""
+    out = [o for c in config.containers if c.name != place for o in _container_walls(config, c)]
     container = config.container(place)
     if container is not None:
-        return geometry.container_inner(container), config.table_height + WALL, geometry.FINGER_ROOM
-    return config.regions[place], config.table_height, geometry.REGION_ROOM
+        (x0, y0), (x1, y1) = region.low, region.high
+        size = (x1 - x0 + 2 * WALL, y1 - y0 + 2 * WALL, container.size[2])
+        around = ContainerConfig(place, ((x0 + x1) / 2, (y0 + y1) / 2), size)
+        out += _container_walls(config, around)
+    return out
+
+
+def _container_walls(config: TabletopConfig, c: ContainerConfig) -> list[Obstacle]:
+    return [Obstacle(w, config.table_height + c.size[2]) for w in walls(c)]
+
+
+def area(config: TabletopConfig, place: str) -> tuple[Region, float, float]:
+    """``(area, floor, room)`` of container or region ``place``: where spots are searched, the height of
+    the surface there, and the room a footprint keeps from its edges (:data:`OBJECT_GAP` from a bin's
+    walls, :data:`REGION_ROOM` from a region's edges)."""
+    container = config.container(place)
+    if container is not None:
+        return geometry.container_inner(container), config.table_height + WALL, OBJECT_GAP
+    return config.regions[place], config.table_height, REGION_ROOM
+
+
+def resting(o: TabletopObject, position: Sequence[float], yaw: float) -> Obstacle:
+    """Upright object ``o`` resting with its centre at ``position`` and turned by ``yaw``, as an obstacle."""
+    return Obstacle(geometry.footprint(o, position, yaw), position[2] + o.height / 2)
+
+
+def _reaches(config: TabletopConfig, point: Vec3, yaw: float) -> str | None:
+    """Why the Panda does not reach a top-down grasp at ``point`` with the hand at ``yaw``, or None.
+    Ignores ``yaw`` for now: the yaw-aware reach model arrives with issue 24."""
+    return reach_problem(point, config.robot_base)
+
+
+def _extent(f: geometry.Footprint) -> tuple[float, float]:
+    """Half the sides of ``f``'s axis-aligned bounding box."""
+    if f.radius > 0:
+        return (f.radius, f.radius)
+    c, s = abs(math.cos(f.yaw)), abs(math.sin(f.yaw))
+    hx, hy = f.half
+    return (c * hx + s * hy, s * hx + c * hy)
+
+
+def _square(f: geometry.Footprint) -> bool:
+    """Whether ``f`` is a rectangle with sides along the axes."""
+    return f.radius == 0 and abs(math.sin(2 * f.yaw)) < 1e-9
+
+
+def _gap(a: geometry.Footprint, b: geometry.Footprint) -> float:
+    """:func:`geometry.gap`, with a quick answer for two rectangles with sides along the axes."""
+    if _square(a) and _square(b):
+        (ax, ay), (bx, by) = _extent(a), _extent(b)
+        dx = abs(a.centre[0] - b.centre[0]) - ax - bx
+        dy = abs(a.centre[1] - b.centre[1]) - ay - by
+        return max(dx, dy) if dx < 0 or dy < 0 else math.hypot(dx, dy)
+    return geometry.gap(a, b)
+
+
+def _bound(f: geometry.Footprint) -> float:
+    return f.radius if f.radius > 0 else math.hypot(*f.half)
+
+
+def hand_floor(xy: Sequence[float], hand: Hand, obstacles: Iterable[Obstacle]) -> float:
+    """The lowest the grasp point of ``hand`` may go at ``xy``: the palm :data:`HAND_GAP` above every
+    obstacle under it, the fingertips above those under the fingers (-inf when nothing is under it)."""
+    z = -math.inf
+    palm, fingers = hand.palm(xy), hand.fingers(xy)
+    reach = math.hypot(*PALM_HALF) + HAND_GAP  # nothing farther than this from the grasp point is under it
+    for ob in obstacles:
+        f = ob.footprint
+        if math.dist(f.centre, xy) > reach + _bound(f) and not _square(f):
+            continue
+        if ob.top - PALM_LOW + HAND_GAP > z and _gap(palm, f) < HAND_GAP:
+            z = ob.top - PALM_LOW + HAND_GAP
+        if ob.top + FINGER_BELOW + HAND_GAP > z and any(_gap(g, f) < HAND_GAP for g in fingers):
+            z = ob.top + FINGER_BELOW + HAND_GAP
+    return z
+
+
+def _yaws(o: TabletopObject, grip: Grip, prefer: float) -> list[float]:
+    """The hand yaws a spot may be tried at: those that set a box down with its sides along the axes
+    (the bins and regions are), any of :data:`CYLINDER_TURNS` for a cylinder; nearest ``prefer`` first."""
+    if o.shape == "cylinder":
+        options = [half_turn(k * math.pi / CYLINDER_TURNS) for k in range(CYLINDER_TURNS)]
+    else:
+        options = [half_turn(-grip.turn), half_turn(math.pi / 2 - grip.turn)]
+    return sorted(options, key=lambda a: (round(abs(half_turn(a - prefer)), 9), a))
 
 
 def spot(
     config: TabletopConfig,
     o: TabletopObject,
     place: str,
-    occupied: Iterable[geometry.Footprint],
-    hand: Hand | None = None,
-    wall_room: float | None = None,
+    occupied: Iterable[Obstacle],
+    grip: Grip | None = None,
+    *,
+    prefer: float = 0.0,
+    room: float | None = None,
+    hand: bool = True,
     also: Callable[[tuple[float, float]], bool] | None = None,
-) -> Vec3 | None:
-    """Where ``o``'s centre goes in ``place`` (resting on its floor), clear of ``occupied`` and within the
-    Panda's reach, and with room for the fingers of ``hand`` (when given) clear of every wall and
-    object; None when there is no such spot. ``wall_room``: the room from the edges, if not the usual;
-    ``also``: a further test a spot must pass."""
-    region, floor, room = area(config, place)
+    reach: bool = True,
+    inside: Region | None = None,
+) -> Placement | None:
+    """Where ``o``'s centre goes in container or region ``place`` (upright, resting on its floor) and
+    the hand's yaw there, or None when there is no such spot: the first point of a
+    :data:`~rbt_cli.tabletop.geometry.SPOT_STEP` grid (from the corner nearest the robot at the origin:
+    increasing x, then y) where, at one of :func:`_yaws` (nearest ``prefer`` first), its footprint
+    keeps ``room`` from the place's edges (default: :func:`area`'s) and :data:`OBJECT_GAP` from every
+    ``occupied`` footprint, the hand (``hand``; held with ``grip``, default :func:`grip_of`) comes
+    down to let it go at most :data:`MAX_LIFT` above its rest, the centre is within reach (``reach``)
+    and passes ``also``. ``inside``: search this area instead of the place's. Deterministic: the same
+    scene gives the same spot."""
+    region, floor, edge = area(config, place)
+    region = inside or region
+    edge = edge if room is None else room
+    grip = grip or grip_of(o)
     z = floor + o.height / 2
-    base = config.robot_base
+    low = grasp_height(z, o.height / 2)
+    width = opening(grip.across)
     taken = list(occupied)
-    obstacles = taken + [w for c in config.containers for w in walls(c)]
+    obstacles = taken + _walls_around(config, place, region) if hand else []
+    (x0, y0), (x1, y1) = region.low, region.high
+    step = geometry.SPOT_STEP
+    yaws = _yaws(o, grip, prefer)
+    shapes = [(yaw, _extent(geometry.footprint(o, (0.0, 0.0), yaw + grip.turn))) for yaw in yaws]
+    lo_x = x0 + edge + min(e[0] for _, e in shapes)
+    lo_y = y0 + edge + min(e[1] for _, e in shapes)
+    nx = int((x1 - edge - lo_x) / step + 1e-9) + 1
+    ny = int((y1 - edge - lo_y) / step + 1e-9) + 1
+    for i in range(max(nx, 0)):
+        x = lo_x + i * step
+        for j in range(max(ny, 0)):
+            y = lo_y + j * step
+            for yaw, (ex, ey) in shapes:
+                if x - ex < x0 + edge - 1e-9 or x + ex > x1 - edge + 1e-9:
+                    continue
+                if y - ey < y0 + edge - 1e-9 or y + ey > y1 - edge + 1e-9:
+                    continue
+                here = geometry.footprint(o, (x, y), yaw + grip.turn)
+                bound = _bound(here) + OBJECT_GAP
+                if any(
+                    math.dist(here.centre, ob.footprint.centre) < bound + _bound(ob.footprint)
+                    and _gap(here, ob.footprint) < OBJECT_GAP
+                    for ob in taken
+                ):
+                    continue
+                if hand and hand_floor((x, y), Hand(yaw, width), obstacles) > low + MAX_LIFT:
+                    continue
+                if reach and _reaches(config, (x, y, z), yaw) is not None:
+                    continue
+                if also is not None and not also((x, y)):
+                    continue
+                return Placement((x, y, z), yaw, yaw + grip.turn)
+    return None
 
-    def accept(q: tuple[float, float]) -> bool:
-        if not reachable((q[0], q[1], z), base) or (also is not None and not also(q)):
-            return False
-        return hand is None or all(geometry.gap(f, b) >= HAND_GAP for f in hand.fingers(q) for b in obstacles)
 
-    edge = room if wall_room is None else wall_room
-    xy = geometry.free_spot(region, o.radius, taken, wall_room=edge, room=room, accept=accept)
-    return None if xy is None else (xy[0], xy[1], z)
+def pack(
+    config: TabletopConfig,
+    objects: Sequence[TabletopObject],
+    place: str,
+    occupied: Iterable[Obstacle] = (),
+    *,
+    reach: bool = True,
+    accept: Callable[[Vec3], bool] | None = None,
+    inside: Region | None = None,
+) -> list[Placement | None]:
+    """Spots for ``objects`` put into ``place`` one after another, as the worlds find them at run time
+    (each :func:`spot` beside those before it, its centre passing ``accept`` too, if given); None for
+    one that does not fit (it is skipped)."""
+    taken = list(occupied)
+    out: list[Placement | None] = []
+    floor = area(config, place)[1]
+    for o in objects:
+        also = None
+        if accept is not None:
+            z = floor + o.height / 2
+            also = functools.partial(_accept_at, accept, z)
+        found = spot(config, o, place, taken, reach=reach, also=also, inside=inside)
+        out.append(found)
+        if found is not None:
+            taken.append(resting(o, found.centre, found.object_yaw))
+    return out
+
+
+def _accept_at(accept: Callable[[Vec3], bool], z: float, q: tuple[float, float]) -> bool:
+    return accept((q[0], q[1], z))
+
+
+#: m an area is grown by, each way, while finding how big it would have to be
+GROW_STEP = 0.01
+GROW_LIMIT = 1.0
+
+
+def needed(
+    config: TabletopConfig, objects: Sequence[TabletopObject], place: str, occupied: Iterable[Obstacle] = ()
+) -> tuple[float, float] | None:
+    """How big ``place``'s area (its inner floor, for a container) would have to be, its sides grown
+    alike in steps of :data:`GROW_STEP` about its low corner, for all of ``objects`` to fit one after
+    another, beside ``occupied``, reach aside; None beyond :data:`GROW_LIMIT`."""
+    region = area(config, place)[0]
+    (x0, y0), (x1, y1) = region.low, region.high
+    taken = list(occupied)
+    grow = GROW_STEP
+    while grow <= GROW_LIMIT + 1e-9:
+        bigger = Region((x0, y0), (x1 + grow, y1 + grow))
+        if all(p is not None for p in pack(config, objects, place, taken, reach=False, inside=bigger)):
+            return (x1 - x0 + grow, y1 - y0 + grow)
+        grow += GROW_STEP
+    return None
 
 
 #: m between a dropped object's bottom and the container's rim when it is let go (``drop {a} into {c}``)

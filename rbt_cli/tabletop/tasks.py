@@ -16,6 +16,7 @@ of SPEC §5, and its postconditions.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Iterator, Sequence
 
@@ -23,9 +24,10 @@ from rbt_cli.errors import InstantiationError, Problem
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.ltm.template import compile_pattern
 from rbt_cli.scenario.subtasks import listed
-from rbt_cli.tabletop import geometry, vocabulary
+from rbt_cli.tabletop import geometry, places, vocabulary
 from rbt_cli.tabletop.config import WALL, TabletopConfig, TabletopObject
 from rbt_cli.tabletop.geometry import fmt
+from rbt_cli.tabletop.reach import reach_problem
 from rbt_cli.tabletop.scene import MAX_NAMED, Near, resting_problem, within
 from rbt_cli.tabletop.subtasks import condition_problem
 from rbt_cli.tree.instantiate import Instantiator, PlanNode
@@ -33,7 +35,6 @@ from rbt_cli.tree.spec import SubtaskSpec
 from rbt_cli.worlds.base import Region, SkillPattern, Vec3
 
 GRASP_WIDTH, GRASP_HEIGHT = vocabulary.GRASP_WIDTH, vocabulary.GRASP_HEIGHT
-REGION_ROOM = geometry.REGION_ROOM
 EPS = 1e-6
 
 
@@ -60,12 +61,6 @@ def skill_of(label: str, world: TabletopConfig) -> tuple[SkillPattern, dict[str,
         ):
             return skill, params
     return None
-
-
-def _dims(o: TabletopObject) -> str:
-    if o.shape == "cylinder":
-        return f"{o.dims[0]:.3f} m across"
-    return f"{o.dims[0]:.3f} x {o.dims[1]:.3f} m"
 
 
 def fits_on(a: TabletopObject, b: TabletopObject) -> bool:
@@ -136,7 +131,8 @@ class _Tasks:
         for a, b in stacks:
             oa, ob = world.object(a), world.object(b)
             if not fits_on(oa, ob):
-                message = f"puts '{a}' ({_dims(oa)}) on '{b}', whose top ({_dims(ob)}) is smaller"
+                top = geometry.outline(ob)
+                message = f"puts '{a}' ({geometry.outline(oa)}) on '{b}', whose top ({top}) is smaller"
                 self.err(spec.name, where, message)
 
     def own_pre(self, i: int, spec: SubtaskSpec, action: str, verb: str, x: str, said: set[str]) -> None:
@@ -223,20 +219,17 @@ class _Tasks:
             if not names:
                 continue
             container = world.container(place)
+            area = places.area(world, place)[0]
             if container is not None:
-                area: Region = geometry.container_inner(container)
-                room = geometry.FINGER_ROOM
                 where = f"world.containers[{world.containers.index(container)}]"
-                floor = world.table_height + WALL
             else:
-                area, room, where = world.regions[place], REGION_ROOM, f"world.regions.{place}"
-                floor = world.table_height
+                where = f"world.regions.{place}"
             inside = [o for o in world.objects if o.present and within(geometry.footprint(o), area)]
             there = {o.name for o in inside}
             stays = [
                 o for o in inside if o.name in names or not self.leaves(o, place, area, there | set(names))
             ]
-            occupied = [geometry.footprint(o) for o in stays]
+            occupied = [places.resting(o, o.position, o.yaw) for o in stays]
             if container is not None:  # '{a} in {c}' wants the centre below the wall top
                 for n in names:
                     o = world.object(n)
@@ -249,22 +242,15 @@ class _Tasks:
                         )
                         self.err(place, f"{where}.size", message)
             to_go = [n for n in names if n not in there]
-            fit, left = 0, []
-            for n in to_go:  # as the worlds find spots, one after another; one that does not fit is skipped
-                o = world.object(n)
-                z = floor + o.height / 2
-                spot = geometry.free_spot(
-                    area, o.radius, occupied, wall_room=room, room=room, accept=_at_height(accept, world, z)
-                )
-                if spot is None:
-                    left.append(n)
-                    continue
-                fit += 1
-                occupied.append(geometry.Footprint(spot, radius=o.radius))
+            objects = [world.object(n) for n in to_go]
+            kind_reach = None if accept is None else functools.partial(accept, world)
+            # as the worlds find spots, one after another; one that does not fit is skipped
+            found = places.pack(world, objects, place, occupied, reach=False, accept=kind_reach)
+            left = [n for n, f in zip(to_go, found, strict=True) if f is None]
             if left:
+                fit = len(to_go) - len(left)
                 bound = "1 object is" if len(to_go) == 1 else f"{len(to_go)} objects are"
                 said = "fits" if fit == 1 else "fit"
-                reach = " within the robot's reach" if accept is not None else ""
                 already = (
                     f" besides {listed(sorted(there & set(names)))}, there already"
                     if there & set(names)
@@ -277,10 +263,19 @@ class _Tasks:
                     if others
                     else ""
                 )
-                message = (
-                    f"{bound} bound for it ({listed(to_go)}){already}, but only {fit} {said}{reach}{beside}: "
-                    f"no room left for {listed(left)}"
-                )
+                free = places.pack(world, objects, place, occupied, reach=False)
+                if all(f is not None for f in free):  # room enough: the reach is what leaves them out
+                    spot = free[to_go.index(left[0])]
+                    assert spot is not None
+                    why = reach_problem(spot.centre, world.robot_base) or "outside the world's reach"
+                    reason = (
+                        f" within the robot's reach{beside}: no room left for {listed(left)} (where "
+                        f"{left[0]} would go, {fmt(spot.centre)}, is {why})"
+                    )
+                else:
+                    size = _too_small(world, place, objects, occupied)
+                    reason = f"{beside}: no room left for {listed(left)} ({size})"
+                message = f"{bound} bound for it ({listed(to_go)}){already}, but only {fit} {said}{reason}"
                 self.err(place, where, message)
 
     def leaves(self, o: TabletopObject, place: str, area: Region, here: set[str]) -> bool:
@@ -335,13 +330,22 @@ class _Tasks:
                 self.errors.append(Problem(self.shown, o.name, where, message, severity="warning"))
 
 
-def _at_height(
-    accept: Callable[[TabletopConfig, Vec3], bool] | None, world: TabletopConfig, z: float
-) -> Callable[[tuple[float, float]], bool] | None:
-    """``accept`` of a spot ``(x, y)`` at height ``z``, or None."""
-    if accept is None:
-        return None
-    return lambda q: accept(world, (q[0], q[1], z))
+def _too_small(
+    world: TabletopConfig, place: str, objects: Sequence[TabletopObject], occupied: Sequence[places.Obstacle]
+) -> str:
+    """How big ``place`` would have to be for ``objects`` to fit beside ``occupied``, in words."""
+    area = places.area(world, place)[0]
+    w, h = area.high[0] - area.low[0], area.high[1] - area.low[1]
+    container = world.container(place)
+    what = "its inner floor" if container is not None else "it"
+    size = places.needed(world, objects, place, occupied)
+    if size is None:
+        return f"{what} is {w:.3f} x {h:.3f} m; {places.GROW_LIMIT:.0f} m more each way would not do"
+    need = f"{what} is {w:.3f} x {h:.3f} m and would have to be at least {size[0]:.3f} x {size[1]:.3f} m"
+    if container is None:
+        return need
+    outer = (size[0] + 2 * WALL, size[1] + 2 * WALL, container.size[2])
+    return f"{need}, a container of size {fmt(outer)}, with room for the fingers and the palm"
 
 
 def _target_below(world: TabletopConfig, a: str) -> str | None:

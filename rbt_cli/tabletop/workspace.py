@@ -3,14 +3,14 @@ checks, :func:`problems`, and where its random layouts may put objects, :func:`a
 ``gripper_start`` above the table top and within reach, every object's position and target within
 reach, every container's centre within reach, and room for the smallest object in every container
 and region. The one reach model is :mod:`rbt_cli.tabletop.reach`; free spots are
-:func:`rbt_cli.tabletop.places.spot`'s."""
+:func:`rbt_cli.tabletop.places.spot`'s, the one placement planner."""
 
 from __future__ import annotations
 
 import math
 
 from rbt_cli.errors import Problem
-from rbt_cli.tabletop import places
+from rbt_cli.tabletop import geometry, places
 from rbt_cli.tabletop.config import WALL, TabletopConfig, tabletop_config
 from rbt_cli.tabletop.geometry import fmt
 from rbt_cli.tabletop.reach import reach_problem, reachable
@@ -74,20 +74,33 @@ def problems(scene: WorldConfig) -> list[Problem]:
 
 
 def _room(config: TabletopConfig, place: str, path: str) -> list[Problem]:
-    """A problem when the reachable part of ``place``, empty, has no free spot for the smallest object:
-    nothing can ever be put there. (Whether the objects bound for it fit beside those already in it is
-    the subtasks' question: :mod:`rbt_cli.tabletop.tasks`, with this kind's reach.)"""
+    """A problem when ``place``, empty, has no spot (:func:`places.spot`) for the smallest object, saying
+    why: too small (and how big it would have to be) or beyond the Panda's reach (and which limit).
+    (Whether the objects bound for it fit beside those already in it is the subtasks' question:
+    :mod:`rbt_cli.tabletop.tasks`, with this kind's reach.)"""
     if not config.objects:
         return []
-    smallest = min(config.objects, key=lambda o: (o.radius, o.height))
+    smallest = min(config.objects, key=lambda o: (o.width, max(o.dims[:2]), o.height))
     if places.spot(config, smallest, place, ()) is not None:
         return []
     what = "container" if config.container(place) is not None else "region"
-    message = (
-        f"no free spot within the Panda's reach for {smallest.name} (radius {smallest.radius:.3f} m) in this "
-        f"{what}, even empty ({smallest.name} is the smallest object), keeping "
-        f"{places.area(config, place)[2]:.2f} m of room from its edges"
-    )
+    free = places.spot(config, smallest, place, (), reach=False)
+    if free is None:
+        region = places.area(config, place)[0]
+        w, h = region.high[0] - region.low[0], region.high[1] - region.low[1]
+        size = places.needed(config, [smallest], place)
+        floor = "its inner floor" if what == "container" else "it"
+        need = "" if size is None else f" and would have to be at least {size[0]:.3f} x {size[1]:.3f} m"
+        message = (
+            f"no room for {smallest.name} ({geometry.outline(smallest)}, the smallest object) in this {what},"
+            f" even empty, with the fingers open around it: {floor} is {w:.3f} x {h:.3f} m{need}"
+        )
+    else:
+        why = reach_problem(free.centre, config.robot_base)
+        message = (
+            f"no spot for {smallest.name} (the smallest object) in this {what} within the Panda's reach, "
+            f"even empty: the nearest, {fmt(free.centre)}, is {why}"
+        )
     return [Problem("", place, path, message)]
 
 
