@@ -234,6 +234,10 @@ class PandaArm:
     def fingers_closing(self) -> bool:
         return self._finger_target == FINGER_CLOSED
 
+    def fingers_opened(self, tolerance: float = 0.002) -> bool:
+        """Whether both fingers are within ``tolerance`` (m) of the opening they were last commanded to."""
+        return all(abs(q - self._finger_target) <= tolerance for q in self.finger_positions())
+
     def update(self) -> None:
         """Once per tick: advance the waypoint toward the goal, solve IK for it and command the joints."""
         if self._goal is None:

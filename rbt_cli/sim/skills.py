@@ -58,6 +58,7 @@ from rbt_cli.events import FailureReason
 from rbt_cli.sim import panda
 from rbt_cli.tabletop import geometry, places, vocabulary
 from rbt_cli.tabletop.reach import reach_problem, reachable
+from rbt_cli.tabletop.scene import within
 from rbt_cli.worlds.base import RUNNING, SUCCEEDED, SkillInfo, SkillState, SkillStatus, Vec3
 
 if TYPE_CHECKING:
@@ -93,7 +94,6 @@ FINGER_HALF = 0.015  # m: half the closed fingers' thickness along the push
 PUSH_DONE = 0.01  # m: the object's centre is this close to the goal spot
 PUSH_LEAD = 0.03  # m the hand aims ahead of where it touches the object
 PUSH_NEAR = 0.04  # m from the spot: the last stretch of a push
-PUSH_INSET = 0.02  # m inside the region's edge that counts as well inside
 PUSH_MARGIN = 0.03  # m further from the region's edges a push aims, where there is room
 BACK_OFF = 0.03  # m the hand backs away from a pushed object before rising
 REAIM_LATERAL = 0.02  # m the object may drift off the pushing line before the push re-aims
@@ -297,6 +297,8 @@ class _ArmSkill:
     def _rise(self, height: float | None = None) -> _Move:
         """Straight up from where the grasp point was when the phase began, to the travel height (or
         ``height``)."""
+        if self._goal is None and self._world.letting_go():
+            return _Move.MOVING  # the fingers open off what they let go of before the hand rises
         if self._goal is None:
             x, y, z = self._world.arm.waypoint
             self._goal = (x, y, max(z, self._travel_z() if height is None else height))
@@ -689,7 +691,7 @@ class PlaceInSkill(_PutSkill):
         world = self._world
         if c not in world.config.places:
             return _failed(f"{c} is neither a container nor a region", FailureReason.OTHER)
-        found = free_spot(world, self._obj, c, held=True)
+        found = free_spot(world, self._obj, c, held=True, hand=self.verb != "drop")  # drop: above the rim
         if found is None:
             return _failed(f"no free spot for {self._obj} in {c}", FailureReason.FULL)
         spot, self._release_yaw = found.centre, found.yaw
@@ -835,9 +837,12 @@ class PushSkill(_ArmSkill):
             return reachable(self._start_point(self._toward(q)), world.config.robot_base)
 
         # the closed fingers push from behind: no pads open around the object where it stops
-        found = free_spot(world, self._obj, r, hand=False, room=places.REGION_ROOM + PUSH_MARGIN, also=behind)
-        found = found or free_spot(world, self._obj, r, hand=False, also=behind)
-        found = found or free_spot(world, self._obj, r, hand=False)
+        found = None
+        for test in (behind, None):
+            for margin in (PUSH_MARGIN, 2 * PUSH_MARGIN / 3, PUSH_MARGIN / 3, 0.0):
+                found = found or free_spot(
+                    world, self._obj, r, hand=False, room=places.REGION_ROOM + margin, also=test
+                )
         return None if found is None else (found.centre[0], found.centre[1])
 
     def _aim(self) -> SkillStatus | None:
@@ -935,9 +940,10 @@ class PushSkill(_ArmSkill):
         x, y, _ = world.state(self._obj).position
         dx, dy = self._spot[0] - x, self._spot[1] - y
         remaining = math.hypot(dx, dy)
-        # Well inside the region is as good as on the spot once the push would have to start over, or
-        # in its last centimetres.
-        inside = geometry.inside(world.config.regions[self._region], (x, y), PUSH_INSET)
+        # Its whole footprint inside the region is as good as on the spot once the push would have to
+        # start over, or in its last centimetres.
+        o, yaw = world.object(self._obj), geometry.yaw_of(world.state(self._obj).orientation)
+        inside = within(geometry.footprint(o, (x, y), yaw), world.config.regions[self._region])
         if remaining <= PUSH_DONE or (inside and remaining <= PUSH_NEAR):
             return self._pushed()
         ux, uy = self._dir

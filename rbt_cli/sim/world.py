@@ -611,6 +611,14 @@ class PandaWorld:
         self.arm.open_fingers(width)
         self._refresh()
 
+    def letting_go(self) -> bool:
+        """Whether the fingers are still opening off an object they touch and no longer hold: the hand
+        must not rise yet, or it lifts what it let go of."""
+        if self.arm.fingers_closing or self.arm.fingers_opened():
+            return False
+        held = self._grasp.name if self._grasp is not None else None
+        return any(b.touches_left or b.touches_right for n, b in self._bodies.items() if n != held)
+
     def top(self, name: str) -> float:
         """The height of object ``name``'s highest point, as sensed now."""
         s = self._states[name]

@@ -148,7 +148,7 @@ class InstantWorld:
             container = self.config.container(params["c"])
             if verb == "drop" and container is None:
                 return failed(f"{params['c']} is not a container", FailureReason.OTHER)
-            found = self.spot(name, params["c"])
+            found = self.spot(name, params["c"], hand=verb != "drop")  # a drop lets go above the rim
             if found is None:
                 return failed(f"no free spot for {name} in {params['c']}", FailureReason.FULL)
             goal = found.centre

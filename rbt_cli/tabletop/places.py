@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence, Set
 from dataclasses import dataclass
 
 from rbt_cli.tabletop import geometry
@@ -311,10 +311,12 @@ def pack(
     reach: bool = True,
     accept: Callable[[Vec3], bool] | None = None,
     inside: Region | None = None,
+    dropped: Set[str] = frozenset(),
 ) -> list[Placement | None]:
     """Spots for ``objects`` put into ``place`` one after another, as the worlds find them at run time
-    (each :func:`spot` beside those before it, its centre passing ``accept`` too, if given); None for
-    one that does not fit (it is skipped)."""
+    (each :func:`spot` beside those before it, its centre passing ``accept`` too, if given; those named
+    in ``dropped`` let go above the rim, so with no room for the hand); None for one that does not fit
+    (it is skipped)."""
     taken = list(occupied)
     out: list[Placement | None] = []
     floor = area(config, place)[1]
@@ -323,7 +325,8 @@ def pack(
         if accept is not None:
             z = floor + o.height / 2
             also = functools.partial(_accept_at, accept, z)
-        found = spot(config, o, place, taken, reach=reach, also=also, inside=inside)
+        hand = o.name not in dropped
+        found = spot(config, o, place, taken, hand=hand, reach=reach, also=also, inside=inside)
         out.append(found)
         if found is not None:
             taken.append(resting(o, found.centre, found.object_yaw))
@@ -340,7 +343,11 @@ GROW_LIMIT = 1.0
 
 
 def needed(
-    config: TabletopConfig, objects: Sequence[TabletopObject], place: str, occupied: Iterable[Obstacle] = ()
+    config: TabletopConfig,
+    objects: Sequence[TabletopObject],
+    place: str,
+    occupied: Iterable[Obstacle] = (),
+    dropped: Set[str] = frozenset(),
 ) -> tuple[float, float] | None:
     """How big ``place``'s area (its inner floor, for a container) would have to be, its sides grown
     alike in steps of :data:`GROW_STEP` about its low corner, for all of ``objects`` to fit one after
@@ -351,7 +358,8 @@ def needed(
     grow = GROW_STEP
     while grow <= GROW_LIMIT + 1e-9:
         bigger = Region((x0, y0), (x1 + grow, y1 + grow))
-        if all(p is not None for p in pack(config, objects, place, taken, reach=False, inside=bigger)):
+        packed = pack(config, objects, place, taken, reach=False, inside=bigger, dropped=dropped)
+        if all(p is not None for p in packed):
             return (x1 - x0 + grow, y1 - y0 + grow)
         grow += GROW_STEP
     return None

@@ -19,6 +19,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Set as AbstractSet
 
 from rbt_cli.errors import InstantiationError, Problem
 from rbt_cli.ltm.model import LtmIndex
@@ -87,6 +88,8 @@ class _Tasks:
         self.placed: set[str] = set()
         #: (a, b): some subtask puts a on b
         self.stacked: set[tuple[str, str]] = set()
+        #: place -> the objects a subtask drops into it (let go above the rim: no room for the hand)
+        self.dropped: dict[str, set[str]] = {c: set() for c in world.places}
 
     def err(self, node: str, where: str, message: str) -> None:
         self.errors.append(Problem(self.shown, node, where, message))
@@ -203,6 +206,8 @@ class _Tasks:
             stacks.setdefault((a, b))
         elif skill.verb in ("place_in", "drop"):
             self.bound[params["c"]].setdefault(a)
+            if skill.verb == "drop":
+                self.dropped[params["c"]].add(a)
         elif skill.verb == "push":
             r = params["r"]
             if world.container(r) is not None:
@@ -245,7 +250,10 @@ class _Tasks:
             objects = [world.object(n) for n in to_go]
             kind_reach = None if accept is None else functools.partial(accept, world)
             # as the worlds find spots, one after another; one that does not fit is skipped
-            found = places.pack(world, objects, place, occupied, reach=False, accept=kind_reach)
+            dropped = self.dropped[place]
+            found = places.pack(
+                world, objects, place, occupied, reach=False, accept=kind_reach, dropped=dropped
+            )
             left = [n for n, f in zip(to_go, found, strict=True) if f is None]
             if left:
                 fit = len(to_go) - len(left)
@@ -263,7 +271,7 @@ class _Tasks:
                     if others
                     else ""
                 )
-                free = places.pack(world, objects, place, occupied, reach=False)
+                free = places.pack(world, objects, place, occupied, reach=False, dropped=dropped)
                 if all(f is not None for f in free):  # room enough: the reach is what leaves them out
                     spot = free[to_go.index(left[0])]
                     assert spot is not None
@@ -273,7 +281,7 @@ class _Tasks:
                         f"{left[0]} would go, {fmt(spot.centre)}, is {why})"
                     )
                 else:
-                    size = _too_small(world, place, objects, occupied)
+                    size = _too_small(world, place, objects, occupied, dropped)
                     reason = f"{beside}: no room left for {listed(left)} ({size})"
                 message = f"{bound} bound for it ({listed(to_go)}){already}, but only {fit} {said}{reason}"
                 self.err(place, where, message)
@@ -331,14 +339,18 @@ class _Tasks:
 
 
 def _too_small(
-    world: TabletopConfig, place: str, objects: Sequence[TabletopObject], occupied: Sequence[places.Obstacle]
+    world: TabletopConfig,
+    place: str,
+    objects: Sequence[TabletopObject],
+    occupied: Sequence[places.Obstacle],
+    dropped: AbstractSet[str],
 ) -> str:
     """How big ``place`` would have to be for ``objects`` to fit beside ``occupied``, in words."""
     area = places.area(world, place)[0]
     w, h = area.high[0] - area.low[0], area.high[1] - area.low[1]
     container = world.container(place)
     what = "its inner floor" if container is not None else "it"
-    size = places.needed(world, objects, place, occupied)
+    size = places.needed(world, objects, place, occupied, dropped)
     if size is None:
         return f"{what} is {w:.3f} x {h:.3f} m; {places.GROW_LIMIT:.0f} m more each way would not do"
     need = f"{what} is {w:.3f} x {h:.3f} m and would have to be at least {size[0]:.3f} x {size[1]:.3f} m"

@@ -81,19 +81,20 @@ def _room(config: TabletopConfig, place: str, path: str) -> list[Problem]:
     if not config.objects:
         return []
     smallest = min(config.objects, key=lambda o: (o.width, max(o.dims[:2]), o.height))
-    if places.spot(config, smallest, place, ()) is not None:
+    # the least a place must give: room for the object itself (a drop's hand stays above the rim)
+    if places.spot(config, smallest, place, (), hand=False) is not None:
         return []
     what = "container" if config.container(place) is not None else "region"
-    free = places.spot(config, smallest, place, (), reach=False)
+    free = places.spot(config, smallest, place, (), hand=False, reach=False)
     if free is None:
         region = places.area(config, place)[0]
         w, h = region.high[0] - region.low[0], region.high[1] - region.low[1]
-        size = places.needed(config, [smallest], place)
+        size = places.needed(config, [smallest], place, dropped={smallest.name})
         floor = "its inner floor" if what == "container" else "it"
         need = "" if size is None else f" and would have to be at least {size[0]:.3f} x {size[1]:.3f} m"
         message = (
             f"no room for {smallest.name} ({geometry.outline(smallest)}, the smallest object) in this {what},"
-            f" even empty, with the fingers open around it: {floor} is {w:.3f} x {h:.3f} m{need}"
+            f" even empty: {floor} is {w:.3f} x {h:.3f} m{need}"
         )
     else:
         why = reach_problem(free.centre, config.robot_base)
