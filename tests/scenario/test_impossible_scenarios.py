@@ -333,8 +333,9 @@ def test_room_messages_are_true_and_a_goal_that_holds_at_start_is_not_refused(tm
     room = [e for e in errors(check(path)) if e[2] == "world.containers[0]"]
     assert room == [
         (str(path), "bin", "world.containers[0]",
-         "3 objects are bound for it (slab, cube_a, cube_b), but only 2 fit within the robot's reach: no "
-         "room left for slab"),
+         "3 objects are bound for it (slab, cube_a, cube_b), but only 1 fits: no room left for cube_a, "
+         "cube_b (its inner floor is 0.180 x 0.180 m and would have to be at least 0.200 x 0.200 m, a "
+         "container of size [0.220, 0.220, 0.080], with room for the fingers and the palm)"),
     ]  # fmt: skip
 
 

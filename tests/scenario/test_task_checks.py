@@ -164,15 +164,11 @@ def test_more_objects_bound_for_a_container_or_region_than_fit(tmp_path: Path) -
             s,
             "bin",
             "world.containers[0]",
-            "4 objects are bound for it (c0, c1, c2, c3), but only 2 fit: no room left for c2, c3",
+            "4 objects are bound for it (c0, c1, c2, c3), but only 3 fit: no room left for c3 (its inner floor "
+            "is 0.180 x 0.180 m and would have to be at least 0.200 x 0.200 m, a container of size [0.220, "
+            "0.220, 0.080], with room for the fingers and the palm)",
         ),
-        (
-            s,
-            "zone",
-            "world.regions.zone",
-            "3 objects are bound for it (c4, c5, c6), but only 2 fit: no room left for c6",
-        ),
-    ]
+    ]  # the 0.20 x 0.15 m zone takes its three: nothing is lowered between walls there
     # two fit the bin, two the zone
     path = write(tmp_path, objects, subtasks[:2] + subtasks[4:6])
     assert parsed(path)[1] == []
@@ -290,7 +286,7 @@ def test_goal_distance_without_a_goal_about_its_object_is_an_error(tmp_path: Pat
 
 
 def test_an_object_a_subtask_takes_out_frees_its_room_and_one_that_stays_is_named(tmp_path: Path) -> None:
-    small = {"name": "small", "position": [0.4, -0.36], "size": [0.14, 0.14, 0.06]}  # one cube's room
+    small = {"name": "small", "position": [0.4, -0.36], "size": [0.16, 0.16, 0.06]}  # one cube's room
     other = {"name": "other", "position": [0.4, 0.36], "size": [0.28, 0.28, 0.06]}
     x = {"name": "x", "position": [0.4, -0.36]}
     p = {"name": "p", "position": [0.5, 0.1]}
@@ -305,5 +301,6 @@ def test_an_object_a_subtask_takes_out_frees_its_room_and_one_that_stays_is_name
     assert lines(check(path)) == [
         (str(path), "small", "world.containers[0]",
          "1 object is bound for it (p), but only 0 fit beside x, which starts there and no subtask takes "
-         "out: no room left for p"),
+         "out: no room left for p (its inner floor is 0.140 x 0.140 m and would have to be at least 0.160 x "
+         "0.160 m, a container of size [0.180, 0.180, 0.060], with room for the fingers and the palm)"),
     ]  # fmt: skip

@@ -50,12 +50,13 @@ def test_objects_and_targets_out_of_reach() -> None:
 def test_a_container_out_of_reach_and_one_without_room() -> None:
     objects = (cube("a", 0.45, 0.1),)
     far = ContainerConfig("far", (0.95, 0.0), (0.2, 0.2, 0.06))
-    tiny = ContainerConfig("tiny", (0.5, -0.3), (0.08, 0.08, 0.05))  # 6 cm inside: no room for the fingers
+    tiny = ContainerConfig("tiny", (0.5, -0.3), (0.07, 0.07, 0.05))  # 5 cm inside: no room even to drop
     got = problems(objects=objects, containers=(far, tiny))
     assert [path for path, _ in got] == ["containers[0].position", "containers[1]"]
     assert "the Panda reaches 0.80 m" in got[0][1]
-    assert got[1][1].startswith(
-        "no free spot within the Panda's reach for a (radius 0.035 m) in this container"
+    assert got[1][1] == (
+        "no room for a (0.050 x 0.050 m, the smallest object) in this container, even empty: its inner floor "
+        "is 0.050 x 0.050 m and would have to be at least 0.060 x 0.060 m"
     )
 
 
@@ -67,7 +68,13 @@ def test_a_region_whose_reachable_part_is_too_small() -> None:
         objects=objects, regions={"out": half_out, "taken": taken, "ok": Region((0.3, 0.2), (0.5, 0.35))}
     )
     assert [path for path, _ in got] == ["regions.out"]
-    assert all("no free spot within the Panda's reach" in m and "this region" in m for _, m in got)
+    assert got == [
+        (
+            "regions.out",
+            "no spot for a (the smallest object) in this region within the Panda's reach, even empty: the "
+            "nearest, [0.755, -0.015, 0.025], is 0.82 m from the shoulder; the Panda reaches 0.80 m",
+        )
+    ]  # the limit it breaks, not its size
 
 
 def test_the_physics_rate_is_still_checked() -> None:

@@ -47,7 +47,7 @@ def test_drop_picks_then_drops_the_cube_onto_the_bin_floor_tick_by_tick(drop_sce
     assert (s2, in2, held2) == ("RUNNING", False, None)
     assert (s3, in3, held3, at3) == ("SUCCESS", True, None, at2)
     inner = geometry.container_inner(bin_)
-    assert geometry.inside(inner, at2, 0.025 + geometry.FINGER_ROOM)  # the whole cube inside, room kept
+    assert geometry.inside(inner, at2, 0.025 + places.OBJECT_GAP)  # the whole cube inside, room kept
     assert at2[2] == WALL + 0.025  # resting on the floor
     # the hand let go over the rim, 2 cm above it, not down in the bin
     assert world.gripper == places.drop_point(sc.world, sc.world.object("cube"), bin_, at2)
