@@ -58,7 +58,6 @@ from rbt_cli.events import FailureReason
 from rbt_cli.sim import panda
 from rbt_cli.tabletop import geometry, places, vocabulary
 from rbt_cli.tabletop.reach import reach_problem, reachable
-from rbt_cli.tabletop.scene import within
 from rbt_cli.worlds.base import RUNNING, SUCCEEDED, SkillInfo, SkillState, SkillStatus, Vec3
 
 if TYPE_CHECKING:
@@ -94,7 +93,6 @@ FINGER_HALF = 0.015  # m: half the closed fingers' thickness along the push
 PUSH_DONE = 0.01  # m: the object's centre is this close to the goal spot
 PUSH_LEAD = 0.03  # m the hand aims ahead of where it touches the object
 PUSH_NEAR = 0.04  # m from the spot: the last stretch of a push
-PUSH_MARGIN = 0.03  # m further from the region's edges a push aims, where there is room
 BACK_OFF = 0.03  # m the hand backs away from a pushed object before rising
 REAIM_LATERAL = 0.02  # m the object may drift off the pushing line before the push re-aims
 REAIM_ANGLE = math.radians(25.0)  # the line to the goal may turn this much before the push re-aims
@@ -694,7 +692,9 @@ class PlaceInSkill(_PutSkill):
         found = free_spot(world, self._obj, c, held=True, hand=self.verb != "drop")  # drop: above the rim
         if found is None:
             return _failed(f"no free spot for {self._obj} in {c}", FailureReason.FULL)
-        spot, self._release_yaw = found.centre, found.yaw
+        # the same hand yaw (the hand is symmetric under a half turn) nearest the one it holds the object
+        # at: the wrist turns at most a quarter turn, never round to its limit
+        spot, self._release_yaw = found.centre, world.arm.yaw + panda.half_turn(found.yaw - world.arm.yaw)
         # The centre rests at the spot; the surface there decides the height (the floor of a bin).
         o, s = world.object(self._obj), world.state(self._obj)
         half = geometry.vertical_half(o, s.orientation)
@@ -749,19 +749,22 @@ def free_spot(
     (:func:`rbt_cli.tabletop.places.spot`): clear of every other object on the table that reaches into
     it, within reach, with room for the hand (``hand``; ``held``: as it holds the object now, else as a
     pick would), ``room`` from the edges and passing ``also``, if given; None when full."""
-    region, _, _ = places.area(world.config, place)
-    occupied = []
-    for n in world.config.names:
-        s = world.state(n)
-        if n == name or not s.present or s.held:
-            continue
-        f = geometry.footprint(world.object(n), s.position, geometry.yaw_of(s.orientation))
-        if geometry.inside(region, s.position) or places.overlaps(region, f):
-            occupied.append(places.Obstacle(f, world.top(n)))
+    occupied = occupants(world, name, place)
     o, grip, prefer = world.object(name), None, world.arm.yaw
     if held and world.holding == name and world.grasp_width is not None:
         grip = places.Grip(world.grasp_width, geometry.yaw_of(world.state(name).orientation) - prefer)
     return places.spot(world.config, o, place, occupied, grip, prefer=prefer, room=room, hand=hand, also=also)
+
+
+def occupants(world: PandaWorld, name: str, place: str) -> list[places.Obstacle]:
+    """Every object on the table but ``name`` that reaches into container or region ``place``."""
+    states = world.states()
+    bodies = [
+        (world.object(n), s.position, s.orientation)
+        for n, s in states.items()
+        if n != name and s.present and not s.held
+    ]
+    return places.occupants(world.config, place, bodies)
 
 
 def hand_floor(world: PandaWorld, xy: tuple[float, float], hand: places.Hand, held: str) -> float:
@@ -837,12 +840,9 @@ class PushSkill(_ArmSkill):
             return reachable(self._start_point(self._toward(q)), world.config.robot_base)
 
         # the closed fingers push from behind: no pads open around the object where it stops
-        found = None
-        for test in (behind, None):
-            for margin in (PUSH_MARGIN, 2 * PUSH_MARGIN / 3, PUSH_MARGIN / 3, 0.0):
-                found = found or free_spot(
-                    world, self._obj, r, hand=False, room=places.REGION_ROOM + margin, also=test
-                )
+        occupied = occupants(world, self._obj, r)
+        at = world.state(self._obj).position
+        found = places.push_spot(world.config, world.object(self._obj), r, occupied, at, behind)
         return None if found is None else (found.centre[0], found.centre[1])
 
     def _aim(self) -> SkillStatus | None:
@@ -943,7 +943,7 @@ class PushSkill(_ArmSkill):
         # Its whole footprint inside the region is as good as on the spot once the push would have to
         # start over, or in its last centimetres.
         o, yaw = world.object(self._obj), geometry.yaw_of(world.state(self._obj).orientation)
-        inside = within(geometry.footprint(o, (x, y), yaw), world.config.regions[self._region])
+        inside = geometry.within(geometry.footprint(o, (x, y), yaw), world.config.regions[self._region])
         if remaining <= PUSH_DONE or (inside and remaining <= PUSH_NEAR):
             return self._pushed()
         ux, uy = self._dir

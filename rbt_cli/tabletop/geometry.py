@@ -150,5 +150,12 @@ def inside(region: Region, point: Sequence[float], inset: float = 0.0) -> bool:
     return x0 + inset <= point[0] <= x1 - inset and y0 + inset <= point[1] <= y1 - inset
 
 
+def within(f: Footprint, area: Region) -> bool:
+    """Whether footprint ``f`` lies wholly inside ``area`` (to within a micrometre)."""
+    if f.radius > 0:
+        return inside(area, f.centre, f.radius - 1e-6)
+    return all(inside(area, p, -1e-6) for p in f.corners())
+
+
 def centre_of(region: Region) -> tuple[float, float]:
     return ((region.low[0] + region.high[0]) / 2, (region.low[1] + region.high[1]) / 2)

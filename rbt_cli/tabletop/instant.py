@@ -122,7 +122,14 @@ class InstantWorld:
         if verb == "push":
             if self.holding is not None:
                 return failed(f"cannot push {name} while holding {self.holding}", FailureReason.OTHER)
-            found = self.spot(name, params["r"], hand=False)  # pushed: no fingers open around it
+            found = places.push_spot(
+                self.config,
+                self.objects[name],
+                params["r"],
+                self._occupants(name, params["r"]),
+                s.position,
+                reach=False,
+            )
             if found is None:
                 return failed(f"no free spot for {name} in {params['r']}", FailureReason.FULL)
             s.position = self.gripper = found.centre
@@ -172,17 +179,18 @@ class InstantWorld:
         """Where ``name`` goes in container or region ``place``, and the hand's yaw there
         (:func:`places.spot`, as the simulator chooses it; ``hand``: room for the open fingers), or None."""
         o = self.objects[name]
-        area, _, _ = places.area(self.config, place)
-        occupied = []
-        for n, s in self.states.items():
-            if n == name or not s.present or s.held:
-                continue
-            f = geometry.footprint(self.objects[n], s.position, geometry.yaw_of(s.orientation))
-            if geometry.inside(area, s.position) or places.overlaps(area, f):
-                top = s.position[2] + geometry.vertical_half(self.objects[n], s.orientation)
-                occupied.append(places.Obstacle(f, top))
+        occupied = self._occupants(name, place)
         # kinematic: no reach (the instant kind's checks have none either)
         return places.spot(self.config, o, place, occupied, hand=hand, reach=False)
+
+    def _occupants(self, name: str, place: str) -> list[places.Obstacle]:
+        """Every object on the table but ``name`` that reaches into container or region ``place``."""
+        bodies = [
+            (self.objects[n], s.position, s.orientation)
+            for n, s in self.states.items()
+            if n != name and s.present and not s.held
+        ]
+        return places.occupants(self.config, place, bodies)
 
     def _release(self) -> None:
         if self.holding is not None:

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from rbt_cli.tabletop import geometry
 from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig, TabletopObject
 from rbt_cli.tabletop.reach import reach_problem
-from rbt_cli.worlds.base import Region, Vec3
+from rbt_cli.worlds.base import Quat, Region, Vec3
 
 # The Panda hand of pybullet_data, measured (pybullet's link AABBs of panda_hand, panda_leftfinger and
 # panda_rightfinger, collision margin included, with the hand pointing down, relative to the grasp
@@ -174,6 +174,20 @@ def resting(o: TabletopObject, position: Sequence[float], yaw: float) -> Obstacl
     return Obstacle(geometry.footprint(o, position, yaw), position[2] + o.height / 2)
 
 
+def occupants(
+    config: TabletopConfig, place: str, bodies: Iterable[tuple[TabletopObject, Vec3, Quat]]
+) -> list[Obstacle]:
+    """Those of ``bodies`` (an object, its centre and orientation, as sensed) that reach into container or
+    region ``place``, as obstacles."""
+    region = area(config, place)[0]
+    out = []
+    for o, position, q in bodies:
+        f = geometry.footprint(o, position, geometry.yaw_of(q))
+        if geometry.inside(region, position) or overlaps(region, f):
+            out.append(Obstacle(f, position[2] + geometry.vertical_half(o, q)))
+    return out
+
+
 def _reaches(config: TabletopConfig, point: Vec3, yaw: float) -> str | None:
     """Why the Panda does not reach a top-down grasp at ``point`` with the hand at ``yaw``, or None.
     Ignores ``yaw`` for now: the yaw-aware reach model arrives with issue 24."""
@@ -248,6 +262,7 @@ def spot(
     also: Callable[[tuple[float, float]], bool] | None = None,
     reach: bool = True,
     inside: Region | None = None,
+    near: tuple[float, float] | None = None,
 ) -> Placement | None:
     """Where ``o``'s centre goes in container or region ``place`` (upright, resting on its floor) and
     the hand's yaw there, or None when there is no such spot: the first point of a
@@ -256,8 +271,9 @@ def spot(
     keeps ``room`` from the place's edges (default: :func:`area`'s) and :data:`OBJECT_GAP` from every
     ``occupied`` footprint, the hand (``hand``; held with ``grip``, default :func:`grip_of`) comes
     down to let it go at most :data:`MAX_LIFT` above its rest, the centre is within reach (``reach``)
-    and passes ``also``. ``inside``: search this area instead of the place's. Deterministic: the same
-    scene gives the same spot."""
+    and passes ``also``. ``inside``: search this area instead of the place's; ``near``: the grid's
+    points nearest this one first (a push's least travel). Deterministic: the same scene gives the same
+    spot."""
     region, floor, edge = area(config, place)
     region = inside or region
     edge = edge if room is None else room
@@ -275,30 +291,30 @@ def spot(
     lo_y = y0 + edge + min(e[1] for _, e in shapes)
     nx = int((x1 - edge - lo_x) / step + 1e-9) + 1
     ny = int((y1 - edge - lo_y) / step + 1e-9) + 1
-    for i in range(max(nx, 0)):
-        x = lo_x + i * step
-        for j in range(max(ny, 0)):
-            y = lo_y + j * step
-            for yaw, (ex, ey) in shapes:
-                if x - ex < x0 + edge - 1e-9 or x + ex > x1 - edge + 1e-9:
-                    continue
-                if y - ey < y0 + edge - 1e-9 or y + ey > y1 - edge + 1e-9:
-                    continue
-                here = geometry.footprint(o, (x, y), yaw + grip.turn)
-                bound = _bound(here) + OBJECT_GAP
-                if any(
-                    math.dist(here.centre, ob.footprint.centre) < bound + _bound(ob.footprint)
-                    and _gap(here, ob.footprint) < OBJECT_GAP
-                    for ob in taken
-                ):
-                    continue
-                if hand and hand_floor((x, y), Hand(yaw, width), obstacles) > low + MAX_LIFT:
-                    continue
-                if reach and _reaches(config, (x, y, z), yaw) is not None:
-                    continue
-                if also is not None and not also((x, y)):
-                    continue
-                return Placement((x, y, z), yaw, yaw + grip.turn)
+    points = [(lo_x + i * step, lo_y + j * step) for i in range(max(nx, 0)) for j in range(max(ny, 0))]
+    if near is not None:
+        points.sort(key=lambda q: round(math.dist(q, near), 9))  # stable: grid order among equals
+    for x, y in points:
+        for yaw, (ex, ey) in shapes:
+            if x - ex < x0 + edge - 1e-9 or x + ex > x1 - edge + 1e-9:
+                continue
+            if y - ey < y0 + edge - 1e-9 or y + ey > y1 - edge + 1e-9:
+                continue
+            here = geometry.footprint(o, (x, y), yaw + grip.turn)
+            bound = _bound(here) + OBJECT_GAP
+            if any(
+                math.dist(here.centre, ob.footprint.centre) < bound + _bound(ob.footprint)
+                and _gap(here, ob.footprint) < OBJECT_GAP
+                for ob in taken
+            ):
+                continue
+            if hand and hand_floor((x, y), Hand(yaw, width), obstacles) > low + MAX_LIFT:
+                continue
+            if reach and _reaches(config, (x, y, z), yaw) is not None:
+                continue
+            if also is not None and not also((x, y)):
+                continue
+            return Placement((x, y, z), yaw, yaw + grip.turn)
     return None
 
 
@@ -335,6 +351,35 @@ def pack(
 
 def _accept_at(accept: Callable[[Vec3], bool], z: float, q: tuple[float, float]) -> bool:
     return accept((q[0], q[1], z))
+
+
+#: m further from a region's edges than :data:`REGION_ROOM` that a push aims, where there is room (a
+#: pushed object may slide on a little once the hand stops), tried in turn
+PUSH_MARGINS = (0.03, 0.02, 0.01, 0.0)
+
+
+def push_spot(
+    config: TabletopConfig,
+    o: TabletopObject,
+    region: str,
+    occupied: Iterable[Obstacle],
+    at: Sequence[float],
+    also: Callable[[tuple[float, float]], bool] | None = None,
+    reach: bool = True,
+) -> Placement | None:
+    """Where ``push {a} into {r}`` slides ``o`` (now at ``at``): the spot of ``region`` nearest it whose
+    footprint keeps the most of :data:`PUSH_MARGINS` from the edges, passing ``also`` where one does
+    (the hand can push toward it from behind), else any; no fingers open around a pushed object."""
+    taken = list(occupied)
+    for test in (also, None) if also is not None else (None,):
+        for margin in PUSH_MARGINS:
+            room = REGION_ROOM + margin
+            found = spot(
+                config, o, region, taken, room=room, hand=False, also=test, reach=reach, near=(at[0], at[1])
+            )
+            if found is not None:
+                return found
+    return None
 
 
 #: m an area is grown by, each way, while finding how big it would have to be

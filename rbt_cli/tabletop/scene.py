@@ -57,13 +57,6 @@ def draw_positions(
     return [poses[n].position for n in names]
 
 
-def within(f: geometry.Footprint, area: Region) -> bool:
-    """Whether footprint ``f`` lies wholly inside ``area``."""
-    if f.radius > 0:
-        return geometry.inside(area, f.centre, f.radius - EPS)
-    return all(geometry.inside(area, p, -EPS) for p in f.corners())
-
-
 def region_rect(r: Region) -> geometry.Footprint:
     c = geometry.centre_of(r)
     return geometry.Footprint(c, ((r.high[0] - r.low[0]) / 2, (r.high[1] - r.low[1]) / 2))
@@ -74,7 +67,7 @@ def floor_under(
 ) -> ContainerConfig | None:
     """The container whose inner floor holds ``o``'s footprint at ``xy``, if any."""
     f = geometry.footprint(o, xy, yaw)
-    return next((c for c in containers if within(f, geometry.container_inner(c))), None)
+    return next((c for c in containers if geometry.within(f, geometry.container_inner(c))), None)
 
 
 class _World:
@@ -283,7 +276,7 @@ def resting_problem(
     for c in cfg.containers:
         if bottom >= table + c.size[2] - EPS or geometry.gap(f, geometry.container_rect(c)) >= -EPS:
             continue  # above its walls, or beside it
-        if not within(f, geometry.container_inner(c)):
+        if not geometry.within(f, geometry.container_inner(c)):
             return f"is inside the wall of container '{c.name}'"
         if bottom < table + WALL - EPS:
             return (

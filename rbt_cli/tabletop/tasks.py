@@ -29,7 +29,7 @@ from rbt_cli.tabletop import geometry, places, vocabulary
 from rbt_cli.tabletop.config import WALL, TabletopConfig, TabletopObject
 from rbt_cli.tabletop.geometry import fmt
 from rbt_cli.tabletop.reach import reach_problem
-from rbt_cli.tabletop.scene import MAX_NAMED, Near, resting_problem, within
+from rbt_cli.tabletop.scene import MAX_NAMED, Near, resting_problem
 from rbt_cli.tabletop.subtasks import condition_problem
 from rbt_cli.tree.instantiate import Instantiator, PlanNode
 from rbt_cli.tree.spec import SubtaskSpec
@@ -229,7 +229,7 @@ class _Tasks:
                 where = f"world.containers[{world.containers.index(container)}]"
             else:
                 where = f"world.regions.{place}"
-            inside = [o for o in world.objects if o.present and within(geometry.footprint(o), area)]
+            inside = [o for o in world.objects if o.present and geometry.within(geometry.footprint(o), area)]
             there = {o.name for o in inside}
             stays = [
                 o for o in inside if o.name in names or not self.leaves(o, place, area, there | set(names))

@@ -16,7 +16,7 @@ past a released object does not take it back (the hand leaving a bin full of obj
 - ``{a} on {b}``: at rest on top of object ``b`` (touching it where the world knows contacts, its
   bottom within :data:`HEIGHT_TOLERANCE` of ``b``'s top, its centre over ``b``'s top face), released.
 - ``{a} in {c}``: a container: at rest, its centre inside the inner footprint and below the wall top;
-  a region: its centre inside the rectangle, at rest. Released in both cases.
+  a region: its whole footprint inside the rectangle, at rest. Released in both cases.
 - ``{a} present``: in the scene. ``gripper empty``: nothing is held.
 
 Values (metres; an object not in the scene is :data:`FAR` away):
@@ -457,5 +457,6 @@ class Senses:
                 continue
             p = s.position
             val[k_dist] = math.dist(p, (centre[0], centre[1], table + half[a.name]))
-            cond[k_in] = settled[a.name] and geometry.inside(region, p)
+            whole = geometry.within(geometry.footprint(a, p, geometry.yaw_of(s.orientation)), region)
+            cond[k_in] = settled[a.name] and whole
         return cond, val
