@@ -222,20 +222,30 @@ def _bound(f: geometry.Footprint) -> float:
     return f.radius if f.radius > 0 else math.hypot(*f.half)
 
 
-def hand_floor(xy: Sequence[float], hand: Hand, obstacles: Iterable[Obstacle]) -> float:
+def hand_floor(
+    xy: Sequence[float], hand: Hand, obstacles: Iterable[Obstacle], limit: float = math.inf
+) -> float:
     """The lowest the grasp point of ``hand`` may go at ``xy``: the palm :data:`HAND_GAP` above every
-    obstacle under it, the fingertips above those under the fingers (-inf when nothing is under it)."""
+    obstacle under it, the fingertips above those under the fingers (-inf when nothing is under it;
+    the first height found above ``limit`` once there is one: the caller only asks whether it is)."""
     z = -math.inf
     palm, fingers = hand.palm(xy), hand.fingers(xy)
     reach = math.hypot(*PALM_HALF) + HAND_GAP  # nothing farther than this from the grasp point is under it
     for ob in obstacles:
         f = ob.footprint
-        if math.dist(f.centre, xy) > reach + _bound(f) and not _square(f):
+        if _square(f):
+            ex, ey = _extent(f)
+            far = math.hypot(max(abs(f.centre[0] - xy[0]) - ex, 0.0), max(abs(f.centre[1] - xy[1]) - ey, 0.0))
+        else:
+            far = math.dist(f.centre, xy) - _bound(f)
+        if far > reach:
             continue
         if ob.top - PALM_LOW + HAND_GAP > z and _gap(palm, f) < HAND_GAP:
             z = ob.top - PALM_LOW + HAND_GAP
         if ob.top + FINGER_BELOW + HAND_GAP > z and any(_gap(g, f) < HAND_GAP for g in fingers):
             z = ob.top + FINGER_BELOW + HAND_GAP
+        if z > limit:
+            return z
     return z
 
 
@@ -308,7 +318,7 @@ def spot(
                 for ob in taken
             ):
                 continue
-            if hand and hand_floor((x, y), Hand(yaw, width), obstacles) > low + MAX_LIFT:
+            if hand and hand_floor((x, y), Hand(yaw, width), obstacles, low + MAX_LIFT) > low + MAX_LIFT:
                 continue
             if reach and _reaches(config, (x, y, z), yaw) is not None:
                 continue
@@ -336,7 +346,12 @@ def pack(
     taken = list(occupied)
     out: list[Placement | None] = []
     floor = area(config, place)[1]
+    full: set[tuple[object, ...]] = set()  # objects alike that found no spot: nothing has changed since
     for o in objects:
+        alike = (o.shape, o.dims, o.name not in dropped)
+        if alike in full:
+            out.append(None)
+            continue
         also = None
         if accept is not None:
             z = floor + o.height / 2
@@ -344,7 +359,9 @@ def pack(
         hand = o.name not in dropped
         found = spot(config, o, place, taken, hand=hand, reach=reach, also=also, inside=inside)
         out.append(found)
-        if found is not None:
+        if found is None:
+            full.add(alike)
+        else:
             taken.append(resting(o, found.centre, found.object_yaw))
     return out
 

@@ -1,0 +1,94 @@
+"""The one placement planner (:mod:`rbt_cli.tabletop.places`, SPEC §6), in pure Python: the finger
+pads where they open, a spot and a hand yaw chosen together, what the bins of the README take, and
+the instant world putting things where validate's packing says."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from rbt_cli.tabletop import geometry, places, vocabulary
+from rbt_cli.tabletop.config import ContainerConfig, TabletopConfig, TabletopObject
+from rbt_cli.tabletop.instant import InstantWorld
+from rbt_cli.worlds.base import Region
+
+BIN_AT = (0.45, -0.3)
+
+
+def _scene(side: float, n: int, can: bool = False) -> tuple[TabletopConfig, tuple[TabletopObject, ...]]:
+    """A bin ``side`` square (walls 6 cm) and ``n`` 5 cm cubes (``can``: cylinders 5 cm across, 7 cm tall)."""
+    shape, extent = ("cylinder", (0.05, 0.05, 0.07)) if can else ("box", (0.05, 0.05, 0.05))
+    objects = tuple(
+        TabletopObject(
+            f"o{i}", (0.35 + 0.06 * (i % 4), 0.05 + 0.07 * (i // 4), 0.025), shape=shape, extent=extent
+        )
+        for i in range(n)
+    )
+    return TabletopConfig(objects, containers=(ContainerConfig("bin", BIN_AT, (side, side, 0.06)),)), objects
+
+
+def test_the_fingers_open_to_the_width_plus_a_centimetre_a_side_within_8_cm() -> None:
+    assert places.opening(0.05) == pytest.approx(0.035)
+    assert places.opening(0.03) == pytest.approx(0.025)
+    assert places.opening(0.07) == pytest.approx(0.04)  # (0.08 - 0.07) / 2 a side: the hand's 8 cm
+
+
+@pytest.mark.parametrize(("size", "cubes", "cans"), [(0.20, 3, 7), (0.28, 8, 10)])
+def test_what_the_readme_bins_take(size: float, cubes: int, cans: int) -> None:
+    config, objects = _scene(size, 10)
+    assert sum(p is not None for p in places.pack(config, objects, "bin")) == cubes
+    config, objects = _scene(size, 10, can=True)
+    assert sum(p is not None for p in places.pack(config, objects, "bin")) == cans
+
+
+def test_a_spot_by_a_wall_closes_the_fingers_along_it_and_keeps_them_inside() -> None:
+    config, objects = _scene(0.20, 1)
+    (p,) = places.pack(config, objects, "bin")
+    assert p is not None
+    inner = geometry.container_inner(config.containers[0])
+    x0 = inner.low[0]
+    assert p.centre[0] - 0.025 - x0 == pytest.approx(places.OBJECT_GAP)  # as near the wall as it may be
+    assert p.yaw == pytest.approx(0.0)  # fingers close along y: along the near wall, not into it
+    for finger in places.Hand(p.yaw, places.opening(0.05)).fingers(p.centre):
+        lo_x, lo_y = (c - e for c, e in zip(finger.centre, places._extent(finger), strict=True))
+        assert lo_x >= x0 and lo_y >= inner.low[1] + places.HAND_GAP - 1e-9
+
+
+def test_a_cuboid_is_set_down_at_a_quarter_turn_of_its_grasp() -> None:
+    brick = TabletopObject("brick", (0.4, 0.1, 0.025), extent=(0.04, 0.06, 0.05))
+    config = TabletopConfig((brick,), containers=(ContainerConfig("bin", BIN_AT, (0.2, 0.2, 0.06)),))
+    grip = places.grip_of(brick)
+    assert grip == places.Grip(0.04, math.pi / 2)  # across its narrow side
+    p = places.spot(config, brick, "bin", ())
+    assert p is not None
+    assert abs(math.sin(2 * p.object_yaw)) < 1e-9  # its sides along the bin's
+    assert p.object_yaw == pytest.approx(p.yaw + grip.turn)
+
+
+def test_an_area_too_small_says_how_big_it_would_have_to_be() -> None:
+    config, objects = _scene(0.20, 4)
+    assert places.needed(config, objects, "bin") == pytest.approx((0.20, 0.20))  # inner: the bin 0.22 m
+
+
+def test_the_instant_world_puts_things_where_validate_packs_them() -> None:
+    config, objects = _scene(0.28, 6)
+    promised = places.pack(config, objects, "bin", reach=False)
+    world = InstantWorld(config)
+    for o in objects:
+        assert world.act("pick", {"a": o.name}).state.value == "succeeded"
+        assert world.act("place_in", {"a": o.name, "c": "bin"}).state.value == "succeeded"
+    for o, p in zip(objects, promised, strict=True):
+        assert p is not None
+        assert world.states[o.name].position == pytest.approx(p.centre)
+
+
+def test_a_region_holds_an_object_only_with_its_whole_footprint_inside() -> None:
+    box = TabletopObject("box", (0.475, 0.17, 0.02), extent=(0.1, 0.1, 0.04))
+    config = TabletopConfig((box,), regions={"dock": Region((0.4, 0.15), (0.55, 0.30))})
+    world = InstantWorld(config)
+    label = vocabulary.in_("box", "dock")
+    world.focus({label}, set())
+    assert world.sense().conditions[label] is False  # its centre inside, 3 cm of it out
+    world.states["box"].position = (0.475, 0.205, 0.02)
+    assert world.sense().conditions[label] is True
