@@ -78,6 +78,14 @@ def half_turn(yaw: float) -> float:
     return (yaw + math.pi / 2) % math.pi - math.pi / 2
 
 
+def wrist_yaw(yaw: float, point: Sequence[float], base: Sequence[float]) -> float:
+    """The hand yaw equivalent to ``yaw`` under a half turn that keeps joint 7 nearest the middle of its
+    range for a top-down grasp at ``point``: pointing down, joint 7 is about joint 1 + pi/4 - yaw, and
+    joint 1 turns the arm toward the point."""
+    ideal = math.atan2(point[1] - base[1], point[0] - base[0]) + REST_POSE[6]
+    return ideal + half_turn(yaw - ideal)
+
+
 def closing_yaw(direction: float) -> float:
     """The gripper yaw whose fingers close along ``direction`` (radians in the plane)."""
     return half_turn(direction - math.pi / 2)

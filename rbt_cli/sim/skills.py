@@ -692,9 +692,10 @@ class PlaceInSkill(_PutSkill):
         found = free_spot(world, self._obj, c, held=True, hand=self.verb != "drop")  # drop: above the rim
         if found is None:
             return _failed(f"no free spot for {self._obj} in {c}", FailureReason.FULL)
-        # the same hand yaw (the hand is symmetric under a half turn) nearest the one it holds the object
-        # at: the wrist turns at most a quarter turn, never round to its limit
-        spot, self._release_yaw = found.centre, world.arm.yaw + panda.half_turn(found.yaw - world.arm.yaw)
+        # of the two equivalent hand yaws (the hand is symmetric under a half turn), the one that keeps
+        # the wrist mid-range there, never at its limit
+        spot = found.centre
+        self._release_yaw = panda.wrist_yaw(found.yaw, spot, world.config.robot_base)
         # The centre rests at the spot; the surface there decides the height (the floor of a bin).
         o, s = world.object(self._obj), world.state(self._obj)
         half = geometry.vertical_half(o, s.orientation)
