@@ -842,8 +842,9 @@ class PushSkill(_ArmSkill):
 
         # the closed fingers push from behind: no pads open around the object where it stops
         occupied = occupants(world, self._obj, r)
-        at = world.state(self._obj).position
-        found = places.push_spot(world.config, world.object(self._obj), r, occupied, at, behind)
+        s = world.state(self._obj)
+        yaw = geometry.yaw_of(s.orientation)
+        found = places.push_spot(world.config, world.object(self._obj), r, occupied, s.position, yaw, behind)
         return None if found is None else (found.centre[0], found.centre[1])
 
     def _aim(self) -> SkillStatus | None:
@@ -918,7 +919,12 @@ class PushSkill(_ArmSkill):
             if world.conditions()[vocabulary.in_(self._obj, self._region)]:
                 return self._succeed()
             s = world.state(self._obj)
-            if s.at_rest and not s.touches_robot:
+            if s.at_rest and not s.touches_robot and self._reaims < MAX_REAIMS:
+                # it slid or turned on past the edge once the hand let go: push it in again
+                self._reaims += 1
+                self._spot = self._choose_spot() or self._spot
+                self._enter(_Phase.RISE)
+            elif s.at_rest and not s.touches_robot:
                 x, y, _ = s.position
                 d = math.dist((x, y), self._spot)
                 return self._fail(

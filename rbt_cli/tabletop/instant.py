@@ -128,6 +128,7 @@ class InstantWorld:
                 params["r"],
                 self._occupants(name, params["r"]),
                 s.position,
+                geometry.yaw_of(s.orientation),
                 reach=False,
             )
             if found is None:

@@ -249,6 +249,28 @@ def hand_floor(
     return z
 
 
+def _hand_clear(xy: Sequence[float], hand: Hand, obstacles: Iterable[Obstacle], low: float) -> bool:
+    """Whether ``hand``, letting go with its grasp point at ``low`` over ``xy``, has its fingers clear of
+    every obstacle whose top is above their tips, and its palm clear of those above its bottom, or
+    over them if it may let go at most :data:`MAX_LIFT` higher (the fingers never stand on anything)."""
+    tips = low - FINGER_BELOW
+    pads = hand.fingers(xy)
+    for ob in obstacles:
+        f = ob.footprint
+        if ob.top > tips - HAND_GAP and any(_near(g, f) and _gap(g, f) < HAND_GAP for g in pads):
+            return False
+    return hand_floor(xy, hand, obstacles, low + MAX_LIFT) <= low + MAX_LIFT
+
+
+def _near(a: geometry.Footprint, b: geometry.Footprint) -> bool:
+    """Whether ``a`` and ``b`` may be within :data:`HAND_GAP` (a cheap test by bounding boxes)."""
+    (ax, ay), (bx, by) = _extent(a), _extent(b)
+    return (
+        abs(a.centre[0] - b.centre[0]) <= ax + bx + HAND_GAP
+        and abs(a.centre[1] - b.centre[1]) <= ay + by + HAND_GAP
+    )
+
+
 def _yaws(o: TabletopObject, grip: Grip, prefer: float) -> list[float]:
     """The hand yaws a spot may be tried at: those that set a box down with its sides along the axes
     (the bins and regions are), any of :data:`CYLINDER_TURNS` for a cylinder; nearest ``prefer`` first."""
@@ -273,6 +295,7 @@ def spot(
     reach: bool = True,
     inside: Region | None = None,
     near: tuple[float, float] | None = None,
+    keep_yaw: bool = False,
 ) -> Placement | None:
     """Where ``o``'s centre goes in container or region ``place`` (upright, resting on its floor) and
     the hand's yaw there, or None when there is no such spot: the first point of a
@@ -282,8 +305,8 @@ def spot(
     ``occupied`` footprint, the hand (``hand``; held with ``grip``, default :func:`grip_of`) comes
     down to let it go at most :data:`MAX_LIFT` above its rest, the centre is within reach (``reach``)
     and passes ``also``. ``inside``: search this area instead of the place's; ``near``: the grid's
-    points nearest this one first (a push's least travel). Deterministic: the same scene gives the same
-    spot."""
+    points nearest this one first (a push's least travel); ``keep_yaw``: the object keeps its yaw
+    (``grip.turn``, a pushed one). Deterministic: the same scene gives the same spot."""
     region, floor, edge = area(config, place)
     region = inside or region
     edge = edge if room is None else room
@@ -295,7 +318,7 @@ def spot(
     obstacles = taken + _walls_around(config, place, region) if hand else []
     (x0, y0), (x1, y1) = region.low, region.high
     step = geometry.SPOT_STEP
-    yaws = _yaws(o, grip, prefer)
+    yaws = [0.0] if keep_yaw else _yaws(o, grip, prefer)
     shapes = [(yaw, _extent(geometry.footprint(o, (0.0, 0.0), yaw + grip.turn))) for yaw in yaws]
     lo_x = x0 + edge + min(e[0] for _, e in shapes)
     lo_y = y0 + edge + min(e[1] for _, e in shapes)
@@ -318,7 +341,7 @@ def spot(
                 for ob in taken
             ):
                 continue
-            if hand and hand_floor((x, y), Hand(yaw, width), obstacles, low + MAX_LIFT) > low + MAX_LIFT:
+            if hand and not _hand_clear((x, y), Hand(yaw, width), obstacles, low):
                 continue
             if reach and _reaches(config, (x, y, z), yaw) is not None:
                 continue
@@ -381,18 +404,32 @@ def push_spot(
     region: str,
     occupied: Iterable[Obstacle],
     at: Sequence[float],
+    yaw: float,
     also: Callable[[tuple[float, float]], bool] | None = None,
     reach: bool = True,
 ) -> Placement | None:
-    """Where ``push {a} into {r}`` slides ``o`` (now at ``at``): the spot of ``region`` nearest it whose
-    footprint keeps the most of :data:`PUSH_MARGINS` from the edges, passing ``also`` where one does
-    (the hand can push toward it from behind), else any; no fingers open around a pushed object."""
+    """Where ``push {a} into {r}`` slides ``o`` (now at ``at``, turned by ``yaw``, as it stays): the spot
+    of ``region`` nearest it whose footprint keeps the most of :data:`PUSH_MARGINS` from the edges,
+    passing ``also`` where one does (the hand can push toward it from behind), else any; no fingers
+    open around a pushed object."""
     taken = list(occupied)
+    grip = Grip(0.0, yaw)  # the object keeps its yaw: a push slides it, never turns it on purpose
     for test in (also, None) if also is not None else (None,):
         for margin in PUSH_MARGINS:
             room = REGION_ROOM + margin
+            near = (at[0], at[1])
             found = spot(
-                config, o, region, taken, room=room, hand=False, also=test, reach=reach, near=(at[0], at[1])
+                config,
+                o,
+                region,
+                taken,
+                grip,
+                room=room,
+                hand=False,
+                also=test,
+                reach=reach,
+                near=near,
+                keep_yaw=True,
             )
             if found is not None:
                 return found

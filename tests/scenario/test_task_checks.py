@@ -164,9 +164,9 @@ def test_more_objects_bound_for_a_container_or_region_than_fit(tmp_path: Path) -
             s,
             "bin",
             "world.containers[0]",
-            "4 objects are bound for it (c0, c1, c2, c3), but only 3 fit: no room left for c3 (its inner floor "
-            "is 0.180 x 0.180 m and would have to be at least 0.200 x 0.200 m, a container of size [0.220, "
-            "0.220, 0.080], with room for the fingers and the palm)",
+            "4 objects are bound for it (c0, c1, c2, c3), but only 3 fit: no room left for c3 (its inner "
+            "floor is 0.180 x 0.180 m and would have to be at least 0.200 x 0.200 m, a container of size "
+            "[0.220, 0.220, 0.080], with room for the fingers and the palm)",
         ),
     ]  # the 0.20 x 0.15 m zone takes its three: nothing is lowered between walls there
     # two fit the bin, two the zone

@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 
 from rbt_cli.events import FailureReason
-from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop import geometry, places
 from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig, TabletopObject
 from rbt_cli.tabletop.vocabulary import COLORS
 from rbt_cli.worlds.base import Disturbance, Region, SkillState
@@ -212,7 +212,7 @@ def test_spawn_and_remove(make_world: Any, drive: Any) -> None:
 
 
 def test_a_full_bin_fails_with_full(make_world: Any, drive: Any) -> None:
-    small = ContainerConfig("bin", (0.5, -0.3), (0.15, 0.15, 0.055))  # room for one 5 cm box and fingers
+    small = ContainerConfig("bin", (0.5, -0.3), (0.11, 0.16, 0.055))  # room for one 5 cm box and fingers
     world = make_world(
         scene(thing("a", target=None), thing("b", at=(0.55, 0.1), target=None), containers=(small,))
     )
@@ -242,7 +242,6 @@ def test_retreat_goes_back_to_the_start(make_world: Any, drive: Any) -> None:
 
 
 def test_the_fingers_open_to_the_object(make_world: Any, drive: Any) -> None:
-    from rbt_cli.sim import panda
 
     world = make_world(scene(thing(dims=(0.03, 0.03, 0.03))))
     pick = world.skill("pick", {"a": "a"})
@@ -251,7 +250,7 @@ def test_the_fingers_open_to_the_object(make_world: Any, drive: Any) -> None:
         world.sense()
         pick.poll()
         world.step()
-    assert max(world.arm.finger_positions()) == pytest.approx(0.015 + panda.FINGER_MARGIN, abs=0.003)
+    assert max(world.arm.finger_positions()) == pytest.approx(0.015 + places.PAD_MARGIN, abs=0.003)
 
 
 def test_timeouts_fit_the_verb(make_world: Any, drive: Any) -> None:

@@ -34,11 +34,11 @@ def test_the_fingers_open_to_the_width_plus_a_centimetre_a_side_within_8_cm() ->
     assert places.opening(0.07) == pytest.approx(0.04)  # (0.08 - 0.07) / 2 a side: the hand's 8 cm
 
 
-@pytest.mark.parametrize(("size", "cubes", "cans"), [(0.20, 3, 7), (0.28, 8, 10)])
+@pytest.mark.parametrize(("size", "cubes", "cans"), [(0.20, 3, 4), (0.28, 8, 12)])
 def test_what_the_readme_bins_take(size: float, cubes: int, cans: int) -> None:
-    config, objects = _scene(size, 10)
+    config, objects = _scene(size, 16)
     assert sum(p is not None for p in places.pack(config, objects, "bin")) == cubes
-    config, objects = _scene(size, 10, can=True)
+    config, objects = _scene(size, 16, can=True)
     assert sum(p is not None for p in places.pack(config, objects, "bin")) == cans
 
 
