@@ -78,11 +78,19 @@ def half_turn(yaw: float) -> float:
     return (yaw + math.pi / 2) % math.pi - math.pi / 2
 
 
-def wrist_yaw(yaw: float, point: Sequence[float], base: Sequence[float]) -> float:
-    """The hand yaw equivalent to ``yaw`` under a half turn that keeps joint 7 nearest the middle of its
-    range for a top-down grasp at ``point``: pointing down, joint 7 is about joint 1 + pi/4 - yaw, and
-    joint 1 turns the arm toward the point."""
+#: rad joint 7 keeps from its limits where the hand turns to a yaw of its own choosing
+WRIST_ROOM = 0.6
+
+
+def wrist_yaw(yaw: float, point: Sequence[float], base: Sequence[float], now: float) -> float:
+    """The hand yaw equivalent to ``yaw`` under a half turn for a top-down grasp at ``point``: the one
+    nearest the yaw ``now``, unless that takes joint 7 within :data:`WRIST_ROOM` of a limit, else the one
+    that keeps it mid-range (pointing down, joint 7 is about joint 1 + pi/4 - yaw, and joint 1 turns
+    the arm toward the point)."""
     ideal = math.atan2(point[1] - base[1], point[0] - base[0]) + REST_POSE[6]
+    near = now + half_turn(yaw - now)
+    if abs(ideal - near) <= ARM_UPPER[6] - WRIST_ROOM:
+        return near
     return ideal + half_turn(yaw - ideal)
 
 

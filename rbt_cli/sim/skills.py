@@ -692,10 +692,10 @@ class PlaceInSkill(_PutSkill):
         found = free_spot(world, self._obj, c, held=True, hand=self.verb != "drop")  # drop: above the rim
         if found is None:
             return _failed(f"no free spot for {self._obj} in {c}", FailureReason.FULL)
-        # of the two equivalent hand yaws (the hand is symmetric under a half turn), the one that keeps
-        # the wrist mid-range there, never at its limit
+        # of the two equivalent hand yaws (the hand is symmetric under a half turn), the nearer one, or
+        # the one that keeps the wrist clear of its limit there
         spot = found.centre
-        self._release_yaw = panda.wrist_yaw(found.yaw, spot, world.config.robot_base)
+        self._release_yaw = panda.wrist_yaw(found.yaw, spot, world.config.robot_base, world.arm.yaw)
         # The centre rests at the spot; the surface there decides the height (the floor of a bin).
         o, s = world.object(self._obj), world.state(self._obj)
         half = geometry.vertical_half(o, s.orientation)
