@@ -42,6 +42,10 @@ HAND_GAP = 0.003  # m the hand keeps from walls and other objects
 OBJECT_GAP = 0.005
 #: m between a footprint and a region's edge: the whole object inside, with a little to spare
 REGION_ROOM = geometry.REGION_ROOM
+#: m an object put on a spot may come to rest from it in the simulator (a few millimetres, measured:
+#: cans packed into a 28 cm bin); the checks' packing allows for it, so validate never promises more
+#: than the simulator does
+SETTLE_ERROR = 0.003
 #: m the hand may have to let go above an object's rest (over a low wall or neighbour under the palm)
 MAX_LIFT = 0.02
 #: The hand's widest opening (m from the middle, per finger) and the room it leaves a side (SPEC §6).
@@ -361,11 +365,13 @@ def pack(
     accept: Callable[[Vec3], bool] | None = None,
     inside: Region | None = None,
     dropped: Set[str] = frozenset(),
+    slack: float = 0.0,
 ) -> list[Placement | None]:
     """Spots for ``objects`` put into ``place`` one after another, as the worlds find them at run time
     (each :func:`spot` beside those before it, its centre passing ``accept`` too, if given; those named
     in ``dropped`` let go above the rim, so with no room for the hand); None for one that does not fit
-    (it is skipped)."""
+    (it is skipped). ``slack``: how far (m) each put object may come to rest from its spot, all round
+    (what the checks allow for: :data:`SETTLE_ERROR`)."""
     taken = list(occupied)
     out: list[Placement | None] = []
     floor = area(config, place)[1]
@@ -385,8 +391,18 @@ def pack(
         if found is None:
             full.add(alike)
         else:
-            taken.append(resting(o, found.centre, found.object_yaw))
+            taken.append(_grown(resting(o, found.centre, found.object_yaw), slack))
     return out
+
+
+def _grown(ob: Obstacle, by: float) -> Obstacle:
+    """``ob`` with its footprint grown by ``by`` all round."""
+    if by <= 0:
+        return ob
+    f = ob.footprint
+    if f.radius > 0:
+        return Obstacle(geometry.Footprint(f.centre, radius=f.radius + by), ob.top)
+    return Obstacle(geometry.Footprint(f.centre, (f.half[0] + by, f.half[1] + by), f.yaw), ob.top)
 
 
 def _accept_at(accept: Callable[[Vec3], bool], z: float, q: tuple[float, float]) -> bool:
@@ -457,7 +473,9 @@ def needed(
     grow = GROW_STEP
     while grow <= GROW_LIMIT + 1e-9:
         bigger = Region((x0, y0), (x1 + grow, y1 + grow))
-        packed = pack(config, objects, place, taken, reach=False, inside=bigger, dropped=dropped)
+        packed = pack(
+            config, objects, place, taken, reach=False, inside=bigger, dropped=dropped, slack=SETTLE_ERROR
+        )
         if all(p is not None for p in packed):
             return (x1 - x0 + grow, y1 - y0 + grow)
         grow += GROW_STEP

@@ -250,9 +250,9 @@ class _Tasks:
             objects = [world.object(n) for n in to_go]
             kind_reach = None if accept is None else functools.partial(accept, world)
             # as the worlds find spots, one after another; one that does not fit is skipped
-            dropped = self.dropped[place]
+            dropped, slack = self.dropped[place], places.SETTLE_ERROR
             found = places.pack(
-                world, objects, place, occupied, reach=False, accept=kind_reach, dropped=dropped
+                world, objects, place, occupied, reach=False, accept=kind_reach, dropped=dropped, slack=slack
             )
             left = [n for n, f in zip(to_go, found, strict=True) if f is None]
             if left:
@@ -271,7 +271,7 @@ class _Tasks:
                     if others
                     else ""
                 )
-                free = places.pack(world, objects, place, occupied, reach=False, dropped=dropped)
+                free = places.pack(world, objects, place, occupied, reach=False, dropped=dropped, slack=slack)
                 if all(f is not None for f in free):  # room enough: the reach is what leaves them out
                     spot = free[to_go.index(left[0])]
                     assert spot is not None

@@ -34,12 +34,14 @@ def test_the_fingers_open_to_the_width_plus_a_centimetre_a_side_within_8_cm() ->
     assert places.opening(0.07) == pytest.approx(0.04)  # (0.08 - 0.07) / 2 a side: the hand's 8 cm
 
 
-@pytest.mark.parametrize(("size", "cubes", "cans"), [(0.20, 3, 4), (0.28, 8, 12)])
+@pytest.mark.parametrize(("size", "cubes", "cans"), [(0.20, 3, 4), (0.28, 8, 11)])
 def test_what_the_readme_bins_take(size: float, cubes: int, cans: int) -> None:
-    config, objects = _scene(size, 16)
-    assert sum(p is not None for p in places.pack(config, objects, "bin")) == cubes
-    config, objects = _scene(size, 16, can=True)
-    assert sum(p is not None for p in places.pack(config, objects, "bin")) == cans
+    """validate's figures, allowing each put object to settle a few millimetres off its spot (the
+    simulator's, measured: the same)."""
+    for can, count in ((False, cubes), (True, cans)):
+        config, objects = _scene(size, 16, can=can)
+        packed = places.pack(config, objects, "bin", slack=places.SETTLE_ERROR)
+        assert sum(p is not None for p in packed) == count
 
 
 def test_a_spot_by_a_wall_closes_the_fingers_along_it_and_keeps_them_inside() -> None:
