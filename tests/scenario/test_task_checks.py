@@ -304,3 +304,18 @@ def test_an_object_a_subtask_takes_out_frees_its_room_and_one_that_stays_is_name
          "out: no room left for p (its inner floor is 0.140 x 0.140 m and would have to be at least 0.160 x "
          "0.160 m, a container of size [0.180, 0.180, 0.060], with room for the fingers and the palm)"),
     ]  # fmt: skip
+
+
+def test_a_bin_partly_beyond_reach_names_the_limit_not_its_size(tmp_path: Path) -> None:
+    cubes = [{"name": f"c{i}", "position": [0.35 + 0.07 * i, 0.2]} for i in range(3)]
+    far_bin = {"name": "bin", "position": [0.36, -0.65], "size": [0.2, 0.2, 0.06]}
+    subtasks = [task(f"bin c{i}", "put_in_root", a=f"c{i}", c="bin") for i in range(3)]
+    path = write(tmp_path, cubes, subtasks, containers=[far_bin])
+    room = [line for line in lines(check(path, "sim")) if line[2] == "world.containers[0]"]
+    assert room == [
+        (str(path), "bin", "world.containers[0]",
+         "3 objects are bound for it (c0, c1, c2), but only 2 fit within the robot's reach: no room left for "
+         "c2 (where c2 would go, [0.390, -0.670, 0.035], is 0.83 m from the shoulder; the Panda reaches "
+         "0.80 m)"),
+    ]  # fmt: skip
+    assert lines(check(path, "instant")) == []  # the instant world has no reach: room for all three
