@@ -3,9 +3,9 @@ simulator (``rbt_cli.sim``), which are thin worlds that call it.
 
 - ``config``: the tabletop scene (``TabletopConfig``: the table, the robot, containers, regions).
 - ``vocabulary``: the names of SPEC §5 (conditions, values, skills, colours) and how they are sensed.
-- ``geometry``: footprints, tops and bottoms, container floors, free spots.
+- ``geometry``: footprints, tops and bottoms, container floors.
 - ``reach``: the Panda's reach model; ``workspace``: what it reaches of a scene (the checks).
-- ``places``: free spots in containers and regions within reach, with room for the fingers.
+- ``places``: the one placement planner: a free spot and the hand's yaw there, together (SPEC §6).
 - ``layout``: the shipped scene and seeded random layouts.
 - ``instant``: the kinematic world of the paper's timing protocol.
 - ``kind``: what the two tabletop world kinds share, and the ``instant`` kind.
