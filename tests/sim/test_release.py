@@ -1,10 +1,13 @@
 """The release (issue 23): no skill's rise starts while the fingers are still opening off an object
 they let go of (:meth:`rbt_cli.sim.world.PandaWorld.letting_go`), so the hand never lifts what it put
-down. The rule, with a stand-in world: no pybullet."""
+they let go of; and the hand yaw it lets go at keeps the wrist clear of its limit. Pure Python: no pybullet."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
+
+import pytest
 
 from rbt_cli.sim.skills import RetreatSkill, _Move
 
@@ -47,3 +50,19 @@ def test_a_rise_waits_while_the_fingers_open_off_what_they_let_go_of() -> None:
     world.opening = False
     assert skill._rise() is _Move.MOVING
     assert world.arm.goals == [(0.5, 0.0, 0.1)]  # then straight up to the travel height
+
+
+def test_the_release_yaw_is_the_nearer_equivalent_unless_the_wrist_nears_its_limit() -> None:
+    from rbt_cli.sim import panda
+
+    base = (0.0, 0.0, 0.0)
+    # in front of the robot, the nearer of two hand yaws a half turn apart
+    assert panda.wrist_yaw(-1.5, (0.5, 0.0, 0.03), base, 1.5) == pytest.approx(-1.5 + math.pi)
+    assert panda.wrist_yaw(0.2, (0.5, 0.0, 0.03), base, 0.0) == pytest.approx(0.2)
+    # bins seed 14: over a bin to the left (joint 1 at 0.75 rad), yaw -1.5 would take joint 7 (about
+    # joint 1 + pi/4 - yaw) to 3.03 rad, past its 2.97 rad limit; the same yaw a half turn on is mid-range
+    point = (0.34, 0.315, 0.065)
+    yaw = panda.wrist_yaw(-1.5, point, base, -1.2)
+    assert yaw == pytest.approx(-1.5 + math.pi)
+    joint7 = math.atan2(point[1], point[0]) + panda.REST_POSE[6] - yaw
+    assert abs(joint7) < panda.ARM_UPPER[6] - panda.WRIST_ROOM
