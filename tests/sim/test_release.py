@@ -1,6 +1,6 @@
 """The release (issue 23): no skill's rise starts while the fingers are still opening off an object
 they let go of (:meth:`rbt_cli.sim.world.PandaWorld.letting_go`), so the hand never lifts what it put
-they let go of; and the hand yaw it lets go at keeps the wrist clear of its limit. Pure Python: no pybullet."""
+down; and the hand yaw it lets go at keeps the wrist clear of its limit. Pure Python: no pybullet."""
 
 from __future__ import annotations
 
