@@ -365,19 +365,22 @@ def pack(
     accept: Callable[[Vec3], bool] | None = None,
     inside: Region | None = None,
     dropped: Set[str] = frozenset(),
+    pushed: Set[str] = frozenset(),
     slack: float = 0.0,
 ) -> list[Placement | None]:
     """Spots for ``objects`` put into ``place`` one after another, as the worlds find them at run time
-    (each :func:`spot` beside those before it, its centre passing ``accept`` too, if given; those named
-    in ``dropped`` let go above the rim, so with no room for the hand); None for one that does not fit
-    (it is skipped). ``slack``: how far (m) each put object may come to rest from its spot, all round
-    (what the checks allow for: :data:`SETTLE_ERROR`)."""
+    (each :func:`spot` beside those before it, its centre passing ``accept`` too, if given); None for
+    one that does not fit (it is skipped). Those named in ``dropped`` are let go above the rim, with
+    no room for the hand; those in ``pushed`` are slid in, keeping their yaw, and need
+    :data:`PUSH_ROOM` from the edges (a push stops within a centimetre of its spot). ``slack``: how
+    far (m) each put object may come to rest from its spot, all round (what the checks allow for:
+    :data:`SETTLE_ERROR`)."""
     taken = list(occupied)
     out: list[Placement | None] = []
     floor = area(config, place)[1]
     full: set[tuple[object, ...]] = set()  # objects alike that found no spot: nothing has changed since
     for o in objects:
-        alike = (o.shape, o.dims, o.name not in dropped)
+        alike = (o.shape, o.dims, o.name in dropped, o.name in pushed, o.yaw)
         if alike in full:
             out.append(None)
             continue
@@ -385,8 +388,23 @@ def pack(
         if accept is not None:
             z = floor + o.height / 2
             also = functools.partial(_accept_at, accept, z)
-        hand = o.name not in dropped
-        found = spot(config, o, place, taken, hand=hand, reach=reach, also=also, inside=inside)
+        if o.name in pushed:
+            grip, room, hand, keep = Grip(0.0, o.yaw), PUSH_ROOM, False, True
+        else:
+            grip, room, hand, keep = None, None, o.name not in dropped, False
+        found = spot(
+            config,
+            o,
+            place,
+            taken,
+            grip,
+            room=room,
+            hand=hand,
+            reach=reach,
+            also=also,
+            inside=inside,
+            keep_yaw=keep,
+        )
         out.append(found)
         if found is None:
             full.add(alike)
@@ -412,6 +430,10 @@ def _accept_at(accept: Callable[[Vec3], bool], z: float, q: tuple[float, float])
 #: m further from a region's edges than :data:`REGION_ROOM` that a push aims, where there is room (a
 #: pushed object may slide on a little once the hand stops), tried in turn
 PUSH_MARGINS = (0.03, 0.02, 0.01, 0.0)
+#: m from a region's edges the checks want for a pushed object's footprint: :data:`REGION_ROOM` and
+#: the centimetre a push may stop short of its spot, so validate never promises a push that ends
+#: with the object over the edge
+PUSH_ROOM = REGION_ROOM + 0.01
 
 
 def push_spot(
@@ -463,6 +485,7 @@ def needed(
     place: str,
     occupied: Iterable[Obstacle] = (),
     dropped: Set[str] = frozenset(),
+    pushed: Set[str] = frozenset(),
 ) -> tuple[float, float] | None:
     """How big ``place``'s area (its inner floor, for a container) would have to be, its sides grown
     alike in steps of :data:`GROW_STEP` about its low corner, for all of ``objects`` to fit one after
@@ -474,7 +497,15 @@ def needed(
     while grow <= GROW_LIMIT + 1e-9:
         bigger = Region((x0, y0), (x1 + grow, y1 + grow))
         packed = pack(
-            config, objects, place, taken, reach=False, inside=bigger, dropped=dropped, slack=SETTLE_ERROR
+            config,
+            objects,
+            place,
+            taken,
+            reach=False,
+            inside=bigger,
+            dropped=dropped,
+            pushed=pushed,
+            slack=SETTLE_ERROR,
         )
         if all(p is not None for p in packed):
             return (x1 - x0 + grow, y1 - y0 + grow)

@@ -90,6 +90,8 @@ class _Tasks:
         self.stacked: set[tuple[str, str]] = set()
         #: place -> the objects a subtask drops into it (let go above the rim: no room for the hand)
         self.dropped: dict[str, set[str]] = {c: set() for c in world.places}
+        #: region -> the objects a subtask pushes into it (slid in: no room for the hand, more from the edges)
+        self.pushed: dict[str, set[str]] = {c: set() for c in world.places}
 
     def err(self, node: str, where: str, message: str) -> None:
         self.errors.append(Problem(self.shown, node, where, message))
@@ -213,6 +215,7 @@ class _Tasks:
             if world.container(r) is not None:
                 return f"pushes '{a}' into container '{r}': push goes into a region (place '{a}' in it)"
             self.bound[r].setdefault(a)
+            self.pushed[r].add(a)
         return None
 
     def capacity(self, accept: Callable[[TabletopConfig, Vec3], bool] | None = None) -> None:
@@ -250,9 +253,17 @@ class _Tasks:
             objects = [world.object(n) for n in to_go]
             kind_reach = None if accept is None else functools.partial(accept, world)
             # as the worlds find spots, one after another; one that does not fit is skipped
-            dropped, slack = self.dropped[place], places.SETTLE_ERROR
+            dropped, pushed, slack = self.dropped[place], self.pushed[place], places.SETTLE_ERROR
             found = places.pack(
-                world, objects, place, occupied, reach=False, accept=kind_reach, dropped=dropped, slack=slack
+                world,
+                objects,
+                place,
+                occupied,
+                reach=False,
+                accept=kind_reach,
+                dropped=dropped,
+                pushed=pushed,
+                slack=slack,
             )
             left = [n for n, f in zip(to_go, found, strict=True) if f is None]
             if left:
@@ -271,7 +282,9 @@ class _Tasks:
                     if others
                     else ""
                 )
-                free = places.pack(world, objects, place, occupied, reach=False, dropped=dropped, slack=slack)
+                free = places.pack(
+                    world, objects, place, occupied, reach=False, dropped=dropped, pushed=pushed, slack=slack
+                )
                 if all(f is not None for f in free):  # room enough: the reach is what leaves them out
                     spot = free[to_go.index(left[0])]
                     assert spot is not None
@@ -281,7 +294,7 @@ class _Tasks:
                         f"{left[0]} would go, {fmt(spot.centre)}, is {why})"
                     )
                 else:
-                    size = _too_small(world, place, objects, occupied, dropped)
+                    size = _too_small(world, place, objects, occupied, dropped, pushed)
                     reason = f"{beside}: no room left for {listed(left)} ({size})"
                 message = f"{bound} bound for it ({listed(to_go)}){already}, but only {fit} {said}{reason}"
                 self.err(place, where, message)
@@ -344,13 +357,14 @@ def _too_small(
     objects: Sequence[TabletopObject],
     occupied: Sequence[places.Obstacle],
     dropped: AbstractSet[str],
+    pushed: AbstractSet[str],
 ) -> str:
     """How big ``place`` would have to be for ``objects`` to fit beside ``occupied``, in words."""
     area = places.area(world, place)[0]
     w, h = area.high[0] - area.low[0], area.high[1] - area.low[1]
     container = world.container(place)
     what = "its inner floor" if container is not None else "it"
-    size = places.needed(world, objects, place, occupied, dropped)
+    size = places.needed(world, objects, place, occupied, dropped, pushed)
     if size is None:
         return f"{what} is {w:.3f} x {h:.3f} m; {places.GROW_LIMIT:.0f} m more each way would not do"
     need = f"{what} is {w:.3f} x {h:.3f} m and would have to be at least {size[0]:.3f} x {size[1]:.3f} m"

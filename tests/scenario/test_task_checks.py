@@ -319,3 +319,17 @@ def test_a_bin_partly_beyond_reach_names_the_limit_not_its_size(tmp_path: Path) 
          "0.80 m)"),
     ]  # fmt: skip
     assert lines(check(path, "instant")) == []  # the instant world has no reach: room for all three
+
+
+def test_a_push_needs_a_centimetre_more_from_the_edges_than_a_place(tmp_path: Path) -> None:
+    dock = {"dock": {"low": [0.40, 0.15], "high": [0.55, 0.30]}}  # 15 cm square
+    push = [task("push", "push_into_root", a="box", r="dock")]
+    box = {"name": "box", "size": [0.1, 0.1, 0.04], "position": [0.35, -0.2]}
+    assert lines(check(write(tmp_path, [box], push, regions=dock), "sim")) == []  # 10 cm: 2.5 cm a side
+    slab = {**box, "size": [0.12, 0.12, 0.04]}  # 1.5 cm a side: a push stops within a centimetre
+    path = write(tmp_path, [slab], push, regions=dock)
+    assert lines(check(path, "sim")) == [
+        (str(path), "dock", "world.regions.dock",
+         "1 object is bound for it (box), but only 0 fit: no room left for box (it is 0.150 x 0.150 m and "
+         "would have to be at least 0.160 x 0.160 m)"),
+    ]  # fmt: skip
