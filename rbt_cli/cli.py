@@ -88,10 +88,17 @@ def _broken_pipe(self: object) -> None:
 
 
 def _ignored(unraisable: object) -> None:
-    """Python's report of an exception it had to ignore (a ``__del__`` that raised): one line."""
-    from rbt_cli.errors import fault_text
+    """Python's report of an exception it had to ignore (a ``__del__`` that raised): one line. A
+    KeyboardInterrupt of a real stop signal (it came while Python ran a finaliser) is no one's fault:
+    the signal is raised again, so that the stop it asks for still happens."""
+    import signal
+
+    from rbt_cli.errors import fault_text, last_signal, not_a_fault
 
     e = getattr(unraisable, "exc_value", None)
+    if isinstance(e, KeyboardInterrupt) and not_a_fault(e):
+        signal.raise_signal(last_signal() or signal.SIGINT)
+        return
     what = fault_text(e) if isinstance(e, BaseException) else "an exception"
     _warn(f"warning: an exception was ignored ({what})")
 

@@ -1,6 +1,9 @@
-"""The ``rbt`` console script. Ctrl-C and an unwritable stdout are handled from its first instant:
-importing the CLI (typer, rich, the commands) takes a moment, and a Ctrl-C or a full disk then would
-otherwise end in a Python traceback. Everything after that is :func:`rbt_cli.cli.main`'s."""
+"""The ``rbt`` console script. Stop signals and an unwritable stdout are handled from its first instant
+to its last: importing the CLI (typer, rich, the commands) takes a moment, and so does the interpreter's
+end (it waits for threads and child processes); a Ctrl-C or a full disk then would otherwise end in a
+Python traceback, a warning about an ignored KeyboardInterrupt, or a process killed by SIGINT (CPython
+ends so when a KeyboardInterrupt reaches the top). A command takes the signals over while it runs
+(``rbt_cli.commands._common.guarded``); everything else is :func:`rbt_cli.cli.main`'s."""
 
 from __future__ import annotations
 
@@ -11,6 +14,14 @@ import sys
 
 
 def main() -> None:
+    _end_on_signals()
+    try:
+        _main()
+    finally:
+        _forget_keyboard_interrupts()
+
+
+def _main() -> None:
     try:
         from rbt_cli.cli import main as cli_main
 
@@ -32,6 +43,38 @@ def main() -> None:
         _quiet_stdout()
         _say(f"error: cannot write the output: {e.strerror}")
         raise SystemExit(1) from None
+
+
+def _end_on_signals() -> None:
+    """Outside a command's own handling (importing, ending), Ctrl-C, SIGTERM and SIGHUP end the
+    process at once with 128 + the signal: nothing is under way that a stop would have to finish (no
+    run, no open results file, no worker). An inherited "ignore" stays."""
+    import signal
+
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        if signal.getsignal(sig) is not signal.SIG_IGN:
+            signal.signal(sig, _end_now)
+
+
+def _end_now(signum: int, frame: object) -> None:
+    errors = sys.modules.get("rbt_cli.errors")
+    if not getattr(errors, "_signals", None):  # the first stop signal: say it (a command said its own)
+        import signal
+
+        by = "" if signum == signal.SIGINT else f" by {signal.Signals(signum).name}"
+        _say(f"interrupted{by}")
+    for stream in (sys.stdout, sys.stderr):  # what was printed reaches its reader
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            stream.flush()
+    os._exit(128 + signum)
+
+
+def _forget_keyboard_interrupts() -> None:
+    """CPython 3.11 notes every KeyboardInterrupt that passes through code run by ``exec`` of a string
+    (dataclasses and namedtuples are made so, while modules import) and, at exit, kills the process by
+    SIGINT when the note is set, even if the interrupt was handled and the command chose its exit code
+    (130): an ``exec`` of a string that ends well clears the note."""
+    exec("")
 
 
 #: modules whose threads are the libraries' own and end with them (a process pool's manager thread)

@@ -224,6 +224,11 @@ def note_signal(signum: int) -> None:
     _signals.append(signum)
 
 
+def last_signal() -> int | None:
+    """The last stop signal that came (None: none since :func:`forget_signals`)."""
+    return _signals[-1] if _signals else None
+
+
 def forget_signals() -> None:
     _signals.clear()
 

@@ -27,14 +27,51 @@ LOCAL_RESTARTS = 3
 
 
 def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which cancels them (no tracebacks from every worker); the
-    parent's SIGTERM/SIGHUP handler is not theirs: terminated by the parent, they simply end."""
+    """Workers leave Ctrl-C to the parent, which ends them (no tracebacks from every worker; a
+    terminal's Ctrl-C reaches every process of its group); the parent's SIGTERM/SIGHUP handler is not
+    theirs. On Linux a worker also ends with its parent, however the parent ended (SIGKILL too): a
+    forked worker holds the parent's open files, the results file's lock among them."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for sig in (signal.SIGTERM, signal.SIGHUP):
         if signal.getsignal(sig) is not signal.SIG_IGN:
             signal.signal(sig, signal.SIG_DFL)
+    _end_with_parent()
+
+
+def _end_with_parent() -> None:
+    """Linux's PR_SET_PDEATHSIG: SIGKILL this process when the parent ends (elsewhere: nothing)."""
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    with contextlib.suppress(OSError, AttributeError):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1: PR_SET_PDEATHSIG
+        if os.getppid() == 1:  # the parent ended before the call: end now, as it asked
+            os._exit(1)
+
+
+#: how long (s) the local executor waits for its killed workers to be gone before it returns
+_REAP_S = 5.0
+
+
+def _end_workers(pool: ProcessPoolExecutor) -> None:
+    """Stop ``pool`` at once: the queued runs dropped, every worker killed (SIGKILL: a worker's run
+    loop takes SIGTERM as a request to stop at the next tick and would go on to its queued run; a run
+    cut short is no result) and waited for, so that none outlives the sweep or holds its files."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        with contextlib.suppress(OSError, AttributeError, ValueError):
+            process.kill()
+    for process in processes:
+        with contextlib.suppress(OSError, AttributeError, ValueError, AssertionError):
+            process.join(_REAP_S)
 
 
 def run_tasks(
@@ -110,11 +147,8 @@ def _local(
                     on_result(running.pop(fut), value)
                 if broken:
                     break
-        except KeyboardInterrupt:  # Ctrl-C, SIGTERM, SIGHUP: drop the queued runs, end the running ones
-            pool.shutdown(wait=False, cancel_futures=True)
-            for process in list((getattr(pool, "_processes", None) or {}).values()):
-                with contextlib.suppress(OSError, AttributeError):
-                    process.terminate()  # no worker outlives the sweep (a cut-short run is no result)
+        except BaseException:  # Ctrl-C, SIGTERM, SIGHUP, an error writing a result: no worker goes on
+            _end_workers(pool)
             raise
         again[:0] = list(running.values())
         pool.shutdown(wait=not broken, cancel_futures=broken)

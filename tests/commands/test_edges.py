@@ -3,9 +3,11 @@ closed stdout, a FIFO where a folder should be; and a bench that measures nothin
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -123,9 +125,7 @@ def test_ctrl_c_while_the_cli_is_still_starting_is_130_without_a_traceback(defau
         [sys.executable, "-m", "rbt_cli", "run", CASE1],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_signals,
     )  # fmt: skip
-    # while the CLI imports (about 0.3 s): measured 130 for every delay from 0.045 to 0.225 s. Later, in
-    # the run, a Ctrl-C ends -2 for about 1 delay in 12 (a known open bug, see the stop note of 2026-12-21)
-    time.sleep(0.15)
+    time.sleep(0.15)  # while the CLI imports (about 0.3 s); later moments: test_terminal.py
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130 and "Traceback" not in err
@@ -145,9 +145,51 @@ def test_ctrl_c_while_importing_the_cli_is_said_and_130(
 
     slow.main = interrupted  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "rbt_cli.cli", slow)
-    with pytest.raises(SystemExit) as e:
+    with _signals_kept(), pytest.raises(SystemExit) as e:
         entry.main()
     assert e.value.code == 130 and capsys.readouterr().err == "interrupted\n"
+
+
+@contextlib.contextmanager
+def _signals_kept() -> Iterator[None]:
+    """entry.main takes the stop signals for the process's life: the test process gets its own back."""
+    import signal
+
+    kept = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for sig, handler in kept.items():
+            signal.signal(sig, handler)
+
+
+#: a CLI whose command is interrupted where CPython 3.11 notes it for the exit (code run by ``exec`` of
+#: a string: dataclasses and namedtuples are made so), then ends as rbt does, with 130
+_NOTED_INTERRUPT = """
+import sys, types
+from rbt_cli import entry
+
+def main():
+    try:
+        exec("raise KeyboardInterrupt")
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        raise SystemExit(130) from None
+
+cli = types.ModuleType("rbt_cli.cli")
+cli.main = main
+sys.modules["rbt_cli.cli"] = cli
+entry.main()
+"""
+
+
+def test_an_interrupt_handled_inside_exec_made_code_still_exits_130_not_by_sigint(tmp_path: Path) -> None:
+    (tmp_path / "noted.py").write_text(_NOTED_INTERRUPT, encoding="utf-8")
+    # run as python -m rbt_cli is: a module (CPython checks its note when a module run so ends)
+    r = subprocess.run(
+        [sys.executable, "-m", "noted"], capture_output=True, text=True, timeout=60, cwd=tmp_path
+    )
+    assert (r.returncode, r.stderr) == (130, "interrupted\n")  # not -2: killed by SIGINT at exit
 
 
 def test_outputs_that_cannot_be_written_are_refused_before_the_run_and_leave_nothing(tmp_path: Path) -> None:

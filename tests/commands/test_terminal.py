@@ -9,11 +9,16 @@ lines must be exactly those of the same run piped (no TTY).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
+import signal
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -59,6 +64,70 @@ def run_in_pty(args: list[str], env: dict[str, str], timeout: float = 120.0) -> 
         _, status = os.waitpid(pid, 0)
     assert os.WIFEXITED(status), f"rbt did not exit: {status}"
     return bytes(out)
+
+
+def ctrl_c_in_pty(
+    args: list[str], env: dict[str, str], cwd: Path, ready: Callable[[], bool], *, again_s: float = 0.0
+) -> tuple[int, str, set[int]]:
+    """Type Ctrl-C on the terminal of ``rbt ARGS`` once ``ready()`` holds (the terminal sends SIGINT to
+    its whole foreground process group: rbt and its workers); with ``again_s``, again every
+    ``again_s`` seconds while it runs, as an impatient user does (at most 3 more). Returns the exit
+    status (-N: killed by signal N), the screen's text and every child process seen."""
+    import pty
+    import select
+    import time
+
+    psutil = pytest.importorskip("psutil")
+    pid, fd = pty.fork()
+    if pid == 0:
+        try:
+            os.chdir(cwd)
+            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+                signal.signal(sig, signal.SIG_DFL)
+            os.execve(str(RBT), [str(RBT), *args], env)
+        finally:
+            os._exit(127)
+    out, seen, presses, last = bytearray(), set(), 0, 0.0
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline:
+            with contextlib.suppress(psutil.Error):
+                seen.update(c.pid for c in psutil.Process(pid).children(recursive=True))
+            now = time.monotonic()
+            if (presses == 0 and ready()) or (presses and again_s and presses < 4 and now - last >= again_s):
+                os.write(fd, b"\x03")
+                presses, last = presses + 1, now
+            if select.select([fd], [], [], 0.05)[0]:
+                try:
+                    chunk = os.read(fd, 65536)
+                except OSError:  # EIO: the child closed the pty
+                    break
+                if not chunk:
+                    break
+                out += chunk
+    finally:
+        os.close(fd)
+        _, status = os.waitpid(pid, 0)
+    code = os.WEXITSTATUS(status) if os.WIFEXITED(status) else -os.WTERMSIG(status)
+    return code, "\n".join(screen(bytes(out))), seen
+
+
+def gone(pids: set[int], within_s: float = 5.0) -> set[int]:
+    """The processes of ``pids`` still alive after ``within_s`` seconds (killed ones may take a moment)."""
+    import time
+
+    psutil = pytest.importorskip("psutil")
+    end = time.monotonic() + within_s
+    while time.monotonic() < end and any(_alive(psutil, p) for p in pids):
+        time.sleep(0.05)
+    return {p for p in pids if _alive(psutil, p)}
+
+
+def _alive(psutil: Any, pid: int) -> bool:
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.Error:
+        return False
 
 
 def screen(raw: bytes) -> list[str]:
@@ -207,3 +276,57 @@ def test_bench_table_fits_80_columns_with_a_legend(mode: str) -> None:
     assert "µs/tick: median cost of one tick" in " ".join(text.split())
     if mode == "sim":
         assert "95%/20" in text and "Goal: share of repeats reaching the goal" in " ".join(text.split())
+
+
+# -- Ctrl-C in a terminal ------------------------------------------------------------------------------------
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("delay", [0.2, 0.4, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2])
+def test_ctrl_c_at_any_moment_of_a_run_in_a_terminal_is_130_without_a_traceback(delay: float) -> None:
+    """Whenever the key comes (the CLI importing, the world opening, the run): 130, "interrupted", never
+    a traceback nor a process killed by SIGINT (CPython ends so after a KeyboardInterrupt passed
+    through code made by exec, as dataclasses are, even once handled)."""
+    start = time.monotonic()
+    code, shown, _ = ctrl_c_in_pty(
+        ["run", "scenarios/case1.json"], base_env(), ROOT, lambda: time.monotonic() - start >= delay
+    )
+    assert code == 130, shown
+    assert "interrupted" in shown and "Traceback" not in shown and "warning" not in shown, shown
+
+
+def test_ctrl_c_in_a_terminal_ends_a_parallel_sweep_and_all_its_workers_at_once(tmp_path: Path) -> None:
+    """The terminal's Ctrl-C reaches the workers too; pressed again and again while rbt ends, it never
+    leaves a worker running (holding the results file's lock), nor says a warning or a traceback."""
+    import fcntl
+    import sqlite3
+
+    out = tmp_path / "s.sqlite"
+    slow = str(ROOT / "tests" / "plugins" / "slow_plugin.py")
+    case2 = str(ROOT / "scenarios" / "case2.json")
+    args = [case2, "-m", "instant", "--plugin", slow, "--max-ticks", "100", "--out", str(out)]
+
+    def two_rows() -> bool:
+        if not (out.exists() and out.stat().st_size):  # connecting would make it
+            return False
+        try:
+            with contextlib.closing(sqlite3.connect(f"{out.as_uri()}?mode=ro", uri=True)) as db:
+                return bool(db.execute("SELECT COUNT(*) FROM runs").fetchone()[0] >= 2)
+        except sqlite3.Error:
+            return False
+
+    code, shown, children = ctrl_c_in_pty(
+        ["sweep", *args, "--seeds", "40", "--jobs", "2"], base_env(), tmp_path, two_rows, again_s=0.5
+    )
+    assert code == 130, shown
+    assert "Traceback" not in shown and "warning" not in shown, shown
+    said = rf"interrupted: \d+ of 40 runs are in {re.escape(str(out))}; --resume finishes it"
+    assert re.search(said, shown), shown
+    assert children and gone(children) == set()  # the workers ended with the sweep
+    with open(out, "ab") as f:  # nothing holds the results file's lock: --resume may take it
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    done = subprocess.run(
+        [str(RBT), "sweep", *args, "--seeds", "0:2", "--resume"], cwd=tmp_path, env=base_env(),
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
