@@ -418,10 +418,11 @@ class _Loop:
         # baseline BT loads nothing: every tick counts).
         first = 0 if not rbt.reconfigurable else next((i for i, r in enumerate(records) if r.loaded), None)
         counted = ([r.nodes for r in records[first:]] if first is not None else []) or [rbt.nodes]
-        obs = self._after(world.sense)  # plugin code too: its fault is noted, the summary kept
-        conditions = obs.conditions if obs is not None else self.bb.conditions
+        # sensed as every tick is, plugins' sensed conditions too; a plugin's fault is noted, the
+        # summary kept (the goals as last sensed)
+        obs = self._after(rbt.sense)
         for st in rbt.subtasks:
-            self.summaries[st.name].goal = {k: bool(conditions.get(k)) for k in st.post}
+            self.summaries[st.name].goal = {k: bool(self.bb.conditions.get(k)) for k in st.post}
         states = obs.objects if obs is not None else {}
         summary = self.registry.world_kind(self.scenario.kind).summary
         extra = self._after(summary, obs) if summary is not None and obs is not None else None

@@ -43,6 +43,8 @@ def test_the_scaffold_runs_to_its_custom_goal(task: Path, mode: str) -> None:
     assert doc["outcome"] == "goal" and doc["mode"] == mode
     assert doc["order"] == ["blue", "red"]  # blue starts closer to the gripper
     assert doc["nodes"] == {"min": 23, "max": 23}  # 12 static + tidy_box_root's 11
+    # the goals at the end are read as every tick reads them: with the plugin's sensed conditions
+    assert [st["goal"] for st in doc["subtasks"]] == [{"red in storage": True}, {"blue in storage": True}]
     if mode == "sim":  # the goal is the plugin's condition, sensed from the world: both boxes in storage
         assert all(b["position"][1] < -0.25 for b in doc["boxes"].values()), doc["boxes"]
 
@@ -51,6 +53,7 @@ def test_the_scaffolds_goal_is_the_plugins_condition(task: Path) -> None:
     result = runner.invoke(app, ["run", "scenario.json", "--plugin", "my_plugin.py", "-m", "instant"])
     assert result.exit_code == 0, result.output
     assert "blue in storage -> true; load tidy red (23 nodes)" in result.stdout
+    assert "│ red    │ [0.450, -0.380, 0.035] │ ✓ red in storage  │" in result.stdout  # the Objects table
     # without the plugin, the goal is not a sensed condition: a located error, before anything runs
     result = runner.invoke(app, ["validate", "scenario.json"])
     assert result.exit_code == 1, result.output
