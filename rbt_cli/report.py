@@ -13,7 +13,7 @@ from rich.table import Table
 from rbt_cli.errors import escape as _escape
 from rbt_cli.events import describe
 from rbt_cli.runtime.observers import Observer
-from rbt_cli.runtime.records import RunResult, TickRecord
+from rbt_cli.runtime.records import RunResult, TickRecord, goals_by_object
 
 
 def escape(text: str) -> str:
@@ -119,11 +119,10 @@ def summary_tables(result: RunResult, console: Console) -> None:
 def objects_table(result: RunResult) -> Table:
     """Every object at the end: where it is, and the goals of the subtasks bound to it, each as the
     world senses it (an object no subtask is bound to has no goal of its own)."""
-    goals: dict[str, list[str]] = {}
-    for st in result.subtasks:
-        for label, holds in st.goal.items():
-            mark = "[green]✓[/]" if holds else "[red]✗[/]"
-            goals.setdefault(st.object, []).append(f"{mark} {escape(label)}")
+    goals = {
+        obj: [f"{'[green]✓[/]' if holds else '[red]✗[/]'} {escape(label)}" for label, holds in held]
+        for obj, held in goals_by_object((st.object, st.goal) for st in result.subtasks).items()
+    }
     table = Table(title="Objects", title_justify="left")
     for col in ("object", "position (m)", "goal at the end"):
         table.add_column(col)

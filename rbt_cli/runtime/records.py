@@ -4,6 +4,7 @@ summary (README "Output formats"; keep it stable). Plain data: rendering lives i
 from __future__ import annotations
 
 import statistics
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -156,3 +157,14 @@ class RunResult:
                 }
             )
         return out
+
+
+def goals_by_object(subtasks: Iterable[tuple[Any, Any]]) -> dict[str, list[tuple[str, bool]]]:
+    """Each object's goals at the end, from ``(object, goal)`` of every subtask (``goal``: its
+    postconditions and whether each held, as the summary's ``subtasks[].goal``): what the CLI's
+    Objects table and the report page show. An object no subtask is bound to has none."""
+    out: dict[str, list[tuple[str, bool]]] = {}
+    for obj, goal in subtasks:
+        if isinstance(obj, str) and isinstance(goal, Mapping):
+            out.setdefault(obj, []).extend((str(label), holds is True) for label, holds in goal.items())
+    return out

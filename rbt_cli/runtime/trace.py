@@ -4,9 +4,9 @@ Every line is a record with a ``"record"`` field (the JSON Schema: ``rbt schema 
 ``rbt_cli/schemas/trace.schema.json``):
 
 - line 1, ``"header"``: ``format_version`` (2), ``rbt`` (its version), ``scenario`` (the path as given),
-  ``mode``, ``seed``, ``task``, ``subtasks`` (names, in scenario order) and ``tree``: the static tree
-  before any load, depth first, each node ``{"path", "name", "kind"}`` (kind: sequence, fallback,
-  parallel, decorator, condition, action);
+  ``name`` (the scenario's), ``mode``, ``seed``, ``task``, ``subtasks`` (names, in scenario order) and
+  ``tree``: the static tree before any load, depth first, each node ``{"path", "name", "kind"}``
+  (kind: sequence, fallback, parallel, decorator, condition, action);
 - one ``"tick"`` record per tick: the fields of :meth:`TickRecord.as_dict` (``statuses`` keyed by
   node paths, below), ``world`` (what was sensed at the start of the tick: ``objects`` {name:
   {position, orientation}}, ``gripper``, ``holding``, ``skill`` {verb, params, phase} or null; lengths
@@ -496,6 +496,7 @@ class TraceWriter(Observer):
                 "format_version": TRACE_FORMAT_VERSION,
                 "rbt": __version__,
                 "scenario": str(scenario.path),
+                "name": scenario.name,
                 "mode": scenario.kind,
                 "seed": scenario.world.seed,
                 "task": scenario.task,

@@ -23,6 +23,7 @@ from typing import Any
 from rbt_cli.errors import Problem
 from rbt_cli.events import describe
 from rbt_cli.files import write_atomic
+from rbt_cli.runtime.records import goals_by_object
 from rbt_cli.webreport.frames import Frames
 from rbt_cli.webreport.layout import KINDS, Drawing, variants
 from rbt_cli.webreport.tracefile import ReportError, Trace
@@ -417,16 +418,23 @@ def summary_html(trace: Trace) -> str:
                 ],
             )
         )
-    boxes = s.get("boxes")
-    if isinstance(boxes, dict) and boxes:
+    objects = s.get("objects")
+    if isinstance(objects, dict) and objects:  # as the CLI's Objects table: the goals of each object
+        held = goals_by_object(
+            (st.get("object"), st.get("goal")) for st in subtasks or [] if isinstance(st, dict)
+        )
         out.append("<h3>Objects at the end</h3>")
         out.append(
             _table(
-                ("object", "position (m)", "placed"),
+                ("object", "position (m)", "goal at the end"),
                 [
-                    [name, b.get("position"), b.get("placed")]
-                    for name, b in boxes.items()
-                    if isinstance(b, dict)
+                    [
+                        name,
+                        o.get("position") if o.get("present", True) else "absent",
+                        ", ".join(f"{'✓' if ok else '✗'} {label}" for label, ok in held.get(name, [])),
+                    ]
+                    for name, o in objects.items()
+                    if isinstance(o, dict)
                 ],
             )
         )
@@ -460,7 +468,7 @@ def build(
     data["frames"] = [f.as_json() for f in frames]
     data["chart"] = {"x0": X0, "x1": X1, "w": CHART_W}
     scenario = str(header.get("scenario", ""))
-    name = Path(scenario).stem or "run"
+    name = str(header.get("name") or Path(scenario).stem or "run")  # an older trace: the file name
     title = f"{name} · {header.get('mode', '?')} · seed {header.get('seed', '?')}"
     data["title"] = title
     banners = []

@@ -74,6 +74,27 @@ def test_the_page_is_self_contained(traces: dict[str, Path], tmp_path: Path) -> 
     assert [p.name for p in tmp_path.iterdir()] == ["run.html"]  # no temporary file left
 
 
+def test_the_page_is_titled_by_the_scenarios_name_and_shows_each_objects_goal(tmp_path: Path) -> None:
+    """A bin task's goal is '{a} in {bin}', not 'placed': the page shows what the CLI's Objects table
+    shows (each object's goals at the end, as sensed); its title is the scenario's name, not its file's."""
+    doc = json.loads((ROOT / "scenarios" / "bins.json").read_text(encoding="utf-8"))
+    doc["name"], doc["ltm"] = "Sort by colour", "rbt:shipped"
+    scenario = tmp_path / "scenario.json"
+    scenario.write_text(json.dumps(doc), encoding="utf-8")
+    trace = tmp_path / "t.jsonl"
+    result = runner.invoke(app, ["run", str(scenario), "-m", "instant", "--trace", str(trace)])
+    assert result.exit_code == 0, result.output
+    assert report(trace, tmp_path / "t.html").exit_code == 0
+    text = (tmp_path / "t.html").read_text(encoding="utf-8")
+    assert "<title>Sort by colour · instant · seed 0 · rbt report</title>" in text
+    table = text.split("<h3>Objects at the end</h3>")[1].split("</table>")[0]
+    head, *rows = re.findall(r"<tr>(.*?)</tr>", table)
+    assert re.findall(r"<th>(.*?)</th>", head) == ["object", "position (m)", "goal at the end"]
+    goals = [re.findall(r"<td>(.*?)</td>", row)[2] for row in rows]
+    assert len(goals) == len(doc["subtasks"]), goals
+    assert all(g.startswith("✓ ") and " in " in g for g in goals), goals
+
+
 def test_statuses_match_the_trace(traces: dict[str, Path]) -> None:
     trace = read_trace(traces["statuses"])
     data = page_data(build(trace).html)
