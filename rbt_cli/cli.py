@@ -70,6 +70,8 @@ def main() -> None:
             "error: stdout is closed: the output would be lost (redirect it: > FILE or > /dev/null)\n"
         )
         raise SystemExit(1)
+    for stream in (sys.stdout, sys.stderr):
+        _escape_what_cannot_be_encoded(stream)
     if not os.environ.get("RBT_DEBUG"):  # a plugin's __del__ or thread that raises: one line, no traceback
         import threading
 
@@ -81,6 +83,40 @@ def main() -> None:
     # SystemExit(1), which says "failed"; a shell tool's is 141, as rbt's own consoles say
     rich.console.Console.on_broken_pipe = _broken_pipe  # type: ignore[method-assign]
     app()
+
+
+#: the error handler of an output whose encoding cannot carry every character (PYTHONIOENCODING=ascii, a
+#: C locale): rbt's own glyphs become ASCII of the same width (tables keep their columns), any other
+#: character ``\uXXXX``. JSON documents are made ASCII before (``commands._common.echo_json``).
+ESCAPE = "rbt-ascii"
+_STAND_INS = str.maketrans(
+    {"✓": "+", "✗": "x", "×": "x", "–": "-", "—": "-", "…": "~", "µ": "u", "·": ".", "→": ">", "⇉": "=",
+     "◇": "o", "◀": "<", "▶": ">", "█": "#", "░": ".", "²": "2", "⠋": "|", "⠙": "/", "⠹": "-", "⠸": "\\",
+     "⠼": "|", "⠴": "/", "⠦": "-", "⠧": "\\", "⠇": "|", "⠏": "/"}
+)  # fmt: skip
+
+
+def _stand_in(error: UnicodeError) -> tuple[str, int]:
+    if not isinstance(error, UnicodeEncodeError):
+        raise error
+    chars = error.object[error.start : error.end].translate(_STAND_INS)
+    return "".join(c if c.isascii() else f"\\u{ord(c):04x}" for c in chars), error.end
+
+
+def _escape_what_cannot_be_encoded(stream: object) -> None:
+    """Characters ``stream``'s encoding cannot carry are escaped (:data:`ESCAPE`), not an error."""
+    import codecs
+
+    encoding = getattr(stream, "encoding", None)
+    reconfigure = getattr(stream, "reconfigure", None)
+    if not encoding or reconfigure is None or codecs.lookup(encoding).name.startswith("utf-"):
+        return
+    try:
+        codecs.lookup_error(ESCAPE)
+    except LookupError:
+        codecs.register_error(ESCAPE, _stand_in)
+    if getattr(stream, "errors", "strict") == "strict":  # a user's own (PYTHONIOENCODING=ascii:replace) stays
+        reconfigure(errors=ESCAPE)
 
 
 def _broken_pipe(self: object) -> None:

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import codecs
 import contextlib
 import errno
 import functools
 import io
+import json
 import os
+import re
 import signal
 import sys
 import threading
@@ -110,8 +113,18 @@ def machine_stdout() -> Any:
 
 
 def echo_json(text: str) -> None:
-    """Write a ``--format json`` document to the command's real stdout."""
-    typer.echo(text, file=machine_stdout())
+    """Write a JSON document to the command's real stdout; on a stdout that cannot carry every
+    character (PYTHONIOENCODING=ascii), what it cannot is written as JSON's own escapes (``\\u2713``):
+    the document stays valid, and equal."""
+    out = machine_stdout()
+    encoding = getattr(out, "encoding", None) or "utf-8"
+    if not codecs.lookup(encoding).name.startswith("utf-"):
+        text = _NOT_ASCII.sub(lambda m: json.dumps(m.group(), ensure_ascii=True)[1:-1], text)
+    typer.echo(text, file=out)
+
+
+#: in a JSON document, a character that is not ASCII is inside a string, where an escape means it
+_NOT_ASCII = re.compile(r"[^\x00-\x7f]")
 
 
 def _wants_json(func: Callable[..., Any], kwargs: dict[str, Any]) -> bool:

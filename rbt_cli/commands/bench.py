@@ -14,7 +14,15 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from rbt_cli.commands._common import PipeConsole, err_console, guarded, plain, refuse_overwrite, stdout_is_tty
+from rbt_cli.commands._common import (
+    PipeConsole,
+    echo_json,
+    err_console,
+    guarded,
+    plain,
+    refuse_overwrite,
+    stdout_is_tty,
+)
 from rbt_cli.data import default_ltm
 from rbt_cli.errors import UsageError
 
@@ -229,7 +237,7 @@ def bench(
     if plot is not None:
         write_plot(report, plot)
     if output is BenchFormat.json:
-        typer.echo(json.dumps(report.as_dict(), indent=2, ensure_ascii=False))
+        echo_json(json.dumps(report.as_dict(), indent=2, ensure_ascii=False))
     else:
         render(report, PipeConsole(highlight=False, width=None if stdout_is_tty() else 140))
     if plot is not None:

@@ -9,7 +9,7 @@ from typing import Annotated, Any
 
 import typer
 
-from rbt_cli.commands._common import guarded, registry_with
+from rbt_cli.commands._common import echo_json, guarded, registry_with
 
 
 class SchemaKind(str, Enum):
@@ -79,4 +79,4 @@ def register(app: typer.Typer) -> None:
             from rbt_cli.ltm.schema import file_schema
 
             doc = file_schema()
-        typer.echo(json.dumps(doc, indent=2, ensure_ascii=False))
+        echo_json(json.dumps(doc, indent=2, ensure_ascii=False))

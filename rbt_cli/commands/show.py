@@ -11,7 +11,14 @@ from typing import TYPE_CHECKING, Any
 
 import typer
 
-from rbt_cli.commands._common import err_console, guarded, refuse_overwrite, registry_with, stdout_is_tty
+from rbt_cli.commands._common import (
+    echo_json,
+    err_console,
+    guarded,
+    refuse_overwrite,
+    registry_with,
+    stdout_is_tty,
+)
 from rbt_cli.data import default_ltm
 from rbt_cli.errors import Problem, RbtError, UsageError
 from rbt_cli.files import write_atomic
@@ -164,7 +171,11 @@ def show(
             "nodes": plan.nodes,
             "tree": plan_json(plan.root),
         }
-        _emit(json.dumps(doc, indent=2, ensure_ascii=False) + "\n", output)
+        text = json.dumps(doc, indent=2, ensure_ascii=False)
+        if output is None:
+            echo_json(text)
+        else:
+            _emit(text + "\n", output)
         return
     if fmt is ShowFormat.btcpp:
         from rbt_cli.interop.btcpp import export_btcpp

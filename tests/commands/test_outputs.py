@@ -4,6 +4,7 @@ terminal), and a path is printed on one line whatever characters it holds."""
 
 from __future__ import annotations
 
+import json
 import os
 import pty
 import shutil
@@ -330,3 +331,43 @@ def test_a_snapshot_whose_name_is_a_fifo_nobody_reads_is_an_error_not_a_wait(tmp
     r = _rbt("run", CASE1, "--max-ticks", "2", "--snapshots", "shots", cwd=tmp_path)
     assert r.returncode == 1, r.stderr
     assert r.stderr.splitlines()[0] == "error: shots/initial.png: is a FIFO that nobody reads"
+
+
+# -- an output that cannot carry every character ------------------------------------------------------------
+
+
+def test_an_ascii_output_gets_ascii_text_and_json_that_is_still_equal(tmp_path: Path) -> None:
+    """PYTHONIOENCODING=ascii (or a C locale): rbt's glyphs become ASCII of their width, a JSON document
+    JSON's own escapes (valid, and equal to the UTF-8 one), never an error after a run that succeeded."""
+    scenario = tmp_path / "tâche.json"  # its path is in the summary: a character ASCII has not
+    doc = json.loads(Path(CASE1).read_text(encoding="utf-8"))
+    scenario.write_text(json.dumps({**doc, "ltm": "rbt:shipped"}), encoding="utf-8")
+    ascii_env = {**os.environ, "PYTHONIOENCODING": "ascii"}
+    r = subprocess.run(
+        [sys.executable, "-m", "rbt_cli", "run", str(scenario), "-m", "instant"],
+        capture_output=True, env=ascii_env, timeout=120, cwd=ROOT,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    text = r.stdout.decode("ascii")  # nothing else was written
+    assert "| b_box  | [0.400, -0.380, 0.035] | + b_box placed  |" in text  # ✓ as +, the columns kept
+    assert r.stderr == b""
+    docs = []
+    for env in (ascii_env, {**os.environ, "PYTHONIOENCODING": "utf-8"}):
+        r = subprocess.run(
+            [sys.executable, "-m", "rbt_cli", "run", str(scenario), "-m", "instant", "-f", "json"],
+            capture_output=True, env=env, timeout=120, cwd=ROOT,
+        )  # fmt: skip
+        assert r.returncode == 0, r.stderr
+        docs.append(json.loads(r.stdout))
+    assert docs[0]["scenario"] == str(scenario) == docs[1]["scenario"]
+    timing = ("tick_time_ms", "tick_ms", "instantiation_ms")
+    assert {k: v for k, v in docs[0].items() if k not in timing} == {
+        k: v for k, v in docs[1].items() if k not in timing
+    }
+    r = subprocess.run(
+        [sys.executable, "-m", "rbt_cli", "schema", "scenario"],
+        capture_output=True,
+        env=ascii_env,
+        timeout=60,
+    )
+    assert r.returncode == 0 and json.loads(r.stdout.decode("ascii"))
