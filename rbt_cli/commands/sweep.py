@@ -200,7 +200,7 @@ def sweep(
     if report.errors:
         from rbt_cli.errors import ScenarioError
 
-        raise ScenarioError(report.errors)
+        raise ScenarioError(report.errors, hint=report.hint)
     if plot is not None:
         from rbt_cli.sweep.plot import check_target
 

@@ -151,6 +151,9 @@ def _print_text(report: Report, shown: str) -> None:
     for problem in report.warnings:
         typer.echo(_printable(f"warning: {problem.render()}"))
     typer.echo(_printable(_summary(report, shown)))
+    hint = getattr(report, "hint", None) if report.errors else None  # a scenario's: a plugin may be missing
+    if hint:
+        typer.echo(_printable(f"hint: {hint}"))
 
 
 def register(app: typer.Typer) -> None:

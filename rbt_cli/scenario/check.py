@@ -12,7 +12,10 @@ the tree of a scenario.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import itertools
+import os
+import re
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -53,11 +56,40 @@ class ScenarioReport:
     def valid(self) -> bool:
         return not self.errors
 
+    #: what may fix the errors when it is not in the file (a plugin that was not loaded), or None
+    hint: str | None = None
+
     def loaded(self) -> tuple[Scenario, LtmIndex]:
         """The checked scenario and its LTMs; ScenarioError with every problem if it is not valid."""
         if self.errors or self.scenario is None or self.index is None:
-            raise ScenarioError(self.errors or [Problem(self.path, message="invalid scenario")])
+            problems = self.errors or [Problem(self.path, message="invalid scenario")]
+            raise ScenarioError(problems, hint=self.hint)
         return self.scenario, self.index
+
+
+#: the openings of the problems that name what no loaded code provides (a condition, an action, a
+#: value, a priority function, a stimulus): what a missing ``--plugin`` gives
+#: how many entries of the scenario's folder :func:`plugin_hint` looks at, at most
+MAX_LISTED = 10_000
+_UNKNOWN_NAME = re.compile(r"'[^']*' is not a sensed condition|^unknown |^no sensed value |: unknown ")
+
+
+def plugin_hint(path: Path, problems: Sequence[Problem], loaded: Iterable[str]) -> str | None:
+    """When a problem names what no loaded code provides: a plugin may be missing, and which Python
+    files sit beside the scenario that no ``--plugin`` loaded (they are only listed, never opened)."""
+    if not any(_UNKNOWN_NAME.search(p.message) for p in problems):
+        return None
+    known = {os.path.realpath(f) for f in loaded}
+    try:  # the first entries of a folder of any size
+        entries = list(itertools.islice(path.parent.iterdir(), MAX_LISTED))
+    except OSError:
+        entries = []
+    beside = sorted(f.name for f in entries if f.suffix == ".py" and os.path.realpath(f) not in known)
+    if not beside:
+        return "a plugin may be missing: load it with --plugin FILE.py"
+    files = ", ".join(beside[:5]) + (", ..." if len(beside) > 5 else "")
+    verb = "is" if len(beside) == 1 else "are"
+    return f"a plugin may be missing: beside the scenario {verb} {files} (load it with --plugin {beside[0]})"
 
 
 def build_rbt(scenario: Scenario, index: LtmIndex, registry: Registry) -> Rbt:
@@ -240,6 +272,7 @@ def check_scenario(
     if not report.errors:
         report.scenario = scenario
     report.errors.sort(key=Problem.sort_key)
+    report.hint = plugin_hint(path, report.errors, registry.plugin_files.values())
     return report
 
 

@@ -64,6 +64,27 @@ def test_the_scaffolds_goal_is_the_plugins_condition(task: Path) -> None:
     )
 
 
+def test_a_condition_no_loaded_code_senses_says_a_plugin_may_be_missing(task: Path) -> None:
+    hint = (
+        "hint: a plugin may be missing: beside the scenario is my_plugin.py "
+        "(load it with --plugin my_plugin.py)"
+    )
+    result = runner.invoke(app, ["run", "scenario.json", "-m", "instant"])
+    assert result.exit_code == 1, result.output
+    assert result.stderr.splitlines()[-1] == hint
+    result = runner.invoke(app, ["validate", "scenario.json"])
+    assert result.stdout.splitlines()[-2:] == ["scenario.json: 2 errors", hint]
+    # a plugin loaded is not listed, nor a file elsewhere
+    (task / "helper.py").write_text("def register(registry):\n    pass\n", encoding="utf-8")
+    result = runner.invoke(app, ["run", "scenario.json", "-m", "instant", "--plugin", "helper.py"])
+    assert result.stderr.splitlines()[-1] == hint
+    (task / "my_plugin.py").rename(task / "ltm" / "my_plugin.py")
+    result = runner.invoke(app, ["run", "scenario.json", "-m", "instant", "--plugin", "helper.py"])
+    assert result.stderr.splitlines()[-1] == "hint: a plugin may be missing: load it with --plugin FILE.py"
+    result = runner.invoke(app, ["run", "scenario.json", "-m", "instant", "--plugin", "ltm/my_plugin.py"])
+    assert result.exit_code == 0, result.output
+
+
 def test_init_refuses_a_folder_with_files(tmp_path: Path) -> None:
     (tmp_path / "taken").mkdir()
     (tmp_path / "taken" / "keep.txt").write_text("mine")
