@@ -22,6 +22,7 @@ FILES = {
     "scenario.json": "scenario.json",
     "my_plugin.py": "my_plugin.py",
     "ltm/my_task.json": "my_task.json",
+    ".gitignore": "gitignore",  # what rbt writes as it runs (sweep results, traces)
 }
 
 

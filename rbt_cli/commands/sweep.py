@@ -179,7 +179,8 @@ def sweep(
 
       rbt sweep scenarios/case2.json --seeds 100:200 --out case2.sqlite --resume
 
-      rbt sweep scenarios/case2.json --seeds 1000 --executor dask --scheduler tcp://head:8786
+      rbt sweep scenarios/case2.json --seeds 1000 --out case2-1000.sqlite --executor dask --scheduler
+      tcp://head:8786
 
     Exit status: 0 when every run was carried out (whatever their outcomes), 1 when one could not be
     (an invalid seed), the success rate is below --min-success or the results file cannot be used

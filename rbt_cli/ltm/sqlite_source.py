@@ -13,13 +13,17 @@ A document keeps its original file name (``rbt.json``) and its exact bytes, so a
 files back unchanged. Readers open the database read-only (``file:...?mode=ro``), so any number can
 read at once (in a read-only folder, where SQLite cannot make the WAL's -shm file, as an immutable
 file); an import checks the schema before it changes anything (another application's database is
-refused untouched), then writes in WAL mode, in one transaction that replaces the whole content: a
-failed or interrupted import leaves the database as it was (and removes a database it had created).
+refused untouched), then writes in WAL mode (readers that start meanwhile read the content before
+it), in one transaction that replaces the whole content, and leaves the file with a rollback journal
+(in WAL mode every read-only reader would leave -wal and -shm files beside it): a failed or
+interrupted import leaves the database as it was (and removes a database it had created). An import
+waits for the readers of a database in rollback mode (up to the busy timeout).
 A server database would be one more class with a ``documents()`` method: nothing else changes.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sqlite3
 import time
@@ -289,6 +293,11 @@ def store(database: str | os.PathLike[str], documents: Mapping[str, bytes], meta
             conn.executemany("INSERT INTO meta (key, value) VALUES (?, ?)", sorted(meta.items()))
             conn.execute("COMMIT")
             ok = True
+            # back to a rollback journal: WAL mode stays with the file, and then every reader (rbt
+            # validate, rbt ltm export: read-only) leaves -wal and -shm files beside it. A reader that
+            # started meanwhile keeps it in WAL mode: the import is done all the same
+            with contextlib.suppress(sqlite3.OperationalError):
+                conn.execute("PRAGMA journal_mode=DELETE")
             return int(before)
         except sqlite3.DatabaseError as e:
             raise LtmError(Problem(shown, message=f"cannot be written: {e}")) from None

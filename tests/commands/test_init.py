@@ -19,7 +19,8 @@ def task(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     result = runner.invoke(app, ["init", str(folder)])
     assert result.exit_code == 0, result.output
     assert result.stdout.splitlines() == [
-        str(folder / name) for name in ("README.md", "scenario.json", "my_plugin.py", "ltm/my_task.json")
+        str(folder / name)
+        for name in ("README.md", "scenario.json", "my_plugin.py", "ltm/my_task.json", ".gitignore")
     ]
     monkeypatch.chdir(folder)  # the README's commands run from the task's folder
     return folder
@@ -124,7 +125,13 @@ def test_init_writes_into_an_empty_folder_named_any_way(
     monkeypatch.chdir(folder)
     result = runner.invoke(app, ["init", str(folder) if name == "ABSOLUTE" else name])
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in folder.iterdir()) == ["README.md", "ltm", "my_plugin.py", "scenario.json"]
+    assert sorted(p.name for p in folder.iterdir()) == [
+        ".gitignore",
+        "README.md",
+        "ltm",
+        "my_plugin.py",
+        "scenario.json",
+    ]
     assert (folder / "ltm" / "my_task.json").is_file()
     assert folder.stat().st_mode & 0o777 == 0o750  # the user's folder is kept, not replaced
     assert sorted(p.name for p in tmp_path.iterdir()) == ["empty"]  # no staging folder left

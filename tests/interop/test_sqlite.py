@@ -54,6 +54,10 @@ def test_import_export_validate_same_trees(tmp_path: Path) -> None:
     assert trees(load_ltm(out)) == trees(load_ltm(LTM))
     shown = runner.invoke(app, ["show", "sort_box_root", "--ltm", str(db), "-b", "box=b_box"])
     assert shown.exit_code == 0 and shown.stdout.splitlines()[-1] == "7 nodes"
+    # the database is left with a rollback journal: its readers leave no -wal nor -shm beside it
+    assert sorted(os.listdir(tmp_path)) == ["back", "ltm.sqlite"]
+    with sqlite3.connect(f"{db.as_uri()}?mode=ro", uri=True) as conn:
+        assert conn.execute("PRAGMA journal_mode").fetchone() == ("delete",)
 
 
 def test_export_refuses_to_overwrite(tmp_path: Path) -> None:
@@ -175,9 +179,10 @@ def test_two_readers_at_once(tmp_path: Path) -> None:
             == [f"{db}/{p.name}" for p in sorted(LTM.glob("*.json"))]
         )
         assert load_ltm(db).roots == load_ltm(LTM).roots
-        import_folder(LTM, db)  # WAL: a writer does not wait for the open reader
     finally:
         a.close()
+    import_folder(LTM, db)  # once they are done
+    assert sorted(os.listdir(tmp_path)) == ["ltm.sqlite"]
 
 
 def test_unusable_databases(tmp_path: Path) -> None:
