@@ -21,6 +21,12 @@ from pathlib import Path
 from typing import BinaryIO
 
 
+def unnameable(text: str) -> str:
+    """Why a path-valued field of a file cannot name a file on any system ('' when it can): a NUL
+    byte ends a name for the operating system, so Python refuses it (a ValueError, not an OSError)."""
+    return "holds a NUL byte (\\x00): no file can be named so" if "\x00" in text else ""
+
+
 def default_mode() -> int:
     """0666 less the process umask: what ``open(path, "w")`` gives a new file."""
     mask = os.umask(0)

@@ -210,13 +210,43 @@ def parse_document(
     except json.JSONDecodeError as e:
         return ParsedDocument(name, None, tuple(_decode_problem(name, text, e, holds == LTM_HOLDS)))
     except RecursionError:
-        return _fail(name, "invalid JSON: nested too deeply to read")
+        return _fail(name, f"invalid JSON: {TOO_DEEP}")
     except ValueError as e:  # e.g. an integer beyond Python's digit limit
         reason = "a number has too many digits" if "digits" in str(e) else escape(str(e))
         return _fail(name, f"invalid JSON: {reason}")
+    if (deep := too_deep(value)) is not None:
+        return _fail(name, TOO_DEEP, path=deep)
     if found_duplicates:
         return ParsedDocument(name, None, tuple(_locate_duplicates(name, value, element_label)))
     return ParsedDocument(name, value)
+
+
+#: how deeply a JSON value rbt reads may nest (arrays and objects in one another). rbt's own files
+#: nest a few levels; a deeper value would exhaust Python's recursion in the checks that walk it
+#: (JSON Schema, the located messages), which a file must never make rbt do
+MAX_DEPTH = 100
+TOO_DEEP = f"nested more than {MAX_DEPTH} levels deep (arrays and objects in one another): not read"
+
+
+def too_deep(value: Any, limit: int = MAX_DEPTH) -> str | None:
+    """The top-level field (``""``: the value itself) under which ``value`` nests deeper than
+    ``limit`` levels, or None. Walked without recursion."""
+    stack: list[tuple[Any, int, str]] = [(value, 1, "")]
+    while stack:
+        item, depth, top = stack.pop()
+        if isinstance(item, dict):
+            children: Any = item.items()
+        elif isinstance(item, list):
+            children = enumerate(item)
+        else:
+            continue
+        if depth > limit:
+            return top
+        for key, child in children:
+            if isinstance(child, (dict, list)):
+                at = top if depth > 1 else (f"[{key}]" if isinstance(item, list) else str(key))
+                stack.append((child, depth + 1, at))
+    return None
 
 
 def _fail(name: str, message: str, *, path: str = "") -> ParsedDocument:

@@ -51,6 +51,7 @@ from typing import IO, TYPE_CHECKING, Any
 
 from rbt_cli.errors import Problem, RunError, shorten
 from rbt_cli.files import destination, is_descriptor, open_output
+from rbt_cli.ltm.jsontext import TOO_DEEP, too_deep
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord
 from rbt_cli.scenario.model import Scenario
@@ -91,15 +92,18 @@ def decode_line(raw: bytes | str) -> Any:
     except UnicodeDecodeError:
         raise ValueError("is not UTF-8 text") from None
     try:
-        return json.loads(text, parse_constant=_no_constant)
+        value = json.loads(text, parse_constant=_no_constant)
     except RecursionError:
-        raise ValueError("is nested too deeply to be a trace record") from None
+        raise ValueError(f"is {TOO_DEEP}") from None
     except json.JSONDecodeError as e:
         raise ValueError(f"is not JSON ({e.msg} at column {e.colno})") from None
     except ValueError as e:  # Python's limit on the digits of an integer read from text
         if "digits" not in str(e):
             raise
         raise ValueError("holds an integer too long to be a number a trace holds") from None
+    if (deep := too_deep(value)) is not None:
+        raise ValueError(f"is {TOO_DEEP}" + (f" (field '{deep}')" if deep else ""))
+    return value
 
 
 def _schema_file(name: str) -> dict[str, Any]:

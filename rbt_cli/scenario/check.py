@@ -21,7 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from rbt_cli.data import default_ltm
-from rbt_cli.errors import PluginFault, Problem, RbtError, ScenarioError
+from rbt_cli.errors import PluginFault, Problem, RbtError, ScenarioError, shorten
+from rbt_cli.files import unnameable
 from rbt_cli.ltm.loader import SHIPPED, check_ltms
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.registry import Registry
@@ -112,19 +113,26 @@ def build_rbt(scenario: Scenario, index: LtmIndex, registry: Registry) -> Rbt:
     )
 
 
-def _ltm_paths(path: Path, data: dict[str, Any], override: Sequence[str | Path]) -> tuple[Path, ...]:
+def _ltm_paths(
+    path: Path, data: dict[str, Any], override: Sequence[str | Path]
+) -> tuple[tuple[Path, ...], list[Problem]]:
     """The LTMs to compose: ``--ltm`` (given), else the scenario's ``ltm`` (relative to the scenario
-    file), else the usual lookup."""
+    file), else the usual lookup; and a problem for each entry that cannot name a file."""
     if override:
-        return tuple(Path(p) for p in override)
+        return tuple(Path(p) for p in override), []
     named = data.get("ltm")
     if named is None:
-        return (default_ltm(),)
-    out = []
-    for text in [named] if isinstance(named, str) else named:
+        return (default_ltm(),), []
+    out, problems = [], []
+    texts = [named] if isinstance(named, str) else named
+    for i, text in enumerate(texts):
+        if why := unnameable(text):
+            field = "ltm" if isinstance(named, str) else f"ltm[{i}]"
+            problems.append(Problem(str(path), "", field, f"'{shorten(text, 60)}' {why}"))
+            continue
         p = Path(text)
         out.append(p if text == SHIPPED or p.is_absolute() else (path.parent / p).resolve())
-    return tuple(out)
+    return tuple(out), problems
 
 
 def _load_ltm(shown: str, ltms: tuple[Path, ...]) -> tuple[LtmIndex | None, list[Problem]]:
@@ -211,11 +219,11 @@ def check_scenario(
         data = document.without_invalid(data, registry.worlds)
         if data is None:
             return report
-    ltm = _ltm_paths(path, data, ltm_override)
-    if index is None:
+    ltm, problems = _ltm_paths(path, data, ltm_override)
+    if problems:
+        index = None  # the LTM cannot be composed as the scenario says
+    elif index is None:
         index, problems = _load_ltm(shown, ltm)
-    else:
-        problems = []
     report.errors.extend(problems)
     report.index = index
     task = data.get("task", "rbt_root")

@@ -277,7 +277,7 @@ def _inputs(text: str) -> list[tuple[str, str, str, str]] | None:
     """``meta.inputs`` as (what, key, shown, sha256) tuples, or None when it is not that."""
     try:
         value = json.loads(text)
-    except ValueError:
+    except (ValueError, RecursionError):  # not JSON, or nested too deeply to read
         return None
     if not isinstance(value, list) or not all(
         isinstance(e, list) and len(e) == 4 and all(isinstance(x, str) for x in e) for e in value

@@ -120,7 +120,7 @@ def test_read_tick_errors(tmp_path: Path) -> None:
     with pytest.raises(TraceError, match=r"line 2: is not JSON \(Expecting value at column 1\)"):
         read_tick(trace, 2)
     trace.write_text('{"tick": 1, "status": "RUNNING"}\n' + "[" * 100_000 + "]" * 100_000 + "\n")
-    with pytest.raises(TraceError, match="line 2: is nested too deeply to be a trace record"):
+    with pytest.raises(TraceError, match=r"line 2: is nested more than 100 levels deep \(arrays and objects"):
         read_tick(trace, 2)
     trace.write_text('{"tick": 1, "status": "RUNNING"}\n{"tick": 2, "status": "SUCCESS"}\n')
     with pytest.raises(TraceError, match="has no record of tick 9 \\(it holds ticks 1 to 2\\)"):

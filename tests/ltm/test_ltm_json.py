@@ -158,12 +158,19 @@ def test_empty_file(ltm: Ltm, data: bytes) -> None:
 @pytest.mark.parametrize("depth", [5_000, 200_000])
 def test_deep_nesting_is_an_ltm_problem_not_a_crash(ltm: Ltm, depth: int) -> None:
     row = one_error(ltm, b"[" * depth + b"]" * depth)
-    assert row[3] == "invalid JSON: nested too deeply to read"
+    assert (
+        row[3]
+        == "invalid JSON: nested more than 100 levels deep (arrays and objects in one another): not read"
+    )
 
 
 def test_deep_but_parseable_nesting_inside_a_node(ltm: Ltm) -> None:
-    deep = "[" * 500 + "]" * 500
+    deep = "[" * 500 + "]" * 500  # Python reads it; the checks that walk it would exhaust its recursion
     data = f'[{{"name": "t_root", "type": "sequence", "children": ["A(x)"], "description": {deep}}}]'
+    said = "nested more than 100 levels deep (arrays and objects in one another): not read"
+    assert ltm.errors({"t.json": data.encode()}) == [("ltm/t.json", "", "[0]", said)]
+    shallow = "[" * 90 + "]" * 90
+    data = f'[{{"name": "t_root", "type": "sequence", "children": ["A(x)"], "description": {shallow}}}]'
     assert ltm.errors({"t.json": data.encode()}) == [
         ("ltm/t.json", "t_root", "description", "description must be a string, not a list")
     ]

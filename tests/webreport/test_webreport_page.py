@@ -324,7 +324,7 @@ CASES = {
     ),
     "deep": (
         lambda tmp: _after_header(tmp, "[" * 100_000 + "]" * 100_000),
-        "{p}: line 2: is nested too deeply to be a trace record",
+        "{p}: line 2: is nested more than 100 levels deep (arrays and objects in one another): not read",
     ),
     "tick -5": (
         lambda tmp: _after_header(
