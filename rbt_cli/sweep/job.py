@@ -9,7 +9,7 @@ import hashlib
 import json
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -26,6 +26,9 @@ class SweepJob:
     plugins: tuple[str, ...] = ()
     ltm: tuple[str, ...] = ()
     max_ticks: int | None = None
+    #: the job's files (scenario, LTMs, plugin files) as a zip archive, sent with every run to workers
+    #: that may share no file system with this machine (a Dask cluster of its own): :func:`bundled`
+    files: bytes | None = field(default=None, repr=False)
 
 
 def _sha256(path: str | os.PathLike[str]) -> str:
@@ -69,6 +72,77 @@ def fingerprint(entries: list[list[str]], kind: str) -> str:
     return hashlib.sha256(json.dumps([kind, what]).encode()).hexdigest()
 
 
+def bundled(job: SweepJob) -> SweepJob:
+    """``job`` with its files in it (:attr:`SweepJob.files`): the scenario, every LTM document (a
+    folder's JSON files, an SQLite LTM's documents; the LTM rbt ships stays a name) and every plugin
+    given as a file. A plugin given as a module name is imported by each worker from its own
+    environment, as an installed plugin is. The worker writes them to a folder of its own
+    (:func:`unbundled`), whatever its working folder, and runs them from there."""
+    import io
+    import zipfile
+
+    from rbt_cli.ltm.loader import SHIPPED, open_source
+
+    _, _, ltm = _prepared(job)
+    manifest: dict[str, Any] = {"scenario": os.path.basename(job.scenario), "ltm": [], "plugins": []}
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr(f"scenario/{manifest['scenario']}", _read(job.scenario))
+        for i, given in enumerate(ltm):
+            if os.fspath(given) == SHIPPED:
+                manifest["ltm"].append(SHIPPED)
+                continue
+            manifest["ltm"].append(f"ltm/{i}")
+            for doc in open_source(given).documents():
+                archive.writestr(f"ltm/{i}/{os.path.basename(doc.name)}", doc.data or b"")
+        for i, plugin in enumerate(job.plugins):
+            if not os.path.isfile(plugin):  # a module name: the worker imports it
+                manifest["plugins"].append({"module": plugin})
+                continue
+            name = f"plugins/{i}/{os.path.basename(plugin)}"
+            archive.writestr(name, _read(plugin))
+            manifest["plugins"].append({"file": name})
+        archive.writestr("manifest.json", json.dumps(manifest))
+    return replace(job, files=buffer.getvalue())
+
+
+def _read(path: str) -> bytes:
+    try:
+        with open(path, "rb") as f:
+            return f.read()
+    except OSError as e:
+        raise ScenarioError(Problem(path, message=f"cannot be read: {e.strerror}")) from None
+
+
+@cache
+def unbundled(job: SweepJob) -> SweepJob:
+    """The job a worker runs: ``job`` itself, or, when it carries its files, the same job on a copy of
+    them in a folder of this process's own (made once per process, removed when it ends)."""
+    if job.files is None:
+        return job
+    import atexit
+    import io
+    import shutil
+    import tempfile
+    import zipfile
+
+    folder = Path(tempfile.mkdtemp(prefix="rbt-sweep-"))
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
+    with zipfile.ZipFile(io.BytesIO(job.files)) as archive:
+        manifest = json.loads(archive.read("manifest.json"))
+        for name in archive.namelist():  # written by bundled(): plain names, no folder climbs out
+            target = folder / name
+            if ".." in Path(name).parts or not target.resolve().is_relative_to(folder.resolve()):
+                raise ScenarioError(
+                    Problem(job.scenario, message=f"the sweep's files hold an odd name {name!r}")
+                )
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(archive.read(name))
+    ltm = tuple(e if e.startswith("rbt:") else str(folder / e) for e in manifest["ltm"])
+    plugins = tuple(p["module"] if "module" in p else str(folder / p["file"]) for p in manifest["plugins"])
+    return SweepJob(str(folder / "scenario" / manifest["scenario"]), job.kind, plugins, ltm, job.max_ticks)
+
+
 @cache
 def _prepared(job: SweepJob) -> tuple[Any, Any, tuple[Path, ...]]:
     """The registry, the LTM index and the LTM paths of ``job``, once per process."""
@@ -88,6 +162,7 @@ def warm(job: SweepJob) -> None:
     from rbt_cli.runtime import open_world
     from rbt_cli.scenario import load_scenario
 
+    job = unbundled(job)
     registry, index, _ = _prepared(job)
     try:
         sc, _ = load_scenario(job.scenario, registry, kind=job.kind, ltm_override=job.ltm, index=index)
@@ -102,15 +177,18 @@ def run_seed(job: SweepJob, seed: int) -> dict[str, Any]:
     from rbt_cli.runtime import RunOptions, run_scenario
     from rbt_cli.scenario import load_scenario
 
+    given, job = job.scenario, unbundled(job)
     registry, index, _ = _prepared(job)
     t0 = time.perf_counter()
     try:
         sc, _ = load_scenario(
             job.scenario, registry, kind=job.kind, seed=seed, ltm_override=job.ltm, index=index
         )
+        # a row names the scenario as the sweep was given it, wherever this worker keeps its copy
+        sc = replace(sc, path=Path(given))
         result = run_scenario(sc, index, registry, RunOptions(max_ticks=job.max_ticks))
     except RbtError as e:
-        message = "; ".join(p.render() for p in e.problems)
+        message = "; ".join(p.render() for p in e.problems).replace(job.scenario, given)
         return {
             "seed": seed,
             "outcome": "error",

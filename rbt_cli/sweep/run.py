@@ -15,7 +15,7 @@ from typing import Any
 from rbt_cli.errors import UsageError
 from rbt_cli.sweep import stats
 from rbt_cli.sweep.executors import ExecutorName, require, run_tasks
-from rbt_cli.sweep.job import SweepJob, fingerprint, inputs, run_seed, warm
+from rbt_cli.sweep.job import SweepJob, bundled, fingerprint, inputs, run_seed, warm
 from rbt_cli.sweep.store import MAX_SEED, ResultsStore
 
 FORMAT_VERSION = 1
@@ -94,7 +94,9 @@ def run_sweep(
     try:
         held = store.rows(seeds)
         done = {r["seed"] for r in held}
-        todo = ((job, s) for s in seeds if s not in done)  # one by one: a range of 4e9 seeds is no list
+        # a cluster of its own may share no file system with this machine: the files go with the work
+        work = bundled(job) if options.scheduler is not None else job
+        todo = ((work, s) for s in seeds if s not in done)  # one by one: a range of 4e9 seeds is no list
         total = count(seeds)
         finished, succeeded = len(done), sum(1 for r in held if r["goal_reached"])
         if progress is not None:
@@ -117,7 +119,7 @@ def run_sweep(
                 executor=options.executor,
                 jobs=options.jobs,
                 scheduler=options.scheduler,
-                warm=functools.partial(warm, job) if finished < total else None,
+                warm=functools.partial(warm, work) if finished < total else None,
             )
         except KeyboardInterrupt as e:  # what finished is in the file; say what is there
             signum = getattr(e, "signum", None) or signal.SIGINT

@@ -312,3 +312,73 @@ def test_sigterm_stops_a_dask_sweep_with_rbts_message_only_and_leaves_no_process
     while time.monotonic() < gone and any(psutil.pid_exists(p) for p in seen):
         time.sleep(0.1)
     assert [p for p in seen if psutil.pid_exists(p)] == []  # the scheduler's nannies and workers ended too
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture
+def cluster_apart(tmp_path: Path) -> Any:
+    """A Dask scheduler and a worker started as their own processes, in a folder of their own (as on
+    machines that share no file system with rbt's): the scheduler's address."""
+    pytest.importorskip("distributed")
+    psutil = pytest.importorskip("psutil")
+    dask = Path(sys.executable).with_name("dask")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False"}
+    quiet = {"cwd": elsewhere, "env": env, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    procs = [
+        subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                          "--dashboard-address", "127.0.0.1:0"], **quiet),  # type: ignore[call-overload]
+    ]  # fmt: skip
+    try:
+        time.sleep(0.5)
+        procs.append(
+            subprocess.Popen([str(dask), "worker", address, "--nworkers", "1", "--nthreads", "1",
+                              "--no-dashboard"], **quiet)  # type: ignore[call-overload]
+        )  # fmt: skip
+        from distributed import Client
+
+        with Client(address, timeout=60) as client:
+            client.wait_for_workers(1, timeout=60)
+        yield address
+    finally:
+        children = [c for p in procs for c in psutil.Process(p.pid).children(recursive=True)]
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+        for c in children:
+            with contextlib.suppress(psutil.Error):
+                c.kill()
+
+
+def test_a_cluster_apart_gets_the_scenario_its_ltm_and_plugins_with_the_work(
+    tmp_path: Path, cluster_apart: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """rbt init's task, named by relative paths from its folder: the workers (in another folder) run
+    the same rows as this machine's executor (their own copies of the files, not the paths)."""
+    task = tmp_path / "my_task"
+    assert CliRunner().invoke(app, ["init", str(task)]).exit_code == 0
+    monkeypatch.chdir(task)
+    args = ["scenario.json", "--plugin", "my_plugin.py", "-m", "instant", "--seeds", "3"]
+    assert sweep(*args, "--out", "local.sqlite").exit_code == 0
+    result = sweep(*args, "--out", "dask.sqlite", "-e", "dask", "--scheduler", cluster_apart, "-f", "json")
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert (doc["succeeded"], doc["errors"]) == (3, 0), doc
+
+    def strip(r: dict[str, Any]) -> dict[str, Any]:
+        summary = {k: v for k, v in json.loads(r["summary"]).items() if k not in TIMING}
+        return {**{k: v for k, v in r.items() if k not in ("wall_time_s", "tick_time_ms", "finished_at")},
+                "summary": summary}  # fmt: skip
+
+    assert [strip(r) for r in rows(task / "dask.sqlite")] == [strip(r) for r in rows(task / "local.sqlite")]
