@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import typer
 
 from rbt_cli import __version__
@@ -82,7 +84,83 @@ def main() -> None:
     # rich's answer to a reader that left (`rbt --help | head -1`: typer's own consoles) is
     # SystemExit(1), which says "failed"; a shell tool's is 141, as rbt's own consoles say
     rich.console.Console.on_broken_pipe = _broken_pipe  # type: ignore[method-assign]
-    app()
+    command()()
+
+
+def command() -> Any:
+    """The app as the ``rbt`` console script runs it, its ``--help`` made for a terminal of any width:
+    each paragraph of a command's text flows as one (the source's line breaks are not the terminal's),
+    and every value is shown by a name (``N``, ``PATH``, ``text|json``), not by its Python type
+    (``<list[str]>``, ``<int range>``); a flag shows none."""
+    built = typer.main.get_command(app)
+    _readable(built)
+    return built
+
+
+def _readable(cmd: Any) -> None:
+    if cmd.help:
+        cmd.help = reflow(cmd.help)
+    for param in cmd.params:
+        if param.param_type_name == "argument":  # shown by its name (TASK, PATH...): no type beside it
+            param.metavar = param.metavar or (param.name or "").upper()
+            param.display_type_rich = lambda ctx: None
+        elif param.metavar is None:
+            param.metavar = _value_name(param)
+    help_option = cmd.get_help_option
+
+    def flag_help(ctx: Any) -> Any:
+        option = help_option(ctx)
+        if option is not None:
+            option.metavar = ""  # a flag: no value to name
+        return option
+
+    cmd.get_help_option = flag_help
+    for sub in getattr(cmd, "commands", {}).values():
+        _readable(sub)
+
+
+def _value_name(param: Any) -> str:
+    """A value's name by its declared type (typer's parameter model: ``type_descriptor``)."""
+    import typing
+    from pathlib import Path
+
+    desc = param.type_descriptor
+    if getattr(param, "is_flag", False):
+        return ""
+    if desc.is_choice:
+        return "|".join(str(getattr(c, "value", c)) for c in desc.choices or ())
+    kind = desc.annotation
+    if typing.get_origin(kind) is list:
+        (kind,) = typing.get_args(kind)
+    names: dict[Any, str] = {int: "N", float: "X", Path: "PATH"}
+    return names.get(kind, "TEXT")
+
+
+def reflow(text: str) -> str:
+    """``text`` with each paragraph on one line (an indented line, such as an example command, and a
+    ``- `` item start lines of their own); click's ``\\b`` paragraphs stay as written."""
+    import inspect
+
+    out = []
+    for paragraph in inspect.cleandoc(text).split("\n\n"):
+        if paragraph.startswith("\b"):
+            out.append(paragraph)
+            continue
+        lines: list[str] = []
+        for line in paragraph.splitlines():
+            if lines and not line.startswith((" ", "- ", "* ")):
+                lines[-1] += " " + line.strip()
+            elif (
+                lines
+                and line.startswith(" ")
+                and lines[-1].startswith(" ")
+                and not line.lstrip().startswith("rbt ")
+            ):
+                lines[-1] += " " + line.strip()  # an example command continued
+            else:
+                lines.append(line.rstrip())
+        out.append("\n".join(lines))
+    return "\n\n".join(out)
 
 
 #: the error handler of an output whose encoding cannot carry every character (PYTHONIOENCODING=ascii, a

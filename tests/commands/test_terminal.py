@@ -330,3 +330,31 @@ def test_ctrl_c_in_a_terminal_ends_a_parallel_sweep_and_all_its_workers_at_once(
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
+
+
+# -- --help at 80 columns ------------------------------------------------------------------------------------
+
+COMMANDS = ["", "init", "validate", "schema", "show", "scenarios", "run", "report", "sweep", "bench",
+            "plugins", "ltm", "ltm import", "ltm export", "ltm import-btcpp"]  # fmt: skip
+
+
+def test_help_at_80_columns_names_values_and_flows_its_paragraphs() -> None:
+    """Every command's --help in an 80-column terminal: values named (N, PATH, text|json), never a
+    Python type (<list[str]>, <int range>, <bool>); each paragraph flows as one, not broken where the
+    source's lines were (a line ends short only where its paragraph does); no line wider than 80."""
+    env = {**base_env(), "COLUMNS": "80", "TERM": "dumb"}
+    for command in COMMANDS:
+        done = subprocess.run(
+            [str(RBT), *command.split(), "--help"], capture_output=True, text=True, env=env, timeout=60
+        )
+        assert done.returncode == 0, done.stderr
+        lines = done.stdout.splitlines()
+        assert not re.findall(r"<[a-z][^>]*>", done.stdout.replace("<BehaviorTree>", "")), (
+            command,
+            done.stdout,
+        )
+        assert max(len(line) for line in lines) <= 80, command
+        prose = [line.strip() if re.match(r" \S", line) else "" for line in lines]  # outside the panels
+        for line, after in zip(prose, prose[1:], strict=False):
+            if line and after and not line.startswith("Usage:") and not after.startswith(("rbt ", "-")):
+                assert len(line) > 50, f"rbt {command} --help breaks a paragraph: {line!r} / {after!r}"
