@@ -187,6 +187,7 @@ def test_validate_a_scenario_compiles_its_leaves_and_names_where(tmp_path: Path)
     assert result.stdout.splitlines() == [
         f"{path}: priority.function: unknown priority function 'epss' (known: eps)",
         f"{path}: 1 error",
+        "hint: a plugin may be missing: load it with --plugin FILE.py",  # no .py beside the scenario
     ]
     del doc["priority"]
     path.write_text(json.dumps(doc))
@@ -197,7 +198,7 @@ def test_validate_a_scenario_compiles_its_leaves_and_names_where(tmp_path: Path)
         f"{ltm}/sort_box.json: node 'sort_box_sequence': children[1]: "
         "unknown action 'plaec b_box' in mode 'sim' (did you mean 'place {a}'?)"
     )
-    assert lines[-1] == f"{path}: 3 errors"
+    assert lines[-2:] == [f"{path}: 3 errors", "hint: a plugin may be missing: load it with --plugin FILE.py"]
 
 
 def test_run_refuses_an_output_folder_it_cannot_create(tmp_path: Path) -> None:

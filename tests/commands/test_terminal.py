@@ -10,6 +10,7 @@ lines must be exactly those of the same run piped (no TTY).
 from __future__ import annotations
 
 import contextlib
+import itertools
 import os
 import re
 import signal
@@ -355,6 +356,6 @@ def test_help_at_80_columns_names_values_and_flows_its_paragraphs() -> None:
         )
         assert max(len(line) for line in lines) <= 80, command
         prose = [line.strip() if re.match(r" \S", line) else "" for line in lines]  # outside the panels
-        for line, after in zip(prose, prose[1:], strict=False):
+        for line, after in itertools.pairwise(prose):
             if line and after and not line.startswith("Usage:") and not after.startswith(("rbt ", "-")):
                 assert len(line) > 50, f"rbt {command} --help breaks a paragraph: {line!r} / {after!r}"
