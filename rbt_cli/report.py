@@ -23,6 +23,12 @@ def escape(text: str) -> str:
 
 def trace_line(rec: TickRecord, *, verbose: bool = False) -> str | None:
     """A compact line for a tick with events; every tick when ``verbose``. None: nothing to print."""
+    parts = trace_parts(rec, verbose=verbose)
+    return None if parts is None else f"{parts[0]} {parts[1]}"
+
+
+def trace_parts(rec: TickRecord, *, verbose: bool = False) -> tuple[str, str] | None:
+    """:func:`trace_line` as its head (tick, time, status) and its body (the events)."""
     if not rec.events and not verbose:
         return None
     head = f"[dim]tick {rec.tick:>5}  t={rec.time:7.2f}s[/]  {rec.status:<7}"
@@ -32,7 +38,17 @@ def trace_line(rec: TickRecord, *, verbose: bool = False) -> str | None:
         body = (
             body + "  " if body else ""
         ) + f"[dim]{rec.nodes} nodes  {rec.tick_ns / 1000:.1f} µs  {prios}[/]"
-    return f"{head} {body}"
+    return head, body
+
+
+def wrapped(head: str, body: str) -> Table:
+    """A trace line for a terminal: the body wraps between words, under itself (the head's column
+    stays clear), never mid-word at the terminal's edge."""
+    grid = Table.grid(padding=(0, 1))
+    grid.add_column(no_wrap=True)
+    grid.add_column(overflow="fold")
+    grid.add_row(head, body)
+    return grid
 
 
 def _same_terminal(a: Console, b: Console) -> bool:
@@ -65,9 +81,11 @@ class TraceLines(Observer):
 
     def ticked(self, record: TickRecord) -> None:
         if self.console is not None:
-            line = trace_line(record, verbose=self.verbose)
-            if line:
-                self.console.print(line, highlight=False, soft_wrap=True)
+            parts = trace_parts(record, verbose=self.verbose)
+            if parts is not None and self.console.is_terminal:  # as wide as the terminal, no wider
+                self.console.print(wrapped(*parts), highlight=False)
+            elif parts is not None:  # a pipe or a file: one line per tick, whatever its length
+                self.console.print(f"{parts[0]} {parts[1]}", highlight=False, soft_wrap=True)
         if self.status is not None and record.tick % 15 == 0 and record.observation is not None:
             done = sum(1 for k in self.goals if record.observation.conditions.get(k))
             running = record.loaded or "-"

@@ -359,3 +359,21 @@ def test_help_at_80_columns_names_values_and_flows_its_paragraphs() -> None:
         for line, after in itertools.pairwise(prose):
             if line and after and not line.startswith("Usage:") and not after.startswith(("rbt ", "-")):
                 assert len(line) > 50, f"rbt {command} --help breaks a paragraph: {line!r} / {after!r}"
+
+
+def test_trace_lines_wrap_between_words_under_their_events_at_80_columns() -> None:
+    """At 80 columns (the pty's default width) a long event line goes on under its events, broken
+    between words; piped, it stays one line. Rejoined, the screen says what the pipe says."""
+    args = ["run", "bins", "-m", "instant"]
+    env = base_env()
+    shown = screen(run_in_pty(args, env))
+    piped = piped_events(args, env)
+    assert any(len(line) > 80 for line in piped)  # the case: lines wider than the terminal
+    rejoined: list[str] = []
+    for line in shown:
+        assert len(line) <= 80, line
+        if rejoined and line.startswith(" " * 32) and line.strip():  # a continuation, under the events
+            rejoined[-1] += " " + line.strip()
+        elif EVENT.match(line):
+            rejoined.append(line)
+    assert rejoined == piped
