@@ -17,8 +17,9 @@ import time
 from collections import deque
 from typing import TYPE_CHECKING
 
-from rich.console import Console, Group
+from rich.console import Console, ConsoleOptions, Group, RenderableType, RenderResult
 from rich.live import Live
+from rich.segment import Segment
 from rich.table import Table
 from rich.text import Text
 from rich.tree import Tree
@@ -87,6 +88,22 @@ def priority_bars(priorities: dict[str, float | None], loaded: str | None) -> Ta
         mark = Text("▶ " if name == loaded else "  ", style="bold")
         table.add_row(mark + Text(name), bar, shown)
     return table
+
+
+#: the fewest lines of the tree the view keeps, however small the terminal
+MIN_TREE = 4
+
+
+class _Lines:
+    """Lines already laid out (rich segments), drawn as they are."""
+
+    def __init__(self, lines: list[list[Segment]]) -> None:
+        self.lines = lines
+
+    def __rich_console__(self, console: Console, options: ConsoleOptions) -> RenderResult:
+        for line in self.lines:
+            yield from line
+            yield Segment.line()
 
 
 class LiveView(Observer):
@@ -166,15 +183,39 @@ class LiveView(Observer):
             )
         holding = obs.holding if obs is not None and obs.holding else "-"
         status_line = Text.assemble(("skill ", "bold"), skill, ("   holding ", "bold"), holding)
-        events = Text.from_markup("\n".join(self.events) if self.events else "[dim]no events yet[/]")
+        events = [Text.from_markup(e) for e in self.events] or [Text("no events yet", style="dim")]
+        bars = priority_bars(record.priorities, record.loaded)
+        width, height = self.console.size
+        options = self.console.options.update(width=width)
+
+        def lines(*parts: RenderableType) -> list[list[Segment]]:
+            return self.console.render_lines(Group(*parts), options, pad=False)
+
+        # what fits the terminal (rich's Live would crop the bottom): the events shrink to the last
+        # few, then the tree keeps its root and its last lines (where the loaded branch is)
+        fixed = lines(
+            head, Text("priorities", style="bold"), bars, status_line, Text("last events", style="bold")
+        )
+        shown = lines(*events)
+        while len(shown) > 3 and len(fixed) + len(shown) + MIN_TREE > height - 1:
+            events = events[1:]
+            shown = lines(*events)
+        drawn = lines(tree)
+        room = max(MIN_TREE, height - 1 - len(fixed) - len(shown))
+        if len(drawn) > room:
+            hidden = len(drawn) - room + 1
+            note = lines(
+                Text(f"  … {hidden} more lines of the tree above (a taller terminal shows them)", style="dim")
+            )
+            drawn = drawn[:1] + note + drawn[len(drawn) - room + 2 :]
         return Group(
             head,
-            tree,
+            _Lines(drawn),
             Text("priorities", style="bold"),
-            priority_bars(record.priorities, record.loaded),
+            bars,
             status_line,
             Text("last events", style="bold"),
-            events,
+            *events,
         )
 
     def draw(self) -> None:

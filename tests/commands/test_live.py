@@ -77,3 +77,23 @@ def test_run_live_through_the_cli_prints_plain_lines_when_not_a_terminal() -> No
     assert live.exit_code == plain.exit_code == 0, live.output
     ticks = [ln for ln in live.stdout.splitlines() if ln.startswith("tick ")]
     assert ticks == [ln for ln in plain.stdout.splitlines() if ln.startswith("tick ")] and len(ticks) == 4
+
+
+def test_the_view_fits_an_80_by_30_terminal_with_its_events_and_the_slot_label(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    """bins' tree, seven priority bars and the events are taller than 30 lines: the tree gives way
+    (its root and its last lines, where the loaded branch is, stay), the last events stay, and no
+    line is cut at the edge (rich's Live crops what does not fit)."""
+    registry = builtin_registry()
+    sc, index = load_shipped("bins", kind="instant")
+    console = Console(file=io.StringIO(), force_terminal=True, width=80, height=30)
+    view = LiveView(console, index, registry, refresh_hz=1000)
+    result = run_scenario(sc, index, registry, RunOptions(trace_statuses=True), observers=[view])
+    record = next(r for r in result.records if r.loaded and r.tick > 5)
+    shown = io.StringIO()
+    Console(file=shown, width=80, height=30).print(view.render(record))
+    lines = shown.getvalue().splitlines()
+    assert len(lines) <= 29, "\n".join(lines)  # Live keeps a line for the cursor
+    text = " ".join(line.strip() for line in lines)
+    assert "last events" in text and "goal reached" in text
+    assert f"dynamically allocated: {record.loaded}" in text  # whole, wrapped if need be
+    assert "more lines of the tree above" in text and lines[1].startswith("? rbt_root")
