@@ -58,6 +58,12 @@ class PipeConsole(Console):
 err_console = PipeConsole(stderr=True, highlight=False, soft_wrap=True)
 
 
+def out_console() -> PipeConsole:
+    """A command's stdout console: on a terminal, text wraps between words at its width (the
+    terminal would break a line mid-word); piped or redirected, every line is whole."""
+    return PipeConsole(highlight=False, soft_wrap=not sys.stdout.isatty())
+
+
 #: ``--mode``: a world kind. The choices come from the registry, checked after ``--plugin`` modules load.
 MODE_HELP = (
     "The world to run in: sim (pybullet physics, default) or instant (every action succeeds at once, "

@@ -13,11 +13,11 @@ from rich.markup import escape as markup_escape
 
 from rbt_cli.commands._common import (
     MODE_HELP,
-    PipeConsole,
     echo_json,
     err_console,
     guarded,
     json_stdout,
+    out_console,
     registry_with,
 )
 from rbt_cli.data import scenario_path
@@ -171,7 +171,7 @@ def run(
                ("--video", video.parent if video else None))  # fmt: skip
     made = _make_folders(folders)  # refused later (before the run), they are removed again
     try:
-        out = PipeConsole(highlight=False, soft_wrap=True)
+        out = out_console()
         text = output is OutputFormat.text
         progress = err_console.status("starting", spinner="dots")
         lines = TraceLines(

@@ -16,11 +16,11 @@ from rich.table import Table
 
 from rbt_cli.commands._common import (
     MODE_HELP,
-    PipeConsole,
     echo_json,
     err_console,
     guarded,
     json_stdout,
+    out_console,
     plain,
     refuse_overwrite,
     registry_with,
@@ -225,7 +225,7 @@ def sweep(
     if output is SweepFormat.json:
         echo_json(json.dumps(doc, indent=2, ensure_ascii=False))
     else:
-        render(doc, PipeConsole(highlight=False, soft_wrap=True))
+        render(doc, out_console())
     if doc["interrupted"]:
         err_console.print(
             f"interrupted: {doc['runs']} of {doc['seeds']['count']} runs are in {plain(str(target))}; "

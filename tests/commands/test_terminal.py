@@ -377,3 +377,20 @@ def test_trace_lines_wrap_between_words_under_their_events_at_80_columns() -> No
         elif EVENT.match(line):
             rejoined.append(line)
     assert rejoined == piped
+
+
+def test_a_sweeps_summary_wraps_between_words_on_a_terminal(tmp_path: Path) -> None:
+    """Its first line names the scenario's whole path: on an 80-column terminal it goes on, broken
+    between words; piped, it is one line. Both say the same words."""
+    args = ["sweep", "case1", "-m", "instant", "--seeds", "2"]
+    shown = [
+        line for line in screen(run_in_pty([*args, "--out", str(tmp_path / "t.sqlite")], base_env())) if line
+    ]
+    assert all(len(line) <= 80 for line in shown), shown
+    piped = subprocess.run(
+        [str(RBT), *args, "--out", str(tmp_path / "p.sqlite")], capture_output=True, text=True, env=base_env(),
+        timeout=120, check=True,
+    ).stdout  # fmt: skip
+    assert any(len(line) > 80 for line in piped.splitlines())  # the case
+    head = " ".join(shown).split("Per run:")[0].split()  # the measures below are timings: they differ
+    assert head == piped.split("Per run:")[0].split()
