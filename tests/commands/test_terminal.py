@@ -388,8 +388,8 @@ def test_a_sweeps_summary_wraps_between_words_on_a_terminal(tmp_path: Path) -> N
     ]
     assert all(len(line) <= 80 for line in shown), shown
     piped = subprocess.run(
-        [str(RBT), *args, "--out", str(tmp_path / "p.sqlite")], capture_output=True, text=True, env=base_env(),
-        timeout=120, check=True,
+        [str(RBT), *args, "--out", str(tmp_path / "p.sqlite")],
+        capture_output=True, text=True, env=base_env(), timeout=120, check=True,
     ).stdout  # fmt: skip
     assert any(len(line) > 80 for line in piped.splitlines())  # the case
     head = " ".join(shown).split("Per run:")[0].split()  # the measures below are timings: they differ
