@@ -229,3 +229,36 @@ def test_the_overhead_benchmark_measures_the_shipped_rbt() -> None:
     figures = measure(50)
     assert figures["rbt_nodes"] == figures["static_nodes"] == 19  # the same shape, ticked both ways
     assert all(figures[k] > 0 for k in ("rbt_tick_ns", "plain_py_trees_tick_ns", "reconfiguration_ns"))
+
+
+def test_the_readmes_bench_table_is_what_rbt_bench_prints() -> None:
+    """The README's `$ rbt bench case1 case2` block, re-rendered from its own numbers by the command's
+    renderer (piped: 140 columns), is the block itself: the README shows the table rbt prints."""
+    import io
+    import re
+    from pathlib import Path
+
+    from rich.console import Console
+
+    from rbt_cli.bench.results import BenchReport, Row, Stats
+    from rbt_cli.commands.bench import render
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    block = readme.split("$ rbt bench case1 case2\n", 1)[1].split("```", 1)[0].rstrip("\n")
+    rows = []
+    lines = block.splitlines()
+    for i, line in enumerate(lines):
+        m = re.match(r" (RBT|BT) +(\d) +(\d) +(\d+)(?:–(\d+))? +(\d+) +([\d.]+) +([\d.]+) ", line)
+        if m is None:
+            continue
+        p25, p75 = lines[i + 1].split()[0].split("–")
+        lo = int(m[4])
+        row = Row(
+            m[1], int(m[2]), int(m[3]), "instant", nodes_min=lo, nodes_max=int(m[5] or lo), ticks=int(m[6])
+        )  # type: ignore[arg-type]
+        row.time_ms, row.tick_us = Stats(float(m[7]), float(p25), float(p75)), Stats(float(m[8]), 0.0, 0.0)
+        rows.append(row)
+    assert len(rows) == 4
+    out = io.StringIO()
+    render(BenchReport(machine={}, rows=rows), Console(file=out, width=140, highlight=False))
+    assert "\n".join(line.rstrip() for line in out.getvalue().rstrip("\n").splitlines()) == block
