@@ -55,7 +55,8 @@ class PipeConsole(Console):
         raise BrokenPipeError
 
 
-err_console = PipeConsole(stderr=True, highlight=False, soft_wrap=True)
+#: stderr: on a terminal, a long message wraps between words (the terminal would break it mid-word)
+err_console = PipeConsole(stderr=True, highlight=False, soft_wrap=not (sys.stderr and sys.stderr.isatty()))
 
 
 def out_console() -> PipeConsole:

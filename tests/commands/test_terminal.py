@@ -394,3 +394,16 @@ def test_a_sweeps_summary_wraps_between_words_on_a_terminal(tmp_path: Path) -> N
     assert any(len(line) > 80 for line in piped.splitlines())  # the case
     head = " ".join(shown).split("Per run:")[0].split()  # the measures below are timings: they differ
     assert head == piped.split("Per run:")[0].split()
+
+
+def test_errors_on_a_terminal_wrap_between_words(tmp_path: Path) -> None:
+    """rbt init's scenario run without its plugin: long located errors and the hint, broken between
+    words at 80 columns; the same words as piped."""
+    folder = tmp_path / "t"
+    subprocess.run([str(RBT), "init", str(folder)], capture_output=True, check=True, timeout=60)
+    args = ["run", str(folder / "scenario.json"), "-m", "instant"]
+    shown = [line for line in screen(run_in_pty(args, base_env())) if line]
+    assert shown[0].startswith("error:") and all(len(line) <= 80 for line in shown), shown
+    piped = subprocess.run([str(RBT), *args], capture_output=True, text=True, env=base_env(), timeout=60)
+    assert any(len(line) > 80 for line in piped.stderr.splitlines())
+    assert " ".join(shown).split() == piped.stderr.split()
