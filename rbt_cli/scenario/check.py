@@ -70,6 +70,18 @@ class ScenarioReport:
 
 #: the openings of the problems that name what no loaded code provides (a condition, an action, a
 #: value, a priority function, a stimulus): what a missing ``--plugin`` gives
+def _shipped_hint(path: Path) -> str | None:
+    """For a bare name that is no file (``rbt run case9``): the shipped scenarios' names."""
+    if path.exists() or path.suffix or len(path.parts) != 1:
+        return None
+    from rbt_cli.data import shipped_scenarios
+    from rbt_cli.ltm.syntax import did_you_mean
+
+    names = [p.stem for p in shipped_scenarios()]
+    near = did_you_mean(path.name, names)
+    return f"nor is it the name of a shipped scenario{near}: rbt scenarios lists them"
+
+
 #: how many entries of the scenario's folder :func:`plugin_hint` looks at, at most
 MAX_LISTED = 10_000
 _UNKNOWN_NAME = re.compile(r"'[^']*' is not a sensed condition|^unknown |^no sensed value |: unknown ")
@@ -213,6 +225,7 @@ def check_scenario(
     data, problems = document.read(path)
     if problems:
         report.errors.extend(problems)
+        report.hint = _shipped_hint(path)
         return report
     report.errors.extend(document.schema_problems(shown, data, registry.worlds))
     if report.errors:  # the other checks still run on what is valid: every problem at once

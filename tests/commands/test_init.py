@@ -150,3 +150,14 @@ def test_init_refuses_the_current_folder_when_it_holds_a_file(
     assert result.exit_code == 2
     assert result.stderr.strip() == "error: '.' already exists and is not an empty folder: choose a new one"
     assert sorted(p.name for p in tmp_path.iterdir()) == [".hidden"]
+
+
+def test_a_name_that_is_no_file_nor_a_shipped_scenario_says_what_is_shipped(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["run", "case9", "-m", "instant"])
+    assert (result.exit_code, result.stderr.splitlines()) == (
+        1,
+        [
+            "error: case9: does not exist",
+            "hint: nor is it the name of a shipped scenario (did you mean 'case2'?): rbt scenarios lists them",
+        ],
+    )
