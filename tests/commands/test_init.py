@@ -158,6 +158,7 @@ def test_a_name_that_is_no_file_nor_a_shipped_scenario_says_what_is_shipped(tmp_
         1,
         [
             "error: case9: does not exist",
-            "hint: nor is it the name of a shipped scenario (did you mean 'case2'?): rbt scenarios lists them",
+            "hint: nor is it the name of a shipped scenario (did you mean 'case2'?): "
+            "rbt scenarios lists them",
         ],
     )
