@@ -290,8 +290,10 @@ def test_ctrl_c_at_any_moment_of_a_run_in_a_terminal_is_130_without_a_traceback(
     through code made by exec, as dataclasses are, even once handled)."""
     start = time.monotonic()
     code, shown, _ = ctrl_c_in_pty(
-        ["run", "scenarios/case1.json"], base_env(), ROOT, lambda: time.monotonic() - start >= delay
-    )
+        # paced to real time (12 s of sim time): every delay lands before the run's own end
+        ["run", "scenarios/case1.json", "--speed", "1"], base_env(), ROOT,
+        lambda: time.monotonic() - start >= delay,
+    )  # fmt: skip
     assert code == 130, shown
     assert "interrupted" in shown and "Traceback" not in shown and "warning" not in shown, shown
 
