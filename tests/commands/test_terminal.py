@@ -324,7 +324,7 @@ def test_ctrl_c_in_a_terminal_ends_a_parallel_sweep_and_all_its_workers_at_once(
     assert code == 130, shown
     assert "Traceback" not in shown and "warning" not in shown, shown
     said = rf"interrupted: \d+ of 40 runs are in {re.escape(str(out))}; --resume finishes it"
-    assert re.search(said, shown), shown
+    assert re.search(said, " ".join(shown.split())), shown  # wrapped between words at 80 columns
     assert children and gone(children) == set()  # the workers ended with the sweep
     with open(out, "ab") as f:  # nothing holds the results file's lock: --resume may take it
         fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
