@@ -12,13 +12,17 @@ the tree of a scenario.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import itertools
+import os
+import re
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from rbt_cli.data import default_ltm
-from rbt_cli.errors import PluginFault, Problem, RbtError, ScenarioError
+from rbt_cli.errors import PluginFault, Problem, RbtError, ScenarioError, shorten
+from rbt_cli.files import unnameable
 from rbt_cli.ltm.loader import SHIPPED, check_ltms
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.registry import Registry
@@ -53,11 +57,52 @@ class ScenarioReport:
     def valid(self) -> bool:
         return not self.errors
 
+    #: what may fix the errors when it is not in the file (a plugin that was not loaded), or None
+    hint: str | None = None
+
     def loaded(self) -> tuple[Scenario, LtmIndex]:
         """The checked scenario and its LTMs; ScenarioError with every problem if it is not valid."""
         if self.errors or self.scenario is None or self.index is None:
-            raise ScenarioError(self.errors or [Problem(self.path, message="invalid scenario")])
+            problems = self.errors or [Problem(self.path, message="invalid scenario")]
+            raise ScenarioError(problems, hint=self.hint)
         return self.scenario, self.index
+
+
+#: the openings of the problems that name what no loaded code provides (a condition, an action, a
+#: value, a priority function, a stimulus): what a missing ``--plugin`` gives
+def _shipped_hint(path: Path) -> str | None:
+    """For a bare name that is no file (``rbt run case9``): the shipped scenarios' names."""
+    if path.exists() or path.suffix or len(path.parts) != 1:
+        return None
+    from rbt_cli.data import shipped_scenarios
+    from rbt_cli.ltm.syntax import did_you_mean
+
+    names = [p.stem for p in shipped_scenarios()]
+    near = did_you_mean(path.name, names)
+    return f"nor is it the name of a shipped scenario{near}: rbt scenarios lists them"
+
+
+#: how many entries of the scenario's folder :func:`plugin_hint` looks at, at most
+MAX_LISTED = 10_000
+_UNKNOWN_NAME = re.compile(r"'[^']*' is not a sensed condition|^unknown |^no sensed value |: unknown ")
+
+
+def plugin_hint(path: Path, problems: Sequence[Problem], loaded: Iterable[str]) -> str | None:
+    """When a problem names what no loaded code provides: a plugin may be missing, and which Python
+    files sit beside the scenario that no ``--plugin`` loaded (they are only listed, never opened)."""
+    if not any(_UNKNOWN_NAME.search(p.message) for p in problems):
+        return None
+    known = {os.path.realpath(f) for f in loaded}
+    try:  # the first entries of a folder of any size
+        entries = list(itertools.islice(path.parent.iterdir(), MAX_LISTED))
+    except OSError:
+        entries = []
+    beside = sorted(f.name for f in entries if f.suffix == ".py" and os.path.realpath(f) not in known)
+    if not beside:
+        return "a plugin may be missing: load it with --plugin FILE.py"
+    files = ", ".join(beside[:5]) + (", ..." if len(beside) > 5 else "")
+    verb = "is" if len(beside) == 1 else "are"
+    return f"a plugin may be missing: beside the scenario {verb} {files} (load it with --plugin {beside[0]})"
 
 
 def build_rbt(scenario: Scenario, index: LtmIndex, registry: Registry) -> Rbt:
@@ -80,19 +125,26 @@ def build_rbt(scenario: Scenario, index: LtmIndex, registry: Registry) -> Rbt:
     )
 
 
-def _ltm_paths(path: Path, data: dict[str, Any], override: Sequence[str | Path]) -> tuple[Path, ...]:
+def _ltm_paths(
+    path: Path, data: dict[str, Any], override: Sequence[str | Path]
+) -> tuple[tuple[Path, ...], list[Problem]]:
     """The LTMs to compose: ``--ltm`` (given), else the scenario's ``ltm`` (relative to the scenario
-    file), else the usual lookup."""
+    file), else the usual lookup; and a problem for each entry that cannot name a file."""
     if override:
-        return tuple(Path(p) for p in override)
+        return tuple(Path(p) for p in override), []
     named = data.get("ltm")
     if named is None:
-        return (default_ltm(),)
-    out = []
-    for text in [named] if isinstance(named, str) else named:
+        return (default_ltm(),), []
+    out, problems = [], []
+    texts = [named] if isinstance(named, str) else named
+    for i, text in enumerate(texts):
+        if why := unnameable(text):
+            field = "ltm" if isinstance(named, str) else f"ltm[{i}]"
+            problems.append(Problem(str(path), "", field, f"'{shorten(text, 60)}' {why}"))
+            continue
         p = Path(text)
         out.append(p if text == SHIPPED or p.is_absolute() else (path.parent / p).resolve())
-    return tuple(out)
+    return tuple(out), problems
 
 
 def _load_ltm(shown: str, ltms: tuple[Path, ...]) -> tuple[LtmIndex | None, list[Problem]]:
@@ -173,17 +225,18 @@ def check_scenario(
     data, problems = document.read(path)
     if problems:
         report.errors.extend(problems)
+        report.hint = _shipped_hint(path)
         return report
     report.errors.extend(document.schema_problems(shown, data, registry.worlds))
     if report.errors:  # the other checks still run on what is valid: every problem at once
         data = document.without_invalid(data, registry.worlds)
         if data is None:
             return report
-    ltm = _ltm_paths(path, data, ltm_override)
-    if index is None:
+    ltm, problems = _ltm_paths(path, data, ltm_override)
+    if problems:
+        index = None  # the LTM cannot be composed as the scenario says
+    elif index is None:
         index, problems = _load_ltm(shown, ltm)
-    else:
-        problems = []
     report.errors.extend(problems)
     report.index = index
     task = data.get("task", "rbt_root")
@@ -240,6 +293,7 @@ def check_scenario(
     if not report.errors:
         report.scenario = scenario
     report.errors.sort(key=Problem.sort_key)
+    report.hint = plugin_hint(path, report.errors, registry.plugin_files.values())
     return report
 
 
