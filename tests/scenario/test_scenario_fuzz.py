@@ -28,6 +28,12 @@ ROOT = Path(__file__).resolve().parents[2]
 BASES = {name: json.loads((ROOT / "scenarios" / f"{name}.json").read_text()) for name in
          ("case1", "case2", "bins", "push", "stack", "clear-table", "knocked-off")}  # fmt: skip
 MAX_LINE = 700
+#: the share of the valid README tasks that must reach their goal. Measured: in instant mode every one
+#: of the 87 valid tasks of the "ci" profile does; in the simulator 11 of 12 (the other: a push that
+#: stays 2 cm short, "unreachable"; earlier drafts of the test drew a push stopping short of its region
+#: and a pick making no progress)
+INSTANT_SHARE = 0.95
+SIM_SHARE = 0.75
 
 TRICKY: list[Any] = [
     None, True, 0, -1, 1, 0.5, -0.5, 1e-9, 1e-6, 5, 1e6, 1e300, -1e300, 10**400, float("inf"), "",
@@ -102,7 +108,9 @@ def _write(tmp: Path, doc: Any) -> Path:
     return path
 
 
-def _judge(path: Path, kind: str = "instant", max_ticks: int = 3000) -> None:
+def _judge(path: Path, kind: str = "instant", max_ticks: int = 3000) -> str | None:
+    """Check and run the scenario at ``path``; None when it did not run (invalid, or a located error at
+    run time), else how it ended: ``"goal"``, or ``"outcome/reason: message"``."""
     registry = builtin_registry()
     report = check_scenario(path, registry, kind=kind)  # never raises for a bad scenario
     for problem in report.errors:
@@ -112,17 +120,18 @@ def _judge(path: Path, kind: str = "instant", max_ticks: int = 3000) -> None:
         assert not any(ord(c) < 0x20 or ord(c) == 0x7F for c in line), line
         assert problem.path or problem.file, line
     if report.errors or report.scenario is None or report.index is None:
-        return
+        return None
     sc = report.scenario
     world: Any = InstantWorld(sc.world) if kind == "instant" else registry.world_kind(kind).open(sc.world)
     try:
         result = run_scenario(sc, report.index, registry, RunOptions(max_ticks=max_ticks), world=world)
     except RbtError:
-        return  # a located error at run time (e.g. an LTM node that cannot be built): not a crash
+        return None  # a located error at run time (e.g. an LTM node that cannot be built): not a crash
     assert result.ticks <= max_ticks
     if result.goal_reached:
         if kind != "instant":  # run_scenario closed it; the summary holds the world's final poses
-            return _judge_poses(sc, result.summary())
+            _judge_poses(sc, result.summary())
+            return "goal"
         obs = world.sense()  # the world's own poses, sensed again after the run
         dropped = {name for e in result.records for ev in e.events if ev.get("kind") == "disturbance"
                    for name in ev.get("dropped", [])}  # fmt: skip
@@ -134,6 +143,38 @@ def _judge(path: Path, kind: str = "instant", max_ticks: int = 3000) -> None:
     for value in result.summary()["objects"].values():
         if value["position"] is not None:
             assert all(math.isfinite(v) for v in value["position"])
+    if result.goal_reached:
+        return "goal"
+    summary = result.summary()
+    return f"{summary['outcome']}/{summary['reason']}: {summary['message']}"
+
+
+class Tally:
+    """How the valid tasks of a fuzz test ended: ``require(share)`` fails unless at least that share of
+    them reached the goal (and at least ``runs`` ran at all), naming every task that did not."""
+
+    def __init__(self) -> None:
+        self.ended: dict[str, tuple[str, str]] = {}  # the task's JSON -> (how it ended, its subtasks)
+        self.invalid = 0
+
+    def add(self, doc: Any, verdict: str | None) -> None:
+        if verdict is None:
+            self.invalid += 1
+            return
+        names = ", ".join(
+            f"{s.get('template')}{s.get('bind')}" for s in doc.get("subtasks", []) if isinstance(s, dict)
+        )
+        self.ended[json.dumps(doc, sort_keys=True)] = (verdict, f"seed {doc['world'].get('seed')}: {names}")
+
+    def require(self, share: float, runs: int) -> None:
+        failed = [f"{how} [{task}]" for how, task in self.ended.values() if how != "goal"]
+        total = len(self.ended)
+        assert total >= runs, f"only {total} tasks ran ({self.invalid} invalid); the fuzzer needs {runs}"
+        reached = total - len(failed)
+        assert reached >= share * total, (
+            f"{reached}/{total} valid tasks reached their goal, below {share:.0%}; not reached:\n"
+            + "\n".join(failed)
+        )
 
 
 @settings(
@@ -210,12 +251,16 @@ def tasks(draw: st.DrawFn) -> Any:
     }  # fmt: skip
 
 
-@settings(
-    max_examples=settings().max_examples * 2, suppress_health_check=[HealthCheck.function_scoped_fixture]
-)
-@given(doc=tasks())
-def test_tasks_from_the_readme_run_to_a_true_end(tmp_path: Path, doc: Any) -> None:
-    _judge(_write(tmp_path, doc))
+def test_tasks_from_the_readme_run_to_a_true_end(tmp_path: Path) -> None:
+    tally = Tally()
+
+    @settings(max_examples=settings().max_examples * 2)
+    @given(doc=tasks())
+    def one(doc: Any) -> None:
+        tally.add(doc, _judge(_write(tmp_path, doc)))
+
+    one()
+    tally.require(INSTANT_SHARE, runs=settings().max_examples * 2 // 5)
 
 
 def _judge_poses(sc: Any, summary: dict[str, Any]) -> None:
@@ -245,15 +290,19 @@ def _judge_poses(sc: Any, summary: dict[str, Any]) -> None:
             )
 
 
-@settings(
-    max_examples=20,
-    deadline=None,
-    derandomize=True,
-    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.filter_too_much],
-)
-@given(doc=tasks())
-def test_tasks_from_the_readme_in_the_simulator_end_true(tmp_path: Path, doc: Any) -> None:
-    _judge(_write(tmp_path, doc), kind="sim", max_ticks=900)
+@pytest.mark.sim
+def test_tasks_from_the_readme_in_the_simulator_end_true(tmp_path: Path) -> None:
+    tally = Tally()
+
+    @settings(
+        max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.filter_too_much]
+    )
+    @given(doc=tasks())
+    def one(doc: Any) -> None:
+        tally.add(doc, _judge(_write(tmp_path, doc), kind="sim", max_ticks=900))
+
+    one()
+    tally.require(SIM_SHARE, runs=8)
 
 
 def _case1(**world: Any) -> dict[str, Any]:
