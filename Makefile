@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench clean
+.PHONY: run test test-fast lint bench figures clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -15,8 +15,13 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/rbt run scenarios/case2.json --snapshots out/snapshots
 
+# The whole suite, what CI runs: on two processes (pytest-xdist; every test is safe in parallel).
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2
+
+# No physics, no browser, nothing slow (marked in pyproject.toml [tool.pytest.ini_options]).
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -n 2 -m "not sim and not browser and not slow"
 
 # ruff (lint, format), mypy --strict, and the import layers of pyproject.toml [tool.importlinter].
 lint: $(STAMP)

@@ -129,6 +129,7 @@ def test_usage_errors_exit_2(args: list[str], message: str) -> None:
 # -- the JSON document -------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_tiny_bench_json_shape() -> None:
     doc = bench_json("case1", "case2", "--repeat", "3")
     assert set(doc) == {"format_version", "machine", "results"}
@@ -159,6 +160,7 @@ def test_tiny_bench_json_shape() -> None:
     assert "vs_bt" not in rows[("BT", 2, 3)]
 
 
+@pytest.mark.slow
 def test_sweep_reports_where_the_bt_stops() -> None:
     doc = bench_json("case2", "--boxes", "4", "8", "--repeat", "1")
     rows = by_key(doc)
@@ -177,6 +179,7 @@ def test_case1_is_swept_up_to_its_limit() -> None:
     assert all("case 1 is swept up to" in r["skipped"] for r in doc["results"])
 
 
+@pytest.mark.slow
 def test_seeds_run_in_worker_processes_and_come_back_as_data() -> None:
     doc = bench_json("case2", "--repeat", "1", "--seeds", "2", "--jobs", "2")
     for r in doc["results"]:
@@ -187,6 +190,7 @@ def test_seeds_run_in_worker_processes_and_come_back_as_data() -> None:
 # -- the table and the plot --------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_table_shows_ours_beside_the_papers() -> None:
     result = invoke("case2", "--repeat", "3")
     assert result.exit_code == 0, result.output
@@ -195,6 +199,7 @@ def test_table_shows_ours_beside_the_papers() -> None:
     assert "RBT/BT case 2, 3 boxes: execution time" in out and "(paper 0.62)" in out
 
 
+@pytest.mark.slow
 def test_plot_writes_a_png(tmp_path: Path) -> None:
     pytest.importorskip("matplotlib")
     target = tmp_path / "scaling.png"
@@ -223,6 +228,7 @@ def test_sim_mode_reports_success_and_sim_time() -> None:
         assert r["ticks"] > 100  # the arm takes many ticks; only their compute time is summed
 
 
+@pytest.mark.slow
 def test_the_overhead_benchmark_measures_the_shipped_rbt() -> None:
     from rbt_cli.bench.overhead import measure
 

@@ -21,6 +21,7 @@ def _rbt(*args: str, **kw: object) -> subprocess.CompletedProcess[str]:
     )  # type: ignore[call-overload, no-any-return]
 
 
+@pytest.mark.slow
 def test_a_name_too_long_for_the_system_is_an_error_not_a_bug() -> None:
     name = "a" * 300
     r = _rbt("validate", name)
@@ -29,6 +30,7 @@ def test_a_name_too_long_for_the_system_is_an_error_not_a_bug() -> None:
     assert len(r.stderr.strip()) < 300
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
 def test_a_full_disk_on_stdout_is_said() -> None:
     with open("/dev/full", "w") as full:
@@ -40,6 +42,7 @@ def test_a_full_disk_on_stdout_is_said() -> None:
     assert r.stderr.strip() == "error: cannot write the output: No space left on device"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args", ["run {case1} -m instant", "--version", "scenarios"])
 def test_a_closed_stdout_is_an_error_not_a_silent_success(args: str) -> None:
     r = subprocess.run(
@@ -52,6 +55,7 @@ def test_a_closed_stdout_is_an_error_not_a_silent_success(args: str) -> None:
     )
 
 
+@pytest.mark.slow
 def test_a_fifo_is_named_for_what_it_is(tmp_path: Path) -> None:
     fifo = tmp_path / "ff"
     os.mkfifo(fifo)
@@ -62,12 +66,14 @@ def test_a_fifo_is_named_for_what_it_is(tmp_path: Path) -> None:
     )
 
 
+@pytest.mark.slow
 def test_a_bench_that_measures_nothing_fails() -> None:
     r = _rbt("bench", "case1", "--boxes", "100000")
     assert r.returncode == 1
     assert "Not run:" in r.stdout and "RBT case 1, 100000 boxes" in r.stdout
 
 
+@pytest.mark.slow
 def test_no_output_option_writes_over_an_input(tmp_path: Path) -> None:
     import shutil
 
@@ -92,6 +98,7 @@ def test_no_output_option_writes_over_an_input(tmp_path: Path) -> None:
     assert trace.read_text().startswith('{"record":"header"')
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
 @pytest.mark.parametrize("args", [["--version"], ["--help"], ["run", "--help"]])
 def test_typer_s_own_output_on_a_full_disk_is_said_not_a_traceback(args: list[str]) -> None:
@@ -150,6 +157,7 @@ def test_ctrl_c_while_importing_the_cli_is_said_and_130(
     assert e.value.code == 130 and capsys.readouterr().err == "interrupted\n"
 
 
+@pytest.mark.slow
 def test_outputs_that_cannot_be_written_are_refused_before_the_run_and_leave_nothing(tmp_path: Path) -> None:
     cases = {
         ("--snapshots", "snaps/deep"): (
@@ -173,6 +181,7 @@ def test_outputs_that_cannot_be_written_are_refused_before_the_run_and_leave_not
         assert os.listdir(tmp_path) == []  # no folder made for a refused run, no trace begun
 
 
+@pytest.mark.slow
 def test_a_snapshots_folder_that_is_a_file_is_said_so(tmp_path: Path) -> None:
     (tmp_path / "taken").write_text("mine")
     r = _rbt("run", CASE1, "--snapshots", str(tmp_path / "taken"))
@@ -183,6 +192,7 @@ def test_a_snapshots_folder_that_is_a_file_is_said_so(tmp_path: Path) -> None:
     assert (tmp_path / "taken").read_text() == "mine"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("sig", "code", "said"), [("SIGTERM", 143, "by SIGTERM"), ("SIGHUP", 129, "by SIGHUP")]
 )
@@ -207,6 +217,7 @@ def test_sigterm_outside_a_run_s_ticks_ends_the_command_as_ctrl_c_does(
     )
 
 
+@pytest.mark.slow
 def test_inputs_that_are_fifos_and_outputs_that_are_folders_are_refused_at_once(tmp_path: Path) -> None:
     fifo = tmp_path / "ff"
     os.mkfifo(fifo)
@@ -247,6 +258,7 @@ def test_inputs_that_are_fifos_and_outputs_that_are_folders_are_refused_at_once(
     assert sorted(os.listdir(tmp_path)) == ["d.gif", "ff", "p.png"]  # no results file begun
 
 
+@pytest.mark.slow
 def test_a_report_is_never_written_over_the_run_s_scenario_or_ltm(tmp_path: Path) -> None:
     import shutil
 

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # each starts rbt in another process: seconds (make test-fast leaves them out)
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -21,6 +23,7 @@ def _rbt(
     return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env, timeout=300)
 
 
+@pytest.mark.sim
 @pytest.mark.skipif(
     shutil.which("xvfb-run") is None, reason="xvfb-run is not installed (apt-get install xvfb)"
 )

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # each starts rbt in another process: seconds (make test-fast leaves them out)
+
 ROOT = Path(__file__).resolve().parents[2]
 CASE1 = str(ROOT / "scenarios/case1.json")
 PLUGIN = "def register(registry):\n    pass\n"

@@ -60,6 +60,7 @@ def test_a_missing_plugin_is_a_clear_error() -> None:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("sig", "code", "said"),
     [(signal.SIGINT, 130, "interrupted after tick "),
@@ -105,6 +106,7 @@ def test_a_signal_halts_flushes_and_exits_128_plus_its_number(
     assert out.strip().splitlines()[-1].startswith(f"interrupted: {said}")
 
 
+@pytest.mark.slow
 def test_a_reader_that_leaves_is_not_a_failed_task() -> None:
     """`rbt run ... | head -1`: 141 (128 + SIGPIPE), quietly; rich's own answer would be exit 1."""
     proc = subprocess.Popen(
@@ -196,6 +198,7 @@ def _start(tmp_path: Path, source: str, default_signals: Any) -> tuple[subproces
     return proc, plugin, trace
 
 
+@pytest.mark.slow
 def test_a_second_ctrl_c_stops_a_plugin_leaf_that_does_not_return(
     tmp_path: Path, default_signals: Any
 ) -> None:
@@ -218,6 +221,7 @@ def test_a_second_ctrl_c_stops_a_plugin_leaf_that_does_not_return(
     assert (last["record"], last["outcome"]) == ("summary", "interrupted")
 
 
+@pytest.mark.slow
 def test_a_plugin_fault_while_stopping_is_noted_and_the_signal_still_decides(
     tmp_path: Path, default_signals: Any
 ) -> None:
@@ -293,6 +297,7 @@ def test_plugin_output_never_corrupts_a_json_document(tmp_path: Path, command: s
     assert "hello from import\nhello from register\n" in result.stderr
 
 
+@pytest.mark.slow
 def test_a_plugin_that_replaces_or_closes_stdout_does_not_silence_rbt(tmp_path: Path) -> None:
     swap = tmp_path / "swap.py"
     swap.write_text("import io, sys\nsys.stdout = io.StringIO()\n\ndef register(registry):\n    pass\n")

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+import pytest
 from jsonschema import Draft202012Validator
 from typer.testing import CliRunner
 
@@ -48,6 +49,7 @@ def check_summary(run: dict[str, Any], doc: dict[str, Any]) -> None:
     assert set(doc) <= set(run["properties"]), "a summary field the run schema does not describe"
 
 
+@pytest.mark.sim
 def test_real_run_summaries_satisfy_the_run_schema() -> None:
     run = schema("run")
     assert run["properties"]["outcome"]["enum"] == [o.value for o in Outcome]

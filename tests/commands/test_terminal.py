@@ -145,6 +145,7 @@ VARIANTS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_instant_run_is_clean_in_a_pty(variant: str) -> None:
     events = check_clean(["run", "scenarios/case1.json", "-m", "instant"], base_env(**VARIANTS[variant]))

@@ -169,6 +169,7 @@ def test_the_papers_listing_as_printed(tmp_path: Path) -> None:
     assert "wrap the node objects in [ ]" in first
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "args",
     [
@@ -248,6 +249,7 @@ def _imported_after(args: list[str]) -> list[str]:
     return list(json.loads(out.stdout.strip().splitlines()[-1].replace("'", '"')))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args", [["validate", "ltm/"], ["--help"], ["schema"]])
 def test_validate_and_help_do_not_import_pybullet(args: list[str]) -> None:
     assert _imported_after(args) == []

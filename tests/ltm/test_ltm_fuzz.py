@@ -14,12 +14,15 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from rbt_cli.errors import LtmError, Problem
 from rbt_cli.ltm.loader import MAX_DEPTH, LtmReport, build_index, load_ltm
 from rbt_cli.ltm.model import LtmIndex, NodeRef
+
+pytestmark = pytest.mark.slow  # full-count fuzzing: seconds each (make test-fast leaves them out)
 
 SHIPPED = Path(__file__).resolve().parents[2] / "ltm"
 SEEDS = [(p.name, p.read_bytes()) for p in sorted(SHIPPED.glob("*.json"))]

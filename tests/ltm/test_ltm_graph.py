@@ -141,11 +141,13 @@ def test_depth_is_checked_from_every_root(ltm: Ltm) -> None:
     ]
 
 
+@pytest.mark.slow
 def test_a_chain_of_10000_nodes_does_not_recurse(ltm: Ltm) -> None:
     rows = ltm.errors(chain(10_000))
     assert [r[3].split(":")[0] for r in rows] == ["task 't_root' is 10000 levels deep, over the limit of 256"]
 
 
+@pytest.mark.slow
 def test_a_10000_node_cycle_does_not_recurse(ltm: Ltm) -> None:
     files = chain(10_000)
     files["part00.json"][-1]["children"] = ["t_root"]
@@ -211,6 +213,7 @@ def generated(count: int) -> dict[str, list[dict[str, Any]]]:
     return {f"f{i:02}.json": nodes[i * per : (i + 1) * per] for i in range(20)}
 
 
+@pytest.mark.slow
 def test_a_generated_10000_node_ltm_validates(ltm: Ltm, tmp_path: Path) -> None:
     files = generated(10_000)
     folder = tmp_path / "big"
@@ -223,6 +226,7 @@ def test_a_generated_10000_node_ltm_validates(ltm: Ltm, tmp_path: Path) -> None:
     assert report.index is not None and len(report.index.nodes) == 10_000
 
 
+@pytest.mark.slow
 def test_many_dangling_references_in_a_big_ltm_stay_cheap(ltm: Ltm) -> None:
     nodes = [n("t_root", *[f"missing_{i}" for i in range(2000)])] + [
         n(f"have_{i}", "A(x)") for i in range(2000)

@@ -75,6 +75,7 @@ NAMES = st.text(
 )
 
 
+@pytest.mark.slow
 @settings(max_examples=600, deadline=None)
 @given(NAMES)
 def test_schema_name_pattern_agrees_with_the_name_rules(name: str) -> None:
@@ -104,6 +105,7 @@ nodes = st.dictionaries(
 )
 
 
+@pytest.mark.slow
 @settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(nodes)
 def test_fast_path_never_accepts_what_the_schema_rejects(node: dict[str, Any]) -> None:

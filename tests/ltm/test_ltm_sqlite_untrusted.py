@@ -44,6 +44,7 @@ def recreate(table: str, columns: str, select: str) -> str:
             f"INSERT INTO {table} SELECT {select} FROM old; DROP TABLE old")  # fmt: skip
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("sql", "said"),
     [

@@ -58,6 +58,7 @@ node_refs = st.builds(
 actions = st.builds(ActionRef, st.text(min_size=1, max_size=12).filter(lambda s: s.strip() != ""))
 
 
+@pytest.mark.slow
 @settings(max_examples=400, deadline=None)
 @given(st.one_of(node_refs, actions))
 def test_format_child_round_trips(ref: NodeRef | ActionRef) -> None:

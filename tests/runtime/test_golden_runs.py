@@ -29,7 +29,11 @@ GOLDEN = ROOT / "tests" / "golden"
 #: Summary fields that are wall-clock measurements: everything else must match exactly.
 TIMING = {"tick_time_ms", "tick_ms", "instantiation_ms", "wall_time_s", "physics_time_s", "step_time_s",
           "realtime_factor", "world_time_s"}  # fmt: skip
-RUNS = [(s, m) for s in ("case1", "case2", "disturbance", "knocked-off") for m in ("instant", "sim")]
+RUNS = [
+    pytest.param(s, m, marks=[pytest.mark.sim] if m == "sim" else [])
+    for s in ("case1", "case2", "disturbance", "knocked-off")
+    for m in ("instant", "sim")
+]
 
 
 def _record(name: str, mode: str, tmp: Path, statuses: bool) -> dict[str, Any]:
@@ -60,7 +64,7 @@ def _record(name: str, mode: str, tmp: Path, statuses: bool) -> dict[str, Any]:
     }
 
 
-@pytest.mark.parametrize(("name", "mode"), RUNS, ids=[f"{s}-{m}" for s, m in RUNS])
+@pytest.mark.parametrize(("name", "mode"), RUNS, ids=[f"{p.values[0]}-{p.values[1]}" for p in RUNS])
 def test_shipped_scenario_runs_as_recorded(
     name: str, mode: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

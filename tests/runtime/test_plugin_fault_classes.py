@@ -139,6 +139,7 @@ def _kinds(hook: str) -> list[str]:
     return KINDS if hook in ("update", "check") else ["sysexit0", "custom"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("hook", "kind"), [(h, k) for h in LEAF_HOOKS for k in _kinds(h)], ids=lambda v: str(v)
 )
@@ -175,6 +176,7 @@ def test_a_build_time_fault_is_a_located_problem(tmp_path: Path, hook: str, kind
     assert result.stdout.splitlines()[-1] == f"{scenario}: 3 errors"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", KINDS)
 @pytest.mark.parametrize("where", ["import", "register"])
 def test_a_load_time_fault_names_the_plugin_in_every_command(tmp_path: Path, where: str, kind: str) -> None:

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # each starts rbt in another process: seconds (make test-fast leaves them out)
+
 ROOT = Path(__file__).resolve().parents[2]
 RAIL = ROOT / "tests" / "plugins" / "rail_world.py"
 CASE1 = ROOT / "scenarios" / "case1.json"
@@ -177,6 +179,7 @@ ODD_RAIL = f"""
 import importlib.util
 from dataclasses import replace as copy
 from rbt_cli.plugin import Observation
+
 spec = importlib.util.spec_from_file_location("rail_world_base", {str(RAIL)!r})
 rail = importlib.util.module_from_spec(spec); spec.loader.exec_module(rail)
 

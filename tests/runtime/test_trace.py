@@ -131,6 +131,7 @@ def test_format_1_traces_still_read(tmp_path: Path) -> None:
     assert record["format_version"] == 1 and record["statuses"]["0.1"] == "FAILURE"
 
 
+@pytest.mark.sim
 def test_sim_trace_lines_are_valid_with_world_state_and_skill_events(tmp_path: Path) -> None:
     pytest.importorskip("pybullet")
     lines = _run(tmp_path, "sim")
@@ -174,6 +175,7 @@ def test_a_budget_stop_ends_with_the_summary(tmp_path: Path) -> None:
     assert lines[-1]["outcome"] == "budget" and lines[-1]["ticks"] == 3 == len(lines) - 2
 
 
+@pytest.mark.slow
 def test_ctrl_c_leaves_whole_lines_and_a_summary(tmp_path: Path, default_signals: Any) -> None:
     trace = tmp_path / "t.jsonl"
     cmd = [sys.executable, "-m", "rbt_cli", "run", str(ROOT / "scenarios/case1.json"), "-m", "instant",
@@ -197,6 +199,7 @@ def test_ctrl_c_leaves_whole_lines_and_a_summary(tmp_path: Path, default_signals
     assert lines[-1]["ticks"] in (len(lines) - 2, len(lines) - 3)
 
 
+@pytest.mark.slow
 def test_a_trace_alone_draws_the_same_tree_as_the_ltm_and_scenario(tmp_path: Path) -> None:
     from typer.testing import CliRunner
 
@@ -403,6 +406,7 @@ def good_lines(tmp_path_factory: pytest.TempPathFactory) -> list[str]:
     return trace.read_text(encoding="utf-8").splitlines()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", list(WRITER_NEVER_MAKES))
 def test_a_line_the_writer_never_makes_is_one_located_error_in_every_reader(
     good_lines: list[str], tmp_path: Path, case: str
@@ -439,6 +443,7 @@ def test_a_summary_the_writer_never_makes_is_a_located_error(good_lines: list[st
         assert (result.exit_code, result.stderr) == (1, f"error: {trace}: line {last}: {said}\n")
 
 
+@pytest.mark.slow
 def test_the_schema_holds_what_the_writer_writes_of_objects_not_yet_in_the_scene(tmp_path: Path) -> None:
     """bins.json spawns an object later: until then the trace says ``"present": false``, which the
     schema did not allow."""

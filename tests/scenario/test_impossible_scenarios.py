@@ -11,6 +11,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import pytest
+
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.scenario import ScenarioReport, check_scenario
 from rbt_cli.tabletop.reach import reach_problem, reachable
@@ -365,6 +367,7 @@ def test_a_task_that_is_no_scenario_task_says_what_a_task_must_be(tmp_path: Path
 # -- 15: many objects --------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_many_overlapping_objects_give_one_line_each_quickly(tmp_path: Path) -> None:
     objects = [{"name": f"o{i}", "position": [0.4 + 0.0001 * i, 0.1]} for i in range(5000)]
     path = write(tmp_path, objects, [sort("sort o0", "o0")], world={})

@@ -177,6 +177,7 @@ class Tally:
         )
 
 
+@pytest.mark.slow
 @settings(
     max_examples=settings().max_examples * 3, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
@@ -251,6 +252,7 @@ def tasks(draw: st.DrawFn) -> Any:
     }  # fmt: skip
 
 
+@pytest.mark.slow
 def test_tasks_from_the_readme_run_to_a_true_end(tmp_path: Path) -> None:
     tally = Tally()
 
@@ -344,6 +346,7 @@ def _corpus_doc(name: str, doc: Any) -> Any:
     return doc
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "doc", "said"), CORPUS, ids=[c[0] for c in CORPUS])
 def test_the_seeded_corpus_gives_located_errors(tmp_path: Path, name: str, doc: Any, said: str) -> None:
     path = _write(tmp_path, _corpus_doc(name, doc))

@@ -6,6 +6,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 from rbt_cli.sim.kind import check, default_config
 from rbt_cli.tabletop.config import ContainerConfig, TabletopObject
 from rbt_cli.tabletop.reach import reach_problem
@@ -106,6 +108,7 @@ def test_the_simulator_ticks_only_at_the_rates_its_skills_are_measured_at(tmp_pa
     assert check_scenario(path, builtin_registry(), kind="instant").errors == []
 
 
+@pytest.mark.slow
 def test_the_kind_does_not_import_pybullet() -> None:
     code = "import sys, rbt_cli.sim.kind; rbt_cli.sim.kind.check(rbt_cli.sim.kind.default_config()); "
     code += "print('pybullet' in sys.modules)"

@@ -86,6 +86,7 @@ def test_default_scene_is_reachable_and_separated() -> None:
     assert all(math.dist(a, b) >= 0.1 - 1e-9 for i, a in enumerate(targets) for b in targets[i + 1 :])
 
 
+@pytest.mark.slow
 def test_tabletop_package_and_sim_kind_do_not_import_pybullet() -> None:
     code = (
         "import sys, rbt_cli.tabletop.layout, rbt_cli.tabletop.reach, rbt_cli.tabletop.instant, "

@@ -14,6 +14,7 @@ from rbt_cli.tabletop.layout import DEFAULT_OBJECTS
 from rbt_cli.tabletop.vocabulary import COLORS
 from rbt_cli.worlds.base import Disturbance
 
+pytestmark = pytest.mark.sim
 LATE = TabletopObject("late", (0.45, 0.3, 0.025), present=False, color=COLORS["red"])
 
 

@@ -16,6 +16,7 @@ from rbt_cli.scenario import Scenario, load_scenario
 from rbt_cli.tabletop import geometry
 from rbt_cli.worlds.base import WorldConfig
 
+pytestmark = pytest.mark.sim
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 

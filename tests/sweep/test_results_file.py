@@ -76,6 +76,7 @@ def redefine(columns: str) -> str:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("sql", "said"),
     [
@@ -283,6 +284,7 @@ def changed(then: str, now: str) -> str:
     return f"changed since the results were started (sha256 {then}… then, {now}… now)"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("change", ["ltm", "ltm file added", "sqlite ltm", "plugin", "scenario", "max ticks"])
 def test_a_resume_after_an_input_changed_is_refused_naming_what_changed(
     inputs: dict[str, Path], change: str
@@ -424,6 +426,7 @@ def test_the_local_executor_takes_tasks_one_by_one_a_few_ahead(jobs: int) -> Non
     assert len(taken) <= 6 + jobs * executors.LOCAL_AHEAD
 
 
+@pytest.mark.slow
 def test_the_dask_executor_keeps_a_bounded_number_of_tasks_submitted(monkeypatch: pytest.MonkeyPatch) -> None:
     distributed = pytest.importorskip("distributed")
     monkeypatch.setattr(executors, "DASK_AHEAD", 4)

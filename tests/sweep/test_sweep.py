@@ -62,6 +62,7 @@ def test_wilson_interval_and_seed_ranges() -> None:
             parse_seeds(bad)
 
 
+@pytest.mark.slow
 def test_a_row_is_what_rbt_run_with_that_seed_gives(tmp_path: Path) -> None:
     out = tmp_path / "r.sqlite"
     result = sweep(CASE2, "-m", "instant", "--seeds", "0:4", "--out", str(out), "-f", "json")
@@ -124,6 +125,7 @@ def test_a_results_file_of_another_sweep_is_refused(tmp_path: Path) -> None:
     )
 
 
+@pytest.mark.slow
 def test_ctrl_c_keeps_every_finished_run_and_resume_finishes_the_sweep(
     tmp_path: Path, default_signals: Any
 ) -> None:
@@ -151,6 +153,7 @@ def test_ctrl_c_keeps_every_finished_run_and_resume_finishes_the_sweep(
     assert [r["seed"] for r in rows(out)] == list(range(40))  # none lost, none twice
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
 def test_sigterm_and_sighup_stop_a_parallel_sweep_as_ctrl_c_does_and_leave_no_worker(
     tmp_path: Path, default_signals: Any, sig: signal.Signals, code: int
@@ -177,6 +180,7 @@ def test_sigterm_and_sighup_stop_a_parallel_sweep_as_ctrl_c_does_and_leave_no_wo
         assert left == []  # its workers ended with it
 
 
+@pytest.mark.slow
 def test_a_killed_local_worker_loses_no_run(tmp_path: Path) -> None:
     job = SweepJob(CASE2, "instant", (SLOW,), (), 8)
     killed: list[int] = []
@@ -201,6 +205,7 @@ def cluster() -> Any:
         yield c
 
 
+@pytest.mark.slow
 def test_the_local_clusters_workers_log_only_what_is_critical(cluster: Any) -> None:
     """A worker whose heartbeat meets a scheduler a stop already closed logs an ERROR with a traceback:
     on rbt's stderr after its own "interrupted" line (seen in CI)."""
@@ -216,6 +221,7 @@ def test_the_local_clusters_workers_log_only_what_is_critical(cluster: Any) -> N
     assert "DASK_LOGGING__DISTRIBUTED" not in os.environ  # the parent's environment is left as it was
 
 
+@pytest.mark.slow
 def test_dask_runs_the_same_rows_as_the_local_executor(tmp_path: Path, cluster: Any) -> None:
     local, dask = tmp_path / "local.sqlite", tmp_path / "dask.sqlite"
     assert sweep(CASE2, "-m", "instant", "--seeds", "6", "--out", str(local)).exit_code == 0
@@ -231,6 +237,7 @@ def test_dask_runs_the_same_rows_as_the_local_executor(tmp_path: Path, cluster: 
     assert [strip(r) for r in rows(dask)] == [strip(r) for r in rows(local)]
 
 
+@pytest.mark.slow
 def test_a_killed_dask_worker_loses_no_run_and_duplicates_none(tmp_path: Path, cluster: Any) -> None:
     job = SweepJob(CASE2, "instant", (SLOW,), (), 8)
     killed: list[int] = []
@@ -275,6 +282,7 @@ def test_a_worker_loads_the_ltm_once_for_all_its_seeds(
     assert doc["runs"] == 5 and len(calls) == 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("when", ["while the cluster starts", "while runs are under way"])
 def test_sigterm_stops_a_dask_sweep_with_rbts_message_only_and_leaves_no_process(
     tmp_path: Path, default_signals: Any, when: str

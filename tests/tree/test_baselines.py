@@ -150,11 +150,13 @@ def test_case2_with_n_objects_has_n_factorial_stumps(n: int, expected: int) -> N
     assert built_count(index_for(n, 2), "bt_case2_root") == (expected, expected)
 
 
+@pytest.mark.slow
 def test_case2_with_six_objects_builds_34567_nodes() -> None:
     index = index_for(6, 2)
     assert built_count(index, "bt_case2_root") == (34_567, 34_567)
 
 
+@pytest.mark.slow
 def test_case2_stops_at_the_node_limit() -> None:
     from rbt_cli.bench import bench_index
 

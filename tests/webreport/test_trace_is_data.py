@@ -176,6 +176,7 @@ CASES: dict[str, tuple[str, Setup, str]] = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", list(CASES))
 def test_a_header_path_the_report_may_not_read_is_one_warning(good: Path, tmp_path: Path, case: str) -> None:
     key, setup, said = CASES[case]
@@ -239,6 +240,7 @@ def test_snapshots_of_a_header_folder_that_lead_out_of_it_are_left_out(good: Pat
     assert frames["labels"] == ["initial.png: initial scene"]
 
 
+@pytest.mark.slow
 def test_a_fifo_in_a_snapshots_folder_given_on_the_command_line_is_not_waited_on(
     good: Path, tmp_path: Path
 ) -> None:
@@ -258,6 +260,7 @@ def _rbt(*args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("named", ["fifo", "/dev/zero", "folder"])
 def test_the_header_scenario_is_never_opened(good: Path, tmp_path: Path, named: str) -> None:
     """/dev/zero was read without end, a FIFO waited on forever: the scenario a header names is only
@@ -271,6 +274,7 @@ def test_the_header_scenario_is_never_opened(good: Path, tmp_path: Path, named: 
     assert result.stderr == ""
 
 
+@pytest.mark.slow
 def test_the_run_s_files_are_kept_off_the_output_without_opening_what_the_header_names(
     good: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -318,6 +322,7 @@ def test_the_report_is_not_written_over_the_scenario_the_header_names(good: Path
     assert scenario.read_text() == "a scenario"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["fifo", "device", "symlink to a device"])
 def test_a_video_on_the_command_line_that_is_not_a_file_is_refused_unread(
     good: Path, tmp_path: Path, kind: str
@@ -347,6 +352,7 @@ def test_a_trace_over_the_bound_is_refused_unread(tmp_path: Path) -> None:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["fifo", "/dev/zero", "folder"])
 def test_show_refuses_a_trace_that_is_not_a_file_unread(tmp_path: Path, kind: str) -> None:
     trace = {"fifo": tmp_path / "t.jsonl", "/dev/zero": Path("/dev/zero"), "folder": tmp_path}[kind]
@@ -362,6 +368,7 @@ def test_show_refuses_a_trace_that_is_not_a_file_unread(tmp_path: Path, kind: st
     assert result.stderr == f"error: {trace}: {said}\n"
 
 
+@pytest.mark.slow
 def test_a_gif_claiming_a_frame_of_a_hundred_million_pixels_is_refused_not_decoded(
     good: Path, tmp_path: Path
 ) -> None:

@@ -23,6 +23,7 @@ from rbt_cli.cli import app
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = os.environ.get("RBT_CHROMIUM", "/usr/bin/chromium")
 runner = CliRunner()
+pytestmark = pytest.mark.browser  # `make test-fast` leaves these out
 
 
 @pytest.fixture(scope="module")

@@ -321,6 +321,7 @@ CASES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", list(CASES))
 def test_a_bad_trace_is_one_line_and_exit_1(tmp_path: Path, case: str) -> None:
     make, message = CASES[case]

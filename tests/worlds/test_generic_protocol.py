@@ -49,6 +49,7 @@ def _run(scenario: Path, plugin: Path) -> tuple[int, str]:
     return result.exit_code, result.output
 
 
+@pytest.mark.slow
 def test_the_generic_layers_load_nothing_of_the_tabletop_or_the_simulator() -> None:
     code = (
         "import sys, rbt_cli.tree.rbt, rbt_cli.tree.builtins, rbt_cli.runtime.loop, rbt_cli.registry, "
