@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import statistics
 import time
 from collections.abc import Callable
@@ -21,6 +20,7 @@ from py_trees.behaviours import Failure, Running, Success
 from py_trees.common import ParallelPolicy, Status
 from py_trees.composites import Parallel, Selector, Sequence
 
+from rbt_cli import provenance
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.data import shipped
 from rbt_cli.scenario import build_rbt, load_scenario
@@ -28,6 +28,9 @@ from rbt_cli.tabletop.instant import InstantWorld
 from rbt_cli.tree.leaves import LeanBehaviour
 from rbt_cli.tree.slot import LoadSubtree
 from rbt_cli.worlds.base import RUNNING
+
+#: the version of the JSON document this benchmark prints (bench/overhead.json)
+FORMAT_VERSION = 1
 
 
 def median_ns(f: Callable[[], object], n: int) -> float:
@@ -132,12 +135,7 @@ def measure(n: int) -> dict[str, Any]:
     results["rbt_over_plain"] = results["rbt_tick_ns"] / results["plain_py_trees_tick_ns"]
     results["rbt_over_static_lean"] = results["rbt_tick_ns"] / results["static_lean_leaves_tick_ns"]
     results["reconfiguration_over_rbt_tick"] = results["reconfiguration_ns"] / results["rbt_tick_ns"]
-    results["machine"] = {
-        "python": platform.python_version(),
-        "py_trees": py_trees.version.__version__,
-        "processor": platform.processor() or platform.machine(),
-    }
-    return results
+    return {**provenance.header(FORMAT_VERSION), **results}
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -3,14 +3,12 @@ beside ours, and the machine it ran on."""
 
 from __future__ import annotations
 
-import os
-import platform
 import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
 from typing import Any
 
+from rbt_cli import provenance
 from rbt_cli.bench.scenes import PAPER_BOXES, Method
 from rbt_cli.tree.baselines import Case
 
@@ -112,7 +110,8 @@ class BenchReport:
     rows: list[Row]
 
     def as_dict(self) -> dict[str, Any]:
-        """``{"format_version": 1, "machine": {...}, "results": [...]}``: the ``--format json`` document.
+        """``{"format_version": 1, "date", "commit", "dirty", "machine": {...}, "results": [...]}``: the
+        ``--format json`` document (:func:`rbt_cli.provenance.header`).
         An RBT result with a measured BT beside it also carries ``vs_bt``: the RBT/BT time and per-tick
         ratios."""
         ratios = {(x["case"], x["boxes"]): x for x in self.ratios()}
@@ -123,7 +122,7 @@ class BenchReport:
             if x is not None:
                 d["vs_bt"] = {k: x[k] for k in ("time_ratio", "tick_ratio", "paper_time_ratio")}
             results.append(d)
-        return {"format_version": FORMAT_VERSION, "machine": self.machine, "results": results}
+        return {**provenance.header(FORMAT_VERSION), "machine": self.machine, "results": results}
 
     def find(self, method: Method, case: Case, boxes: int) -> Row | None:
         return next((r for r in self.rows if (r.method, r.case, r.boxes) == (method, case, boxes)), None)
@@ -154,32 +153,8 @@ class BenchReport:
 
 
 def machine_info() -> dict[str, Any]:
-    """What the numbers were measured on."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    from rbt_cli import __version__
-
-    def pkg(name: str) -> str | None:
-        try:
-            return version(name)
-        except PackageNotFoundError:
-            return None
-
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            cpu = next((ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name")), cpu)
-    except OSError:
-        pass
+    """What the numbers were measured on, and how they were timed."""
     return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "implementation": platform.python_implementation(),
-        "py_trees": pkg("py_trees"),
-        "pybullet": pkg("pybullet"),
-        "platform": platform.platform(),
-        "rbt": __version__,
+        **provenance.machine_info(),
         "timer": "time.perf_counter_ns around each tree tick (sensing and physics excluded)",
-        "date": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
     }

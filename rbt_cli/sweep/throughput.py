@@ -11,18 +11,20 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import statistics
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
+from rbt_cli import provenance
 from rbt_cli.data import shipped
 from rbt_cli.sweep.executors import ExecutorName, local_cluster
 from rbt_cli.sweep.job import SweepJob, run_seed
 from rbt_cli.sweep.run import SweepOptions, run_sweep
+
+#: the version of the JSON document this benchmark prints (bench/sweep.json)
+FORMAT_VERSION = 1
 
 
 def _timed_sweep(
@@ -72,12 +74,7 @@ def measure(seeds: int = 40, scaling: int = 200) -> dict[str, Any]:
             "two_workers_s": round(t2, 2),
             "efficiency": round(t1 / (2 * t2), 3),
         }
-    out["machine"] = {
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "cpu": platform.processor(),
-    }
-    return out
+    return {**provenance.header(FORMAT_VERSION), **out}
 
 
 def main(argv: list[str] | None = None) -> None:
