@@ -39,5 +39,16 @@ bench: $(STAMP)
 	$(BIN)/python -m rbt_cli.bench.overhead > bench/overhead.json
 	$(BIN)/python -m rbt_cli.sweep.throughput > bench/sweep.json
 
+# The README's other measured figures (rbt_cli/bench/figures.py): the four tasks over 100 seeds, the
+# placement error, the physics and tick rates, validating many objects, rbt report and its page in
+# Chromium. About 15 minutes on 2 cores.
+figures: $(STAMP)
+	@mkdir -p bench
+	$(BIN)/python -m rbt_cli.bench.figures tasks > bench/tasks.json
+	$(BIN)/python -m rbt_cli.bench.figures placement > bench/placement.json
+	$(BIN)/python -m rbt_cli.bench.figures rates > bench/rates.json
+	$(BIN)/python -m rbt_cli.bench.figures validate > bench/validate.json
+	$(BIN)/python -m rbt_cli.bench.figures report > bench/report.json
+
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache
