@@ -17,7 +17,9 @@ _SOURCE = Path(__file__).resolve().parents[1]
 
 
 def header(format_version: int) -> dict[str, Any]:
-    """``{"format_version", "date" (UTC, ISO 8601), "commit" (or None), "dirty", "machine"}``."""
+    """``{"format_version", "date" (UTC, ISO 8601), "commit" (or None), "dirty", "machine",
+    "load_average"}``: the load average (1, 5 and 15 minutes) when the figures were written says how
+    busy the machine was while they were measured."""
     commit, dirty = source_commit()
     return {
         "format_version": format_version,
@@ -25,6 +27,7 @@ def header(format_version: int) -> dict[str, Any]:
         "commit": commit,
         "dirty": dirty,
         "machine": machine_info(),
+        "load_average": [round(x, 2) for x in os.getloadavg()] if hasattr(os, "getloadavg") else None,
     }
 
 

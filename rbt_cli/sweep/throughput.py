@@ -10,7 +10,9 @@ another, in this process; and an M-seed sweep with 1 and with 2 workers (efficie
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
 import statistics
 import tempfile
 import time
@@ -39,17 +41,41 @@ def _timed_sweep(
     return elapsed
 
 
+def _cpu_local() -> tuple[float, float]:
+    """CPU seconds of this process (every thread) and of its ended children (a local sweep's pool)."""
+    t = os.times()
+    return time.process_time(), t.children_user + t.children_system
+
+
+def _cpu_dask() -> tuple[float, float]:
+    """CPU seconds of this process (every thread: the LocalCluster's scheduler, its nannies and the
+    client live here) and of the processes under it (the workers)."""
+    import psutil
+
+    workers = 0.0
+    for child in psutil.Process().children(recursive=True):
+        with contextlib.suppress(psutil.Error):
+            t = child.cpu_times()
+            workers += t.user + t.system
+    return time.process_time(), workers
+
+
 def measure(seeds: int = 40, scaling: int = 200) -> dict[str, Any]:
     job = SweepJob(str(shipped("scenarios") / "case2.json"), "sim")
     out: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
+        out["load_average_before"] = round(os.getloadavg()[0], 2)
         alone = []
+        cpu0 = time.process_time()
         for s in range(seeds):  # the same runs, one after another, in this process
             t0 = time.perf_counter()
             run_seed(job, s)
             alone.append(time.perf_counter() - t0)
+        alone_cpu = (time.process_time() - cpu0) / seeds
+        before = _cpu_local()
         local = _timed_sweep(job, range(seeds), "local", 2, folder)
+        after = _cpu_local()
         t0 = time.perf_counter()
         with local_cluster(2) as cluster:
             out["dask_cluster_start_s"] = round(time.perf_counter() - t0, 3)
@@ -57,8 +83,26 @@ def measure(seeds: int = 40, scaling: int = 200) -> dict[str, Any]:
             dask_cold = _timed_sweep(
                 job, range(1000, 1000 + seeds), "dask", 2, folder, address
             )  # workers warm up
+            cpu_before = _cpu_dask()
             dask = _timed_sweep(job, range(seeds), "dask", 2, folder, address)
+            cpu_after = _cpu_dask()
         out["runs"] = seeds
+        # Where the time goes (CPU seconds, this process's threads and its process tree): what a run
+        # costs alone and in each sweep, and what the executor itself costs beside the runs
+        out["cpu"] = {
+            "alone_s_per_run": round(alone_cpu, 4),
+            "local": {
+                "workers_s_per_run": round((after[1] - before[1]) / seeds, 4),
+                "parent_s": round(after[0] - before[0], 3),
+                "elapsed_s": round(local, 3),
+            },
+            "dask": {
+                "workers_s_per_run": round((cpu_after[1] - cpu_before[1]) / seeds, 4),
+                "scheduler_nannies_and_client_s": round(cpu_after[0] - cpu_before[0], 3),
+                "elapsed_s": round(dask, 3),
+            },
+        }
+        out["load_average_after"] = round(os.getloadavg()[0], 2)
         out["alone_s_per_run"] = round(statistics.mean(alone), 4)
         out["local_runs_per_s"] = round(seeds / local, 3)
         out["dask_runs_per_s"] = round(seeds / dask, 3)

@@ -132,7 +132,7 @@ def test_usage_errors_exit_2(args: list[str], message: str) -> None:
 @pytest.mark.slow
 def test_tiny_bench_json_shape() -> None:
     doc = bench_json("case1", "case2", "--repeat", "3")
-    assert set(doc) == {"format_version", "date", "commit", "dirty", "machine", "results"}
+    assert set(doc) == {"format_version", "date", "commit", "dirty", "machine", "load_average", "results"}
     assert doc["format_version"] == 1
     assert {"cpu", "python", "py_trees", "platform"} <= set(doc["machine"])
     rows = by_key(doc)

@@ -14,7 +14,7 @@ import pytest
 from rbt_cli import provenance
 
 ROOT = Path(__file__).resolve().parents[2]
-HEADER = {"format_version", "date", "commit", "dirty", "machine"}
+HEADER = {"format_version", "date", "commit", "dirty", "machine", "load_average"}
 
 
 def check_header(doc: dict[str, Any], version: int = 1) -> None:
@@ -61,3 +61,6 @@ def test_the_throughput_benchmark_carries_the_header() -> None:
     doc = measure(seeds=2, scaling=2)
     check_header(doc)
     assert doc["runs"] == 2 and doc["scaling"]["seeds"] == 2
+    cpu = doc["cpu"]  # where the time goes: every part measured, none negative
+    assert cpu["alone_s_per_run"] > 0 and cpu["local"]["workers_s_per_run"] > 0
+    assert cpu["dask"]["workers_s_per_run"] > 0 and cpu["dask"]["scheduler_nannies_and_client_s"] > 0
