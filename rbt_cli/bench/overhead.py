@@ -1,4 +1,4 @@
-"""Per-tick cost of the RBT against plain py_trees, and the cost of one reconfiguration.
+"""Per-tick cost of the RBT against plain py_trees, the cost of one reconfiguration, and of an LTM read.
 
 Run: ``.venv/bin/python -m rbt_cli.bench.overhead [--repeat N]`` (writes JSON to stdout; ``make bench``
 writes ``bench/overhead.json``). All figures are medians over many ticks measured in this one process,
@@ -23,6 +23,7 @@ from py_trees.composites import Parallel, Selector, Sequence
 from rbt_cli import provenance
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.data import shipped
+from rbt_cli.ltm.loader import load_ltm
 from rbt_cli.scenario import build_rbt, load_scenario
 from rbt_cli.tabletop.instant import InstantWorld
 from rbt_cli.tree.leaves import LeanBehaviour
@@ -132,6 +133,10 @@ def measure(n: int) -> dict[str, Any]:
 
     results["reconfiguration_ns"] = median_ns(reconfigure, max(1000, n // 10))
     results["plan_build_ns"] = median_ns(sts[0].plan.build, max(1000, n // 10))
+    # what Algorithm 1 would add to each load if it read the LTM then (rbt reads it once, at start-up):
+    # reading and checking the shipped LTM's files
+    ltm = shipped("ltm")
+    results["ltm_read_ns"] = median_ns(lambda: load_ltm(ltm), 30)
     results["rbt_over_plain"] = results["rbt_tick_ns"] / results["plain_py_trees_tick_ns"]
     results["rbt_over_static_lean"] = results["rbt_tick_ns"] / results["static_lean_leaves_tick_ns"]
     results["reconfiguration_over_rbt_tick"] = results["reconfiguration_ns"] / results["rbt_tick_ns"]
