@@ -43,8 +43,10 @@ FORMAT_VERSION = 1
 TASKS = ("stack", "bins", "push", "clear-table")
 #: the simulator tasks the rates are measured over
 RATE_TASKS = ("case1", "case2", "stack", "bins", "push", "clear-table")
-PHYSICS_HZ = (60, 120, 240, 480, 960, 1200, 1920)
-TICK_HZ = (5, 10, 15, 20, 30, 60, 120, 240)
+#: the bounds the simulator's checks allow (physics 120-480, ticks 20-240), the default, and one step
+#: beyond each bound
+PHYSICS_HZ = (60, 120, 240, 480, 960)
+TICK_HZ = (5, 10, 15, 20, 30, 240)
 
 
 def _median(values: list[float]) -> float | None:
