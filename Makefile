@@ -39,7 +39,7 @@ bench: $(STAMP)
 	$(BIN)/python -m rbt_cli.bench.overhead > bench/overhead.json
 	$(BIN)/python -m rbt_cli.sweep.throughput > bench/sweep.json
 
-# The README's other measured figures (rbt_cli/bench/figures.py): the four tasks over 100 seeds, the
+# The README's other measured figures (rbt_cli/bench/figures.py): the four tasks over 20 seeds, the
 # placement error, the physics and tick rates, validating many objects, rbt report and its page in
 # Chromium. About 15 minutes on 2 cores.
 figures: $(STAMP)

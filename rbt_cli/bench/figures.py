@@ -2,9 +2,9 @@
 ``python -m rbt_cli.bench.figures tasks|placement|rates|validate|report`` prints one JSON document with
 the header of :func:`rbt_cli.provenance.header`.
 
-- ``tasks``: the four tasks beyond the paper (stack, bins, push, clear-table) swept over seeds 0-99 in
-  the simulator (the local executor, 2 workers): successes over seeds 0-19 and 0-99 with the Wilson
-  interval, median sim time, wall time and real-time factor, and the failures.
+- ``tasks``: the four tasks beyond the paper (stack, bins, push, clear-table) swept over seeds 0-19 in
+  the simulator (the local executor, 2 workers): successes with the Wilson interval, median sim time,
+  wall time and real-time factor, and the failures.
 - ``placement``: how far from its target each box of case 2 comes to rest in the simulator, seeds 0-19.
 - ``rates``: whether each shipped simulator task reaches its goal (seed 0) at other physics rates (30
   ticks a second) and other tick rates (240 Hz physics), including rates a scenario may not ask for.
@@ -53,7 +53,7 @@ def _median(values: list[float]) -> float | None:
     return round(statistics.median(values), 4) if values else None
 
 
-def tasks(seeds: int = 100, first: int = 20, jobs: int = 2) -> dict[str, Any]:
+def tasks(seeds: int = 20, jobs: int = 2) -> dict[str, Any]:
     out: dict[str, Any] = {"seeds": seeds, "jobs": jobs, "tasks": {}}
     with tempfile.TemporaryDirectory() as tmp:
         for name in TASKS:
@@ -61,12 +61,10 @@ def tasks(seeds: int = 100, first: int = 20, jobs: int = 2) -> dict[str, Any]:
             results = Path(tmp) / f"{name}.sqlite"
             doc = run_sweep(job, range(seeds), SweepOptions(results, executor="local", jobs=jobs))
             rows = _rows(results)
-            early = [r for r in rows if r["seed"] < first]
             out["tasks"][name] = {
                 "runs": doc["runs"],
                 "succeeded": doc["succeeded"],
                 "wilson95": doc["wilson95"],
-                f"succeeded_seeds_0_{first - 1}": sum(r["goal_reached"] for r in early),
                 "sim_time_s_median": doc["sim_time_s"]["median"],
                 "wall_time_s_median": doc["wall_time_s"]["median"],
                 "realtime_factor_median": _median(
