@@ -33,6 +33,7 @@ from typing import Any
 from rbt_cli import provenance
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.data import shipped
+from rbt_cli.errors import RbtError
 from rbt_cli.runtime import RunOptions, run_scenario
 from rbt_cli.scenario import check_scenario, load_scenario
 from rbt_cli.sweep.job import SweepJob
@@ -46,7 +47,7 @@ RATE_TASKS = ("case1", "case2", "stack", "bins", "push", "clear-table")
 #: the bounds the simulator's checks allow (physics 120-480, ticks 20-240), the default, and one step
 #: beyond each bound
 PHYSICS_HZ = (60, 120, 240, 480, 960)
-TICK_HZ = (5, 10, 15, 20, 30, 240)
+TICK_HZ = (5, 10, 15, 20, 240)
 
 
 def _median(values: list[float]) -> float | None:
@@ -128,7 +129,10 @@ def rates() -> dict[str, Any]:
         settings = {**sc.world.settings, "physics_hz": physics_hz}
         world = replace(sc.world, tick_hz=tick_hz, settings=settings)
         sc = replace(sc, world=world)
-        result = run_scenario(sc, index, registry, RunOptions(), world=kind.open(world))
+        try:
+            result = run_scenario(sc, index, registry, RunOptions(), world=kind.open(world))
+        except RbtError as e:  # the world itself refuses the rate
+            return f"refused: {e.problems[0].message}"
         summary = result.summary()
         return "goal" if result.goal_reached else f"{summary['outcome']}/{summary['reason']}"
 
