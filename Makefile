@@ -19,9 +19,10 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2
 
-# No physics, no browser, nothing slow (marked in pyproject.toml [tool.pytest.ini_options]).
+# No physics, no browser, nothing slow (marked in pyproject.toml [tool.pytest.ini_options]); pybullet's
+# import fails in this lane (tests/no_physics/sitecustomize.py), so an unmarked physics test says so.
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 -m "not sim and not browser and not slow"
+	PYTHONPATH=tests/no_physics $(BIN)/python -m pytest -q -n 2 -m "not sim and not browser and not slow"
 
 # ruff (lint, format), mypy --strict, and the import layers of pyproject.toml [tool.importlinter].
 lint: $(STAMP)
