@@ -42,7 +42,7 @@ bench: $(STAMP)
 
 # The README's other measured figures (rbt_cli/bench/figures.py): the four tasks over 20 seeds, the
 # placement error, the physics and tick rates, validating many objects, rbt report and its page in
-# Chromium. About 15 minutes on 2 cores.
+# Chromium. Measured at nice 10 on 2 shared cores: tasks 18 minutes, rates 4, the others 1-2 each.
 figures: $(STAMP)
 	@mkdir -p bench
 	$(BIN)/python -m rbt_cli.bench.figures tasks > bench/tasks.json
