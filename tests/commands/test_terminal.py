@@ -33,8 +33,9 @@ EVENT = re.compile(r"^tick +\d+  t= *\d+\.\d\ds  (RUNNING|SUCCESS|FAILURE|INVALI
 CSI = re.compile(r"\x1b\[([0-9;?]*)([A-Za-z])")
 
 
-def run_in_pty(args: list[str], env: dict[str, str], timeout: float = 120.0) -> bytes:
-    """The raw bytes a terminal receives from ``rbt ARGS`` (stdout and stderr on one pty)."""
+def run_in_pty(args: list[str], env: dict[str, str], timeout: float = 120.0, cwd: Path = ROOT) -> bytes:
+    """The raw bytes a terminal receives from ``rbt ARGS`` run in ``cwd`` (stdout and stderr on one
+    pty)."""
     import pty
     import select
     import time
@@ -42,7 +43,7 @@ def run_in_pty(args: list[str], env: dict[str, str], timeout: float = 120.0) -> 
     pid, fd = pty.fork()
     if pid == 0:  # the child: the command, on the pty
         try:
-            os.chdir(ROOT)
+            os.chdir(cwd)
             os.execve(str(RBT), [str(RBT), *args], env)
         finally:
             os._exit(127)
@@ -308,7 +309,8 @@ def test_ctrl_c_in_a_terminal_ends_a_parallel_sweep_and_all_its_workers_at_once(
     out = tmp_path / "s.sqlite"
     slow = str(ROOT / "tests" / "plugins" / "slow_plugin.py")
     case2 = str(ROOT / "scenarios" / "case2.json")
-    args = [case2, "-m", "instant", "--plugin", slow, "--max-ticks", "100", "--out", str(out)]
+    # the results file by a relative name (the pty runs in tmp_path): no word longer than the screen
+    args = [case2, "-m", "instant", "--plugin", slow, "--max-ticks", "100", "--out", out.name]
 
     def two_rows() -> bool:
         if not (out.exists() and out.stat().st_size):  # connecting would make it
@@ -324,7 +326,7 @@ def test_ctrl_c_in_a_terminal_ends_a_parallel_sweep_and_all_its_workers_at_once(
     )
     assert code == 130, shown
     assert "Traceback" not in shown and "warning" not in shown, shown
-    said = rf"interrupted: \d+ of 40 runs are in {re.escape(str(out))}; --resume finishes it"
+    said = rf"interrupted: \d+ of 40 runs are in {re.escape(out.name)}; --resume finishes it"
     assert re.search(said, " ".join(shown.split())), shown  # wrapped between words at 80 columns
     assert children and gone(children) == set()  # the workers ended with the sweep
     with open(out, "ab") as f:  # nothing holds the results file's lock: --resume may take it
@@ -402,11 +404,12 @@ def test_a_sweeps_summary_wraps_between_words_on_a_terminal(tmp_path: Path) -> N
 def test_errors_on_a_terminal_wrap_between_words(tmp_path: Path) -> None:
     """rbt init's scenario run without its plugin: long located errors and the hint, broken between
     words at 80 columns; the same words as piped."""
-    folder = tmp_path / "t"
-    subprocess.run([str(RBT), "init", str(folder)], capture_output=True, check=True, timeout=60)
-    args = ["run", str(folder / "scenario.json"), "-m", "instant"]
-    shown = [line for line in screen(run_in_pty(args, base_env())) if line]
+    subprocess.run([str(RBT), "init", "t"], capture_output=True, check=True, timeout=60, cwd=tmp_path)
+    args = ["run", "t/scenario.json", "-m", "instant"]  # relative: no word longer than the screen
+    shown = [line for line in screen(run_in_pty(args, base_env(), cwd=tmp_path)) if line]
     assert shown[0].startswith("error:") and all(len(line) <= 80 for line in shown), shown
-    piped = subprocess.run([str(RBT), *args], capture_output=True, text=True, env=base_env(), timeout=60)
+    piped = subprocess.run(
+        [str(RBT), *args], capture_output=True, text=True, env=base_env(), timeout=60, cwd=tmp_path
+    )
     assert any(len(line) > 80 for line in piped.stderr.splitlines())
     assert " ".join(shown).split() == piped.stderr.split()
