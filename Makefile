@@ -16,13 +16,16 @@ run: $(STAMP)
 	$(BIN)/rbt run scenarios/case2.json --snapshots out/snapshots
 
 # The whole suite, what CI runs: on two processes (pytest-xdist; every test is safe in parallel).
+# The whole suite, as CI runs it: two workers, then, alone, the few tests that send a signal at a set
+# moment (marked serial: a loaded machine moves their moment).
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2
+	$(BIN)/python -m pytest -q -n 2 -m "not serial"
+	$(BIN)/python -m pytest -q -m serial
 
 # No physics, no browser, nothing slow (marked in pyproject.toml [tool.pytest.ini_options]); pybullet's
 # import fails in this lane (tests/no_physics/sitecustomize.py), so an unmarked physics test says so.
 test-fast: $(STAMP)
-	PYTHONPATH=tests/no_physics $(BIN)/python -m pytest -q -n 2 -m "not sim and not browser and not slow"
+	PYTHONPATH=tests/no_physics $(BIN)/python -m pytest -q -n 2 -m "not sim and not browser and not slow and not serial"
 
 # ruff (lint, format), mypy --strict, and the import layers of pyproject.toml [tool.importlinter].
 lint: $(STAMP)

@@ -124,6 +124,7 @@ def test_help_into_a_pipe_that_closes_is_141_quietly() -> None:
     assert r.returncode == 141 and r.stderr == ""
 
 
+@pytest.mark.serial
 def test_ctrl_c_while_the_cli_is_still_starting_is_130_without_a_traceback(default_signals: Any) -> None:
     import signal
     import time
@@ -234,6 +235,7 @@ def test_a_snapshots_folder_that_is_a_file_is_said_so(tmp_path: Path) -> None:
     assert (tmp_path / "taken").read_text() == "mine"
 
 
+@pytest.mark.serial
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("sig", "code", "said"), [("SIGTERM", 143, "by SIGTERM"), ("SIGHUP", 129, "by SIGHUP")]

@@ -6,6 +6,7 @@ import io
 import time
 from pathlib import Path
 
+import pytest
 from rich.console import Console
 
 from rbt_cli.builtin import builtin_registry
@@ -36,10 +37,14 @@ def test_live_view_draws_the_tree_priorities_and_events(load_shipped) -> None:  
     assert "\x1b[" in out.getvalue()  # drawn live, in colour
 
 
-def test_refresh_is_capped_at_10_hz(load_shipped) -> None:  # type: ignore[no-untyped-def]
-    view, _ = _run(load_shipped, Console(file=io.StringIO(), force_terminal=True, width=100))
-    assert view.period >= 0.1
-    assert view.frames <= 2  # 7 instant ticks in far less than 0.1 s: the first and the last
+def test_refresh_is_capped_at_10_hz(load_shipped, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]
+    import types
+
+    clock = iter(0.03 * n for n in range(10_000))  # the view sees each tick 30 ms after the one before
+    monkeypatch.setattr("rbt_cli.live.time", types.SimpleNamespace(perf_counter=lambda: next(clock)))
+    view, result = _run(load_shipped, Console(file=io.StringIO(), force_terminal=True, width=100))
+    assert view.period == 0.1 and len(result.records) == 7
+    assert view.frames == 3  # ticks 1 (0 s) and 5 (0.12 s) of 7 (0.18 s), and the last at the end
 
 
 def test_plain_lines_when_not_a_terminal(load_shipped) -> None:  # type: ignore[no-untyped-def]

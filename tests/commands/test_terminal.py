@@ -284,6 +284,7 @@ def test_bench_table_fits_80_columns_with_a_legend(mode: str) -> None:
 # -- Ctrl-C in a terminal ------------------------------------------------------------------------------------
 
 
+@pytest.mark.serial
 @pytest.mark.sim
 @pytest.mark.parametrize("delay", [0.2, 0.4, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2])
 def test_ctrl_c_at_any_moment_of_a_run_in_a_terminal_is_130_without_a_traceback(delay: float) -> None:
