@@ -84,6 +84,7 @@ def test_run_live_through_the_cli_prints_plain_lines_when_not_a_terminal() -> No
     assert ticks == [ln for ln in plain.stdout.splitlines() if ln.startswith("tick ")] and len(ticks) == 4
 
 
+@pytest.mark.slow
 def test_the_view_fits_an_80_by_30_terminal_with_its_events_and_the_slot_label(load_shipped) -> None:  # type: ignore[no-untyped-def]
     """bins' tree, seven priority bars and the events are taller than 30 lines: the tree gives way
     (its root and its last lines, where the loaded branch is, stay), the last events stay, and no

@@ -301,6 +301,7 @@ def test_ctrl_c_at_any_moment_of_a_run_in_a_terminal_is_130_without_a_traceback(
     assert "interrupted" in shown and "Traceback" not in shown and "warning" not in shown, shown
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_a_terminal_ends_a_parallel_sweep_and_all_its_workers_at_once(tmp_path: Path) -> None:
     """The terminal's Ctrl-C reaches the workers too; pressed again and again while rbt ends, it never
     leaves a worker running (holding the results file's lock), nor says a warning or a traceback."""
@@ -345,6 +346,7 @@ COMMANDS = ["", "init", "validate", "schema", "show", "scenarios", "run", "repor
             "plugins", "ltm", "ltm import", "ltm export", "ltm import-btcpp"]  # fmt: skip
 
 
+@pytest.mark.slow
 def test_help_at_80_columns_names_values_and_flows_its_paragraphs() -> None:
     """Every command's --help in an 80-column terminal: values named (N, PATH, text|json), never a
     Python type (<list[str]>, <int range>, <bool>); each paragraph flows as one, not broken where the
@@ -367,6 +369,7 @@ def test_help_at_80_columns_names_values_and_flows_its_paragraphs() -> None:
                 assert len(line) > 50, f"rbt {command} --help breaks a paragraph: {line!r} / {after!r}"
 
 
+@pytest.mark.slow
 def test_trace_lines_wrap_between_words_under_their_events_at_80_columns() -> None:
     """At 80 columns (the pty's default width) a long event line goes on under its events, broken
     between words; piped, it stays one line. Rejoined, the screen says what the pipe says."""
@@ -385,6 +388,7 @@ def test_trace_lines_wrap_between_words_under_their_events_at_80_columns() -> No
     assert rejoined == piped
 
 
+@pytest.mark.slow
 def test_a_sweeps_summary_wraps_between_words_on_a_terminal(tmp_path: Path) -> None:
     """Its first line names the scenario's whole path: on an 80-column terminal it goes on, broken
     between words; piped, it is one line. Both say the same words."""
@@ -402,6 +406,7 @@ def test_a_sweeps_summary_wraps_between_words_on_a_terminal(tmp_path: Path) -> N
     assert head == piped.split("Per run:")[0].split()
 
 
+@pytest.mark.slow
 def test_errors_on_a_terminal_wrap_between_words(tmp_path: Path) -> None:
     """rbt init's scenario run without its plugin: long located errors and the hint, broken between
     words at 80 columns; the same words as piped."""

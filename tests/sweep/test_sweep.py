@@ -369,6 +369,7 @@ def cluster_apart(tmp_path: Path) -> Any:
                 c.kill()
 
 
+@pytest.mark.slow
 def test_a_cluster_apart_gets_the_scenario_its_ltm_and_plugins_with_the_work(
     tmp_path: Path, cluster_apart: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:

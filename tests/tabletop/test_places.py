@@ -34,6 +34,7 @@ def test_the_fingers_open_to_the_width_plus_a_centimetre_a_side_within_8_cm() ->
     assert places.opening(0.07) == pytest.approx(0.04)  # (0.08 - 0.07) / 2 a side: the hand's 8 cm
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("size", "cubes", "cans"), [(0.20, 3, 4), (0.28, 8, 11)])
 def test_what_the_readme_bins_take(size: float, cubes: int, cans: int) -> None:
     """validate's figures, allowing each put object to settle a few millimetres off its spot (the

@@ -74,6 +74,7 @@ def test_the_page_is_self_contained(traces: dict[str, Path], tmp_path: Path) -> 
     assert [p.name for p in tmp_path.iterdir()] == ["run.html"]  # no temporary file left
 
 
+@pytest.mark.slow
 def test_the_page_is_titled_by_the_scenarios_name_and_shows_each_objects_goal(tmp_path: Path) -> None:
     """A bin task's goal is '{a} in {bin}', not 'placed': the page shows what the CLI's Objects table
     shows (each object's goals at the end, as sensed); its title is the scenario's name, not its file's."""
