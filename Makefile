@@ -45,7 +45,8 @@ bench: $(STAMP)
 
 # The README's other measured figures (rbt_cli/bench/figures.py): the four tasks over 20 seeds, the
 # placement error, the physics and tick rates, validating many objects, rbt report and its page in
-# Chromium. Measured at nice 10 on 2 shared cores: tasks 18 minutes, rates 4, the others 1-2 each.
+# Chromium, case 2's real-time factor, filming case 2. Measured at nice 10 on 2 shared cores: tasks 18
+# minutes, rates 4, the others under 2 each.
 figures: $(STAMP)
 	@mkdir -p bench
 	$(BIN)/python -m rbt_cli.bench.figures tasks > bench/tasks.json
@@ -53,6 +54,8 @@ figures: $(STAMP)
 	$(BIN)/python -m rbt_cli.bench.figures rates > bench/rates.json
 	$(BIN)/python -m rbt_cli.bench.figures validate > bench/validate.json
 	$(BIN)/python -m rbt_cli.bench.figures report > bench/report.json
+	$(BIN)/python -m rbt_cli.bench.figures realtime > bench/realtime.json
+	$(BIN)/python -m rbt_cli.bench.figures video > bench/video.json
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

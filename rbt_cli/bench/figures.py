@@ -1,6 +1,6 @@
 """The README's measured figures beyond Table I, each from one command (``make figures`` runs them all):
-``python -m rbt_cli.bench.figures tasks|placement|rates|validate|report`` prints one JSON document with
-the header of :func:`rbt_cli.provenance.header`.
+``python -m rbt_cli.bench.figures tasks|placement|rates|validate|report|realtime|video`` prints one JSON
+document with the header of :func:`rbt_cli.provenance.header`.
 
 - ``tasks``: the four tasks beyond the paper (stack, bins, push, clear-table) swept over seeds 0-19 in
   the simulator (the local executor, 2 workers): successes with the Wilson interval, median sim time,
@@ -12,6 +12,10 @@ the header of :func:`rbt_cli.provenance.header`.
   no two objects touch) and in an overlapping one (all in one row, 0.1 mm apart).
 - ``report``: ``rbt report`` of a simulator trace (time, page size), and the page in Chromium (load event,
   one tick change), when Playwright and ``/usr/bin/chromium`` are there.
+- ``realtime``: case 2 in the simulator, 5 runs of ``rbt run -f json``: the median sim time, wall time,
+  real-time factor, and where the wall time goes (physics, IK, sensing, the tree's ticks).
+- ``video``: ``rbt run case2 --video case2.gif --video-size 320x240``: frames, the command's wall time
+  beside the same run without a video, and the file's size.
 """
 
 from __future__ import annotations
@@ -211,6 +215,60 @@ def report(scenario: str = "bins") -> dict[str, Any]:
     return out
 
 
+def _run_json(*args: str) -> tuple[dict[str, Any], float]:
+    """``rbt run ARGS -f json`` in a process of its own: its summary and the command's wall time."""
+    t0 = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "rbt_cli", "run", *args, "-f", "json"],
+                          check=True, capture_output=True, text=True)  # fmt: skip
+    return json.loads(done.stdout), time.perf_counter() - t0
+
+
+def realtime(runs: int = 5) -> dict[str, Any]:
+    path = str(shipped("scenarios") / "case2.json")
+    summaries = [_run_json(path)[0] for _ in range(runs)]
+
+    def median(key: str) -> float | None:
+        return _median([float(s[key]) for s in summaries])
+
+    def spent(key: str) -> float | None:
+        return _median([float(s["world_time_s"][key]) for s in summaries])
+
+    return {
+        "scenario": "case2.json",
+        "runs": runs,
+        "goal_reached": sum(bool(s["goal_reached"]) for s in summaries),
+        "sim_time_s": median("sim_time_s"),
+        "wall_time_s": median("wall_time_s"),
+        "realtime_factor": median("realtime_factor"),
+        "physics_s": spent("physics_s"),
+        "physics_steps": spent("physics_steps"),
+        "ik_s": spent("ik_s"),
+        "sense_s": spent("sense_s"),
+        "tree_s": _median([float(s["tick_time_ms"]) / 1000 for s in summaries]),
+    }
+
+
+def video() -> dict[str, Any]:
+    path = str(shipped("scenarios") / "case2.json")
+    with tempfile.TemporaryDirectory() as tmp:
+        gif = Path(tmp) / "case2.gif"
+        filmed, with_video = _run_json(path, "--video", str(gif), "--video-size", "320x240")
+        _, without = _run_json(path)
+        from PIL import Image  # the video extra's
+
+        with Image.open(gif) as im:
+            frames = getattr(im, "n_frames", 1)
+        return {
+            "scenario": "case2.json",
+            "size": "320x240",
+            "frames": frames,
+            "command_s_with_video": round(with_video, 3),
+            "command_s_without": round(without, 3),
+            "render_s": round(float(filmed["world_time_s"]["render_s"]), 3),
+            "bytes": gif.stat().st_size,
+        }
+
+
 def _chromium(page: Path) -> dict[str, Any] | None:
     chromium = shutil.which("chromium") or "/usr/bin/chromium"
     try:
@@ -242,11 +300,12 @@ def _chromium(page: Path) -> dict[str, Any] | None:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("figure", choices=["tasks", "placement", "rates", "validate", "report"])
-    figure = ap.parse_args(argv).figure
     measured: dict[str, Callable[[], dict[str, Any]]] = {
         "tasks": tasks, "placement": placement, "rates": rates, "validate": validate, "report": report,
+        "realtime": realtime, "video": video,
     }  # fmt: skip
+    ap.add_argument("figure", choices=list(measured))
+    figure = ap.parse_args(argv).figure
     doc = {**provenance.header(FORMAT_VERSION), "figure": figure, **measured[figure]()}
     print(json.dumps(doc, indent=2))
 
