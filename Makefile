@@ -44,13 +44,14 @@ bench: $(STAMP)
 	$(BIN)/python -m rbt_cli.sweep.throughput > bench/sweep.json
 
 # The README's other measured figures (rbt_cli/bench/figures.py): the four tasks over 20 seeds, the
-# placement error, the physics and tick rates, validating many objects, rbt report and its page in
-# Chromium, case 2's real-time factor, filming case 2. Measured at nice 10 on 2 shared cores: tasks 18
-# minutes, rates 4, the others under 2 each.
+# placement error, what bins take, the physics and tick rates, validating many objects, rbt report and
+# its page in Chromium, case 2's real-time factor, filming case 2. Measured at nice 10 on 2 shared
+# cores: tasks 18 minutes, rates 4, the others under 2 each.
 figures: $(STAMP)
 	@mkdir -p bench
 	$(BIN)/python -m rbt_cli.bench.figures tasks > bench/tasks.json
 	$(BIN)/python -m rbt_cli.bench.figures placement > bench/placement.json
+	$(BIN)/python -m rbt_cli.bench.figures capacity > bench/capacity.json
 	$(BIN)/python -m rbt_cli.bench.figures rates > bench/rates.json
 	$(BIN)/python -m rbt_cli.bench.figures validate > bench/validate.json
 	$(BIN)/python -m rbt_cli.bench.figures report > bench/report.json

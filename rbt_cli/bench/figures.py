@@ -1,11 +1,15 @@
 """The README's measured figures beyond Table I, each from one command (``make figures`` runs them all):
-``python -m rbt_cli.bench.figures tasks|placement|rates|validate|report|realtime|video`` prints one JSON
-document with the header of :func:`rbt_cli.provenance.header`.
+``python -m rbt_cli.bench.figures tasks|placement|capacity|rates|validate|report|realtime|video`` prints
+one JSON document with the header of :func:`rbt_cli.provenance.header`.
 
 - ``tasks``: the four tasks beyond the paper (stack, bins, push, clear-table) swept over seeds 0-19 in
   the simulator (the local executor, 2 workers): successes with the Wilson interval, median sim time,
   wall time and real-time factor, and the failures.
 - ``placement``: how far from its target each box of case 2 comes to rest in the simulator, seeds 0-19.
+- ``capacity``: what a bin with 6 cm walls (20 and 28 cm square) takes of 5 cm cubes and of cans (5 cm
+  across, 7 cm tall): validate's packing (:func:`rbt_cli.tabletop.places.pack`, with the settling
+  slack validate allows) beside the simulator's ``pick`` and ``place in`` driven one object after
+  another until ``place in`` fails (no tree, no checks), counting what is in the bin at the end.
 - ``rates``: whether each shipped simulator task reaches its goal (seed 0) at other physics rates (30
   ticks a second) and other tick rates (240 Hz physics), including rates a scenario may not ask for.
 - ``validate``: ``rbt validate``'s checks (instant world) of N objects, in a sparse layout (a 6 cm grid:
@@ -119,6 +123,72 @@ def placement(seeds: int = 20) -> dict[str, Any]:
             "max": round(max(errors) * 1000, 3) if errors else None,
         },
     }
+
+
+def _bin_scene(side: float, n: int, shape: str) -> tuple[Any, tuple[Any, ...]]:
+    """A bin ``side`` square with 6 cm walls at (0.45, -0.3), and ``n`` objects of ``shape`` on a 9 cm
+    grid beside it, within reach."""
+    from rbt_cli.tabletop.config import ContainerConfig, TabletopConfig, TabletopObject
+
+    extent = (0.05, 0.05, 0.07) if shape == "cylinder" else (0.05, 0.05, 0.05)
+    grid = [(0.36 + 0.09 * (i % 3), 0.02 + 0.09 * (i // 3), extent[2] / 2) for i in range(n)]
+    objects = tuple(TabletopObject(f"o{i}", p, shape=shape, extent=extent) for i, p in enumerate(grid))
+    return TabletopConfig(
+        objects, containers=(ContainerConfig("bin", (0.45, -0.3), (side, side, 0.06)),)
+    ), objects
+
+
+def _fill(config: Any, objects: tuple[Any, ...]) -> dict[str, Any]:
+    """``pick`` and ``place in`` each object in turn in the simulator until one fails."""
+    from rbt_cli.sim.world import PandaWorld
+    from rbt_cli.worlds.base import SkillState
+
+    world = PandaWorld(config)
+    try:
+
+        def drive(verb: str, params: dict[str, str]) -> Any:
+            skill = world.skill(verb, params)
+            skill.start()
+            for _ in range(900):
+                status = skill.poll()
+                if status.state is not SkillState.RUNNING:
+                    return status
+                world.step()
+            return status
+
+        placed, stopped = 0, None
+        for o in objects:
+            status = drive("pick", {"a": o.name})
+            if status.state is SkillState.SUCCEEDED:
+                status = drive("place_in", {"a": o.name, "c": "bin"})
+            if status.state is not SkillState.SUCCEEDED:
+                stopped = f"{o.name}: {status.reason}"
+                break
+            placed += 1
+        world.release()
+        for _ in range(60):
+            world.step()
+        inside = sum(bool(world.conditions().get(f"{o.name} in bin")) for o in objects)
+        return {"placed": placed, "in_bin_at_end": inside, "stopped_by": stopped}
+    finally:
+        world.close()
+
+
+def capacity() -> dict[str, Any]:
+    from rbt_cli.tabletop import places
+
+    bins = []
+    for side in (0.20, 0.28):
+        for shape in ("box", "cylinder"):
+            config, objects = _bin_scene(side, 16, shape)
+            promised = sum(
+                p is not None for p in places.pack(config, objects, "bin", slack=places.SETTLE_ERROR)
+            )
+            config, objects = _bin_scene(side, promised + 2, shape)  # the simulator is offered two more
+            bins.append(
+                {"side_m": side, "shape": shape, "validate": promised, "simulator": _fill(config, objects)}
+            )
+    return {"walls_m": 0.06, "bins": bins}
 
 
 def rates() -> dict[str, Any]:
@@ -301,8 +371,8 @@ def _chromium(page: Path) -> dict[str, Any] | None:
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     measured: dict[str, Callable[[], dict[str, Any]]] = {
-        "tasks": tasks, "placement": placement, "rates": rates, "validate": validate, "report": report,
-        "realtime": realtime, "video": video,
+        "tasks": tasks, "placement": placement, "capacity": capacity, "rates": rates, "validate": validate,
+        "report": report, "realtime": realtime, "video": video,
     }  # fmt: skip
     ap.add_argument("figure", choices=list(measured))
     figure = ap.parse_args(argv).figure
