@@ -286,16 +286,36 @@ def test_bench_table_fits_80_columns_with_a_legend(mode: str) -> None:
 
 @pytest.mark.serial
 @pytest.mark.sim
-@pytest.mark.parametrize("delay", [0.2, 0.4, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2])
+def _takes_sigterm(pid: int) -> bool:
+    """Whether process ``pid`` has a handler for SIGTERM (its ``SigCgt`` mask): rbt's entry installs one
+    first thing; CPython itself installs none (its SIGINT handler is there from the start)."""
+    try:
+        with open(f"/proc/{pid}/status", encoding="ascii") as f:
+            mask = next(line for line in f if line.startswith("SigCgt:")).split()[1]
+    except (OSError, StopIteration):
+        return False
+    return bool(int(mask, 16) >> (signal.SIGTERM - 1) & 1)
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.1, 0.3, 0.5, 0.8, 1.1, 1.5, 2.0])
 def test_ctrl_c_at_any_moment_of_a_run_in_a_terminal_is_130_without_a_traceback(delay: float) -> None:
-    """Whenever the key comes (the CLI importing, the world opening, the run): 130, "interrupted", never
-    a traceback nor a process killed by SIGINT (CPython ends so after a KeyboardInterrupt passed
-    through code made by exec, as dataclasses are, even once handled)."""
-    start = time.monotonic()
+    """Whenever the key comes once rbt's entry holds the signals (the CLI importing, the world opening,
+    the run): 130, "interrupted", never a traceback nor a process killed by SIGINT (CPython ends so
+    after a KeyboardInterrupt passed through code made by exec, as dataclasses are, even once handled).
+    The delays count from that moment, not from the start: before it, in CPython's own start and the
+    console script's import line, no rbt code has run (a loaded machine stretches that to 0.2 s and
+    more)."""
+    psutil = pytest.importorskip("psutil")
+    held_at: list[float] = []
+
+    def ready() -> bool:
+        if not held_at and any(_takes_sigterm(c.pid) for c in psutil.Process().children()):
+            held_at.append(time.monotonic())
+        return bool(held_at) and time.monotonic() - held_at[0] >= delay
+
     code, shown, _ = ctrl_c_in_pty(
         # paced to real time (12 s of sim time): every delay lands before the run's own end
-        ["run", "scenarios/case1.json", "--speed", "1"], base_env(), ROOT,
-        lambda: time.monotonic() - start >= delay,
+        ["run", "scenarios/case1.json", "--speed", "1"], base_env(), ROOT, ready
     )  # fmt: skip
     assert code == 130, shown
     assert "interrupted" in shown and "Traceback" not in shown and "warning" not in shown, shown
