@@ -209,6 +209,16 @@ def _check_config(config: TabletopConfig, settings: SimSettings) -> list[Problem
     return problems
 
 
+def _bullet_client(cls: Any, mode: int) -> Any:
+    """A ``BulletClient`` whose ``__del__`` holds if its ``__init__`` never ends: a Ctrl-C landing while
+    it connects leaves it without ``_client``, and its ``__del__`` then asks pybullet for a
+    ``_client`` attribute (AttributeError, said as an exception ignored after rbt's "interrupted")."""
+    client = cls.__new__(cls)
+    client._client = -1  # nothing to disconnect until connect() has answered
+    client.__init__(connection_mode=mode)
+    return client
+
+
 class PandaWorld:
     """A headless pybullet world with its own DIRECT client: the Panda, a table, objects, their targets,
     containers and regions.
@@ -263,7 +273,7 @@ class PandaWorld:
         with quiet_fds():
             from pybullet_utils.bullet_client import BulletClient  # type: ignore[import-untyped]
 
-            self._p = BulletClient(connection_mode=pb.GUI if self.gui else pb.DIRECT)
+            self._p = _bullet_client(BulletClient, pb.GUI if self.gui else pb.DIRECT)
             p = self._p
             if self.gui:  # the scene alone, seen as the snapshots see it; no side panels, no shadows
                 p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)

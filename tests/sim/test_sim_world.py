@@ -318,3 +318,27 @@ def test_the_observation_names_the_running_skill_and_its_phase(make_world: Any) 
     assert set(obs.objects) == {"r_box", "g_box", "b_box"}
     assert obs.objects["g_box"].position == pytest.approx(world.positions()["g_box"], abs=1e-9)
     assert SkillInfo("pick").phase == ""
+
+
+def test_a_ctrl_c_while_pybullet_connects_leaves_nothing_for_the_collector_to_complain_of(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Seen in a pty: "interrupted", then "warning: an exception was ignored (AttributeError: module
+    'pybullet' has no attribute '_client')": BulletClient's ``__del__`` of a client whose ``__init__``
+    a KeyboardInterrupt ended while it connected."""
+    import gc
+
+    import pybullet
+
+    from rbt_cli.sim.world import PandaWorld
+
+    def interrupted(*args: Any, **kwargs: Any) -> int:
+        raise KeyboardInterrupt
+
+    ignored: list[BaseException | None] = []
+    monkeypatch.setattr(pybullet, "connect", interrupted)
+    monkeypatch.setattr(sys, "unraisablehook", lambda u: ignored.append(u.exc_value))
+    with pytest.raises(KeyboardInterrupt):
+        PandaWorld(default_config())
+    gc.collect()
+    assert ignored == []
