@@ -284,8 +284,6 @@ def test_bench_table_fits_80_columns_with_a_legend(mode: str) -> None:
 # -- Ctrl-C in a terminal ------------------------------------------------------------------------------------
 
 
-@pytest.mark.serial
-@pytest.mark.sim
 def _takes_sigterm(pid: int) -> bool:
     """Whether process ``pid`` has a handler for SIGTERM (its ``SigCgt`` mask): rbt's entry installs one
     first thing; CPython itself installs none (its SIGINT handler is there from the start)."""
@@ -297,6 +295,8 @@ def _takes_sigterm(pid: int) -> bool:
     return bool(int(mask, 16) >> (signal.SIGTERM - 1) & 1)
 
 
+@pytest.mark.serial
+@pytest.mark.sim
 @pytest.mark.parametrize("delay", [0.0, 0.1, 0.3, 0.5, 0.8, 1.1, 1.5, 2.0])
 def test_ctrl_c_at_any_moment_of_a_run_in_a_terminal_is_130_without_a_traceback(delay: float) -> None:
     """Whenever the key comes once rbt's entry holds the signals (the CLI importing, the world opening,
