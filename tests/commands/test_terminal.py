@@ -33,11 +33,23 @@ EVENT = re.compile(r"^tick +\d+  t= *\d+\.\d\ds  (RUNNING|SUCCESS|FAILURE|INVALI
 CSI = re.compile(r"\x1b\[([0-9;?]*)([A-Za-z])")
 
 
+def _read_some(fd: int, wait_s: float) -> bytes | None:
+    """What the pty has for us within ``wait_s`` seconds (b"" for nothing yet), or None once the child
+    has closed it."""
+    import select
+
+    if not select.select([fd], [], [], wait_s)[0]:
+        return b""
+    try:
+        return os.read(fd, 65536) or None
+    except OSError:  # EIO: the child closed the pty
+        return None
+
+
 def run_in_pty(args: list[str], env: dict[str, str], timeout: float = 120.0, cwd: Path = ROOT) -> bytes:
     """The raw bytes a terminal receives from ``rbt ARGS`` run in ``cwd`` (stdout and stderr on one
     pty)."""
     import pty
-    import select
     import time
 
     pid, fd = pty.fork()
@@ -51,14 +63,8 @@ def run_in_pty(args: list[str], env: dict[str, str], timeout: float = 120.0, cwd
     deadline = time.monotonic() + timeout
     try:
         while time.monotonic() < deadline:
-            ready, _, _ = select.select([fd], [], [], 1.0)
-            if not ready:
-                continue
-            try:
-                chunk = os.read(fd, 65536)
-            except OSError:  # EIO: the child closed the pty
-                break
-            if not chunk:
+            chunk = _read_some(fd, 1.0)
+            if chunk is None:
                 break
             out += chunk
     finally:
@@ -76,7 +82,6 @@ def ctrl_c_in_pty(
     ``again_s`` seconds while it runs, as an impatient user does (at most 3 more). Returns the exit
     status (-N: killed by signal N), the screen's text and every child process seen."""
     import pty
-    import select
     import time
 
     psutil = pytest.importorskip("psutil")
@@ -99,14 +104,10 @@ def ctrl_c_in_pty(
             if (presses == 0 and ready()) or (presses and again_s and presses < 4 and now - last >= again_s):
                 os.write(fd, b"\x03")
                 presses, last = presses + 1, now
-            if select.select([fd], [], [], 0.05)[0]:
-                try:
-                    chunk = os.read(fd, 65536)
-                except OSError:  # EIO: the child closed the pty
-                    break
-                if not chunk:
-                    break
-                out += chunk
+            chunk = _read_some(fd, 0.05)
+            if chunk is None:
+                break
+            out += chunk
     finally:
         os.close(fd)
         _, status = os.waitpid(pid, 0)
