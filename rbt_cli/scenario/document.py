@@ -21,6 +21,7 @@ from typing import Any
 
 from rbt_cli.errors import Problem, shorten
 from rbt_cli.ltm.syntax import did_you_mean
+from rbt_cli.scenario.schema_gate import Check, compile_gate
 from rbt_cli.worlds.base import WorldKind
 
 SCHEMA_FILE = Path(__file__).resolve().parents[1] / "schemas" / "scenario.schema.json"
@@ -47,16 +48,30 @@ def scenario_schema(kinds: Mapping[str, WorldKind]) -> dict[str, Any]:
 
 
 _validators: dict[str, Any] = {}
+_gates: dict[str, Check | None] = {}
+
+
+def _key(schema: dict[str, Any]) -> str:
+    return json.dumps([schema["properties"]["world"]["properties"], schema["$defs"]["color"]], sort_keys=True)
 
 
 def _validator(kinds: Mapping[str, WorldKind]) -> Any:
     from jsonschema import Draft202012Validator
 
     schema = scenario_schema(kinds)
-    key = json.dumps([schema["properties"]["world"]["properties"], schema["$defs"]["color"]], sort_keys=True)
+    key = _key(schema)
     if key not in _validators:  # compiled once per set of world settings
         _validators[key] = Draft202012Validator(schema)
     return _validators[key]
+
+
+def _gate(kinds: Mapping[str, WorldKind]) -> Check | None:
+    """The fast yes of :mod:`rbt_cli.scenario.schema_gate` for the schema of ``kinds`` (compiled once)."""
+    schema = scenario_schema(kinds)
+    key = _key(schema)
+    if key not in _gates:
+        _gates[key] = compile_gate(schema)
+    return _gates[key]
 
 
 def json_path(parts: Any) -> str:
@@ -79,7 +94,11 @@ def read(path: Path) -> tuple[Any, list[Problem]]:
 
 
 def schema_problems(shown: str, data: Any, kinds: Mapping[str, WorldKind]) -> list[Problem]:
-    """Every schema violation of ``data``, located and in a stable order."""
+    """Every schema violation of ``data``, located and in a stable order (``jsonschema``'s, asked only
+    when the gate does not pass the document)."""
+    gate = _gate(kinds)
+    if gate is not None and gate(data):
+        return []
     errs = sorted(_validator(kinds).iter_errors(data), key=lambda e: (json_path(e.absolute_path), e.message))
     return [
         Problem(shown, node_of(data, list(e.absolute_path)), json_path(e.absolute_path), _message(e))

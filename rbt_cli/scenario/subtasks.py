@@ -125,12 +125,11 @@ def _not_sensed(
     return f"'{label}' is not a sensed condition" + hint
 
 
-def first_object(bindings: Mapping[str, str], objects: Sequence[str]) -> str:
-    """The subtask's first bound object: the first binding that names an object (else the first
+def first_object(bindings: Mapping[str, str], objects: AbstractSet[str]) -> str:
+    """The subtask's first bound object: the first binding that names one of ``objects`` (else the first
     binding, else '')."""
-    known = set(objects)
     values = list(bindings.values())
-    return next((v for v in values if v in known), values[0] if values else "")
+    return next((v for v in values if v in objects), values[0] if values else "")
 
 
 class _Subtasks:
@@ -156,6 +155,8 @@ class _Subtasks:
         self.inst = Instantiator(index) if index is not None else None
         self.errors: list[Problem] = []
         self.seen: dict[str, int] = {}
+        #: the world's objects, looked up once per subtask (not searched: a scene may have thousands)
+        self.objects = frozenset(vocabulary.objects)
 
     def err(self, node: str, where: str, message: str) -> None:
         self.errors.append(Problem(self.shown, node, where, message))
@@ -202,9 +203,9 @@ class _Subtasks:
     def stimulus(
         self, name: str, where: str, st: dict[str, Any], bindings: dict[str, str], post: Sequence[str]
     ) -> Stimulus:
-        obj = st.get("object", first_object(bindings, self.vocabulary.objects))
+        obj = st.get("object", first_object(bindings, self.objects))
         kind = st.get("kind", "gripper_distance")
-        if kind in ("gripper_distance", "goal_distance") and obj not in self.vocabulary.objects:
+        if kind in ("gripper_distance", "goal_distance") and obj not in self.objects:
             message = (
                 f"no object '{obj}' in the world" if obj else "the stimulus needs an object (none bound)"
             )
@@ -223,7 +224,7 @@ class _Subtasks:
             )
             self.err(name, f"{where}.stimulus.key", f"'{key}' is not a sensed value{hint}")
         goal_of = self.vocabulary.goal_value  # the world's: how far an object is from a postcondition
-        if kind == "goal_distance" and not key and obj in self.vocabulary.objects:
+        if kind == "goal_distance" and not key and obj in self.objects:
             found = (goal_of(lbl, obj) for lbl in post) if goal_of is not None else iter(())
             key = next((v for v in found if v is not None), "")
             if not key:

@@ -93,10 +93,7 @@ class TabletopConfig(WorldConfig):
         return tuple(c.name for c in self.containers) + tuple(self.regions)
 
     def object(self, name: str) -> TabletopObject:
-        for o in self.objects:
-            if o.name == name:
-                return o
-        raise KeyError(name)
+        return self.objects[self.indices[name]]
 
     def container(self, name: str) -> ContainerConfig | None:
         return next((c for c in self.containers if c.name == name), None)

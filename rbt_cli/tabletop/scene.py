@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -285,7 +285,7 @@ def resting_problem(
         floors.append(table + WALL)
     if bottom < table - EPS:
         return f"is inside the table: z must be at least {table + half:.3f} (table_height + half its height)"
-    tolerance = HEIGHT_TOLERANCE + EPS
+    tolerance = _ON
     if any(abs(bottom - s) <= tolerance for s in floors or [table]):
         return None
     for b, q in stands() if callable(stands) else stands:
@@ -294,8 +294,17 @@ def resting_problem(
     return f"is airborne: at z {p[2]:.3f} it rests on nothing (on the table z is {table + half:.3f})"
 
 
+#: How far (m) an object's bottom may be from a top for it to rest there.
+_ON = HEIGHT_TOLERANCE + EPS
 #: The height (m) over the robot's base up to which its column stands (the shoulder).
 ROBOT_SHOULDER = 0.333
+
+
+#: What the vectorised tests of :class:`Near` allow beyond a bound (m) so that they never leave out what
+#: the exact tests, computed otherwise, would find.
+_SLACK = 1e-9
+#: The most pairs (query, item) :meth:`Near.overlaps_of` tests in one matrix.
+_MATRIX = 1 << 20
 
 
 class Near:
@@ -310,6 +319,7 @@ class Near:
         for row, item in enumerate(self.items):
             grid.setdefault(self._key(item[2]), []).append(row)
         self.grid = {k: np.asarray(v, dtype=np.int64) for k, v in grid.items()}
+        self.rows: dict[tuple[int, int], np.ndarray] = {}
         self.index = np.asarray([i for i, _, _ in self.items], dtype=np.int64)
         self.at = np.asarray([p for _, _, p in self.items], dtype=float).reshape(-1, 3)
         self.half_h = np.asarray([o.height / 2 for _, o, _ in self.items], dtype=float)
@@ -321,15 +331,69 @@ class Near:
         return (math.floor(p[0] / self.cell), math.floor(p[1] / self.cell))
 
     def _rows(self, p: Sequence[float]) -> np.ndarray:
-        kx, ky = self._key(p)
-        found = [
-            self.grid[k] for dx in (-1, 0, 1) for dy in (-1, 0, 1) if (k := (kx + dx, ky + dy)) in self.grid
-        ]
-        return np.sort(np.concatenate(found)) if found else np.zeros(0, dtype=np.int64)
+        """The rows of the items in the 3 x 3 cells around ``p``, in index order."""
+        return self._rows_of(self._key(p))
 
-    def around(self, p: Sequence[float]) -> list[tuple[int, TabletopObject, Vec3]]:
-        """Every item whose bounding circle may meet that of an object at ``p`` (sorted by index)."""
-        return sorted((self.items[int(r)] for r in self._rows(p)), key=lambda it: it[0])
+    def _rows_of(self, key: tuple[int, int]) -> np.ndarray:
+        """The rows of the items in the 3 x 3 cells around cell ``key``, in index order (made once)."""
+        rows = self.rows.get(key)
+        if rows is None:
+            kx, ky = key
+            found = [
+                self.grid[k]
+                for dx in (-1, 0, 1)
+                for dy in (-1, 0, 1)
+                if (k := (kx + dx, ky + dy)) in self.grid
+            ]
+            rows = np.sort(np.concatenate(found)) if found else np.zeros(0, dtype=np.int64)
+            self.rows[key] = rows
+        return rows
+
+    def tops_under(
+        self, z: float, xy: Sequence[float], tolerance: float, *, skip: int = -1
+    ) -> list[tuple[int, TabletopObject, Vec3]]:
+        """The items (by index, but item ``skip``) whose top may be at height ``z`` (within ``tolerance``)
+        and hold the point ``xy``: every one that does and maybe a few more, for the exact tests
+        (:func:`geometry.over_top`) to decide on, so that a crowd around ``xy`` is not tried one by one."""
+        return self.tops_of([(skip, z, xy)], tolerance)[0]
+
+    def tops_of(
+        self, queries: Sequence[tuple[int, float, Sequence[float]]], tolerance: float
+    ) -> list[list[tuple[int, TabletopObject, Vec3]]]:
+        """:meth:`tops_under` of each query ``(skip, z, xy)``, in the order given; the queries in one cell
+        are tested together, as one matrix."""
+        out: list[list[tuple[int, TabletopObject, Vec3]]] = [[] for _ in queries]
+        for rows, chunk in self._cells([xy for _, _, xy in queries]):
+            skip = np.asarray([queries[k][0] for k in chunk], dtype=np.int64)[:, None]
+            z = np.asarray([queries[k][1] for k in chunk], dtype=float)[:, None]
+            xy = np.asarray([queries[k][2][:2] for k in chunk], dtype=float).reshape(-1, 2)
+            at = self.at[rows]
+            dx, dy = np.abs(at[None, :, 0] - xy[:, 0:1]), np.abs(at[None, :, 1] - xy[:, 1:2])
+            maybe = (self.index[rows][None, :] != skip) & (
+                np.abs(z - at[None, :, 2] - self.half_h[rows][None, :]) <= tolerance + _SLACK
+            )
+            maybe &= np.hypot(dx, dy) <= self.outer[rows][None, :] + _SLACK  # a top face lies in its circle
+            hb = self.aligned[rows][None, :, :]
+            boxes = ~np.isnan(hb[..., 0])  # an axis-aligned top: its sides
+            with np.errstate(invalid="ignore"):
+                maybe &= ~boxes | ((dx <= hb[..., 0] + _SLACK) & (dy <= hb[..., 1] + _SLACK))
+            for a, k in enumerate(chunk):
+                out[k] = [self.items[int(r)] for r in rows[maybe[a]]]
+        return out
+
+    def _cells(self, points: Sequence[Sequence[float]]) -> Iterator[tuple[np.ndarray, list[int]]]:
+        """The queries at ``points`` by cell: the rows of its neighbourhood and the queries (their
+        positions in ``points``) in that cell, in chunks that keep each matrix bounded."""
+        groups: dict[tuple[int, int], list[int]] = {}
+        for k, p in enumerate(points):
+            groups.setdefault(self._key(p), []).append(k)
+        for key, ks in groups.items():
+            rows = self._rows_of(key)
+            if rows.size == 0:
+                continue
+            step = max(1, _MATRIX // rows.size)  # however crowded the cell
+            for first in range(0, len(ks), step):
+                yield rows, ks[first : first + step]
 
     def overlapping(
         self,
@@ -341,32 +405,73 @@ class Near:
         limit: int | None = None,
     ) -> tuple[int, list[tuple[int, TabletopObject, Vec3]]]:
         """How many items ``o`` at ``p`` shares some volume with, and the first ``limit`` of them (all
-        by default; by index), but item ``skip``, and only those of index below ``before`` when given."""
-        rows = self._rows(p)
-        if before is not None:
-            rows = rows[self.index[rows] < before]
-        rows = rows[self.index[rows] != skip]
-        if rows.size == 0:
-            return 0, []
+        by default; by index), but item ``skip``, or only those of index below ``before`` when given."""
+        query = [(skip if before is None else before, o, p)]
+        return self.overlaps_of(query, before=before is not None, limit=limit)[0]
+
+    def overlaps_of(
+        self,
+        queries: Sequence[tuple[int, TabletopObject, Vec3]],
+        *,
+        before: bool = False,
+        limit: int | None = None,
+    ) -> list[tuple[int, list[tuple[int, TabletopObject, Vec3]]]]:
+        """:meth:`overlapping` of each query ``(index, object, point)``, leaving out the item of that
+        index (``before``: every item of that index or above), in the order given. The queries in one
+        cell are tested against its neighbourhood together, as one matrix."""
+        out: list[tuple[int, list[tuple[int, TabletopObject, Vec3]]]] = [(0, []) for _ in queries]
+        for rows, chunk in self._cells([p for _, _, p in queries]):
+            for k, found in zip(
+                chunk, self._overlaps(rows, [queries[k] for k in chunk], before, limit), strict=True
+            ):
+                out[k] = found
+        return out
+
+    def _overlaps(
+        self,
+        rows: np.ndarray,
+        queries: Sequence[tuple[int, TabletopObject, Vec3]],
+        before: bool,
+        limit: int | None,
+    ) -> list[tuple[int, list[tuple[int, TabletopObject, Vec3]]]]:
+        """The overlaps of ``queries`` (all in one cell) among the items of ``rows`` (its neighbourhood):
+        rows of a matrix, one per query."""
+        index = self.index[rows][None, :]
+        mine = np.asarray([i for i, _, _ in queries], dtype=np.int64)[:, None]
+        keep = index < mine if before else index != mine
+        p = np.asarray([q for _, _, q in queries], dtype=float).reshape(-1, 3)
+        half = np.asarray([o.height / 2 for _, o, _ in queries], dtype=float)[:, None]
+        outer = np.asarray([o.radius for _, o, _ in queries], dtype=float)[:, None]
+        inner = np.asarray([_inner(o) for _, o, _ in queries], dtype=float)[:, None]
+        ha = np.asarray([_aligned(o) for _, o, _ in queries], dtype=float).reshape(-1, 2)
         at = self.at[rows]
-        dz = np.abs(at[:, 2] - p[2])
-        d = np.hypot(at[:, 0] - p[0], at[:, 1] - p[1])
-        maybe = (dz < o.height / 2 + self.half_h[rows] - EPS) & (d < o.radius + self.outer[rows])
-        sure = maybe & (d < _inner(o) + self.inner[rows] - EPS)
-        ha = _aligned(o)
-        if not math.isnan(ha[0]):  # axis-aligned boxes against axis-aligned boxes: exact, at once
-            hb = self.aligned[rows]
-            boxes = maybe & ~np.isnan(hb[:, 0])
-            apart_x = np.abs(at[:, 0] - p[0]) >= ha[0] + hb[:, 0] - EPS
-            apart_y = np.abs(at[:, 1] - p[1]) >= ha[1] + hb[:, 1] - EPS
-            sure |= boxes & ~(apart_x | apart_y)
-            maybe &= ~boxes | sure
-        for k in np.flatnonzero(maybe & ~sure):  # the rest, one by one
-            _, q, at_q = self.items[int(rows[k])]
-            sure[k] = _overlap(o, p, q, at_q)
-        hits = rows[sure]  # rows are in index order
-        shown = hits if limit is None else hits[:limit]
-        return int(hits.size), [self.items[int(r)] for r in shown]
+        dx = np.abs(at[None, :, 0] - p[:, 0:1])
+        dy = np.abs(at[None, :, 1] - p[:, 1:2])
+        dz = np.abs(at[None, :, 2] - p[:, 2:3])
+        d = np.hypot(dx, dy)
+        maybe = (
+            keep & (dz < half + self.half_h[rows][None, :] - EPS) & (d < outer + self.outer[rows][None, :])
+        )
+        sure = maybe & (d < inner + self.inner[rows][None, :] - EPS)
+        hb = self.aligned[rows]
+        # axis-aligned boxes against axis-aligned boxes: exact, at once
+        boxes = maybe & ~np.isnan(ha[:, 0:1]) & ~np.isnan(hb[None, :, 0])
+        with np.errstate(invalid="ignore"):
+            apart_x = dx >= ha[:, 0:1] + hb[None, :, 0] - EPS
+            apart_y = dy >= ha[:, 1:2] + hb[None, :, 1] - EPS
+        sure |= boxes & ~(apart_x | apart_y)
+        maybe &= ~boxes | sure
+        for a, b in zip(*np.nonzero(maybe & ~sure), strict=True):  # the rest, one by one
+            _, o, at_o = queries[int(a)]
+            _, q, at_q = self.items[int(rows[b])]
+            sure[a, b] = _overlap(o, at_o, q, at_q)
+        counts = sure.sum(axis=1)
+        found = []
+        for a in range(len(queries)):
+            hits = rows[sure[a]]  # rows are in index order
+            shown = hits if limit is None else hits[:limit]
+            found.append((int(counts[a]), [self.items[int(r)] for r in shown]))
+        return found
 
 
 def _aligned(o: TabletopObject) -> tuple[float, float]:
@@ -430,35 +535,70 @@ def check_world(shown: str, cfg: TabletopConfig) -> list[Problem]:
             err(n, f"world.regions.{n}", "low and high must be finite [x, y]")
         elif not (r.low[0] < r.high[0] and r.low[1] < r.high[1]):
             err(n, f"world.regions.{n}", f"low {fmt(r.low)} must be below high {fmt(r.high)} in x and y")
-    present = Near([(i, o, o.position) for i, o in enumerate(objs) if ok_pos[i] and o.present])
-    targets = Near([(i, o, o.target) for i, o in enumerate(objs) if ok_target[i] and o.target is not None])
+    at_start = [(i, o, o.position) for i, o in enumerate(objs) if ok_pos[i] and o.present]
+    at_target = [(i, o, o.target) for i, o in enumerate(objs) if ok_target[i] and o.target is not None]
+    present, targets = Near(at_start), Near(at_target)
+    overlaps = dict(
+        zip(
+            [i for i, _, _ in at_start],
+            present.overlaps_of(at_start, before=True, limit=MAX_NAMED),
+            strict=True,
+        )
+    )
+    shares = dict(
+        zip(
+            [i for i, _, _ in at_target],
+            targets.overlaps_of(at_target, before=True, limit=MAX_NAMED),
+            strict=True,
+        )
+    )
+
+    # what may hold up the objects and targets off the table top, asked together (the rest never ask)
+    def off_table(items: Iterable[tuple[int, TabletopObject, Vec3]]) -> list[tuple[int, float, Vec3]]:
+        lifted = ((i, p[2] - o.height / 2, p) for i, o, p in items)
+        return [q for q in lifted if abs(q[1] - cfg.table_height) > _ON]
+
+    up = off_table((i, o, o.position) for i, o in enumerate(objs) if ok_pos[i])
+    tops = dict(zip([i for i, _, _ in up], present.tops_of(up, _ON), strict=True))
+    up = off_table(at_target)
+    held = zip(present.tops_of(up, _ON), targets.tops_of(up, _ON), strict=True)
+    target_tops = dict(zip([i for i, _, _ in up], held, strict=True))
     for i, o in enumerate(objs):
         where = f"world.objects[{i}]"
         if ok_pos[i]:
             at_i = o.position
 
-            def stands(p: Vec3 = at_i, i: int = i) -> list[tuple[TabletopObject, Vec3]]:
-                return [(b, at) for j, b, at in present.around(p) if j != i]
+            def stands(
+                p: Vec3 = at_i, i: int = i, o: TabletopObject = o
+            ) -> list[tuple[TabletopObject, Vec3]]:
+                found = tops.get(i)
+                if found is None:
+                    found = present.tops_under(p[2] - o.height / 2, p, _ON, skip=i)
+                return [(b, at) for _, b, at in found]
 
             message = resting_problem(cfg, o, o.position, stands)
             if message is not None:
                 err(o.name, f"{where}.position", message)
-            count, found = (
-                present.overlapping(o, o.position, before=i, limit=MAX_NAMED) if o.present else (0, [])
-            )
+            count, found = overlaps.get(i, (0, []))
             if count:
                 err(o.name, f"{where}.position", overlaps_message(count, found))
         t = o.target
         if ok_target[i] and t is not None:
             at_t: Vec3 = t
 
-            def target_stands(t: Vec3 = at_t, i: int = i) -> list[tuple[TabletopObject, Vec3]]:
-                return [(b, at) for j, b, at in (*present.around(t), *targets.around(t)) if j != i]
+            def target_stands(
+                t: Vec3 = at_t, i: int = i, o: TabletopObject = o
+            ) -> list[tuple[TabletopObject, Vec3]]:
+                z = t[2] - o.height / 2
+                found = target_tops.get(i)
+                if found is None:
+                    found = (present.tops_under(z, t, _ON, skip=i), targets.tops_under(z, t, _ON, skip=i))
+                return [(b, at) for _, b, at in (*found[0], *found[1])]
 
             message = resting_problem(cfg, o, t, target_stands)
             if message is not None:
                 err(o.name, f"{where}.target", message)
-            count, shared = targets.overlapping(o, t, before=i, limit=MAX_NAMED)
+            count, shared = shares[i]
             if count == 1:
                 q = shared[0][1]
                 message = (
@@ -510,8 +650,8 @@ def check_destinations(
         what = f"{d.kind} {d.object}: {fmt(p)}"
         if d.to is not None:  # a spawn's own position is checked as a position
 
-            def stands(p: Vec3 = p, i: int = i) -> list[tuple[TabletopObject, Vec3]]:
-                return [(b, at) for j, b, at in starts.around(p) if j != i]
+            def stands(p: Vec3 = p, i: int = i, o: TabletopObject = o) -> list[tuple[TabletopObject, Vec3]]:
+                return [(b, at) for _, b, at in starts.tops_under(p[2] - o.height / 2, p, _ON, skip=i)]
 
             message = resting_problem(cfg, o, p, stands)
             if message is not None:

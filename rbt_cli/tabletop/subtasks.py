@@ -23,7 +23,7 @@ from rbt_cli.worlds.base import Disturbance, Region, WorldConfig
 def condition_problem(label: str, world: WorldConfig) -> str | None:
     """What is wrong with condition ``label`` in ``world`` beyond not being sensed, if anything: an
     object on itself, ``{a} placed`` of an object without a target."""
-    names = world.names
+    names = world.indices
     m = compile_pattern(tabletop.ON).match(label)
     if m is not None and m.group("a") == m.group("b") and m.group("a") in names:
         return f"'{label}': an object cannot be on itself"
@@ -31,7 +31,7 @@ def condition_problem(label: str, world: WorldConfig) -> str | None:
     if m is not None and m.group("a") in names:
         a = m.group("a")
         if world.object(a).target is None:
-            return f"'{label}': '{a}' has no target (give world.objects[{names.index(a)}].target)"
+            return f"'{label}': '{a}' has no target (give world.objects[{names[a]}].target)"
     return None
 
 

@@ -51,7 +51,7 @@ def _leaves(node: PlanNode) -> Iterator[PlanNode]:
 def skill_of(label: str, world: TabletopConfig) -> tuple[SkillPattern, dict[str, str]] | None:
     """The tabletop skill action ``label`` asks for, with its parameters (objects naming objects,
     places naming containers or regions); None for any other label."""
-    names, places = set(world.names), set(world.places)
+    names, places = world.indices, set(world.places)
     for skill in vocabulary.SKILLS:
         m = compile_pattern(skill.pattern).match(label)
         if m is None:
@@ -96,6 +96,17 @@ class _Tasks:
     def err(self, node: str, where: str, message: str) -> None:
         self.errors.append(Problem(self.shown, node, where, message))
 
+    @functools.cached_property
+    def targets(self) -> Near:
+        """The objects' finite targets, found by neighbourhood."""
+        return Near(
+            [
+                (i, o, o.target)
+                for i, o in enumerate(self.world.objects)
+                if o.target is not None and all(math.isfinite(v) for v in o.target)
+            ]
+        )
+
     def subtask(self, i: int, spec: SubtaskSpec, plan: PlanNode | None) -> None:
         world, where = self.world, f"subtasks[{i}]"
         stacks: dict[tuple[str, str], None] = {}
@@ -120,11 +131,16 @@ class _Tasks:
             if message is not None and message not in said:
                 said.add(message)
                 self.err(spec.name, where, message)
-        names = set(world.names)
+        names = world.indices
         for label in spec.post:
             m = compile_pattern(vocabulary.ON).match(label)
             # (an object on itself is the postcondition's own error)
-            if m is not None and m.group("a") != m.group("b") and {m.group("a"), m.group("b")} <= names:
+            if (
+                m is not None
+                and m.group("a") != m.group("b")
+                and m.group("a") in names
+                and m.group("b") in names
+            ):
                 stacks.setdefault((m.group("a"), m.group("b")))
             m = compile_pattern(vocabulary.IN).match(label)
             if m is not None and m.group("a") in names and m.group("c") in self.bound:
@@ -193,9 +209,9 @@ class _Tasks:
                 return f"picks '{a}', {o.height:.3f} m tall: {limit}"
         elif skill.verb == "place":
             if world.object(a).target is None:
-                give = f"world.objects[{world.names.index(a)}].target"
+                give = f"world.objects[{world.indices[a]}].target"
                 return f"places '{a}' on its target, but it has none (give {give})"
-            below = _target_below(world, a)
+            below = _target_below(world, self.targets, a)
             if below is not None and vocabulary.placed(below) not in pre:
                 return (
                     f"places '{a}' on its target, which rests on '{below}''s target: '{below}' must be "
@@ -314,6 +330,10 @@ class _Tasks:
         object, a warning when one does (it must leave first)."""
         world = self.world
         starts = Near([(i, o, o.position) for i, o in enumerate(world.objects) if o.present])
+        aimed = [(i, o, o.target) for i, o in enumerate(world.objects) if o.target is not None]
+        overlaps = dict(
+            zip([i for i, _, _ in aimed], starts.overlaps_of(aimed, limit=MAX_NAMED), strict=True)
+        )
         for i, o in enumerate(world.objects):
             if o.target is None:
                 continue
@@ -321,9 +341,10 @@ class _Tasks:
             if resting_problem(world, o, t, ()) is not None:  # not on the table or a floor: on objects?
                 under = [
                     q.name
-                    for j, q, at in starts.around(t)
-                    if j != i
-                    and abs(t[2] - o.height / 2 - at[2] - q.height / 2) <= vocabulary.HEIGHT_TOLERANCE + EPS
+                    for _, q, at in starts.tops_under(
+                        t[2] - o.height / 2, t, vocabulary.HEIGHT_TOLERANCE + EPS, skip=i
+                    )
+                    if abs(t[2] - o.height / 2 - at[2] - q.height / 2) <= vocabulary.HEIGHT_TOLERANCE + EPS
                     and geometry.over_top(q, at, q.yaw, (t[0], t[1]))
                 ]
                 if under and all(n in self.moved for n in under):
@@ -332,7 +353,7 @@ class _Tasks:
                         f"away: then the target is in the air (give '{o.name}' a target on the table)"
                     )
                     self.err(o.name, f"world.objects[{i}].target", message)
-            count, found = starts.overlapping(o, o.target, skip=i, limit=MAX_NAMED)
+            count, found = overlaps[i]
             if not count:
                 continue
             _, q, at = found[0]
@@ -374,15 +395,15 @@ def _too_small(
     return f"{need}, a container of size {fmt(outer)}, with room for the fingers and the palm"
 
 
-def _target_below(world: TabletopConfig, a: str) -> str | None:
-    """The object whose target ``a``'s target rests on (a stack of targets), if any."""
+def _target_below(world: TabletopConfig, targets: Near, a: str) -> str | None:
+    """The first object whose target ``a``'s target rests on (a stack of targets), if any; ``targets``:
+    the objects' finite targets (:meth:`_Tasks.targets`), of which only those around it are tried."""
     oa = world.object(a)
     t = oa.target
-    if t is None:
+    if t is None or not all(math.isfinite(v) for v in t):
         return None
-    for ob in world.objects:
-        tb = ob.target
-        if ob.name == a or tb is None:
+    for _, ob, tb in targets.tops_under(t[2] - oa.height / 2, t, vocabulary.HEIGHT_TOLERANCE):
+        if ob.name == a:
             continue
         touching = abs((t[2] - oa.height / 2) - (tb[2] + ob.height / 2)) <= vocabulary.HEIGHT_TOLERANCE
         if touching and geometry.over_top(ob, tb, ob.yaw, (t[0], t[1])):

@@ -16,6 +16,7 @@ the built-ins and by plugins (``rbt_cli.registry``). Patterns use the LTM's plac
 from __future__ import annotations
 
 import enum
+import functools
 import itertools
 from collections.abc import Callable, Iterator, Mapping
 from collections.abc import Set as AbstractSet
@@ -177,15 +178,22 @@ class WorldConfig:
     seed: int = 0
     settings: Mapping[str, Any] = field(default_factory=dict, compare=False, hash=False)
 
-    @property
+    @functools.cached_property
     def names(self) -> tuple[str, ...]:
         return tuple(o.name for o in self.objects)
 
+    @functools.cached_property
+    def indices(self) -> Mapping[str, int]:
+        """Each object's name -> the index of the first object of that name: what ``name in`` and
+        :meth:`object` look up, so that checks of many objects are not quadratic."""
+        first: dict[str, int] = {}
+        for i, o in enumerate(self.objects):
+            first.setdefault(o.name, i)
+        return first
+
     def object(self, name: str) -> ObjectConfig:
-        for o in self.objects:
-            if o.name == name:
-                return o
-        raise KeyError(name)
+        """The first object called ``name``; KeyError if there is none."""
+        return self.objects[self.indices[name]]
 
 
 @dataclass(frozen=True)
