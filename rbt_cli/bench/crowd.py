@@ -131,9 +131,74 @@ def validate(counts: Sequence[int] = COUNTS, kinds: Sequence[str] = KINDS, seed:
     return out
 
 
+#: the resting scenes' object counts, and the cubes' spacing on their grid (m)
+RESTING = (3, 60, 240)
+SPACING = 0.08
+COLUMNS = 16
+
+
+def resting(n: int) -> Any:
+    """A run of ``sort o0`` (pick the 5 cm cube ``o0`` at (0.45, 0) and place it on its target on the
+    storage plate at (0.45, -0.38)) among ``n - 1`` more 5 cm cubes resting on a 7 cm grid beside it
+    (rows of 16 from x = 0.25 m, from y = 0.12 m on): a :class:`~rbt_cli.scenario.model.Scenario` of
+    the simulator, as ``rbt bench`` builds them (not checked: most of the grid is beyond reach)."""
+    from dataclasses import replace
+
+    from rbt_cli.bench import scenes
+    from rbt_cli.tabletop.config import TabletopObject
+
+    sc = scenes.scenario("RBT", 2, 1, mode="sim")
+    box = replace(sc.world.objects[0], position=(0.45, 0.0, EDGE / 2), target=(0.45, -0.38, 0.01 + EDGE / 2))
+    grid = tuple(
+        TabletopObject(
+            f"r{i}",
+            (round(0.25 + SPACING * (i % COLUMNS), 4), round(0.12 + SPACING * (i // COLUMNS), 4), EDGE / 2),
+        )
+        for i in range(n - 1)
+    )
+    return replace(sc, world=replace(sc.world, objects=(box, *grid)), name=f"resting-{n}")
+
+
+def physics(counts: Sequence[int] = RESTING) -> dict[str, Any]:
+    """Each :func:`resting` run in this process, one after the other: its outcome, real-time factor
+    (sim time over the loop's wall time), and the cost of a physics step and of sensing a tick."""
+    from rbt_cli.builtin import builtin_registry
+    from rbt_cli.ltm.loader import check_ltms
+    from rbt_cli.runtime import RunOptions, run_scenario
+
+    registry = builtin_registry()
+    index = check_ltms([shipped("ltm")]).index
+    if index is None:
+        raise RuntimeError("the shipped LTM does not load")
+    rows: dict[str, Any] = {}
+    for n in counts:
+        summary = run_scenario(resting(n), index, registry, RunOptions()).summary()
+        spent = summary["world_time_s"]
+        rows[str(n)] = {
+            "goal_reached": summary["goal_reached"],
+            "ticks": summary["ticks"],
+            "sim_time_s": summary["sim_time_s"],
+            "wall_time_s": summary["wall_time_s"],
+            "realtime_factor": summary["realtime_factor"],
+            "physics_step_ms": round(spent["physics_s"] / spent["physics_steps"] * 1000, 4),
+            "sense_ms_per_tick": round(spent["sense_s"] / summary["ticks"] * 1000, 4),
+        }
+    first, last = str(counts[0]), str(counts[-1])
+    return {
+        "scenario": "sort o0 among resting 5 cm cubes (rbt_cli.bench.crowd.resting)",
+        "objects": rows,
+        f"step_cost_{last}_over_{first}": round(
+            rows[last]["physics_step_ms"] / rows[first]["physics_step_ms"], 2
+        ),
+        f"realtime_factor_{last}_over_{first}": round(
+            rows[last]["realtime_factor"] / rows[first]["realtime_factor"], 3
+        ),
+    }
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    measured: dict[str, Callable[[], dict[str, Any]]] = {"validate": validate}
+    measured: dict[str, Callable[[], dict[str, Any]]] = {"validate": validate, "physics": physics}
     ap.add_argument("figure", choices=list(measured))
     figure = ap.parse_args(argv).figure
     doc = {**provenance.header(FORMAT_VERSION), "figure": figure, **measured[figure]()}

@@ -28,6 +28,13 @@ from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig, Table
 from rbt_cli.worlds.base import Region
 
 OBJECT_FRICTION = 1.0
+#: An object sleeps (Bullet stops integrating it, until something awake touches it or it is woken) once
+#: its speed² + spin² has stayed below this for Bullet's 2 s: well under the world's "at rest"
+#: (1 cm/s), so a resting crowd costs the physics next to nothing and nothing moving is frozen.
+SLEEP_THRESHOLD = 1e-4
+#: Sim seconds the world sees an object that still (speed² + spin² below :data:`SLEEP_THRESHOLD`)
+#: before it stops reading it each tick: longer than Bullet's 2 s, so Bullet sleeps it first.
+ASLEEP_AFTER_S = 2.5
 TABLE_THICKNESS = 0.04
 TABLE_MARGIN = 0.2
 LEG_LENGTH = 0.72
@@ -181,7 +188,7 @@ def build(p: Any, data_path: str, config: TabletopConfig) -> Scene:
 
 def make_object(p: Any, o: TabletopObject, position: tuple[float, float, float], yaw: float) -> int:
     """A dynamic body for object ``o`` (a box or an upright cylinder, its mass and friction) at
-    ``position``, turned by ``yaw``, at rest."""
+    ``position``, turned by ``yaw``, at rest; it may sleep (:data:`SLEEP_THRESHOLD`)."""
     if o.shape == "cylinder":
         radius, height = o.dims[0] / 2, o.dims[2]
         visual = p.createVisualShape(p.GEOM_CYLINDER, radius=radius, length=height, rgbaColor=o.color)
@@ -205,6 +212,8 @@ def make_object(p: Any, o: TabletopObject, position: tuple[float, float, float],
         spinningFriction=0.001,
         rollingFriction=0.0,
         restitution=0.0,
+        activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,
+        sleepThreshold=SLEEP_THRESHOLD,
     )
     return body
 

@@ -114,6 +114,10 @@ class _Body:
     # last refresh (PandaWorld._others reads it when asked)
     others: tuple[bool, frozenset[str]] | None = None
     picked: bool = False
+    # sim seconds it has been still (scene.SLEEP_THRESHOLD); asleep: Bullet sleeps it, so it is not read
+    # each tick until something awake comes near it or it is woken
+    still_s: float = 0.0
+    asleep: bool = False
 
     @property
     def name(self) -> str:
@@ -129,6 +133,10 @@ class _Grasp:
 
 
 _NOTHING: frozenset[str] = frozenset()
+_NO_LINKS: frozenset[int] = frozenset()
+#: How near (m) a sleeping object's bounding box must come to something awake's to be read that tick
+#: (an object moves at most about 2 cm in a tick: 0.5 m/s, 30 ticks a second).
+NEAR = 0.03
 
 
 def _quat(yaw: float) -> Quat:
@@ -434,6 +442,7 @@ class PandaWorld:
         if self._grasp is not None and self._grasp.name == b.name:
             self._detach()
             self.arm.open_fingers()
+        self._wake_around(b)
         if kind == "remove":
             if b.body is not None:
                 p.removeBody(b.body)
@@ -455,6 +464,7 @@ class PandaWorld:
             yaw = geometry.yaw_of(b.orientation) if kind == "move" else o.yaw
             p.resetBasePositionAndOrientation(b.body, to, p.getQuaternionFromEuler((0.0, 0.0, yaw)))
             p.resetBaseVelocity(b.body, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        self._wake_around(b)  # and what it now stands on or against
         b.picked = False
         # Contact points are otherwise those of the last step, from before the object was moved.
         p.performCollisionDetection()
@@ -740,26 +750,24 @@ class PandaWorld:
         start = time.perf_counter()
         p = self._client()
         robot = self.arm.body
-        left, right = self.arm.finger_links
+        # the robot's contacts now (the grasp model needs them every tick), in one query; the others
+        # only when asked (what touches what: a few conditions need it, and most ticks none does)
+        touching: dict[int, set[int]] = {}
+        for c in p.getContactPoints(bodyA=robot):
+            touching.setdefault(c[2], set()).add(c[3])
+        held = self._grasp.name if self._grasp is not None else None
+        awake = [b for b in self._bodies.values() if b.body is not None and (not b.asleep or not tick)]
+        moved = {b.body: self._read(b, touching, held, tick) for b in awake}
+        if tick:  # what sleeps near something awake (the arm, or an object that moved) is read too
+            woken = self._near_awake(p, robot, [b for b in awake if moved[b.body]])
+            for b in self._bodies.values():
+                if b.asleep and (b.body in woken or b.body in touching):
+                    self._read(b, touching, held, tick)
         for b in self._bodies.values():
-            if b.body is None:
-                continue
-            pos, orn = p.getBasePositionAndOrientation(b.body)
-            b.position = (pos[0], pos[1], pos[2])
-            b.orientation = (orn[0], orn[1], orn[2], orn[3])
-            lin, ang = p.getBaseVelocity(b.body)
-            b.speed = math.sqrt(lin[0] ** 2 + lin[1] ** 2 + lin[2] ** 2)
-            b.spin = math.sqrt(ang[0] ** 2 + ang[1] ** 2 + ang[2] ** 2)
-            # the robot's contacts now (the grasp model needs them every tick); the others only when
-            # asked (what touches what: a few conditions need it, and most ticks none does)
-            links = {c[4] for c in p.getContactPoints(bodyA=b.body, bodyB=robot)}
-            b.touches_left, b.touches_right = left in links, right in links
-            b.touches_robot = bool(links)
             b.others = None
 
         if tick:
             self._update_grasp()
-
         held = self._grasp.name if self._grasp is not None else None
         states: dict[str, BodyState] = {}
         positions: dict[str, Vec3] = {}
@@ -790,6 +798,58 @@ class PandaWorld:
         self._sensed = None
         self._tallest = {}
         self._timing.sense_s += time.perf_counter() - start
+
+    def _read(self, b: _Body, touching: Mapping[int, set[int]], held: str | None, tick: bool) -> bool:
+        """Read ``b``'s pose, speed and robot contacts from Bullet; whether it is moving (not still).
+        An object still for :data:`scene.ASLEEP_AFTER_S` (Bullet has put it to sleep) is not read on
+        the next ticks; one moving, touching the robot or held is awake again."""
+        p, body = self._p, b.body
+        if body is None:
+            return False
+        pos, orn = p.getBasePositionAndOrientation(body)
+        b.position = (pos[0], pos[1], pos[2])
+        b.orientation = (orn[0], orn[1], orn[2], orn[3])
+        lin, ang = p.getBaseVelocity(body)
+        speed2, spin2 = lin[0] ** 2 + lin[1] ** 2 + lin[2] ** 2, ang[0] ** 2 + ang[1] ** 2 + ang[2] ** 2
+        b.speed, b.spin = math.sqrt(speed2), math.sqrt(spin2)
+        links = touching.get(body, _NO_LINKS)
+        left, right = self.arm.finger_links
+        b.touches_left, b.touches_right = left in links, right in links
+        b.touches_robot = bool(links)
+        if speed2 + spin2 >= scene.SLEEP_THRESHOLD or links or held == b.name:
+            b.still_s, b.asleep = 0.0, False
+            return True
+        if tick:
+            b.still_s += self._tick_period
+            b.asleep = b.still_s >= scene.ASLEEP_AFTER_S
+        return False
+
+    def _near_awake(self, p: Any, robot: int, moving: Sequence[_Body]) -> set[int]:
+        """The bodies whose bounding boxes come within :data:`NEAR` of the robot's links or of an object
+        that moved this tick: those something awake may have touched."""
+        boxes = [(p.getAABB(robot, link), NEAR) for link in range(-1, p.getNumJoints(robot))]
+        boxes += [(p.getAABB(b.body), NEAR + b.speed * self._tick_period) for b in moving]
+        found: set[int] = set()
+        for (low, high), m in boxes:
+            lo, hi = (low[0] - m, low[1] - m, low[2] - m), (high[0] + m, high[1] + m, high[2] + m)
+            found.update(body for body, _ in p.getOverlappingObjects(lo, hi) or ())
+        return found
+
+    def _wake_around(self, b: _Body) -> None:
+        """Wake ``b`` and what sleeps near it, before a person moves, knocks or removes it: what rests on
+        or against it must fall as it would (a sleeping body stays where it is, even in the air, and a
+        velocity set on it does nothing, until it is woken)."""
+        p = self._client()
+        if b.body is None:
+            return
+        low, high = p.getAABB(b.body)
+        lo = (low[0] - NEAR, low[1] - NEAR, low[2] - NEAR)
+        hi = (high[0] + NEAR, high[1] + NEAR, high[2] + NEAR)
+        near = {body for body, _ in p.getOverlappingObjects(lo, hi) or ()} | {b.body}
+        for other in self._bodies.values():
+            if other.body in near:
+                p.changeDynamics(other.body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP)
+                other.still_s, other.asleep = 0.0, False
 
     def _update_grasp(self) -> None:
         grasp = self._grasp
