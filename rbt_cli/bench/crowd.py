@@ -8,9 +8,10 @@
   of :func:`crowd` scenes of 1,000, 5,000 and 20,000 objects, each with a target and a ``sort``
   subtask. The command's wall time less its start-up (the same command on a one-object crowd), and
   the ratio of 5,000 to 1,000 objects: linear checks give about 5.
-- ``physics``: one simulator with 3, 60 and 240 resting 5 cm cubes (:func:`resting`), one after the
-  other in the same process: the median cost of a physics step and the real-time factor of the
-  world's ticks (physics and sensing) while the objects rest, and the ratios to 3 objects.
+- ``physics``: ``sort o0`` among 3, 60 and 240 resting 5 cm cubes (:func:`resting`), run one after
+  the other in this process: the run's real-time factor, the mean cost of a physics step and of a
+  tick's sensing; then the same world idle once its objects have settled (3 s), and the ratios to
+  3 objects.
 """
 
 from __future__ import annotations
@@ -159,6 +160,32 @@ def resting(n: int) -> Any:
     return replace(sc, world=replace(sc.world, objects=(box, *grid)), name=f"resting-{n}")
 
 
+def _settled(n: int, settle_ticks: int = 90, ticks: int = 150) -> dict[str, Any]:
+    """The world of :func:`resting` ``n``, idle: ``settle_ticks`` ticks for the objects to come to rest
+    and sleep, then ``ticks`` ticks measured (``step`` and ``sense``, as a run's loop calls them)."""
+    from rbt_cli.sim.world import PandaWorld
+    from rbt_cli.tabletop.vocabulary import placed
+
+    with PandaWorld(resting(n).world) as world:
+        world.focus(frozenset({placed("o0")}), frozenset())  # what a run's tree reads, not every pair
+        for _ in range(settle_ticks):
+            world.step()
+            world.sense()
+        before = world.time_breakdown()
+        t0, sim0 = time.perf_counter(), world.time
+        for _ in range(ticks):
+            world.step()
+            world.sense()
+        wall, sim = time.perf_counter() - t0, world.time - sim0
+        after = world.time_breakdown()
+    steps = after["physics_steps"] - before["physics_steps"]
+    return {
+        "physics_step_ms": round((after["physics_s"] - before["physics_s"]) / steps * 1000, 4),
+        "sense_ms_per_tick": round((after["sense_s"] - before["sense_s"]) / ticks * 1000, 4),
+        "realtime_factor": round(sim / wall, 2),
+    }
+
+
 def physics(counts: Sequence[int] = RESTING) -> dict[str, Any]:
     """Each :func:`resting` run in this process, one after the other: its outcome, real-time factor
     (sim time over the loop's wall time), and the cost of a physics step and of sensing a tick."""
@@ -182,6 +209,7 @@ def physics(counts: Sequence[int] = RESTING) -> dict[str, Any]:
             "realtime_factor": summary["realtime_factor"],
             "physics_step_ms": round(spent["physics_s"] / spent["physics_steps"] * 1000, 4),
             "sense_ms_per_tick": round(spent["sense_s"] / summary["ticks"] * 1000, 4),
+            "settled": _settled(n),
         }
     first, last = str(counts[0]), str(counts[-1])
     return {
@@ -192,6 +220,12 @@ def physics(counts: Sequence[int] = RESTING) -> dict[str, Any]:
         ),
         f"realtime_factor_{last}_over_{first}": round(
             rows[last]["realtime_factor"] / rows[first]["realtime_factor"], 3
+        ),
+        f"settled_step_cost_{last}_over_{first}": round(
+            rows[last]["settled"]["physics_step_ms"] / rows[first]["settled"]["physics_step_ms"], 2
+        ),
+        f"settled_realtime_factor_{last}_over_{first}": round(
+            rows[last]["settled"]["realtime_factor"] / rows[first]["settled"]["realtime_factor"], 3
         ),
     }
 
