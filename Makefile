@@ -35,13 +35,16 @@ lint: $(STAMP)
 	$(BIN)/lint-imports
 
 # Table I and the instant-mode sweep (the BT stops at the node limit; the RBT goes on to 1,000 boxes),
-# then the same trees in the simulator with a 20-layout success-rate sweep. About 6 minutes on 2 cores.
+# then the same trees in the simulator with a 20-layout success-rate sweep; big scenes (validate of
+# 1,000-20,000 crowded objects, the simulator with 3-240 resting ones). About 10 minutes on 2 cores.
 bench: $(STAMP)
 	@mkdir -p bench
 	$(BIN)/rbt bench case1 case2 --boxes 3 4 5 6 7 10 30 100 300 1000 --format json --plot bench/scaling.png > bench/results.json
 	$(BIN)/rbt bench case1 case2 --mode sim --boxes 3 4 5 --seeds 20 --jobs 2 --format json > bench/sim.json
 	$(BIN)/python -m rbt_cli.bench.overhead > bench/overhead.json
 	$(BIN)/python -m rbt_cli.sweep.throughput > bench/sweep.json
+	$(BIN)/python -m rbt_cli.bench.crowd validate > bench/crowd-validate.json
+	$(BIN)/python -m rbt_cli.bench.crowd physics > bench/crowd-physics.json
 
 # The README's other measured figures (rbt_cli/bench/figures.py): the four tasks over 20 seeds, the
 # placement error, what bins take, the physics and tick rates, validating many objects, rbt report and

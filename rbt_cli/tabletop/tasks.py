@@ -97,15 +97,21 @@ class _Tasks:
         self.errors.append(Problem(self.shown, node, where, message))
 
     @functools.cached_property
-    def targets(self) -> Near:
-        """The objects' finite targets, found by neighbourhood."""
-        return Near(
-            [
-                (i, o, o.target)
-                for i, o in enumerate(self.world.objects)
-                if o.target is not None and all(math.isfinite(v) for v in o.target)
-            ]
+    def below(self) -> dict[str, list[tuple[int, TabletopObject, Vec3]]]:
+        """Object -> the targets whose tops may hold its target (:meth:`Near.tops_of`, all asked
+        together): what :func:`_target_below` decides on."""
+        aimed = [
+            (i, o, o.target)
+            for i, o in enumerate(self.world.objects)
+            if o.target is not None and all(math.isfinite(v) for v in o.target)
+        ]
+        tops = Near(aimed).tops_of(
+            [(-1, t[2] - o.height / 2, t) for _, o, t in aimed], vocabulary.HEIGHT_TOLERANCE
         )
+        out: dict[str, list[tuple[int, TabletopObject, Vec3]]] = {}
+        for (_, o, _), found in zip(aimed, tops, strict=True):
+            out.setdefault(o.name, found)
+        return out
 
     def subtask(self, i: int, spec: SubtaskSpec, plan: PlanNode | None) -> None:
         world, where = self.world, f"subtasks[{i}]"
@@ -211,7 +217,7 @@ class _Tasks:
             if world.object(a).target is None:
                 give = f"world.objects[{world.indices[a]}].target"
                 return f"places '{a}' on its target, but it has none (give {give})"
-            below = _target_below(world, self.targets, a)
+            below = _target_below(world, self.below.get(a, []), a)
             if below is not None and vocabulary.placed(below) not in pre:
                 return (
                     f"places '{a}' on its target, which rests on '{below}''s target: '{below}' must be "
@@ -334,16 +340,23 @@ class _Tasks:
         overlaps = dict(
             zip([i for i, _, _ in aimed], starts.overlaps_of(aimed, limit=MAX_NAMED), strict=True)
         )
+        lifted = [(i, o, t) for i, o, t in aimed if resting_problem(world, o, t, ()) is not None]
+        queries = [(i, t[2] - o.height / 2, t) for i, o, t in lifted]
+        tops = dict(
+            zip(
+                [i for i, _, _ in lifted],
+                starts.tops_of(queries, vocabulary.HEIGHT_TOLERANCE + EPS),
+                strict=True,
+            )
+        )
         for i, o in enumerate(world.objects):
             if o.target is None:
                 continue
             t = o.target
-            if resting_problem(world, o, t, ()) is not None:  # not on the table or a floor: on objects?
+            if i in tops:  # not on the table or a floor: on objects?
                 under = [
                     q.name
-                    for _, q, at in starts.tops_under(
-                        t[2] - o.height / 2, t, vocabulary.HEIGHT_TOLERANCE + EPS, skip=i
-                    )
+                    for _, q, at in tops[i]
                     if abs(t[2] - o.height / 2 - at[2] - q.height / 2) <= vocabulary.HEIGHT_TOLERANCE + EPS
                     and geometry.over_top(q, at, q.yaw, (t[0], t[1]))
                 ]
@@ -395,14 +408,16 @@ def _too_small(
     return f"{need}, a container of size {fmt(outer)}, with room for the fingers and the palm"
 
 
-def _target_below(world: TabletopConfig, targets: Near, a: str) -> str | None:
-    """The first object whose target ``a``'s target rests on (a stack of targets), if any; ``targets``:
-    the objects' finite targets (:meth:`_Tasks.targets`), of which only those around it are tried."""
+def _target_below(
+    world: TabletopConfig, candidates: Sequence[tuple[int, TabletopObject, Vec3]], a: str
+) -> str | None:
+    """The first object whose target ``a``'s target rests on (a stack of targets), if any, of the
+    ``candidates`` (:attr:`_Tasks.below`: the targets around it, by index)."""
     oa = world.object(a)
     t = oa.target
     if t is None or not all(math.isfinite(v) for v in t):
         return None
-    for _, ob, tb in targets.tops_under(t[2] - oa.height / 2, t, vocabulary.HEIGHT_TOLERANCE):
+    for _, ob, tb in candidates:
         if ob.name == a:
             continue
         touching = abs((t[2] - oa.height / 2) - (tb[2] + ob.height / 2)) <= vocabulary.HEIGHT_TOLERANCE
