@@ -14,14 +14,13 @@ from __future__ import annotations
 import copy
 import json
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from functools import cache
 from pathlib import Path
 from typing import Any
 
 from rbt_cli.errors import Problem, shorten
 from rbt_cli.ltm.syntax import did_you_mean
-from rbt_cli.scenario.schema_gate import Check, compile_gate
 from rbt_cli.worlds.base import WorldKind
 
 SCHEMA_FILE = Path(__file__).resolve().parents[1] / "schemas" / "scenario.schema.json"
@@ -48,7 +47,7 @@ def scenario_schema(kinds: Mapping[str, WorldKind]) -> dict[str, Any]:
 
 
 _validators: dict[str, Any] = {}
-_gates: dict[str, Check | None] = {}
+_gates: dict[str, Callable[[Any], bool]] = {}
 
 
 def _key(schema: dict[str, Any]) -> str:
@@ -65,12 +64,15 @@ def _validator(kinds: Mapping[str, WorldKind]) -> Any:
     return _validators[key]
 
 
-def _gate(kinds: Mapping[str, WorldKind]) -> Check | None:
-    """The fast yes of :mod:`rbt_cli.scenario.schema_gate` for the schema of ``kinds`` (compiled once)."""
+def _gate(kinds: Mapping[str, WorldKind]) -> Callable[[Any], bool]:
+    """A fast yes to "does this document pass the schema of ``kinds``?" (``jsonschema-rs``, compiled
+    once): ``jsonschema`` itself, which words every violation, is asked only when the answer is no."""
+    import jsonschema_rs
+
     schema = scenario_schema(kinds)
     key = _key(schema)
     if key not in _gates:
-        _gates[key] = compile_gate(schema)
+        _gates[key] = jsonschema_rs.validator_for(schema).is_valid
     return _gates[key]
 
 
@@ -95,9 +97,8 @@ def read(path: Path) -> tuple[Any, list[Problem]]:
 
 def schema_problems(shown: str, data: Any, kinds: Mapping[str, WorldKind]) -> list[Problem]:
     """Every schema violation of ``data``, located and in a stable order (``jsonschema``'s, asked only
-    when the gate does not pass the document)."""
-    gate = _gate(kinds)
-    if gate is not None and gate(data):
+    when :func:`_gate` does not pass the document)."""
+    if _gate(kinds)(data):
         return []
     errs = sorted(_validator(kinds).iter_errors(data), key=lambda e: (json_path(e.absolute_path), e.message))
     return [

@@ -1,8 +1,8 @@
 """The checks of big, crowded scenes answer as one-by-one checks do.
 
 The scene checks find overlaps, supports and stacked targets through a grid of cells and test a
-cell's queries together (:class:`rbt_cli.tabletop.scene.Near`); the schema is passed by a gate before
-``jsonschema`` (:mod:`rbt_cli.scenario.schema_gate`). Here both are held to the plain answers: every
+cell's queries together (:class:`rbt_cli.tabletop.scene.Near`); the schema is passed by a fast gate
+(``jsonschema-rs``) before ``jsonschema``. Here both are held to the plain answers: every
 object tried against every other with the exact tests of one pair, and ``jsonschema`` alone.
 """
 
@@ -21,7 +21,6 @@ import pytest
 from rbt_cli.bench.crowd import crowd
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.scenario import check_scenario, document
-from rbt_cli.scenario.schema_gate import compile_gate
 from rbt_cli.tabletop import scene
 from rbt_cli.tabletop.config import TabletopConfig, TabletopObject
 from rbt_cli.tabletop.scene import Near
@@ -160,7 +159,6 @@ def _paths(doc: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
 def test_the_gate_passes_exactly_what_jsonschema_passes(name: str) -> None:
     base = json.loads((ROOT / "scenarios" / f"{name}.json").read_text(encoding="utf-8"))
     gate = document._gate(REGISTRY.worlds)
-    assert gate is not None
     rng = random.Random(name)
     paths = _paths(base)
     docs = [base]
@@ -178,13 +176,6 @@ def test_the_gate_passes_exactly_what_jsonschema_passes(name: str) -> None:
     for doc in docs:
         valid = not any(True for _ in _validator().iter_errors(doc))
         assert gate(doc) is valid, json.dumps(doc)[:300]
-
-
-def test_a_schema_with_a_keyword_the_gate_does_not_know_has_no_gate() -> None:
-    assert compile_gate({"type": "object", "patternProperties": {"^x": {"type": "number"}}}) is None
-    assert compile_gate({"type": "string", "format": "email"}) is None
-    gate = compile_gate({"type": "array", "prefixItems": [{"const": 1}], "items": False})
-    assert gate is not None and gate([1.0]) and not gate([True]) and not gate([1, 2])
 
 
 def test_an_invalid_document_still_gets_every_jsonschema_message(tmp_path: Path) -> None:
