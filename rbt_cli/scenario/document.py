@@ -14,7 +14,7 @@ from __future__ import annotations
 import copy
 import json
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -47,16 +47,33 @@ def scenario_schema(kinds: Mapping[str, WorldKind]) -> dict[str, Any]:
 
 
 _validators: dict[str, Any] = {}
+_gates: dict[str, Callable[[Any], bool]] = {}
+
+
+def _key(schema: dict[str, Any]) -> str:
+    return json.dumps([schema["properties"]["world"]["properties"], schema["$defs"]["color"]], sort_keys=True)
 
 
 def _validator(kinds: Mapping[str, WorldKind]) -> Any:
     from jsonschema import Draft202012Validator
 
     schema = scenario_schema(kinds)
-    key = json.dumps([schema["properties"]["world"]["properties"], schema["$defs"]["color"]], sort_keys=True)
+    key = _key(schema)
     if key not in _validators:  # compiled once per set of world settings
         _validators[key] = Draft202012Validator(schema)
     return _validators[key]
+
+
+def _gate(kinds: Mapping[str, WorldKind]) -> Callable[[Any], bool]:
+    """A fast yes to "does this document pass the schema of ``kinds``?" (``jsonschema-rs``, compiled
+    once): ``jsonschema`` itself, which words every violation, is asked only when the answer is no."""
+    import jsonschema_rs
+
+    schema = scenario_schema(kinds)
+    key = _key(schema)
+    if key not in _gates:
+        _gates[key] = jsonschema_rs.validator_for(schema).is_valid
+    return _gates[key]
 
 
 def json_path(parts: Any) -> str:
@@ -79,7 +96,10 @@ def read(path: Path) -> tuple[Any, list[Problem]]:
 
 
 def schema_problems(shown: str, data: Any, kinds: Mapping[str, WorldKind]) -> list[Problem]:
-    """Every schema violation of ``data``, located and in a stable order."""
+    """Every schema violation of ``data``, located and in a stable order (``jsonschema``'s, asked only
+    when :func:`_gate` does not pass the document)."""
+    if _gate(kinds)(data):
+        return []
     errs = sorted(_validator(kinds).iter_errors(data), key=lambda e: (json_path(e.absolute_path), e.message))
     return [
         Problem(shown, node_of(data, list(e.absolute_path)), json_path(e.absolute_path), _message(e))
