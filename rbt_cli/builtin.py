@@ -1,31 +1,36 @@
 """rbt's own registry: the generic leaves (``rbt_cli.tree.builtins``), the tabletop's stimulus and leaves
 (``rbt_cli.tabletop.leaves``) and its two world kinds, ``sim`` and ``instant``; then, for a run, every
-plugin (``rbt_cli.registry.load_plugins``). The one module that knows which domain rbt ships: the tree,
+plugin (``rbt_cli.host.loading.load_plugins``). The one module that knows which domain rbt ships: the tree,
 the runtime, the registry and the generic scenario layer know none."""
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 
-from rbt_cli.registry import Registry, load_plugins
+from rbt_cli.host import PluginHost
+from rbt_cli.host.loading import load_plugins
 from rbt_cli.sim.kind import KIND as SIM
 from rbt_cli.tabletop import leaves
 from rbt_cli.tabletop.kind import INSTANT
 from rbt_cli.tree import builtins
+from rbt_cli.tree.registry import Registry
 
 
-def builtin_registry() -> Registry:
-    """The built-in leaves and the two built-in worlds, ``sim`` and ``instant``."""
-    reg = Registry()
-    builtins.register(reg.leaves)
-    leaves.register(reg.leaves)
+def builtin_registry(host: PluginHost | None = None) -> Registry:
+    """The built-in leaves and the two built-in worlds, ``sim`` and ``instant`` (``host``: the plugin
+    host the registry's plugins are to be loaded in)."""
+    reg = Registry(host)
+    builtins.register(reg)
+    leaves.register(reg)
     reg.world(SIM)
     reg.world(INSTANT)
     return reg
 
 
-def make_registry(plugins: Iterable[str] = (), *, entry_points: bool = True) -> Registry:
-    """The built-ins, then every plugin (entry points, then ``plugins`` modules)."""
-    reg = builtin_registry()
+def make_registry(
+    plugins: Iterable[str] = (), *, entry_points: bool = True, host: PluginHost | None = None
+) -> Registry:
+    """The built-ins, then every plugin (entry points, then ``plugins`` modules), in ``host``."""
+    reg = builtin_registry(host)
     load_plugins(reg, plugins, entry_points=entry_points)
     return reg

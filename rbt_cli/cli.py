@@ -75,10 +75,10 @@ def main() -> None:
     for stream in (sys.stdout, sys.stderr):
         _escape_what_cannot_be_encoded(stream)
     if not os.environ.get("RBT_DEBUG"):  # a plugin's __del__ or thread that raises: one line, no traceback
-        import threading
+        from rbt_cli.commands._common import command_host
+        from rbt_cli.host import hooks
 
-        sys.unraisablehook = _ignored
-        threading.excepthook = _thread_raised
+        hooks.install(command_host)
     import rich.console
 
     # rich's answer to a reader that left (`rbt --help | head -1`: typer's own consoles) is
@@ -199,38 +199,3 @@ def _escape_what_cannot_be_encoded(stream: object) -> None:
 
 def _broken_pipe(self: object) -> None:
     raise BrokenPipeError
-
-
-def _ignored(unraisable: object) -> None:
-    """Python's report of an exception it had to ignore (a ``__del__`` that raised): one line. A
-    KeyboardInterrupt of a real stop signal (it came while Python ran a finaliser) is no one's fault:
-    the signal is raised again, so that the stop it asks for still happens."""
-    import signal
-
-    from rbt_cli.errors import fault_text, last_signal, not_a_fault
-
-    e = getattr(unraisable, "exc_value", None)
-    if isinstance(e, KeyboardInterrupt) and not_a_fault(e):
-        signal.raise_signal(last_signal() or signal.SIGINT)
-        return
-    what = fault_text(e) if isinstance(e, BaseException) else "an exception"
-    _warn(f"warning: an exception was ignored ({what})")
-
-
-def _thread_raised(args: object) -> None:
-    """A thread (a plugin's) ended by an exception: one line, not its traceback."""
-    from rbt_cli.errors import escape, fault_text
-
-    e = getattr(args, "exc_value", None)
-    thread = getattr(args, "thread", None)
-    name = escape(thread.name) if thread is not None else "?"
-    what = fault_text(e) if isinstance(e, BaseException) else "an exception"
-    _warn(f"warning: thread '{name}' ended with {what}")
-
-
-def _warn(line: str) -> None:
-    import contextlib
-    import sys
-
-    with contextlib.suppress(OSError, ValueError, AttributeError):
-        sys.stderr.write(line + "\n")

@@ -57,8 +57,8 @@ def _end_on_signals() -> None:
 
 
 def _end_now(signum: int, frame: object) -> None:
-    errors = sys.modules.get("rbt_cli.errors")
-    if not getattr(errors, "_signals", None):  # the first stop signal: say it (a command said its own)
+    common = sys.modules.get("rbt_cli.commands._common")
+    if not getattr(common, "signalled", None):  # the first stop signal: say it (a command said its own)
         import signal
 
         by = "" if signum == signal.SIGINT else f" by {signal.Signals(signum).name}"

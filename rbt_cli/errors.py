@@ -6,12 +6,9 @@ exits 1. Nothing else should reach a user as a traceback.
 
 from __future__ import annotations
 
-import math
 import re
-import signal
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from types import CodeType, TracebackType
 
 
 def escape(text: str) -> str:
@@ -146,7 +143,7 @@ class RunError(RbtError):
 class PluginFault(RunError):
     """A plugin's code failed, or gave what it must not (a sensed condition that is not a bool, a
     leaf's update() that is not a Status): which plugin, which hook, doing what, and what went wrong.
-    The run's fault handling adds the tick (``rbt_cli.runtime.faults``)."""
+    The run's fault handling adds the tick (``rbt_cli.host.faults``)."""
 
     def __init__(self, plugin: str, hook: str, text: str, *, what: str = "", path: str = "") -> None:
         self.plugin, self.hook, self.text, self.what, self.path = plugin, hook, text, what, path
@@ -190,10 +187,7 @@ def collect(problems: Iterable[Problem], error: type[RbtError] = LtmError) -> No
         raise error(errors)
 
 
-# -- plugin code: what it raised, where, and what is never its fault -------------------------------------
-
-#: the longest exception text a fault line quotes (shortened in the middle: its end survives)
-MAX_TEXT = 300
+# -- what stops a command -------------------------------------------------------------------------------
 
 
 class Interrupted(KeyboardInterrupt):
@@ -208,156 +202,4 @@ class Interrupted(KeyboardInterrupt):
 
 class Abort(BaseException):
     """Abandon what runs now: a second stop signal while plugin code blocks (``rbt_cli.runtime.loop``).
-    No guard of plugin code catches it (:func:`not_a_fault`)."""
-
-
-_signals: list[int] = []
-
-#: every plugin's file (or package folder) loaded in this process, by plugin name: for the CLI's edge,
-#: which has no registry at hand (``rbt_cli.registry`` fills it)
-PLUGIN_FILES: dict[str, str] = {}
-
-
-def note_signal(signum: int) -> None:
-    """A real signal arrived (the CLI's and the run loop's handlers say so): a KeyboardInterrupt after
-    it is the user's Ctrl-C, not plugin code's."""
-    _signals.append(signum)
-
-
-def last_signal() -> int | None:
-    """The last stop signal that came (None: none since :func:`forget_signals`)."""
-    return _signals[-1] if _signals else None
-
-
-def forget_signals() -> None:
-    _signals.clear()
-
-
-def not_a_fault(e: BaseException) -> bool:
-    """``e`` must go on up, whoever's code it passed through: an :class:`Abort`, or a KeyboardInterrupt
-    of a real Ctrl-C (a SIGINT arrived, or nothing records SIGINT, as in a library use of rbt). A
-    KeyboardInterrupt that no signal explains was raised by plugin code."""
-    if isinstance(e, Abort):
-        return True
-    if isinstance(e, KeyboardInterrupt):
-        return bool(_signals) or signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    return False
-
-
-def fault_text(e: BaseException) -> str:
-    """What plugin code raised, on one line: ``ValueError: ...``; SystemExit and KeyboardInterrupt
-    said for what they are (plugin code must not end the process)."""
-    if isinstance(e, SystemExit):
-        text = f"SystemExit({short_value(e.code)}): plugin code must not end the process"
-    elif isinstance(e, KeyboardInterrupt):
-        text = "KeyboardInterrupt raised by plugin code"
-    elif isinstance(e, PluginFault):
-        text = e.text
-    elif isinstance(e, RbtError):
-        text = "; ".join(p.render() for p in e.problems)
-    else:
-        try:
-            said = str(e)
-        except BaseException:  # its __str__ raised (SystemExit, KeyboardInterrupt...): not ours to raise
-            said = "(its message cannot be shown)"
-        text = f"{type(e).__name__}: {said}" if said else type(e).__name__
-    return shorten(escape(text.replace("\n", " ")), MAX_TEXT)
-
-
-def hook_name(code: CodeType | None, line: int = 0) -> str:
-    """A plugin function as a fault names it: ``update()``, ``a lambda (line 12)``, ``its module code``."""
-    if code is None:
-        return ""
-    name = code.co_name
-    if name == "<module>":
-        return "its module code"
-    if name == "<lambda>":
-        return f"a lambda (line {line or code.co_firstlineno})"
-    if name.startswith("<"):
-        return f"{name} (line {line or code.co_firstlineno})"
-    return f"{getattr(code, 'co_qualname', name).split('.')[-1]}()"
-
-
-def function_hook(function: object) -> str:
-    """:func:`hook_name` of a plugin's callable (a function, a lambda, a bound method)."""
-    code = getattr(getattr(function, "__func__", function), "__code__", None)
-    if code is not None:
-        return hook_name(code)
-    name = getattr(function, "__name__", "") or type(function).__name__
-    return f"{name}()"
-
-
-def owner(filename: str, files: Mapping[str, str]) -> str:
-    """The plugin whose code ``filename`` is (``files``: plugin -> its file or package folder), or ''."""
-    import os
-
-    if not files:
-        return ""
-    try:
-        path = os.path.realpath(filename)
-    except (OSError, ValueError):
-        return ""
-    for name, where in files.items():
-        if path == where or path.startswith(where.rstrip(os.sep) + os.sep):
-            return name
-    return ""
-
-
-def frames(tb: TracebackType | None) -> list[TracebackType]:
-    out = []
-    while tb is not None:
-        out.append(tb)
-        tb = tb.tb_next
-    return out
-
-
-def plugin_frame(e: BaseException, files: Mapping[str, str]) -> tuple[str, str]:
-    """(plugin, hook) of the innermost frame of ``e``'s traceback that is a plugin's code; ('', '')
-    when none is. A StopIteration that a generator turned into RuntimeError is traced through."""
-    for error in (e, e.__cause__ if isinstance(e.__cause__, StopIteration) else None):
-        if error is None:
-            continue
-        found: tuple[str, str] | None = None
-        for tb in reversed(frames(error.__traceback__)):
-            code = tb.tb_frame.f_code
-            plugin = owner(code.co_filename, files)
-            if not plugin:
-                if found:
-                    break
-                continue
-            found = found or (plugin, hook_name(code, tb.tb_lineno))
-            # a generator expression or comprehension: name the function it is in, if the plugin's
-            if not code.co_name.startswith("<") or code.co_name in ("<lambda>", "<module>"):
-                return plugin, hook_name(code, tb.tb_lineno)
-        if found:
-            return found
-    return "", ""
-
-
-def is_real(value: object) -> bool:
-    """A finite real number, not a bool (a condition where a number belongs): int, float, numpy's.
-    Judged by what ``float(value)`` gives (a float subclass may convert to NaN); callers keep that
-    plain float, never the object itself (numpy scalars do not go into JSON)."""
-    if type(value) is float:
-        return math.isfinite(value)
-    if isinstance(value, bool) or _is_numpy_bool(value):
-        return False
-    import numbers
-
-    if not isinstance(value, numbers.Real):
-        return False
-    try:
-        return math.isfinite(float(value))
-    except BaseException:  # a plugin's __float__ may raise anything
-        return False
-
-
-def is_bool(value: object) -> bool:
-    """A bool, or numpy's: what a sensed condition must be (``"false"``, NaN or 1.0 is not; nor a class
-    that merely calls itself ``bool_``)."""
-    return value is True or value is False or _is_numpy_bool(value)
-
-
-def _is_numpy_bool(value: object) -> bool:
-    kind = type(value)
-    return kind.__module__ == "numpy" and kind.__name__ in ("bool", "bool_")
+    No guard of plugin code catches it (``rbt_cli.host.PluginHost.not_a_fault``)."""

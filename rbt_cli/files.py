@@ -128,7 +128,7 @@ class Code:
 
 
 def plugin_code(plugin_files: Mapping[str, str]) -> list[Code]:
-    """The code of the loaded plugins (``Registry.plugin_files``), as inputs for :func:`overwrites`."""
+    """The code of the loaded plugins (``PluginHost.files``), as inputs for :func:`overwrites`."""
     return [Code(name, where) for name, where in plugin_files.items()]
 
 

@@ -33,9 +33,9 @@ from rbt_cli.runtime.records import RunResult, TickRecord
 
 if TYPE_CHECKING:
     from rbt_cli.ltm.model import LtmIndex
-    from rbt_cli.registry import Registry
     from rbt_cli.scenario.model import Scenario
     from rbt_cli.tree.instantiate import PlanNode
+    from rbt_cli.tree.registry import Registry
 
 STYLE = {"SUCCESS": "green", "FAILURE": "red", "RUNNING": "yellow"}
 BAR = 20

@@ -27,11 +27,12 @@ from py_trees.common import Status
 
 from rbt_cli.errors import Problem
 from rbt_cli.events import FailureReason
-from rbt_cli.registry import API_VERSION, Registry
+from rbt_cli.host import API_VERSION
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.context import LeafContext, PriorityFunction
 from rbt_cli.tree.emphasizer import eps
 from rbt_cli.tree.leaves import LeanBehaviour, SkillAction
+from rbt_cli.tree.registry import Registry
 from rbt_cli.tree.spec import Stimulus
 from rbt_cli.worlds.base import (
     RUNNING,

@@ -16,9 +16,9 @@ from rbt_cli.builtin import builtin_registry
 from rbt_cli.errors import RbtError, RunError
 from rbt_cli.events import Outcome
 from rbt_cli.ltm.model import LtmIndex
-from rbt_cli.registry import Registry
 from rbt_cli.runtime import RunOptions, RunResult, run_scenario
 from rbt_cli.scenario.model import Scenario
+from rbt_cli.tree.registry import Registry
 
 
 @dataclass

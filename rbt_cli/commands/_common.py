@@ -21,26 +21,13 @@ import typer
 from rich.console import Console
 from rich.markup import escape as markup_escape
 
-from rbt_cli.errors import (
-    PLUGIN_FILES,
-    Abort,
-    Interrupted,
-    Problem,
-    RbtError,
-    UsageError,
-    escape,
-    fault_text,
-    forget_signals,
-    not_a_fault,
-    note_signal,
-    plugin_failed,
-    plugin_frame,
-    shorten,
-)
+from rbt_cli.errors import Abort, Interrupted, Problem, RbtError, UsageError, escape, shorten
 from rbt_cli.files import overwrites, plugin_code
+from rbt_cli.host import PluginHost
+from rbt_cli.host.attribution import fault_text
 
 if TYPE_CHECKING:
-    from rbt_cli.registry import Registry
+    from rbt_cli.tree.registry import Registry
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -72,15 +59,33 @@ MODE_HELP = (
 )
 
 
+#: the plugin host of the command running now (:func:`guarded` makes one per command): the plugins its
+#: registries load, and the stop signals that come while it runs
+_hosts: list[PluginHost] = []
+#: the stop signals that came while the commands of this process ran (the console script's end reads
+#: them: a command that was stopped said so itself)
+signalled: list[int] = []
+
+
+def command_host() -> PluginHost:
+    """The plugin host of the running command; outside :func:`guarded`, a new one that knows the stop
+    signals that came while the commands before ran."""
+    if _hosts:
+        return _hosts[-1]
+    host = PluginHost()
+    host.signals.extend(signalled)
+    return host
+
+
 def registry_with(plugins: list[str] | tuple[str, ...]) -> Registry:
-    """The built-ins, installed plugins and ``--plugin`` modules. What plugins print while they load
-    goes to stderr (stdout is the command's: a JSON document, a table); what loading them has to say
-    (a plugin that changed the working folder) is a warning."""
+    """The built-ins, installed plugins and ``--plugin`` modules, in the command's plugin host. What
+    plugins print while they load goes to stderr (stdout is the command's: a JSON document, a table);
+    what loading them has to say (a plugin that changed the working folder) is a warning."""
     from rbt_cli.builtin import make_registry
 
     with contextlib.redirect_stdout(_ToStderr()):
-        registry = make_registry(tuple(plugins))
-    for warning in registry.warnings:
+        registry = make_registry(tuple(plugins), host=command_host())
+    for warning in registry.host.warnings:
         err_console.print(f"[yellow]warning:[/] {markup_escape(warning)}", highlight=False, emoji=False)
     return registry
 
@@ -148,38 +153,32 @@ def json_stdout(func: F) -> F:
 
 
 @contextlib.contextmanager
-def _recording_sigint() -> Iterator[None]:
-    """A real Ctrl-C is recorded before it raises KeyboardInterrupt, so one raised by plugin code (no
-    signal came) is told apart (``rbt_cli.errors.not_a_fault``); SIGTERM and SIGHUP end the command as
-    Ctrl-C does. An inherited "ignore" stays."""
-    forget_signals()
+def _recording_signals(host: PluginHost) -> Iterator[None]:
+    """The command's one signal handler: a real Ctrl-C is recorded in ``host`` before it raises
+    KeyboardInterrupt, so one raised by plugin code (no signal came) is told apart
+    (:meth:`~rbt_cli.host.PluginHost.not_a_fault`); SIGTERM and SIGHUP end the command as Ctrl-C
+    does. An inherited "ignore" stays. (A run takes the signals over while it ticks.)"""
     previous: dict[int, Any] = {}
+
+    def on_signal(signum: int, frame: Any) -> None:
+        host.note_signal(signum)
+        signalled.append(signum)
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise Interrupted(signum)  # outside a run's ticks; inside them the run's own handler takes it
+
     if threading.current_thread() is threading.main_thread():
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
             if signal.getsignal(sig) is not signal.SIG_IGN:
-                previous[sig] = signal.signal(sig, _on_signal)
+                previous[sig] = signal.signal(sig, on_signal)
+    _hosts.append(host)
     try:
         yield
     finally:
+        _hosts.pop()
+        signalled.extend(host.signals)
         for number, handler in previous.items():
             signal.signal(number, handler)
-
-
-def _on_signal(signum: int, frame: Any) -> None:
-    note_signal(signum)
-    if signum == signal.SIGINT:
-        raise KeyboardInterrupt
-    raise Interrupted(signum)  # outside a run's ticks; inside them the run's own handler takes it
-
-
-def plugin_fault_line(e: BaseException) -> str | None:
-    """``plugin 'X' failed in HOOK(): TEXT`` when plugin code raised ``e`` (none of rbt's own)."""
-    if not_a_fault(e):
-        return None
-    plugin, hook = plugin_frame(e, PLUGIN_FILES)
-    if not plugin:
-        return None
-    return plugin_failed(plugin, hook, "", None, fault_text(e))
 
 
 def refuse_overwrite(
@@ -189,7 +188,7 @@ def refuse_overwrite(
     of a plugin ``registry`` loaded (``--plugin`` modules and installed ones)."""
     if output is None:
         return
-    code = plugin_code(registry.plugin_files) if registry is not None else []
+    code = plugin_code(registry.host.files) if registry is not None else []
     harm = overwrites(output, [*inputs, *code])
     if harm is not None:  # bad usage (exit 2), as rbt report -o TRACE says
         raise UsageError(
@@ -223,11 +222,12 @@ def guarded(func: F) -> F:
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         _stdout.append(sys.stdout)
+        host = PluginHost()
         redirect: contextlib.AbstractContextManager[Any] = (
             contextlib.redirect_stdout(_ToStderr()) if _wants_json(func, kwargs) else contextlib.nullcontext()
         )
         try:
-            with _recording_sigint(), redirect:
+            with _recording_signals(host), redirect:
                 return func(*args, **kwargs)
         except RbtError as e:
             print_error(e)
@@ -238,12 +238,14 @@ def guarded(func: F) -> F:
         except (typer.Exit, typer.Abort):
             raise
         except BaseException as e:
-            line = plugin_fault_line(e)
+            line = host.fault_line(e)
             if line is not None:  # plugin code raised it (SystemExit too: never exit 0 for a plugin)
                 err_console.print(f"[bold red]error:[/] {markup_escape(line)}", highlight=False, emoji=False)
                 raise typer.Exit(1) from None
             if isinstance(e, (KeyboardInterrupt, Abort)):
                 signum: int = getattr(e, "signum", None) or signal.SIGINT
+                if not host.signals:  # a sweep's stop, which its executor deferred and raised itself
+                    signalled.append(signum)
                 by = "" if signum == signal.SIGINT else f" by {signal.Signals(signum).name}"
                 err_console.print(f"interrupted{by}")
                 raise typer.Exit(128 + signum) from None

@@ -33,7 +33,7 @@ def register(app: typer.Typer) -> None:
 
 def catalogue(plugin: list[str]) -> dict[str, Any]:
     """The ``--format json`` document (``format_version`` 1)."""
-    from rbt_cli.registry import patterns
+    from rbt_cli.tree.registry import patterns
 
     registry = registry_with(plugin)
     return {
@@ -49,10 +49,8 @@ def catalogue(plugin: list[str]) -> dict[str, Any]:
             for k in registry.worlds.values()
         ],
         "patterns": _merged(patterns(registry)),
-        "stimuli": [{"name": n, "provider": v.provider} for n, v in registry.leaves.stimuli.items()],
-        "priority_functions": [
-            {"name": n, "provider": v.provider} for n, v in registry.leaves.priorities.items()
-        ],
+        "stimuli": [{"name": n, "provider": v.provider} for n, v in registry.stimuli.items()],
+        "priority_functions": [{"name": n, "provider": v.provider} for n, v in registry.priorities.items()],
     }
 
 

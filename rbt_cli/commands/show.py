@@ -24,7 +24,7 @@ from rbt_cli.errors import Problem, RbtError, UsageError
 from rbt_cli.files import write_atomic
 
 if TYPE_CHECKING:
-    from rbt_cli.registry import Registry
+    from rbt_cli.tree.registry import Registry
 
 
 class ShowFormat(str, Enum):
@@ -205,7 +205,7 @@ def show(
 
 def _leaf_patterns(registry: Registry, mode: str | None) -> list[tuple[str, str]]:
     """The ``(kind, pattern)`` of every action and condition the registry and the world ``mode`` serve."""
-    from rbt_cli.registry import patterns
+    from rbt_cli.tree.registry import patterns
 
     world = registry.world_kind(mode or "sim").name
     return [(p.kind, p.pattern) for p in patterns(registry, world) if p.kind in ("action", "condition")]

@@ -21,14 +21,14 @@ from typing import Any
 
 from py_trees.common import Status
 
-from rbt_cli.errors import Abort, Problem, RbtError, RunError, UsageError, note_signal, plugin_frame
+from rbt_cli.errors import Abort, Problem, RbtError, RunError, UsageError
 from rbt_cli.events import Event, EventKind, FailureReason, Outcome
 from rbt_cli.files import overwrites, plugin_code
+from rbt_cli.host import PluginHost, faults
+from rbt_cli.host.faults import FAULTS
 from rbt_cli.ltm.model import LtmIndex
-from rbt_cli.registry import Registry
-from rbt_cli.runtime import faults, outcome
+from rbt_cli.runtime import outcome
 from rbt_cli.runtime.disturber import Disturber
-from rbt_cli.runtime.faults import FAULTS
 from rbt_cli.runtime.observers import Observer, SnapshotWriter
 from rbt_cli.runtime.progress import ProgressWatch
 from rbt_cli.runtime.records import RunResult, SubtaskSummary, TickRecord
@@ -36,6 +36,7 @@ from rbt_cli.runtime.trace import TraceWriter
 from rbt_cli.scenario.check import build_rbt
 from rbt_cli.scenario.model import Scenario
 from rbt_cli.tree.rbt import Rbt
+from rbt_cli.tree.registry import Registry
 from rbt_cli.tree.spec import PreemptionPolicyName
 from rbt_cli.worlds.base import Films, Observation, Renders, ReportsTimes, World
 
@@ -152,14 +153,14 @@ def _close_quietly(world: World, registry: Registry) -> None:
     try:
         world.close()
     except BaseException as e:
-        if faults.classify(e, registry.plugin_files, 0) is None:
+        if faults.classify(e, registry.host, 0) is None:
             raise
 
 
 def _refuse_input(option: str, path: Path, scenario: Scenario, registry: Registry) -> None:
     """An output file must not be the scenario, a file of its LTMs or a plugin's code (a typo would
     overwrite them)."""
-    harm = overwrites(path, [scenario.path, *scenario.ltm, *plugin_code(registry.plugin_files)])
+    harm = overwrites(path, [scenario.path, *scenario.ltm, *plugin_code(registry.host.files)])
     if harm is not None:
         raise RunError(Problem(str(path), message=f"{option} {harm}"))
 
@@ -179,7 +180,7 @@ class _Loop:
         self.scenario, self.world, self.rbt, self.bb = scenario, world, rbt, rbt.bb
         self.observers = observers
         self.registry = registry
-        named = registry.leaves.priorities.get(scenario.priority)
+        named = registry.priorities.get(scenario.priority)
         self.priority_provider = named.provider if named is not None and named.provider != "built-in" else ""
         self.trace_statuses = options.trace_statuses
         self.budget = outcome.Budget(
@@ -306,7 +307,7 @@ class _Loop:
         try:
             return call(*args)
         except BaseException as e:
-            fault = faults.classify(e, self.registry.plugin_files, len(self.records), self.priority_provider)
+            fault = faults.classify(e, self.registry.host, len(self.records), self.priority_provider)
             if fault is None:
                 raise
             if (fault.plugin, fault.hook, fault.text) != self.first:  # the same fault again: said once
@@ -331,7 +332,7 @@ class _Loop:
         """Tick until the run ends; return the number of ticks. Ctrl-C is taken between ticks, so a
         tick is either recorded and seen by every observer, or not run at all. A second Ctrl-C while a
         plugin's code does not return abandons it (an :class:`~rbt_cli.errors.Abort`)."""
-        stop = _Interrupt()
+        stop = _Interrupt(self.registry.host)
         with stop:
             try:
                 self._loop(stop)
@@ -355,7 +356,7 @@ class _Loop:
 
     def _abandoned(self, e: Abort) -> None:
         leaf = faults.leaf_of(e)
-        plugin, hook = plugin_frame(e, self.registry.plugin_files)
+        plugin, hook = self.registry.host.frame(e)
         what = f"plugin leaf '{leaf}'" if leaf else f"plugin '{plugin}' in {hook}" if plugin else "the tick"
         said = f"stopping now: {what} did not return"
         self.notes.append(said)
@@ -370,7 +371,7 @@ class _Loop:
                 if self._tick(tick):
                     return
             except FAULTS as e:  # plugin code raised: its fault, reported as such; anything else is ours
-                fault = faults.classify(e, self.registry.plugin_files, tick, self.priority_provider)
+                fault = faults.classify(e, self.registry.host, tick, self.priority_provider)
                 if fault is None:
                     raise
                 self.verdict = outcome.Verdict(Outcome.FAILED, fault.message, FailureReason.PLUGIN)
@@ -483,7 +484,8 @@ class _Interrupt:
     so on stderr (a SIGALRM, set only then: no thread watches the loop); a second signal raises
     :class:`~rbt_cli.errors.Abort` where the code is, which no guard of plugin code catches."""
 
-    def __init__(self) -> None:
+    def __init__(self, host: PluginHost) -> None:
+        self.host = host  # told of every signal: a KeyboardInterrupt after one is the user's
         self.requested = False
         self.signum: int | None = None
         self._previous: dict[int, Any] = {}
@@ -498,7 +500,7 @@ class _Interrupt:
         return self
 
     def _handle(self, signum: int, frame: Any) -> None:
-        note_signal(signum)
+        self.host.note_signal(signum)
         if self.requested:  # again: stop now
             raise Abort
         self.requested = True

@@ -25,13 +25,12 @@ from rbt_cli.errors import PluginFault, Problem, RbtError, ScenarioError, shorte
 from rbt_cli.files import unnameable
 from rbt_cli.ltm.loader import SHIPPED, check_ltms
 from rbt_cli.ltm.model import LtmIndex
-from rbt_cli.registry import Registry
 from rbt_cli.scenario import document
 from rbt_cli.scenario.model import Budget, Scenario, ScenarioChecks
 from rbt_cli.scenario.subtasks import task_problem
 from rbt_cli.scenario.world import GENERIC
 from rbt_cli.tree.rbt import Rbt
-from rbt_cli.tree.registry import SensedKind
+from rbt_cli.tree.registry import Registry, SensedKind
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
 from rbt_cli.worlds.base import Disturbance, WorldConfig
 
@@ -113,7 +112,7 @@ def build_rbt(scenario: Scenario, index: LtmIndex, registry: Registry) -> Rbt:
         index,
         scenario.task,
         scenario.subtasks,
-        registry.leaves,
+        registry,
         kind.vocabulary_for(scenario.world),
         mode=scenario.kind,
         preemption=scenario.preemption,
@@ -250,11 +249,11 @@ def check_scenario(
         vocabulary = world_kind.vocabulary_for(config)
 
         def senses(kind: SensedKind, label: str) -> bool:
-            return registry.leaves.senses(kind, label, vocabulary)
+            return registry.senses(kind, label, vocabulary)
 
         patterns = {
-            "condition": [*world_kind.conditions, *registry.leaves.sensed_patterns("condition")],
-            "value": [*world_kind.values, *registry.leaves.sensed_patterns("value")],
+            "condition": [*world_kind.conditions, *registry.sensed_patterns("condition")],
+            "value": [*world_kind.values, *registry.sensed_patterns("value")],
         }
         subtasks, problems = checks.parse_subtasks(
             shown, data["subtasks"], index, vocabulary, senses, world=config, patterns=patterns, task=task
@@ -293,7 +292,7 @@ def check_scenario(
     if not report.errors:
         report.scenario = scenario
     report.errors.sort(key=Problem.sort_key)
-    report.hint = plugin_hint(path, report.errors, registry.plugin_files.values())
+    report.hint = plugin_hint(path, report.errors, registry.host.files.values())
     return report
 
 

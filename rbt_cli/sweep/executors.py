@@ -191,13 +191,10 @@ def _deferred_signals() -> Iterator[list[int]]:
     import signal
     import threading
 
-    from rbt_cli.errors import note_signal
-
     came: list[int] = []
     previous: dict[int, Any] = {}
 
     def record(signum: int, frame: Any) -> None:
-        note_signal(signum)
         came.append(signum)  # nothing else here: a lock taken in a signal handler can deadlock
 
     if threading.current_thread() is threading.main_thread():

@@ -56,7 +56,7 @@ def inputs(job: SweepJob) -> list[list[str]]:
             data = doc.data if doc.data is not None else b""
             key = os.path.join(os.path.realpath(resolve(given)), os.path.basename(doc.name))
             out.append(["LTM file", key, doc.name, hashlib.sha256(data).hexdigest()])
-    for where in sorted(set(registry.plugin_files.values())):
+    for where in sorted(set(registry.host.files.values())):
         files = sorted(Path(where).rglob("*.py")) if Path(where).is_dir() else [Path(where)]
         for file in files:
             out.append(["plugin file", str(file), str(file), _sha256(file)])

@@ -10,7 +10,7 @@ from rbt_cli.tabletop.vocabulary import distance
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.context import RunContext
 from rbt_cli.tree.leaves import ValueAtMost
-from rbt_cli.tree.registry import LeafRegistry
+from rbt_cli.tree.registry import Registry
 from rbt_cli.tree.spec import Stimulus
 
 
@@ -27,7 +27,7 @@ def _nearer_check(ctx: RunContext, a: str, b: str) -> str | None:
     return None
 
 
-def register(reg: LeafRegistry) -> None:
+def register(reg: Registry) -> None:
     """Add the tabletop's stimulus and value guard to ``reg``."""
     reg.stimulus("gripper_distance", _gripper_distance, reads=lambda spec: distance(spec.object))
     reg.condition(

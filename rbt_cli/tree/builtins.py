@@ -19,7 +19,7 @@ from rbt_cli.tree.leaves import (
     InitializeBlackboard,
     SkillAction,
 )
-from rbt_cli.tree.registry import LeafRegistry
+from rbt_cli.tree.registry import Registry
 from rbt_cli.tree.slot import SLOT_LABEL, EmptySlot, LoadSubtree
 from rbt_cli.tree.spec import Stimulus
 from rbt_cli.worlds.base import SkillPattern
@@ -50,7 +50,7 @@ def _sensed(ctx: RunContext, label: str) -> Behaviour:
     return BlackboardCondition(label, ctx.bb.conditions)
 
 
-def register(reg: LeafRegistry) -> None:
+def register(reg: Registry) -> None:
     """Add the built-ins to ``reg``."""
     reg.priority("eps", eps)
     reg.stimulus("none", _constant)
@@ -64,10 +64,3 @@ def register(reg: LeafRegistry) -> None:
     reg.action("load subtree", lambda ctx, label: LoadSubtree(label, ctx))
     reg.action(SLOT_LABEL, _slot)
     reg.world_leaves(_skill, _sensed)
-
-
-def builtin_registry() -> LeafRegistry:
-    """A registry holding only the built-ins (no plugins: see ``rbt_cli.builtin.make_registry``)."""
-    reg = LeafRegistry()
-    register(reg)
-    return reg

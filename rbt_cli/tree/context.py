@@ -11,13 +11,16 @@ from typing import TYPE_CHECKING
 
 from py_trees.behaviour import Behaviour
 
-from rbt_cli.errors import MAX_TEXT, escape, short_value, shorten
+from rbt_cli.errors import escape, short_value, shorten
 from rbt_cli.events import Event, FailureReason
+from rbt_cli.host import guard
+from rbt_cli.host.attribution import MAX_TEXT
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
 from rbt_cli.worlds.base import Observation, Skill, Vocabulary, World
 
 if TYPE_CHECKING:
+    from rbt_cli.host import PluginHost
     from rbt_cli.tree.instantiate import PlanNode
     from rbt_cli.tree.registry import Sensor
 
@@ -116,17 +119,19 @@ class RunContext:
         """A skill leaf sent its goal (the runtime watches for attempts that make no progress)."""
         self.starts.append(label)
 
-    def add_sensor(self, kind: str, label: str, sensor: Sensor, params: Mapping[str, str]) -> None:
+    def add_sensor(
+        self, kind: str, label: str, sensor: Sensor, params: Mapping[str, str], host: PluginHost
+    ) -> None:
         """Sense ``label`` every tick with a plugin's ``sensor`` (bound to ``params``)."""
-        from rbt_cli.tree import guard
-
         # a plugin's code: what it raises or returns is checked, and said as its fault
         if kind == "condition":
             self.condition_sensors[label] = guard.condition_sensor(
-                sensor.provider, label, sensor.function, params
+                host, sensor.provider, label, sensor.function, params
             )
         else:
-            self.value_sensors[label] = guard.value_sensor(sensor.provider, label, sensor.function, params)
+            self.value_sensors[label] = guard.value_sensor(
+                host, sensor.provider, label, sensor.function, params
+            )
 
     def skill(self, verb: str, params: Mapping[str, str]) -> Skill:
         """A new skill of the world this RBT is attached to."""

@@ -15,12 +15,12 @@ from py_trees.common import Status
 
 from rbt_cli.errors import InstantiationError, PluginFault, Problem
 from rbt_cli.events import Event, FailureReason
+from rbt_cli.host import guard
 from rbt_cli.ltm.model import LtmIndex
-from rbt_cli.tree import guard
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.context import RunContext, SubtaskState
 from rbt_cli.tree.instantiate import Instantiator, Plan, PlanNode
-from rbt_cli.tree.registry import BUILTIN, LeafKind, LeafRegistry
+from rbt_cli.tree.registry import BUILTIN, LeafKind, Registry
 from rbt_cli.tree.slot import SLOT_LABEL, EmptySlot
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
 from rbt_cli.worlds.base import Focuses, Observation, Vocabulary, World
@@ -40,7 +40,7 @@ class Rbt:
         index: LtmIndex,
         task: str,
         subtasks: Sequence[SubtaskSpec],
-        registry: LeafRegistry,
+        registry: Registry,
         vocabulary: Vocabulary,
         *,
         mode: str,
@@ -131,9 +131,9 @@ class Rbt:
         vocabulary = self.ctx.vocabulary
         if named.provider == BUILTIN:
             theta = named.value(s)
-        else:  # a plugin's factory, and the theta it makes: guarded (rbt_cli.tree.guard)
+        else:  # a plugin's factory, and the theta it makes: guarded (rbt_cli.host.guard)
             what = f"making the '{s.kind}' stimulus of subtask '{spec.name}'"
-            made = guard.call(named.provider, named.value, what, s)
+            made = guard.call(self.registry.host, named.provider, named.value, what, s)
             theta = guard.stimulus(named.provider, s.kind, spec.name, made)
         objects = tuple(dict.fromkeys(v for _, v in spec.bindings if v in vocabulary.objects))
         # presence is a condition only where it can change (a spawn, a removal): else nothing to check

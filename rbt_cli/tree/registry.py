@@ -1,4 +1,6 @@
-"""The leaf registry: resolves leaf labels to behaviour builders (``A(pick b_box)`` -> a pick skill).
+"""The registry of everything a run can be made of: leaves, priority functions, stimuli and kinds of
+world, filled by the built-ins (``rbt_cli.builtin``), then by plugins (``rbt_cli.host.loading``). It
+resolves leaf labels to behaviour builders (``A(pick b_box)`` -> a pick skill).
 
 Resolution happens once, when a tree is compiled (an unknown action is an error at load time, never at
 tick time). Patterns use the LTM's placeholder syntax: ``"pick {obj}"`` matches ``"pick b_box"`` and
@@ -6,27 +8,29 @@ passes ``obj="b_box"`` to the builder. Registered patterns are tried most recent
 overrides a built-in); then the world's own vocabulary: its skill patterns for actions, its sensed
 condition labels for conditions. Every entry remembers who registered it (``provider``).
 
-Priority functions and stimuli live here too, by name. Filling the registry (built-ins, plugins) is
-``rbt_cli.tree.builtins`` and ``rbt_cli.registry``.
+Priority functions, stimuli and world kinds live here too, by name. What a plugin registers is
+wrapped by its :class:`~rbt_cli.host.PluginHost` (``rbt_cli.host.guard``), which each registry owns.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import re
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Literal
 
 from py_trees.behaviour import Behaviour
 
-from rbt_cli.errors import InstantiationError, Problem, function_hook, short_value
+from rbt_cli.errors import InstantiationError, Problem, UsageError, short_value
+from rbt_cli.host import PluginHost, guard
+from rbt_cli.host.attribution import function_hook
 from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.ltm.template import PLACEHOLDER, compile_pattern, placeholders
-from rbt_cli.tree import guard
 from rbt_cli.tree.context import LeafContext, PriorityFunction, RunContext
 from rbt_cli.tree.spec import Stimulus
-from rbt_cli.worlds.base import SkillPattern, Vocabulary
+from rbt_cli.worlds.base import SkillPattern, Vocabulary, WorldKind
 
 if TYPE_CHECKING:
     from rbt_cli.tree.blackboard import Blackboard
@@ -82,18 +86,33 @@ class Named:
     reads: Callable[[Stimulus], str] | None = None
 
 
-class LeafRegistry:
-    """Actions and conditions by label pattern, priority functions and stimuli by name."""
+class Registry:
+    """Actions and conditions by label pattern; priority functions, stimuli and world kinds (``worlds``)
+    by name; the plugins loaded into it and their host. What a plugin's ``register(registry)`` gets."""
 
-    def __init__(self) -> None:
+    def __init__(self, host: PluginHost | None = None) -> None:
+        #: the host of the plugins loaded into this registry: their files, warnings, the signals
+        self.host = host if host is not None else PluginHost()
         self._entries: dict[LeafKind, list[Entry]] = {"action": [], "condition": []}
         self.priorities: dict[str, Named] = {}
         self.stimuli: dict[str, Named] = {}
-        #: who registers now: "built-in", or the plugin being loaded (see rbt_cli.registry)
+        self.worlds: dict[str, WorldKind] = {}
+        #: the plugins loaded, by name, in the order they were
+        self.plugins: list[str] = []
+        #: who registers now: "built-in", or the plugin being loaded (see rbt_cli.host.loading)
         self.provider = BUILTIN
         self.sensors: dict[SensedKind, list[Sensor]] = {"condition": [], "value": []}
         self._skill_builder: SkillBuilder | None = None
         self._sensed_builder: SensedBuilder | None = None
+
+    @contextlib.contextmanager
+    def providing(self, name: str) -> Iterator[None]:
+        """Everything registered inside the block is credited to ``name``."""
+        previous, self.provider = self.provider, name
+        try:
+            yield
+        finally:
+            self.provider = previous
 
     # -- registering ----------------------------------------------------------------------------------
     def add(self, kind: LeafKind, pattern: str, builder: Builder, check: Check | None = None) -> None:
@@ -195,13 +214,28 @@ class LeafRegistry:
             hint = did_you_mean(key, known)
             message = f"no sensed value '{key}'{hint or ' (known: ' + ', '.join(known) + ')'}"
             raise InstantiationError(Problem(ctx.source, "", "", message))
-        ctx.add_sensor("value", key, found[0], found[1])
+        ctx.add_sensor("value", key, found[0], found[1], self.host)
+
+    def world(self, kind: WorldKind) -> None:
+        """A kind of world, as ``--mode NAME`` names it (a later one replaces an earlier one)."""
+        if self.provider != BUILTIN:  # a plugin's: its code guarded, its results checked
+            kind = guard.world_kind(self.host, kind, self.provider)
+        self.worlds[kind.name] = replace(kind, provider=self.provider)
 
     def world_leaves(self, skill: SkillBuilder, sensed: SensedBuilder) -> None:
         """How a world's skill patterns and sensed conditions become leaves (set by the built-ins)."""
         self._skill_builder, self._sensed_builder = skill, sensed
 
     # -- reading --------------------------------------------------------------------------------------
+    def world_kind(self, name: str) -> WorldKind:
+        """The world kind ``name``, or a usage error listing the known ones."""
+        kind = self.worlds.get(name)
+        if kind is None:
+            known = ", ".join(sorted(self.worlds))
+            hint = did_you_mean(name, self.worlds)
+            raise UsageError(f"--mode: unknown world '{name}'{hint} (known: {known})")
+        return kind
+
     def entries(self, kind: LeafKind) -> list[Entry]:
         return list(self._entries[kind])
 
@@ -234,14 +268,15 @@ class LeafRegistry:
                             Problem(ctx.source, label, "", f"{kind} '{label}': {problem}")
                         )
                 return lambda: builder(ctx, label, **params)
-            view = LeafContext(ctx)  # a plugin's: its check and builder are guarded (rbt_cli.tree.guard)
+            view = LeafContext(ctx)  # a plugin's: its check and builder are guarded (rbt_cli.host.guard)
             if entry.check is not None:
                 what = f"checking {kind} '{label}'"
-                found = guard.call(entry.provider, entry.check, what, view, **params)
+                found = guard.call(self.host, entry.provider, entry.check, what, view, **params)
                 problem = guard.check_result(entry.provider, function_hook(entry.check), what, found)
                 if problem:
                     raise InstantiationError(Problem(ctx.source, label, "", f"{kind} '{label}': {problem}"))
             return guard.builder(
+                self.host,
                 entry.provider,
                 kind,
                 label,
@@ -273,7 +308,7 @@ class LeafRegistry:
                 return lambda: make_sensed(ctx, label)
             found = self.find_sensor("condition", label, vocabulary.objects)
             if found is not None:
-                ctx.add_sensor("condition", label, found[0], found[1])
+                ctx.add_sensor("condition", label, found[0], found[1], self.host)
                 return lambda: make_sensed(ctx, label)
         known = self.patterns(kind)
         if kind == "action":
@@ -284,6 +319,50 @@ class LeafRegistry:
         raise InstantiationError(
             Problem(ctx.source, label, "", f"unknown {kind} '{label}' in mode '{ctx.mode}'{hint}")
         )
+
+
+@dataclass(frozen=True)
+class Pattern:
+    """One label pattern a run can resolve, for listing (``rbt plugins``) and export (BT.CPP node types).
+
+    ``kind``: "action" or "condition" (a leaf), or "value" (a sensed number). ``origin``: "leaf" (a
+    registered builder), "skill" (a world's skill), "sensed" (sensed by the world or a plugin sensor).
+    ``world``: the world kind that serves it, for skills and world-sensed conditions.
+    """
+
+    kind: str
+    pattern: str
+    params: tuple[str, ...]
+    provider: str
+    origin: str
+    world: str = ""
+    description: str = ""
+
+
+def patterns(registry: Registry, world: str | None = None) -> list[Pattern]:
+    """Every pattern of ``registry`` (leaves, plugin sensors) and of its world kinds (``world``: one)."""
+    leaves = registry
+    out: list[Pattern] = []
+    for kind in ("action", "condition"):
+        for e in reversed(leaves.entries(kind)):  # registration order: built-ins first
+            out.append(Pattern(kind, e.pattern, placeholders(e.pattern), e.provider, "leaf"))
+    for sensed in ("condition", "value"):
+        for sensor in reversed(leaves.sensors[sensed]):
+            p = sensor.pattern
+            out.append(Pattern(sensed, p, placeholders(p), sensor.provider, "sensed", "", sensor.description))
+    for kind_ in registry.worlds.values():
+        if world is not None and kind_.name != world:
+            continue
+        for skill in kind_.skills:
+            p = skill.pattern
+            out.append(
+                Pattern("action", p, placeholders(p), kind_.provider, "skill", kind_.name, skill.description)
+            )
+        for p in kind_.conditions:
+            out.append(Pattern("condition", p, placeholders(p), kind_.provider, "sensed", kind_.name))
+        for p in kind_.values:
+            out.append(Pattern("value", p, placeholders(p), kind_.provider, "sensed", kind_.name))
+    return out
 
 
 def _compile(pattern: str) -> re.Pattern[str]:

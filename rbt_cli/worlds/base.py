@@ -9,7 +9,7 @@ runtime-checkable protocols: ``isinstance(world, Renders)``.
 A :class:`WorldKind` is what ``--mode`` names: it checks a world configuration (located problems),
 says which conditions, values and skills a configuration offers (:class:`Vocabulary`, known before
 anything is opened, so ``rbt validate`` needs no world), and opens a world. Kinds are registered by
-the built-ins and by plugins (``rbt_cli.registry``). Patterns use the LTM's placeholder syntax
+the built-ins and by plugins (``rbt_cli.tree.registry``). Patterns use the LTM's placeholder syntax
 (``rbt_cli.ltm.template``). No pybullet, no py_trees here.
 """
 

@@ -405,8 +405,9 @@ def test_systemexit_from_a_plugin_in_a_sweep_is_its_fault_not_exit_0(tmp_path: P
 def test_a_plugin_fault_reaching_the_cli_edge_is_said_as_the_plugins(tmp_path: Path) -> None:
     """The last line of defence: whatever plugin code raises past every guard (here, a leaf of the
     static tree built for ``rbt show``... or anything) is the plugin's, exit 1, markup kept as text."""
-    from rbt_cli.commands._common import guarded
-    from rbt_cli.errors import PLUGIN_FILES
+    import typer
+
+    from rbt_cli.commands._common import command_host, guarded
 
     plugin = tmp_path / "edge.py"
     plugin.write_text("def boom():\n    raise GeneratorExit('[bold]x[/] [/]')\n")
@@ -416,14 +417,13 @@ def test_a_plugin_fault_reaching_the_cli_edge_is_said_as_the_plugins(tmp_path: P
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    PLUGIN_FILES["edge"] = str(plugin.resolve())
-    try:
-        import typer
 
-        command = typer.Typer()
-        command.command()(guarded(lambda: module.boom()))
-        result = CliRunner().invoke(command, [])
-    finally:
-        del PLUGIN_FILES["edge"]
+    def run() -> None:  # as loading it in the command's plugin host would note its file
+        command_host().note_file("edge", str(plugin.resolve()))
+        module.boom()
+
+    command = typer.Typer()
+    command.command()(guarded(run))
+    result = CliRunner().invoke(command, [])
     assert result.exit_code == 1
     assert result.stderr == "error: plugin 'edge' failed in boom(): GeneratorExit: [bold]x[/] [/]\n"

@@ -20,8 +20,8 @@ from rbt_cli.errors import LtmError
 from rbt_cli.interop.btcpp import BtcppExport, export_btcpp, import_btcpp, leaf_id, pattern_id
 from rbt_cli.ltm.loader import build_index
 from rbt_cli.ltm.template import substitute
-from rbt_cli.registry import patterns
 from rbt_cli.tree.instantiate import Instantiator, Plan, PlanNode
+from rbt_cli.tree.registry import patterns
 
 ROOT = Path(__file__).resolve().parents[2]
 runner = CliRunner()

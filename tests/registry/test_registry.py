@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 from rbt_cli.builtin import builtin_registry, make_registry
 from rbt_cli.cli import app
 from rbt_cli.errors import RunError
-from rbt_cli.registry import API_VERSION
+from rbt_cli.host import API_VERSION
 
 ROOT = Path(__file__).resolve().parents[2]
 runner = CliRunner()
@@ -28,15 +28,15 @@ def plugin(tmp_path: Path, body: str, name: str = "my_plugin.py") -> Path:
 def test_the_built_ins_are_credited_to_rbt() -> None:
     reg = builtin_registry()
     assert sorted(reg.worlds) == ["instant", "sim"]
-    assert {e.provider for kind in ("action", "condition") for e in reg.leaves.entries(kind)} == {"built-in"}
-    assert reg.leaves.priorities["eps"].provider == "built-in"
-    assert sorted(reg.leaves.stimuli) == ["goal_distance", "gripper_distance", "none", "value"]
+    assert {e.provider for kind in ("action", "condition") for e in reg.entries(kind)} == {"built-in"}
+    assert reg.priorities["eps"].provider == "built-in"
+    assert sorted(reg.stimuli) == ["goal_distance", "gripper_distance", "none", "value"]
 
 
 def test_a_plugin_by_path_is_credited_with_what_it_registers(tmp_path: Path) -> None:
     path = plugin(tmp_path, "def register(r):\n    r.priority('half', lambda t, lo, hi: 0.5)\n")
     reg = make_registry([str(path)], entry_points=False)
-    assert reg.leaves.priorities["half"].provider == str(path)
+    assert reg.priorities["half"].provider == str(path)
     assert reg.plugins == [str(path)]
 
 
@@ -77,7 +77,7 @@ def test_a_plugin_module_in_the_current_folder_is_found(
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", str(tmp_path))])  # restored after
     reg = make_registry(["here_plugin"], entry_points=False)
-    assert "flat" in reg.leaves.priorities
+    assert "flat" in reg.priorities
 
 
 def test_a_plugin_can_replace_the_emphasizer(tmp_path: Path) -> None:

@@ -57,7 +57,7 @@ def parsed(path: Path) -> tuple[tuple[SubtaskSpec, ...], list[Problem]]:
     vocabulary = kind.vocabulary_for(world)
     specs, more = TABLETOP.parse_subtasks(
         str(path), data["subtasks"], index, vocabulary,
-        lambda k, label: registry.leaves.senses(k, label, vocabulary), world=world,
+        lambda k, label: registry.senses(k, label, vocabulary), world=world,
     )  # fmt: skip
     return specs, errors + more + check_tasks(str(path), world, specs, index)
 

@@ -17,8 +17,8 @@ from typing import Any
 
 import pytest
 
+from rbt_cli.builtin import builtin_registry
 from rbt_cli.events import EventKind
-from rbt_cli.tree.builtins import builtin_registry
 from rbt_cli.tree.emphasizer import eps
 from rbt_cli.tree.rbt import Rbt
 from rbt_cli.tree.spec import Preemption, Stimulus, SubtaskSpec

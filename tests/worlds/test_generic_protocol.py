@@ -52,7 +52,7 @@ def _run(scenario: Path, plugin: Path) -> tuple[int, str]:
 @pytest.mark.slow
 def test_the_generic_layers_load_nothing_of_the_tabletop_or_the_simulator() -> None:
     code = (
-        "import sys, rbt_cli.tree.rbt, rbt_cli.tree.builtins, rbt_cli.runtime.loop, rbt_cli.registry, "
+        "import sys, rbt_cli.tree.rbt, rbt_cli.tree.builtins, rbt_cli.runtime.loop, rbt_cli.host.loading, "
         "rbt_cli.scenario.check, rbt_cli.plugin; "
         "domain = ('rbt_cli.tabletop', 'rbt_cli.sim', 'rbt_cli.builtin'); "
         "print(sorted(m for m in sys.modules if m.startswith(domain)))"

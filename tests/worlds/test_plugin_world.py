@@ -81,7 +81,7 @@ def test_the_registry_remembers_who_provided_each_world() -> None:
         "instant": "built-in",
         "rail": str(PLUGIN),
     }
-    assert {e.pattern: e.provider for e in registry.leaves.entries("action")}["handle priority"] == "built-in"
+    assert {e.pattern: e.provider for e in registry.entries("action")}["handle priority"] == "built-in"
 
 
 FORGETFUL = f"""

@@ -4,12 +4,12 @@ and the run ends cleanly as failed (reason ``plugin``), never as an internal err
 a success.
 
 Which plugin and which hook: the innermost frame of the traceback whose file is one of the plugin's
-(``Registry.plugin_files``), and that frame's function (``update()``, ``sense()``). Which leaf: the
+(``PluginHost.files``), and that frame's function (``update()``, ``sense()``). Which leaf: the
 innermost behaviour (py_trees ``Behaviour``) on the stack. A bad value a plugin returned is found at
-the boundary (``rbt_cli.tree.guard``), which raises :class:`~rbt_cli.errors.PluginFault` naming all of
+the boundary (``rbt_cli.host.guard``), which raises :class:`~rbt_cli.errors.PluginFault` naming all of
 it. What plugin code may raise is anything: every ``BaseException`` (SystemExit, KeyboardInterrupt,
 GeneratorExit, its own subclasses), but an :class:`~rbt_cli.errors.Abort` and a real Ctrl-C
-(:func:`~rbt_cli.errors.not_a_fault`). An exception that is not a plugin's (a bug in rbt) is not a
+(:meth:`~rbt_cli.host.PluginHost.not_a_fault`). An exception that is not a plugin's (a bug in rbt) is not a
 fault: it goes on up.
 """
 
@@ -18,19 +18,15 @@ from __future__ import annotations
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from py_trees.behaviour import Behaviour
 
-from rbt_cli.errors import (
-    PluginFault,
-    PriorityFault,
-    fault_text,
-    frames,
-    not_a_fault,
-    owner,
-    plugin_failed,
-    plugin_frame,
-)
+from rbt_cli.errors import PluginFault, PriorityFault, plugin_failed
+from rbt_cli.host.attribution import fault_text, frames, owner
+
+if TYPE_CHECKING:
+    from rbt_cli.host import PluginHost
 
 #: What plugin code may raise into rbt: anything. Guards catch it, then :func:`classify` decides (an
 #: Abort, a real Ctrl-C and rbt's own exceptions go on up).
@@ -80,19 +76,18 @@ def _leaf(e: BaseException, files: Mapping[str, str]) -> tuple[str, str]:
     return "", ""
 
 
-def classify(
-    e: BaseException, files: Mapping[str, str], tick: int, priority_provider: str = ""
-) -> Fault | None:
+def classify(e: BaseException, host: PluginHost, tick: int, priority_provider: str = "") -> Fault | None:
     """The fault ``e`` is, raised while running tick ``tick``; None when it is nobody's but rbt's (or
     an Abort, or a real Ctrl-C: they go on up)."""
-    if not_a_fault(e):
+    if host.not_a_fault(e):
         return None
+    files = host.files
     leaf, said = _leaf(e, files)
     if isinstance(e, PriorityFault):
         return Fault(priority_provider, "", tick, fault_text(e))
     if isinstance(e, PluginFault):  # found at the boundary: it names the plugin and the hook itself
         return Fault(e.plugin, leaf, tick, e.text, e.hook, e.what or said)
-    plugin, hook = plugin_frame(e, files)
+    plugin, hook = host.frame(e)
     if plugin:
         return Fault(plugin, leaf, tick, fault_text(e), hook, said)
     if isinstance(e, (SystemExit, KeyboardInterrupt)) and files:

@@ -15,38 +15,26 @@ subtask).
 
 An exception raised inside a wrapped call at build time (a check, a factory, ``open()``) becomes a
 PluginFault here; at tick time it goes on up with the plugin's frame in its traceback, and the run's
-fault handling (``rbt_cli.runtime.faults``) names plugin, hook, leaf and tick.
+fault handling (``rbt_cli.host.faults``) names plugin, hook, leaf and tick. Each wrapper is made for
+one :class:`~rbt_cli.host.PluginHost`: it knows the plugins' files and the signals that came.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections.abc import Callable, Mapping
 from collections.abc import Set as AbstractSet
 from functools import cache
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
-from rbt_cli.errors import (
-    MAX_TEXT,
-    PLUGIN_FILES,
-    PluginFault,
-    Problem,
-    RbtError,
-    escape,
-    fault_text,
-    function_hook,
-    is_bool,
-    is_real,
-    not_a_fault,
-    plugin_frame,
-    short_value,
-    shorten,
-)
+from rbt_cli.errors import PluginFault, Problem, RbtError, escape, short_value, shorten
 from rbt_cli.events import FailureReason
+from rbt_cli.host.attribution import MAX_TEXT, fault_text, function_hook
 from rbt_cli.worlds.base import (
     Focuses,
     ObjectState,
@@ -59,11 +47,16 @@ from rbt_cli.worlds.base import (
     WorldKind,
 )
 
+if TYPE_CHECKING:
+    from rbt_cli.host import PluginHost
+
 #: what a leaf's update() may return
 RESULTS = (Status.SUCCESS, Status.FAILURE, Status.RUNNING)
 
 
-def call(plugin: str, function: Callable[..., Any], what: str, *args: Any, **kwargs: Any) -> Any:
+def call(
+    host: PluginHost, plugin: str, function: Callable[..., Any], what: str, *args: Any, **kwargs: Any
+) -> Any:
     """``function(*args, **kwargs)``, plugin code called at build time: what it raises is the plugin's
     fault, named (an RbtError it raises on purpose goes on as it is; an Abort or a real Ctrl-C too)."""
     try:
@@ -71,14 +64,14 @@ def call(plugin: str, function: Callable[..., Any], what: str, *args: Any, **kwa
     except RbtError:
         raise
     except BaseException as e:
-        if not_a_fault(e):
+        if host.not_a_fault(e):
             raise
-        raise PluginFault(plugin, _hook(e, function), fault_text(e), what=what) from e
+        raise PluginFault(plugin, _hook(host, e, function), fault_text(e), what=what) from e
 
 
-def _hook(e: BaseException, function: Callable[..., Any]) -> str:
+def _hook(host: PluginHost, e: BaseException, function: Callable[..., Any]) -> str:
     """The plugin function ``e`` came from: its innermost plugin frame's, else ``function``'s name."""
-    _, hook = plugin_frame(e, PLUGIN_FILES)
+    _, hook = host.frame(e)
     return hook or function_hook(function)
 
 
@@ -86,12 +79,12 @@ def _hook(e: BaseException, function: Callable[..., Any]) -> str:
 
 
 def builder(
-    plugin: str, kind: str, label: str, build: Callable[[], Any], hook: str
+    host: PluginHost, plugin: str, kind: str, label: str, build: Callable[[], Any], hook: str
 ) -> Callable[[], Behaviour]:
     """A factory of the plugin's leaf for ``label``: a behaviour, whose ``update()`` is checked."""
 
     def make() -> Behaviour:
-        node = call(plugin, build, f"building {kind} '{label}'")
+        node = call(host, plugin, build, f"building {kind} '{label}'")
         if not isinstance(node, Behaviour):
             raise PluginFault(
                 plugin,
@@ -125,6 +118,7 @@ def check_result(plugin: str, hook: str, what: str, result: Any) -> str | None:
 
 
 def _sensed(
+    host: PluginHost,
     plugin: str,
     hook: str,
     what: str,
@@ -139,18 +133,18 @@ def _sensed(
     except RbtError:
         raise
     except BaseException as e:
-        if not_a_fault(e):
+        if host.not_a_fault(e):
             raise
         raise PluginFault(plugin, hook, fault_text(e), what=what) from e
 
 
 def condition_sensor(
-    plugin: str, label: str, function: Callable[..., Any], bound: Mapping[str, str]
+    host: PluginHost, plugin: str, label: str, function: Callable[..., Any], bound: Mapping[str, str]
 ) -> Callable[[Observation], bool]:
     hook, what = function_hook(function), f"sensing '{label}'"
 
     def sense(obs: Observation) -> bool:
-        v = _sensed(plugin, hook, what, function, obs, bound)
+        v = _sensed(host, plugin, hook, what, function, obs, bound)
         if v is True or v is False or is_bool(v):
             return bool(v)
         raise PluginFault(
@@ -161,12 +155,12 @@ def condition_sensor(
 
 
 def value_sensor(
-    plugin: str, label: str, function: Callable[..., Any], bound: Mapping[str, str]
+    host: PluginHost, plugin: str, label: str, function: Callable[..., Any], bound: Mapping[str, str]
 ) -> Callable[[Observation], float]:
     hook, what = function_hook(function), f"sensing '{label}'"
 
     def sense(obs: Observation) -> float:
-        v = _sensed(plugin, hook, what, function, obs, bound)
+        v = _sensed(host, plugin, hook, what, function, obs, bound)
         if is_real(v):
             return float(v)
         raise PluginFault(
@@ -221,7 +215,7 @@ def _plain_pose(state: Any) -> ObjectState | None:
 _OPTIONAL = ("focus", "render", "frame", "retreat", "time_breakdown")
 
 
-def world_kind(kind: WorldKind, plugin: str) -> WorldKind:
+def world_kind(host: PluginHost, kind: WorldKind, plugin: str) -> WorldKind:
     """``kind`` with every callable of the plugin's guarded (checked here: ``settings`` is a mapping of
     JSON Schema fragments, so a bad one is the plugin's fault when it registers, not a crash later)."""
     if not isinstance(kind, WorldKind):
@@ -244,14 +238,14 @@ def world_kind(kind: WorldKind, plugin: str) -> WorldKind:
                 raise ValueError(
                     f"the world '{name}': setting '{key}' is no JSON Schema: {e.message}"
                 ) from None
-    changes: dict[str, Any] = {"open": _opener(kind.open, plugin, name)}
+    changes: dict[str, Any] = {"open": _opener(host, kind.open, plugin, name)}
     if kind.open_window is not None:
-        changes["open_window"] = _opener(kind.open_window, plugin, name)
+        changes["open_window"] = _opener(host, kind.open_window, plugin, name)
     check = kind.check
 
     def checked(config: WorldConfig) -> list[Problem]:
         what = f"checking the world '{name}'"
-        found = call(plugin, check, what, config)
+        found = call(host, plugin, check, what, config)
         try:
             problems = list(found) if not isinstance(found, (str, bytes)) else None
         except TypeError:
@@ -271,7 +265,7 @@ def world_kind(kind: WorldKind, plugin: str) -> WorldKind:
 
         def vocab(config: WorldConfig) -> Vocabulary:
             what = f"giving the vocabulary of the world '{name}'"
-            v = call(plugin, vocabulary, what, config)
+            v = call(host, plugin, vocabulary, what, config)
             if not isinstance(v, Vocabulary):
                 raise PluginFault(
                     plugin,
@@ -280,7 +274,7 @@ def world_kind(kind: WorldKind, plugin: str) -> WorldKind:
                     what=what,
                 )
             meanings: dict[str, Any] = {  # what the labels mean: the plugin's too, guarded and checked
-                f: _meaning(plugin, name, f, getattr(v, f), optional)
+                f: _meaning(host, plugin, name, f, getattr(v, f), optional)
                 for f, optional in (("presence", False), ("goal_value", True), ("skill_problem", False))
                 if getattr(v, f) is not None
             }
@@ -292,7 +286,7 @@ def world_kind(kind: WorldKind, plugin: str) -> WorldKind:
 
         def summarized(obs: Observation) -> dict[str, Any]:
             what = f"summarizing a run of the world '{name}'"
-            found = call(plugin, summary, what, obs)
+            found = call(host, plugin, summary, what, obs)
             try:  # kept as plain JSON values
                 ok = isinstance(found, Mapping) and all(isinstance(k, str) for k in found)
                 out = json.loads(json.dumps(dict(found), allow_nan=False)) if ok else None
@@ -305,22 +299,24 @@ def world_kind(kind: WorldKind, plugin: str) -> WorldKind:
 
         changes["summary"] = summarized
     if kind.scenario is not None:
-        changes["scenario"] = _GuardedChecks(plugin, name, kind.scenario)
+        changes["scenario"] = _GuardedChecks(host, plugin, name, kind.scenario)
     if kind.accept is not None:
         accept = kind.accept
         changes["accept"] = lambda config, point: bool(
-            call(plugin, accept, f"placing objects in the world '{name}'", config, point)
+            call(host, plugin, accept, f"placing objects in the world '{name}'", config, point)
         )
     return dataclasses.replace(kind, **changes)
 
 
-def _meaning(plugin: str, name: str, field: str, f: Callable[..., Any], optional: bool) -> Callable[..., Any]:
+def _meaning(
+    host: PluginHost, plugin: str, name: str, field: str, f: Callable[..., Any], optional: bool
+) -> Callable[..., Any]:
     """A plugin vocabulary's ``presence``, ``goal_value`` or ``skill_problem``, guarded: a text (or None
     where ``optional``) or it is the plugin's fault."""
 
     def guarded(*args: Any) -> Any:
         what = f"naming the {field.replace('_', ' ')} of the world '{name}'"
-        found = call(plugin, f, what, *args)
+        found = call(host, plugin, f, what, *args)
         if not (isinstance(found, str) or (optional and found is None)):
             wanted = "a text or None" if optional else "a text"
             raise PluginFault(
@@ -334,22 +330,24 @@ def _meaning(plugin: str, name: str, field: str, f: Callable[..., Any], optional
 class _GuardedChecks:
     """A plugin kind's own scenario checks (``WorldKind.scenario``): every function of them guarded."""
 
-    def __init__(self, plugin: str, name: str, checks: Any) -> None:
-        self._plugin, self._name, self._checks = plugin, name, checks
+    def __init__(self, host: PluginHost, plugin: str, name: str, checks: Any) -> None:
+        self._host, self._plugin, self._name, self._checks = host, plugin, name, checks
 
     def __getattr__(self, attr: str) -> Any:
-        found = call(self._plugin, getattr, f"reading the scenario checks of the world '{self._name}'",
-                     self._checks, attr)  # fmt: skip
+        what = f"reading the scenario checks of the world '{self._name}'"
+        found = call(self._host, self._plugin, getattr, what, self._checks, attr)
         if not callable(found):
             return found
         what = f"checking a scenario for the world '{self._name}' ({attr})"
-        return lambda *args, **kwargs: call(self._plugin, found, what, *args, **kwargs)
+        return lambda *args, **kwargs: call(self._host, self._plugin, found, what, *args, **kwargs)
 
 
-def _opener(open_: Callable[[WorldConfig], Any], plugin: str, name: str) -> Callable[[WorldConfig], Any]:
+def _opener(
+    host: PluginHost, open_: Callable[[WorldConfig], Any], plugin: str, name: str
+) -> Callable[[WorldConfig], Any]:
     def opened(config: WorldConfig) -> Any:
         what = f"opening the world '{name}'"
-        world = call(plugin, open_, what, config)
+        world = call(host, plugin, open_, what, config)
         missing = [
             m
             for m in ("sense", "step", "skill", "disturb", "halt", "close")
@@ -519,3 +517,35 @@ def guarded_world(world: Any, plugin: str) -> GuardedWorld:
         return world
     optional = frozenset(m for m in _OPTIONAL if callable(getattr(world, m, None)))
     return _proxy(optional)(world, plugin)
+
+
+# -- the documented types of what plugin code gives ------------------------------------------------------
+
+
+def is_real(value: object) -> bool:
+    """A finite real number, not a bool (a condition where a number belongs): int, float, numpy's.
+    Judged by what ``float(value)`` gives (a float subclass may convert to NaN); callers keep that
+    plain float, never the object itself (numpy scalars do not go into JSON)."""
+    if type(value) is float:
+        return math.isfinite(value)
+    if isinstance(value, bool) or _is_numpy_bool(value):
+        return False
+    import numbers
+
+    if not isinstance(value, numbers.Real):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except BaseException:  # a plugin's __float__ may raise anything
+        return False
+
+
+def is_bool(value: object) -> bool:
+    """A bool, or numpy's: what a sensed condition must be (``"false"``, NaN or 1.0 is not; nor a class
+    that merely calls itself ``bool_``)."""
+    return value is True or value is False or _is_numpy_bool(value)
+
+
+def _is_numpy_bool(value: object) -> bool:
+    kind = type(value)
+    return kind.__module__ == "numpy" and kind.__name__ in ("bool", "bool_")

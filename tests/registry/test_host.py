@@ -1,0 +1,49 @@
+"""The plugin host: one explicit object per registry (and per command), no process-wide plugin state."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import rbt_cli.errors
+from rbt_cli import plugin
+from rbt_cli.builtin import builtin_registry, make_registry
+from rbt_cli.host import PluginHost
+from rbt_cli.tree.registry import Registry
+
+PACKAGE = Path(rbt_cli.errors.__file__).parent
+
+
+def test_each_registry_knows_only_the_code_of_its_own_plugins(tmp_path: Path) -> None:
+    path = tmp_path / "half.py"
+    path.write_text("def register(r):\n    r.priority('half', lambda t, lo, hi: 0.5)\n")
+    loaded = make_registry([str(path)], entry_points=False)
+    assert loaded.host.files == {str(path): str(path.resolve())}
+    assert builtin_registry().host.files == {}  # a registry made after it is not told of it
+    assert Registry().host is not Registry().host
+
+
+def test_a_registry_loads_its_plugins_into_the_host_it_is_given(tmp_path: Path) -> None:
+    path = tmp_path / "half.py"
+    path.write_text("def register(r):\n    r.priority('half', lambda t, lo, hi: 0.5)\n")
+    host = PluginHost()
+    reg = make_registry([str(path)], entry_points=False, host=host)
+    assert reg.host is host and list(host.files) == [str(path)]
+
+
+def test_the_error_module_holds_no_state() -> None:
+    """errors.py is the error family: no list, dict or set at module level (plugin files and signals
+    are the host's)."""
+    state = [name for name, v in vars(rbt_cli.errors).items() if isinstance(v, (list, dict, set))]
+    assert [n for n in state if not n.startswith("__")] == []
+
+
+def test_there_is_one_registry_and_one_builtin_registry() -> None:
+    assert plugin.Registry is Registry
+    defined = [
+        f"{path.relative_to(PACKAGE)}:{node.name}"
+        for path in PACKAGE.rglob("*.py")
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and node.name in ("builtin_registry", "Registry")
+    ]
+    assert sorted(defined) == ["builtin.py:builtin_registry", "tree/registry.py:Registry"]
