@@ -223,6 +223,30 @@ def kind_of(mode: int) -> str:
     return "not a regular file"
 
 
+#: The largest file rbt reads back as its own output (a trace, a GIF, a snapshot; a run's snapshots
+#: together): a sim trace takes about 2.3 KB a tick, so this is a run of 100,000 ticks (almost an hour of
+#: sim time at 30 Hz), and a GIF or a PNG of rbt run is a few MB. A bigger file is not one rbt wrote, and
+#: reading it would fill the memory.
+MAX_INPUT = 256 * 1024 * 1024
+
+
+def refusal(path: Path, noun: str) -> str:
+    """Why the file at ``path`` is not read as ``noun`` ("a GIF"), or "": a folder, a FIFO (nobody
+    writing it, reading would wait forever), a device (``/dev/zero`` never ends), anything over
+    :data:`MAX_INPUT`. Asked of the file itself (``stat``), never by opening it."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return "does not exist"
+    except OSError as e:
+        return f"cannot be read: {e.strerror}"
+    if not stat.S_ISREG(st.st_mode):
+        return f"is {kind_of(st.st_mode)}, not {noun}"
+    if st.st_size > MAX_INPUT:
+        return f"is {st.st_size:,} bytes, more than rbt writes ({MAX_INPUT // 2**20} MiB at most)"
+    return ""
+
+
 def not_regular(path: Path) -> str:
     """What ``path`` is when it exists and is neither a regular file nor a folder ("a FIFO", "a
     device", "a socket"), else "": an input read as a file is refused unread, never waited on."""

@@ -214,7 +214,8 @@ def _leaf_patterns(registry: Registry, mode: str | None) -> list[tuple[str, str]
 def _trace_alone(trace: Path, tick: int, fmt: ShowFormat, output: Path | None) -> None:
     """Draw tick ``tick`` of a format-2 trace from the trees its header holds (no LTM, no scenario)."""
     from rbt_cli.interop.dot import render, to_dot
-    from rbt_cli.interop.statuses import plans_from_header, read_header, read_tick, tick_view
+    from rbt_cli.interop.statuses import plans_from_header, tick_view
+    from rbt_cli.runtime.trace import read_header, read_tick
 
     record = read_tick(trace, tick)  # every line up to the tick checked: a bad trace is exit 1, not usage
     header = read_header(trace)
@@ -265,7 +266,8 @@ def _picture(
 
     root, colouring, title = plan.root, Colouring(), f"{task}: {plan.nodes} nodes"
     if trace is not None and tick is not None:
-        from rbt_cli.interop.statuses import read_tick, tick_view
+        from rbt_cli.interop.statuses import tick_view
+        from rbt_cli.runtime.trace import read_tick
 
         record = read_tick(trace, tick)
         plans = _subtask_plans(scenario, ltms, plugins) if scenario is not None else None

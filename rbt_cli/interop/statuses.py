@@ -1,133 +1,26 @@
-"""Per-node statuses in traces: reading one tick of a JSON Lines trace back, and the tree at that tick
-ready to draw.
+"""One tick of a trace as a picture: the tree at that tick, coloured by the node statuses it records.
 
 A trace record of ``rbt run --trace`` holds one tick's summary (``tick``, ``time``, ``status``, ``loaded``,
 ``priorities``, ``events``, ``nodes``, ``tick_ns``), not the status of every node. The optional field
-``statuses`` adds that: ``{path: status}`` for every node whose status is not ``INVALID`` after the
-tick, where a path is the node's position as dotted child indices from the root (``"0"`` is the root,
-``"0.1"`` its second child, ``"0.1.0"`` that one's first child). Paths follow the child order of the
-instantiated plan, so a renderer that rebuilds the same tree finds each node again.
-
-``rbt run --trace FILE.jsonl --trace-statuses`` writes it (``RunOptions.trace_statuses``), using
-:meth:`rbt_cli.tree.rbt.Rbt.statuses` after each tick has been timed.
-
-Both trace formats are read. Format 1 (no header line, tick lines only) keys ``statuses`` by the
-dotted paths above. Format 2 (``rbt_cli.runtime.trace``: a header line with ``format_version`` 2,
-``"record": "tick"`` lines, a summary line) keys them by node paths of names (``rbt_root/sequence_1``,
-see :func:`rbt_cli.runtime.trace.split_path`); :func:`read_tick` checks every line up to the tick with
-the one trace checker (:func:`rbt_cli.runtime.trace.record_problems`), skips the header and summary and
-returns the tick record with ``format_version`` added, and :func:`tick_view` maps node paths onto the
-rebuilt tree (a path it cannot find there is left uncoloured, with a warning).
+``statuses`` adds that (``rbt run --trace FILE.jsonl --trace-statuses``): ``{path: status}`` for every
+node whose status is not ``INVALID`` after the tick. Format 1 keys it by dotted child indices from the
+root (``"0"`` the root, ``"0.1"`` its second child); format 2 by node paths of names
+(``rbt_root/sequence_1``, see :func:`rbt_cli.runtime.trace.split_path`). The trace is read by
+``rbt_cli.runtime.trace.read_tick``; :func:`tick_view` maps its node paths onto the rebuilt tree (a
+path it cannot find there is left uncoloured, with a warning).
 """
 
 from __future__ import annotations
 
-import os
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any
+from typing import Any
 
-from rbt_cli.errors import Problem, RbtError
 from rbt_cli.events import describe
-from rbt_cli.files import not_regular
 from rbt_cli.interop.dot import Colouring
 from rbt_cli.ltm.model import LtmIndex
-from rbt_cli.runtime.trace import (
-    MAX_LINE,
-    TRACE_FORMAT_VERSION,
-    decode_line,
-    located,
-    plan_paths,
-    record_problems,
-    spelled,
-)
+from rbt_cli.runtime.trace import TraceError, plan_paths
 from rbt_cli.tree.instantiate import PlanNode, count, find_slot, replace_at
-
-if TYPE_CHECKING:
-    pass
-
-
-class TraceError(RbtError):
-    """A trace file is unreadable, or has no usable record at the tick asked for."""
-
-
-def read_tick(path: str | os.PathLike[str], tick: int) -> dict[str, Any]:
-    """The record of ``tick`` in the JSON Lines trace at ``path``, with ``format_version`` added.
-    Every line read up to it is checked (:func:`rbt_cli.runtime.trace.record_problems`): a bad one is a
-    :class:`TraceError` naming the line and the field."""
-    shown = os.fspath(path)
-    seen: list[int] = []
-    version = 1
-    with _open(path, shown) as f:
-        for number, raw in enumerate(_lines(f, shown), start=1):
-            if not raw.strip():
-                continue
-            record = _decoded(raw, shown, number)
-            if number == 1 and isinstance(record, dict) and record.get("record") == "header":
-                version = _version(record, shown)
-            problems = record_problems(record, version)
-            if problems:
-                raise TraceError(located(shown, number, problems))
-            if version >= 2 and record["record"] != "tick":
-                if record["record"] == "header" and number > 1:
-                    raise TraceError(Problem(shown, path=f"line {number}", message="a second header line"))
-                continue
-            if record["tick"] == tick:
-                return {**record, "format_version": version}
-            seen.append(record["tick"])
-    if not seen:
-        raise TraceError(Problem(shown, message="holds no trace records"))
-    raise TraceError(
-        Problem(shown, message=f"has no record of tick {tick} (it holds ticks {min(seen)} to {max(seen)})")
-    )
-
-
-def _open(path: str | os.PathLike[str], shown: str) -> IO[bytes]:
-    """The trace at ``path`` open for reading; a FIFO or a device is refused unopened (nobody writing
-    it, reading would wait forever, or never end)."""
-    kind = not_regular(Path(path))
-    if kind:
-        raise TraceError(Problem(shown, message=f"is {kind}, not a trace file; refused unread"))
-    if Path(path).is_dir():
-        raise TraceError(Problem(shown, message="is a folder, not a trace file"))
-    try:
-        return open(path, "rb")
-    except FileNotFoundError:
-        raise TraceError(Problem(shown, message="does not exist")) from None
-    except OSError as e:
-        raise TraceError(Problem(shown, message=f"cannot be read: {e.strerror}")) from None
-
-
-def _decoded(raw: bytes, shown: str, number: int) -> Any:
-    try:
-        return decode_line(raw)
-    except ValueError as e:
-        raise TraceError(Problem(shown, path=f"line {number}", message=str(e))) from None
-
-
-def _version(header: Mapping[str, Any], shown: str) -> int:
-    version = header.get("format_version", 1)
-    if version != TRACE_FORMAT_VERSION:
-        raise TraceError(
-            Problem(shown, path="line 1", message=f"trace format {spelled(version)} is not 1 or 2")
-        )
-    return TRACE_FORMAT_VERSION
-
-
-def _lines(f: IO[bytes], shown: str) -> Iterator[bytes]:
-    number = 0
-    while True:
-        line = f.readline(MAX_LINE + 1)
-        if not line:
-            return
-        number += 1
-        if len(line) > MAX_LINE:
-            raise TraceError(
-                Problem(shown, path=f"line {number}", message=f"is longer than {MAX_LINE:,} bytes")
-            )
-        yield line
-
 
 # -- one tick of a trace as a picture ---------------------------------------------------------------------
 
@@ -156,24 +49,6 @@ class TickView:
     colouring: Colouring
     title: str
     warnings: tuple[str, ...] = ()
-
-
-def read_header(path: str | os.PathLike[str]) -> dict[str, Any] | None:
-    """The header record of a format-2 trace (its first line, checked), or None for a format-1 trace."""
-    shown = os.fspath(path)
-    with _open(path, shown) as f:
-        first = next(_lines(f, shown), b"")
-    try:
-        record = decode_line(first)
-    except ValueError:
-        return None  # read_tick says what is wrong with it
-    if not isinstance(record, dict) or record.get("record") != "header":
-        return None
-    _version(record, shown)
-    problems = record_problems(record)
-    if problems:
-        raise TraceError(located(shown, 1, problems))
-    return record
 
 
 def _plan_of(nodes: Sequence[Mapping[str, Any]]) -> PlanNode:

@@ -20,7 +20,10 @@ Each line is written with one ``write`` and flushed at once, so a killed run lea
 **Reading.** A trace is data from anyone (traces are shared for review): every reader decodes a line
 with :func:`decode_line` and checks it with :func:`record_problems` (the schema of its kind, numbers
 finite and below :data:`MAX_NUMBER`, a header's trees), and reports :func:`located` problems: file,
-line, the field's JSON path. Nothing a trace names is opened here.
+line, the field's JSON path. Nothing a trace names is opened here. The readers are here too, beside
+the writer: :func:`read_trace` (a whole format-2 trace, for ``rbt report``), :func:`read_tick` and
+:func:`read_header` (one tick, format 1 or 2, for ``rbt show --trace``); a file that is no trace is a
+:class:`TraceError`.
 
 **Node paths.** A node's path is its steps from the root joined by ``/``; a step is the node's name
 with ``\\`` , ``/`` and ``#`` escaped by a backslash (``\\\\``, ``\\/``, ``\\#``), followed by ``#k``
@@ -46,11 +49,12 @@ import json
 import math
 import os
 from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
-from rbt_cli.errors import Problem, RunError, shorten
-from rbt_cli.files import destination, is_descriptor, open_output
+from rbt_cli.errors import Problem, RbtError, RunError, shorten
+from rbt_cli.files import destination, is_descriptor, open_output, refusal
 from rbt_cli.ltm.jsontext import TOO_DEEP, too_deep
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord
@@ -300,6 +304,199 @@ def located(shown: str, number: int, problems: Sequence[tuple[str, str]]) -> lis
             Problem(shown, path=f"line {number}", message=f"and {len(problems) - MAX_SHOWN} more problems")
         )
     return out
+
+
+# -- reading a trace file --------------------------------------------------------------------------------
+
+
+class TraceError(RbtError):
+    """A trace file is unreadable, is not a trace, or has no record where one is asked for."""
+
+
+def _fail(shown: str, message: str, line: int | None = None) -> TraceError:
+    return TraceError(Problem(shown, path=f"line {line}" if line is not None else "", message=message))
+
+
+def _open(path: Path, shown: str) -> IO[bytes]:
+    """The trace at ``path`` open for reading; a folder, a FIFO, a device or a file bigger than rbt
+    writes is refused unopened (``rbt_cli.files.refusal``)."""
+    if path.is_dir():
+        raise _fail(shown, "is a folder, not a trace file (rbt run --trace FILE.jsonl writes one)")
+    why = refusal(path, "a trace file")
+    if why:
+        there = not why.startswith(("does not exist", "cannot be read"))
+        raise _fail(shown, why + ("; refused unread" if there else ""))
+    try:
+        return open(path, "rb")
+    except FileNotFoundError:
+        raise _fail(shown, "does not exist") from None
+    except OSError as e:
+        raise _fail(shown, f"cannot be read: {e.strerror}") from None
+
+
+def _lines(path: Path, shown: str) -> Iterator[tuple[int, bytes]]:
+    """The non-blank lines of the trace at ``path``, numbered; a line over :data:`MAX_LINE` is refused."""
+    with _open(path, shown) as f:
+        number = 0
+        while True:
+            raw = f.readline(MAX_LINE + 1)
+            if not raw:
+                return
+            number += 1
+            if len(raw) > MAX_LINE:
+                raise _fail(shown, f"is longer than {MAX_LINE:,} bytes (not a trace line)", number)
+            if raw.strip():
+                yield number, raw
+
+
+def _decoded(raw: bytes, shown: str, number: int) -> Any:
+    try:
+        return decode_line(raw)
+    except ValueError as e:
+        said = str(e)
+        if said.startswith("is not JSON") and number == 1:
+            said = "is not a trace: its first line " + said
+        elif said == "is not UTF-8 text":
+            said += ": not a JSON Lines trace"
+        raise _fail(shown, said, number) from None
+
+
+def _is_header(record: Any) -> bool:
+    return isinstance(record, dict) and record.get("record") == "header"
+
+
+def _version(record: Any, shown: str, formats: tuple[int, ...]) -> int:
+    """The format of a trace whose first line is ``record``: 2 with a header, 1 without one (when
+    ``formats`` allows it)."""
+    if not _is_header(record):
+        if isinstance(record, dict) and isinstance(record.get("tick"), int):
+            if 1 in formats:
+                return 1
+            raise _fail(
+                shown,
+                "is a format-1 trace (no header line): the report needs format 2; "
+                "record it again with this rbt (rbt run --trace)",
+                1,
+            )
+        raise _fail(shown, 'is not a trace: its first line is not a header ({"record": "header", ...})', 1)
+    version = record.get("format_version")
+    if version != TRACE_FORMAT_VERSION:
+        readable = " or ".join(str(f) for f in formats)
+        raise _fail(
+            shown, f"trace format {spelled(version)} is not supported (this rbt reads format {readable})", 1
+        )
+    return TRACE_FORMAT_VERSION
+
+
+def _check(record: Any, version: int, shown: str, number: int) -> None:
+    """Every problem the one trace checker finds on line ``number``, located."""
+    problems = record_problems(record, version)
+    if problems:
+        raise TraceError(located(shown, number, problems))
+
+
+@dataclass
+class Trace:
+    """A trace read whole: ``ticks`` are the tick records in file order, ``summary`` None when the run
+    was interrupted (no summary line); ``notes`` say what was dropped or odd."""
+
+    path: Path
+    header: dict[str, Any]
+    ticks: list[dict[str, Any]]
+    summary: dict[str, Any] | None
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def interrupted(self) -> bool:
+        """No summary line, or a summary that says the run was stopped (Ctrl-C)."""
+        return self.summary is None or self.summary.get("outcome") == "interrupted"
+
+
+def read_trace(path: str | os.PathLike[str]) -> Trace:
+    """The format-2 trace at ``path``, every line checked. A trace without its summary line is an
+    interrupted run: read up to its last whole tick; a last line cut mid-way (a killed writer) is
+    dropped with a note. :class:`TraceError` (file, line, what) when it is not a trace."""
+    path = Path(path)
+    shown = os.fspath(path)
+    header: dict[str, Any] | None = None
+    ticks: list[dict[str, Any]] = []
+    summary: dict[str, Any] | None = None
+    notes: list[str] = []
+    for number, raw in _lines(path, shown):
+        try:
+            record = _decoded(raw, shown, number)
+        except TraceError as e:
+            if "is not JSON" in e.problems[0].message and not raw.endswith(b"\n") and ticks:
+                notes.append(f"line {number} is cut off (the run was killed while writing it): dropped")
+                break
+            raise
+        if header is None:
+            _version(record, shown, (TRACE_FORMAT_VERSION,))
+            _check(record, TRACE_FORMAT_VERSION, shown, 1)
+            header = record
+            continue
+        kind = record.get("record") if isinstance(record, dict) else None
+        _check(record, TRACE_FORMAT_VERSION, shown, number)
+        if kind == "tick":
+            if summary is not None:
+                raise _fail(shown, "a tick record after the summary line", number)
+            ticks.append(record)
+        elif kind == "summary":
+            if summary is not None:
+                raise _fail(shown, "a second summary line", number)
+            summary = record
+        elif kind == "header":
+            raise _fail(shown, "a second header line (two traces in one file?)", number)
+        else:
+            raise _fail(shown, f"is not a trace record (record {kind!r})", number)
+    if header is None:
+        raise _fail(shown, "is empty: not a trace")
+    if not ticks:
+        raise _fail(shown, "holds no tick records (the run stopped before its first tick)")
+    return Trace(path, header, ticks, summary, notes)
+
+
+def read_tick(path: str | os.PathLike[str], tick: int) -> dict[str, Any]:
+    """The record of ``tick`` in the trace at ``path`` (format 1 or 2), with ``format_version`` added.
+    Every line read up to it is checked: a bad one is a :class:`TraceError` naming the line and the
+    field."""
+    path = Path(path)
+    shown = os.fspath(path)
+    seen: list[int] = []
+    version = 1
+    for number, raw in _lines(path, shown):
+        record = _decoded(raw, shown, number)
+        if number == 1 and _is_header(record):
+            version = _version(record, shown, (1, TRACE_FORMAT_VERSION))
+        _check(record, version, shown, number)
+        if version >= 2 and record["record"] != "tick":
+            if record["record"] == "header" and number > 1:
+                raise _fail(shown, "a second header line (two traces in one file?)", number)
+            continue
+        if record["tick"] == tick:
+            return {**record, "format_version": version}
+        seen.append(record["tick"])
+    if not seen:
+        raise _fail(shown, "holds no trace records")
+    raise _fail(shown, f"has no record of tick {tick} (it holds ticks {min(seen)} to {max(seen)})")
+
+
+def read_header(path: str | os.PathLike[str]) -> dict[str, Any] | None:
+    """The header record of a format-2 trace (its first line, checked), or None for a format-1 trace
+    (or a first line that is not JSON: :func:`read_tick` says what is wrong with it)."""
+    path = Path(path)
+    shown = os.fspath(path)
+    for number, raw in _lines(path, shown):
+        try:
+            record = decode_line(raw)
+        except ValueError:
+            return None
+        if number > 1 or not _is_header(record):
+            return None
+        _version(record, shown, (1, TRACE_FORMAT_VERSION))
+        _check(record, TRACE_FORMAT_VERSION, shown, 1)
+        return dict(record)
+    return None
 
 
 # -- node paths -------------------------------------------------------------------------------------------

@@ -18,11 +18,11 @@ import stat
 from pathlib import Path
 
 from rbt_cli.errors import Problem, UsageError
-from rbt_cli.files import destination, is_descriptor, overwrites
-from rbt_cli.runtime.trace import spelled
+from rbt_cli.files import destination, is_descriptor, overwrites, refusal
+from rbt_cli.runtime.trace import Trace, read_trace, spelled
 from rbt_cli.webreport.frames import Frames, read_gif, read_snapshots
+from rbt_cli.webreport.inputs import ReportError
 from rbt_cli.webreport.page import Page, build, write_atomically
-from rbt_cli.webreport.tracefile import ReportError, Trace, read_trace, refusal
 
 __all__ = ["Page", "ReportError", "Trace", "make_report", "read_trace"]
 

@@ -26,7 +26,8 @@ from pathlib import Path
 from typing import Any
 
 from rbt_cli.errors import Problem
-from rbt_cli.webreport.tracefile import MAX_FILE, ReportError, refusal, refused
+from rbt_cli.files import MAX_INPUT, refusal
+from rbt_cli.webreport.inputs import ReportError, refused
 
 _SNAPSHOT = re.compile(r"^tick(\d+)\.png$")
 _PNG = b"\x89PNG\r\n\x1a\n"
@@ -73,7 +74,7 @@ def _unfit(path: Path, home: Path, confined: bool) -> str:
 
 def read_snapshots(folder: Path, last_tick: int, *, confined: bool = False) -> tuple[Frames, list[str]]:
     """The snapshots in ``folder`` (``rbt run --snapshots``) and notes on what was left out. Each is a
-    regular file of at most :data:`MAX_FILE` bytes, and so are they all together; ``confined`` (a
+    regular file of at most :data:`MAX_INPUT` bytes, and so are they all together; ``confined`` (a
     folder a trace named, not the command line): each also inside ``folder`` (see :func:`_unfit`)."""
     shown = os.fspath(folder)
     if not folder.exists():
@@ -111,8 +112,8 @@ def read_snapshots(folder: Path, last_tick: int, *, confined: bool = False) -> t
     for entry in found:
         path = entry[3]
         why = _unfit(path, home, confined)
-        if not why and total + path.stat().st_size > MAX_FILE:
-            why = f"would take the snapshots over {MAX_FILE // 2**20} MiB together"
+        if not why and total + path.stat().st_size > MAX_INPUT:
+            why = f"would take the snapshots over {MAX_INPUT // 2**20} MiB together"
         if why:
             notes.append(f"{path.name} {why}: left out")
             continue

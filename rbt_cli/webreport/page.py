@@ -24,9 +24,10 @@ from rbt_cli.errors import Problem
 from rbt_cli.events import describe
 from rbt_cli.files import write_atomic
 from rbt_cli.runtime.records import goals_by_object
+from rbt_cli.runtime.trace import Trace
 from rbt_cli.webreport.frames import Frames
+from rbt_cli.webreport.inputs import ReportError
 from rbt_cli.webreport.layout import KINDS, Drawing, variants
-from rbt_cli.webreport.tracefile import ReportError, Trace
 
 #: One character per node in a tick's status string.
 STATUS_CHAR = {"SUCCESS": "S", "FAILURE": "F", "RUNNING": "R", "INVALID": "."}

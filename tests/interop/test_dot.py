@@ -14,8 +14,9 @@ from typer.testing import CliRunner
 from rbt_cli.cli import app
 from rbt_cli.interop import dot as dot_module
 from rbt_cli.interop.dot import FILL, UNKNOWN, to_dot
-from rbt_cli.interop.statuses import TraceError, read_tick, tick_view
+from rbt_cli.interop.statuses import tick_view
 from rbt_cli.ltm.loader import load_ltm
+from rbt_cli.runtime.trace import TraceError, read_tick
 from rbt_cli.tree.instantiate import Instantiator
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -19,8 +19,7 @@ import pytest
 from typer.testing import CliRunner
 
 from rbt_cli.cli import app
-from rbt_cli.interop.statuses import read_tick
-from rbt_cli.runtime.trace import SETTLE_M, SkillEvents, node_path, split_path, tree_paths
+from rbt_cli.runtime.trace import SETTLE_M, SkillEvents, node_path, read_tick, split_path, tree_paths
 from rbt_cli.worlds.base import ObjectState, Observation
 
 ROOT = Path(__file__).resolve().parents[2]

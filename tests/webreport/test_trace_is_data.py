@@ -17,7 +17,7 @@ import pytest
 from typer.testing import CliRunner
 
 from rbt_cli.cli import app
-from rbt_cli.webreport.tracefile import MAX_FILE
+from rbt_cli.files import MAX_INPUT as MAX_FILE
 
 ROOT = Path(__file__).resolve().parents[2]
 PNG = (ROOT / "docs" / "rbt-tick.png").read_bytes()
@@ -353,15 +353,20 @@ def test_a_trace_over_the_bound_is_refused_unread(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kind", ["fifo", "/dev/zero", "folder"])
+@pytest.mark.parametrize("kind", ["fifo", "/dev/zero", "folder", "huge"])
 def test_show_refuses_a_trace_that_is_not_a_file_unread(tmp_path: Path, kind: str) -> None:
-    trace = {"fifo": tmp_path / "t.jsonl", "/dev/zero": Path("/dev/zero"), "folder": tmp_path}[kind]
+    """rbt show reads a trace with the reader rbt report uses: the same refusals, the same words."""
+    trace = {"/dev/zero": Path("/dev/zero"), "folder": tmp_path}.get(kind, tmp_path / "t.jsonl")
     if kind == "fifo":
         os.mkfifo(trace)
+    if kind == "huge":
+        with open(trace, "wb") as f:
+            f.truncate(MAX_FILE + 1)
     said = {
         "fifo": "is a FIFO, not a trace file; refused unread",
         "/dev/zero": "is a device, not a trace file; refused unread",
-        "folder": "is a folder, not a trace file",
+        "folder": "is a folder, not a trace file (rbt run --trace FILE.jsonl writes one)",
+        "huge": f"is {MAX_FILE + 1:,} bytes, more than rbt writes (256 MiB at most); refused unread",
     }[kind]
     result = _rbt("show", "--trace", str(trace), "--tick", "1", "-f", "dot")
     assert result.returncode == 1
