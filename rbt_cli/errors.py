@@ -23,16 +23,6 @@ def escape(text: str) -> str:
     return "".join(out)
 
 
-_MARKUP_TAG = re.compile(r"(\\*)(\[[a-z#/@][^[]*?])")
-
-
-def markup_escape(text: str) -> str:
-    """``text`` as rich markup that prints it verbatim (rich's own ``rich.markup.escape``, here so that
-    the layers under the CLI need no rich): ``[red]`` and ``[/]`` stay text."""
-    out = _MARKUP_TAG.sub(lambda m: f"{m.group(1)}{m.group(1)}\\{m.group(2)}", text)
-    return out + "\\" if out.endswith("\\") and not out.endswith("\\\\") else out
-
-
 #: the longest file, node or path, and the longest message, that one rendered problem shows
 MAX_NAME = 200
 MAX_MESSAGE = 400

@@ -8,8 +8,9 @@ same as before the vocabulary was typed.
 from __future__ import annotations
 
 import enum
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 
 class EventKind(str, enum.Enum):
@@ -74,45 +75,58 @@ class Event:
         return out
 
 
-def describe(e: dict[str, Any], markup: bool = False) -> str:
-    """One trace event (``Event.as_dict()`` or a trace line's event) in words, e.g. ``load sort b_box
-    (19 nodes)``. With ``markup``: rich colour markup around the verb, names escaped."""
-    from rbt_cli.errors import escape, markup_escape
+#: how a part of an event's words is to be shown: plain, a name (user or plugin text), or a tone a
+#: renderer colours (``rbt_cli.report.event_markup``); the words themselves never carry markup
+Tone = Literal["", "name", "good", "warn", "bad", "note", "done"]
 
-    def paint(text: str, style: str) -> str:
-        return f"[{style}]{text}[/]" if markup else text
 
-    def name(text: object) -> str:
-        if not markup:
-            return str(text)
-        return markup_escape(escape(str(text)))  # a name is never read as markup
-
+def describe_parts(e: Event | Mapping[str, Any]) -> list[tuple[str, Tone]]:
+    """One event (an :class:`Event`, or a trace line's event) in words, as parts with their tones:
+    ``load`` (good), `` ``, ``sort b_box`` (name), `` (19 nodes)``."""
+    e = e.as_dict() if isinstance(e, Event) else e
     kind = str(e.get("kind", "?"))
-    sub = name(e.get("subtask", ""))
+    sub: tuple[str, Tone] = (str(e.get("subtask", "")), "name")
     if kind == EventKind.LOADED:
-        return f"{paint('load', 'green')} {sub} ({e.get('nodes', '?')} nodes)"
+        return [("load", "good"), (" ", ""), sub, (f" ({e.get('nodes', '?')} nodes)", "")]
     if kind == EventKind.PREEMPTED:
-        return f"{paint('preempt', 'yellow')} {sub} for {name(e.get('by', '?'))}"
+        return [("preempt", "warn"), (" ", ""), sub, (" for ", ""), (str(e.get("by", "?")), "name")]
     if kind == EventKind.POSTCONDITION:
-        value = paint("true", "green") if e.get("value") else paint("false", "red")
-        return f"{name(e.get('condition', '?'))} -> {value}"
+        value: tuple[str, Tone] = ("true", "good") if e.get("value") else ("false", "bad")
+        return [(str(e.get("condition", "?")), "name"), (" -> ", ""), value]
     if kind == EventKind.DISTURBANCE:
         to, action = e.get("to"), e.get("action", "?")
         if to:
             where = f" to [{', '.join(f'{v:.3f}' for v in to)}]"
         else:  # where the object's own configuration says: a knock's initial pose, a spawn's position
             where = {"knock": " back to the table", "spawn": " at its position"}.get(action, "")
+        parts: list[tuple[str, Tone]] = [("disturbance", "note"), (f": {action} ", "")]
+        parts += [(str(e.get("object", "")), "name"), (where, "")]
         dropped = e.get("dropped")
         if dropped:
-            where += f" (no longer counted: {', '.join(name(d) for d in dropped)})"
-        return f"{paint('disturbance', 'magenta')}: {action} {name(e.get('object', ''))}{where}"
+            parts.append((" (no longer counted: ", ""))
+            for k, d in enumerate(dropped):
+                parts += [(", ", "")] if k else []
+                parts.append((str(d), "name"))
+            parts.append((")", ""))
+        return parts
     if kind == EventKind.DEADLOCK:
-        return paint("deadlock", "red")
+        return [("deadlock", "bad")]
     if kind == EventKind.FAILED:
-        return f"{paint('failed', 'red')} {sub}: {name(e.get('reason', ''))}"
+        return [("failed", "bad"), (" ", ""), sub, (": ", ""), (str(e.get("reason", "")), "name")]
     if kind == EventKind.RETRY:
         left = e.get("retries_left", "?")
-        return f"{paint('retry', 'yellow')} {sub} ({left} left): {name(e.get('reason', ''))}"
+        return [
+            ("retry", "warn"),
+            (" ", ""),
+            sub,
+            (f" ({left} left): ", ""),
+            (str(e.get("reason", "")), "name"),
+        ]
     if kind == EventKind.GOAL:
-        return paint("goal reached", "bold green")
-    return kind
+        return [("goal reached", "done")]
+    return [(kind, "")]
+
+
+def describe(e: Event | Mapping[str, Any]) -> str:
+    """One event in words, e.g. ``load sort b_box (19 nodes)`` (plain text: no markup)."""
+    return "".join(text for text, _ in describe_parts(e))

@@ -24,10 +24,9 @@ from rich.table import Table
 from rich.text import Text
 from rich.tree import Tree
 
-from rbt_cli.events import describe
 from rbt_cli.interop.dot import SYMBOLS, decorator_text
 from rbt_cli.interop.statuses import tick_view
-from rbt_cli.report import trace_line
+from rbt_cli.report import event_markup, trace_line
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord
 
@@ -155,7 +154,7 @@ class LiveView(Observer):
                 self.console.print(line, highlight=False, soft_wrap=True)
             return
         for e in record.events:
-            self.events.append(f"t={record.time:7.2f}s  {describe(e, markup=True)}")
+            self.events.append(f"t={record.time:7.2f}s  {event_markup(e)}")
         now = time.perf_counter()
         if now - self.drawn_at >= self.period:
             self.draw()

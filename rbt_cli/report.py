@@ -11,7 +11,7 @@ from rich.status import Status
 from rich.table import Table
 
 from rbt_cli.errors import escape as _escape
-from rbt_cli.events import describe
+from rbt_cli.events import Event, Tone, describe_parts
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord, goals_by_object
 
@@ -19,6 +19,24 @@ from rbt_cli.runtime.records import RunResult, TickRecord, goals_by_object
 def escape(text: str) -> str:
     """User or plugin text as rich prints it verbatim: control characters escaped, never markup."""
     return markup_escape(_escape(text))
+
+
+#: the colour of each tone of an event's words (``rbt_cli.events.describe_parts``)
+TONES: dict[Tone, str] = {
+    "good": "green",
+    "warn": "yellow",
+    "bad": "red",
+    "note": "magenta",
+    "done": "bold green",
+}
+
+
+def event_markup(e: Event) -> str:
+    """One event in words as rich markup: its verb coloured, every other part printed verbatim."""
+    return "".join(
+        f"[{TONES[tone]}]{escape(text)}[/]" if tone in TONES else escape(text)
+        for text, tone in describe_parts(e)
+    )
 
 
 def trace_line(rec: TickRecord, *, verbose: bool = False) -> str | None:
@@ -32,7 +50,7 @@ def trace_parts(rec: TickRecord, *, verbose: bool = False) -> tuple[str, str] | 
     if not rec.events and not verbose:
         return None
     head = f"[dim]tick {rec.tick:>5}  t={rec.time:7.2f}s[/]  {rec.status:<7}"
-    body = "; ".join(describe(e, markup=True) for e in rec.events)
+    body = "; ".join(event_markup(e) for e in rec.events)
     if verbose:
         prios = " ".join(f"{escape(k)}={'-' if v is None else f'{v:.3f}'}" for k, v in rec.priorities.items())
         body = (

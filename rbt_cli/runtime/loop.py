@@ -397,7 +397,7 @@ class _Loop:
         loaded = rbt.loaded.name if rbt.loaded is not None else None
         rec = TickRecord(
             tick, round(self.bb.time, 6), status.value, loaded, dict(self.bb.priorities),
-            [e.as_dict() for e in events], rbt.nodes, dt,
+            list(events), rbt.nodes, dt,
             rbt.statuses(visited) if self.trace_statuses else None, obs,
         )  # fmt: skip
         for o in observers:

@@ -44,7 +44,7 @@ class Observer:
 
 
 #: Events after which the snapshot writer takes a picture.
-SNAPSHOT_EVENTS = frozenset({EventKind.LOADED.value, EventKind.PREEMPTED.value, EventKind.DISTURBANCE.value})
+SNAPSHOT_EVENTS = frozenset({EventKind.LOADED, EventKind.PREEMPTED, EventKind.DISTURBANCE})
 
 
 class SnapshotWriter(Observer):
@@ -77,7 +77,7 @@ class SnapshotWriter(Observer):
         self._shoot("initial")
 
     def ticked(self, record: TickRecord) -> None:
-        if any(e["kind"] in SNAPSHOT_EVENTS for e in record.events):
+        if any(e.kind in SNAPSHOT_EVENTS for e in record.events):
             self._shoot(f"tick{record.tick:05d}")
 
     def ending(self, outcome: Outcome) -> None:

@@ -8,7 +8,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from rbt_cli.events import FailureReason, Outcome
+from rbt_cli.events import Event, FailureReason, Outcome
 from rbt_cli.worlds.base import Observation
 
 FORMAT_VERSION = 1
@@ -25,7 +25,7 @@ class TickRecord:
     status: str
     loaded: str | None
     priorities: dict[str, float | None]
-    events: list[dict[str, Any]]
+    events: list[Event]
     nodes: int
     tick_ns: int
     # {dotted child-index path: status} of every node the tick visited that is not INVALID (--trace-statuses)
@@ -39,7 +39,7 @@ class TickRecord:
             "status": self.status,
             "loaded": self.loaded,
             "priorities": self.priorities,
-            "events": self.events,
+            "events": [e.as_dict() for e in self.events],
             "nodes": self.nodes,
             "tick_ns": self.tick_ns,
         }

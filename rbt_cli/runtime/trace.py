@@ -738,7 +738,7 @@ class TraceWriter(Observer):
             out["world"], out["skill_events"] = None, []
             self._write(out)
             return
-        out["skill_events"] = self.events.update(obs, record.events)
+        out["skill_events"] = self.events.update(obs, out["events"])
         line = _dumps(out)
         self._put(line[:-2] + ',"world":' + self._world(obs) + "}\n")
 

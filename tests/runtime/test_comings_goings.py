@@ -21,7 +21,7 @@ def run(scenario: Scenario, index: Any, world: Any = None) -> RunResult:
 
 
 def events(result: RunResult, kind: str) -> list[tuple[int, dict[str, Any]]]:
-    return [(r.tick, e) for r in result.records for e in r.events if e["kind"] == kind]
+    return [(r.tick, e) for r in result.records for e in r.as_dict()["events"] if e["kind"] == kind]
 
 
 def _absent(sc: Scenario, name: str) -> Scenario:

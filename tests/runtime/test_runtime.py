@@ -26,7 +26,7 @@ def run(scenario: Scenario, index: Any, world: World | None = None, **kw: Any) -
 
 
 def events(result: RunResult, kind: str) -> list[tuple[int, dict[str, Any]]]:
-    return [(r.tick, e) for r in result.records for e in r.events if e["kind"] == kind]
+    return [(r.tick, e) for r in result.records for e in r.as_dict()["events"] if e["kind"] == kind]
 
 
 def test_case1_follows_the_papers_trace(load_shipped) -> None:  # type: ignore[no-untyped-def]

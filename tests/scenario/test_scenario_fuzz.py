@@ -133,8 +133,8 @@ def _judge(path: Path, kind: str = "instant", max_ticks: int = 3000) -> str | No
             _judge_poses(sc, result.summary())
             return "goal"
         obs = world.sense()  # the world's own poses, sensed again after the run
-        dropped = {name for e in result.records for ev in e.events if ev.get("kind") == "disturbance"
-                   for name in ev.get("dropped", [])}  # fmt: skip
+        dropped = {name for e in result.records for ev in e.events if ev.kind == "disturbance"
+                   for name in ev.detail.get("dropped", [])}  # fmt: skip
         for spec in sc.subtasks:
             if spec.name in dropped:
                 continue

@@ -22,7 +22,7 @@ class Decisions(Observer):
 
     def ticked(self, rec: TickRecord) -> None:
         assert rec.observation is not None
-        for e in rec.events:
+        for e in rec.as_dict()["events"]:
             if e["kind"] == "loaded":
                 active = {self.objects[n] for n, p in rec.priorities.items() if p is not None}
                 dist = {o: rec.observation.values[f"distance {o}"] for o in active}
@@ -65,7 +65,7 @@ def test_case2_takes_the_closest_box_at_every_decision(load_shipped) -> None:  #
 def test_disturbance_reprioritises_and_preempts(load_shipped) -> None:  # type: ignore[no-untyped-def]
     r, sc, _ = sim_run(load_shipped, "disturbance")
     assert r.outcome == "goal", r.message
-    kinds = [[e["kind"] for e in rec.events] for rec in r.records]
+    kinds = [[e["kind"] for e in rec.as_dict()["events"]] for rec in r.records]
     tick = next(i for i, k in enumerate(kinds) if "disturbance" in k)
     assert kinds[tick] == ["disturbance", "preempted", "loaded"]
     assert r.preemptions == 1
@@ -76,7 +76,7 @@ def test_disturbance_reprioritises_and_preempts(load_shipped) -> None:  # type: 
 def test_knocked_off_box_is_sorted_a_second_time(load_shipped) -> None:  # type: ignore[no-untyped-def]
     r, sc, _ = sim_run(load_shipped, "knocked-off")
     assert r.outcome == "goal", r.message
-    flips = [e for rec in r.records for e in rec.events if e["kind"] == "postcondition"]
+    flips = [e for rec in r.records for e in rec.as_dict()["events"] if e["kind"] == "postcondition"]
     r_flips = [e["value"] for e in flips if e["condition"] == "r_box placed"]
     assert r_flips == [True, False, True]
     assert r.order.count("r_box") == 2
