@@ -6,20 +6,13 @@ import os
 from collections.abc import Iterable
 
 from rich.console import Console
-from rich.markup import escape as markup_escape
 from rich.status import Status
 from rich.table import Table
 
-from rbt_cli.errors import escape as _escape
 from rbt_cli.events import Event, Tone, describe_parts
+from rbt_cli.markup import plain
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord, goals_by_object
-
-
-def escape(text: str) -> str:
-    """User or plugin text as rich prints it verbatim: control characters escaped, never markup."""
-    return markup_escape(_escape(text))
-
 
 #: the colour of each tone of an event's words (``rbt_cli.events.describe_parts``)
 TONES: dict[Tone, str] = {
@@ -34,7 +27,7 @@ TONES: dict[Tone, str] = {
 def event_markup(e: Event) -> str:
     """One event in words as rich markup: its verb coloured, every other part printed verbatim."""
     return "".join(
-        f"[{TONES[tone]}]{escape(text)}[/]" if tone in TONES else escape(text)
+        f"[{TONES[tone]}]{plain(text)}[/]" if tone in TONES else plain(text)
         for text, tone in describe_parts(e)
     )
 
@@ -52,7 +45,7 @@ def trace_parts(rec: TickRecord, *, verbose: bool = False) -> tuple[str, str] | 
     head = f"[dim]tick {rec.tick:>5}  t={rec.time:7.2f}s[/]  {rec.status:<7}"
     body = "; ".join(event_markup(e) for e in rec.events)
     if verbose:
-        prios = " ".join(f"{escape(k)}={'-' if v is None else f'{v:.3f}'}" for k, v in rec.priorities.items())
+        prios = " ".join(f"{plain(k)}={'-' if v is None else f'{v:.3f}'}" for k, v in rec.priorities.items())
         body = (
             body + "  " if body else ""
         ) + f"[dim]{rec.nodes} nodes  {rec.tick_ns / 1000:.1f} µs  {prios}[/]"
@@ -120,8 +113,8 @@ def summary_tables(result: RunResult, console: Console) -> None:
         subs.add_column(col, justify="left" if col in ("subtask", "object") else "right")
     for s in result.subtasks:
         subs.add_row(
-            escape(s.name),
-            escape(s.object),
+            plain(s.name),
+            plain(s.object),
             str(s.loads),
             "-" if s.start is None else f"{s.start:.2f}",
             "-" if s.end is None else f"{s.end:.2f}",
@@ -156,7 +149,7 @@ def objects_table(result: RunResult) -> Table:
     """Every object at the end: where it is, and the goals of the subtasks bound to it, each as the
     world senses it (an object no subtask is bound to has no goal of its own)."""
     goals = {
-        obj: [f"{'[green]✓[/]' if holds else '[red]✗[/]'} {escape(label)}" for label, holds in held]
+        obj: [f"{'[green]✓[/]' if holds else '[red]✗[/]'} {plain(label)}" for label, holds in held]
         for obj, held in goals_by_object((st.object, st.goal) for st in result.subtasks).items()
     }
     table = Table(title="Objects", title_justify="left")
@@ -168,10 +161,10 @@ def objects_table(result: RunResult) -> Table:
             if o["position"] is None
             else "[" + ", ".join(f"{v:.3f}" for v in o["position"]) + "]"
         )
-        table.add_row(escape(name), where, "\n".join(goals.get(name, [])) or "[dim]-[/]")
+        table.add_row(plain(name), where, "\n".join(goals.get(name, [])) or "[dim]-[/]")
     return table
 
 
 def outcome_line(result: RunResult) -> str:
     colour = "green" if result.goal_reached else "red"
-    return f"[bold {colour}]{result.outcome.value}[/]: {escape(result.message)}"
+    return f"[bold {colour}]{result.outcome.value}[/]: {plain(result.message)}"

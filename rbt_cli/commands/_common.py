@@ -19,12 +19,12 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import typer
 from rich.console import Console
-from rich.markup import escape as markup_escape
 
-from rbt_cli.errors import Abort, Interrupted, Problem, RbtError, UsageError, escape, shorten
+from rbt_cli.errors import Abort, Interrupted, Problem, RbtError, UsageError, shorten
 from rbt_cli.files import overwrites, plugin_code
 from rbt_cli.host import PluginHost
 from rbt_cli.host.attribution import fault_text
+from rbt_cli.markup import plain
 
 if TYPE_CHECKING:
     from rbt_cli.tree.registry import Registry
@@ -50,6 +50,13 @@ def out_console() -> PipeConsole:
     """A command's stdout console: on a terminal, text wraps between words at its width (the
     terminal would break a line mid-word); piped or redirected, every line is whole."""
     return PipeConsole(highlight=False, soft_wrap=not sys.stdout.isatty())
+
+
+def say(text: str, *, err: bool = False) -> None:
+    """A line of plain text (never markup) for a person: on a terminal it wraps between words at its
+    width, each continuation starting with a word; piped or redirected, it is one line."""
+    console = err_console if err else out_console()
+    console.print(text, markup=False, highlight=False, emoji=False)
 
 
 #: ``--mode``: a world kind. The choices come from the registry, checked after ``--plugin`` modules load.
@@ -86,7 +93,7 @@ def registry_with(plugins: list[str] | tuple[str, ...]) -> Registry:
     with contextlib.redirect_stdout(_ToStderr()):
         registry = make_registry(tuple(plugins), host=command_host())
     for warning in registry.host.warnings:
-        err_console.print(f"[yellow]warning:[/] {markup_escape(warning)}", highlight=False, emoji=False)
+        err_console.print(f"[yellow]warning:[/] {plain(warning)}", highlight=False, emoji=False)
     return registry
 
 
@@ -196,18 +203,13 @@ def refuse_overwrite(
         )
 
 
-def plain(text: str) -> str:
-    """User or plugin text as rich prints it verbatim: control characters escaped, never markup."""
-    return markup_escape(escape(text))
-
-
 def print_error(error: RbtError) -> None:
     """Each problem on a line of its own, then the hint; their text is never read as rich markup
     (``pip install 'rbt-cli[plot]'`` keeps its brackets)."""
     for p in error.problems:
-        err_console.print(f"[bold red]error:[/] {markup_escape(p.render())}", highlight=False, emoji=False)
+        err_console.print(f"[bold red]error:[/] {plain(p.render())}", highlight=False, emoji=False)
     if error.hint:
-        err_console.print(f"[dim]hint: {markup_escape(error.hint)}[/]", highlight=False, emoji=False)
+        err_console.print(f"[dim]hint: {plain(error.hint)}[/]", highlight=False, emoji=False)
 
 
 def guarded(func: F) -> F:
@@ -240,7 +242,7 @@ def guarded(func: F) -> F:
         except BaseException as e:
             line = host.fault_line(e)
             if line is not None:  # plugin code raised it (SystemExit too: never exit 0 for a plugin)
-                err_console.print(f"[bold red]error:[/] {markup_escape(line)}", highlight=False, emoji=False)
+                err_console.print(f"[bold red]error:[/] {plain(line)}", highlight=False, emoji=False)
                 raise typer.Exit(1) from None
             if isinstance(e, (KeyboardInterrupt, Abort)):
                 signum: int = getattr(e, "signum", None) or signal.SIGINT
@@ -255,16 +257,14 @@ def guarded(func: F) -> F:
                 where = f"{shorten(str(e.filename), 200)}: " if e.filename else ""
                 if not where and e.errno == errno.ENOSPC:
                     where = "cannot write the output: "
-                err_console.print(
-                    f"[bold red]error:[/] {markup_escape(escape(where + (e.strerror or str(e))))}"
-                )
+                err_console.print(f"[bold red]error:[/] {plain(where + (e.strerror or str(e)))}")
                 raise typer.Exit(1) from None
             if not isinstance(e, Exception):
                 raise
             if os.environ.get("RBT_DEBUG"):  # a bug: say so plainly, keep the traceback for RBT_DEBUG=1
                 raise
             err_console.print(
-                f"[bold red]internal error:[/] {markup_escape(fault_text(e))}\n"
+                f"[bold red]internal error:[/] {plain(fault_text(e))}\n"
                 "[dim]This is a bug in rbt. Re-run with RBT_DEBUG=1 for the traceback.[/]",
                 highlight=False,
                 emoji=False,

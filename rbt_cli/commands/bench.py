@@ -19,12 +19,12 @@ from rbt_cli.commands._common import (
     echo_json,
     err_console,
     guarded,
-    plain,
     refuse_overwrite,
     stdout_is_tty,
 )
 from rbt_cli.data import default_ltm
 from rbt_cli.errors import UsageError
+from rbt_cli.markup import plain
 
 if TYPE_CHECKING:
     from rbt_cli.bench import BenchReport, Progress, Row

@@ -11,10 +11,10 @@ from importlib import resources
 from pathlib import Path
 
 import typer
-from rich.markup import escape as markup_escape
 
 from rbt_cli.commands._common import err_console, guarded
 from rbt_cli.errors import Problem, RbtError, UsageError, escape
+from rbt_cli.markup import plain
 
 #: What ``rbt init`` writes, relative to DIR, and its source in the package ``rbt_cli.scaffold``.
 FILES = {
@@ -98,7 +98,7 @@ def init(
     written = scaffold(folder)
     for path in written:
         typer.echo(escape(str(path)))
-    where = markup_escape(escape(shlex.quote(str(folder))))  # a command to paste: quoted, one line
+    where = plain(shlex.quote(str(folder)))  # a command to paste: quoted, one line
     cd = "" if Path(os.path.abspath(folder)) == Path.cwd() else f"cd {where} && "  # rbt init .
     err_console.print(
         f"[dim]next: {cd}rbt validate scenario.json --plugin my_plugin.py && "

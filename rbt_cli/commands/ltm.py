@@ -6,8 +6,9 @@ from pathlib import Path
 
 import typer
 
-from rbt_cli.commands._common import err_console, guarded, refuse_overwrite
+from rbt_cli.commands._common import err_console, guarded, refuse_overwrite, say
 from rbt_cli.errors import escape
+from rbt_cli.markup import plain
 
 ltm_app = typer.Typer(
     name="ltm",
@@ -45,7 +46,7 @@ def import_(
     refuse_overwrite("DATABASE", database, [folder])
     summary = import_folder(folder, database)
     again = f", replacing {summary.replaced} document(s)" if summary.replaced else ""
-    typer.echo(
+    say(
         f"{escape(str(database))}: imported {summary.documents} document(s) from {escape(str(folder))} — "
         f"{summary.nodes} nodes, "
         f"{len(summary.tasks)} task(s) ({escape(', '.join(summary.tasks))}){again}"
@@ -78,7 +79,7 @@ def export(
     for name in sorted(docs):
         refuse_overwrite("OUT_DIR", folder / name, [database])
     written = write_documents(folder, docs, force=force)
-    typer.echo(f"{escape(str(folder))}: wrote {len(written)} file(s) from {escape(str(database))}")
+    say(f"{escape(str(folder))}: wrote {len(written)} file(s) from {escape(str(database))}")
 
 
 @ltm_app.command("import-btcpp")
@@ -117,11 +118,11 @@ def import_btcpp(
         raise LtmError(doc.problem or str(xml_file))
     result = convert(doc.data, str(xml_file), display_folder(folder))
     for w in result.warnings:
-        err_console.print(f"[yellow]warning:[/] {w.render()}", markup=True, highlight=False)
+        err_console.print(f"[yellow]warning:[/] {plain(w.render())}", markup=True, highlight=False)
     for name in sorted(result.documents):
         refuse_overwrite("OUT_DIR", folder / name, [xml_file])
     written = write_documents(folder, result.documents, force=force)
     tasks = escape(", ".join(f"{t} ({n} nodes)" for t, n in result.tasks))
-    typer.echo(
+    say(
         f"{escape(str(folder))}: wrote {len(written)} file(s) from {escape(str(xml_file))} — task(s): {tasks}"
     )

@@ -16,10 +16,10 @@ from rbt_cli.commands._common import (
     echo_json,
     guarded,
     json_stdout,
-    plain,
     registry_with,
     stdout_is_tty,
 )
+from rbt_cli.markup import plain
 
 
 class PluginsFormat(str, Enum):

@@ -6,9 +6,10 @@ from pathlib import Path
 
 import typer
 
-from rbt_cli.commands._common import err_console, guarded, plain
+from rbt_cli.commands._common import err_console, guarded, say
 from rbt_cli.errors import UsageError, escape
 from rbt_cli.files import is_special, is_stdout
+from rbt_cli.markup import plain
 
 
 def register(app: typer.Typer) -> None:
@@ -112,4 +113,4 @@ def report(
         parts.append(f"{page.frames} frames")
     if page.interrupted:
         parts.append("interrupted run")
-    typer.echo(f"wrote {escape(str(output))} ({size / 1024:,.0f} KiB): {', '.join(parts)}", err=to_stdout)
+    say(f"wrote {escape(str(output))} ({size / 1024:,.0f} KiB): {', '.join(parts)}", err=to_stdout)

@@ -9,7 +9,6 @@ from enum import Enum
 from pathlib import Path
 
 import typer
-from rich.markup import escape as markup_escape
 
 from rbt_cli.commands._common import (
     MODE_HELP,
@@ -24,6 +23,7 @@ from rbt_cli.data import scenario_path
 from rbt_cli.errors import UsageError, escape
 from rbt_cli.events import Outcome
 from rbt_cli.files import not_regular
+from rbt_cli.markup import plain
 
 
 class PolicyChoice(str, Enum):
@@ -166,7 +166,7 @@ def run(
     report = check_scenario(scenario, registry, kind=kind.name, seed=seed, ltm_override=ltm)
     sc, index = report.loaded()
     for warning in report.warnings:  # said before the run, not lost (e.g. an object no subtask moves)
-        err_console.print(f"[yellow]warning:[/] {markup_escape(warning.render())}", highlight=False)
+        err_console.print(f"[yellow]warning:[/] {plain(warning.render())}", highlight=False)
     folders = (("--snapshots", snapshots), ("--trace", trace.parent if trace else None),
                ("--video", video.parent if video else None))  # fmt: skip
     made = _make_folders(folders)  # refused later (before the run), they are removed again
@@ -208,14 +208,14 @@ def run(
             out.print(outcome_line(result))
             for d in result.unfired:  # said, not dropped without a word
                 what = escape(f"{d['action']} {d['object']}" + (f" ({d['label']})" if d["label"] else ""))
-                out.print(f"[dim]not fired (the run ended first): {markup_escape(what)}[/]")
+                out.print(f"[dim]not fired (the run ended first): {plain(what)}[/]")
             for option, path, wrote in (
                 ("snapshots", snapshots, snapshots is not None and any(snapshots.glob("*.png"))),
                 ("video", video, video is not None and video.exists()),
             ):
                 if path is not None:
                     said = f"{option} in {escape(str(path))}" if wrote else f"no {option} written"
-                    out.print(f"[dim]{markup_escape(said)}[/]")
+                    out.print(f"[dim]{plain(said)}[/]")
         else:
             echo_json(json.dumps(result.summary(), indent=2))
         if result.outcome is Outcome.INTERRUPTED:  # 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP

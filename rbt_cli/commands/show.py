@@ -22,6 +22,7 @@ from rbt_cli.commands._common import (
 from rbt_cli.data import default_ltm
 from rbt_cli.errors import Problem, RbtError, UsageError
 from rbt_cli.files import write_atomic
+from rbt_cli.markup import plain
 
 if TYPE_CHECKING:
     from rbt_cli.tree.registry import Registry
@@ -224,7 +225,7 @@ def _trace_alone(trace: Path, tick: int, fmt: ShowFormat, output: Path | None) -
     static, plans = plans_from_header(header)
     view = tick_view(None, str(header["task"]), record, subtask_plans=plans, static_root=static)
     for w in view.warnings:
-        err_console.print(f"[yellow]warning:[/] {w}", markup=True, highlight=False)
+        err_console.print(f"[yellow]warning:[/] {plain(w)}", markup=True, highlight=False)
     text = to_dot(view.root, view.colouring, title=view.title)
     if fmt is ShowFormat.dot:
         _emit(text, output)
@@ -273,7 +274,7 @@ def _picture(
         plans = _subtask_plans(scenario, ltms, plugins) if scenario is not None else None
         view = tick_view(index, task, record, bindings=bindings, subtask_plans=plans)
         for w in view.warnings:
-            err_console.print(f"[yellow]warning:[/] {w}", markup=True, highlight=False)
+            err_console.print(f"[yellow]warning:[/] {plain(w)}", markup=True, highlight=False)
         root, colouring, title = view.root, view.colouring, view.title
     text = to_dot(root, colouring, title=title)
     if fmt is ShowFormat.dot:

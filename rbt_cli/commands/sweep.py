@@ -21,12 +21,12 @@ from rbt_cli.commands._common import (
     guarded,
     json_stdout,
     out_console,
-    plain,
     refuse_overwrite,
     registry_with,
 )
 from rbt_cli.data import scenario_path
 from rbt_cli.errors import UsageError
+from rbt_cli.markup import plain
 
 if TYPE_CHECKING:
     from rbt_cli.sweep.run import Progress

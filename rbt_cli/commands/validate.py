@@ -10,7 +10,7 @@ from typing import Annotated, Any, Protocol
 
 import typer
 
-from rbt_cli.commands._common import echo_json, guarded, json_stdout, registry_with
+from rbt_cli.commands._common import echo_json, guarded, json_stdout, registry_with, say
 from rbt_cli.data import scenario_path
 from rbt_cli.errors import LtmError, Problem, UsageError, escape
 from rbt_cli.ltm.jsontext import parse_document
@@ -147,13 +147,13 @@ def _document(report: Report) -> dict[str, Any]:
 def _print_text(report: Report, shown: str) -> None:
     """One line per error and warning, then the summary line."""
     for problem in report.errors:
-        typer.echo(_printable(problem.render()))
+        say(_printable(problem.render()))
     for problem in report.warnings:
-        typer.echo(_printable(f"warning: {problem.render()}"))
-    typer.echo(_printable(_summary(report, shown)))
+        say(_printable(f"warning: {problem.render()}"))
+    say(_printable(_summary(report, shown)))
     hint = getattr(report, "hint", None) if report.errors else None  # a scenario's: a plugin may be missing
     if hint:
-        typer.echo(_printable(f"hint: {hint}"))
+        say(_printable(f"hint: {hint}"))
 
 
 def register(app: typer.Typer) -> None:

@@ -440,3 +440,26 @@ def test_errors_on_a_terminal_wrap_between_words(tmp_path: Path) -> None:
     )
     assert any(len(line) > 80 for line in piped.stderr.splitlines())
     assert " ".join(shown).split() == piped.stderr.split()
+
+
+@pytest.mark.slow
+def test_validate_on_a_terminal_wraps_its_problems_between_words(tmp_path: Path) -> None:
+    """rbt validate's problem lines (a position, ``[0.520, 0.160, 0.025]``, among them) at 80 columns:
+    broken between words, each continuation starting with a word, never inside one; piped, each
+    problem is one line. Both say the same words."""
+    import json
+
+    subprocess.run([str(RBT), "init", "t"], capture_output=True, check=True, timeout=60, cwd=tmp_path)
+    path = tmp_path / "t" / "scenario.json"
+    doc = json.loads(path.read_text(encoding="utf-8"))
+    red, blue = doc["world"]["objects"]
+    blue["position"] = red["position"]  # one long error quotes where they overlap
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    args = ["validate", "t/scenario.json"]  # relative: no word longer than the screen
+    shown = [line for line in screen(run_in_pty(args, base_env(), cwd=tmp_path)) if line]
+    assert all(len(line) <= 80 and not line.startswith(" ") for line in shown), shown
+    piped = subprocess.run(
+        [str(RBT), *args], capture_output=True, text=True, env=base_env(), timeout=60, cwd=tmp_path
+    ).stdout
+    assert "at [0.520, 0.160, 0.025]" in piped and any(len(line) > 80 for line in piped.splitlines())
+    assert " ".join(shown).split() == piped.split()
