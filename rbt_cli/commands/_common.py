@@ -14,8 +14,9 @@ import signal
 import sys
 import threading
 from collections.abc import Callable, Iterable, Iterator
+from enum import Enum
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
 import typer
 from rich.console import Console
@@ -57,6 +58,28 @@ def say(text: str, *, err: bool = False) -> None:
     width, each continuation starting with a word; piped or redirected, it is one line."""
     console = err_console if err else out_console()
     console.print(text, markup=False, highlight=False, emoji=False)
+
+
+class TextFormat(str, Enum):
+    """``--format`` of a command that prints text for a person or one JSON document on stdout."""
+
+    text = "text"
+    json = "json"
+
+
+#: ``--plugin MODULE``, repeatable: the one definition of the option every command that loads plugins
+#: takes (``plugin: PluginOption = []``)
+PluginOption = Annotated[
+    list[str],
+    typer.Option(
+        "--plugin",
+        metavar="MODULE",
+        help="Import MODULE (a module name or a path to a .py file) first and call its "
+        "register(registry): the actions, conditions, stimuli, priority functions and worlds it adds "
+        "count. Repeatable.",
+        show_default=False,
+    ),
+]
 
 
 #: ``--mode``: a world kind. The choices come from the registry, checked after ``--plugin`` modules load.

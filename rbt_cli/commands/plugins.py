@@ -4,7 +4,6 @@ priority functions — and which plugin (or built-in) provides each."""
 from __future__ import annotations
 
 import json
-from enum import Enum
 from typing import Any
 
 import typer
@@ -13,6 +12,8 @@ from rich.table import Table
 
 from rbt_cli.commands._common import (
     PipeConsole,
+    PluginOption,
+    TextFormat,
     echo_json,
     guarded,
     json_stdout,
@@ -20,11 +21,6 @@ from rbt_cli.commands._common import (
     stdout_is_tty,
 )
 from rbt_cli.markup import plain
-
-
-class PluginsFormat(str, Enum):
-    text = "text"
-    json = "json"
 
 
 def register(app: typer.Typer) -> None:
@@ -87,11 +83,9 @@ def _table(title: str, columns: tuple[str, ...]) -> Table:
 @guarded
 @json_stdout
 def plugins(
-    plugin: list[str] = typer.Option(
-        [], "--plugin", metavar="MODULE", help="Also load MODULE (a module name or a .py file). Repeatable."
-    ),
-    output: PluginsFormat = typer.Option(
-        PluginsFormat.text, "--format", "-f", help="text: tables; json: one document on stdout."
+    plugin: PluginOption = [],  # noqa: B006 -- typer reads the default; it is never mutated
+    output: TextFormat = typer.Option(
+        TextFormat.text, "--format", "-f", help="text: tables; json: one document on stdout."
     ),
 ) -> None:
     """List what a run can be made of (worlds, actions, conditions, stimuli, ...) and who provides it.
@@ -112,7 +106,7 @@ def plugins(
       rbt plugins --plugin ./my_plugin.py --format json
     """
     doc = catalogue(plugin)
-    if output is PluginsFormat.json:
+    if output is TextFormat.json:
         echo_json(json.dumps(doc, indent=2, ensure_ascii=False))
         return
     console = PipeConsole(highlight=False, width=None if stdout_is_tty() else 100)

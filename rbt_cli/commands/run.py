@@ -12,6 +12,8 @@ import typer
 
 from rbt_cli.commands._common import (
     MODE_HELP,
+    PluginOption,
+    TextFormat,
     echo_json,
     err_console,
     guarded,
@@ -30,11 +32,6 @@ class PolicyChoice(str, Enum):
     hysteresis = "hysteresis"
     always = "always"
     never = "never"
-
-
-class OutputFormat(str, Enum):
-    text = "text"
-    json = "json"
 
 
 def register(app: typer.Typer) -> None:
@@ -103,8 +100,8 @@ def run(
         help="Show the run in pybullet's own window (needs a display; xvfb-run works), paced to real "
         "time unless --speed says otherwise. The same physics and outcome as headless.",
     ),
-    output: OutputFormat = typer.Option(
-        OutputFormat.text,
+    output: TextFormat = typer.Option(
+        TextFormat.text,
         "--format",
         "-f",
         help="text: trace and tables; json: one summary object on stdout.",
@@ -118,13 +115,7 @@ def run(
     preemption: PolicyChoice | None = typer.Option(
         None, "--preemption", help="Override the preemption policy."
     ),
-    plugin: list[str] = typer.Option(
-        [],
-        "--plugin",
-        metavar="MODULE",
-        help="Import MODULE (a module name or a path to a .py file) and call its register(registry) to "
-        "add actions, conditions, stimuli, priority functions or worlds. Repeatable.",
-    ),
+    plugin: PluginOption = [],  # noqa: B006 -- typer reads the default; it is never mutated
 ) -> None:
     """Run a scenario and print its tick trace, then subtask and timing tables.
 
@@ -172,7 +163,7 @@ def run(
     made = _make_folders(folders)  # refused later (before the run), they are removed again
     try:
         out = out_console()
-        text = output is OutputFormat.text
+        text = output is TextFormat.text
         progress = err_console.status("starting", spinner="dots")
         lines = TraceLines(
             out if text else None, verbose, progress, goals=[k for st in sc.subtasks for k in st.post]

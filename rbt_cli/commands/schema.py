@@ -9,7 +9,7 @@ from typing import Annotated, Any
 
 import typer
 
-from rbt_cli.commands._common import echo_json, guarded, registry_with
+from rbt_cli.commands._common import PluginOption, echo_json, guarded, registry_with
 
 
 class SchemaKind(str, Enum):
@@ -36,15 +36,7 @@ def register(app: typer.Typer) -> None:
                 "scenario: a scenario file; run: the summary of `rbt run --format json`."
             ),
         ] = SchemaKind.node,
-        plugin: Annotated[
-            list[str],
-            typer.Option(
-                "--plugin",
-                metavar="MODULE",
-                help="For `rbt schema scenario`: import MODULE (or a .py file) first, so the world "
-                "settings of its kinds are in the schema. Repeatable.",
-            ),
-        ] = [],  # noqa: B006 -- typer reads the default; it is never mutated
+        plugin: PluginOption = [],  # noqa: B006 -- typer reads the default; it is never mutated
     ) -> None:
         """Print the JSON Schema of an LTM file, a trace line, a scenario file or a run summary.
 

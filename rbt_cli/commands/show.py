@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 import typer
 
 from rbt_cli.commands._common import (
+    PluginOption,
     echo_json,
     err_console,
     guarded,
@@ -96,13 +97,7 @@ def show(
         "--scenario",
         help="With --trace: the scenario the trace ran, to draw the loaded subtask's tree.",
     ),
-    plugin: list[str] = typer.Option(
-        [],
-        "--plugin",
-        metavar="MODULE",
-        help="Import MODULE first, as rbt run --plugin does: with -f btcpp its patterns become node "
-        "types too; with --scenario it can serve the subtasks. Repeatable.",
-    ),
+    plugin: PluginOption = [],  # noqa: B006 -- typer reads the default; it is never mutated
     mode: str | None = typer.Option(
         None,
         "--mode",

@@ -16,6 +16,8 @@ from rich.table import Table
 
 from rbt_cli.commands._common import (
     MODE_HELP,
+    PluginOption,
+    TextFormat,
     echo_json,
     err_console,
     guarded,
@@ -30,11 +32,6 @@ from rbt_cli.markup import plain
 
 if TYPE_CHECKING:
     from rbt_cli.sweep.run import Progress
-
-
-class SweepFormat(str, Enum):
-    text = "text"
-    json = "json"
 
 
 class ExecutorChoice(str, Enum):
@@ -147,9 +144,7 @@ def sweep(
         help="With --executor dask: a running scheduler, e.g. tcp://HOST:8786.",
         show_default=False,
     ),
-    plugin: list[str] = typer.Option(
-        [], "--plugin", metavar="MODULE", help="As rbt run --plugin. Repeatable."
-    ),
+    plugin: PluginOption = [],  # noqa: B006 -- typer reads the default; it is never mutated
     ltm: list[Path] = typer.Option([], "--ltm", metavar="LTM", help="As rbt run --ltm. Repeatable."),
     max_ticks: int | None = typer.Option(
         None, "--max-ticks", min=1, help="Tick budget of every run (overrides the scenario)."
@@ -157,8 +152,8 @@ def sweep(
     min_success: float | None = typer.Option(
         None, "--min-success", min=0.0, max=1.0, help="Exit 1 when the success rate is below this (0-1)."
     ),
-    output: SweepFormat = typer.Option(
-        SweepFormat.text, "--format", "-f", help="text: a summary; json: one document on stdout."
+    output: TextFormat = typer.Option(
+        TextFormat.text, "--format", "-f", help="text: a summary; json: one document on stdout."
     ),
     plot: Path | None = typer.Option(
         None,
@@ -222,7 +217,7 @@ def sweep(
 
         rows = [r for r in read_results(target).rows if r["seed"] in seed_range]
         write_plot(doc, rows, plot)
-    if output is SweepFormat.json:
+    if output is TextFormat.json:
         echo_json(json.dumps(doc, indent=2, ensure_ascii=False))
     else:
         render(doc, out_console())

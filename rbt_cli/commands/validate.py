@@ -4,23 +4,25 @@ from __future__ import annotations
 
 import json
 import sys
-from enum import Enum
 from pathlib import Path
 from typing import Annotated, Any, Protocol
 
 import typer
 
-from rbt_cli.commands._common import echo_json, guarded, json_stdout, registry_with, say
+from rbt_cli.commands._common import (
+    PluginOption,
+    TextFormat,
+    echo_json,
+    guarded,
+    json_stdout,
+    registry_with,
+    say,
+)
 from rbt_cli.data import scenario_path
 from rbt_cli.errors import LtmError, Problem, UsageError, escape
 from rbt_cli.ltm.jsontext import parse_document
 from rbt_cli.ltm.loader import check_ltms
 from rbt_cli.ltm.source import display_folder, read_regular_file
-
-
-class OutputFormat(str, Enum):
-    text = "text"
-    json = "json"
 
 
 class Report(Protocol):
@@ -172,18 +174,10 @@ def register(app: typer.Typer) -> None:
             ),
         ],
         output: Annotated[
-            OutputFormat,
+            TextFormat,
             typer.Option("--format", "-f", help="text: one line per problem; json: one document."),
-        ] = OutputFormat.text,
-        plugin: Annotated[
-            list[str],
-            typer.Option(
-                "--plugin",
-                metavar="MODULE",
-                help="For a scenario: import MODULE (or a .py file) first, so what it adds counts. "
-                "Repeatable.",
-            ),
-        ] = [],  # noqa: B006 -- typer reads the default; it is never mutated
+        ] = TextFormat.text,
+        plugin: PluginOption = [],  # noqa: B006 -- typer reads the default; it is never mutated
         mode: Annotated[
             str,
             typer.Option(
@@ -225,7 +219,7 @@ def register(app: typer.Typer) -> None:
         folder = _scenario_folder(paths)
         if folder:  # rbt validate scenarios/: each scenario file, not the files as LTM nodes
             reports = [(_check([f], tuple(plugin), mode), f) for f in folder]
-            if output is OutputFormat.json:
+            if output is TextFormat.json:
                 docs = [{"path": str(f), **_document(r)} for (r, _), f in reports]
                 echo_json(json.dumps({"format_version": 1, "scenarios": docs}, indent=2))
             else:
@@ -235,7 +229,7 @@ def register(app: typer.Typer) -> None:
                 raise typer.Exit(1)
             return
         report, shown = _check(paths, tuple(plugin), mode)
-        if output is OutputFormat.json:
+        if output is TextFormat.json:
             # ensure_ascii: a name may hold a lone surrogate, which no encoding can write raw
             echo_json(json.dumps(_document(report), indent=2))
         else:
