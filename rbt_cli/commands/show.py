@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -26,6 +28,8 @@ from rbt_cli.files import write_atomic
 from rbt_cli.markup import plain
 
 if TYPE_CHECKING:
+    from rbt_cli.ltm.model import LtmIndex
+    from rbt_cli.tree.instantiate import Instantiator, Plan
     from rbt_cli.tree.registry import Registry
 
 
@@ -159,44 +163,96 @@ def show(
     index = load_ltms(ltms)
     inst = Instantiator(index, partial=True)
     plan = inst.compile(task, bindings)
-    if fmt is ShowFormat.json:
-        doc = {
-            "format_version": 1,
-            "task": task,
-            "bindings": bindings,
-            "nodes": plan.nodes,
-            "tree": plan_json(plan.root),
-        }
-        text = json.dumps(doc, indent=2, ensure_ascii=False)
-        if output is None:
-            echo_json(text)
-        else:
-            _emit(text + "\n", output)
-        return
-    if fmt is ShowFormat.btcpp:
-        from rbt_cli.interop.btcpp import export_btcpp
+    shown = _Shown(
+        task, index, inst, plan, bindings, fmt, trace, tick, scenario, ltms, plugin, mode, registry
+    )
+    data = EXPORTERS[fmt](shown)
+    if fmt is ShowFormat.json and output is None:  # a document: to the command's real stdout
+        echo_json(str(data).rstrip("\n"))
+    else:
+        _emit(data, output)
 
-        command = " ".join(
-            [
-                "rbt show",
-                task,
-                *(f"-b {k}={v}" for k, v in bindings.items()),
-                *(f"--plugin {m}" for m in plugin),
-                *([f"-m {mode}"] if mode else []),
-            ]
-        )
-        leaves = _leaf_patterns(registry or registry_with(plugin), mode)
-        _emit(export_btcpp(plan, command=command, patterns=leaves).text, output)
-        return
-    if fmt in (ShowFormat.dot, ShowFormat.svg, ShowFormat.png):
-        _picture(task, index, plan, bindings, fmt, output, trace, tick, scenario, ltms, plugin)
-        return
+
+@dataclass(frozen=True)
+class _Shown:
+    """What ``rbt show TASK`` exports: the compiled plan and what the command line said of it."""
+
+    task: str
+    index: LtmIndex
+    inst: Instantiator
+    plan: Plan
+    bindings: dict[str, str]
+    fmt: ShowFormat
+    trace: Path | None
+    tick: int | None
+    scenario: Path | None
+    ltms: tuple[Path, ...]
+    plugins: list[str]
+    mode: str | None
+    registry: Registry | None
+
+
+def _as_unicode(s: _Shown) -> str:
     import py_trees
 
-    text = py_trees.display.unicode_tree(plan.build()).rstrip()
-    unbound = [p for p in inst.parameters(task) if p not in bindings]
+    text = py_trees.display.unicode_tree(s.plan.build()).rstrip()
+    unbound = [p for p in s.inst.parameters(s.task) if p not in s.bindings]
     note = f" (unbound: {', '.join('{' + p + '}' for p in unbound)})" if unbound else ""
-    _emit(f"{text}\n{plan.nodes} nodes{note}\n", output)
+    return f"{text}\n{s.plan.nodes} nodes{note}\n"
+
+
+def _as_json(s: _Shown) -> str:
+    doc = {"format_version": 1, "task": s.task, "bindings": s.bindings, "nodes": s.plan.nodes,
+           "tree": plan_json(s.plan.root)}  # fmt: skip
+    return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
+
+
+def _as_btcpp(s: _Shown) -> str:
+    from rbt_cli.interop.btcpp import export_btcpp
+
+    command = " ".join(
+        [
+            "rbt show",
+            s.task,
+            *(f"-b {k}={v}" for k, v in s.bindings.items()),
+            *(f"--plugin {m}" for m in s.plugins),
+            *([f"-m {s.mode}"] if s.mode else []),
+        ]
+    )
+    leaves = _leaf_patterns(s.registry or registry_with(s.plugins), s.mode)
+    return export_btcpp(s.plan, command=command, patterns=leaves).text
+
+
+def _as_picture(s: _Shown) -> str | bytes:
+    """dot text, or an svg or png drawn from it (graphviz), coloured by a tick of ``--trace``."""
+    from rbt_cli.interop.dot import Colouring, render, to_dot
+
+    root, colouring, title = s.plan.root, Colouring(), f"{s.task}: {s.plan.nodes} nodes"
+    if s.trace is not None and s.tick is not None:
+        from rbt_cli.interop.statuses import tick_view
+        from rbt_cli.runtime.trace import read_tick
+
+        record = read_tick(s.trace, s.tick)
+        plans = _subtask_plans(s.scenario, s.ltms, s.plugins) if s.scenario is not None else None
+        view = tick_view(s.index, s.task, record, bindings=s.bindings, subtask_plans=plans)
+        for w in view.warnings:
+            err_console.print(f"[yellow]warning:[/] {plain(w)}", markup=True, highlight=False)
+        root, colouring, title = view.root, view.colouring, view.title
+    text = to_dot(root, colouring, title=title)
+    if s.fmt is ShowFormat.dot:
+        return text
+    return render(text, "svg" if s.fmt is ShowFormat.svg else "png", source=s.task)
+
+
+#: the one table of ``rbt show``'s output formats: each exporter gives the data, :func:`_emit` writes it
+EXPORTERS: dict[ShowFormat, Callable[[_Shown], str | bytes]] = {
+    ShowFormat.unicode: _as_unicode,
+    ShowFormat.json: _as_json,
+    ShowFormat.btcpp: _as_btcpp,
+    ShowFormat.dot: _as_picture,
+    ShowFormat.svg: _as_picture,
+    ShowFormat.png: _as_picture,
+}
 
 
 def _leaf_patterns(registry: Registry, mode: str | None) -> list[tuple[str, str]]:
@@ -243,39 +299,6 @@ def _emit(data: str | bytes, output: Path | None) -> None:
         raise UsageError("a PNG is binary: write it to a file with --output FILE (or redirect stdout)")
     sys.stdout.buffer.write(data)
     sys.stdout.buffer.flush()
-
-
-def _picture(
-    task: str,
-    index: Any,
-    plan: Any,
-    bindings: dict[str, str],
-    fmt: ShowFormat,
-    output: Path | None,
-    trace: Path | None,
-    tick: int | None,
-    scenario: Path | None,
-    ltms: tuple[Path, ...],
-    plugins: list[str],
-) -> None:
-    from rbt_cli.interop.dot import Colouring, render, to_dot
-
-    root, colouring, title = plan.root, Colouring(), f"{task}: {plan.nodes} nodes"
-    if trace is not None and tick is not None:
-        from rbt_cli.interop.statuses import tick_view
-        from rbt_cli.runtime.trace import read_tick
-
-        record = read_tick(trace, tick)
-        plans = _subtask_plans(scenario, ltms, plugins) if scenario is not None else None
-        view = tick_view(index, task, record, bindings=bindings, subtask_plans=plans)
-        for w in view.warnings:
-            err_console.print(f"[yellow]warning:[/] {plain(w)}", markup=True, highlight=False)
-        root, colouring, title = view.root, view.colouring, view.title
-    text = to_dot(root, colouring, title=title)
-    if fmt is ShowFormat.dot:
-        _emit(text, output)
-        return
-    _emit(render(text, "svg" if fmt is ShowFormat.svg else "png", source=task), output)
 
 
 def _subtask_plans(scenario: Path, ltms: tuple[Path, ...], plugins: list[str]) -> dict[str, Any]:

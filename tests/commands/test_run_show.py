@@ -227,3 +227,10 @@ def test_validate_checks_tick_rate_and_gripper_start(tmp_path: Path) -> None:
         f"{path}: world.tick_hz: physics_hz / tick_hz must be a whole number >= 1, got 3.42857 (240 / 70 Hz)",
         f"{path}: 2 errors",
     ]
+
+
+def test_every_show_format_has_its_one_exporter() -> None:
+    """rbt show picks its output from one table of exporters, not a chain of ifs."""
+    from rbt_cli.commands.show import EXPORTERS, ShowFormat
+
+    assert set(EXPORTERS) == set(ShowFormat)
