@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import ast
+import re
 from pathlib import Path
 
 import rbt_cli.errors
@@ -40,10 +40,10 @@ def test_the_error_module_holds_no_state() -> None:
 
 def test_there_is_one_registry_and_one_builtin_registry() -> None:
     assert plugin.Registry is Registry
+    found = re.compile(r"^\s*(?:def|class) (builtin_registry|Registry)\b", re.MULTILINE)
     defined = [
-        f"{path.relative_to(PACKAGE)}:{node.name}"
+        f"{path.relative_to(PACKAGE)}:{name}"
         for path in PACKAGE.rglob("*.py")
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
-        if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and node.name in ("builtin_registry", "Registry")
+        for name in found.findall(path.read_text(encoding="utf-8"))
     ]
     assert sorted(defined) == ["builtin.py:builtin_registry", "tree/registry.py:Registry"]
