@@ -4,7 +4,6 @@ priority functions — and which plugin (or built-in) provides each."""
 from __future__ import annotations
 
 import json
-from enum import Enum
 from typing import Any
 
 import typer
@@ -13,18 +12,15 @@ from rich.table import Table
 
 from rbt_cli.commands._common import (
     PipeConsole,
+    PluginOption,
+    TextFormat,
     echo_json,
     guarded,
     json_stdout,
-    plain,
     registry_with,
     stdout_is_tty,
 )
-
-
-class PluginsFormat(str, Enum):
-    text = "text"
-    json = "json"
+from rbt_cli.markup import plain
 
 
 def register(app: typer.Typer) -> None:
@@ -33,7 +29,7 @@ def register(app: typer.Typer) -> None:
 
 def catalogue(plugin: list[str]) -> dict[str, Any]:
     """The ``--format json`` document (``format_version`` 1)."""
-    from rbt_cli.registry import patterns
+    from rbt_cli.tree.registry import patterns
 
     registry = registry_with(plugin)
     return {
@@ -49,10 +45,8 @@ def catalogue(plugin: list[str]) -> dict[str, Any]:
             for k in registry.worlds.values()
         ],
         "patterns": _merged(patterns(registry)),
-        "stimuli": [{"name": n, "provider": v.provider} for n, v in registry.leaves.stimuli.items()],
-        "priority_functions": [
-            {"name": n, "provider": v.provider} for n, v in registry.leaves.priorities.items()
-        ],
+        "stimuli": [{"name": n, "provider": v.provider} for n, v in registry.stimuli.items()],
+        "priority_functions": [{"name": n, "provider": v.provider} for n, v in registry.priorities.items()],
     }
 
 
@@ -89,11 +83,9 @@ def _table(title: str, columns: tuple[str, ...]) -> Table:
 @guarded
 @json_stdout
 def plugins(
-    plugin: list[str] = typer.Option(
-        [], "--plugin", metavar="MODULE", help="Also load MODULE (a module name or a .py file). Repeatable."
-    ),
-    output: PluginsFormat = typer.Option(
-        PluginsFormat.text, "--format", "-f", help="text: tables; json: one document on stdout."
+    plugin: PluginOption = [],  # noqa: B006 -- typer reads the default; it is never mutated
+    output: TextFormat = typer.Option(
+        TextFormat.text, "--format", "-f", help="text: tables; json: one document on stdout."
     ),
 ) -> None:
     """List what a run can be made of (worlds, actions, conditions, stimuli, ...) and who provides it.
@@ -114,7 +106,7 @@ def plugins(
       rbt plugins --plugin ./my_plugin.py --format json
     """
     doc = catalogue(plugin)
-    if output is PluginsFormat.json:
+    if output is TextFormat.json:
         echo_json(json.dumps(doc, indent=2, ensure_ascii=False))
         return
     console = PipeConsole(highlight=False, width=None if stdout_is_tty() else 100)

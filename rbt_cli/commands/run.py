@@ -9,10 +9,11 @@ from enum import Enum
 from pathlib import Path
 
 import typer
-from rich.markup import escape as markup_escape
 
 from rbt_cli.commands._common import (
     MODE_HELP,
+    PluginOption,
+    TextFormat,
     echo_json,
     err_console,
     guarded,
@@ -24,17 +25,13 @@ from rbt_cli.data import scenario_path
 from rbt_cli.errors import UsageError, escape
 from rbt_cli.events import Outcome
 from rbt_cli.files import not_regular
+from rbt_cli.markup import plain
 
 
 class PolicyChoice(str, Enum):
     hysteresis = "hysteresis"
     always = "always"
     never = "never"
-
-
-class OutputFormat(str, Enum):
-    text = "text"
-    json = "json"
 
 
 def register(app: typer.Typer) -> None:
@@ -103,8 +100,8 @@ def run(
         help="Show the run in pybullet's own window (needs a display; xvfb-run works), paced to real "
         "time unless --speed says otherwise. The same physics and outcome as headless.",
     ),
-    output: OutputFormat = typer.Option(
-        OutputFormat.text,
+    output: TextFormat = typer.Option(
+        TextFormat.text,
         "--format",
         "-f",
         help="text: trace and tables; json: one summary object on stdout.",
@@ -118,13 +115,7 @@ def run(
     preemption: PolicyChoice | None = typer.Option(
         None, "--preemption", help="Override the preemption policy."
     ),
-    plugin: list[str] = typer.Option(
-        [],
-        "--plugin",
-        metavar="MODULE",
-        help="Import MODULE (a module name or a path to a .py file) and call its register(registry) to "
-        "add actions, conditions, stimuli, priority functions or worlds. Repeatable.",
-    ),
+    plugin: PluginOption = [],  # noqa: B006 -- typer reads the default; it is never mutated
 ) -> None:
     """Run a scenario and print its tick trace, then subtask and timing tables.
 
@@ -166,13 +157,13 @@ def run(
     report = check_scenario(scenario, registry, kind=kind.name, seed=seed, ltm_override=ltm)
     sc, index = report.loaded()
     for warning in report.warnings:  # said before the run, not lost (e.g. an object no subtask moves)
-        err_console.print(f"[yellow]warning:[/] {markup_escape(warning.render())}", highlight=False)
+        err_console.print(f"[yellow]warning:[/] {plain(warning.render())}", highlight=False)
     folders = (("--snapshots", snapshots), ("--trace", trace.parent if trace else None),
                ("--video", video.parent if video else None))  # fmt: skip
     made = _make_folders(folders)  # refused later (before the run), they are removed again
     try:
         out = out_console()
-        text = output is OutputFormat.text
+        text = output is TextFormat.text
         progress = err_console.status("starting", spinner="dots")
         lines = TraceLines(
             out if text else None, verbose, progress, goals=[k for st in sc.subtasks for k in st.post]
@@ -208,14 +199,14 @@ def run(
             out.print(outcome_line(result))
             for d in result.unfired:  # said, not dropped without a word
                 what = escape(f"{d['action']} {d['object']}" + (f" ({d['label']})" if d["label"] else ""))
-                out.print(f"[dim]not fired (the run ended first): {markup_escape(what)}[/]")
+                out.print(f"[dim]not fired (the run ended first): {plain(what)}[/]")
             for option, path, wrote in (
                 ("snapshots", snapshots, snapshots is not None and any(snapshots.glob("*.png"))),
                 ("video", video, video is not None and video.exists()),
             ):
                 if path is not None:
                     said = f"{option} in {escape(str(path))}" if wrote else f"no {option} written"
-                    out.print(f"[dim]{markup_escape(said)}[/]")
+                    out.print(f"[dim]{plain(said)}[/]")
         else:
             echo_json(json.dumps(result.summary(), indent=2))
         if result.outcome is Outcome.INTERRUPTED:  # 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP
