@@ -1,13 +1,12 @@
 """Scenarios that validate must refuse (or warn about) before any physics, because the run would fail
 for a reason a check can see: where disturbances put objects, the Panda's reach round its base, goals
 that cannot all be reached, targets on other objects' start positions, disturbances of a held object,
-a task that is no scenario task, and files of many objects (bounded time and output). Every problem is
+a task that is no scenario task, and files of many objects (one line per object). Every problem is
 one located line: the file, the node, the JSON path and a message saying what to do."""
 
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 from typing import Any
 
@@ -369,12 +368,10 @@ def test_a_task_that_is_no_scenario_task_says_what_a_task_must_be(tmp_path: Path
 
 
 @pytest.mark.slow
-def test_many_overlapping_objects_give_one_line_each_quickly(tmp_path: Path) -> None:
+def test_many_overlapping_objects_give_one_line_each(tmp_path: Path) -> None:
     objects = [{"name": f"o{i}", "position": [0.4 + 0.0001 * i, 0.1]} for i in range(5000)]
     path = write(tmp_path, objects, [sort("sort o0", "o0")], world={})
-    t0 = time.perf_counter()
-    report = check(path, "instant")
-    took = time.perf_counter() - t0
+    report = check(path, "instant")  # how long it takes is measured by bench/crowd-validate.json
     overlaps = [p for p in report.errors if p.path.endswith(".position")]
     assert len(overlaps) == 4999  # one line per object, not one per pair
     assert overlaps[0].message == "overlaps 'o0' at [0.400, 0.100, 0.025]"
@@ -382,7 +379,6 @@ def test_many_overlapping_objects_give_one_line_each_quickly(tmp_path: Path) -> 
         "overlaps 499 objects: 'o4500' at [0.850, 0.100, 0.025], 'o4501' at [0.850, 0.100, 0.025], "
         "'o4502' at [0.850, 0.100, 0.025] and 496 more"
     )
-    assert took < 20, took
 
 
 # -- scenarios2 4: stack goals that cannot hold ------------------------------------------------------------
