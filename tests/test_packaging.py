@@ -21,6 +21,7 @@ def test_wheel_carries_ltm_and_scenarios_and_finds_them(tmp_path: Path) -> None:
     for f in (*ROOT.glob("ltm/*.json"), *ROOT.glob("scenarios/*.json")):
         assert f"rbt_cli/data/{f.parent.name}/{f.name}" in names
     assert "rbt_cli/schemas/node.schema.json" in names and "rbt_cli/schemas/scenario.schema.json" in names
+    assert "rbt_cli/tabletop/reachmap.npz" in names  # the reach model's map
     target = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(target)
     # run from an empty folder (no ./ltm): the packaged copy is used

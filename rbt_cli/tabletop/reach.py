@@ -1,58 +1,228 @@
-"""The Panda's reach, in pure Python (no pybullet): the one reach model that the kinds' checks, random
-layouts, free spots and the skills all ask.
+"""The Panda's reach, without a physics engine: the one reach model that the kinds' checks, random
+layouts, free spots and the skills all ask, for a top-down grasp at a point and (optionally) a yaw.
+
+It reads a map (:data:`MAP_FILE`, shipped in the package) computed from the arm's kinematics
+(:mod:`rbt_cli.tabletop.kinematics`) by ``python -m rbt_cli.tabletop.reachmap``: for a grasp at radius
+``r`` from the base's axis, height ``z`` above the base and yaw ``psi`` relative to the direction from
+the base, whether the arm holds the hand there pointing down with every joint within its limits and
+the hand clear of the robot and the table, and else why not. The arm's first joint turns the whole
+arm round the base, so a point's angle round the base only adds to it (and must stay within that
+joint's limits). A point is within reach when the map holds at every corner of its cell (so the model
+errs inside its boundary by up to one cell).
 
 Coordinates are world coordinates in metres. The robot stands at ``base`` on the table top; ``+x``
-points away from the robot, over the table.
+points away from the robot, over the table. Yaws are radians about ``+z``, the gripper's as
+:func:`rbt_cli.sim.panda.down_orientation` has them (the fingers close across it).
 """
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
+from pathlib import Path
 
-# The Panda's shoulder (joint 2) sits 0.333 m above its base; the arm reaches 0.855 m from it. We
-# stay a few centimetres short of both the outer limit and the base, where a top-down grasp at
-# table height needs awkward elbow configurations.
-SHOULDER_HEIGHT = 0.333
-REACH = 0.80
-MIN_RADIUS = 0.25
-# How far round the base the arm works, in degrees either side of +x: its base joint turns +-170
-# degrees (the URDF's limit). Measured here (pick and place of a 5 cm cube at 0.3, 0.35, 0.6 and 0.7 m
-# from the base axis, `rbt run -f json`): every angle up to +-170 works, 175 and 180 fail; we keep 5
-# degrees short of the joint's limit.
-BASE_JOINT_LIMIT = 170.0
-MAX_ANGLE = 165.0
+import numpy as np
+
+from rbt_cli.tabletop import kinematics
+
+#: The map, written by ``python -m rbt_cli.tabletop.reachmap``.
+MAP_FILE = Path(__file__).with_name("reachmap.npz")
+#: The grasp's yaw relative to the direction from the base runs over a full turn from this (radians):
+#: centred on the yaw at which joint 7 is mid-range (0.785 rad relative), so that the turn the wrist
+#: cannot make (past its limits, about 0.6 rad of the circle) lies at the ends.
+PSI_LOW = math.pi / 4 - math.pi
+#: The map's cells: radius from the base's axis and height above the base (m), relative yaw (radians).
+GRID_R = np.round(np.arange(91) * 0.01, 6)
+GRID_Z = np.round(np.arange(71) * 0.01, 6)
+GRID_PSI = PSI_LOW + np.radians(np.arange(0, 360, 15, dtype=float))
+#: A joint this close (rad) to its limit is at it: the simulator's skills say so too.
+JOINT_MARGIN = 0.02
+#: A cell holds when the inverse kinematics gets the grasp point this close (m) to it (at full stretch
+#: the hand falls short pointing straight down; the skills take a grasp point within 2 cm of its goal
+#: as there, and open the fingers 1 cm wider than the object a side), and the hand this close (rad) to
+#: pointing down at the yaw.
+POSITION_TOLERANCE = 0.01
+ORIENTATION_TOLERANCE = 0.01
+#: How far (rad) from its limits joint 7 should stay: a yaw closer is turned a half turn if that helps
+#: (the simulator's inverse kinematics lands within a few tenths of a radian of the map's).
+FLANGE_ROOM = 0.5
+#: The map's codes beyond the joints' (:func:`at_limit_code`).
+TOUCHES_ROBOT, TOUCHES_TABLE, NO_SOLUTION = 20, 21, 22
+#: What each arm joint moves, for the messages.
+JOINT_NAMES = (
+    "the base",
+    "the shoulder",
+    "the upper arm",
+    "the elbow",
+    "the forearm",
+    "the wrist",
+    "the flange",
+)
+
+_PSI_STEP = float(GRID_PSI[1] - GRID_PSI[0])
+# The relative yaw at which joint 7 sits mid-range (the hand's natural turn): the map's reason for a
+# point out of reach at every yaw is this slice's.
+_NATURAL_PSI = round((math.pi / 4 - PSI_LOW) / _PSI_STEP)
 
 
-def reachable(point: Sequence[float], base: Sequence[float] = (0.0, 0.0, 0.0)) -> bool:
-    """Whether a top-down grasp at ``point`` is within the Panda's (conservative) workspace.
-
-    Checks the distance from the shoulder (at most :data:`REACH`), the horizontal distance from the
-    base axis (at least :data:`MIN_RADIUS`, because closer in the hand would collide with the arm) and
-    the angle round the base from +x (at most :data:`MAX_ANGLE` either way: the base joint's limit).
-    Non-finite coordinates are never reachable. The one reach model: the checks, random layouts, free
-    spots and the skills all ask it.
-    """
-    return reach_problem(point, base) is None
+def relative_yaw(yaw: float, angle: float) -> float:
+    """Gripper ``yaw`` relative to ``angle`` round the base, in ``[0, 2 pi)`` from :data:`PSI_LOW`."""
+    return (yaw - angle - PSI_LOW) % (2 * math.pi)
 
 
-def reach_problem(point: Sequence[float], base: Sequence[float] = (0.0, 0.0, 0.0)) -> str | None:
-    """Why ``point`` is outside :func:`reachable`, naming the limit it breaks (``"0.91 m from the
-    shoulder; the Panda reaches 0.80 m"``), or None when it is within reach."""
+def arm_yaw(point: Sequence[float], base: Sequence[float], yaw: float) -> float:
+    """``yaw`` (any turn of it) as the arm takes it at ``point``: the turn whose yaw relative to the
+    direction from the base lies in the map's range (from :data:`PSI_LOW`), the wrist within its limits
+    wherever the map holds. The arm turns round the base without crossing the back (its base joint
+    cannot), so the wrist then goes straight from its turn at the start to this one."""
+    angle = math.atan2(point[1] - base[1], point[0] - base[0])
+    turns = math.floor((yaw - angle - PSI_LOW) / (2 * math.pi))
+    return yaw - turns * 2 * math.pi if turns else yaw  # exactly ``yaw`` when it is the turn already
+
+
+def at_limit_code(joint: int, upper: bool) -> int:
+    """The map's code for joint ``joint`` (0-based) at its upper or lower limit."""
+    return 1 + 2 * joint + int(upper)
+
+
+@functools.cache
+def _map() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The map's ``code``, ``q1lo``, ``q1hi`` and ``q7`` (radians), as
+    :func:`rbt_cli.tabletop.reachmap.compute` makes them."""
+    with np.load(MAP_FILE) as data:
+        code, lo, hi, q7 = (data[k] for k in ("code", "q1lo", "q1hi", "q7"))
+        return code, lo.astype(float) / 1000, hi.astype(float) / 1000, q7.astype(float) / 1000
+
+
+def reachable(
+    point: Sequence[float], base: Sequence[float] = (0.0, 0.0, 0.0), yaw: float | None = None
+) -> bool:
+    """Whether the Panda at ``base`` can grasp top-down at ``point`` with gripper ``yaw`` (any yaw
+    when None): :func:`reach_problem` is None. Non-finite coordinates are never reachable."""
+    return reach_problem(point, base, yaw) is None
+
+
+def reach_problem(
+    point: Sequence[float], base: Sequence[float] = (0.0, 0.0, 0.0), yaw: float | None = None
+) -> str | None:
+    """Why a top-down grasp at ``point`` (at gripper ``yaw``, or at any yaw when None) is beyond the
+    Panda's reach, naming the limit it breaks (``"0.85 m from the base's axis and 0.03 m above the
+    base: a top-down grasp there puts joint 4 (the elbow) at its upper limit (0.00 rad)"``), or None
+    when it is within reach."""
     if len(point) != 3 or len(base) != 3 or not all(math.isfinite(v) for v in (*point, *base)):
         return "not a finite point"
-    dx, dy = point[0] - base[0], point[1] - base[1]
-    dz = point[2] - (base[2] + SHOULDER_HEIGHT)
-    radius = math.hypot(dx, dy)
-    if radius < MIN_RADIUS:
-        return f"{radius:.2f} m from the base's axis, closer than {MIN_RADIUS:.2f} m to the base"
-    reach = math.sqrt(radius * radius + dz * dz)
-    if reach > REACH:
-        return f"{reach:.2f} m from the shoulder; the Panda reaches {REACH:.2f} m"
-    angle = math.degrees(math.atan2(dy, dx))
-    if abs(angle) > MAX_ANGLE:
-        return (
-            f"{abs(angle):.0f} degrees round the base from +x (behind the robot); the arm works within "
-            f"{MAX_ANGLE:.0f} degrees either side (its base joint turns {BASE_JOINT_LIMIT:.0f})"
-        )
-    return None
+    if yaw is not None and not math.isfinite(yaw):
+        return "not a finite yaw"
+    where = _Where(point, base)
+    if where.outside is not None:
+        return where.outside
+    held = where.held()
+    if yaw is None:
+        if held.any():
+            return None
+        reason, at = where.problem(_NATURAL_PSI, _NATURAL_PSI), ""
+    else:
+        i0, i1 = where.yaw_slices(yaw)
+        if held[i0] and held[i1]:
+            return None
+        reason, at = where.problem(i0, i1), f" at yaw {math.degrees(yaw):.0f} degrees"
+    return f"{where.name}: a top-down grasp there{at} {reason}"
+
+
+def choose_yaw(point: Sequence[float], base: Sequence[float], yaws: Iterable[float]) -> float:
+    """The first of ``yaws`` (equivalent grasps, in order of preference) within reach at ``point``, or
+    its half turn (a parallel gripper grasps alike at ``yaw`` and ``yaw + pi``) where that is within
+    reach and keeps joint 7 (the flange) further from its limits than :data:`FLANGE_ROOM`; the first
+    yaw, unchanged, when none is within reach (the caller's :func:`reach_problem` then says why)."""
+    candidates = list(yaws)
+    for y in candidates:
+        turns = [t for t in (y, y + math.pi if y <= 0 else y - math.pi) if reachable(point, base, t)]
+        if turns:
+            return max(turns, key=lambda t: min(_flange_margin(point, base, t), FLANGE_ROOM))
+    return candidates[0]
+
+
+def _flange_margin(point: Sequence[float], base: Sequence[float], yaw: float) -> float:
+    """How far (rad) joint 7 stays from its nearer limit for a grasp at ``point`` and ``yaw``."""
+    where = _Where(point, base)
+    i0, i1 = where.yaw_slices(yaw)
+    q7 = _map()[3][where.cells(i0, i1)]
+    return float(min(np.min(q7 - kinematics.LOWER[6]), np.min(kinematics.UPPER[6] - q7)))
+
+
+class _Where:
+    """A point in the map's terms: radius, height, angle round the base, and its cell."""
+
+    def __init__(self, point: Sequence[float], base: Sequence[float]) -> None:
+        dx, dy = point[0] - base[0], point[1] - base[1]
+        self.r = math.hypot(dx, dy)
+        self.z = point[2] - base[2]
+        self.theta = math.atan2(dy, dx) if self.r > 1e-9 else 0.0
+        self.outside: str | None = None
+        self.name = f"{self.r:.3f} m from the base's axis and {self.z:.3f} m above the base"
+        if self.z < GRID_Z[0]:
+            self.outside = f"{-self.z:.2f} m below the robot's base (the table top it stands on)"
+        elif self.r > GRID_R[-1] or self.z > GRID_Z[-1]:
+            self.outside = (
+                f"{self.name}: farther than the arm reaches pointing down (the map stops at "
+                f"{GRID_R[-1]:.2f} m out and {GRID_Z[-1]:.2f} m up)"
+            )
+        step = float(GRID_R[1] - GRID_R[0])
+        self._ri = min(int(self.r / step), len(GRID_R) - 2)
+        self._zi = min(int(max(self.z, 0.0) / step), len(GRID_Z) - 2)
+
+    def yaw_slices(self, yaw: float) -> tuple[int, int]:
+        """The two yaw slices either side of ``yaw`` relative to the direction from the base."""
+        i0 = int(relative_yaw(yaw, self.theta) / _PSI_STEP) % len(GRID_PSI)
+        return i0, (i0 + 1) % len(GRID_PSI)
+
+    def cells(self, i0: int, i1: int) -> tuple[slice, slice, list[int]]:
+        return slice(self._ri, self._ri + 2), slice(self._zi, self._zi + 2), sorted({i0, i1})
+
+    def held(self) -> np.ndarray:
+        """Per yaw slice: whether the map holds at every corner of this point's cell, and joint 1 can
+        turn the arm round to it."""
+        code, lo, hi, _ = _map()
+        cell = (slice(self._ri, self._ri + 2), slice(self._zi, self._zi + 2))
+        turn = self._least_turn(lo[cell], hi[cell]).max(axis=(0, 1))
+        result: np.ndarray = (code[cell] == 0).all(axis=(0, 1)) & (turn <= kinematics.UPPER[0] - JOINT_MARGIN)
+        return result
+
+    def _least_turn(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """The least turn (rad, either way) of joint 1 that brings the arm round to this point, per cell."""
+        low, high = lo + self.theta, hi + self.theta
+        return np.where(low > 0, low, np.where(high < 0, -high, 0.0))
+
+    def problem(self, i0: int, i1: int) -> str:
+        """Why the map does not hold at every corner of this point's cell in slices ``i0`` and ``i1``
+        (the nearest corner's reason), or why joint 1 cannot turn the arm round to it; None when it holds."""
+        code, lo, hi, _ = _map()
+        at = self.cells(i0, i1)
+        corners = code[at]
+        if corners.any():
+            step = float(GRID_R[1] - GRID_R[0])
+            weights = np.abs(self._ri + np.arange(2) - self.r / step)[:, None, None]
+            weights = weights + np.abs(self._zi + np.arange(2) - self.z / step)[None, :, None]
+            failing = np.where(corners != 0, np.broadcast_to(weights, corners.shape), np.inf)
+            return _reason(int(corners.flat[int(np.argmin(failing))]))
+        worst = float(self._least_turn(lo[at], hi[at]).max())
+        if worst > kinematics.UPPER[0] - JOINT_MARGIN:
+            return (
+                f"({math.degrees(self.theta):.0f} degrees round the base from +x) needs joint 1 "
+                f"({JOINT_NAMES[0]}) to turn {worst:.2f} rad, past its limit of {kinematics.UPPER[0]:.2f} rad"
+            )
+        return "holds"  # not reached: held() said it does not
+
+
+def _reason(code: int) -> str:
+    if code == TOUCHES_ROBOT:
+        return "puts the hand against the robot's own arm or base"
+    if code == TOUCHES_TABLE:
+        return "puts the arm or the hand against the table"
+    if code == NO_SOLUTION:
+        return "has no arm pose that reaches it with the hand pointing down"
+    joint, upper = divmod(code - 1, 2)
+    limit = (kinematics.UPPER if upper else kinematics.LOWER)[joint]
+    side = "upper" if upper else "lower"
+    return f"puts joint {joint + 1} ({JOINT_NAMES[joint]}) at its {side} limit ({limit:.2f} rad)"

@@ -106,8 +106,9 @@ def test_run_bad_scenario_names_every_problem(tmp_path: Path) -> None:
     assert result.exit_code == 1, result.output
     reach = (
         f"error: {path}: node 'g_box': world.objects[1].position: [3.000, 0.000, 0.025] is beyond the "
-        "Panda's reach from its base at [0.000, 0.000, 0.000]: 3.02 m from the shoulder; "
-        "the Panda reaches 0.80 m"
+        "Panda's reach from its base at [0.000, 0.000, 0.000]: 3.000 m from the base's axis and 0.025 m "
+        "above the base: farther than the arm reaches pointing down (the map stops at 0.90 m out and "
+        "0.70 m up)"
     )
     others = [
         f"error: {path}: node 'r_box': world.objects[2].target: shares its target with 'b_box' "
@@ -222,7 +223,8 @@ def test_validate_checks_tick_rate_and_gripper_start(tmp_path: Path) -> None:
     assert result.exit_code == 1
     assert result.stdout.splitlines() == [
         f"{path}: world.gripper_start: [1.500, 0.000, 0.400] is beyond the Panda's reach from its base "
-        "at [0.000, 0.000, 0.000]: 1.50 m from the shoulder; the Panda reaches 0.80 m",
+        "at [0.000, 0.000, 0.000]: 1.500 m from the base's axis and 0.400 m above the base: farther than "
+        "the arm reaches pointing down (the map stops at 0.90 m out and 0.70 m up)",
         f"{path}: world.tick_hz: physics_hz / tick_hz must be a whole number >= 1, got 3.42857 (240 / 70 Hz)",
         f"{path}: 2 errors",
     ]

@@ -74,10 +74,12 @@ def test_disturbance_destinations_get_the_checks_of_a_start_position(tmp_path: P
          "half its height)"),
         (s, "other", "disturbances[1].to",
          "knock other: [3.000, 3.000, 0.025] is beyond the Panda's reach from its base at [0.000, 0.000, "
-         "0.000]: 4.25 m from the shoulder; the Panda reaches 0.80 m"),
+         "0.000]: 4.243 m from the base's axis and 0.025 m above the base: farther than the arm reaches "
+         "pointing down (the map stops at 0.90 m out and 0.70 m up)"),
         (s, "other", "disturbances[2].to",
          "move other: [0.000, 0.000, 0.300] is beyond the Panda's reach from its base at [0.000, 0.000, "
-         "0.000]: 0.00 m from the base's axis, closer than 0.25 m to the base"),
+         "0.000]: 0.000 m from the base's axis and 0.300 m above the base: a top-down grasp there puts "
+         "joint 2 (the shoulder) at its lower limit (-1.83 rad)"),
         (s, "other", "disturbances[2].to",
          "move other: [0.000, 0.000, 0.300] is inside the robot's base (a column 0.10 m round "
          "[0.000, 0.000])"),
@@ -131,12 +133,12 @@ def test_a_spawn_at_its_own_position_onto_another_objects_start_is_an_error(tmp_
 
 
 def test_the_reach_model_refuses_angles_behind_the_base_joints_limit() -> None:
-    # measured: pick and place work up to 170 degrees either side of +x, not at 175 or 180
+    # the base joint turns 170 degrees either side of +x
     assert reachable((-0.29, 0.078, 0.025)) and reachable((-0.29, -0.078, 0.025))  # 165 degrees
     assert reachable((0.0, 0.5, 0.025)) and reachable((-0.3, 0.3, 0.025))  # beside, and behind at 135
     assert reach_problem((-0.45, 0.0, 0.025)) == (
-        "180 degrees round the base from +x (behind the robot); the arm works within 165 degrees either "
-        "side (its base joint turns 170)"
+        "0.450 m from the base's axis and 0.025 m above the base: a top-down grasp there (180 degrees "
+        "round the base from +x) needs joint 1 (the base) to turn 3.14 rad, past its limit of 2.97 rad"
     )
     assert reach_problem((-0.5, 0.06, 0.025)) is not None  # 173 degrees
 
@@ -146,9 +148,9 @@ def test_positions_targets_and_regions_behind_the_robot(tmp_path: Path) -> None:
     path = write(tmp_path, [behind], [sort("sort cube", "cube")])
     assert errors(check(path)) == [
         (str(path), "cube", "world.objects[0].position",
-         "[-0.450, 0.000, 0.025] is beyond the Panda's reach from its base at [0.000, 0.000, 0.000]: 180 "
-         "degrees round the base from +x (behind the robot); the arm works within 165 degrees either side "
-         "(its base joint turns 170)"),
+         "[-0.450, 0.000, 0.025] is beyond the Panda's reach from its base at [0.000, 0.000, 0.000]: "
+         "0.450 m from the base's axis and 0.025 m above the base: a top-down grasp there (180 degrees "
+         "round the base from +x) needs joint 1 (the base) to turn 3.14 rad, past its limit of 2.97 rad"),
     ]  # fmt: skip
     assert check(path, "instant").errors == []  # the instant world has no arm
 

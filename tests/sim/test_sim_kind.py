@@ -27,8 +27,14 @@ def test_the_default_scene_passes() -> None:
 
 def test_reach_problems_name_the_limit() -> None:
     assert reach_problem((0.5, 0.0, 0.025)) is None
-    assert reach_problem((0.95, 0.0, 0.025)) == "1.00 m from the shoulder; the Panda reaches 0.80 m"
-    assert reach_problem((0.1, 0.0, 0.025)) == "0.10 m from the base's axis, closer than 0.25 m to the base"
+    assert reach_problem((0.95, 0.0, 0.025)) == (
+        "0.950 m from the base's axis and 0.025 m above the base: farther than the arm reaches pointing "
+        "down (the map stops at 0.90 m out and 0.70 m up)"
+    )
+    assert reach_problem((0.1, 0.0, 0.025)) == (
+        "0.100 m from the base's axis and 0.025 m above the base: a top-down grasp there puts joint 2 "
+        "(the shoulder) at its lower limit (-1.83 rad)"
+    )
 
 
 def test_objects_and_targets_out_of_reach() -> None:
@@ -37,12 +43,14 @@ def test_objects_and_targets_out_of_reach() -> None:
         (
             "objects[0].position",
             "[0.900, 0.000, 0.025] is beyond the Panda's reach from its base at [0.000, 0.000, 0.000]: "
-            "0.95 m from the shoulder; the Panda reaches 0.80 m",
+            "0.900 m from the base's axis and 0.025 m above the base: a top-down grasp there has no arm "
+            "pose that reaches it with the hand pointing down",
         ),
         (
             "objects[0].target",
             "[0.100, 0.000, 0.025] is beyond the Panda's reach from its base at [0.000, 0.000, 0.000]: "
-            "0.10 m from the base's axis, closer than 0.25 m to the base",
+            "0.100 m from the base's axis and 0.025 m above the base: a top-down grasp there puts joint 2 "
+            "(the shoulder) at its lower limit (-1.83 rad)",
         ),
     ]
 
@@ -53,7 +61,7 @@ def test_a_container_out_of_reach_and_one_without_room() -> None:
     tiny = ContainerConfig("tiny", (0.5, -0.3), (0.08, 0.08, 0.05))  # 6 cm inside: no room for the fingers
     got = problems(objects=objects, containers=(far, tiny))
     assert [path for path, _ in got] == ["containers[0].position", "containers[1]"]
-    assert "the Panda reaches 0.80 m" in got[0][1]
+    assert "farther than the arm reaches pointing down" in got[0][1]
     assert got[1][1].startswith(
         "no free spot within the Panda's reach for a (radius 0.035 m) in this container"
     )
@@ -132,6 +140,7 @@ def test_a_gripper_start_inside_the_table_or_out_of_reach_is_an_error() -> None:
         (
             "gripper_start",
             "[1.500, 0.000, 0.450] is beyond the Panda's reach from its base at [0.000, 0.000, 0.000]: "
-            "1.50 m from the shoulder; the Panda reaches 0.80 m",
+            "1.500 m from the base's axis and 0.450 m above the base: farther than the arm reaches "
+            "pointing down (the map stops at 0.90 m out and 0.70 m up)",
         )
     ]

@@ -1,0 +1,108 @@
+"""The reach model from the Panda's kinematics: the kinematics, the shipped map, the messages, the yaw."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from rbt_cli.tabletop import kinematics as k
+from rbt_cli.tabletop import reach
+from rbt_cli.tabletop.reach import arm_yaw, choose_yaw, reach_problem, reachable
+
+ORIGIN = (0.0, 0.0, 0.0)
+
+
+def test_the_ready_pose_holds_the_hand_down_in_front_of_the_robot() -> None:
+    frame = k.grasp_frame(np.array([k.READY]))[0]
+    # the ready pose's grasp point, as pybullet puts it for panda.urdf (tests/sim/test_reach_sim.py)
+    assert np.allclose(frame[:3, 3], (0.3070, 0.0, 0.4853), atol=1e-3)
+    assert np.allclose(frame[:3, 2], (0.0, 0.0, -1.0), atol=1e-3)  # pointing down
+
+
+def test_inverse_kinematics_finds_a_top_down_grasp_at_the_yaw() -> None:
+    points = np.array([[0.5, 0.0, 0.025], [0.3, 0.3, 0.2]])
+    yaws = np.array([0.0, 0.5])
+    q, position, orientation = k.solve(points, yaws, np.tile(k.READY, (2, 1)))
+    assert position.max() < 1e-6 and orientation.max() < 1e-6
+    frames = k.grasp_frame(q)
+    assert np.allclose(frames[:, :3, 3], points, atol=1e-6)
+    assert np.allclose(frames[:, :3, :3], k.down(yaws), atol=1e-6)
+    assert ((q >= np.array(k.LOWER)) & (q <= np.array(k.UPPER))).all()
+
+
+def test_the_map_is_what_the_kinematics_say_at_its_cells() -> None:
+    """Cells the map holds have an arm pose within the joint limits and clear of the table and robot."""
+    code, q1, _, q7 = reach._map()
+    rng = np.random.default_rng(0)
+    held = np.argwhere(code == 0)
+    picks = held[rng.choice(len(held), 40, replace=False)]
+    points = np.array([[reach.GRID_R[i], 0.0, reach.GRID_Z[j]] for i, j, _ in picks])
+    yaws = reach.GRID_PSI[picks[:, 2]]
+    seeds = np.tile(k.READY, (len(picks), 1))
+    seeds[:, 0] = q1[tuple(picks.T)]
+    seeds[:, 6] = q7[tuple(picks.T)]
+    q, position, orientation = k.solve(points, yaws, seeds)
+    gap, low = k.clearances(q)
+    assert position.max() < 1e-3 and orientation.max() < 1e-2
+    assert gap.min() > 0 and low.min() > 0
+
+
+def test_reach_in_front_out_to_the_arms_stretch() -> None:
+    # the issue's target: refused by the old sphere model, reached in the simulator
+    assert reachable((0.74, 0.05, 0.025), ORIGIN)
+    assert reachable((0.78, 0.0, 0.025), ORIGIN)
+    assert reachable((0.3, 0.0, 0.45), ORIGIN)  # the shipped gripper_start
+    assert reachable((-0.25, -0.15, 0.045), ORIGIN)  # behind the robot, with the right yaw
+    assert reachable((1.5, 0.0, 0.025), (1.0, 0.0, 0.0))  # relative to the base
+    assert not reachable((0.5, 0.0, 0.025), (1.5, 0.0, 0.0))
+
+
+def test_the_messages_name_the_limit_broken() -> None:
+    assert reach_problem((0.97, 0.0, 0.025)) == (
+        "0.970 m from the base's axis and 0.025 m above the base: farther than the arm reaches pointing "
+        "down (the map stops at 0.90 m out and 0.70 m up)"
+    )
+    assert reach_problem((0.1, 0.0, 0.025)) == (
+        "0.100 m from the base's axis and 0.025 m above the base: a top-down grasp there puts joint 2 "
+        "(the shoulder) at its lower limit (-1.83 rad)"
+    )
+    assert reach_problem((0.5, 0.0, -0.1)) == "0.10 m below the robot's base (the table top it stands on)"
+    assert reach_problem((math.nan, 0.0, 0.0)) == "not a finite point"
+    assert reach_problem((0.5, 0.0, 0.1), ORIGIN, math.inf) == "not a finite yaw"
+
+
+def test_a_yaw_the_wrist_cannot_turn_to_names_joint_7_and_its_half_turn_is_chosen() -> None:
+    behind = (-0.354, 0.354, 0.045)  # 135 degrees round the base
+    assert reach_problem(behind, ORIGIN, 0.0) == (
+        "0.501 m from the base's axis and 0.045 m above the base: a top-down grasp there at yaw 0 degrees "
+        "puts joint 7 (the flange) at its upper limit (2.97 rad)"
+    )
+    assert reachable(behind, ORIGIN, math.pi)
+    assert choose_yaw(behind, ORIGIN, [0.0]) == pytest.approx(math.pi)
+    # the issue's place behind the robot: yaw 0 would need the base joint past its limit there
+    assert choose_yaw((-0.25, 0.15, 0.045), ORIGIN, [0.0]) == pytest.approx(math.pi)
+    # in front, the yaw given stays (its half turn would do as well)
+    assert choose_yaw((0.5, 0.0, 0.025), ORIGIN, [0.3]) == 0.3
+    # none within reach: the first, unchanged (reach_problem says why)
+    assert choose_yaw((0.97, 0.0, 0.025), ORIGIN, [0.2, 1.0]) == 0.2
+
+
+def test_the_arm_takes_a_yaw_at_the_turn_its_wrist_can_make() -> None:
+    assert arm_yaw((0.5, 0.0, 0.1), ORIGIN, 0.0) == pytest.approx(0.0)
+    assert arm_yaw((0.5, 0.0, 0.1), ORIGIN, 2 * math.pi) == pytest.approx(0.0)
+    # 150 degrees round the base, yaw 0 would turn the wrist past its limit: the full turn does not
+    theta = math.radians(150.0)
+    point = (0.5 * math.cos(theta), 0.5 * math.sin(theta), 0.1)
+    assert arm_yaw(point, ORIGIN, 0.0) == pytest.approx(2 * math.pi)
+    assert reachable(point, ORIGIN, 0.0) is reachable(point, ORIGIN, 2 * math.pi)
+
+
+def test_the_reach_model_imports_no_physics_engine() -> None:
+    code = "import sys; from rbt_cli.tabletop.reach import reachable; reachable((0.5, 0.0, 0.025)); "
+    code += "print(sorted(m for m in ('pybullet', 'pybullet_data') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
