@@ -117,6 +117,8 @@ def reach_problem(
     where = _Where(point, base)
     if where.outside is not None:
         return where.outside
+    if where.z < 0:  # inside the table the robot stands on: the table's own check refuses it
+        return None
     held = where.held()
     if yaw is None:
         if held.any():
@@ -161,9 +163,7 @@ class _Where:
         self.theta = math.atan2(dy, dx) if self.r > 1e-9 else 0.0
         self.outside: str | None = None
         self.name = f"{self.r:.3f} m from the base's axis and {self.z:.3f} m above the base"
-        if self.z < GRID_Z[0]:
-            self.outside = f"{-self.z:.2f} m below the robot's base (the table top it stands on)"
-        elif self.r > GRID_R[-1] or self.z > GRID_Z[-1]:
+        if self.r > GRID_R[-1] or self.z > GRID_Z[-1]:
             self.outside = (
                 f"{self.name}: farther than the arm reaches pointing down (the map stops at "
                 f"{GRID_R[-1]:.2f} m out and {GRID_Z[-1]:.2f} m up)"

@@ -132,25 +132,25 @@ def test_a_spawn_at_its_own_position_onto_another_objects_start_is_an_error(tmp_
 # -- 4: the reach round the base ---------------------------------------------------------------------------
 
 
-def test_the_reach_model_refuses_angles_behind_the_base_joints_limit() -> None:
-    # the base joint turns 170 degrees either side of +x
+def test_the_reach_model_goes_round_behind_the_robot() -> None:
+    # the base joint turns 170 degrees either side of +x; the rest of the arm makes up the last 10
     assert reachable((-0.29, 0.078, 0.025)) and reachable((-0.29, -0.078, 0.025))  # 165 degrees
     assert reachable((0.0, 0.5, 0.025)) and reachable((-0.3, 0.3, 0.025))  # beside, and behind at 135
-    assert reach_problem((-0.45, 0.0, 0.025)) == (
-        "0.450 m from the base's axis and 0.025 m above the base: a top-down grasp there (180 degrees "
-        "round the base from +x) needs joint 1 (the base) to turn 3.14 rad, past its limit of 2.97 rad"
+    assert reachable((-0.45, 0.0, 0.025)) and reachable((-0.5, 0.06, 0.025))  # 180 and 173 degrees
+    assert reach_problem((-0.2, 0.0, 0.025)) == (
+        "0.200 m from the base's axis and 0.025 m above the base: a top-down grasp there puts joint 2 "
+        "(the shoulder) at its lower limit (-1.83 rad)"
     )
-    assert reach_problem((-0.5, 0.06, 0.025)) is not None  # 173 degrees
 
 
 def test_positions_targets_and_regions_behind_the_robot(tmp_path: Path) -> None:
-    behind = {"name": "cube", "position": [-0.45, 0.0], "target": [-0.45, 0.2]}
+    behind = {"name": "cube", "position": [-0.45, 0.0], "target": [-0.85, 0.0]}
     path = write(tmp_path, [behind], [sort("sort cube", "cube")])
     assert errors(check(path)) == [
-        (str(path), "cube", "world.objects[0].position",
-         "[-0.450, 0.000, 0.025] is beyond the Panda's reach from its base at [0.000, 0.000, 0.000]: "
-         "0.450 m from the base's axis and 0.025 m above the base: a top-down grasp there (180 degrees "
-         "round the base from +x) needs joint 1 (the base) to turn 3.14 rad, past its limit of 2.97 rad"),
+        (str(path), "cube", "world.objects[0].target",
+         "[-0.850, 0.000, 0.025] is beyond the Panda's reach from its base at [0.000, 0.000, 0.000]: "
+         "0.850 m from the base's axis and 0.025 m above the base: a top-down grasp there has no arm pose "
+         "that reaches it with the hand pointing down"),
     ]  # fmt: skip
     assert check(path, "instant").errors == []  # the instant world has no arm
 

@@ -70,7 +70,7 @@ def test_the_messages_name_the_limit_broken() -> None:
         "0.100 m from the base's axis and 0.025 m above the base: a top-down grasp there puts joint 2 "
         "(the shoulder) at its lower limit (-1.83 rad)"
     )
-    assert reach_problem((0.5, 0.0, -0.1)) == "0.10 m below the robot's base (the table top it stands on)"
+    assert reach_problem((0.5, 0.0, -0.1)) is None  # inside the table: the table's check says so
     assert reach_problem((math.nan, 0.0, 0.0)) == "not a finite point"
     assert reach_problem((0.5, 0.0, 0.1), ORIGIN, math.inf) == "not a finite yaw"
 
