@@ -5,9 +5,10 @@ prismatic fingers (0-0.04 m each; the URDF's ``mimic`` is ignored by pybullet, s
 alike), 11 the fixed ``panda_grasptarget`` between the fingertips. Link indices equal joint indices.
 Indices are looked up by name at load time and checked against these.
 
-:class:`PandaArm` moves the grasp point along straight Cartesian segments at a bounded speed: once per
-tick (never per physics step, to keep IK cheap) it advances a waypoint toward the goal, solves IK for
-it with a fixed top-down gripper orientation, and sends position targets to the joint motors. The arm
+:class:`PandaArm` moves the grasp point along straight Cartesian segments at a bounded speed (or round
+the base's axis, on an arc, where the straight line would pass close to it: :data:`ARC_NEAR`): once
+per tick (never per physics step, to keep IK cheap) it advances a waypoint toward the goal, solves IK
+for it with a fixed top-down gripper orientation, and sends position targets to the joint motors. The arm
 is only ever moved by its motors; joints are reset only once, at construction.
 """
 
@@ -18,6 +19,8 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
+
+from rbt_cli.tabletop import reach
 
 URDF = "franka_panda/panda.urdf"
 
@@ -45,6 +48,10 @@ FINGER_FORCE = 20.0  # N, the URDF's effort limit
 REST_POSE = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
 
 TRAVEL_SPEED = 0.5  # m/s of the Cartesian waypoint in free space
+# A straight move whose line passes closer than this (m) to the base's axis goes round it instead, on
+# an arc about the axis: a straight line behind the robot sweeps the hand through its own shoulder.
+ARC_NEAR = 0.25
+ARC_DIP = 0.01  # m the line must come closer to the axis than its ends do, for an arc
 APPROACH_SPEED = 0.2  # m/s near a box
 TOUCH_SPEED = 0.1  # m/s for the last centimetres before a held box touches down
 YAW_SPEED = 2.0  # rad/s of the gripper's yaw waypoint
@@ -79,6 +86,21 @@ def half_turn(yaw: float) -> float:
 def closing_yaw(direction: float) -> float:
     """The gripper yaw whose fingers close along ``direction`` (radians in the plane)."""
     return half_turn(direction - math.pi / 2)
+
+
+def _passes_near(a: Sequence[float], b: Sequence[float], axis: tuple[float, float], near: float) -> bool:
+    """Whether the straight line from ``a`` to ``b`` passes closer than ``near`` (horizontally) to the
+    vertical ``axis`` between its ends, and closer than both ends by more than :data:`ARC_DIP` (not a
+    move up or down, nor one that only heads in toward the axis)."""
+    ax, ay = a[0] - axis[0], a[1] - axis[1]
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    length2 = dx * dx + dy * dy
+    if length2 < 1e-12:
+        return False
+    t = min(1.0, max(0.0, -(ax * dx + ay * dy) / length2))
+    closest = math.hypot(ax + t * dx, ay + t * dy)
+    ends = min(math.hypot(ax, ay), math.hypot(ax + dx, ay + dy))
+    return closest < near and closest < ends - ARC_DIP
 
 
 @dataclass
@@ -124,6 +146,9 @@ class PandaArm:
         self._yaw = 0.0
         self._finger_target = FINGER_OPEN
         self._joint_targets: list[float] = list(REST_POSE)
+        position = p.getBasePositionAndOrientation(body)[0]
+        self._base = (float(position[0]), float(position[1]))
+        self._arc = False  # this move goes round the base's axis
 
     # -- construction ------------------------------------------------------------------------------
 
@@ -198,10 +223,17 @@ class PandaArm:
     # -- commands ----------------------------------------------------------------------------------
 
     def move_to(self, goal: Sequence[float], yaw: float | None = None, speed: float = TRAVEL_SPEED) -> None:
-        """Head for ``goal`` along a straight line at ``speed`` m/s, from where the waypoint is now."""
-        self._goal = (float(goal[0]), float(goal[1]), float(goal[2]))
-        if yaw is not None:
-            self._goal_yaw = yaw
+        """Head for ``goal`` along a straight line (or round the base: :data:`ARC_NEAR`) at ``speed``
+        m/s, from where the waypoint is now, turning the gripper to ``yaw`` (None: as it is) on the
+        way; the yaw is taken at the turn the wrist can make there
+        (:func:`rbt_cli.tabletop.reach.arm_yaw`)."""
+        goal3 = (float(goal[0]), float(goal[1]), float(goal[2]))
+        if goal3 != self._goal:
+            self._arc = _passes_near(self._waypoint, goal3, self._base, ARC_NEAR)
+        self._goal = goal3
+        # the yaw's turn for the goal (the held one's too: a wrist turned for a point behind the robot
+        # would be past its limit back in front)
+        self._goal_yaw = reach.arm_yaw(goal3, self._base, self._goal_yaw if yaw is None else yaw)
         self._speed = speed
 
     def rebase(self) -> None:
@@ -237,24 +269,50 @@ class PandaArm:
         if self._goal is None:
             return
         step = self._speed * self._dt
-        delta = [g - w for g, w in zip(self._goal, self._waypoint, strict=True)]
-        remaining = math.sqrt(sum(d * d for d in delta))
-        if remaining <= step:
-            self._waypoint = self._goal
-        else:
-            f = step / remaining
-            self._waypoint = (
-                self._waypoint[0] + delta[0] * f,
-                self._waypoint[1] + delta[1] * f,
-                self._waypoint[2] + delta[2] * f,
-            )
         yaw_step = YAW_SPEED * self._dt
         dyaw = self._goal_yaw - self._yaw
+        if self._arc:
+            f = self._arc_step(self._goal, step)
+        else:
+            delta = [g - w for g, w in zip(self._goal, self._waypoint, strict=True)]
+            remaining = math.sqrt(sum(d * d for d in delta))
+            f = 1.0 if remaining <= step else step / remaining
+            self._waypoint = (
+                self._goal
+                if f == 1.0
+                else (
+                    self._waypoint[0] + delta[0] * f,
+                    self._waypoint[1] + delta[1] * f,
+                    self._waypoint[2] + delta[2] * f,
+                )
+            )
+        if f < 1.0:
+            # the yaw keeps pace with the way, so the wrist's turn relative to the arm goes straight from
+            # the start's to the goal's as the arm turns round the base, never past either
+            yaw_step = min(yaw_step, abs(dyaw) * f)
         self._yaw = self._goal_yaw if abs(dyaw) <= yaw_step else self._yaw + math.copysign(yaw_step, dyaw)
         self._joint_targets = self._ik(self._waypoint, down_orientation(self._p, self._yaw))
         self._command()
 
     # -- internals ---------------------------------------------------------------------------------
+
+    def _arc_step(self, goal: tuple[float, float, float], step: float) -> float:
+        """Advance the waypoint ``step`` m toward the goal on the arc about the base's axis (radius,
+        angle and height each linear, the angle never across the back, where the base joint cannot
+        turn); returns the fraction of the remaining way it moved (1: arrived)."""
+        bx, by = self._base
+        (wx, wy, wz), (gx, gy, gz) = self._waypoint, goal
+        r0, a0 = math.hypot(wx - bx, wy - by), math.atan2(wy - by, wx - bx)
+        r1, a1 = math.hypot(gx - bx, gy - by), math.atan2(gy - by, gx - bx)
+        dr, da, dz = r1 - r0, a1 - a0, gz - wz
+        length = math.sqrt(dr * dr + (max(r0, r1) * da) ** 2 + dz * dz)
+        if length <= step:
+            self._waypoint = goal
+            return 1.0
+        f = step / length
+        r, a = r0 + dr * f, a0 + da * f
+        self._waypoint = (bx + r * math.cos(a), by + r * math.sin(a), wz + dz * f)
+        return f
 
     def _ik(self, position: Sequence[float], orientation: Sequence[float]) -> list[float]:
         start = time.perf_counter()

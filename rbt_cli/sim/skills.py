@@ -57,7 +57,7 @@ from typing import TYPE_CHECKING, ClassVar
 from rbt_cli.events import FailureReason
 from rbt_cli.sim import panda
 from rbt_cli.tabletop import geometry, places, vocabulary
-from rbt_cli.tabletop.reach import reach_problem, reachable
+from rbt_cli.tabletop.reach import choose_yaw, reach_problem, reachable
 from rbt_cli.worlds.base import RUNNING, SUCCEEDED, SkillInfo, SkillState, SkillStatus, Vec3
 
 if TYPE_CHECKING:
@@ -250,13 +250,14 @@ class _ArmSkill:
         self._world.disown(self)
         return SUCCEEDED
 
-    def _unreachable(self, point: Vec3, what: str) -> SkillStatus | None:
-        """A failure when ``point`` is outside the Panda's workspace, else None."""
+    def _unreachable(self, point: Vec3, what: str, yaw: float | None = None) -> SkillStatus | None:
+        """A failure when a top-down grasp at ``point`` (at gripper ``yaw``, or any) is beyond the
+        Panda's reach (:mod:`rbt_cli.tabletop.reach`), else None."""
         base = self._world.config.robot_base
-        if reachable(point, base):
+        if reachable(point, base, yaw):
             return None
         return _failed(
-            f"unreachable: {what} at {geometry.fmt(point)} is {reach_problem(point, base)}",
+            f"unreachable: {what} at {geometry.fmt(point)} is {reach_problem(point, base, yaw)}",
             FailureReason.UNREACHABLE,
         )
 
@@ -274,7 +275,7 @@ class _ArmSkill:
         ]
         why = (
             ", ".join(at_limit)
-            or reach_problem(goal, self._world.config.robot_base)
+            or reach_problem(goal, self._world.config.robot_base, arm.yaw)
             or (
                 "no joint is at its limit: something holds the arm back, or the motors cannot follow at this "
                 "physics rate"
@@ -340,10 +341,11 @@ def _grasp(world: PandaWorld, name: str) -> tuple[float, float]:
             (panda.half_turn(k * math.pi / HAND_TURNS) for k in range(HAND_TURNS)),
             key=lambda a: abs(panda.half_turn(a - here)),
         )
-        return _clear_yaw(world, name, sx, [here, *turns]), sx
+        return _within_reach(world, name, _clear_yaw(world, name, sx, [here, *turns]), turns), sx
     if abs(sx - sy) < 1e-6:
         base = panda.grasp_yaw(yaw)
-        return _clear_yaw(world, name, sx, [base, panda.half_turn(base + math.pi / 2)]), sx
+        yaws = [base, panda.half_turn(base + math.pi / 2)]
+        return _within_reach(world, name, _clear_yaw(world, name, sx, yaws), yaws), sx
     # a cuboid across its narrow side; across the other one too when the hand would hit a neighbour
     # and that side still fits the hand
     sides = sorted(((sx, yaw), (sy, yaw + math.pi / 2)))
@@ -351,7 +353,17 @@ def _grasp(world: PandaWorld, name: str) -> tuple[float, float]:
         (sides[0][0], panda.closing_yaw(sides[0][1]))
     ]
     chosen = _clear_yaw(world, name, options[-1][0], [a for _, a in options])
-    return chosen, next(w for w, a in options if a == chosen)
+    width = next(w for w, a in options if a == chosen)
+    return _within_reach(world, name, chosen, [a for w, a in options if w == width]), width
+
+
+def _within_reach(world: PandaWorld, name: str, chosen: float, equivalents: list[float]) -> float:
+    """The grasp yaw for ``name`` among ``chosen`` (clear of the neighbours) and its ``equivalents``
+    (each with its half turn): :func:`rbt_cli.tabletop.reach.choose_yaw` at the grasp point, so that
+    no joint, the wrist's above all, is at its limit."""
+    x, y, _ = world.state(name).position
+    others = [a for a in equivalents if abs(panda.half_turn(a - chosen)) > 1e-9]
+    return choose_yaw((x, y, _grasp_height(world, name)), world.config.robot_base, [chosen, *others])
 
 
 #: yaws a cylinder may be grasped at, over a half turn (the hand is symmetric under a half turn)
@@ -448,7 +460,7 @@ class PickSkill(_ArmSkill):
         if world.is_picked(self._obj):
             return self._succeed()
         s = world.state(self._obj)
-        x, y, z = s.position
+        x, y, _ = s.position
         phase = self._phase
         move = _Move.MOVING
         if phase is _Phase.RISE:
@@ -456,10 +468,10 @@ class PickSkill(_ArmSkill):
             if move is _Move.ARRIVED:
                 self._enter(_Phase.ABOVE)
         elif phase is _Phase.ABOVE:
-            far = self._unreachable((x, y, z), self._obj)
+            yaw, width = self._grasp_choice(x, y, s.orientation)
+            far = self._unreachable((x, y, _grasp_height(world, self._obj)), self._obj, yaw)
             if far is not None:
                 return self._fail(far.reason, FailureReason.UNREACHABLE)
-            yaw, width = self._grasp_choice(x, y, s.orientation)
             if self._opened != width:
                 arm.open_fingers(width)
                 self._opened = width
@@ -514,6 +526,7 @@ class _PutSkill(_ArmSkill):
         self._settled_ticks = 0
         self._done = ""
         self._floor: tuple[tuple[float, float], float] | None = None  # hand_floor at a goal, kept
+        self._yaw: float | None = None  # the hand's yaw over the goal: as held, or turned a half turn
 
     def _choose(self) -> SkillStatus | None:
         """Decide the goal at start; a failure ends the skill before it moves."""
@@ -533,7 +546,13 @@ class _PutSkill(_ArmSkill):
             return
         problem = self._choose()
         if problem is None:
-            problem = self._unreachable(self._rest(), f"the spot for {self._obj}")
+            # the held object turns with the hand: a half turn leaves a box's or cylinder's footprint as
+            # it is, and may keep the wrist from its limit over the goal
+            rest = self._rest()
+            ox, oy, oz = world.grasp_offset() or (0.0, 0.0, 0.0)
+            grasp = (rest[0] - ox, rest[1] - oy, rest[2] - oz)
+            self._yaw = choose_yaw(grasp, world.config.robot_base, [world.arm.yaw])
+            problem = self._unreachable(grasp, f"the spot for {self._obj}", self._yaw)
         if problem is not None:
             self._end(problem)
         else:
@@ -574,7 +593,9 @@ class _PutSkill(_ArmSkill):
         elif phase is _Phase.OVER:
             x, y, _ = self._grasp_goal(0.0)
             move = self._move(
-                (x, y, max(self._travel_z(), self._grasp_goal(LOWER_HEIGHT)[2])), None, panda.TRAVEL_SPEED
+                (x, y, max(self._travel_z(), self._grasp_goal(LOWER_HEIGHT)[2])),
+                self._yaw,
+                panda.TRAVEL_SPEED,
             )
             if move is _Move.ARRIVED:
                 self._enter(_Phase.LOWER)
@@ -843,9 +864,10 @@ class PushSkill(_ArmSkill):
         """Set the stroke's direction, from the object to the goal; a failure when the hand could not
         come down behind the object."""
         self._dir = self._toward(self._spot)
-        # The closed fingers side by side across the push: the gripper's x axis along it.
-        self._yaw = panda.half_turn(math.atan2(self._dir[1], self._dir[0]))
-        return self._unreachable(self._start_point(), f"the place to push {self._obj} from")
+        # The closed fingers side by side across the push: the gripper's x axis along it (either way).
+        start, base = self._start_point(), self._world.config.robot_base
+        self._yaw = choose_yaw(start, base, [panda.half_turn(math.atan2(self._dir[1], self._dir[0]))])
+        return self._unreachable(start, f"the place to push {self._obj} from", self._yaw)
 
     def _hover_z(self) -> float:
         """The travel height, or just clear of everything when coming round the object again."""

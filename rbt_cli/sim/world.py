@@ -125,6 +125,7 @@ class _Grasp:
     name: str
     constraint: int
     offset: Vec3  # object centre minus grasp point, in world axes, when it was attached
+    yaw: float  # the hand's yaw then (the offset turns with the hand)
     lost_ticks: int = 0
 
 
@@ -322,6 +323,12 @@ class PandaWorld:
         restore, self._restore_stdout = self._restore_stdout, None
         if restore is not None:
             restore()
+
+    @property
+    def physics(self) -> Any:
+        """The pybullet client, for measurements that query it (:mod:`rbt_cli.bench.audit`); a run never
+        needs it."""
+        return self._client()
 
     def _client(self) -> Any:
         if self._p is None:
@@ -587,8 +594,13 @@ class PandaWorld:
         return b.others
 
     def grasp_offset(self) -> Vec3 | None:
-        """The held object's centre minus the grasp point (world axes), as attached; None when empty."""
-        return self._grasp.offset if self._grasp else None
+        """The held object's centre minus the grasp point (world axes), as attached and turned with the
+        hand since; None when empty."""
+        if self._grasp is None:
+            return None
+        (x, y, z), turn = self._grasp.offset, self.arm.yaw - self._grasp.yaw
+        c, s = math.cos(turn), math.sin(turn)
+        return (c * x - s * y, s * x + c * y, z)
 
     def is_picked(self, name: str) -> bool:
         return self._bodies[name].picked
@@ -710,7 +722,7 @@ class PandaWorld:
         p.changeConstraint(constraint, maxForce=CONSTRAINT_FORCE)
         grasp = self.arm.grasp_position()
         offset = (box_pos[0] - grasp[0], box_pos[1] - grasp[1], box_pos[2] - grasp[2])
-        self._grasp = _Grasp(b.name, constraint, offset)
+        self._grasp = _Grasp(b.name, constraint, offset, self.arm.yaw)
         self._slipped.discard(b.name)
 
     def _refresh(self, *, tick: bool = False) -> None:

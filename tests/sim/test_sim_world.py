@@ -143,7 +143,8 @@ def test_box_out_of_reach_is_unreachable(make_world: Any, drive: Any) -> None:
     status, _ = drive(world, world.skill("pick", {"a": "r_box"}))
     assert (status.state, status.code) == (FAILED, FailureReason.UNREACHABLE)
     assert status.reason == (
-        "unreachable: r_box at [0.970, 0.000, 0.025] is 1.02 m from the shoulder; the Panda reaches 0.80 m"
+        "unreachable: r_box at [0.970, 0.000, 0.025] is 0.970 m from the base's axis and 0.025 m above the "
+        "base: farther than the arm reaches pointing down (the map stops at 0.90 m out and 0.70 m up)"
     )
 
 
@@ -153,7 +154,7 @@ def test_ik_that_cannot_converge_is_unreachable(
     # Without the geometric pre-check, the arm tries, IK falls short, and the error check catches it.
     from rbt_cli.sim import skills
 
-    monkeypatch.setattr(skills, "reachable", lambda point, base: True)
+    monkeypatch.setattr(skills, "reachable", lambda point, base, yaw=None: True)
     world = make_world(_far_box_config())
     status, _ = drive(world, world.skill("pick", {"a": "r_box"}))
     # the reason says how far short the hand stayed, and which limit (here the reach model's own word)
