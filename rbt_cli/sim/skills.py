@@ -844,7 +844,8 @@ class PushSkill(_ArmSkill):
             self._end(problem)
             return
         world.close_on(None)
-        world.arm.close_fingers()
+        # the fingers close once the hand has risen (ABOVE): what the last place let go of may still be
+        # between them
         self._enter(_Phase.RISE)
 
     def _choose_spot(self) -> tuple[float, float] | None:
@@ -906,6 +907,7 @@ class PushSkill(_ArmSkill):
                     problem = self._aim()
                 if problem is not None:
                     return self._fail(problem.reason, FailureReason.UNREACHABLE)
+                world.arm.close_fingers()
                 self._enter(_Phase.ABOVE)
         elif phase is _Phase.ABOVE:
             sx, sy, _ = self._start_point()
