@@ -13,7 +13,8 @@ time). ``python -m rbt_cli.bench.audit reach|contacts|towers -o FILE``:
   share of the points the simulator reaches that the model accepts.
 - ``contacts``: every robot link touching an object it does not hold, over runs of the shipped tasks
   and seeds. Holding counts from the first finger contact of a ``pick`` (its descent) until the
-  release; a ``push`` may touch what it pushes.
+  release; the ticks of the release (a place's ``settle``, the fingers opening off the object) and
+  those of a ``push`` are counted apart.
 - ``towers``: towers of N 5 cm cubes from random starts, per seed: the outcome, and the contacts as
   ``contacts`` counts them.
 """
@@ -51,6 +52,7 @@ ROOT = Path(__file__).resolve().parents[2]
 #: robot the hand must not touch (link 6 carries the hand).
 HAND_LINKS = (panda.HAND_LINK, *panda.FINGER_JOINTS)
 ROBOT_LINKS = (-1, 0, 1, 2, 3, 4, 5)
+PUTS = ("place", "place_on", "place_in", "drop")
 SHIPPED = ("case1", "case2", "disturbance", "knocked-off", "stack", "bins", "push", "clear-table")
 
 
@@ -231,17 +233,22 @@ class ContactWatch:
             s = world.state(name)
             if body is None or not s.present or world.holding == name:
                 continue
-            if params.get("a") == name and (
-                (verb == "pick" and phase in ("descend", "close", "lift")) or verb == "push"
-            ):
+            mine = params.get("a") == name
+            if mine and verb == "pick" and phase in ("descend", "close", "lift"):
                 continue
             links = sorted({c[3] for c in p.getContactPoints(bodyA=robot, bodyB=body) if c[8] <= 0.0})
-            if links:
-                self.events.append({
-                    "time": round(world.time, 3), "object": name, "links": links,
-                    "hand": any(link in HAND_LINKS for link in links), "skill": verb, "phase": phase,
-                    "a": params.get("a"),
-                })  # fmt: skip
+            if not links:
+                continue
+            kind = "other"
+            if verb == "push":
+                kind = "push"
+            elif mine and verb in PUTS and phase == "settle":
+                kind = "release"
+            self.events.append({
+                "time": round(world.time, 3), "object": name, "links": links, "kind": kind,
+                "hand": any(link in HAND_LINKS for link in links), "skill": verb, "phase": phase,
+                "a": params.get("a"),
+            })  # fmt: skip
 
 
 def watched_run(path: Path, seed: int) -> dict[str, Any]:
@@ -308,7 +315,7 @@ def _scenario_path(name: str, folder: Path) -> Path:
 
 def contact_survey(tasks: Sequence[str], seeds: int, progress: bool = True) -> dict[str, Any]:
     """:func:`watched_run` over ``tasks`` (shipped names or ``towerN``) and seeds 0..``seeds``-1."""
-    out: dict[str, Any] = {**_header(), "seeds": seeds, "tasks": {}}
+    out: dict[str, Any] = {**_header(), "seed_count": seeds, "tasks": {}}
     with tempfile.TemporaryDirectory() as folder:
         for task in tasks:
             path = _scenario_path(task, Path(folder))
@@ -321,12 +328,21 @@ def contact_survey(tasks: Sequence[str], seeds: int, progress: bool = True) -> d
                         f"{task} seed {seed}: {r['outcome']}, {len(r['contacts'])} contact ticks",
                         file=sys.stderr,
                     )
+
+            def count(kind: str, runs: list[dict[str, Any]] = runs) -> int:
+                return sum(1 for r in runs for c in r["contacts"] if c["kind"] == kind)
+
             out["tasks"][task] = {
                 "goal": sum(r["goal"] for r in runs),
-                "runs_with_contacts": sum(1 for r in runs if r["contacts"]),
-                "runs_with_hand_contacts": sum(1 for r in runs if any(c["hand"] for c in r["contacts"])),
+                "runs": len(runs),
+                "runs_touching_what_is_not_held": sum(
+                    1 for r in runs if any(c["kind"] == "other" for c in r["contacts"])
+                ),
+                "ticks_touching_what_is_not_held": count("other"),
+                "release_ticks": count("release"),
+                "push_ticks": count("push"),
                 "ticks": sum(r["ticks"] for r in runs),
-                "runs": runs,
+                "seeds": runs,
             }
     return out
 
@@ -350,7 +366,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = {k: v for k, v in result.items() if k not in ("rows", "tasks")}
     if "tasks" in result:
         summary["tasks"] = {
-            t: {k: v for k, v in r.items() if k != "runs"} for t, r in result["tasks"].items()
+            t: {k: v for k, v in r.items() if k != "seeds"} for t, r in result["tasks"].items()
         }
     print(json.dumps(summary, indent=1))
     return 0
