@@ -4,7 +4,9 @@ simulator (``rbt_cli.sim``), which are thin worlds that call it.
 - ``config``: the tabletop scene (``TabletopConfig``: the table, the robot, containers, regions).
 - ``vocabulary``: the names of SPEC §5 (conditions, values, skills, colours) and how they are sensed.
 - ``geometry``: footprints, tops and bottoms, container floors, free spots.
-- ``reach``: the Panda's reach model; ``workspace``: what it reaches of a scene (the checks).
+- ``kinematics``: the Panda's forward and inverse kinematics (numpy, from its URDF's joint origins);
+  ``reachmap``: the script computing the reach map from them; ``reach``: the Panda's reach model (the
+  map, shipped in the package); ``workspace``: what it reaches of a scene (the checks).
 - ``places``: free spots in containers and regions within reach, with room for the fingers.
 - ``layout``: the shipped scene and seeded random layouts.
 - ``instant``: the kinematic world of the paper's timing protocol.
