@@ -51,7 +51,6 @@ TRAVEL_SPEED = 0.5  # m/s of the Cartesian waypoint in free space
 # A straight move whose line passes closer than this (m) to the base's axis goes round it instead, on
 # an arc about the axis: a straight line behind the robot sweeps the hand through its own shoulder.
 ARC_NEAR = 0.25
-ARC_BASE_ROOM = 0.25  # rad an arc's IK seed keeps the base joint from its limits
 ARC_DIP = 0.01  # m the line must come closer to the axis than its ends do, for an arc
 APPROACH_SPEED = 0.2  # m/s near a box
 TOUCH_SPEED = 0.1  # m/s for the last centimetres before a held box touches down
@@ -330,9 +329,7 @@ class PandaArm:
         )
         turn = (turn + math.pi) % (2 * math.pi) - math.pi
         q = list(self._joint_targets)
-        # never into the base joint's last stretch: the rest of the arm makes up the turn there
-        room = ARC_BASE_ROOM
-        q[0] = min(max(q[0] + turn, ARM_LOWER[0] + room), ARM_UPPER[0] - room)
+        q[0] = min(max(q[0] + turn, ARM_LOWER[0]), ARM_UPPER[0])
         return [*q, *self.finger_positions()]
 
     def _ik(
