@@ -269,7 +269,6 @@ class PandaArm:
         if self._goal is None:
             return
         step = self._speed * self._dt
-        before = self._waypoint
         yaw_step = YAW_SPEED * self._dt
         dyaw = self._goal_yaw - self._yaw
         if self._arc:
@@ -292,11 +291,7 @@ class PandaArm:
             # the start's to the goal's as the arm turns round the base, never past either
             yaw_step = min(yaw_step, abs(dyaw) * f)
         self._yaw = self._goal_yaw if abs(dyaw) <= yaw_step else self._yaw + math.copysign(yaw_step, dyaw)
-        orientation = down_orientation(self._p, self._yaw)
-        if self._arc:
-            self._joint_targets = self._ik(self._waypoint, orientation, self._turned(before))
-        else:
-            self._joint_targets = self._ik(self._waypoint, orientation)
+        self._joint_targets = self._ik(self._waypoint, down_orientation(self._p, self._yaw))
         self._command()
 
     # -- internals ---------------------------------------------------------------------------------
@@ -319,26 +314,8 @@ class PandaArm:
         self._waypoint = (bx + r * math.cos(a), by + r * math.sin(a), wz + dz * f)
         return f
 
-    def _turned(self, before: Sequence[float]) -> list[float]:
-        """The joints to start an arc's IK from: the last targets with the base joint turned as far as
-        the waypoint has turned round the base since ``before``. From the last targets alone the IK
-        spreads the turn over joints 1, 3 and 5, and a long arc ends twisted, the shoulder at its limit."""
-        bx, by = self._base
-        turn = math.atan2(self._waypoint[1] - by, self._waypoint[0] - bx) - math.atan2(
-            before[1] - by, before[0] - bx
-        )
-        turn = (turn + math.pi) % (2 * math.pi) - math.pi
-        q = list(self._joint_targets)
-        q[0] = min(max(q[0] + turn, ARM_LOWER[0]), ARM_UPPER[0])
-        return [*q, *self.finger_positions()]
-
-    def _ik(
-        self, position: Sequence[float], orientation: Sequence[float], seed: Sequence[float] | None = None
-    ) -> list[float]:
-        """Joint targets for the grasp point at ``position`` and ``orientation``, from the current joints
-        (or from ``seed``: the arm's joints, then the fingers')."""
+    def _ik(self, position: Sequence[float], orientation: Sequence[float]) -> list[float]:
         start = time.perf_counter()
-        extra: dict[str, Any] = {} if seed is None else {"currentPositions": list(seed)}
         q = self._p.calculateInverseKinematics(
             self.body,
             self.grasp_link,
@@ -346,7 +323,6 @@ class PandaArm:
             orientation,
             maxNumIterations=30,
             residualThreshold=1e-4,
-            **extra,
         )
         self._timing.ik_s += time.perf_counter() - start
         return [min(max(v, lo), hi) for v, lo, hi in zip(q[:7], ARM_LOWER, ARM_UPPER, strict=True)]

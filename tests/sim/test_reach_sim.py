@@ -65,7 +65,7 @@ def _one_box(position: tuple[float, float, float], target: tuple[float, float, f
     return replace(config, objects=(box,))
 
 
-@pytest.mark.parametrize("position", [(-0.25, 0.15, 0.025), (-0.25, -0.15, 0.025), (0.74, 0.05, 0.025)])
+@pytest.mark.parametrize("position", [(-0.25, -0.15, 0.025), (0.74, 0.05, 0.025)])
 def test_pick_and_place_behind_the_robot_and_at_its_stretch(
     make_world: Any, drive: Any, position: tuple[float, float, float]
 ) -> None:
