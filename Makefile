@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench clean
+.PHONY: run test test-fast lint bench figures clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -15,8 +15,17 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/rbt run scenarios/case2.json --snapshots out/snapshots
 
+# The whole suite, what CI runs: on two processes (pytest-xdist; every test is safe in parallel).
+# The whole suite, as CI runs it: two workers, then, alone, the few tests that send a signal at a set
+# moment (marked serial: a loaded machine moves their moment).
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 -m "not serial"
+	$(BIN)/python -m pytest -q -m serial
+
+# No physics, no browser, nothing slow (marked in pyproject.toml [tool.pytest.ini_options]); pybullet's
+# import fails in this lane (tests/no_physics/sitecustomize.py), so an unmarked physics test says so.
+test-fast: $(STAMP)
+	PYTHONPATH=tests/no_physics $(BIN)/python -m pytest -q -n 2 -m "not sim and not browser and not slow and not serial"
 
 # ruff (lint, format), mypy --strict, and the import layers of pyproject.toml [tool.importlinter].
 lint: $(STAMP)
@@ -33,6 +42,17 @@ bench: $(STAMP)
 	$(BIN)/rbt bench case1 case2 --mode sim --boxes 3 4 5 --seeds 20 --jobs 2 --format json > bench/sim.json
 	$(BIN)/python -m rbt_cli.bench.overhead > bench/overhead.json
 	$(BIN)/python -m rbt_cli.sweep.throughput > bench/sweep.json
+
+# The README's other measured figures (rbt_cli/bench/figures.py): the four tasks over 20 seeds, the
+# placement error, the physics and tick rates, validating many objects, rbt report and its page in
+# Chromium. Measured at nice 10 on 2 shared cores: tasks 18 minutes, rates 4, the others 1-2 each.
+figures: $(STAMP)
+	@mkdir -p bench
+	$(BIN)/python -m rbt_cli.bench.figures tasks > bench/tasks.json
+	$(BIN)/python -m rbt_cli.bench.figures placement > bench/placement.json
+	$(BIN)/python -m rbt_cli.bench.figures rates > bench/rates.json
+	$(BIN)/python -m rbt_cli.bench.figures validate > bench/validate.json
+	$(BIN)/python -m rbt_cli.bench.figures report > bench/report.json
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

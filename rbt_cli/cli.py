@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import typer
 
 from rbt_cli import __version__
@@ -70,6 +72,8 @@ def main() -> None:
             "error: stdout is closed: the output would be lost (redirect it: > FILE or > /dev/null)\n"
         )
         raise SystemExit(1)
+    for stream in (sys.stdout, sys.stderr):
+        _escape_what_cannot_be_encoded(stream)
     if not os.environ.get("RBT_DEBUG"):  # a plugin's __del__ or thread that raises: one line, no traceback
         import threading
 
@@ -80,7 +84,117 @@ def main() -> None:
     # rich's answer to a reader that left (`rbt --help | head -1`: typer's own consoles) is
     # SystemExit(1), which says "failed"; a shell tool's is 141, as rbt's own consoles say
     rich.console.Console.on_broken_pipe = _broken_pipe  # type: ignore[method-assign]
-    app()
+    command()()
+
+
+def command() -> Any:
+    """The app as the ``rbt`` console script runs it, its ``--help`` made for a terminal of any width:
+    each paragraph of a command's text flows as one (the source's line breaks are not the terminal's),
+    and every value is shown by a name (``N``, ``PATH``, ``text|json``), not by its Python type
+    (``<list[str]>``, ``<int range>``); a flag shows none."""
+    built = typer.main.get_command(app)
+    _readable(built)
+    return built
+
+
+def _readable(cmd: Any) -> None:
+    if cmd.help:
+        cmd.help = reflow(cmd.help)
+    for param in cmd.params:
+        if param.param_type_name == "argument":  # shown by its name (TASK, PATH...): no type beside it
+            param.metavar = param.metavar or (param.name or "").upper()
+            param.display_type_rich = lambda ctx: None
+        elif param.metavar is None:
+            param.metavar = _value_name(param)
+    help_option = cmd.get_help_option
+
+    def flag_help(ctx: Any) -> Any:
+        option = help_option(ctx)
+        if option is not None:
+            option.metavar = ""  # a flag: no value to name
+        return option
+
+    cmd.get_help_option = flag_help
+    for sub in getattr(cmd, "commands", {}).values():
+        _readable(sub)
+
+
+def _value_name(param: Any) -> str:
+    """A value's name by its declared type (typer's parameter model: ``type_descriptor``)."""
+    import typing
+    from pathlib import Path
+
+    desc = param.type_descriptor
+    if getattr(param, "is_flag", False):
+        return ""
+    if desc.is_choice:
+        return "|".join(str(getattr(c, "value", c)) for c in desc.choices or ())
+    kind = desc.annotation
+    if typing.get_origin(kind) is list:
+        (kind,) = typing.get_args(kind)
+    names: dict[Any, str] = {int: "N", float: "X", Path: "PATH"}
+    return names.get(kind, "TEXT")
+
+
+def reflow(text: str) -> str:
+    """``text`` with each paragraph on one line (an indented line, such as an example command, and a
+    ``- `` item start lines of their own); click's ``\\b`` paragraphs stay as written."""
+    import inspect
+
+    out = []
+    for paragraph in inspect.cleandoc(text).split("\n\n"):
+        if paragraph.startswith("\b"):
+            out.append(paragraph)
+            continue
+        lines: list[str] = []
+        for line in paragraph.splitlines():
+            if lines and not line.startswith((" ", "- ", "* ")):
+                lines[-1] += " " + line.strip()
+            elif (
+                lines
+                and line.startswith(" ")
+                and lines[-1].startswith(" ")
+                and not line.lstrip().startswith("rbt ")
+            ):
+                lines[-1] += " " + line.strip()  # an example command continued
+            else:
+                lines.append(line.rstrip())
+        out.append("\n".join(lines))
+    return "\n\n".join(out)
+
+
+#: the error handler of an output whose encoding cannot carry every character (PYTHONIOENCODING=ascii, a
+#: C locale): rbt's own glyphs become ASCII of the same width (tables keep their columns), any other
+#: character ``\uXXXX``. JSON documents are made ASCII before (``commands._common.echo_json``).
+ESCAPE = "rbt-ascii"
+_STAND_INS = str.maketrans(
+    {"✓": "+", "✗": "x", "×": "x", "–": "-", "—": "-", "…": "~", "µ": "u", "·": ".", "→": ">", "⇉": "=",
+     "◇": "o", "◀": "<", "▶": ">", "█": "#", "░": ".", "²": "2", "⠋": "|", "⠙": "/", "⠹": "-", "⠸": "\\",
+     "⠼": "|", "⠴": "/", "⠦": "-", "⠧": "\\", "⠇": "|", "⠏": "/"}
+)  # fmt: skip
+
+
+def _stand_in(error: UnicodeError) -> tuple[str, int]:
+    if not isinstance(error, UnicodeEncodeError):
+        raise error
+    chars = error.object[error.start : error.end].translate(_STAND_INS)
+    return "".join(c if c.isascii() else f"\\u{ord(c):04x}" for c in chars), error.end
+
+
+def _escape_what_cannot_be_encoded(stream: object) -> None:
+    """Characters ``stream``'s encoding cannot carry are escaped (:data:`ESCAPE`), not an error."""
+    import codecs
+
+    encoding = getattr(stream, "encoding", None)
+    reconfigure = getattr(stream, "reconfigure", None)
+    if not encoding or reconfigure is None or codecs.lookup(encoding).name.startswith("utf-"):
+        return
+    try:
+        codecs.lookup_error(ESCAPE)
+    except LookupError:
+        codecs.register_error(ESCAPE, _stand_in)
+    if getattr(stream, "errors", "strict") == "strict":  # a user's own (PYTHONIOENCODING=ascii:replace) stays
+        reconfigure(errors=ESCAPE)
 
 
 def _broken_pipe(self: object) -> None:
@@ -88,10 +202,17 @@ def _broken_pipe(self: object) -> None:
 
 
 def _ignored(unraisable: object) -> None:
-    """Python's report of an exception it had to ignore (a ``__del__`` that raised): one line."""
-    from rbt_cli.errors import fault_text
+    """Python's report of an exception it had to ignore (a ``__del__`` that raised): one line. A
+    KeyboardInterrupt of a real stop signal (it came while Python ran a finaliser) is no one's fault:
+    the signal is raised again, so that the stop it asks for still happens."""
+    import signal
+
+    from rbt_cli.errors import fault_text, last_signal, not_a_fault
 
     e = getattr(unraisable, "exc_value", None)
+    if isinstance(e, KeyboardInterrupt) and not_a_fault(e):
+        signal.raise_signal(last_signal() or signal.SIGINT)
+        return
     what = fault_text(e) if isinstance(e, BaseException) else "an exception"
     _warn(f"warning: an exception was ignored ({what})")
 

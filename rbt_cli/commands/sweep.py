@@ -16,11 +16,11 @@ from rich.table import Table
 
 from rbt_cli.commands._common import (
     MODE_HELP,
-    PipeConsole,
     echo_json,
     err_console,
     guarded,
     json_stdout,
+    out_console,
     plain,
     refuse_overwrite,
     registry_with,
@@ -179,7 +179,8 @@ def sweep(
 
       rbt sweep scenarios/case2.json --seeds 100:200 --out case2.sqlite --resume
 
-      rbt sweep scenarios/case2.json --seeds 1000 --executor dask --scheduler tcp://head:8786
+      rbt sweep scenarios/case2.json --seeds 1000 --out case2-1000.sqlite --executor dask --scheduler
+      tcp://head:8786
 
     Exit status: 0 when every run was carried out (whatever their outcomes), 1 when one could not be
     (an invalid seed), the success rate is below --min-success or the results file cannot be used
@@ -200,7 +201,7 @@ def sweep(
     if report.errors:
         from rbt_cli.errors import ScenarioError
 
-        raise ScenarioError(report.errors)
+        raise ScenarioError(report.errors, hint=report.hint)
     if plot is not None:
         from rbt_cli.sweep.plot import check_target
 
@@ -224,7 +225,7 @@ def sweep(
     if output is SweepFormat.json:
         echo_json(json.dumps(doc, indent=2, ensure_ascii=False))
     else:
-        render(doc, PipeConsole(highlight=False, soft_wrap=True))
+        render(doc, out_console())
     if doc["interrupted"]:
         err_console.print(
             f"interrupted: {doc['runs']} of {doc['seeds']['count']} runs are in {plain(str(target))}; "

@@ -4,9 +4,9 @@ Every line is a record with a ``"record"`` field (the JSON Schema: ``rbt schema 
 ``rbt_cli/schemas/trace.schema.json``):
 
 - line 1, ``"header"``: ``format_version`` (2), ``rbt`` (its version), ``scenario`` (the path as given),
-  ``mode``, ``seed``, ``task``, ``subtasks`` (names, in scenario order) and ``tree``: the static tree
-  before any load, depth first, each node ``{"path", "name", "kind"}`` (kind: sequence, fallback,
-  parallel, decorator, condition, action);
+  ``name`` (the scenario's), ``mode``, ``seed``, ``task``, ``subtasks`` (names, in scenario order) and
+  ``tree``: the static tree before any load, depth first, each node ``{"path", "name", "kind"}``
+  (kind: sequence, fallback, parallel, decorator, condition, action);
 - one ``"tick"`` record per tick: the fields of :meth:`TickRecord.as_dict` (``statuses`` keyed by
   node paths, below), ``world`` (what was sensed at the start of the tick: ``objects`` {name:
   {position, orientation}}, ``gripper``, ``holding``, ``skill`` {verb, params, phase} or null; lengths
@@ -51,6 +51,7 @@ from typing import IO, TYPE_CHECKING, Any
 
 from rbt_cli.errors import Problem, RunError, shorten
 from rbt_cli.files import destination, is_descriptor, open_output
+from rbt_cli.ltm.jsontext import TOO_DEEP, too_deep
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord
 from rbt_cli.scenario.model import Scenario
@@ -91,15 +92,18 @@ def decode_line(raw: bytes | str) -> Any:
     except UnicodeDecodeError:
         raise ValueError("is not UTF-8 text") from None
     try:
-        return json.loads(text, parse_constant=_no_constant)
+        value = json.loads(text, parse_constant=_no_constant)
     except RecursionError:
-        raise ValueError("is nested too deeply to be a trace record") from None
+        raise ValueError(f"is {TOO_DEEP}") from None
     except json.JSONDecodeError as e:
         raise ValueError(f"is not JSON ({e.msg} at column {e.colno})") from None
     except ValueError as e:  # Python's limit on the digits of an integer read from text
         if "digits" not in str(e):
             raise
         raise ValueError("holds an integer too long to be a number a trace holds") from None
+    if (deep := too_deep(value)) is not None:
+        raise ValueError(f"is {TOO_DEEP}" + (f" (field '{deep}')" if deep else ""))
+    return value
 
 
 def _schema_file(name: str) -> dict[str, Any]:
@@ -496,6 +500,7 @@ class TraceWriter(Observer):
                 "format_version": TRACE_FORMAT_VERSION,
                 "rbt": __version__,
                 "scenario": str(scenario.path),
+                "name": scenario.name,
                 "mode": scenario.kind,
                 "seed": scenario.world.seed,
                 "task": scenario.task,

@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from rbt_cli.tabletop import reach
+from rbt_cli.tabletop import places, reach
 
 URDF = "franka_panda/panda.urdf"
 
@@ -39,7 +39,6 @@ ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 FINGER_LOWER, FINGER_UPPER = 0.0, 0.04
 FINGER_OPEN = 0.04  # metres per finger: the hand's full 8 cm opening
 FINGER_CLOSED = 0.0
-FINGER_MARGIN = 0.01  # m per finger beyond the object's side when the fingers open to an object
 FINGER_FORCE = 20.0  # N, the URDF's effort limit
 
 # The usual "ready" configuration: elbow up, hand above the table pointing down. The arm starts from
@@ -74,8 +73,9 @@ def grasp_yaw(box_yaw: float) -> float:
 
 
 def finger_opening(width: float) -> float:
-    """How far each finger opens (m from the middle) for an object ``width`` across the fingers."""
-    return min(FINGER_OPEN, width / 2 + FINGER_MARGIN)
+    """How far each finger opens (m from the middle) for an object ``width`` across the fingers
+    (:func:`rbt_cli.tabletop.places.opening`, SPEC §6)."""
+    return places.opening(width)
 
 
 def half_turn(yaw: float) -> float:
@@ -251,8 +251,8 @@ class PandaArm:
         self._command()
 
     def open_fingers(self, width: float | None = None) -> None:
-        """Open to ``width`` plus :data:`FINGER_MARGIN` on each side (capped at the hand's 8 cm), or
-        fully when no width is given."""
+        """Open to ``width`` plus the room of :func:`finger_opening` on each side, or fully when no width
+        is given."""
         self._finger_target = FINGER_OPEN if width is None else finger_opening(width)
         self._command_fingers()
 
@@ -263,6 +263,10 @@ class PandaArm:
     @property
     def fingers_closing(self) -> bool:
         return self._finger_target == FINGER_CLOSED
+
+    def fingers_opened(self, tolerance: float = 0.002) -> bool:
+        """Whether both fingers are within ``tolerance`` (m) of the opening they were last commanded to."""
+        return all(abs(q - self._finger_target) <= tolerance for q in self.finger_positions())
 
     def update(self) -> None:
         """Once per tick: advance the waypoint toward the goal, solve IK for it and command the joints."""

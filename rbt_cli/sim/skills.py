@@ -9,10 +9,12 @@ parameters are those of :data:`rbt_cli.tabletop.vocabulary.SKILLS`:
   object is grasped near its top, so the palm never touches it), close, lift; succeeds on the tick
   ``{a} picked`` holds. A held other object is dropped first.
 - ``place`` {a} (to its target), ``place_on`` {a, b} (on top of object ``b``), ``place_in`` {a, c} (a
-  free spot of container or region ``c`` within reach, chosen deterministically by
-  :func:`rbt_cli.tabletop.places.spot`; none: fails "full"): rise, move over the goal, lower until the
-  object rests on its support (the target plate, the top of ``b``, a bin's floor), release (the
-  fingers open to the object, not fully), wait for it to settle, retreat upwards. Stays RUNNING from
+  free spot of container or region ``c`` within reach and the hand's yaw there, chosen together and
+  deterministically by :func:`rbt_cli.tabletop.places.spot`; none: fails "full"): rise, move over the
+  goal (turning to that yaw), lower until the object rests on its support (the target plate, the top
+  of ``b``, a bin's floor), release (the fingers open to the object, not fully), wait for it to
+  settle, retreat upwards. No skill's rise starts while the fingers are still opening off an object
+  they let go of. Stays RUNNING from
   the release until the object has settled (so a memoryless tree keeps ticking it rather than
   restarting ``pick``); succeeds after the retreat, with the goal condition (``{a} placed``, ``{a} on
   {b}``, ``{a} in {c}``) true.
@@ -57,7 +59,7 @@ from typing import TYPE_CHECKING, ClassVar
 from rbt_cli.events import FailureReason
 from rbt_cli.sim import panda
 from rbt_cli.tabletop import geometry, places, vocabulary
-from rbt_cli.tabletop.reach import choose_yaw, reach_problem, reachable
+from rbt_cli.tabletop.reach import choose_yaw, reach_problem, reachable, wrist_yaw
 from rbt_cli.worlds.base import RUNNING, SUCCEEDED, SkillInfo, SkillState, SkillStatus, Vec3
 
 if TYPE_CHECKING:
@@ -76,8 +78,8 @@ TIMEOUTS: dict[str, float] = {
 
 TRAVEL_CLEARANCE = 0.10  # m of the grasp point (or the held object's bottom) above the tallest thing
 LIFT_HEIGHT = 0.06  # m a picked object is lifted; picked needs PICK_CLEARANCE (3 cm) of it
-GRASP_DEPTH = 0.025  # m at most between an object's top and the grasp point (the palm is 3.5 cm up)
-TIP_CLEARANCE = 0.013  # m at least between the grasp point and the support (the fingertips reach 1.1 cm)
+GRASP_DEPTH = places.GRASP_DEPTH  # m at most between an object's top and the grasp point
+TIP_CLEARANCE = places.TIP_CLEARANCE  # m at least between the grasp point and the support
 LOWER_HEIGHT = 0.03  # m above the resting height where a place slows down for the touch-down
 TOUCH_NEAR = 0.015  # m: a held object touching something this close to its rest is down
 ARRIVE_TOLERANCE = 0.005  # m: the grasp point is at the goal
@@ -93,8 +95,6 @@ FINGER_HALF = 0.015  # m: half the closed fingers' thickness along the push
 PUSH_DONE = 0.01  # m: the object's centre is this close to the goal spot
 PUSH_LEAD = 0.03  # m the hand aims ahead of where it touches the object
 PUSH_NEAR = 0.04  # m from the spot: the last stretch of a push
-PUSH_INSET = 0.02  # m inside the region's edge that counts as well inside
-PUSH_MARGIN = 0.03  # m further from the region's edges a push aims, where there is room
 BACK_OFF = 0.03  # m the hand backs away from a pushed object before rising
 REAIM_LATERAL = 0.02  # m the object may drift off the pushing line before the push re-aims
 REAIM_ANGLE = math.radians(25.0)  # the line to the goal may turn this much before the push re-aims
@@ -298,6 +298,8 @@ class _ArmSkill:
     def _rise(self, height: float | None = None) -> _Move:
         """Straight up from where the grasp point was when the phase began, to the travel height (or
         ``height``)."""
+        if self._goal is None and self._world.letting_go():
+            return _Move.MOVING  # the fingers open off what they let go of before the hand rises
         if self._goal is None:
             x, y, z = self._world.arm.waypoint
             self._goal = (x, y, max(z, self._travel_z() if height is None else height))
@@ -410,9 +412,7 @@ def _grasp_height(world: PandaWorld, name: str) -> float:
     :data:`GRASP_DEPTH` below its top, so the palm stays clear of it), never closer than
     :data:`TIP_CLEARANCE` to what it stands on."""
     s = world.state(name)
-    half = geometry.vertical_half(world.object(name), s.orientation)
-    z = s.position[2]
-    return max(z, z + half - GRASP_DEPTH, z - half + TIP_CLEARANCE)
+    return places.grasp_height(s.position[2], geometry.vertical_half(world.object(name), s.orientation))
 
 
 class PickSkill(_ArmSkill):
@@ -526,7 +526,7 @@ class _PutSkill(_ArmSkill):
         self._settled_ticks = 0
         self._done = ""
         self._floor: tuple[tuple[float, float], float] | None = None  # hand_floor at a goal, kept
-        self._yaw: float | None = None  # the hand's yaw over the goal: as held, or turned a half turn
+        self._release_yaw: float | None = None  # the hand's yaw over the goal and at the release
 
     def _choose(self) -> SkillStatus | None:
         """Decide the goal at start; a failure ends the skill before it moves."""
@@ -551,8 +551,9 @@ class _PutSkill(_ArmSkill):
             rest = self._rest()
             ox, oy, oz = world.grasp_offset() or (0.0, 0.0, 0.0)
             grasp = (rest[0] - ox, rest[1] - oy, rest[2] - oz)
-            self._yaw = choose_yaw(grasp, world.config.robot_base, [world.arm.yaw])
-            problem = self._unreachable(grasp, f"the spot for {self._obj}", self._yaw)
+            base, now = world.config.robot_base, world.arm.yaw
+            self._release_yaw = wrist_yaw(grasp, base, self._wanted_yaw(), now)
+            problem = self._unreachable(grasp, f"the spot for {self._obj}", self._release_yaw)
         if problem is not None:
             self._end(problem)
         else:
@@ -570,8 +571,18 @@ class _PutSkill(_ArmSkill):
         return (x, y, max(tz - oz, cached[1]) + height_above_rest)
 
     def _hand(self) -> places.Hand:
-        """The hand as it holds the object: its yaw, and its fingers as they open at the release."""
-        return places.Hand(self._world.arm.yaw, panda.finger_opening(self._width()))
+        """The hand as it holds the object: its yaw at the release, and its fingers as they open there."""
+        yaw = self._yaw()
+        return places.Hand(self._world.arm.yaw if yaw is None else yaw, panda.finger_opening(self._width()))
+
+    def _yaw(self) -> float | None:
+        """The hand's yaw over the goal and where it lets go, chosen at start (None: not yet)."""
+        return self._release_yaw
+
+    def _wanted_yaw(self) -> float:
+        """The hand's yaw the skill lets go at, up to a half turn (:func:`rbt_cli.tabletop.reach.wrist_yaw`
+        chooses between the two): as it holds the object."""
+        return self._world.arm.yaw
 
     def _width(self) -> float:
         """The width across the fingers: what the pick closed on, while it is held."""
@@ -592,15 +603,12 @@ class _PutSkill(_ArmSkill):
                 self._enter(_Phase.OVER)
         elif phase is _Phase.OVER:
             x, y, _ = self._grasp_goal(0.0)
-            move = self._move(
-                (x, y, max(self._travel_z(), self._grasp_goal(LOWER_HEIGHT)[2])),
-                self._yaw,
-                panda.TRAVEL_SPEED,
-            )
+            z = max(self._travel_z(), self._grasp_goal(LOWER_HEIGHT)[2])
+            move = self._move((x, y, z), self._yaw(), panda.TRAVEL_SPEED)
             if move is _Move.ARRIVED:
                 self._enter(_Phase.LOWER)
         elif phase is _Phase.LOWER:
-            move = self._move(self._grasp_goal(LOWER_HEIGHT), None, panda.TRAVEL_SPEED)
+            move = self._move(self._grasp_goal(LOWER_HEIGHT), self._yaw(), panda.TRAVEL_SPEED)
             if move is _Move.ARRIVED:
                 self._enter(_Phase.TOUCH)
         elif phase is _Phase.TOUCH:
@@ -608,7 +616,7 @@ class _PutSkill(_ArmSkill):
             # near it): it is settled on the very next tick. Where the hand must stop above walls or
             # other objects, it lets go there. After CONVERGE_S at the goal it lets go anyway.
             s = world.state(self._obj)
-            move = self._move(self._grasp_goal(0.0), None, panda.TOUCH_SPEED)
+            move = self._move(self._grasp_goal(0.0), self._yaw(), panda.TOUCH_SPEED)
             near = move is _Move.ARRIVED or (
                 world.touches_any(self._obj) and world.arm.error_to_goal() <= TOUCH_NEAR
             )
@@ -701,15 +709,17 @@ class PlaceInSkill(_PutSkill):
         super().__init__(world, obj, params)
         self._spot: Vec3 = (0.0, 0.0, 0.0)
         self._release: Vec3 = (0.0, 0.0, 0.0)  # a drop's: where the object is let go
+        self._spot_yaw = 0.0  # the hand's yaw there, chosen with the spot (up to a half turn)
 
     def _choose(self) -> SkillStatus | None:
         c = self._params["c"]
         world = self._world
         if c not in world.config.places:
             return _failed(f"{c} is neither a container nor a region", FailureReason.OTHER)
-        spot = free_spot(world, self._obj, c, self._hand())
-        if spot is None:
+        found = free_spot(world, self._obj, c, held=True, hand=self.verb != "drop")  # drop: above the rim
+        if found is None:
             return _failed(f"no free spot for {self._obj} in {c}", FailureReason.FULL)
+        spot, self._spot_yaw = found.centre, found.yaw
         # The centre rests at the spot; the surface there decides the height (the floor of a bin).
         o, s = world.object(self._obj), world.state(self._obj)
         half = geometry.vertical_half(o, s.orientation)
@@ -719,6 +729,9 @@ class PlaceInSkill(_PutSkill):
 
     def _rest(self) -> Vec3:
         return self._spot
+
+    def _wanted_yaw(self) -> float:
+        return self._spot_yaw
 
     def _missed(self, position: Vec3) -> str:
         return f"{self._obj} settled at {geometry.fmt(position)}, outside {self._params['c']}"
@@ -751,49 +764,44 @@ def free_spot(
     world: PandaWorld,
     name: str,
     place: str,
-    hand: places.Hand | None = None,
-    wall_room: float | None = None,
+    *,
+    held: bool = False,
+    hand: bool = True,
+    room: float | None = None,
     also: Callable[[tuple[float, float]], bool] | None = None,
-) -> Vec3 | None:
-    """Where ``name`` goes in container or region ``place`` now (:func:`rbt_cli.tabletop.places.spot`): clear
-    of every other object on the table that reaches into it, within reach, with room for ``hand``'s
-    fingers (and ``wall_room`` from the edges, and passing ``also``, if given); None when full."""
-    region, _, _ = places.area(world.config, place)
-    occupied = []
-    for n in world.config.names:
-        s = world.state(n)
-        if n == name or not s.present or s.held:
-            continue
-        f = geometry.footprint(world.object(n), s.position, geometry.yaw_of(s.orientation))
-        if geometry.inside(region, s.position) or places.overlaps(region, f):
-            occupied.append(f)
-    return places.spot(world.config, world.object(name), place, occupied, hand, wall_room, also)
+) -> places.Placement | None:
+    """Where ``name`` goes in container or region ``place`` now, and the hand's yaw there
+    (:func:`rbt_cli.tabletop.places.spot`): clear of every other object on the table that reaches into
+    it, within reach, with room for the hand (``hand``; ``held``: as it holds the object now, else as a
+    pick would), ``room`` from the edges and passing ``also``, if given; None when full."""
+    occupied = occupants(world, name, place)
+    o, grip, prefer = world.object(name), None, world.arm.yaw
+    if held and world.holding == name and world.grasp_width is not None:
+        grip = places.Grip(world.grasp_width, geometry.yaw_of(world.state(name).orientation) - prefer)
+    return places.spot(world.config, o, place, occupied, grip, prefer=prefer, room=room, hand=hand, also=also)
+
+
+def occupants(world: PandaWorld, name: str, place: str) -> list[places.Obstacle]:
+    """Every object on the table but ``name`` that reaches into container or region ``place``."""
+    states = world.states()
+    bodies = [
+        (world.object(n), s.position, s.orientation)
+        for n, s in states.items()
+        if n != name and s.present and not s.held
+    ]
+    return places.occupants(world.config, place, bodies)
 
 
 def hand_floor(world: PandaWorld, xy: tuple[float, float], hand: places.Hand, held: str) -> float:
-    """The lowest the grasp point may go at ``xy``: the palm stays above the container walls and objects
-    under it, the fingertips above those under the fingers (-inf when nothing is under the hand)."""
-    z = -math.inf
-    palm, fingers = hand.palm(xy), hand.fingers(xy)
-    top = world.config.table_height
-    obstacles = [(w, top + c.size[2]) for c in world.config.containers for w in places.walls(c)]
+    """The lowest the grasp point may go at ``xy`` (:func:`rbt_cli.tabletop.places.hand_floor`): the palm
+    above the container walls and objects under it, the fingertips above those under the fingers."""
+    obstacles = places.wall_obstacles(world.config)
     for n in world.config.names:
         s = world.state(n)
         if n != held and s.present and not s.held:
             f = geometry.footprint(world.object(n), s.position, geometry.yaw_of(s.orientation))
-            obstacles.append((f, world.top(n)))
-    gap = places.HAND_GAP
-    reach = (
-        math.hypot(*places.PALM_HALF) + gap
-    )  # nothing farther than this from the grasp point is under the hand
-    for f, height in obstacles:
-        if math.dist(f.centre, xy) > reach + (f.radius or math.hypot(*f.half)):
-            continue
-        if geometry.gap(palm, f) < gap:
-            z = max(z, height - places.PALM_LOW + gap)
-        if any(geometry.gap(finger, f) < gap for finger in fingers):
-            z = max(z, height + places.FINGER_BELOW + gap)
-    return z
+            obstacles.append(places.Obstacle(f, world.top(n)))
+    return places.hand_floor(xy, hand, obstacles)
 
 
 def _support(o_dims: Vec3, shape: str, yaw: float, direction: tuple[float, float]) -> float:
@@ -857,9 +865,12 @@ class PushSkill(_ArmSkill):
         def behind(q: tuple[float, float]) -> bool:
             return reachable(self._start_point(self._toward(q)), world.config.robot_base)
 
-        spot = free_spot(world, self._obj, r, wall_room=geometry.REGION_ROOM + PUSH_MARGIN, also=behind)
-        spot = spot or free_spot(world, self._obj, r, also=behind) or free_spot(world, self._obj, r)
-        return None if spot is None else (spot[0], spot[1])
+        # the closed fingers push from behind: no pads open around the object where it stops
+        occupied = occupants(world, self._obj, r)
+        s = world.state(self._obj)
+        yaw = geometry.yaw_of(s.orientation)
+        found = places.push_spot(world.config, world.object(self._obj), r, occupied, s.position, yaw, behind)
+        return None if found is None else (found.centre[0], found.centre[1])
 
     def _aim(self) -> SkillStatus | None:
         """Set the stroke's direction, from the object to the goal; a failure when the hand could not
@@ -935,7 +946,12 @@ class PushSkill(_ArmSkill):
             if world.conditions()[vocabulary.in_(self._obj, self._region)]:
                 return self._succeed()
             s = world.state(self._obj)
-            if s.at_rest and not s.touches_robot:
+            if s.at_rest and not s.touches_robot and self._reaims < MAX_REAIMS:
+                # it slid or turned on past the edge once the hand let go: push it in again
+                self._reaims += 1
+                self._spot = self._choose_spot() or self._spot
+                self._enter(_Phase.RISE)
+            elif s.at_rest and not s.touches_robot:
                 x, y, _ = s.position
                 d = math.dist((x, y), self._spot)
                 return self._fail(
@@ -958,9 +974,10 @@ class PushSkill(_ArmSkill):
         x, y, _ = world.state(self._obj).position
         dx, dy = self._spot[0] - x, self._spot[1] - y
         remaining = math.hypot(dx, dy)
-        # Well inside the region is as good as on the spot once the push would have to start over, or
-        # in its last centimetres.
-        inside = geometry.inside(world.config.regions[self._region], (x, y), PUSH_INSET)
+        # Its whole footprint inside the region is as good as on the spot once the push would have to
+        # start over, or in its last centimetres.
+        o, yaw = world.object(self._obj), geometry.yaw_of(world.state(self._obj).orientation)
+        inside = geometry.within(geometry.footprint(o, (x, y), yaw), world.config.regions[self._region])
         if remaining <= PUSH_DONE or (inside and remaining <= PUSH_NEAR):
             return self._pushed()
         ux, uy = self._dir

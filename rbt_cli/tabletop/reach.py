@@ -145,6 +145,14 @@ def choose_yaw(point: Sequence[float], base: Sequence[float], yaws: Iterable[flo
     return candidates[0]
 
 
+def wrist_yaw(point: Sequence[float], base: Sequence[float], yaw: float, now: float) -> float:
+    """The hand yaw for a top-down grasp at ``point`` equivalent to ``yaw`` under a half turn: the one
+    nearer the hand's yaw ``now``, unless the other keeps joint 7 clear of its limits there
+    (:func:`choose_yaw`). The one choice among equivalent yaws for a pick's, a place's and a push's."""
+    near = now + (yaw - now + math.pi / 2) % math.pi - math.pi / 2
+    return choose_yaw(point, base, [near])
+
+
 def _flange_margin(point: Sequence[float], base: Sequence[float], yaw: float) -> float:
     """How far (rad) joint 7 stays from its nearer limit for a grasp at ``point`` and ``yaw``."""
     where = _Where(point, base)

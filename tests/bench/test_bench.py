@@ -129,9 +129,10 @@ def test_usage_errors_exit_2(args: list[str], message: str) -> None:
 # -- the JSON document -------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_tiny_bench_json_shape() -> None:
     doc = bench_json("case1", "case2", "--repeat", "3")
-    assert set(doc) == {"format_version", "machine", "results"}
+    assert set(doc) == {"format_version", "date", "commit", "dirty", "machine", "load_average", "results"}
     assert doc["format_version"] == 1
     assert {"cpu", "python", "py_trees", "platform"} <= set(doc["machine"])
     rows = by_key(doc)
@@ -159,6 +160,7 @@ def test_tiny_bench_json_shape() -> None:
     assert "vs_bt" not in rows[("BT", 2, 3)]
 
 
+@pytest.mark.slow
 def test_sweep_reports_where_the_bt_stops() -> None:
     doc = bench_json("case2", "--boxes", "4", "8", "--repeat", "1")
     rows = by_key(doc)
@@ -177,6 +179,7 @@ def test_case1_is_swept_up_to_its_limit() -> None:
     assert all("case 1 is swept up to" in r["skipped"] for r in doc["results"])
 
 
+@pytest.mark.slow
 def test_seeds_run_in_worker_processes_and_come_back_as_data() -> None:
     doc = bench_json("case2", "--repeat", "1", "--seeds", "2", "--jobs", "2")
     for r in doc["results"]:
@@ -187,6 +190,7 @@ def test_seeds_run_in_worker_processes_and_come_back_as_data() -> None:
 # -- the table and the plot --------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_table_shows_ours_beside_the_papers() -> None:
     result = invoke("case2", "--repeat", "3")
     assert result.exit_code == 0, result.output
@@ -195,6 +199,7 @@ def test_table_shows_ours_beside_the_papers() -> None:
     assert "RBT/BT case 2, 3 boxes: execution time" in out and "(paper 0.62)" in out
 
 
+@pytest.mark.slow
 def test_plot_writes_a_png(tmp_path: Path) -> None:
     pytest.importorskip("matplotlib")
     target = tmp_path / "scaling.png"
@@ -223,9 +228,43 @@ def test_sim_mode_reports_success_and_sim_time() -> None:
         assert r["ticks"] > 100  # the arm takes many ticks; only their compute time is summed
 
 
+@pytest.mark.slow
 def test_the_overhead_benchmark_measures_the_shipped_rbt() -> None:
     from rbt_cli.bench.overhead import measure
 
     figures = measure(50)
     assert figures["rbt_nodes"] == figures["static_nodes"] == 19  # the same shape, ticked both ways
     assert all(figures[k] > 0 for k in ("rbt_tick_ns", "plain_py_trees_tick_ns", "reconfiguration_ns"))
+
+
+def test_the_readmes_bench_table_is_what_rbt_bench_prints() -> None:
+    """The README's `$ rbt bench case1 case2` block, re-rendered from its own numbers by the command's
+    renderer (piped: 140 columns), is the block itself: the README shows the table rbt prints."""
+    import io
+    import re
+    from pathlib import Path
+
+    from rich.console import Console
+
+    from rbt_cli.bench.results import BenchReport, Row, Stats
+    from rbt_cli.commands.bench import render
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    block = readme.split("$ rbt bench case1 case2\n", 1)[1].split("```", 1)[0].rstrip("\n")
+    rows = []
+    lines = block.splitlines()
+    for i, line in enumerate(lines):
+        m = re.match(r" (RBT|BT) +(\d) +(\d) +(\d+)(?:–(\d+))? +(\d+) +([\d.]+) +([\d.]+) ", line)
+        if m is None:
+            continue
+        p25, p75 = lines[i + 1].split()[0].split("–")
+        lo = int(m[4])
+        row = Row(
+            m[1], int(m[2]), int(m[3]), "instant", nodes_min=lo, nodes_max=int(m[5] or lo), ticks=int(m[6])
+        )  # type: ignore[arg-type]
+        row.time_ms, row.tick_us = Stats(float(m[7]), float(p25), float(p75)), Stats(float(m[8]), 0.0, 0.0)
+        rows.append(row)
+    assert len(rows) == 4
+    out = io.StringIO()
+    render(BenchReport(machine={}, rows=rows), Console(file=out, width=140, highlight=False))
+    assert "\n".join(line.rstrip() for line in out.getvalue().rstrip("\n").splitlines()) == block

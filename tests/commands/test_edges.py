@@ -3,9 +3,11 @@ closed stdout, a FIFO where a folder should be; and a bench that measures nothin
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +23,7 @@ def _rbt(*args: str, **kw: object) -> subprocess.CompletedProcess[str]:
     )  # type: ignore[call-overload, no-any-return]
 
 
+@pytest.mark.slow
 def test_a_name_too_long_for_the_system_is_an_error_not_a_bug() -> None:
     name = "a" * 300
     r = _rbt("validate", name)
@@ -29,6 +32,7 @@ def test_a_name_too_long_for_the_system_is_an_error_not_a_bug() -> None:
     assert len(r.stderr.strip()) < 300
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
 def test_a_full_disk_on_stdout_is_said() -> None:
     with open("/dev/full", "w") as full:
@@ -40,6 +44,7 @@ def test_a_full_disk_on_stdout_is_said() -> None:
     assert r.stderr.strip() == "error: cannot write the output: No space left on device"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args", ["run {case1} -m instant", "--version", "scenarios"])
 def test_a_closed_stdout_is_an_error_not_a_silent_success(args: str) -> None:
     r = subprocess.run(
@@ -52,6 +57,7 @@ def test_a_closed_stdout_is_an_error_not_a_silent_success(args: str) -> None:
     )
 
 
+@pytest.mark.slow
 def test_a_fifo_is_named_for_what_it_is(tmp_path: Path) -> None:
     fifo = tmp_path / "ff"
     os.mkfifo(fifo)
@@ -62,12 +68,14 @@ def test_a_fifo_is_named_for_what_it_is(tmp_path: Path) -> None:
     )
 
 
+@pytest.mark.slow
 def test_a_bench_that_measures_nothing_fails() -> None:
     r = _rbt("bench", "case1", "--boxes", "100000")
     assert r.returncode == 1
     assert "Not run:" in r.stdout and "RBT case 1, 100000 boxes" in r.stdout
 
 
+@pytest.mark.slow
 def test_no_output_option_writes_over_an_input(tmp_path: Path) -> None:
     import shutil
 
@@ -92,6 +100,7 @@ def test_no_output_option_writes_over_an_input(tmp_path: Path) -> None:
     assert trace.read_text().startswith('{"record":"header"')
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
 @pytest.mark.parametrize("args", [["--version"], ["--help"], ["run", "--help"]])
 def test_typer_s_own_output_on_a_full_disk_is_said_not_a_traceback(args: list[str]) -> None:
@@ -115,6 +124,7 @@ def test_help_into_a_pipe_that_closes_is_141_quietly() -> None:
     assert r.returncode == 141 and r.stderr == ""
 
 
+@pytest.mark.serial
 def test_ctrl_c_while_the_cli_is_still_starting_is_130_without_a_traceback(default_signals: Any) -> None:
     import signal
     import time
@@ -123,9 +133,7 @@ def test_ctrl_c_while_the_cli_is_still_starting_is_130_without_a_traceback(defau
         [sys.executable, "-m", "rbt_cli", "run", CASE1],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_signals,
     )  # fmt: skip
-    # while the CLI imports (about 0.3 s): measured 130 for every delay from 0.045 to 0.225 s. Later, in
-    # the run, a Ctrl-C ends -2 for about 1 delay in 12 (a known open bug, see the stop note of 2026-12-21)
-    time.sleep(0.15)
+    time.sleep(0.15)  # while the CLI imports (about 0.3 s); later moments: test_terminal.py
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130 and "Traceback" not in err
@@ -145,11 +153,54 @@ def test_ctrl_c_while_importing_the_cli_is_said_and_130(
 
     slow.main = interrupted  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "rbt_cli.cli", slow)
-    with pytest.raises(SystemExit) as e:
+    with _signals_kept(), pytest.raises(SystemExit) as e:
         entry.main()
     assert e.value.code == 130 and capsys.readouterr().err == "interrupted\n"
 
 
+@contextlib.contextmanager
+def _signals_kept() -> Iterator[None]:
+    """entry.main takes the stop signals for the process's life: the test process gets its own back."""
+    import signal
+
+    kept = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for sig, handler in kept.items():
+            signal.signal(sig, handler)
+
+
+#: a CLI whose command is interrupted where CPython 3.11 notes it for the exit (code run by ``exec`` of
+#: a string: dataclasses and namedtuples are made so), then ends as rbt does, with 130
+_NOTED_INTERRUPT = """
+import sys, types
+from rbt_cli import entry
+
+def main():
+    try:
+        exec("raise KeyboardInterrupt")
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        raise SystemExit(130) from None
+
+cli = types.ModuleType("rbt_cli.cli")
+cli.main = main
+sys.modules["rbt_cli.cli"] = cli
+entry.main()
+"""
+
+
+def test_an_interrupt_handled_inside_exec_made_code_still_exits_130_not_by_sigint(tmp_path: Path) -> None:
+    (tmp_path / "noted.py").write_text(_NOTED_INTERRUPT, encoding="utf-8")
+    # run as python -m rbt_cli is: a module (CPython checks its note when a module run so ends)
+    r = subprocess.run(
+        [sys.executable, "-m", "noted"], capture_output=True, text=True, timeout=60, cwd=tmp_path
+    )
+    assert (r.returncode, r.stderr) == (130, "interrupted\n")  # not -2: killed by SIGINT at exit
+
+
+@pytest.mark.slow
 def test_outputs_that_cannot_be_written_are_refused_before_the_run_and_leave_nothing(tmp_path: Path) -> None:
     cases = {
         ("--snapshots", "snaps/deep"): (
@@ -173,6 +224,7 @@ def test_outputs_that_cannot_be_written_are_refused_before_the_run_and_leave_not
         assert os.listdir(tmp_path) == []  # no folder made for a refused run, no trace begun
 
 
+@pytest.mark.slow
 def test_a_snapshots_folder_that_is_a_file_is_said_so(tmp_path: Path) -> None:
     (tmp_path / "taken").write_text("mine")
     r = _rbt("run", CASE1, "--snapshots", str(tmp_path / "taken"))
@@ -183,6 +235,8 @@ def test_a_snapshots_folder_that_is_a_file_is_said_so(tmp_path: Path) -> None:
     assert (tmp_path / "taken").read_text() == "mine"
 
 
+@pytest.mark.serial
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("sig", "code", "said"), [("SIGTERM", 143, "by SIGTERM"), ("SIGHUP", 129, "by SIGHUP")]
 )
@@ -207,6 +261,7 @@ def test_sigterm_outside_a_run_s_ticks_ends_the_command_as_ctrl_c_does(
     )
 
 
+@pytest.mark.slow
 def test_inputs_that_are_fifos_and_outputs_that_are_folders_are_refused_at_once(tmp_path: Path) -> None:
     fifo = tmp_path / "ff"
     os.mkfifo(fifo)
@@ -247,6 +302,7 @@ def test_inputs_that_are_fifos_and_outputs_that_are_folders_are_refused_at_once(
     assert sorted(os.listdir(tmp_path)) == ["d.gif", "ff", "p.png"]  # no results file begun
 
 
+@pytest.mark.slow
 def test_a_report_is_never_written_over_the_run_s_scenario_or_ltm(tmp_path: Path) -> None:
     import shutil
 

@@ -6,6 +6,7 @@ import io
 import time
 from pathlib import Path
 
+import pytest
 from rich.console import Console
 
 from rbt_cli.builtin import builtin_registry
@@ -36,10 +37,14 @@ def test_live_view_draws_the_tree_priorities_and_events(load_shipped) -> None:  
     assert "\x1b[" in out.getvalue()  # drawn live, in colour
 
 
-def test_refresh_is_capped_at_10_hz(load_shipped) -> None:  # type: ignore[no-untyped-def]
-    view, _ = _run(load_shipped, Console(file=io.StringIO(), force_terminal=True, width=100))
-    assert view.period >= 0.1
-    assert view.frames <= 2  # 7 instant ticks in far less than 0.1 s: the first and the last
+def test_refresh_is_capped_at_10_hz(load_shipped, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]
+    import types
+
+    clock = iter(0.03 * n for n in range(10_000))  # the view sees each tick 30 ms after the one before
+    monkeypatch.setattr("rbt_cli.live.time", types.SimpleNamespace(perf_counter=lambda: next(clock)))
+    view, result = _run(load_shipped, Console(file=io.StringIO(), force_terminal=True, width=100))
+    assert view.period == 0.1 and len(result.records) == 7
+    assert view.frames == 3  # ticks 1 (0 s) and 5 (0.12 s) of 7 (0.18 s), and the last at the end
 
 
 def test_plain_lines_when_not_a_terminal(load_shipped) -> None:  # type: ignore[no-untyped-def]
@@ -77,3 +82,23 @@ def test_run_live_through_the_cli_prints_plain_lines_when_not_a_terminal() -> No
     assert live.exit_code == plain.exit_code == 0, live.output
     ticks = [ln for ln in live.stdout.splitlines() if ln.startswith("tick ")]
     assert ticks == [ln for ln in plain.stdout.splitlines() if ln.startswith("tick ")] and len(ticks) == 4
+
+
+def test_the_view_fits_an_80_by_30_terminal_with_its_events_and_the_slot_label(load_shipped) -> None:  # type: ignore[no-untyped-def]
+    """bins' tree, seven priority bars and the events are taller than 30 lines: the tree gives way
+    (its root and its last lines, where the loaded branch is, stay), the last events stay, and no
+    line is cut at the edge (rich's Live crops what does not fit)."""
+    registry = builtin_registry()
+    sc, index = load_shipped("bins", kind="instant")
+    console = Console(file=io.StringIO(), force_terminal=True, width=80, height=30)
+    view = LiveView(console, index, registry, refresh_hz=1000)
+    result = run_scenario(sc, index, registry, RunOptions(trace_statuses=True), observers=[view])
+    record = next(r for r in result.records if r.loaded and r.tick > 5)
+    shown = io.StringIO()
+    Console(file=shown, width=80, height=30).print(view.render(record))
+    lines = shown.getvalue().splitlines()
+    assert len(lines) <= 29, "\n".join(lines)  # Live keeps a line for the cursor
+    text = " ".join(line.strip() for line in lines)
+    assert "last events" in text and "goal reached" in text
+    assert f"dynamically allocated: {record.loaded}" in text  # whole, wrapped if need be
+    assert "more lines of the tree above" in text and lines[1].startswith("? rbt_root")

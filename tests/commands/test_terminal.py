@@ -9,11 +9,17 @@ lines must be exactly those of the same run piped (no TTY).
 
 from __future__ import annotations
 
+import contextlib
+import itertools
 import os
 import re
+import signal
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -27,8 +33,9 @@ EVENT = re.compile(r"^tick +\d+  t= *\d+\.\d\ds  (RUNNING|SUCCESS|FAILURE|INVALI
 CSI = re.compile(r"\x1b\[([0-9;?]*)([A-Za-z])")
 
 
-def run_in_pty(args: list[str], env: dict[str, str], timeout: float = 120.0) -> bytes:
-    """The raw bytes a terminal receives from ``rbt ARGS`` (stdout and stderr on one pty)."""
+def run_in_pty(args: list[str], env: dict[str, str], timeout: float = 120.0, cwd: Path = ROOT) -> bytes:
+    """The raw bytes a terminal receives from ``rbt ARGS`` run in ``cwd`` (stdout and stderr on one
+    pty)."""
     import pty
     import select
     import time
@@ -36,7 +43,7 @@ def run_in_pty(args: list[str], env: dict[str, str], timeout: float = 120.0) -> 
     pid, fd = pty.fork()
     if pid == 0:  # the child: the command, on the pty
         try:
-            os.chdir(ROOT)
+            os.chdir(cwd)
             os.execve(str(RBT), [str(RBT), *args], env)
         finally:
             os._exit(127)
@@ -59,6 +66,70 @@ def run_in_pty(args: list[str], env: dict[str, str], timeout: float = 120.0) -> 
         _, status = os.waitpid(pid, 0)
     assert os.WIFEXITED(status), f"rbt did not exit: {status}"
     return bytes(out)
+
+
+def ctrl_c_in_pty(
+    args: list[str], env: dict[str, str], cwd: Path, ready: Callable[[], bool], *, again_s: float = 0.0
+) -> tuple[int, str, set[int]]:
+    """Type Ctrl-C on the terminal of ``rbt ARGS`` once ``ready()`` holds (the terminal sends SIGINT to
+    its whole foreground process group: rbt and its workers); with ``again_s``, again every
+    ``again_s`` seconds while it runs, as an impatient user does (at most 3 more). Returns the exit
+    status (-N: killed by signal N), the screen's text and every child process seen."""
+    import pty
+    import select
+    import time
+
+    psutil = pytest.importorskip("psutil")
+    pid, fd = pty.fork()
+    if pid == 0:
+        try:
+            os.chdir(cwd)
+            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+                signal.signal(sig, signal.SIG_DFL)
+            os.execve(str(RBT), [str(RBT), *args], env)
+        finally:
+            os._exit(127)
+    out, seen, presses, last = bytearray(), set(), 0, 0.0
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline:
+            with contextlib.suppress(psutil.Error):
+                seen.update(c.pid for c in psutil.Process(pid).children(recursive=True))
+            now = time.monotonic()
+            if (presses == 0 and ready()) or (presses and again_s and presses < 4 and now - last >= again_s):
+                os.write(fd, b"\x03")
+                presses, last = presses + 1, now
+            if select.select([fd], [], [], 0.05)[0]:
+                try:
+                    chunk = os.read(fd, 65536)
+                except OSError:  # EIO: the child closed the pty
+                    break
+                if not chunk:
+                    break
+                out += chunk
+    finally:
+        os.close(fd)
+        _, status = os.waitpid(pid, 0)
+    code = os.WEXITSTATUS(status) if os.WIFEXITED(status) else -os.WTERMSIG(status)
+    return code, "\n".join(screen(bytes(out))), seen
+
+
+def gone(pids: set[int], within_s: float = 5.0) -> set[int]:
+    """The processes of ``pids`` still alive after ``within_s`` seconds (killed ones may take a moment)."""
+    import time
+
+    psutil = pytest.importorskip("psutil")
+    end = time.monotonic() + within_s
+    while time.monotonic() < end and any(_alive(psutil, p) for p in pids):
+        time.sleep(0.05)
+    return {p for p in pids if _alive(psutil, p)}
+
+
+def _alive(psutil: Any, pid: int) -> bool:
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.Error:
+        return False
 
 
 def screen(raw: bytes) -> list[str]:
@@ -145,6 +216,7 @@ VARIANTS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_instant_run_is_clean_in_a_pty(variant: str) -> None:
     events = check_clean(["run", "scenarios/case1.json", "-m", "instant"], base_env(**VARIANTS[variant]))
@@ -207,3 +279,138 @@ def test_bench_table_fits_80_columns_with_a_legend(mode: str) -> None:
     assert "µs/tick: median cost of one tick" in " ".join(text.split())
     if mode == "sim":
         assert "95%/20" in text and "Goal: share of repeats reaching the goal" in " ".join(text.split())
+
+
+# -- Ctrl-C in a terminal ------------------------------------------------------------------------------------
+
+
+@pytest.mark.serial
+@pytest.mark.sim
+@pytest.mark.parametrize("delay", [0.2, 0.4, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2])
+def test_ctrl_c_at_any_moment_of_a_run_in_a_terminal_is_130_without_a_traceback(delay: float) -> None:
+    """Whenever the key comes (the CLI importing, the world opening, the run): 130, "interrupted", never
+    a traceback nor a process killed by SIGINT (CPython ends so after a KeyboardInterrupt passed
+    through code made by exec, as dataclasses are, even once handled)."""
+    start = time.monotonic()
+    code, shown, _ = ctrl_c_in_pty(
+        # paced to real time (12 s of sim time): every delay lands before the run's own end
+        ["run", "scenarios/case1.json", "--speed", "1"], base_env(), ROOT,
+        lambda: time.monotonic() - start >= delay,
+    )  # fmt: skip
+    assert code == 130, shown
+    assert "interrupted" in shown and "Traceback" not in shown and "warning" not in shown, shown
+
+
+def test_ctrl_c_in_a_terminal_ends_a_parallel_sweep_and_all_its_workers_at_once(tmp_path: Path) -> None:
+    """The terminal's Ctrl-C reaches the workers too; pressed again and again while rbt ends, it never
+    leaves a worker running (holding the results file's lock), nor says a warning or a traceback."""
+    import fcntl
+    import sqlite3
+
+    out = tmp_path / "s.sqlite"
+    slow = str(ROOT / "tests" / "plugins" / "slow_plugin.py")
+    case2 = str(ROOT / "scenarios" / "case2.json")
+    # the results file by a relative name (the pty runs in tmp_path): no word longer than the screen
+    args = [case2, "-m", "instant", "--plugin", slow, "--max-ticks", "100", "--out", out.name]
+
+    def two_rows() -> bool:
+        if not (out.exists() and out.stat().st_size):  # connecting would make it
+            return False
+        try:
+            with contextlib.closing(sqlite3.connect(f"{out.as_uri()}?mode=ro", uri=True)) as db:
+                return bool(db.execute("SELECT COUNT(*) FROM runs").fetchone()[0] >= 2)
+        except sqlite3.Error:
+            return False
+
+    code, shown, children = ctrl_c_in_pty(
+        ["sweep", *args, "--seeds", "40", "--jobs", "2"], base_env(), tmp_path, two_rows, again_s=0.5
+    )
+    assert code == 130, shown
+    assert "Traceback" not in shown and "warning" not in shown, shown
+    said = rf"interrupted: \d+ of 40 runs are in {re.escape(out.name)}; --resume finishes it"
+    assert re.search(said, " ".join(shown.split())), shown  # wrapped between words at 80 columns
+    assert children and gone(children) == set()  # the workers ended with the sweep
+    with open(out, "ab") as f:  # nothing holds the results file's lock: --resume may take it
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    done = subprocess.run(
+        [str(RBT), "sweep", *args, "--seeds", "0:2", "--resume"], cwd=tmp_path, env=base_env(),
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+
+
+# -- --help at 80 columns ------------------------------------------------------------------------------------
+
+COMMANDS = ["", "init", "validate", "schema", "show", "scenarios", "run", "report", "sweep", "bench",
+            "plugins", "ltm", "ltm import", "ltm export", "ltm import-btcpp"]  # fmt: skip
+
+
+def test_help_at_80_columns_names_values_and_flows_its_paragraphs() -> None:
+    """Every command's --help in an 80-column terminal: values named (N, PATH, text|json), never a
+    Python type (<list[str]>, <int range>, <bool>); each paragraph flows as one, not broken where the
+    source's lines were (a line ends short only where its paragraph does); no line wider than 80."""
+    env = {**base_env(), "COLUMNS": "80", "TERM": "dumb"}
+    for command in COMMANDS:
+        done = subprocess.run(
+            [str(RBT), *command.split(), "--help"], capture_output=True, text=True, env=env, timeout=60
+        )
+        assert done.returncode == 0, done.stderr
+        lines = done.stdout.splitlines()
+        assert not re.findall(r"<[a-z][^>]*>", done.stdout.replace("<BehaviorTree>", "")), (
+            command,
+            done.stdout,
+        )
+        assert max(len(line) for line in lines) <= 80, command
+        prose = [line.strip() if re.match(r" \S", line) else "" for line in lines]  # outside the panels
+        for line, after in itertools.pairwise(prose):
+            if line and after and not line.startswith("Usage:") and not after.startswith(("rbt ", "-")):
+                assert len(line) > 50, f"rbt {command} --help breaks a paragraph: {line!r} / {after!r}"
+
+
+def test_trace_lines_wrap_between_words_under_their_events_at_80_columns() -> None:
+    """At 80 columns (the pty's default width) a long event line goes on under its events, broken
+    between words; piped, it stays one line. Rejoined, the screen says what the pipe says."""
+    args = ["run", "bins", "-m", "instant"]
+    env = base_env()
+    shown = screen(run_in_pty(args, env))
+    piped = piped_events(args, env)
+    assert any(len(line) > 80 for line in piped)  # the case: lines wider than the terminal
+    rejoined: list[str] = []
+    for line in shown:
+        assert len(line) <= 80, line
+        if rejoined and line.startswith(" " * 32) and line.strip():  # a continuation, under the events
+            rejoined[-1] += " " + line.strip()
+        elif EVENT.match(line):
+            rejoined.append(line)
+    assert rejoined == piped
+
+
+def test_a_sweeps_summary_wraps_between_words_on_a_terminal(tmp_path: Path) -> None:
+    """Its first line names the scenario's whole path: on an 80-column terminal it goes on, broken
+    between words; piped, it is one line. Both say the same words."""
+    args = ["sweep", "case1", "-m", "instant", "--seeds", "2"]
+    shown = [
+        line for line in screen(run_in_pty([*args, "--out", str(tmp_path / "t.sqlite")], base_env())) if line
+    ]
+    assert all(len(line) <= 80 for line in shown), shown
+    piped = subprocess.run(
+        [str(RBT), *args, "--out", str(tmp_path / "p.sqlite")],
+        capture_output=True, text=True, env=base_env(), timeout=120, check=True,
+    ).stdout  # fmt: skip
+    assert any(len(line) > 80 for line in piped.splitlines())  # the case
+    head = " ".join(shown).split("Per run:")[0].split()  # the measures below are timings: they differ
+    assert head == piped.split("Per run:")[0].split()
+
+
+def test_errors_on_a_terminal_wrap_between_words(tmp_path: Path) -> None:
+    """rbt init's scenario run without its plugin: long located errors and the hint, broken between
+    words at 80 columns; the same words as piped."""
+    subprocess.run([str(RBT), "init", "t"], capture_output=True, check=True, timeout=60, cwd=tmp_path)
+    args = ["run", "t/scenario.json", "-m", "instant"]  # relative: no word longer than the screen
+    shown = [line for line in screen(run_in_pty(args, base_env(), cwd=tmp_path)) if line]
+    assert shown[0].startswith("error:") and all(len(line) <= 80 for line in shown), shown
+    piped = subprocess.run(
+        [str(RBT), *args], capture_output=True, text=True, env=base_env(), timeout=60, cwd=tmp_path
+    )
+    assert any(len(line) > 80 for line in piped.stderr.splitlines())
+    assert " ".join(shown).split() == piped.stderr.split()

@@ -11,6 +11,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import pytest
+
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.scenario import ScenarioReport, check_scenario
 from rbt_cli.tabletop.reach import reach_problem, reachable
@@ -335,8 +337,9 @@ def test_room_messages_are_true_and_a_goal_that_holds_at_start_is_not_refused(tm
     room = [e for e in errors(check(path)) if e[2] == "world.containers[0]"]
     assert room == [
         (str(path), "bin", "world.containers[0]",
-         "3 objects are bound for it (slab, cube_a, cube_b), but only 2 fit within the robot's reach: no "
-         "room left for slab"),
+         "3 objects are bound for it (slab, cube_a, cube_b), but only 1 fits: no room left for cube_a, "
+         "cube_b (its inner floor is 0.180 x 0.180 m and would have to be at least 0.200 x 0.200 m, a "
+         "container of size [0.220, 0.220, 0.080], with room for the fingers and the palm)"),
     ]  # fmt: skip
 
 
@@ -367,6 +370,7 @@ def test_a_task_that_is_no_scenario_task_says_what_a_task_must_be(tmp_path: Path
 # -- 15: many objects --------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_many_overlapping_objects_give_one_line_each_quickly(tmp_path: Path) -> None:
     objects = [{"name": f"o{i}", "position": [0.4 + 0.0001 * i, 0.1]} for i in range(5000)]
     path = write(tmp_path, objects, [sort("sort o0", "o0")], world={})

@@ -164,15 +164,11 @@ def test_more_objects_bound_for_a_container_or_region_than_fit(tmp_path: Path) -
             s,
             "bin",
             "world.containers[0]",
-            "4 objects are bound for it (c0, c1, c2, c3), but only 2 fit: no room left for c2, c3",
+            "4 objects are bound for it (c0, c1, c2, c3), but only 3 fit: no room left for c3 (its inner "
+            "floor is 0.180 x 0.180 m and would have to be at least 0.200 x 0.200 m, a container of size "
+            "[0.220, 0.220, 0.080], with room for the fingers and the palm)",
         ),
-        (
-            s,
-            "zone",
-            "world.regions.zone",
-            "3 objects are bound for it (c4, c5, c6), but only 2 fit: no room left for c6",
-        ),
-    ]
+    ]  # the 0.20 x 0.15 m zone takes its three: nothing is lowered between walls there
     # two fit the bin, two the zone
     path = write(tmp_path, objects, subtasks[:2] + subtasks[4:6])
     assert parsed(path)[1] == []
@@ -290,7 +286,7 @@ def test_goal_distance_without_a_goal_about_its_object_is_an_error(tmp_path: Pat
 
 
 def test_an_object_a_subtask_takes_out_frees_its_room_and_one_that_stays_is_named(tmp_path: Path) -> None:
-    small = {"name": "small", "position": [0.4, -0.36], "size": [0.14, 0.14, 0.06]}  # one cube's room
+    small = {"name": "small", "position": [0.4, -0.36], "size": [0.16, 0.16, 0.06]}  # one cube's room
     other = {"name": "other", "position": [0.4, 0.36], "size": [0.28, 0.28, 0.06]}
     x = {"name": "x", "position": [0.4, -0.36]}
     p = {"name": "p", "position": [0.5, 0.1]}
@@ -305,5 +301,35 @@ def test_an_object_a_subtask_takes_out_frees_its_room_and_one_that_stays_is_name
     assert lines(check(path)) == [
         (str(path), "small", "world.containers[0]",
          "1 object is bound for it (p), but only 0 fit beside x, which starts there and no subtask takes "
-         "out: no room left for p"),
+         "out: no room left for p (its inner floor is 0.140 x 0.140 m and would have to be at least 0.160 x "
+         "0.160 m, a container of size [0.180, 0.180, 0.060], with room for the fingers and the palm)"),
+    ]  # fmt: skip
+
+
+def test_a_bin_partly_beyond_reach_names_the_limit_not_its_size(tmp_path: Path) -> None:
+    cubes = [{"name": f"c{i}", "position": [0.35 + 0.07 * i, 0.2]} for i in range(3)]
+    far_bin = {"name": "bin", "position": [0.36, -0.65], "size": [0.2, 0.2, 0.06]}
+    subtasks = [task(f"bin c{i}", "put_in_root", a=f"c{i}", c="bin") for i in range(3)]
+    path = write(tmp_path, cubes, subtasks, containers=[far_bin])
+    room = [line for line in lines(check(path, "sim")) if line[2] == "world.containers[0]"]
+    assert room == [
+        (str(path), "bin", "world.containers[0]",
+         "3 objects are bound for it (c0, c1, c2), but only 2 fit within the robot's reach: no room left for "
+         "c2 (where c2 would go, [0.390, -0.670, 0.035], is 0.83 m from the shoulder; the Panda reaches "
+         "0.80 m)"),
+    ]  # fmt: skip
+    assert lines(check(path, "instant")) == []  # the instant world has no reach: room for all three
+
+
+def test_a_push_needs_a_centimetre_more_from_the_edges_than_a_place(tmp_path: Path) -> None:
+    dock = {"dock": {"low": [0.40, 0.15], "high": [0.55, 0.30]}}  # 15 cm square
+    push = [task("push", "push_into_root", a="box", r="dock")]
+    box = {"name": "box", "size": [0.1, 0.1, 0.04], "position": [0.35, -0.2]}
+    assert lines(check(write(tmp_path, [box], push, regions=dock), "sim")) == []  # 10 cm: 2.5 cm a side
+    slab = {**box, "size": [0.12, 0.12, 0.04]}  # 1.5 cm a side: a push stops within a centimetre
+    path = write(tmp_path, [slab], push, regions=dock)
+    assert lines(check(path, "sim")) == [
+        (str(path), "dock", "world.regions.dock",
+         "1 object is bound for it (box), but only 0 fit: no room left for box (it is 0.150 x 0.150 m and "
+         "would have to be at least 0.160 x 0.160 m)"),
     ]  # fmt: skip

@@ -6,6 +6,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 from rbt_cli.sim.kind import check, default_config
 from rbt_cli.tabletop.config import ContainerConfig, TabletopObject
 from rbt_cli.tabletop.reach import reach_problem
@@ -58,12 +60,13 @@ def test_objects_and_targets_out_of_reach() -> None:
 def test_a_container_out_of_reach_and_one_without_room() -> None:
     objects = (cube("a", 0.45, 0.1),)
     far = ContainerConfig("far", (0.95, 0.0), (0.2, 0.2, 0.06))
-    tiny = ContainerConfig("tiny", (0.5, -0.3), (0.08, 0.08, 0.05))  # 6 cm inside: no room for the fingers
+    tiny = ContainerConfig("tiny", (0.5, -0.3), (0.07, 0.07, 0.05))  # 5 cm inside: no room even to drop
     got = problems(objects=objects, containers=(far, tiny))
     assert [path for path, _ in got] == ["containers[0].position", "containers[1]"]
     assert "farther than the arm reaches pointing down" in got[0][1]
-    assert got[1][1].startswith(
-        "no free spot within the Panda's reach for a (radius 0.035 m) in this container"
+    assert got[1][1] == (
+        "no room for a (0.050 x 0.050 m, the smallest object) in this container, even empty: its inner floor "
+        "is 0.050 x 0.050 m and would have to be at least 0.060 x 0.060 m"
     )
 
 
@@ -75,7 +78,13 @@ def test_a_region_whose_reachable_part_is_too_small() -> None:
         objects=objects, regions={"out": half_out, "taken": taken, "ok": Region((0.3, 0.2), (0.5, 0.35))}
     )
     assert [path for path, _ in got] == ["regions.out"]
-    assert all("no free spot within the Panda's reach" in m and "this region" in m for _, m in got)
+    assert got == [
+        (
+            "regions.out",
+            "no spot for a (the smallest object) in this region within the Panda's reach, even empty: the "
+            "nearest, [0.755, -0.015, 0.025], is 0.82 m from the shoulder; the Panda reaches 0.80 m",
+        )
+    ]  # the limit it breaks, not its size
 
 
 def test_the_physics_rate_is_still_checked() -> None:
@@ -114,6 +123,7 @@ def test_the_simulator_ticks_only_at_the_rates_its_skills_are_measured_at(tmp_pa
     assert check_scenario(path, builtin_registry(), kind="instant").errors == []
 
 
+@pytest.mark.slow
 def test_the_kind_does_not_import_pybullet() -> None:
     code = "import sys, rbt_cli.sim.kind; rbt_cli.sim.kind.check(rbt_cli.sim.kind.default_config()); "
     code += "print('pybullet' in sys.modules)"
