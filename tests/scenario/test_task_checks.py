@@ -308,15 +308,16 @@ def test_an_object_a_subtask_takes_out_frees_its_room_and_one_that_stays_is_name
 
 def test_a_bin_partly_beyond_reach_names_the_limit_not_its_size(tmp_path: Path) -> None:
     cubes = [{"name": f"c{i}", "position": [0.35 + 0.07 * i, 0.2]} for i in range(3)]
-    far_bin = {"name": "bin", "position": [0.36, -0.65], "size": [0.2, 0.2, 0.06]}
+    far_bin = {"name": "bin", "position": [0.36, -0.74], "size": [0.2, 0.2, 0.06]}
     subtasks = [task(f"bin c{i}", "put_in_root", a=f"c{i}", c="bin") for i in range(3)]
     path = write(tmp_path, cubes, subtasks, containers=[far_bin])
     room = [line for line in lines(check(path, "sim")) if line[2] == "world.containers[0]"]
     assert room == [
         (str(path), "bin", "world.containers[0]",
          "3 objects are bound for it (c0, c1, c2), but only 2 fit within the robot's reach: no room left for "
-         "c2 (where c2 would go, [0.390, -0.670, 0.035], is 0.83 m from the shoulder; the Panda reaches "
-         "0.80 m)"),
+         "c2 (where c2 would go, [0.390, -0.760, 0.035], is 0.854 m from the base's axis and 0.035 m above "
+         "the base: a top-down grasp there at yaw 0 degrees has no arm pose that reaches it with the hand "
+         "pointing down)"),
     ]  # fmt: skip
     assert lines(check(path, "instant")) == []  # the instant world has no reach: room for all three
 

@@ -72,7 +72,7 @@ def test_a_container_out_of_reach_and_one_without_room() -> None:
 
 def test_a_region_whose_reachable_part_is_too_small() -> None:
     objects = (cube("a", 0.45, 0.1), cube("b", 0.45, -0.3))
-    half_out = Region((0.77, -0.05), (1.0, 0.05))  # mostly beyond reach: what is left is too small
+    half_out = Region((0.80, -0.05), (1.0, 0.05))  # mostly beyond reach: what is left is too small
     taken = Region((0.40, -0.35), (0.50, -0.25))  # b fills it: only a problem if more is bound for it
     got = problems(
         objects=objects, regions={"out": half_out, "taken": taken, "ok": Region((0.3, 0.2), (0.5, 0.35))}
@@ -82,7 +82,9 @@ def test_a_region_whose_reachable_part_is_too_small() -> None:
         (
             "regions.out",
             "no spot for a (the smallest object) in this region within the Panda's reach, even empty: the "
-            "nearest, [0.755, -0.015, 0.025], is 0.82 m from the shoulder; the Panda reaches 0.80 m",
+            "nearest, [0.835, -0.015, 0.025], is 0.835 m from the base's axis and 0.025 m above the base: "
+            "a top-down grasp there at yaw 0 degrees has no arm pose that reaches it with the hand pointing "
+            "down",
         )
     ]  # the limit it breaks, not its size
 
