@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from rbt_cli.tabletop import geometry, places, vocabulary
+from rbt_cli.tabletop import geometry, places, reach, vocabulary
 from rbt_cli.tabletop.config import ContainerConfig, TabletopConfig, TabletopObject
 from rbt_cli.tabletop.instant import InstantWorld
 from rbt_cli.worlds.base import Region
@@ -94,3 +94,25 @@ def test_a_region_holds_an_object_only_with_its_whole_footprint_inside() -> None
     assert world.sense().conditions[label] is False  # its centre inside, 3 cm of it out
     world.states["box"].position = (0.475, 0.205, 0.02)
     assert world.sense().conditions[label] is True
+
+
+def test_a_spot_is_within_reach_at_the_hand_yaw_chosen_with_it() -> None:
+    """Close beside the base the arm reaches a top-down grasp at some yaws only: a cube's spot there,
+    whose two hand yaws (0 and 90 degrees, each with its half turn) the wrist cannot make, is refused,
+    and the message names the yaw."""
+    cube = TabletopObject("c", (0.45, 0.1, 0.025))
+    region = Region((0.165, 0.065), (0.235, 0.135))  # room for one spot: its centre (0.2, 0.1)
+    config = TabletopConfig((cube,), regions={"r": region})
+    free = places.spot(config, cube, "r", (), hand=False, reach=False)
+    assert free is not None and free.centre[:2] == pytest.approx((0.2, 0.1))
+    assert reach.reachable(free.centre, config.robot_base)  # at some yaw: not at the cube's
+    assert places.spot(config, cube, "r", (), hand=False) is None
+    assert places.reach_problem(config, free.centre, free.yaw) == (
+        "0.224 m from the base's axis and 0.025 m above the base: a top-down grasp there at yaw 0 degrees "
+        "puts joint 2 (the shoulder) at its lower limit (-1.83 rad)"
+    )
+    assert places.reach_problem(config, free.centre, None) is None
+    # behind the robot, yaw 0 puts the flange past its limit, its half turn (the same hand) does not
+    behind = (-0.25, 0.15, 0.045)
+    assert reach.reach_problem(behind, config.robot_base, 0.0) is not None
+    assert places.reach_problem(config, behind, 0.0) is None
