@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from rbt_cli.tabletop import places, reach
+from rbt_cli.tabletop import geometry, places, reach
 
 URDF = "franka_panda/panda.urdf"
 
@@ -78,14 +78,9 @@ def finger_opening(width: float) -> float:
     return places.opening(width)
 
 
-def half_turn(yaw: float) -> float:
-    """``yaw`` as the same gripper yaw in [-pi/2, pi/2) (the hand is symmetric under a half turn)."""
-    return (yaw + math.pi / 2) % math.pi - math.pi / 2
-
-
 def closing_yaw(direction: float) -> float:
     """The gripper yaw whose fingers close along ``direction`` (radians in the plane)."""
-    return half_turn(direction - math.pi / 2)
+    return geometry.half_turn(direction - math.pi / 2)
 
 
 def _passes_near(a: Sequence[float], b: Sequence[float], axis: tuple[float, float], near: float) -> bool:

@@ -338,15 +338,15 @@ def _grasp(world: PandaWorld, name: str) -> tuple[float, float]:
     sx, sy, _ = o.dims
     yaw = geometry.yaw_of(world.state(name).orientation)
     if o.shape == "cylinder":
-        here = panda.half_turn(world.arm.yaw)
+        here = geometry.half_turn(world.arm.yaw)
         turns = sorted(
-            (panda.half_turn(k * math.pi / HAND_TURNS) for k in range(HAND_TURNS)),
-            key=lambda a: abs(panda.half_turn(a - here)),
+            (geometry.half_turn(k * math.pi / HAND_TURNS) for k in range(HAND_TURNS)),
+            key=lambda a: abs(geometry.half_turn(a - here)),
         )
         return _within_reach(world, name, _clear_yaw(world, name, sx, [here, *turns]), turns), sx
     if abs(sx - sy) < 1e-6:
         base = panda.grasp_yaw(yaw)
-        yaws = [base, panda.half_turn(base + math.pi / 2)]
+        yaws = [base, geometry.half_turn(base + math.pi / 2)]
         return _within_reach(world, name, _clear_yaw(world, name, sx, yaws), yaws), sx
     # a cuboid across its narrow side; across the other one too when the hand would hit a neighbour
     # and that side still fits the hand
@@ -364,7 +364,7 @@ def _within_reach(world: PandaWorld, name: str, chosen: float, equivalents: list
     (each with its half turn): :func:`rbt_cli.tabletop.reach.choose_yaw` at the grasp point, so that
     no joint, the wrist's above all, is at its limit."""
     x, y, _ = world.state(name).position
-    others = [a for a in equivalents if abs(panda.half_turn(a - chosen)) > 1e-9]
+    others = [a for a in equivalents if abs(geometry.half_turn(a - chosen)) > 1e-9]
     return choose_yaw((x, y, _grasp_height(world, name)), world.config.robot_base, [chosen, *others])
 
 
@@ -878,7 +878,7 @@ class PushSkill(_ArmSkill):
         self._dir = self._toward(self._spot)
         # The closed fingers side by side across the push: the gripper's x axis along it (either way).
         start, base = self._start_point(), self._world.config.robot_base
-        self._yaw = choose_yaw(start, base, [panda.half_turn(math.atan2(self._dir[1], self._dir[0]))])
+        self._yaw = choose_yaw(start, base, [geometry.half_turn(math.atan2(self._dir[1], self._dir[0]))])
         return self._unreachable(start, f"the place to push {self._obj} from", self._yaw)
 
     def _hover_z(self) -> float:

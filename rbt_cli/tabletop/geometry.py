@@ -39,6 +39,11 @@ def outline(o: TabletopObject) -> str:
     return f"{o.dims[0]:.3f} x {o.dims[1]:.3f} m"
 
 
+def half_turn(yaw: float) -> float:
+    """``yaw`` as the same hand yaw in [-pi/2, pi/2) (the hand is symmetric under a half turn)."""
+    return (yaw + math.pi / 2) % math.pi - math.pi / 2
+
+
 def yaw_of(q: Quat) -> float:
     x, y, z, w = q
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))

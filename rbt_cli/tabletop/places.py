@@ -70,11 +70,6 @@ def grasp_height(centre: float, half: float) -> float:
     return max(centre, centre + half - GRASP_DEPTH, centre - half + TIP_CLEARANCE)
 
 
-def half_turn(yaw: float) -> float:
-    """``yaw`` as the same hand yaw in [-pi/2, pi/2) (the hand is symmetric under a half turn)."""
-    return (yaw + math.pi / 2) % math.pi - math.pi / 2
-
-
 @dataclass(frozen=True)
 class Grip:
     """How the hand holds an object: ``across``, its width between the fingers, and ``turn``, the
@@ -281,10 +276,10 @@ def _yaws(o: TabletopObject, grip: Grip, prefer: float) -> list[float]:
     """The hand yaws a spot may be tried at: those that set a box down with its sides along the axes
     (the bins and regions are), any of :data:`CYLINDER_TURNS` for a cylinder; nearest ``prefer`` first."""
     if o.shape == "cylinder":
-        options = [half_turn(k * math.pi / CYLINDER_TURNS) for k in range(CYLINDER_TURNS)]
+        options = [geometry.half_turn(k * math.pi / CYLINDER_TURNS) for k in range(CYLINDER_TURNS)]
     else:
-        options = [half_turn(-grip.turn), half_turn(math.pi / 2 - grip.turn)]
-    return sorted(options, key=lambda a: (round(abs(half_turn(a - prefer)), 9), a))
+        options = [geometry.half_turn(-grip.turn), geometry.half_turn(math.pi / 2 - grip.turn)]
+    return sorted(options, key=lambda a: (round(abs(geometry.half_turn(a - prefer)), 9), a))
 
 
 def spot(

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rbt_cli.tabletop import kinematics
+from rbt_cli.tabletop import geometry, kinematics
 
 #: The map, written by ``python -m rbt_cli.tabletop.reachmap``.
 MAP_FILE = Path(__file__).with_name("reachmap.npz")
@@ -149,7 +149,7 @@ def wrist_yaw(point: Sequence[float], base: Sequence[float], yaw: float, now: fl
     """The hand yaw for a top-down grasp at ``point`` equivalent to ``yaw`` under a half turn: the one
     nearer the hand's yaw ``now``, unless the other keeps joint 7 clear of its limits there
     (:func:`choose_yaw`). The one choice among equivalent yaws for a pick's, a place's and a push's."""
-    near = now + (yaw - now + math.pi / 2) % math.pi - math.pi / 2
+    near = now + geometry.half_turn(yaw - now)
     return choose_yaw(point, base, [near])
 
 
