@@ -11,11 +11,12 @@ parameters are those of :data:`rbt_cli.tabletop.vocabulary.SKILLS`:
 - ``place`` {a} (to its target), ``place_on`` {a, b} (on top of object ``b``), ``place_in`` {a, c} (a
   free spot of container or region ``c`` within reach and the hand's yaw there, chosen together and
   deterministically by :func:`rbt_cli.tabletop.places.spot`; none: fails "full"): rise, move over the
-  goal (turning to that yaw), lower until the object rests on its support (the target plate, the top
-  of ``b``, a bin's floor), release (the fingers open to the object, not fully), wait for it to
-  settle, retreat upwards. No skill's rise starts while the fingers are still opening off an object
-  they let go of. Stays RUNNING from
-  the release until the object has settled (so a memoryless tree keeps ticking it rather than
+  goal (turning to that yaw, or to its half turn where that keeps the wrist clearer of its limits:
+  :func:`rbt_cli.tabletop.reach.wrist_yaw`, as every put does with the yaw it holds), lower until
+  the object rests on its support (the target plate, the top of ``b``, a bin's floor), release (the
+  fingers open to the object, not fully), wait for it to settle, retreat upwards. No skill's rise
+  starts while the fingers are still opening off an object they let go of. Stays RUNNING from the
+  release until the object has settled (so a memoryless tree keeps ticking it rather than
   restarting ``pick``); succeeds after the retreat, with the goal condition (``{a} placed``, ``{a} on
   {b}``, ``{a} in {c}``) true.
 - ``drop`` {a, c}: as ``place_in`` into container ``c``, but the object is let go above the rim (its
