@@ -22,10 +22,8 @@ time). ``python -m rbt_cli.bench.audit reach|contacts|towers -o FILE``:
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import math
-import subprocess
 import sys
 import tempfile
 from collections.abc import Sequence
@@ -35,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from rbt_cli import provenance
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.runtime import RunOptions, run_scenario
 from rbt_cli.runtime.observers import Observer
@@ -56,18 +55,8 @@ PUTS = ("place", "place_on", "place_in", "drop")
 SHIPPED = ("case1", "case2", "disturbance", "knocked-off", "stack", "bins", "push", "clear-table")
 
 
-def _commit() -> str:
-    try:
-        out = subprocess.run(
-            ["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
-        )
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return out.stdout.strip()
-
-
 def _header() -> dict[str, Any]:
-    return {"format_version": FORMAT_VERSION, "date": datetime.date.today().isoformat(), "commit": _commit()}
+    return provenance.header(FORMAT_VERSION)
 
 
 # -- reach ------------------------------------------------------------------------------------------

@@ -64,3 +64,10 @@ def test_the_throughput_benchmark_carries_the_header() -> None:
     cpu = doc["cpu"]  # where the time goes: every part measured, none negative
     assert cpu["alone_s_per_run"] > 0 and cpu["local"]["workers_s_per_run"] > 0
     assert cpu["dask"]["workers_s_per_run"] > 0 and cpu["dask"]["scheduler_nannies_and_client_s"] > 0
+
+
+@pytest.mark.sim
+def test_the_audits_carry_the_header() -> None:
+    from rbt_cli.bench.audit import contact_survey
+
+    check_header(contact_survey([], 0, progress=False))
