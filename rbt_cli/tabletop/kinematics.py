@@ -67,6 +67,10 @@ COLUMN_RADIUS = 0.11
 COLUMN_TOP = 0.45
 
 
+#: The IK stops early once every error (m, rad) is below this.
+CONVERGED = 1e-9
+
+
 def _origin(xyz: tuple[float, float, float], rpy: tuple[float, float, float]) -> Array:
     """The 4x4 transform of a URDF ``<origin>``: translate, then roll-pitch-yaw (``Rz Ry Rx``)."""
     r, p, y = rpy
@@ -86,24 +90,20 @@ _TO_HAND = _origin(*FLANGE_ORIGIN) @ _origin(*HAND_ORIGIN)
 _HAND_TO_GRASP = _origin(*GRASP_ORIGIN)
 
 
-def _rz(q: Array) -> Array:
-    """Batched 4x4 rotations about ``z`` by angles ``q`` (shape ``(n,)``)."""
-    c, s = np.cos(q), np.sin(q)
-    t = np.zeros((q.shape[0], 4, 4))
-    t[:, 0, 0], t[:, 0, 1], t[:, 1, 0], t[:, 1, 1] = c, -s, s, c
-    t[:, 2, 2] = t[:, 3, 3] = 1.0
-    return t
-
-
 def links(q: Array) -> Array:
     """World transforms ``(n, 9, 4, 4)`` of links 1-7 (after their joints), the hand and the grasp
     frame, for joint vectors ``q`` of shape ``(n, 7)``, the base at the origin."""
     n = q.shape[0]
-    t = np.broadcast_to(np.eye(4), (n, 4, 4))
+    c, s = np.cos(q), np.sin(q)
     out = np.empty((n, 9, 4, 4))
+    t = np.broadcast_to(np.eye(4), (n, 4, 4))
     for i in range(7):
-        t = t @ _JOINTS[i] @ _rz(q[:, i])
-        out[:, i] = t
+        a = t @ _JOINTS[i]
+        # turned about its own z axis by q[:, i]: the first two columns rotate, the rest stay
+        out[:, i, :, 0] = a[:, :, 0] * c[:, i, None] + a[:, :, 1] * s[:, i, None]
+        out[:, i, :, 1] = a[:, :, 1] * c[:, i, None] - a[:, :, 0] * s[:, i, None]
+        out[:, i, :, 2:] = a[:, :, 2:]
+        t = out[:, i]
     out[:, 7] = t @ _TO_HAND
     out[:, 8] = out[:, 7] @ _HAND_TO_GRASP
     return out
@@ -148,10 +148,14 @@ def solve(
     iterations: int = 200,
     damping: float = 0.05,
     pinned: tuple[int, ...] = (),
+    rest: Array | None = None,
+    rest_gain: float = 0.2,
 ) -> tuple[Array, Array, Array]:
     """Top-down grasps at ``points`` ``(n, 3)`` and ``yaws`` ``(n,)``, from joint ``seeds`` ``(n, 7)``,
     by damped least squares with the joints kept within their limits (and the ``pinned`` joints, by
-    index, at their seeds' values).
+    index, at their seeds' values). With ``rest`` ``(n, 7)``, each step also moves the arm toward that
+    posture in the null space of the grasp (``rest_gain`` of the way a step), the hand unmoved: the
+    arm's one redundant turn (its elbow round the line from shoulder to wrist) goes to ``rest``'s.
 
     Returns ``(q, position error m, orientation error rad)``, each per point.
     """
@@ -159,16 +163,31 @@ def solve(
     q = np.clip(seeds.astype(float).copy(), lo, hi)
     goal = down(yaws)
     eye = np.eye(6) * damping**2
+    # the rows still moving (without a rest pose, a row stops once its errors are all below CONVERGED)
+    active = np.arange(len(q))
     for _ in range(iterations):
-        frames = links(q)
+        frames = links(q[active])
         g = frames[:, 8]
-        err = np.concatenate([points - g[:, :3, 3], _rotation_error(g[:, :3, :3], goal)], axis=1)
+        err = np.concatenate(
+            [points[active] - g[:, :3, 3], _rotation_error(g[:, :3, :3], goal[active])], axis=1
+        )
+        if rest is None:
+            moving = np.abs(err).max(axis=1) >= CONVERGED
+            if not moving.all():
+                active, frames, err = active[moving], frames[moving], err[moving]
+                if not len(active):
+                    break
         step = np.clip(err, -0.1, 0.1)
         j = _jacobian(frames)
         j[:, :, list(pinned)] = 0.0
-        jjt = j @ j.transpose(0, 2, 1) + eye
-        dq = (j.transpose(0, 2, 1) @ np.linalg.solve(jjt, step[:, :, None]))[:, :, 0]
-        q = np.clip(q + dq, lo, hi)
+        jt = j.transpose(0, 2, 1)
+        # the damped pseudo-inverse J^T (J J^T + damping^2 I)^-1
+        pinv = jt @ np.linalg.inv(j @ jt + eye)
+        dq = (pinv @ step[:, :, None])[:, :, 0]
+        if rest is not None:
+            pull = rest_gain * (rest[active] - q[active])
+            dq += pull - (pinv @ (j @ pull[:, :, None]))[:, :, 0]
+        q[active] = np.clip(q[active] + dq, lo, hi)
     g = grasp_frame(q)
     position = np.linalg.norm(points - g[:, :3, 3], axis=1)
     orientation = np.linalg.norm(_rotation_error(g[:, :3, :3], goal), axis=1)

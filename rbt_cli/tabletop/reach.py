@@ -42,8 +42,8 @@ JOINT_MARGIN = 0.02
 #: the hand falls short pointing straight down; the skills take a grasp point within 2 cm of its goal
 #: as there, and open the fingers 1 cm wider than the object a side), and the hand this close (rad) to
 #: pointing down at the yaw.
-POSITION_TOLERANCE = 0.01
-ORIENTATION_TOLERANCE = 0.01
+POSITION_TOLERANCE = 0.015
+ORIENTATION_TOLERANCE = 0.02
 #: How far (rad) from its limits joint 7 should stay: a yaw closer is turned a half turn if that helps
 #: (the simulator's inverse kinematics lands within a few tenths of a radian of the map's).
 FLANGE_ROOM = 0.5
@@ -84,6 +84,77 @@ def arm_yaw(point: Sequence[float], base: Sequence[float], yaw: float) -> float:
 def at_limit_code(joint: int, upper: bool) -> int:
     """The map's code for joint ``joint`` (0-based) at its upper or lower limit."""
     return 1 + 2 * joint + int(upper)
+
+
+#: Seeds of the inverse kinematics, for a point on ``+x`` (the base joint is turned by the point's angle
+#: round the base, the wrist's joint 7 set for the yaw), tried in order: the ready pose, the elbow
+#: stretched (far points) and folded (close to the base); then, close to the base only
+#: (:data:`SIDEWAYS_WITHIN`), the elbow swung out sideways either way, and folded tight with the base
+#: joint turned against the upper arm (the postures a damped-least-squares IK tracking from the ready
+#: pose comes to there).
+SEEDS = (
+    kinematics.READY,
+    (0.0, 0.3, 0.0, -1.5, 0.0, 1.9, 0.785),
+    (0.0, -1.2, 0.0, -2.9, 0.0, 1.8, 0.785),
+    (0.0, -0.3, 0.9, -2.7, -0.9, 2.6, 0.785),
+    (0.0, -0.3, -0.9, -2.7, 0.9, 2.6, 0.785),
+    (0.5, -1.3, -0.8, -3.0, -0.8, 1.8, 0.785),
+    (-0.5, -1.3, 0.8, -3.0, 0.8, 1.8, 0.785),
+    (0.9, -1.5, -1.5, -3.0, -1.5, 1.6, 0.785),
+    (-0.9, -1.5, 1.5, -3.0, 1.5, 1.6, 0.785),
+    (0.4, -0.5, -0.6, -3.05, -0.6, 2.5, 0.785),
+    (-0.4, -0.5, 0.6, -3.05, 0.6, 2.5, 0.785),
+)
+#: Seeds from the fourth on are tried only this close (m) to the base's axis.
+SIDEWAYS_WITHIN = 0.45
+#: Iterations of the inverse kinematics per seed.
+ITERATIONS = 100
+
+
+def verdicts(q: np.ndarray, position: np.ndarray, orientation: np.ndarray) -> np.ndarray:
+    """The map's code per arm pose ``q`` ``(n, 7)`` with its IK errors: 0 when it holds, else why not
+    (:func:`at_limit_code`, :data:`TOUCHES_ROBOT`, :data:`TOUCHES_TABLE`, :data:`NO_SOLUTION`)."""
+    lo, hi = np.array(kinematics.LOWER), np.array(kinematics.UPPER)
+    code = np.zeros(len(q), dtype=np.uint8)
+    gap, low = kinematics.clearances(q)
+    code[low <= 0] = TOUCHES_TABLE
+    code[gap <= 0] = TOUCHES_ROBOT
+    code[(position > POSITION_TOLERANCE) | (orientation > ORIENTATION_TOLERANCE)] = NO_SOLUTION
+    for j in range(6, -1, -1):
+        code[q[:, j] - lo[j] < JOINT_MARGIN] = at_limit_code(j, upper=False)
+        code[hi[j] - q[:, j] < JOINT_MARGIN] = at_limit_code(j, upper=True)
+    return code
+
+
+def search(points: np.ndarray, yaws: np.ndarray, seeds: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The model's arm pose for a top-down grasp at each of ``points`` ``(n, 3)`` (relative to the base)
+    and ``yaws`` ``(n,)``: the inverse kinematics from each of :data:`SEEDS` (the first ``seeds`` of them
+    when given) turned round the base to the point, the first pose that holds, else the first seed's.
+    Returns ``(code, q)``: :func:`verdicts`' code and the pose per point. The reach map is this at its
+    cells; the simulator's arm holds this pose at its goals."""
+    n = len(points)
+    theta = np.arctan2(points[:, 1], points[:, 0])
+    radius = np.hypot(points[:, 0], points[:, 1])
+    lo, hi = np.array(kinematics.LOWER), np.array(kinematics.UPPER)
+    best_code = np.full(n, 255, dtype=np.uint8)
+    best_q = np.zeros((n, 7))
+    for s, seed in enumerate(SEEDS[:seeds]):
+        todo = best_code != 0
+        if s >= 3:
+            todo &= radius < SIDEWAYS_WITHIN
+        if not todo.any():
+            continue
+        start = np.tile(seed, (int(todo.sum()), 1))
+        start[:, 0] = np.clip(start[:, 0] + theta[todo], lo[0], hi[0])
+        start[:, 6] = np.clip(0.785 - (yaws[todo] - theta[todo]), lo[6] + 0.1, hi[6] - 0.1)
+        q, position, orientation = kinematics.solve(points[todo], yaws[todo], start, ITERATIONS)
+        verdict = verdicts(q, position, orientation)
+        # keep the first seed's reason unless a later seed does better (holds)
+        better = (best_code[todo] == 255) | (verdict == 0)
+        idx = np.flatnonzero(todo)[better]
+        best_code[idx] = verdict[better]
+        best_q[idx] = q[better]
+    return best_code, best_q
 
 
 @functools.cache

@@ -24,28 +24,12 @@ from rbt_cli.tabletop.reach import (
     GRID_PSI,
     GRID_R,
     GRID_Z,
-    JOINT_MARGIN,
+    ITERATIONS,
     MAP_FILE,
-    NO_SOLUTION,
-    ORIENTATION_TOLERANCE,
-    POSITION_TOLERANCE,
-    TOUCHES_ROBOT,
-    TOUCHES_TABLE,
-    at_limit_code,
+    search,
+    verdicts,
 )
 
-#: Seeds of the inverse kinematics (the wrist's joint 7 set for the yaw): the ready pose, the elbow
-#: stretched (far points) and folded (close to the base).
-SEEDS = (
-    k.READY,
-    (0.0, 0.3, 0.0, -1.5, 0.0, 1.9, 0.785),
-    (0.0, -1.2, 0.0, -2.9, 0.0, 1.8, 0.785),
-    (0.0, -0.3, 0.9, -2.7, -0.9, 2.6, 0.785),
-    (0.0, -0.3, -0.9, -2.7, 0.9, 2.6, 0.785),
-)
-#: Seeds from the fourth on (the elbow swung out sideways) are tried only this close (m) to the base.
-SIDEWAYS_WITHIN = 0.45
-ITERATIONS = 100
 #: How far (rad) joint 1 is turned either way from a cell's solution, the rest of the arm making up
 #: for it: where that holds, a point that far round past the base joint's limit is within reach.
 BASE_SLACK = 0.2
@@ -89,65 +73,19 @@ def check_urdf(path: Path) -> list[str]:
     ]
 
 
-def _verdicts(q: np.ndarray, position: np.ndarray, orientation: np.ndarray) -> np.ndarray:
-    """The map's code per solution: 0 when it holds, else why not (:func:`at_limit_code` and the rest)."""
-    lo, hi = np.array(k.LOWER), np.array(k.UPPER)
-    code = np.zeros(len(q), dtype=np.uint8)
-    gap, low = k.clearances(q)
-    code[low <= 0] = TOUCHES_TABLE
-    code[gap <= 0] = TOUCHES_ROBOT
-    code[(position > POSITION_TOLERANCE) | (orientation > ORIENTATION_TOLERANCE)] = NO_SOLUTION
-    # joint 1 is left to the reach model (it adds the point's angle round the base)
-    for j in range(6, 0, -1):
-        code[q[:, j] - lo[j] < JOINT_MARGIN] = at_limit_code(j, upper=False)
-        code[hi[j] - q[:, j] < JOINT_MARGIN] = at_limit_code(j, upper=True)
-    return code
-
-
-def compute(progress: bool = True, cache: Path | None = None) -> dict[str, np.ndarray]:
-    """The reach map's arrays: ``code`` (uint8); ``q1lo``, ``q1hi`` (the range joint 1 may take, the rest of
-    the arm making up for it, when the point lies on ``+x``) and ``q7`` (int16, milliradians), each of shape
-    ``(len(GRID_R), len(GRID_Z), len(GRID_PSI))``. ``cache``: an ``.npz`` of the inverse kinematics'
-    solutions, read when it exists and written after (so a change of the clearance model alone is quick)."""
+def compute(progress: bool = True) -> dict[str, np.ndarray]:
+    """The reach map's arrays: ``code`` (uint8, :func:`rbt_cli.tabletop.reach.search`'s); ``q1lo``,
+    ``q1hi`` (the range joint 1 may take, the rest of the arm making up for it, when the point lies on
+    ``+x``) and ``q7`` (int16, milliradians), each of shape ``(len(GRID_R), len(GRID_Z), len(GRID_PSI))``."""
     r, z = np.meshgrid(GRID_R, GRID_Z, indexing="ij")
     points = np.stack([r.ravel(), np.zeros(r.size), z.ravel()], axis=1)
     shape = (len(GRID_R), len(GRID_Z), len(GRID_PSI))
-    # per seed, yaw and cell: the joints, the position and the orientation errors
-    solved = np.full((len(SEEDS), len(GRID_PSI), len(points), 9), np.nan)
-    if cache is not None and cache.exists():
-        with np.load(cache) as data:
-            if data["solved"].shape == solved.shape:
-                solved = data["solved"]
     code = np.zeros(shape, dtype=np.uint8)
     q1lo = np.zeros(shape, dtype=np.int16)
     q1hi = np.zeros(shape, dtype=np.int16)
     q7 = np.zeros(shape, dtype=np.int16)
     for i, psi in enumerate(GRID_PSI):
-        best_code = np.full(len(points), 255, dtype=np.uint8)
-        best_q = np.zeros((len(points), 7))
-        for s, seed in enumerate(SEEDS):
-            todo = best_code != 0
-            if not todo.any():
-                break
-            if s >= 3:
-                todo &= points[:, 0] < SIDEWAYS_WITHIN
-                if not todo.any():
-                    continue
-            missing = todo & np.isnan(solved[s, i, :, 0])
-            if missing.any():
-                seeds = np.tile(seed, (int(missing.sum()), 1))
-                # the wrist turned for psi
-                seeds[:, 6] = np.clip(0.785 - psi, k.LOWER[6] + 0.1, k.UPPER[6] - 0.1)
-                yaws = np.full(int(missing.sum()), psi)
-                q, position, orientation = k.solve(points[missing], yaws, seeds, ITERATIONS)
-                solved[s, i, missing] = np.column_stack([q, position, orientation])
-            got = solved[s, i, todo]
-            verdict = _verdicts(got[:, :7], got[:, 7], got[:, 8])
-            # keep the first seed's reason unless a later seed does better (holds)
-            better = (best_code[todo] == 255) | (verdict == 0)
-            idx = np.flatnonzero(todo)[better]
-            best_code[idx] = verdict[better]
-            best_q[idx] = got[better, :7]
+        best_code, best_q = search(points, np.full(len(points), psi))
         # how far joint 1 may turn either way from the solution, the rest of the arm making up for it
         low, high = best_q[:, 0].copy(), best_q[:, 0].copy()
         ok = np.flatnonzero(best_code == 0)
@@ -157,7 +95,7 @@ def compute(progress: bool = True, cache: Path | None = None) -> dict[str, np.nd
             q, position, orientation = k.solve(
                 points[ok], np.full(len(ok), psi), seeds, ITERATIONS, pinned=(0,)
             )
-            turned = _verdicts(q, position, orientation) == 0
+            turned = verdicts(q, position, orientation) == 0
             bound[ok[turned]] = q[turned, 0]
         code[:, :, i] = best_code.reshape(shape[:2])
         q1lo[:, :, i] = np.round(low * 1000).reshape(shape[:2])
@@ -166,8 +104,6 @@ def compute(progress: bool = True, cache: Path | None = None) -> dict[str, np.nd
         if progress:
             held = np.mean(best_code == 0)
             print(f"psi {np.degrees(psi):6.1f}: {held:.1%} of the cells hold", file=sys.stderr)
-    if cache is not None:
-        np.savez_compressed(cache, solved=solved)
     return {"code": code, "q1lo": q1lo, "q1hi": q1hi, "q7": q7}
 
 
@@ -179,7 +115,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "-o", "--output", type=Path, default=MAP_FILE, help="where to write (default: the package's)"
     )
-    parser.add_argument("--cache", type=Path, help="an .npz of the IK solutions to reuse and update")
     args = parser.parse_args(argv)
     if args.urdf:
         differences = check_urdf(args.urdf)
@@ -188,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
         if differences:
             return 1
         print("the kinematics' constants agree with panda.urdf", file=sys.stderr)
-    arrays = compute(cache=args.cache)
+    arrays = compute()
     np.savez_compressed(
         args.output, code=arrays["code"], q1lo=arrays["q1lo"], q1hi=arrays["q1hi"], q7=arrays["q7"]
     )

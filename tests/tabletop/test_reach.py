@@ -106,3 +106,38 @@ def test_the_reach_model_imports_no_physics_engine() -> None:
     code += "print(sorted(m for m in ('pybullet', 'pybullet_data') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_the_search_finds_the_elbow_folded_and_swung_close_to_the_base() -> None:
+    """Close to the base the elbow folds tight and swings out, the base joint turned against it: the
+    poses pybullet's IK came to there (bench/reach.json at 19fba56), which the first five seeds miss."""
+    # (radius, height, yaw relative to the direction from the base), on +x
+    cells = np.array([[0.239, 0.0, 0.2044], [0.242, 0.0, 0.2069], [0.214, 0.0, 0.2331], [0.246, 0.0, 0.061]])
+    yaws = np.array([-1.4, 1.33, -1.31, 0.0])
+    code, q = reach.search(cells, yaws)
+    assert code.tolist() == [0, 0, 0, 0]
+    assert (q[:, 3] < -3.0).all()  # the elbow folded beyond the first seeds' -2.9
+    assert (reach.search(cells, yaws, seeds=5)[0] != 0).all()
+
+
+def test_search_turns_the_seeds_round_the_base_to_the_point() -> None:
+    """The same grasp round the base is the same pose with the base joint turned (and the yaw with it), up
+    to the arm's redundant turn (the IK's steps are clipped per world axis)."""
+    on_x, yaw = np.array([[0.5, 0.0, 0.1]]), 0.3
+    turn = 1.2
+    turned = np.array([[0.5 * math.cos(turn), 0.5 * math.sin(turn), 0.1]])
+    (c0, q0), (c1, q1) = reach.search(on_x, np.array([yaw])), reach.search(turned, np.array([yaw + turn]))
+    assert c0[0] == c1[0] == 0
+    assert np.allclose(q1[0] - q0[0], [turn, 0, 0, 0, 0, 0, 0], atol=0.05)
+
+
+def test_the_null_space_draws_the_arm_toward_a_pose_the_hand_unmoved() -> None:
+    point, yaw = np.array([[0.45, 0.1, 0.15]]), np.array([0.2])
+    q, _, _ = k.solve(point, yaw, np.array([k.READY]))
+    # another pose of the same grasp: the elbow swung round by the first solution's redundant turn
+    other, position, orientation = k.solve(point, yaw, q, 300, rest=q + np.array([[0.4, 0, 0.6, 0, 0, 0, 0]]))
+    # the hand stays at the grasp (the damped null space leaks a little while the rest pose is not one)
+    assert position[0] < 1e-3 and orientation[0] < 1e-3
+    assert abs(other[0, 2] - q[0, 2]) > 0.05  # the elbow has turned toward the rest pose
+    back, position, _ = k.solve(point, yaw, other, 300, rest=q)
+    assert position[0] < 1e-6 and np.allclose(back, q, atol=1e-3)  # at a pose of the grasp: no leak
