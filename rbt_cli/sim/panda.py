@@ -20,7 +20,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from rbt_cli.tabletop import geometry, places, reach
+import numpy as np
+
+from rbt_cli.tabletop import geometry, kinematics, places, reach
 
 URDF = "franka_panda/panda.urdf"
 
@@ -33,18 +35,22 @@ HAND_LINK = 8
 GRASP_LINK = 11
 
 # From the URDF (<limit>): radians, N·m, rad/s.
-ARM_LOWER = (-2.9671, -1.8326, -2.9671, -3.1416, -2.9671, -0.0873, -2.9671)
-ARM_UPPER = (2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671)
+ARM_LOWER, ARM_UPPER = kinematics.LOWER, kinematics.UPPER
 ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 FINGER_LOWER, FINGER_UPPER = 0.0, 0.04
 FINGER_OPEN = 0.04  # metres per finger: the hand's full 8 cm opening
 FINGER_CLOSED = 0.0
 FINGER_FORCE = 20.0  # N, the URDF's effort limit
 
-# The usual "ready" configuration: elbow up, hand above the table pointing down. The arm starts from
-# it. IK is pybullet's damped least squares seeded with the current joints, which keeps each solution
-# close to the last; its null-space variant (restPoses) was tried and left a 2-6 mm bias at the goal.
-REST_POSE = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
+# The usual "ready" configuration: elbow up, hand above the table pointing down.
+REST_POSE = kinematics.READY
+# Damped-least-squares steps per tick from the last joint targets (the waypoint moves at most 1.7 cm a
+# tick), and how much of the way to the goal's arm pose each step turns the arm in the null space.
+TRACK_ITERATIONS = 4
+REST_GAIN = 0.04
+# A goal that moves less than this (m, rad of yaw) from the one its arm pose was found for keeps it
+# (a goal tracking a box is re-set every tick).
+REPOSE_MOVE = 0.01
 
 TRAVEL_SPEED = 0.5  # m/s of the Cartesian waypoint in free space
 # A straight move whose line passes closer than this (m) to the base's axis goes round it instead, on
@@ -141,9 +147,17 @@ class PandaArm:
         self._yaw = 0.0
         self._finger_target = FINGER_OPEN
         self._joint_targets: list[float] = list(REST_POSE)
-        position = p.getBasePositionAndOrientation(body)[0]
+        # the base link's frame (pybullet's base pose is its centre of mass's): the kinematics' origin
+        inertial = p.getDynamicsInfo(body, -1)
+        position, _ = p.multiplyTransforms(
+            *p.getBasePositionAndOrientation(body), *p.invertTransform(inertial[3], inertial[4])
+        )
         self._base = (float(position[0]), float(position[1]))
+        self._origin = np.array(position, dtype=float)
         self._arc = False  # this move goes round the base's axis
+        # the model's arm pose at the goal, and the goal and yaw it was found for
+        self._rest: np.ndarray | None = None
+        self._rest_for: tuple[float, float, float, float] | None = None
 
     # -- construction ------------------------------------------------------------------------------
 
@@ -155,13 +169,12 @@ class PandaArm:
         for j in FINGER_JOINTS:
             p.resetJointState(body, j, FINGER_OPEN)
         target = (float(position[0]), float(position[1]), float(position[2]))
-        orientation = down_orientation(p, yaw)
-        # IK starts from the current joints; a few reset-and-solve rounds converge from the rest pose.
-        for _ in range(8):
-            solution = self._ik(target, orientation)
-            for j, value in zip(ARM_JOINTS, solution, strict=True):
-                p.resetJointState(body, j, value)
-        self._joint_targets = [p.getJointState(body, j)[0] for j in ARM_JOINTS]
+        self._repose(target, yaw)
+        assert self._rest is not None
+        pose = [float(v) for v in self._rest[0]]
+        for j, value in zip(ARM_JOINTS, pose, strict=True):
+            p.resetJointState(body, j, value)
+        self._joint_targets = pose
         self._waypoint = target
         self._yaw = yaw
         self._goal = None
@@ -230,6 +243,13 @@ class PandaArm:
         # would be past its limit back in front)
         self._goal_yaw = reach.arm_yaw(goal3, self._base, self._goal_yaw if yaw is None else yaw)
         self._speed = speed
+        last = self._rest_for
+        if (
+            last is None
+            or math.dist(last[:3], goal3) > REPOSE_MOVE
+            or abs(last[3] - self._goal_yaw) > REPOSE_MOVE
+        ):
+            self._repose(goal3, self._goal_yaw)
 
     def rebase(self) -> None:
         """Restart interpolation from the actual grasp point (for a new skill); joints keep their targets."""
@@ -290,7 +310,7 @@ class PandaArm:
             # the start's to the goal's as the arm turns round the base, never past either
             yaw_step = min(yaw_step, abs(dyaw) * f)
         self._yaw = self._goal_yaw if abs(dyaw) <= yaw_step else self._yaw + math.copysign(yaw_step, dyaw)
-        self._joint_targets = self._ik(self._waypoint, down_orientation(self._p, self._yaw))
+        self._joint_targets = self._ik(self._waypoint, self._yaw)
         self._command()
 
     # -- internals ---------------------------------------------------------------------------------
@@ -313,18 +333,30 @@ class PandaArm:
         self._waypoint = (bx + r * math.cos(a), by + r * math.sin(a), wz + dz * f)
         return f
 
-    def _ik(self, position: Sequence[float], orientation: Sequence[float]) -> list[float]:
+    def _repose(self, goal: tuple[float, float, float], yaw: float) -> None:
+        """Take the model's arm pose for a grasp at ``goal`` and ``yaw``
+        (:func:`rbt_cli.tabletop.reach.search`) as the one the arm is drawn toward."""
         start = time.perf_counter()
-        q = self._p.calculateInverseKinematics(
-            self.body,
-            self.grasp_link,
-            position,
-            orientation,
-            maxNumIterations=30,
-            residualThreshold=1e-4,
+        point = np.array([goal]) - self._origin
+        _, q = reach.search(point, np.array([yaw]))
+        self._rest = q
+        self._rest_for = (*goal, yaw)
+        self._timing.ik_s += time.perf_counter() - start
+
+    def _ik(self, position: Sequence[float], yaw: float) -> list[float]:
+        """The joint targets for the grasp point at ``position`` and ``yaw``: :data:`TRACK_ITERATIONS`
+        steps of the model's IK from the last targets, drawn toward the goal's arm pose."""
+        start = time.perf_counter()
+        q, _, _ = kinematics.solve(
+            np.array([position]) - self._origin,
+            np.array([yaw]),
+            np.array([self._joint_targets]),
+            TRACK_ITERATIONS,
+            rest=self._rest,
+            rest_gain=REST_GAIN,
         )
         self._timing.ik_s += time.perf_counter() - start
-        return [min(max(v, lo), hi) for v, lo, hi in zip(q[:7], ARM_LOWER, ARM_UPPER, strict=True)]
+        return [float(v) for v in q[0]]
 
     def _command(self) -> None:
         self._p.setJointMotorControlArray(

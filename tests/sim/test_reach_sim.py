@@ -14,6 +14,7 @@ import pytest
 from rbt_cli.sim import panda
 from rbt_cli.sim.kind import default_config
 from rbt_cli.tabletop import kinematics as k
+from rbt_cli.tabletop import reach
 from rbt_cli.tabletop.reachmap import check_urdf
 from rbt_cli.worlds.base import SkillState
 
@@ -83,3 +84,26 @@ def test_pick_and_place_behind_the_robot_and_at_its_stretch(
         status, _ = drive(world2, world2.skill(verb, {"a": "r_box"}), max_ticks=1200)
         assert status.state is SkillState.SUCCEEDED, status.reason
     assert math.dist(world2.state("r_box").position[:2], (0.45, 0.1)) < 0.02
+
+
+def test_the_arm_follows_the_models_ik_not_pybullets(
+    make_world: Any, drive: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One IK: the simulated arm never asks pybullet's, and ends a move in the reach model's pose
+    (:func:`rbt_cli.tabletop.reach.search`) for its goal: close to the base, the elbow folded and swung
+    out, where pybullet's IK had come to another pose than the model's."""
+    import pybullet
+
+    def refuse(*args: Any, **kwargs: Any) -> Any:
+        raise AssertionError("pybullet's calculateInverseKinematics was called")
+
+    monkeypatch.setattr(pybullet, "calculateInverseKinematics", refuse)
+    world = make_world(_one_box((0.45, 0.1, 0.025)))
+    arm = world.arm
+    goal, yaw = (0.05, 0.25, 0.2), 0.3
+    arm.move_to(goal, yaw, panda.TRAVEL_SPEED)
+    for _ in range(150):
+        world.step()
+    _, pose = reach.search(np.array([goal]), np.array([reach.arm_yaw(goal, (0.0, 0.0), yaw)]))
+    assert arm.error_to_goal() < 1e-3
+    assert np.allclose(arm.joint_positions(), pose[0], atol=0.03)
