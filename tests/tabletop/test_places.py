@@ -101,15 +101,16 @@ def test_a_spot_is_within_reach_at_the_hand_yaw_chosen_with_it() -> None:
     whose two hand yaws (0 and 90 degrees, each with its half turn) the wrist cannot make, is refused,
     and the message names the yaw."""
     cube = TabletopObject("c", (0.45, 0.1, 0.025))
-    region = Region((0.165, 0.065), (0.235, 0.135))  # room for one spot: its centre (0.2, 0.1)
+    region = Region((0.145, -0.185), (0.215, -0.115))  # room for one spot: its centre (0.18, -0.15)
     config = TabletopConfig((cube,), regions={"r": region})
     free = places.spot(config, cube, "r", (), hand=False, reach=False)
-    assert free is not None and free.centre[:2] == pytest.approx((0.2, 0.1))
+    assert free is not None and free.centre[:2] == pytest.approx((0.18, -0.15))
     assert reach.reachable(free.centre, config.robot_base)  # at some yaw: not at the cube's
     assert places.spot(config, cube, "r", (), hand=False) is None
     assert places.reach_problem(config, free.centre, free.yaw) == (
-        "0.224 m from the base's axis and 0.025 m above the base: a top-down grasp there at yaw 0 degrees "
-        "puts joint 2 (the shoulder) at its lower limit (-1.83 rad)"
+        "0.234 m from the base's axis and 0.025 m above the base: a top-down grasp there at yaw 0 degrees "
+        "(-40 degrees round the base from +x) needs joint 1 (the base) to turn 3.32 rad, past its limit "
+        "of 2.97 rad"
     )
     assert places.reach_problem(config, free.centre, None) is None
     # behind the robot, yaw 0 puts the flange past its limit, its half turn (the same hand) does not

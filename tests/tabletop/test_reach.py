@@ -35,20 +35,19 @@ def test_inverse_kinematics_finds_a_top_down_grasp_at_the_yaw() -> None:
 
 
 def test_the_map_is_what_the_kinematics_say_at_its_cells() -> None:
-    """Cells the map holds have an arm pose within the joint limits and clear of the table and robot."""
-    code, q1, _, q7 = reach._map()
+    """The map's code at a cell is :func:`reach.search`'s there; where it holds, the pose is within the
+    joint limits and clear of the table and the robot, with the wrist's angle the map keeps."""
+    code, _, _, q7 = reach._map()
     rng = np.random.default_rng(0)
-    held = np.argwhere(code == 0)
-    picks = held[rng.choice(len(held), 40, replace=False)]
+    picks = np.array([rng.integers(0, n, 60) for n in code.shape]).T
     points = np.array([[reach.GRID_R[i], 0.0, reach.GRID_Z[j]] for i, j, _ in picks])
-    yaws = reach.GRID_PSI[picks[:, 2]]
-    seeds = np.tile(k.READY, (len(picks), 1))
-    seeds[:, 0] = q1[tuple(picks.T)]
-    seeds[:, 6] = q7[tuple(picks.T)]
-    q, position, orientation = k.solve(points, yaws, seeds)
-    gap, low = k.clearances(q)
-    assert position.max() < 1e-3 and orientation.max() < 1e-2
+    got, q = reach.search(points, reach.GRID_PSI[picks[:, 2]])
+    assert got.tolist() == code[tuple(picks.T)].tolist()
+    held = got == 0
+    assert held.sum() > 20
+    gap, low = k.clearances(q[held])
     assert gap.min() > 0 and low.min() > 0
+    assert np.allclose(q[held, 6], q7[tuple(picks[held].T)], atol=1e-3)
 
 
 def test_reach_in_front_out_to_the_arms_stretch() -> None:
