@@ -95,16 +95,16 @@ def links(q: Array) -> Array:
     frame, for joint vectors ``q`` of shape ``(n, 7)``, the base at the origin."""
     n = q.shape[0]
     c, s = np.cos(q), np.sin(q)
+    # each joint's origin, then its turn about its own z axis: the origin's first two columns rotate
+    local = np.broadcast_to(_JOINTS, (n, 7, 4, 4)).copy()
+    x, y = _JOINTS[None, :, :, 0], _JOINTS[None, :, :, 1]
+    local[:, :, :, 0] = x * c[:, :, None] + y * s[:, :, None]
+    local[:, :, :, 1] = y * c[:, :, None] - x * s[:, :, None]
     out = np.empty((n, 9, 4, 4))
-    t = np.broadcast_to(np.eye(4), (n, 4, 4))
-    for i in range(7):
-        a = t @ _JOINTS[i]
-        # turned about its own z axis by q[:, i]: the first two columns rotate, the rest stay
-        out[:, i, :, 0] = a[:, :, 0] * c[:, i, None] + a[:, :, 1] * s[:, i, None]
-        out[:, i, :, 1] = a[:, :, 1] * c[:, i, None] - a[:, :, 0] * s[:, i, None]
-        out[:, i, :, 2:] = a[:, :, 2:]
-        t = out[:, i]
-    out[:, 7] = t @ _TO_HAND
+    out[:, 0] = local[:, 0]
+    for i in range(1, 7):
+        out[:, i] = out[:, i - 1] @ local[:, i]
+    out[:, 7] = out[:, 6] @ _TO_HAND
     out[:, 8] = out[:, 7] @ _HAND_TO_GRASP
     return out
 
@@ -128,9 +128,12 @@ def _jacobian(frames: Array) -> Array:
     """The grasp frame's geometric Jacobians ``(n, 6, 7)`` (linear rows first) from :func:`links`."""
     p = frames[:, 8, :3, 3]
     z = frames[:, :7, :3, 2]
-    o = frames[:, :7, :3, 3]
+    d = p[:, None, :] - frames[:, :7, :3, 3]
     j = np.empty((frames.shape[0], 6, 7))
-    j[:, :3] = np.cross(z, p[:, None, :] - o).transpose(0, 2, 1)
+    # the cross products z x d, written out (np.cross is slow on small arrays)
+    j[:, 0] = z[:, :, 1] * d[:, :, 2] - z[:, :, 2] * d[:, :, 1]
+    j[:, 1] = z[:, :, 2] * d[:, :, 0] - z[:, :, 0] * d[:, :, 2]
+    j[:, 2] = z[:, :, 0] * d[:, :, 1] - z[:, :, 1] * d[:, :, 0]
     j[:, 3:] = z.transpose(0, 2, 1)
     return j
 

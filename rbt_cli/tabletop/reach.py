@@ -109,6 +109,8 @@ SEEDS = (
 SIDEWAYS_WITHIN = 0.45
 #: Iterations of the inverse kinematics per seed.
 ITERATIONS = 100
+#: :func:`search` tries every seed at once for up to this many rows (points times seeds).
+BATCH_ROWS = 64
 
 
 def verdicts(q: np.ndarray, position: np.ndarray, orientation: np.ndarray) -> np.ndarray:
@@ -138,22 +140,29 @@ def search(points: np.ndarray, yaws: np.ndarray, seeds: int | None = None) -> tu
     lo, hi = np.array(kinematics.LOWER), np.array(kinematics.UPPER)
     best_code = np.full(n, 255, dtype=np.uint8)
     best_q = np.zeros((n, 7))
-    for s, seed in enumerate(SEEDS[:seeds]):
-        todo = best_code != 0
-        if s >= 3:
-            todo &= radius < SIDEWAYS_WITHIN
-        if not todo.any():
+    tried = SEEDS[:seeds]
+    # a few points: every seed at once (the IK's rows are independent, so the result is the same as
+    # seed after seed, which skips the points already held and suits the map's thousands)
+    rounds = (
+        [range(len(tried))] if n * len(tried) <= BATCH_ROWS else [range(s, s + 1) for s in range(len(tried))]
+    )
+    for round_ in rounds:
+        rows = [
+            (s, np.flatnonzero((best_code != 0) & ((radius < SIDEWAYS_WITHIN) | (s < 3)))) for s in round_
+        ]
+        rows = [(s, idx) for s, idx in rows if len(idx)]
+        if not rows:
             continue
-        start = np.tile(seed, (int(todo.sum()), 1))
-        start[:, 0] = np.clip(start[:, 0] + theta[todo], lo[0], hi[0])
-        start[:, 6] = np.clip(0.785 - (yaws[todo] - theta[todo]), lo[6] + 0.1, hi[6] - 0.1)
-        q, position, orientation = kinematics.solve(points[todo], yaws[todo], start, ITERATIONS)
+        which = np.concatenate([idx for _, idx in rows])
+        start = np.concatenate([np.tile(tried[s], (len(idx), 1)) for s, idx in rows])
+        start[:, 0] = np.clip(start[:, 0] + theta[which], lo[0], hi[0])
+        start[:, 6] = np.clip(0.785 - (yaws[which] - theta[which]), lo[6] + 0.1, hi[6] - 0.1)
+        q, position, orientation = kinematics.solve(points[which], yaws[which], start, ITERATIONS)
         verdict = verdicts(q, position, orientation)
-        # keep the first seed's reason unless a later seed does better (holds)
-        better = (best_code[todo] == 255) | (verdict == 0)
-        idx = np.flatnonzero(todo)[better]
-        best_code[idx] = verdict[better]
-        best_q[idx] = q[better]
+        for r in range(len(which)):  # in seed order: the first seed's reason unless a later one holds
+            i = which[r]
+            if best_code[i] == 255 or (verdict[r] == 0 and best_code[i] != 0):
+                best_code[i], best_q[i] = verdict[r], q[r]
     return best_code, best_q
 
 
