@@ -155,9 +155,18 @@ def search(points: np.ndarray, yaws: np.ndarray, seeds: int | None = None) -> tu
             continue
         which = np.concatenate([idx for _, idx in rows])
         start = np.concatenate([np.tile(tried[s], (len(idx), 1)) for s, idx in rows])
-        start[:, 0] = np.clip(start[:, 0] + theta[which], lo[0], hi[0])
+        # a point round past the base joint's limit: the joint held just inside it, the rest of the arm
+        # making up for it (as the map's range for the base joint has it)
+        turn = start[:, 0] + theta[which]
+        past = np.abs(turn) > hi[0] - 2 * JOINT_MARGIN
+        start[:, 0] = np.clip(turn, lo[0] + 2 * JOINT_MARGIN, hi[0] - 2 * JOINT_MARGIN)
         start[:, 6] = np.clip(0.785 - (yaws[which] - theta[which]), lo[6] + 0.1, hi[6] - 0.1)
-        q, position, orientation = kinematics.solve(points[which], yaws[which], start, ITERATIONS)
+        q, position, orientation = start.copy(), np.zeros(len(which)), np.zeros(len(which))
+        for rows_, pinned in ((~past, ()), (past, (0,))):
+            if rows_.any():
+                q[rows_], position[rows_], orientation[rows_] = kinematics.solve(
+                    points[which][rows_], yaws[which][rows_], start[rows_], ITERATIONS, pinned=pinned
+                )
         verdict = verdicts(q, position, orientation)
         for r in range(len(which)):  # in seed order: the first seed's reason unless a later one holds
             i = which[r]

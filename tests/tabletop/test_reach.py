@@ -140,3 +140,15 @@ def test_the_null_space_draws_the_arm_toward_a_pose_the_hand_unmoved() -> None:
     assert abs(other[0, 2] - q[0, 2]) > 0.05  # the elbow has turned toward the rest pose
     back, position, _ = k.solve(point, yaw, other, 300, rest=q)
     assert position[0] < 1e-6 and np.allclose(back, q, atol=1e-3)  # at a pose of the grasp: no leak
+
+
+def test_search_behind_the_robot_holds_the_base_joint_inside_its_limit() -> None:
+    """A point round past the base joint's limit (175 degrees; the limit is 170): the joint is held just
+    inside it and the rest of the arm makes up for it, as the map has it (bench/reach.json at c468452:
+    the arm ended with joint 1 at its limit there, though the model accepted the point)."""
+    angle = math.radians(175)
+    point = np.array([[0.6 * math.cos(angle), 0.6 * math.sin(angle), 0.15]])
+    assert reachable(point[0], ORIGIN, angle)
+    code, q = reach.search(point, np.array([angle]))
+    assert code[0] == 0
+    assert k.UPPER[0] - q[0, 0] >= reach.JOINT_MARGIN
