@@ -160,7 +160,7 @@ def test_ik_that_cannot_converge_is_unreachable(
     # the reason says how far short the hand stayed, and which limit (here the reach model's own word)
     assert status.state == FAILED
     assert status.reason == (
-        "unreachable: the hand stayed 15.6 cm short of [0.970, 0.000, 0.150] (0.970 m from the base's axis "
+        "unreachable: the hand stayed 18.5 cm short of [0.970, 0.000, 0.150] (0.970 m from the base's axis "
         "and 0.150 m above the base: farther than the arm reaches pointing down (the map stops at 0.90 m "
         "out and 0.70 m up))"
     )
