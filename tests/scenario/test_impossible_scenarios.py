@@ -140,8 +140,8 @@ def test_the_reach_model_goes_round_behind_the_robot() -> None:
     assert reachable((0.0, 0.5, 0.025)) and reachable((-0.3, 0.3, 0.025))  # beside, and behind at 135
     assert reachable((-0.45, 0.0, 0.025)) and reachable((-0.5, 0.06, 0.025))  # 180 and 173 degrees
     assert reach_problem((-0.2, 0.0, 0.025)) == (
-        "0.200 m from the base's axis and 0.025 m above the base: a top-down grasp there puts joint 2 "
-        "(the shoulder) at its lower limit (-1.83 rad)"
+        "0.200 m from the base's axis and 0.025 m above the base: a top-down grasp there (180 degrees "
+        "round the base from +x) needs joint 1 (the base) to turn 4.40 rad, past its limit of 2.97 rad"
     )
 
 
