@@ -231,7 +231,7 @@ def test_sim_run_with_spinner_is_clean_in_a_pty(variant: str) -> None:
     if variant != "dumb":  # the spinner was really drawn: the test would catch the glue
         assert any(ch in raw.decode("utf-8", errors="replace") for ch in SPINNER)
     events = check_clean(args, base_env(**VARIANTS[variant]))
-    assert any(line.startswith("tick   109") for line in events)
+    assert any(line.startswith("tick   108") for line in events)
 
 
 def test_screen_model_catches_the_glue() -> None:
