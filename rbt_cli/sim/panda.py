@@ -5,9 +5,10 @@ prismatic fingers (0-0.04 m each; the URDF's ``mimic`` is ignored by pybullet, s
 alike), 11 the fixed ``panda_grasptarget`` between the fingertips. Link indices equal joint indices.
 Indices are looked up by name at load time and checked against these.
 
-:class:`PandaArm` moves the grasp point along straight Cartesian segments at a bounded speed: once per
-tick (never per physics step, to keep IK cheap) it advances a waypoint toward the goal, solves IK for
-it with a fixed top-down gripper orientation, and sends position targets to the joint motors. The arm
+:class:`PandaArm` moves the grasp point along straight Cartesian segments at a bounded speed (or round
+the base's axis, on an arc, where the straight line would pass close to it: :data:`ARC_NEAR`): once
+per tick (never per physics step, to keep IK cheap) it advances a waypoint toward the goal, solves IK
+for it with a fixed top-down gripper orientation, and sends position targets to the joint motors. The arm
 is only ever moved by its motors; joints are reset only once, at construction.
 """
 
@@ -19,7 +20,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from rbt_cli.tabletop import places
+import numpy as np
+
+from rbt_cli.tabletop import geometry, kinematics, places, reach
 
 URDF = "franka_panda/panda.urdf"
 
@@ -32,20 +35,28 @@ HAND_LINK = 8
 GRASP_LINK = 11
 
 # From the URDF (<limit>): radians, N·m, rad/s.
-ARM_LOWER = (-2.9671, -1.8326, -2.9671, -3.1416, -2.9671, -0.0873, -2.9671)
-ARM_UPPER = (2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671)
+ARM_LOWER, ARM_UPPER = kinematics.LOWER, kinematics.UPPER
 ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 FINGER_LOWER, FINGER_UPPER = 0.0, 0.04
 FINGER_OPEN = 0.04  # metres per finger: the hand's full 8 cm opening
 FINGER_CLOSED = 0.0
 FINGER_FORCE = 20.0  # N, the URDF's effort limit
 
-# The usual "ready" configuration: elbow up, hand above the table pointing down. The arm starts from
-# it. IK is pybullet's damped least squares seeded with the current joints, which keeps each solution
-# close to the last; its null-space variant (restPoses) was tried and left a 2-6 mm bias at the goal.
-REST_POSE = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
+# The usual "ready" configuration: elbow up, hand above the table pointing down.
+REST_POSE = kinematics.READY
+# Damped-least-squares steps per tick from the last joint targets (the waypoint moves at most 1.7 cm a
+# tick), and how much of the way to the goal's arm pose each step turns the arm in the null space.
+TRACK_ITERATIONS = 4
+REST_GAIN = 0.04
+# A goal that moves less than this (m, rad of yaw) from the one its arm pose was found for keeps it
+# (a goal tracking a box is re-set every tick).
+REPOSE_MOVE = 0.01
 
 TRAVEL_SPEED = 0.5  # m/s of the Cartesian waypoint in free space
+# A straight move whose line passes closer than this (m) to the base's axis goes round it instead, on
+# an arc about the axis: a straight line behind the robot sweeps the hand through its own shoulder.
+ARC_NEAR = 0.25
+ARC_DIP = 0.01  # m the line must come closer to the axis than its ends do, for an arc
 APPROACH_SPEED = 0.2  # m/s near a box
 TOUCH_SPEED = 0.1  # m/s for the last centimetres before a held box touches down
 YAW_SPEED = 2.0  # rad/s of the gripper's yaw waypoint
@@ -73,30 +84,24 @@ def finger_opening(width: float) -> float:
     return places.opening(width)
 
 
-def half_turn(yaw: float) -> float:
-    """``yaw`` as the same gripper yaw in [-pi/2, pi/2) (the hand is symmetric under a half turn)."""
-    return (yaw + math.pi / 2) % math.pi - math.pi / 2
-
-
-#: rad joint 7 keeps from its limits where the hand turns to a yaw of its own choosing
-WRIST_ROOM = 0.6
-
-
-def wrist_yaw(yaw: float, point: Sequence[float], base: Sequence[float], now: float) -> float:
-    """The hand yaw equivalent to ``yaw`` under a half turn for a top-down grasp at ``point``: the one
-    nearest the yaw ``now``, unless that takes joint 7 within :data:`WRIST_ROOM` of a limit, else the one
-    that keeps it mid-range (pointing down, joint 7 is about joint 1 + pi/4 - yaw, and joint 1 turns
-    the arm toward the point)."""
-    ideal = math.atan2(point[1] - base[1], point[0] - base[0]) + REST_POSE[6]
-    near = now + half_turn(yaw - now)
-    if abs(ideal - near) <= ARM_UPPER[6] - WRIST_ROOM:
-        return near
-    return ideal + half_turn(yaw - ideal)
-
-
 def closing_yaw(direction: float) -> float:
     """The gripper yaw whose fingers close along ``direction`` (radians in the plane)."""
-    return half_turn(direction - math.pi / 2)
+    return geometry.half_turn(direction - math.pi / 2)
+
+
+def _passes_near(a: Sequence[float], b: Sequence[float], axis: tuple[float, float], near: float) -> bool:
+    """Whether the straight line from ``a`` to ``b`` passes closer than ``near`` (horizontally) to the
+    vertical ``axis`` between its ends, and closer than both ends by more than :data:`ARC_DIP` (not a
+    move up or down, nor one that only heads in toward the axis)."""
+    ax, ay = a[0] - axis[0], a[1] - axis[1]
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    length2 = dx * dx + dy * dy
+    if length2 < 1e-12:
+        return False
+    t = min(1.0, max(0.0, -(ax * dx + ay * dy) / length2))
+    closest = math.hypot(ax + t * dx, ay + t * dy)
+    ends = min(math.hypot(ax, ay), math.hypot(ax + dx, ay + dy))
+    return closest < near and closest < ends - ARC_DIP
 
 
 @dataclass
@@ -142,6 +147,17 @@ class PandaArm:
         self._yaw = 0.0
         self._finger_target = FINGER_OPEN
         self._joint_targets: list[float] = list(REST_POSE)
+        # the base link's frame (pybullet's base pose is its centre of mass's): the kinematics' origin
+        inertial = p.getDynamicsInfo(body, -1)
+        position, _ = p.multiplyTransforms(
+            *p.getBasePositionAndOrientation(body), *p.invertTransform(inertial[3], inertial[4])
+        )
+        self._base = (float(position[0]), float(position[1]))
+        self._origin = np.array(position, dtype=float)
+        self._arc = False  # this move goes round the base's axis
+        # the model's arm pose at the goal, and the goal and yaw it was found for
+        self._rest: np.ndarray | None = None
+        self._rest_for: tuple[float, float, float, float] | None = None
 
     # -- construction ------------------------------------------------------------------------------
 
@@ -153,13 +169,12 @@ class PandaArm:
         for j in FINGER_JOINTS:
             p.resetJointState(body, j, FINGER_OPEN)
         target = (float(position[0]), float(position[1]), float(position[2]))
-        orientation = down_orientation(p, yaw)
-        # IK starts from the current joints; a few reset-and-solve rounds converge from the rest pose.
-        for _ in range(8):
-            solution = self._ik(target, orientation)
-            for j, value in zip(ARM_JOINTS, solution, strict=True):
-                p.resetJointState(body, j, value)
-        self._joint_targets = [p.getJointState(body, j)[0] for j in ARM_JOINTS]
+        self._repose(target, yaw)
+        assert self._rest is not None
+        pose = [float(v) for v in self._rest[0]]
+        for j, value in zip(ARM_JOINTS, pose, strict=True):
+            p.resetJointState(body, j, value)
+        self._joint_targets = pose
         self._waypoint = target
         self._yaw = yaw
         self._goal = None
@@ -216,11 +231,25 @@ class PandaArm:
     # -- commands ----------------------------------------------------------------------------------
 
     def move_to(self, goal: Sequence[float], yaw: float | None = None, speed: float = TRAVEL_SPEED) -> None:
-        """Head for ``goal`` along a straight line at ``speed`` m/s, from where the waypoint is now."""
-        self._goal = (float(goal[0]), float(goal[1]), float(goal[2]))
-        if yaw is not None:
-            self._goal_yaw = yaw
+        """Head for ``goal`` along a straight line (or round the base: :data:`ARC_NEAR`) at ``speed``
+        m/s, from where the waypoint is now, turning the gripper to ``yaw`` (None: as it is) on the
+        way; the yaw is taken at the turn the wrist can make there
+        (:func:`rbt_cli.tabletop.reach.arm_yaw`)."""
+        goal3 = (float(goal[0]), float(goal[1]), float(goal[2]))
+        if goal3 != self._goal:
+            self._arc = _passes_near(self._waypoint, goal3, self._base, ARC_NEAR)
+        self._goal = goal3
+        # the yaw's turn for the goal (the held one's too: a wrist turned for a point behind the robot
+        # would be past its limit back in front)
+        self._goal_yaw = reach.arm_yaw(goal3, self._base, self._goal_yaw if yaw is None else yaw)
         self._speed = speed
+        last = self._rest_for
+        if (
+            last is None
+            or math.dist(last[:3], goal3) > REPOSE_MOVE
+            or abs(last[3] - self._goal_yaw) > REPOSE_MOVE
+        ):
+            self._repose(goal3, self._goal_yaw)
 
     def rebase(self) -> None:
         """Restart interpolation from the actual grasp point (for a new skill); joints keep their targets."""
@@ -259,37 +288,75 @@ class PandaArm:
         if self._goal is None:
             return
         step = self._speed * self._dt
-        delta = [g - w for g, w in zip(self._goal, self._waypoint, strict=True)]
-        remaining = math.sqrt(sum(d * d for d in delta))
-        if remaining <= step:
-            self._waypoint = self._goal
-        else:
-            f = step / remaining
-            self._waypoint = (
-                self._waypoint[0] + delta[0] * f,
-                self._waypoint[1] + delta[1] * f,
-                self._waypoint[2] + delta[2] * f,
-            )
         yaw_step = YAW_SPEED * self._dt
         dyaw = self._goal_yaw - self._yaw
+        if self._arc:
+            f = self._arc_step(self._goal, step)
+        else:
+            delta = [g - w for g, w in zip(self._goal, self._waypoint, strict=True)]
+            remaining = math.sqrt(sum(d * d for d in delta))
+            f = 1.0 if remaining <= step else step / remaining
+            self._waypoint = (
+                self._goal
+                if f == 1.0
+                else (
+                    self._waypoint[0] + delta[0] * f,
+                    self._waypoint[1] + delta[1] * f,
+                    self._waypoint[2] + delta[2] * f,
+                )
+            )
+        if f < 1.0:
+            # the yaw keeps pace with the way, so the wrist's turn relative to the arm goes straight from
+            # the start's to the goal's as the arm turns round the base, never past either
+            yaw_step = min(yaw_step, abs(dyaw) * f)
         self._yaw = self._goal_yaw if abs(dyaw) <= yaw_step else self._yaw + math.copysign(yaw_step, dyaw)
-        self._joint_targets = self._ik(self._waypoint, down_orientation(self._p, self._yaw))
+        self._joint_targets = self._ik(self._waypoint, self._yaw)
         self._command()
 
     # -- internals ---------------------------------------------------------------------------------
 
-    def _ik(self, position: Sequence[float], orientation: Sequence[float]) -> list[float]:
+    def _arc_step(self, goal: tuple[float, float, float], step: float) -> float:
+        """Advance the waypoint ``step`` m toward the goal on the arc about the base's axis (radius,
+        angle and height each linear, the angle never across the back, where the base joint cannot
+        turn); returns the fraction of the remaining way it moved (1: arrived)."""
+        bx, by = self._base
+        (wx, wy, wz), (gx, gy, gz) = self._waypoint, goal
+        r0, a0 = math.hypot(wx - bx, wy - by), math.atan2(wy - by, wx - bx)
+        r1, a1 = math.hypot(gx - bx, gy - by), math.atan2(gy - by, gx - bx)
+        dr, da, dz = r1 - r0, a1 - a0, gz - wz
+        length = math.sqrt(dr * dr + (max(r0, r1) * da) ** 2 + dz * dz)
+        if length <= step:
+            self._waypoint = goal
+            return 1.0
+        f = step / length
+        r, a = r0 + dr * f, a0 + da * f
+        self._waypoint = (bx + r * math.cos(a), by + r * math.sin(a), wz + dz * f)
+        return f
+
+    def _repose(self, goal: tuple[float, float, float], yaw: float) -> None:
+        """Take the model's arm pose for a grasp at ``goal`` and ``yaw``
+        (:func:`rbt_cli.tabletop.reach.search`) as the one the arm is drawn toward."""
         start = time.perf_counter()
-        q = self._p.calculateInverseKinematics(
-            self.body,
-            self.grasp_link,
-            position,
-            orientation,
-            maxNumIterations=30,
-            residualThreshold=1e-4,
+        point = np.array([goal]) - self._origin
+        _, q = reach.search(point, np.array([yaw]))
+        self._rest = q
+        self._rest_for = (*goal, yaw)
+        self._timing.ik_s += time.perf_counter() - start
+
+    def _ik(self, position: Sequence[float], yaw: float) -> list[float]:
+        """The joint targets for the grasp point at ``position`` and ``yaw``: :data:`TRACK_ITERATIONS`
+        steps of the model's IK from the last targets, drawn toward the goal's arm pose."""
+        start = time.perf_counter()
+        q, _, _ = kinematics.solve(
+            np.array([position]) - self._origin,
+            np.array([yaw]),
+            np.array([self._joint_targets]),
+            TRACK_ITERATIONS,
+            rest=self._rest,
+            rest_gain=REST_GAIN,
         )
         self._timing.ik_s += time.perf_counter() - start
-        return [min(max(v, lo), hi) for v, lo, hi in zip(q[:7], ARM_LOWER, ARM_UPPER, strict=True)]
+        return [float(v) for v in q[0]]
 
     def _command(self) -> None:
         self._p.setJointMotorControlArray(

@@ -11,11 +11,12 @@ parameters are those of :data:`rbt_cli.tabletop.vocabulary.SKILLS`:
 - ``place`` {a} (to its target), ``place_on`` {a, b} (on top of object ``b``), ``place_in`` {a, c} (a
   free spot of container or region ``c`` within reach and the hand's yaw there, chosen together and
   deterministically by :func:`rbt_cli.tabletop.places.spot`; none: fails "full"): rise, move over the
-  goal (turning to that yaw), lower until the object rests on its support (the target plate, the top
-  of ``b``, a bin's floor), release (the fingers open to the object, not fully), wait for it to
-  settle, retreat upwards. No skill's rise starts while the fingers are still opening off an object
-  they let go of. Stays RUNNING from
-  the release until the object has settled (so a memoryless tree keeps ticking it rather than
+  goal (turning to that yaw, or to its half turn where that keeps the wrist clearer of its limits:
+  :func:`rbt_cli.tabletop.reach.wrist_yaw`, as every put does with the yaw it holds), lower until
+  the object rests on its support (the target plate, the top of ``b``, a bin's floor), release (the
+  fingers open to the object, not fully), wait for it to settle, retreat upwards. No skill's rise
+  starts while the fingers are still opening off an object they let go of. Stays RUNNING from the
+  release until the object has settled (so a memoryless tree keeps ticking it rather than
   restarting ``pick``); succeeds after the retreat, with the goal condition (``{a} placed``, ``{a} on
   {b}``, ``{a} in {c}``) true.
 - ``drop`` {a, c}: as ``place_in`` into container ``c``, but the object is let go above the rim (its
@@ -59,7 +60,7 @@ from typing import TYPE_CHECKING, ClassVar
 from rbt_cli.events import FailureReason
 from rbt_cli.sim import panda
 from rbt_cli.tabletop import geometry, places, vocabulary
-from rbt_cli.tabletop.reach import reach_problem, reachable
+from rbt_cli.tabletop.reach import choose_yaw, reach_problem, reachable, wrist_yaw
 from rbt_cli.worlds.base import RUNNING, SUCCEEDED, SkillInfo, SkillState, SkillStatus, Vec3
 
 if TYPE_CHECKING:
@@ -250,13 +251,14 @@ class _ArmSkill:
         self._world.disown(self)
         return SUCCEEDED
 
-    def _unreachable(self, point: Vec3, what: str) -> SkillStatus | None:
-        """A failure when ``point`` is outside the Panda's workspace, else None."""
+    def _unreachable(self, point: Vec3, what: str, yaw: float | None = None) -> SkillStatus | None:
+        """A failure when a top-down grasp at ``point`` (at gripper ``yaw``, or any) is beyond the
+        Panda's reach (:mod:`rbt_cli.tabletop.reach`), else None."""
         base = self._world.config.robot_base
-        if reachable(point, base):
+        if reachable(point, base, yaw):
             return None
         return _failed(
-            f"unreachable: {what} at {geometry.fmt(point)} is {reach_problem(point, base)}",
+            f"unreachable: {what} at {geometry.fmt(point)} is {reach_problem(point, base, yaw)}",
             FailureReason.UNREACHABLE,
         )
 
@@ -274,7 +276,7 @@ class _ArmSkill:
         ]
         why = (
             ", ".join(at_limit)
-            or reach_problem(goal, self._world.config.robot_base)
+            or reach_problem(goal, self._world.config.robot_base, arm.yaw)
             or (
                 "no joint is at its limit: something holds the arm back, or the motors cannot follow at this "
                 "physics rate"
@@ -337,15 +339,16 @@ def _grasp(world: PandaWorld, name: str) -> tuple[float, float]:
     sx, sy, _ = o.dims
     yaw = geometry.yaw_of(world.state(name).orientation)
     if o.shape == "cylinder":
-        here = panda.half_turn(world.arm.yaw)
+        here = geometry.half_turn(world.arm.yaw)
         turns = sorted(
-            (panda.half_turn(k * math.pi / HAND_TURNS) for k in range(HAND_TURNS)),
-            key=lambda a: abs(panda.half_turn(a - here)),
+            (geometry.half_turn(k * math.pi / HAND_TURNS) for k in range(HAND_TURNS)),
+            key=lambda a: abs(geometry.half_turn(a - here)),
         )
-        return _clear_yaw(world, name, sx, [here, *turns]), sx
+        return _within_reach(world, name, _clear_yaw(world, name, sx, [here, *turns]), turns), sx
     if abs(sx - sy) < 1e-6:
         base = panda.grasp_yaw(yaw)
-        return _clear_yaw(world, name, sx, [base, panda.half_turn(base + math.pi / 2)]), sx
+        yaws = [base, geometry.half_turn(base + math.pi / 2)]
+        return _within_reach(world, name, _clear_yaw(world, name, sx, yaws), yaws), sx
     # a cuboid across its narrow side; across the other one too when the hand would hit a neighbour
     # and that side still fits the hand
     sides = sorted(((sx, yaw), (sy, yaw + math.pi / 2)))
@@ -353,7 +356,17 @@ def _grasp(world: PandaWorld, name: str) -> tuple[float, float]:
         (sides[0][0], panda.closing_yaw(sides[0][1]))
     ]
     chosen = _clear_yaw(world, name, options[-1][0], [a for _, a in options])
-    return chosen, next(w for w, a in options if a == chosen)
+    width = next(w for w, a in options if a == chosen)
+    return _within_reach(world, name, chosen, [a for w, a in options if w == width]), width
+
+
+def _within_reach(world: PandaWorld, name: str, chosen: float, equivalents: list[float]) -> float:
+    """The grasp yaw for ``name`` among ``chosen`` (clear of the neighbours) and its ``equivalents``
+    (each with its half turn): :func:`rbt_cli.tabletop.reach.choose_yaw` at the grasp point, so that
+    no joint, the wrist's above all, is at its limit."""
+    x, y, _ = world.state(name).position
+    others = [a for a in equivalents if abs(geometry.half_turn(a - chosen)) > 1e-9]
+    return choose_yaw((x, y, _grasp_height(world, name)), world.config.robot_base, [chosen, *others])
 
 
 #: yaws a cylinder may be grasped at, over a half turn (the hand is symmetric under a half turn)
@@ -448,7 +461,7 @@ class PickSkill(_ArmSkill):
         if world.is_picked(self._obj):
             return self._succeed()
         s = world.state(self._obj)
-        x, y, z = s.position
+        x, y, _ = s.position
         phase = self._phase
         move = _Move.MOVING
         if phase is _Phase.RISE:
@@ -456,10 +469,10 @@ class PickSkill(_ArmSkill):
             if move is _Move.ARRIVED:
                 self._enter(_Phase.ABOVE)
         elif phase is _Phase.ABOVE:
-            far = self._unreachable((x, y, z), self._obj)
+            yaw, width = self._grasp_choice(x, y, s.orientation)
+            far = self._unreachable((x, y, _grasp_height(world, self._obj)), self._obj, yaw)
             if far is not None:
                 return self._fail(far.reason, FailureReason.UNREACHABLE)
-            yaw, width = self._grasp_choice(x, y, s.orientation)
             if self._opened != width:
                 arm.open_fingers(width)
                 self._opened = width
@@ -514,6 +527,7 @@ class _PutSkill(_ArmSkill):
         self._settled_ticks = 0
         self._done = ""
         self._floor: tuple[tuple[float, float], float] | None = None  # hand_floor at a goal, kept
+        self._release_yaw: float | None = None  # the hand's yaw over the goal and at the release
 
     def _choose(self) -> SkillStatus | None:
         """Decide the goal at start; a failure ends the skill before it moves."""
@@ -533,7 +547,14 @@ class _PutSkill(_ArmSkill):
             return
         problem = self._choose()
         if problem is None:
-            problem = self._unreachable(self._rest(), f"the spot for {self._obj}")
+            # the held object turns with the hand: a half turn leaves a box's or cylinder's footprint as
+            # it is, and may keep the wrist from its limit over the goal
+            rest = self._rest()
+            ox, oy, oz = world.grasp_offset() or (0.0, 0.0, 0.0)
+            grasp = (rest[0] - ox, rest[1] - oy, rest[2] - oz)
+            base, now = world.config.robot_base, world.arm.yaw
+            self._release_yaw = wrist_yaw(grasp, base, self._wanted_yaw(), now)
+            problem = self._unreachable(grasp, f"the spot for {self._obj}", self._release_yaw)
         if problem is not None:
             self._end(problem)
         else:
@@ -556,8 +577,13 @@ class _PutSkill(_ArmSkill):
         return places.Hand(self._world.arm.yaw if yaw is None else yaw, panda.finger_opening(self._width()))
 
     def _yaw(self) -> float | None:
-        """The hand's yaw where it lets go, if the skill chose one (None: as it holds the object)."""
-        return None
+        """The hand's yaw over the goal and where it lets go, chosen at start (None: not yet)."""
+        return self._release_yaw
+
+    def _wanted_yaw(self) -> float:
+        """The hand's yaw the skill lets go at, up to a half turn (:func:`rbt_cli.tabletop.reach.wrist_yaw`
+        chooses between the two): as it holds the object."""
+        return self._world.arm.yaw
 
     def _width(self) -> float:
         """The width across the fingers: what the pick closed on, while it is held."""
@@ -684,7 +710,7 @@ class PlaceInSkill(_PutSkill):
         super().__init__(world, obj, params)
         self._spot: Vec3 = (0.0, 0.0, 0.0)
         self._release: Vec3 = (0.0, 0.0, 0.0)  # a drop's: where the object is let go
-        self._release_yaw: float | None = None  # the hand's yaw there, chosen with the spot
+        self._spot_yaw = 0.0  # the hand's yaw there, chosen with the spot (up to a half turn)
 
     def _choose(self) -> SkillStatus | None:
         c = self._params["c"]
@@ -694,10 +720,7 @@ class PlaceInSkill(_PutSkill):
         found = free_spot(world, self._obj, c, held=True, hand=self.verb != "drop")  # drop: above the rim
         if found is None:
             return _failed(f"no free spot for {self._obj} in {c}", FailureReason.FULL)
-        # of the two equivalent hand yaws (the hand is symmetric under a half turn), the nearer one, or
-        # the one that keeps the wrist clear of its limit there
-        spot = found.centre
-        self._release_yaw = panda.wrist_yaw(found.yaw, spot, world.config.robot_base, world.arm.yaw)
+        spot, self._spot_yaw = found.centre, found.yaw
         # The centre rests at the spot; the surface there decides the height (the floor of a bin).
         o, s = world.object(self._obj), world.state(self._obj)
         half = geometry.vertical_half(o, s.orientation)
@@ -708,8 +731,8 @@ class PlaceInSkill(_PutSkill):
     def _rest(self) -> Vec3:
         return self._spot
 
-    def _yaw(self) -> float | None:
-        return self._release_yaw
+    def _wanted_yaw(self) -> float:
+        return self._spot_yaw
 
     def _missed(self, position: Vec3) -> str:
         return f"{self._obj} settled at {geometry.fmt(position)}, outside {self._params['c']}"
@@ -830,7 +853,8 @@ class PushSkill(_ArmSkill):
             self._end(problem)
             return
         world.close_on(None)
-        world.arm.close_fingers()
+        # the fingers close once the hand has risen (ABOVE): what the last place let go of may still be
+        # between them
         self._enter(_Phase.RISE)
 
     def _choose_spot(self) -> tuple[float, float] | None:
@@ -853,9 +877,10 @@ class PushSkill(_ArmSkill):
         """Set the stroke's direction, from the object to the goal; a failure when the hand could not
         come down behind the object."""
         self._dir = self._toward(self._spot)
-        # The closed fingers side by side across the push: the gripper's x axis along it.
-        self._yaw = panda.half_turn(math.atan2(self._dir[1], self._dir[0]))
-        return self._unreachable(self._start_point(), f"the place to push {self._obj} from")
+        # The closed fingers side by side across the push: the gripper's x axis along it (either way).
+        start, base = self._start_point(), self._world.config.robot_base
+        self._yaw = choose_yaw(start, base, [geometry.half_turn(math.atan2(self._dir[1], self._dir[0]))])
+        return self._unreachable(start, f"the place to push {self._obj} from", self._yaw)
 
     def _hover_z(self) -> float:
         """The travel height, or just clear of everything when coming round the object again."""
@@ -894,6 +919,7 @@ class PushSkill(_ArmSkill):
                     problem = self._aim()
                 if problem is not None:
                     return self._fail(problem.reason, FailureReason.UNREACHABLE)
+                world.arm.close_fingers()
                 self._enter(_Phase.ABOVE)
         elif phase is _Phase.ABOVE:
             sx, sy, _ = self._start_point()

@@ -21,8 +21,8 @@ from collections.abc import Callable, Iterable, Sequence, Set
 from dataclasses import dataclass
 
 from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop import reach as reach_model
 from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig, TabletopObject
-from rbt_cli.tabletop.reach import reach_problem
 from rbt_cli.worlds.base import Quat, Region, Vec3
 
 # The Panda hand of pybullet_data, measured (pybullet's link AABBs of panda_hand, panda_leftfinger and
@@ -68,11 +68,6 @@ def grasp_height(centre: float, half: float) -> float:
     extent: its centre, or higher for a tall one (at most :data:`GRASP_DEPTH` below its top, so the palm
     stays clear of it), never closer than :data:`TIP_CLEARANCE` to what it stands on."""
     return max(centre, centre + half - GRASP_DEPTH, centre - half + TIP_CLEARANCE)
-
-
-def half_turn(yaw: float) -> float:
-    """``yaw`` as the same hand yaw in [-pi/2, pi/2) (the hand is symmetric under a half turn)."""
-    return (yaw + math.pi / 2) % math.pi - math.pi / 2
 
 
 @dataclass(frozen=True)
@@ -192,10 +187,12 @@ def occupants(
     return out
 
 
-def _reaches(config: TabletopConfig, point: Vec3, yaw: float) -> str | None:
-    """Why the Panda does not reach a top-down grasp at ``point`` with the hand at ``yaw``, or None.
-    Ignores ``yaw`` for now: the yaw-aware reach model arrives with issue 24."""
-    return reach_problem(point, config.robot_base)
+def reach_problem(config: TabletopConfig, point: Vec3, yaw: float | None) -> str | None:
+    """Why the Panda does not reach a top-down grasp at ``point`` with the hand at ``yaw`` or its half
+    turn (the turn :func:`rbt_cli.tabletop.reach.choose_yaw` takes; None: at any yaw), or None."""
+    base = config.robot_base
+    turn = None if yaw is None else reach_model.choose_yaw(point, base, [yaw])
+    return reach_model.reach_problem(point, base, turn)
 
 
 def _extent(f: geometry.Footprint) -> tuple[float, float]:
@@ -279,10 +276,10 @@ def _yaws(o: TabletopObject, grip: Grip, prefer: float) -> list[float]:
     """The hand yaws a spot may be tried at: those that set a box down with its sides along the axes
     (the bins and regions are), any of :data:`CYLINDER_TURNS` for a cylinder; nearest ``prefer`` first."""
     if o.shape == "cylinder":
-        options = [half_turn(k * math.pi / CYLINDER_TURNS) for k in range(CYLINDER_TURNS)]
+        options = [geometry.half_turn(k * math.pi / CYLINDER_TURNS) for k in range(CYLINDER_TURNS)]
     else:
-        options = [half_turn(-grip.turn), half_turn(math.pi / 2 - grip.turn)]
-    return sorted(options, key=lambda a: (round(abs(half_turn(a - prefer)), 9), a))
+        options = [geometry.half_turn(-grip.turn), geometry.half_turn(math.pi / 2 - grip.turn)]
+    return sorted(options, key=lambda a: (round(abs(geometry.half_turn(a - prefer)), 9), a))
 
 
 def spot(
@@ -347,7 +344,8 @@ def spot(
                 continue
             if hand and not _hand_clear((x, y), Hand(yaw, width), obstacles, low):
                 continue
-            if reach and _reaches(config, (x, y, z), yaw) is not None:
+            # a pushed object's spot has no hand yaw: the push chooses its own
+            if reach and reach_problem(config, (x, y, z), None if keep_yaw else yaw) is not None:
                 continue
             if also is not None and not also((x, y)):
                 continue

@@ -28,7 +28,6 @@ from rbt_cli.scenario.subtasks import listed
 from rbt_cli.tabletop import geometry, places, vocabulary
 from rbt_cli.tabletop.config import WALL, TabletopConfig, TabletopObject
 from rbt_cli.tabletop.geometry import fmt
-from rbt_cli.tabletop.reach import reach_problem
 from rbt_cli.tabletop.scene import MAX_NAMED, Near, resting_problem
 from rbt_cli.tabletop.subtasks import condition_problem
 from rbt_cli.tree.instantiate import Instantiator, PlanNode
@@ -310,7 +309,8 @@ class _Tasks:
                 if all(f is not None for f in free):  # room enough: the reach is what leaves them out
                     spot = free[to_go.index(left[0])]
                     assert spot is not None
-                    why = reach_problem(spot.centre, world.robot_base) or "outside the world's reach"
+                    yaw = None if left[0] in pushed else spot.yaw  # a push chooses its own yaw
+                    why = places.reach_problem(world, spot.centre, yaw) or "outside the world's reach"
                     reason = (
                         f" within the robot's reach{beside}: no room left for {listed(left)} (where "
                         f"{left[0]} would go, {fmt(spot.centre)}, is {why})"

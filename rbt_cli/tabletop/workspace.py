@@ -97,7 +97,7 @@ def _room(config: TabletopConfig, place: str, path: str) -> list[Problem]:
             f" even empty: {floor} is {w:.3f} x {h:.3f} m{need}"
         )
     else:
-        why = reach_problem(free.centre, config.robot_base)
+        why = places.reach_problem(config, free.centre, free.yaw)
         message = (
             f"no spot for {smallest.name} (the smallest object) in this {what} within the Panda's reach, "
             f"even empty: the nearest, {fmt(free.centre)}, is {why}"

@@ -53,16 +53,17 @@ def test_a_rise_waits_while_the_fingers_open_off_what_they_let_go_of() -> None:
 
 
 def test_the_release_yaw_is_the_nearer_equivalent_unless_the_wrist_nears_its_limit() -> None:
-    from rbt_cli.sim import panda
+    from rbt_cli.tabletop import kinematics, reach
 
     base = (0.0, 0.0, 0.0)
     # in front of the robot, the nearer of two hand yaws a half turn apart
-    assert panda.wrist_yaw(-1.5, (0.5, 0.0, 0.03), base, 1.5) == pytest.approx(-1.5 + math.pi)
-    assert panda.wrist_yaw(0.2, (0.5, 0.0, 0.03), base, 0.0) == pytest.approx(0.2)
+    assert reach.wrist_yaw((0.5, 0.0, 0.03), base, -1.5, 1.5) == pytest.approx(-1.5 + math.pi)
+    assert reach.wrist_yaw((0.5, 0.0, 0.03), base, 0.2, 0.0) == pytest.approx(0.2)
     # bins seed 14: over a bin to the left (joint 1 at 0.75 rad), yaw -1.5 would take joint 7 (about
     # joint 1 + pi/4 - yaw) to 3.03 rad, past its 2.97 rad limit; the same yaw a half turn on is mid-range
     point = (0.34, 0.315, 0.065)
-    yaw = panda.wrist_yaw(-1.5, point, base, -1.2)
+    yaw = reach.wrist_yaw(point, base, -1.5, -1.2)
     assert yaw == pytest.approx(-1.5 + math.pi)
-    joint7 = math.atan2(point[1], point[0]) + panda.REST_POSE[6] - yaw
-    assert abs(joint7) < panda.ARM_UPPER[6] - panda.WRIST_ROOM
+    assert reach.reachable(point, base, yaw) and not reach.reachable(point, base, -1.5)
+    joint7 = math.atan2(point[1], point[0]) + math.pi / 4 - yaw
+    assert abs(joint7) < kinematics.UPPER[6] - reach.FLANGE_ROOM

@@ -29,8 +29,14 @@ def test_the_default_scene_passes() -> None:
 
 def test_reach_problems_name_the_limit() -> None:
     assert reach_problem((0.5, 0.0, 0.025)) is None
-    assert reach_problem((0.95, 0.0, 0.025)) == "1.00 m from the shoulder; the Panda reaches 0.80 m"
-    assert reach_problem((0.1, 0.0, 0.025)) == "0.10 m from the base's axis, closer than 0.25 m to the base"
+    assert reach_problem((0.95, 0.0, 0.025)) == (
+        "0.950 m from the base's axis and 0.025 m above the base: farther than the arm reaches pointing "
+        "down (the map stops at 0.90 m out and 0.70 m up)"
+    )
+    assert reach_problem((0.1, 0.0, 0.025)) == (
+        "0.100 m from the base's axis and 0.025 m above the base: a top-down grasp there puts joint 2 "
+        "(the shoulder) at its lower limit (-1.83 rad)"
+    )
 
 
 def test_objects_and_targets_out_of_reach() -> None:
@@ -39,12 +45,14 @@ def test_objects_and_targets_out_of_reach() -> None:
         (
             "objects[0].position",
             "[0.900, 0.000, 0.025] is beyond the Panda's reach from its base at [0.000, 0.000, 0.000]: "
-            "0.95 m from the shoulder; the Panda reaches 0.80 m",
+            "0.900 m from the base's axis and 0.025 m above the base: a top-down grasp there has no arm "
+            "pose that reaches it with the hand pointing down",
         ),
         (
             "objects[0].target",
             "[0.100, 0.000, 0.025] is beyond the Panda's reach from its base at [0.000, 0.000, 0.000]: "
-            "0.10 m from the base's axis, closer than 0.25 m to the base",
+            "0.100 m from the base's axis and 0.025 m above the base: a top-down grasp there puts joint 2 "
+            "(the shoulder) at its lower limit (-1.83 rad)",
         ),
     ]
 
@@ -55,7 +63,7 @@ def test_a_container_out_of_reach_and_one_without_room() -> None:
     tiny = ContainerConfig("tiny", (0.5, -0.3), (0.07, 0.07, 0.05))  # 5 cm inside: no room even to drop
     got = problems(objects=objects, containers=(far, tiny))
     assert [path for path, _ in got] == ["containers[0].position", "containers[1]"]
-    assert "the Panda reaches 0.80 m" in got[0][1]
+    assert "farther than the arm reaches pointing down" in got[0][1]
     assert got[1][1] == (
         "no room for a (0.050 x 0.050 m, the smallest object) in this container, even empty: its inner floor "
         "is 0.050 x 0.050 m and would have to be at least 0.060 x 0.060 m"
@@ -64,7 +72,7 @@ def test_a_container_out_of_reach_and_one_without_room() -> None:
 
 def test_a_region_whose_reachable_part_is_too_small() -> None:
     objects = (cube("a", 0.45, 0.1), cube("b", 0.45, -0.3))
-    half_out = Region((0.72, -0.05), (1.0, 0.05))  # mostly beyond reach: what is left is too small
+    half_out = Region((0.80, -0.05), (1.0, 0.05))  # mostly beyond reach: what is left is too small
     taken = Region((0.40, -0.35), (0.50, -0.25))  # b fills it: only a problem if more is bound for it
     got = problems(
         objects=objects, regions={"out": half_out, "taken": taken, "ok": Region((0.3, 0.2), (0.5, 0.35))}
@@ -74,7 +82,9 @@ def test_a_region_whose_reachable_part_is_too_small() -> None:
         (
             "regions.out",
             "no spot for a (the smallest object) in this region within the Panda's reach, even empty: the "
-            "nearest, [0.755, -0.015, 0.025], is 0.82 m from the shoulder; the Panda reaches 0.80 m",
+            "nearest, [0.835, -0.015, 0.025], is 0.835 m from the base's axis and 0.025 m above the base: "
+            "a top-down grasp there at yaw 0 degrees has no arm pose that reaches it with the hand pointing "
+            "down",
         )
     ]  # the limit it breaks, not its size
 
@@ -142,6 +152,7 @@ def test_a_gripper_start_inside_the_table_or_out_of_reach_is_an_error() -> None:
         (
             "gripper_start",
             "[1.500, 0.000, 0.450] is beyond the Panda's reach from its base at [0.000, 0.000, 0.000]: "
-            "1.50 m from the shoulder; the Panda reaches 0.80 m",
+            "1.500 m from the base's axis and 0.450 m above the base: farther than the arm reaches "
+            "pointing down (the map stops at 0.90 m out and 0.70 m up)",
         )
     ]
