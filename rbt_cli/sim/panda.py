@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from rbt_cli.tabletop import geometry, places, reach
+from rbt_cli.tabletop import clearance, geometry, places, reach
 
 URDF = "franka_panda/panda.urdf"
 
@@ -144,6 +144,14 @@ class PandaArm:
         position = p.getBasePositionAndOrientation(body)[0]
         self._base = (float(position[0]), float(position[1]))
         self._arc = False  # this move goes round the base's axis
+        # the arm's posture this move is drawn toward (rbt_cli.tabletop.clearance), None: as the IK has it
+        self._posture: tuple[float, ...] | None = None
+        # the base link's frame, the kinematics' origin (pybullet's base pose is its centre of mass's)
+        inertial = p.getDynamicsInfo(body, -1)
+        origin, _ = p.multiplyTransforms(
+            *p.getBasePositionAndOrientation(body), *p.invertTransform(inertial[3], inertial[4])
+        )
+        self._origin = (float(origin[0]), float(origin[1]), float(origin[2]))
 
     # -- construction ------------------------------------------------------------------------------
 
@@ -217,11 +225,20 @@ class PandaArm:
 
     # -- commands ----------------------------------------------------------------------------------
 
-    def move_to(self, goal: Sequence[float], yaw: float | None = None, speed: float = TRAVEL_SPEED) -> None:
+    def move_to(
+        self,
+        goal: Sequence[float],
+        yaw: float | None = None,
+        speed: float = TRAVEL_SPEED,
+        posture: Sequence[float] | None = None,
+    ) -> None:
         """Head for ``goal`` along a straight line (or round the base: :data:`ARC_NEAR`) at ``speed``
         m/s, from where the waypoint is now, turning the gripper to ``yaw`` (None: as it is) on the
         way; the yaw is taken at the turn the wrist can make there
-        (:func:`rbt_cli.tabletop.reach.arm_yaw`)."""
+        (:func:`rbt_cli.tabletop.reach.arm_yaw`). With ``posture`` (joints), the arm is drawn toward it
+        on the way, the hand on its line (:func:`rbt_cli.tabletop.clearance.track`): the posture that
+        keeps the arm clear of what stands on the table."""
+        self._posture = None if posture is None else tuple(posture)
         goal3 = (float(goal[0]), float(goal[1]), float(goal[2]))
         if goal3 != self._goal:
             self._arc = _passes_near(self._waypoint, goal3, self._base, ARC_NEAR)
@@ -290,7 +307,12 @@ class PandaArm:
             # the start's to the goal's as the arm turns round the base, never past either
             yaw_step = min(yaw_step, abs(dyaw) * f)
         self._yaw = self._goal_yaw if abs(dyaw) <= yaw_step else self._yaw + math.copysign(yaw_step, dyaw)
-        self._joint_targets = self._ik(self._waypoint, down_orientation(self._p, self._yaw))
+        if self._posture is None:
+            self._joint_targets = self._ik(self._waypoint, down_orientation(self._p, self._yaw))
+        else:
+            self._joint_targets = clearance.track(
+                self._waypoint, self._yaw, self._joint_targets, self._posture, self._origin
+            )
         self._command()
 
     # -- internals ---------------------------------------------------------------------------------

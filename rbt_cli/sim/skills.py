@@ -59,7 +59,7 @@ from typing import TYPE_CHECKING, ClassVar
 
 from rbt_cli.events import FailureReason
 from rbt_cli.sim import panda
-from rbt_cli.tabletop import geometry, places, vocabulary
+from rbt_cli.tabletop import clearance, geometry, places, vocabulary
 from rbt_cli.tabletop.reach import choose_yaw, reach_problem, reachable, wrist_yaw
 from rbt_cli.worlds.base import RUNNING, SUCCEEDED, SkillInfo, SkillState, SkillStatus, Vec3
 
@@ -146,6 +146,7 @@ class _ArmSkill:
         self._phase_since = 0.0
         self._at_goal_since: float | None = None
         self._goal: Vec3 | None = None
+        self._posture: tuple[float, ...] | None = None  # the arm's posture the moves are drawn toward
 
     def __repr__(self) -> str:
         if self._status is not None:
@@ -309,7 +310,7 @@ class _ArmSkill:
     def _move(self, goal: Vec3, yaw: float | None, speed: float) -> _Move:
         """Command a move toward ``goal`` and report whether the grasp point has got there."""
         world, arm = self._world, self._world.arm
-        arm.move_to(goal, yaw, speed)
+        arm.move_to(goal, yaw, speed, self._posture)
         if not arm.waypoint_at_goal():
             self._at_goal_since = None
             return _Move.MOVING
@@ -321,6 +322,21 @@ class _ArmSkill:
         if world.time - self._at_goal_since >= CONVERGE_S:
             return _Move.ARRIVED if error <= UNREACHABLE_TOLERANCE else _Move.UNREACHABLE
         return _Move.MOVING
+
+    def _clear_posture(self, point: Vec3, yaw: float, exclude: str) -> tuple[float, ...] | None:
+        """The arm's posture for coming straight down from the travel height to a top-down grasp at
+        ``point`` and ``yaw`` with every link of the arm clear of what stands on the table but
+        ``exclude`` (:func:`rbt_cli.tabletop.clearance.clear_posture`); None: the usual posture is."""
+        world = self._world
+        found = clearance.clear_posture(
+            point,
+            yaw,
+            world.arm.joint_positions(),
+            solids(world, exclude),
+            world.config.robot_base,
+            max(point[2], self._travel_z()),
+        )
+        return None if found is None else found.joints
 
     def _lost_grip(self) -> SkillStatus:
         if self._world.slipped(self._obj):
@@ -432,6 +448,7 @@ class PickSkill(_ArmSkill):
         self._descend_xy = (0.0, 0.0)  # where the object was when the descent began
         self._chosen = (0.0, 0.0)  # (yaw, width) the descent grasps at
         self._choice: tuple[tuple[object, ...], tuple[float, float]] | None = None  # (where, _grasp there)
+        self._posture_for: tuple[tuple[float, ...], tuple[float, ...] | None] | None = None
 
     def _grasp_choice(self, x: float, y: float, orientation: tuple[float, ...]) -> tuple[float, float]:
         """:func:`_grasp` for the object where it is now, worked out again only when it has moved or
@@ -440,6 +457,15 @@ class PickSkill(_ArmSkill):
         if self._choice is None or self._choice[0] != key:
             self._choice = (key, _grasp(self._world, self._obj))
         return self._choice[1]
+
+    def _posture_choice(self, x: float, y: float, yaw: float) -> tuple[float, ...] | None:
+        """:meth:`_clear_posture` for the grasp at ``(x, y)`` and ``yaw``, worked out again only when the
+        object has moved or the grasp turned (it looks at every neighbour)."""
+        key = (round(x, 3), round(y, 3), round(yaw, 3))
+        if self._posture_for is None or self._posture_for[0] != key:
+            point = (x, y, _grasp_height(self._world, self._obj))
+            self._posture_for = (key, self._clear_posture(point, yaw, self._obj))
+        return self._posture_for[1]
 
     def _begin(self) -> None:
         world = self._world
@@ -476,6 +502,7 @@ class PickSkill(_ArmSkill):
             if self._opened != width:
                 arm.open_fingers(width)
                 self._opened = width
+            self._posture = self._posture_choice(x, y, yaw)
             move = self._move((x, y, self._travel_z()), yaw, panda.TRAVEL_SPEED)
             if move is _Move.ARRIVED:
                 self._enter(_Phase.DESCEND)
@@ -602,6 +629,10 @@ class _PutSkill(_ArmSkill):
             move = self._rise()
             if move is _Move.ARRIVED:
                 self._enter(_Phase.OVER)
+                yaw = self._yaw()
+                self._posture = self._clear_posture(
+                    self._grasp_goal(0.0), world.arm.yaw if yaw is None else yaw, self._obj
+                )
         elif phase is _Phase.OVER:
             x, y, _ = self._grasp_goal(0.0)
             z = max(self._travel_z(), self._grasp_goal(LOWER_HEIGHT)[2])
@@ -1073,3 +1104,18 @@ SKILLS: dict[str, type[_ArmSkill]] = {
     "drop": DropSkill,
     "push": PushSkill,
 }
+
+
+def solids(world: PandaWorld, exclude: str) -> list[clearance.Solid]:
+    """What stands on the table for the arm to keep clear of: every present object but ``exclude`` and
+    the held one, and the containers' walls."""
+    table = world.config.table_height
+    out = [clearance.Solid(w.footprint, table, w.top) for w in places.wall_obstacles(world.config)]
+    for n in world.config.names:
+        s = world.state(n)
+        if n == exclude or not s.present or s.held:
+            continue
+        o = world.object(n)
+        f = geometry.footprint(o, s.position, geometry.yaw_of(s.orientation))
+        out.append(clearance.Solid(f, s.position[2] - geometry.vertical_half(o, s.orientation), world.top(n)))
+    return out

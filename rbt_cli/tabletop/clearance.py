@@ -1,0 +1,315 @@
+"""The arm clear of what stands on the table, without a physics engine: a sphere model of the Panda's
+links fitted to the collision meshes of ``pybullet_data/franka_panda`` (:data:`BODY_SPHERES`, written
+by ``python -m rbt_cli.tabletop.clearance MESH_DIR``), its clearance from the objects and walls on the
+table (:func:`gaps`), and the arm's posture for coming straight down to a top-down grasp with every
+link clear of them (:func:`clear_posture`).
+
+A top-down grasp fixes the hand; the Panda's seventh joint leaves one freedom: the angle of joint 7
+(the flange) turns the wrist round the hand's axis, and with it the forearm and the elbow. Coming down
+beside a tall object (a tower), the forearm of the usual posture sweeps over whatever stands between
+the hand and the base; another angle of joint 7 brings it down clear. The skills of every engine ask
+:func:`clear_posture`, and their arm holds joint 7 at its answer (:func:`track`).
+
+Frames as :mod:`rbt_cli.tabletop.kinematics`'s: the robot's base at the origin of the arguments that say
+so, world coordinates (metres) elsewhere.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rbt_cli.tabletop import geometry, kinematics
+
+Array = NDArray[np.float64]
+
+#: Spheres ``(frame, centre in that frame, radius)`` covering each moving link's collision mesh: frame
+#: 0-6 ``panda_link1``-``panda_link7``, 7 ``panda_hand``, as :func:`rbt_cli.tabletop.kinematics.links`
+#: numbers them; 3 cm slices along each mesh's longest side, each the smallest sphere about the slice's
+#: middle holding its surface (:func:`fit`).
+BODY_SPHERES: tuple[tuple[int, tuple[float, float, float], float], ...] = (
+    (0, (0.0, 0.0, -0.178), 0.059),  # link1
+    (0, (0.0, -0.006, -0.151), 0.064),  # link1
+    (0, (0.0, -0.012, -0.123), 0.07),  # link1
+    (0, (0.0, -0.022, -0.096), 0.071),  # link1
+    (0, (0.0, -0.033, -0.069), 0.077),  # link1
+    (0, (0.0, -0.043, -0.041), 0.08),  # link1
+    (0, (0.0, -0.056, -0.014), 0.086),  # link1
+    (0, (0.0, -0.06, 0.014), 0.084),  # link1
+    (0, (0.0, -0.061, 0.041), 0.079),  # link1
+    (1, (0.0, -0.18, 0.0), 0.059),  # link2
+    (1, (0.0, -0.152, 0.006), 0.064),  # link2
+    (1, (0.0, -0.125, 0.012), 0.07),  # link2
+    (1, (0.0, -0.097, 0.023), 0.072),  # link2
+    (1, (0.0, -0.069, 0.033), 0.077),  # link2
+    (1, (0.0, -0.042, 0.044), 0.081),  # link2
+    (1, (0.0, -0.014, 0.056), 0.085),  # link2
+    (1, (0.0, 0.014, 0.06), 0.084),  # link2
+    (1, (0.0, 0.041, 0.061), 0.08),  # link2
+    (2, (-0.041, -0.001, -0.074), 0.069),  # link3
+    (2, (-0.013, 0.005, -0.062), 0.087),  # link3
+    (2, (0.014, 0.015, -0.05), 0.102),  # link3
+    (2, (0.041, 0.029, -0.037), 0.115),  # link3
+    (2, (0.069, 0.038, -0.026), 0.107),  # link3
+    (2, (0.096, 0.044, -0.011), 0.093),  # link3
+    (2, (0.124, 0.048, 0.001), 0.073),  # link3
+    (3, (-0.124, 0.075, 0.0), 0.071),  # link4
+    (3, (-0.096, 0.063, 0.005), 0.088),  # link4
+    (3, (-0.069, 0.051, 0.015), 0.103),  # link4
+    (3, (-0.041, 0.038, 0.028), 0.117),  # link4
+    (3, (-0.014, 0.027, 0.038), 0.107),  # link4
+    (3, (0.014, 0.012, 0.044), 0.092),  # link4
+    (3, (0.041, 0.0, 0.048), 0.073),  # link4
+    (4, (0.0, 0.005, -0.25), 0.064),  # link5
+    (4, (0.0, 0.013, -0.221), 0.071),  # link5
+    (4, (0.0, 0.025, -0.193), 0.071),  # link5
+    (4, (0.0, 0.028, -0.164), 0.073),  # link5
+    (4, (0.0, 0.037, -0.135), 0.074),  # link5
+    (4, (0.0, 0.046, -0.106), 0.074),  # link5
+    (4, (0.0, 0.049, -0.077), 0.073),  # link5
+    (4, (0.0, 0.058, -0.049), 0.076),  # link5
+    (4, (0.0, 0.067, -0.02), 0.079),  # link5
+    (4, (0.0, 0.067, 0.009), 0.072),  # link5
+    (4, (0.0, 0.071, 0.038), 0.072),  # link5
+    (5, (-0.035, 0.0, 0.018), 0.057),  # link6
+    (5, (-0.009, 0.001, 0.02), 0.063),  # link6
+    (5, (0.016, 0.007, 0.021), 0.067),  # link6
+    (5, (0.042, 0.014, 0.013), 0.08),  # link6
+    (5, (0.068, 0.015, 0.003), 0.083),  # link6
+    (5, (0.094, 0.014, 0.0), 0.081),  # link6
+    (5, (0.119, 0.012, 0.0), 0.076),  # link6
+    (6, (-0.032, -0.002, 0.079), 0.052),  # link7
+    (6, (-0.006, 0.007, 0.079), 0.06),  # link7
+    (6, (0.019, 0.015, 0.079), 0.067),  # link7
+    (6, (0.044, 0.025, 0.079), 0.065),  # link7
+    (6, (0.069, 0.036, 0.082), 0.039),  # link7
+    (7, (0.0, -0.089, 0.02), 0.049),  # hand
+    (7, (0.0, -0.06, 0.02), 0.05),  # hand
+    (7, (0.0, -0.031, 0.02), 0.05),  # hand
+    (7, (0.0, -0.002, 0.023), 0.048),  # hand
+    (7, (0.0, 0.027, 0.025), 0.047),  # hand
+    (7, (0.0, 0.057, 0.028), 0.048),  # hand
+    (7, (0.0, 0.086, 0.029), 0.047),  # hand
+)
+#: The frames whose spheres count for the arm's clearance: ``panda_link2``-``panda_link7`` (the hand's
+#: own, which no posture moves, is the placement planner's: :func:`rbt_cli.tabletop.places.hand_floor`).
+ARM_FRAMES = (1, 2, 3, 4, 5, 6)
+#: m the arm keeps from what stands on the table, where a posture allows.
+MARGIN = 0.01
+#: Turns (rad) of joint 7 from the usual posture's that :func:`clear_posture` tries, nearest first.
+TURNS = tuple(math.radians(d) for d in (0, 15, -15, 30, -30, 45, -45, 60, -60))
+#: Heights (m) above the grasp point, up to the way's top, at which the descent is checked.
+STEPS = (0.0, 0.03, 0.06, 0.1, 0.15, 0.2)
+#: A posture holds when the inverse kinematics puts the grasp point this close (m, rad) to the goal,
+#: and no joint closer than this (rad) to its limit.
+POSITION_TOLERANCE = 0.002
+ORIENTATION_TOLERANCE = 0.01
+JOINT_MARGIN = 0.05
+#: rad any joint of a posture may differ from the usual one's: the arm turned round the hand, not
+#: folded another way (which the way there would not keep).
+MAX_SWING = 1.5
+#: Damped-least-squares steps per tick when tracking a waypoint toward a posture (:func:`track`), and
+#: how much of the way to the posture each tick's seed moves.
+TRACK_ITERATIONS = 4
+PULL = 0.1
+
+
+@dataclass(frozen=True)
+class Solid:
+    """Something standing on the table: its footprint, from ``bottom`` up to ``top`` (world metres)."""
+
+    footprint: geometry.Footprint
+    bottom: float
+    top: float
+
+
+@dataclass(frozen=True)
+class Posture:
+    """The arm's posture for a descent: its joints (rad) at the grasp and the arm's least clearance (m)
+    from the solids on the way down (negative: a link would meet one)."""
+
+    joints: tuple[float, ...]
+    gap: float
+
+
+_FRAMES = np.array([f for f, _, _ in BODY_SPHERES])
+_CENTRES = np.array([c for _, c, _ in BODY_SPHERES])
+_RADII = np.array([r for _, _, r in BODY_SPHERES])
+_ARM = np.isin(_FRAMES, ARM_FRAMES)
+
+
+def spheres(q: Array, frames: Sequence[int] = ARM_FRAMES) -> tuple[Array, Array]:
+    """``(centres (n, k, 3), radii (k,))`` of the spheres of ``frames`` for joint vectors ``(n, 7)``, the
+    base at the origin."""
+    t = kinematics.links(q)
+    mask = np.isin(_FRAMES, frames)
+    chosen = t[:, _FRAMES[mask]]
+    centres = np.einsum("nkij,kj->nki", chosen[:, :, :3, :3], _CENTRES[mask]) + chosen[:, :, :3, 3]
+    return centres, _RADII[mask]
+
+
+def _distance(points: Array, solid: Solid) -> Array:
+    """Distances ``(...)`` from ``points`` ``(..., 3)`` (world) to ``solid`` (0 inside)."""
+    f = solid.footprint
+    dx, dy = points[..., 0] - f.centre[0], points[..., 1] - f.centre[1]
+    if f.radius > 0:
+        flat = np.maximum(np.hypot(dx, dy) - f.radius, 0.0)
+    else:
+        c, s = math.cos(f.yaw), math.sin(f.yaw)
+        u, v = c * dx + s * dy, -s * dx + c * dy
+        flat = np.hypot(np.maximum(np.abs(u) - f.half[0], 0.0), np.maximum(np.abs(v) - f.half[1], 0.0))
+    z = points[..., 2]
+    up = np.maximum(np.maximum(solid.bottom - z, z - solid.top), 0.0)
+    return np.asarray(np.hypot(flat, up), dtype=float)
+
+
+def gaps(q: Array, solids: Sequence[Solid], base: Sequence[float] | Array = (0.0, 0.0, 0.0)) -> Array:
+    """The arm's least clearance (m, negative: a sphere reaches into a solid) from ``solids`` per joint
+    vector ``(n, 7)`` of the robot standing at ``base``; ``inf`` when there are none."""
+    centres, radii = spheres(q)
+    centres = centres + np.asarray(base, dtype=float)
+    out = np.full(q.shape[0], np.inf)
+    for solid in solids:
+        out = np.minimum(out, (_distance(centres, solid) - radii).min(axis=1))
+    return out
+
+
+def _holds(q: Array, position: Array, orientation: Array) -> NDArray[np.bool_]:
+    lo, hi = np.array(kinematics.LOWER) + JOINT_MARGIN, np.array(kinematics.UPPER) - JOINT_MARGIN
+    return np.asarray(
+        (position <= POSITION_TOLERANCE)
+        & (orientation <= ORIENTATION_TOLERANCE)
+        & np.all((q >= lo) & (q <= hi), axis=1)
+    )
+
+
+def clear_posture(
+    point: Sequence[float],
+    yaw: float,
+    joints: Sequence[float],
+    solids: Sequence[Solid],
+    base: Sequence[float] = (0.0, 0.0, 0.0),
+    top: float | None = None,
+) -> Posture | None:
+    """The posture for coming straight down to a top-down grasp at ``point`` (world) at ``yaw`` from
+    ``top`` (its height; the point's when None), from the arm's ``joints`` now: None when the usual
+    posture (the inverse kinematics from ``joints``) keeps every link :data:`MARGIN` clear of
+    ``solids`` all the way down; else the turn of joint 7 (:data:`TURNS`, nearest first) that does, or,
+    when none does, the one that keeps the arm clearest, if it is clearer than the usual one."""
+    if not solids:
+        return None
+    b = np.asarray(base, dtype=float)
+    x, y, z = (float(v) - float(o) for v, o in zip(point, b, strict=True))
+    rise = (top if top is not None else point[2]) - point[2]
+    heights = [h for h in STEPS if h <= rise] + ([rise] if rise > STEPS[-1] else [])
+    goals = np.array([(x, y, z + h) for h in heights])
+    yaws = np.full(len(heights), yaw)
+    seed = np.asarray(joints, dtype=float)[None]
+    usual, position, orientation = kinematics.solve(goals[:1], yaws[:1], seed)
+    if not _holds(usual, position, orientation)[0]:
+        return None  # the reach model's business, not this one's
+    # every turn at every height, from the usual posture at the grasp with joint 7 turned
+    seeds = np.repeat(usual, len(TURNS) * len(heights), axis=0)
+    seeds[:, 6] += np.repeat(np.array(TURNS), len(heights))
+    q, position, orientation = kinematics.solve(
+        np.tile(goals, (len(TURNS), 1)), np.tile(yaws, len(TURNS)), seeds, iterations=60, pinned=(6,)
+    )
+    near = np.abs(q - usual).max(axis=1) <= MAX_SWING
+    ok = (_holds(q, position, orientation) & near).reshape(len(TURNS), len(heights)).all(axis=1)
+    clear = gaps(q, solids, b).reshape(len(TURNS), len(heights)).min(axis=1)
+    if ok[0] and clear[0] >= MARGIN:
+        return None
+    for i in range(1, len(TURNS)):
+        if ok[i] and clear[i] >= MARGIN:
+            return Posture(tuple(float(v) for v in q[i * len(heights)]), float(clear[i]))
+    candidates = [i for i in range(len(TURNS)) if ok[i]]
+    if not candidates:
+        return None
+    best = max(candidates, key=lambda i: clear[i])
+    if best == 0 or clear[best] <= clear[0]:
+        return None
+    return Posture(tuple(float(v) for v in q[best * len(heights)]), float(clear[best]))
+
+
+def track(
+    point: Sequence[float],
+    yaw: float,
+    joints: Sequence[float],
+    posture: Sequence[float],
+    base: Sequence[float],
+) -> list[float]:
+    """Joint targets for a top-down grasp at ``point`` (world) and ``yaw``, drawn toward ``posture``:
+    the last targets ``joints`` moved :data:`PULL` of the way to it, then :data:`TRACK_ITERATIONS`
+    steps of the inverse kinematics (which take the hand back to the point and leave the arm's turn
+    round it: over the ticks the arm comes to the posture's)."""
+    last = np.array(joints, dtype=float)
+    seed = last + PULL * (np.array(posture, dtype=float) - last)
+    goal = np.array([[float(v) - float(o) for v, o in zip(point, base, strict=True)]])
+    q, _, _ = kinematics.solve(goal, np.array([yaw]), seed[None], iterations=TRACK_ITERATIONS)
+    return [float(v) for v in q[0]]
+
+
+def fit(
+    vertices: Array, faces: Sequence[Sequence[int]], slice_m: float = 0.03
+) -> list[tuple[tuple[float, float, float], float]]:
+    """Spheres covering a mesh: its surface sampled (the vertices and points spread over every face),
+    cut into slices ``slice_m`` thick along its longest side, each slice's sphere centred on the middle
+    of its extent, holding every sample of the slice (rounded up to the millimetre)."""
+    samples = [vertices]
+    k = 6
+    for face in faces:
+        for j in range(1, len(face) - 1):
+            a, b, c = vertices[face[0]], vertices[face[j]], vertices[face[j + 1]]
+            w = np.array([(u / k, v / k) for u in range(k + 1) for v in range(k + 1 - u)])
+            samples.append(a + np.outer(w[:, 0], b - a) + np.outer(w[:, 1], c - a))
+    s = np.concatenate(samples)
+    lo, hi = s.min(axis=0), s.max(axis=0)
+    axis = int(np.argmax(hi - lo))
+    edges = np.linspace(lo[axis], hi[axis], max(1, math.ceil((hi[axis] - lo[axis]) / slice_m)) + 1)
+    out = []
+    for a, b in itertools.pairwise(edges):
+        part = s[(s[:, axis] >= a) & (s[:, axis] <= b)]
+        centre = (part.min(axis=0) + part.max(axis=0)) / 2
+        centre[axis] = (a + b) / 2
+        radius = math.ceil(float(np.linalg.norm(part - centre, axis=1).max()) * 1000 + 1) / 1000
+        x, y, z = (round(float(v), 3) + 0.0 for v in centre)  # + 0.0: no -0.0
+        out.append(((x, y, z), radius))
+
+    return out
+
+
+def _read_obj(path: Path) -> tuple[Array, list[list[int]]]:
+    vertices, faces = [], []
+    for line in path.read_text().splitlines():
+        t = line.split()
+        if t and t[0] == "v":
+            vertices.append([float(v) for v in t[1:4]])
+        elif t and t[0] == "f":
+            faces.append([int(v.split("/")[0]) - 1 for v in t[1:]])
+    return np.array(vertices), faces
+
+
+#: The collision mesh of each frame of :data:`BODY_SPHERES`, in ``franka_panda/meshes/collision``.
+MESHES = ("link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m rbt_cli.tabletop.clearance", description=__doc__)
+    parser.add_argument("meshes", type=Path, help="franka_panda/meshes/collision of pybullet_data")
+    args = parser.parse_args(argv)
+    for frame, name in enumerate(MESHES):
+        for centre, radius in fit(*_read_obj(args.meshes / f"{name}.obj")):
+            print(f"    ({frame}, {centre}, {radius}),  # {name}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
