@@ -146,7 +146,7 @@ class _ArmSkill:
         self._phase_since = 0.0
         self._at_goal_since: float | None = None
         self._goal: Vec3 | None = None
-        self._posture: tuple[float, ...] | None = None  # the arm's posture the moves are drawn toward
+        self._posture: clearance.Posture | None = None  # the arm's posture the moves are drawn toward
 
     def __repr__(self) -> str:
         if self._status is not None:
@@ -310,7 +310,7 @@ class _ArmSkill:
     def _move(self, goal: Vec3, yaw: float | None, speed: float) -> _Move:
         """Command a move toward ``goal`` and report whether the grasp point has got there."""
         world, arm = self._world, self._world.arm
-        arm.move_to(goal, yaw, speed, self._posture)
+        arm.move_to(goal, yaw, speed, None if self._posture is None else self._posture.at(arm.waypoint[2]))
         if not arm.waypoint_at_goal():
             self._at_goal_since = None
             return _Move.MOVING
@@ -323,20 +323,15 @@ class _ArmSkill:
             return _Move.ARRIVED if error <= UNREACHABLE_TOLERANCE else _Move.UNREACHABLE
         return _Move.MOVING
 
-    def _clear_posture(self, point: Vec3, yaw: float, exclude: str) -> tuple[float, ...] | None:
+    def _clear_posture(self, point: Vec3, yaw: float, exclude: str) -> clearance.Posture | None:
         """The arm's posture for coming straight down from the travel height to a top-down grasp at
         ``point`` and ``yaw`` with every link of the arm clear of what stands on the table but
         ``exclude`` (:func:`rbt_cli.tabletop.clearance.clear_posture`); None: the usual posture is."""
         world = self._world
-        found = clearance.clear_posture(
-            point,
-            yaw,
-            world.arm.joint_positions(),
-            solids(world, exclude),
-            world.config.robot_base,
-            max(point[2], self._travel_z()),
+        base, top = world.config.robot_base, max(point[2], self._travel_z())
+        return clearance.clear_posture(
+            point, yaw, world.arm.joint_positions(), solids(world, exclude), base, top
         )
-        return None if found is None else found.joints
 
     def _lost_grip(self) -> SkillStatus:
         if self._world.slipped(self._obj):
@@ -387,11 +382,39 @@ def _within_reach(world: PandaWorld, name: str, chosen: float, equivalents: list
 
 #: yaws a cylinder may be grasped at, over a half turn (the hand is symmetric under a half turn)
 HAND_TURNS = 12
+#: m of the object's side the finger pads hold at least, when a grasp is raised over a neighbour
+PAD_HOLD = 0.025
+
+
+def _grasp_lift(world: PandaWorld, name: str, width: float, yaw: float) -> float:
+    """How far (m) above :func:`_grasp_height` the hand grasps ``name`` at ``yaw`` so that its palm and
+    fingers pass over the neighbours they would meet (by :data:`~rbt_cli.tabletop.places.HAND_GAP`),
+    the pads still holding :data:`PAD_HOLD` of the object's side; 0 when none is met or rising that
+    far would not clear them all."""
+    s = world.state(name)
+    xy = (s.position[0], s.position[1])
+    grasp_z = _grasp_height(world, name)
+    highest = s.position[2] + geometry.vertical_half(world.object(name), s.orientation)
+    highest += places.FINGER_BELOW - PAD_HOLD
+    hand = places.Hand(yaw, panda.finger_opening(width))
+    lift = 0.0
+    for other, st in world.states().items():
+        if other == name or not st.present or st.held or math.dist(xy, st.position[:2]) > 0.3:
+            continue
+        o = world.object(other)
+        f = geometry.footprint(o, st.position, geometry.yaw_of(st.orientation))
+        top = st.position[2] + geometry.vertical_half(o, st.orientation) + places.HAND_GAP
+        if geometry.gap(hand.palm(xy), f) < places.HAND_GAP:
+            lift = max(lift, top - (grasp_z + places.PALM_LOW))
+        if min(geometry.gap(finger, f) for finger in hand.fingers(xy)) < places.HAND_GAP:
+            lift = max(lift, top - (grasp_z - places.FINGER_BELOW))
+    return lift if grasp_z + lift <= highest else 0.0
 
 
 def _clear_yaw(world: PandaWorld, name: str, width: float, yaws: list[float]) -> float:
     """The first of ``yaws`` at which the hand, come down to grasp ``name``, keeps clear of every
-    neighbour tall enough to meet it; else the one that comes closest to clear."""
+    neighbour tall enough to meet it; else the one at which it clears them from the least higher up
+    (:func:`_grasp_lift`); else the one that comes closest to clear."""
     s = world.state(name)
     xy = (s.position[0], s.position[1])
     grasp_z = _grasp_height(world, name)
@@ -421,7 +444,9 @@ def _clear_yaw(world: PandaWorld, name: str, width: float, yaws: list[float]) ->
             return yaw
         if gap > best_gap:
             best, best_gap = yaw, gap
-    return best
+    # none is clear: the one the hand clears from least higher up, if any does
+    lifts = [(lift, yaw) for yaw in yaws if (lift := _grasp_lift(world, name, width, yaw)) > 0]
+    return min(lifts)[1] if lifts else best
 
 
 def _grasp_height(world: PandaWorld, name: str) -> float:
@@ -446,25 +471,28 @@ class PickSkill(_ArmSkill):
         self._lift_from = 0.0  # grasp point height when the fingers closed
         self._opened = -1.0  # the width the fingers were last opened to
         self._descend_xy = (0.0, 0.0)  # where the object was when the descent began
-        self._chosen = (0.0, 0.0)  # (yaw, width) the descent grasps at
-        self._choice: tuple[tuple[object, ...], tuple[float, float]] | None = None  # (where, _grasp there)
-        self._posture_for: tuple[tuple[float, ...], tuple[float, ...] | None] | None = None
+        self._chosen = (0.0, 0.0, 0.0)  # (yaw, width, height) the descent grasps at
+        self._choice: tuple[tuple[object, ...], tuple[float, float, float]] | None = None  # (where, grasp)
+        self._posture_for: tuple[tuple[float, ...], clearance.Posture | None] | None = None
 
-    def _grasp_choice(self, x: float, y: float, orientation: tuple[float, ...]) -> tuple[float, float]:
-        """:func:`_grasp` for the object where it is now, worked out again only when it has moved or
-        turned (it looks at every neighbour: not once per tick while the arm travels above it)."""
+    def _grasp_choice(self, x: float, y: float, orientation: tuple[float, ...]) -> tuple[float, float, float]:
+        """:func:`_grasp` for the object where it is now, and the grasp point's height (raised over a
+        neighbour the hand would meet there: :func:`_grasp_lift`), worked out again only when it has
+        moved or turned (it looks at every neighbour: not once per tick while the arm travels above it)."""
         key = (round(x, 3), round(y, 3), tuple(round(q, 3) for q in orientation))
         if self._choice is None or self._choice[0] != key:
-            self._choice = (key, _grasp(self._world, self._obj))
+            world = self._world
+            yaw, width = _grasp(world, self._obj)
+            height = _grasp_height(world, self._obj) + _grasp_lift(world, self._obj, width, yaw)
+            self._choice = (key, (yaw, width, height))
         return self._choice[1]
 
-    def _posture_choice(self, x: float, y: float, yaw: float) -> tuple[float, ...] | None:
-        """:meth:`_clear_posture` for the grasp at ``(x, y)`` and ``yaw``, worked out again only when the
-        object has moved or the grasp turned (it looks at every neighbour)."""
-        key = (round(x, 3), round(y, 3), round(yaw, 3))
+    def _posture_choice(self, x: float, y: float, z: float, yaw: float) -> clearance.Posture | None:
+        """:meth:`_clear_posture` for the grasp at ``(x, y, z)`` and ``yaw``, worked out again only when
+        the object has moved or the grasp turned (it looks at every neighbour)."""
+        key = (round(x, 3), round(y, 3), round(z, 3), round(yaw, 3))
         if self._posture_for is None or self._posture_for[0] != key:
-            point = (x, y, _grasp_height(self._world, self._obj))
-            self._posture_for = (key, self._clear_posture(point, yaw, self._obj))
+            self._posture_for = (key, self._clear_posture((x, y, z), yaw, self._obj))
         return self._posture_for[1]
 
     def _begin(self) -> None:
@@ -495,26 +523,30 @@ class PickSkill(_ArmSkill):
             if move is _Move.ARRIVED:
                 self._enter(_Phase.ABOVE)
         elif phase is _Phase.ABOVE:
-            yaw, width = self._grasp_choice(x, y, s.orientation)
-            far = self._unreachable((x, y, _grasp_height(world, self._obj)), self._obj, yaw)
+            yaw, width, height = self._grasp_choice(x, y, s.orientation)
+            far = self._unreachable((x, y, height), self._obj, yaw)
             if far is not None:
                 return self._fail(far.reason, FailureReason.UNREACHABLE)
             if self._opened != width:
                 arm.open_fingers(width)
                 self._opened = width
-            self._posture = self._posture_choice(x, y, yaw)
+            self._posture = self._posture_choice(x, y, height, yaw)
             move = self._move((x, y, self._travel_z()), yaw, panda.TRAVEL_SPEED)
             if move is _Move.ARRIVED:
                 self._enter(_Phase.DESCEND)
                 self._descend_xy = (x, y)
-                self._chosen = (yaw, width)  # kept for the descent: the fingers are open to this width
+                self._chosen = (
+                    yaw,
+                    width,
+                    height,
+                )  # kept for the descent: the fingers are open to this width
         elif phase is _Phase.DESCEND:
             if math.dist(self._descend_xy, (x, y)) > RETRACK_DISTANCE:
                 # A person moved the object while we came down: go up and start over.
                 self._enter(_Phase.RISE)
                 return RUNNING
-            yaw, width = self._chosen
-            move = self._move((x, y, _grasp_height(world, self._obj)), yaw, panda.APPROACH_SPEED)
+            yaw, width, height = self._chosen
+            move = self._move((x, y, height), yaw, panda.APPROACH_SPEED)
             if move is _Move.ARRIVED:
                 world.close_on(self._obj, width)
                 arm.close_fingers()

@@ -105,7 +105,7 @@ ARM_FRAMES = (1, 2, 3, 4, 5, 6)
 #: m the arm keeps from what stands on the table, where a posture allows.
 MARGIN = 0.01
 #: Turns (rad) of joint 7 from the usual posture's that :func:`clear_posture` tries, nearest first.
-TURNS = tuple(math.radians(d) for d in (0, 15, -15, 30, -30, 45, -45, 60, -60))
+TURNS = tuple(sorted((math.radians(d) for d in range(-120, 121, 10)), key=abs))
 #: Heights (m) above the grasp point, up to the way's top, at which the descent is checked.
 STEPS = (0.0, 0.03, 0.06, 0.1, 0.15, 0.2)
 #: A posture holds when the inverse kinematics puts the grasp point this close (m, rad) to the goal,
@@ -115,11 +115,11 @@ ORIENTATION_TOLERANCE = 0.01
 JOINT_MARGIN = 0.05
 #: rad any joint of a posture may differ from the usual one's: the arm turned round the hand, not
 #: folded another way (which the way there would not keep).
-MAX_SWING = 1.5
+MAX_SWING = 2.0
 #: Damped-least-squares steps per tick when tracking a waypoint toward a posture (:func:`track`), and
 #: how much of the way to the posture each tick's seed moves.
 TRACK_ITERATIONS = 4
-PULL = 0.1
+PULL = 0.3
 
 
 @dataclass(frozen=True)
@@ -133,11 +133,23 @@ class Solid:
 
 @dataclass(frozen=True)
 class Posture:
-    """The arm's posture for a descent: its joints (rad) at the grasp and the arm's least clearance (m)
-    from the solids on the way down (negative: a link would meet one)."""
+    """The arm's posture for a descent: its joints (rad) at the grasp, the arm's least clearance (m)
+    from the solids on the way down (negative: a link would meet one), and the joints at heights
+    (world m) on the way, lowest first."""
 
     joints: tuple[float, ...]
     gap: float
+    way: tuple[tuple[float, tuple[float, ...]], ...] = ()
+
+    def at(self, z: float) -> tuple[float, ...]:
+        """The joints for the grasp point at height ``z``: between the two nearest of the way's."""
+        if not self.way or z <= self.way[0][0]:
+            return self.joints
+        for (z0, q0), (z1, q1) in itertools.pairwise(self.way):
+            if z <= z1:
+                f = (z - z0) / (z1 - z0)
+                return tuple(a + f * (b - a) for a, b in zip(q0, q1, strict=True))
+        return self.way[-1][1]
 
 
 _FRAMES = np.array([f for f, _, _ in BODY_SPHERES])
@@ -212,31 +224,34 @@ def clear_posture(
     heights = [h for h in STEPS if h <= rise] + ([rise] if rise > STEPS[-1] else [])
     goals = np.array([(x, y, z + h) for h in heights])
     yaws = np.full(len(heights), yaw)
-    seed = np.asarray(joints, dtype=float)[None]
-    usual, position, orientation = kinematics.solve(goals[:1], yaws[:1], seed)
-    if not _holds(usual, position, orientation)[0]:
+    seed = np.repeat(np.asarray(joints, dtype=float)[None], len(heights), axis=0)
+    usual, position, orientation = kinematics.solve(goals, yaws, seed)
+    if not _holds(usual[:1], position[:1], orientation[:1])[0]:
         return None  # the reach model's business, not this one's
+    before = float(gaps(usual, solids, b).min())
+    if before >= MARGIN:
+        return None
     # every turn at every height, from the usual posture at the grasp with joint 7 turned
-    seeds = np.repeat(usual, len(TURNS) * len(heights), axis=0)
+    seeds = np.repeat(usual[:1], len(TURNS) * len(heights), axis=0)
     seeds[:, 6] += np.repeat(np.array(TURNS), len(heights))
     q, position, orientation = kinematics.solve(
         np.tile(goals, (len(TURNS), 1)), np.tile(yaws, len(TURNS)), seeds, iterations=60, pinned=(6,)
     )
-    near = np.abs(q - usual).max(axis=1) <= MAX_SWING
+    near = np.abs(q - usual[:1]).max(axis=1) <= MAX_SWING
     ok = (_holds(q, position, orientation) & near).reshape(len(TURNS), len(heights)).all(axis=1)
     clear = gaps(q, solids, b).reshape(len(TURNS), len(heights)).min(axis=1)
-    if ok[0] and clear[0] >= MARGIN:
+    turns = [i for i in range(len(TURNS)) if ok[i]]
+    if not turns:
         return None
-    for i in range(1, len(TURNS)):
-        if ok[i] and clear[i] >= MARGIN:
-            return Posture(tuple(float(v) for v in q[i * len(heights)]), float(clear[i]))
-    candidates = [i for i in range(len(TURNS)) if ok[i]]
-    if not candidates:
+    enough = [i for i in turns if clear[i] >= MARGIN]
+    best = enough[0] if enough else max(turns, key=lambda i: clear[i])
+    if clear[best] <= before:
         return None
-    best = max(candidates, key=lambda i: clear[i])
-    if best == 0 or clear[best] <= clear[0]:
-        return None
-    return Posture(tuple(float(v) for v in q[best * len(heights)]), float(clear[best]))
+    rows = q[best * len(heights) : (best + 1) * len(heights)]
+    way = tuple(
+        (float(point[2]) + h, tuple(float(v) for v in row)) for h, row in zip(heights, rows, strict=True)
+    )
+    return Posture(way[0][1], float(clear[best]), way)
 
 
 def track(

@@ -18,7 +18,7 @@ class _Arm:
     def __init__(self) -> None:
         self.goals: list[Any] = []
 
-    def move_to(self, goal: Any, yaw: Any = None, speed: float = 0.0) -> None:
+    def move_to(self, goal: Any, yaw: Any = None, speed: float = 0.0, posture: Any = None) -> None:
         self.goals.append(goal)
 
     def waypoint_at_goal(self) -> bool:

@@ -1,0 +1,49 @@
+"""The arm's clearance without a physics engine (:mod:`rbt_cli.tabletop.clearance`): the posture for
+coming down beside a tower, and none asked for where nothing stands in the way."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rbt_cli.tabletop import clearance, geometry, kinematics
+
+CUBE = (0.025, 0.025)
+
+
+def _tower(x: float, y: float, n: int) -> list[clearance.Solid]:
+    return [clearance.Solid(geometry.Footprint((x, y), CUBE), 0.05 * i, 0.05 * (i + 1)) for i in range(n)]
+
+
+def test_nothing_standing_near_asks_for_no_posture() -> None:
+    point = (0.554, -0.248, 0.025)
+    assert clearance.clear_posture(point, 1.57, kinematics.READY, [], top=0.3) is None
+    far = _tower(0.2, 0.4, 2)
+    assert clearance.clear_posture(point, 1.57, kinematics.READY, far, top=0.3) is None
+
+
+def test_beside_a_tower_the_arm_turns_round_the_hand_clear_of_it() -> None:
+    # tower5 seed 0: four cubes 14 cm from the grasp, between it and the base
+    point, yaw, tower = (0.554, -0.248, 0.025), 1.569, _tower(0.509, -0.114, 4)
+    joints = (0.04, -0.05, -0.26, -2.2, -0.02, 2.15, 0.58)
+    usual, _, _ = kinematics.solve(np.array([point]), np.array([yaw]), np.array([joints]))
+    before = clearance.gaps(usual, tower)[0]
+    assert before < -0.05  # the usual posture's forearm reaches into the top cube
+    found = clearance.clear_posture(point, yaw, joints, tower, top=0.3)
+    # the clearest turn: 3 cm clearer (the model errs on the safe side by about 3 cm: clear in pybullet)
+    assert found is not None and found.gap > before + 0.025
+    q = np.array([found.joints])
+    grasp = kinematics.grasp_frame(q)[0]
+    assert np.linalg.norm(grasp[:3, 3] - point) < clearance.POSITION_TOLERANCE  # the hand where it was
+    assert clearance.gaps(q, tower)[0] >= found.gap  # at the grasp; found.gap: the least on the way down
+
+
+def test_track_draws_the_arm_to_the_posture_with_the_hand_on_its_point() -> None:
+    point, yaw, tower = (0.554, -0.248, 0.025), 1.569, _tower(0.509, -0.114, 4)
+    joints = (0.04, -0.05, -0.26, -2.2, -0.02, 2.15, 0.58)
+    found = clearance.clear_posture(point, yaw, joints, tower, top=0.3)
+    assert found is not None
+    q = list(kinematics.solve(np.array([point]), np.array([yaw]), np.array([joints]))[0][0])
+    for _ in range(120):
+        q = clearance.track(point, yaw, q, found.joints, (0.0, 0.0, 0.0))
+    assert np.abs(np.array(q) - found.joints).max() < 0.05
+    assert np.linalg.norm(kinematics.grasp_frame(np.array([q]))[0][:3, 3] - point) < 0.002
