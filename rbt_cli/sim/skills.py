@@ -6,8 +6,9 @@ moves it. Every decision reads the world's sensing of the last step, the same th
 parameters are those of :data:`rbt_cli.tabletop.vocabulary.SKILLS`:
 
 - ``pick`` {a}: rise, move above ``a``, open the fingers to its width (plus a margin), descend (a tall
-  object is grasped near its top, so the palm never touches it), close, lift; succeeds on the tick
-  ``{a} picked`` holds. A held other object is dropped first.
+  object is grasped near its top, so the palm never touches it; where every grasp's hand meets a
+  neighbour, from the least higher up that clears them: :func:`_grasp_lift`), close, lift; succeeds on
+  the tick ``{a} picked`` holds. A held other object is dropped first.
 - ``place`` {a} (to its target), ``place_on`` {a, b} (on top of object ``b``), ``place_in`` {a, c} (a
   free spot of container or region ``c`` within reach and the hand's yaw there, chosen together and
   deterministically by :func:`rbt_cli.tabletop.places.spot`; none: fails "full"): rise, move over the
@@ -32,7 +33,10 @@ parameters are those of :data:`rbt_cli.tabletop.vocabulary.SKILLS`:
 
 Travel height: the grasp point moves between places :data:`TRAVEL_CLEARANCE` above the tallest thing
 on the table (objects, container walls, the storage plate) plus what the held object hangs below the
-hand.
+hand. Coming down from it (a pick's descent, a put's lowering), the arm takes a posture that keeps
+every link clear of what stands on the table where the usual one would not
+(:func:`rbt_cli.tabletop.clearance.clear_posture`: the forearm turned away from a tower beside the
+object).
 
 Timeouts (sim seconds from ``start``), per verb (:data:`TIMEOUTS`): ``pick`` 15, ``place`` 15,
 ``place_on`` 20, ``place_in`` 20, ``drop`` 20, ``push`` 40, ``retreat`` 10. A scenario's ``skill_timeout_s``

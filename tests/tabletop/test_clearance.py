@@ -4,6 +4,7 @@ coming down beside a tower, and none asked for where nothing stands in the way."
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from rbt_cli.tabletop import clearance, geometry, kinematics
 
@@ -21,6 +22,7 @@ def test_nothing_standing_near_asks_for_no_posture() -> None:
     assert clearance.clear_posture(point, 1.57, kinematics.READY, far, top=0.3) is None
 
 
+@pytest.mark.slow  # a search over the arm's turns: about a second
 def test_beside_a_tower_the_arm_turns_round_the_hand_clear_of_it() -> None:
     # tower5 seed 0: four cubes 14 cm from the grasp, between it and the base
     point, yaw, tower = (0.554, -0.248, 0.025), 1.569, _tower(0.509, -0.114, 4)
@@ -37,13 +39,14 @@ def test_beside_a_tower_the_arm_turns_round_the_hand_clear_of_it() -> None:
     assert clearance.gaps(q, tower)[0] >= found.gap  # at the grasp; found.gap: the least on the way down
 
 
+@pytest.mark.slow
 def test_track_draws_the_arm_to_the_posture_with_the_hand_on_its_point() -> None:
     point, yaw, tower = (0.554, -0.248, 0.025), 1.569, _tower(0.509, -0.114, 4)
     joints = (0.04, -0.05, -0.26, -2.2, -0.02, 2.15, 0.58)
     found = clearance.clear_posture(point, yaw, joints, tower, top=0.3)
     assert found is not None
     q = list(kinematics.solve(np.array([point]), np.array([yaw]), np.array([joints]))[0][0])
-    for _ in range(120):
+    for _ in range(40):
         q = clearance.track(point, yaw, q, found.joints, (0.0, 0.0, 0.0))
     assert np.abs(np.array(q) - found.joints).max() < 0.05
     assert np.linalg.norm(kinematics.grasp_frame(np.array([q]))[0][:3, 3] - point) < 0.002
