@@ -210,6 +210,7 @@ class ContactWatch:
     def __init__(self, world: PandaWorld) -> None:
         self.world = world
         self.events: list[dict[str, Any]] = []
+        self._pushed: str | None = None  # what the last skill pushed, until the hand leaves it
 
     def __call__(self) -> None:
         world = self.world
@@ -217,6 +218,8 @@ class ContactWatch:
         obs_skill = world.sense().skill
         verb, phase = (obs_skill.verb, obs_skill.phase) if obs_skill is not None else ("", "")
         params = dict(obs_skill.params) if obs_skill is not None else {}
+        if obs_skill is not None:
+            self._pushed = params.get("a") if verb == "push" else None
         for name in world.config.names:
             body = world.scene.bodies.get(name)
             s = world.state(name)
@@ -229,7 +232,8 @@ class ContactWatch:
             if not links:
                 continue
             kind = "other"
-            if verb == "push":
+            # a push, and the hand still at what it pushed on the ticks after the tree ended it
+            if verb == "push" or (obs_skill is None and name == self._pushed):
                 kind = "push"
             elif mine and verb in PUTS and phase == "settle":
                 kind = "release"

@@ -1,0 +1,68 @@
+"""What the contacts audit counts (:class:`rbt_cli.bench.audit.ContactWatch`): the hand still at the
+object it pushed on the tick after the tree ended the push is the push's, not a touch of something
+it does not hold (push seed 12: the fingers at the slab for one tick). No physics: a stand-in world."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Any
+
+from rbt_cli.bench.audit import ContactWatch
+from rbt_cli.worlds.base import SkillInfo
+
+
+class _Physics:
+    def __init__(self) -> None:
+        self.touching: dict[int, list[int]] = {}  # body -> robot links touching it
+
+    def getContactPoints(self, bodyA: int, bodyB: int) -> list[tuple[Any, ...]]:
+        return [
+            (0, bodyA, bodyB, link, -1, (0, 0, 0), (0, 0, 0), (0, 0, 1), -0.001)
+            for link in self.touching.get(bodyB, [])
+        ]
+
+
+class _World:
+    """As much of a PandaWorld as the watch reads."""
+
+    def __init__(self) -> None:
+        self.physics = _Physics()
+        self.arm = SimpleNamespace(body=1)
+        self.scene = SimpleNamespace(bodies={"slab": 2, "box": 3})
+        self.config = SimpleNamespace(names=("slab", "box"))
+        self.holding = None
+        self.time = 0.0
+        self.skill: SkillInfo | None = None
+
+    def sense(self) -> Any:
+        return SimpleNamespace(skill=self.skill)
+
+    def state(self, name: str) -> Any:
+        return SimpleNamespace(present=True)
+
+
+def test_the_hand_at_what_it_pushed_after_the_push_ends_is_the_push() -> None:
+    world = _World()
+    watch = ContactWatch(world)  # type: ignore[arg-type]
+    world.skill = SkillInfo("push", (("a", "slab"), ("r", "goal")), "push")
+    world.physics.touching = {2: [9, 10]}
+    watch()
+    world.skill, world.time = None, 0.033  # the tree ended the push on the tick its goal held
+    world.physics.touching = {2: [10]}
+    watch()
+    assert [(e["kind"], e["object"], e["skill"]) for e in watch.events] == [
+        ("push", "slab", "push"),
+        ("push", "slab", ""),
+    ]
+    # anything else the hand meets then is not the push's; nor is the slab once another skill ran
+    world.physics.touching = {3: [8]}
+    watch()
+    world.skill = SkillInfo("pick", (("a", "box"),), "rise")
+    watch()
+    world.skill, world.physics.touching = None, {2: [10]}
+    watch()
+    assert [(e["kind"], e["object"]) for e in watch.events[2:]] == [
+        ("other", "box"),
+        ("other", "box"),
+        ("other", "slab"),
+    ]
