@@ -31,7 +31,6 @@ from typing import Any
 
 from rbt_cli import provenance
 from rbt_cli.data import shipped
-from rbt_cli.tabletop.reach import MIN_RADIUS
 
 #: the version of the JSON documents this module prints
 FORMAT_VERSION = 1
@@ -39,7 +38,7 @@ COUNTS = (1000, 5000, 20000)
 KINDS = ("instant", "sim")
 #: the crowd's cubes (m) and how far round the robot they are drawn: its reach, less a margin
 EDGE = 0.05
-RADII = (MIN_RADIUS + 0.03, 0.70)
+RADII = (0.28, 0.70)  # well inside the reach model's boundary all round the front
 MAX_DEGREES = 150.0
 #: the share of objects (and of targets) set on top of another one's height: resting or airborne
 STACKED = 0.2

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from rbt_cli.tabletop import geometry, kinematics, places, reach
+from rbt_cli.tabletop import clearance, geometry, kinematics, places, reach
 
 URDF = "franka_panda/panda.urdf"
 
@@ -64,12 +64,6 @@ YAW_SPEED = 2.0  # rad/s of the gripper's yaw waypoint
 # few millimetres; the motors are still force-limited to the URDF's efforts.
 POSITION_GAIN = 0.3
 FINGER_GAIN = 0.2
-
-
-def down_orientation(p: Any, yaw: float) -> tuple[float, float, float, float]:
-    """The quaternion of a gripper pointing straight down, fingers closing along ``yaw`` + 90°."""
-    q = p.getQuaternionFromEuler((math.pi, 0.0, yaw))
-    return (q[0], q[1], q[2], q[3])
 
 
 def grasp_yaw(box_yaw: float) -> float:
@@ -158,6 +152,8 @@ class PandaArm:
         # the model's arm pose at the goal, and the goal and yaw it was found for
         self._rest: np.ndarray | None = None
         self._rest_for: tuple[float, float, float, float] | None = None
+        # the arm's posture this move is drawn toward (rbt_cli.tabletop.clearance), None: as the IK has it
+        self._posture: tuple[float, ...] | None = None
 
     # -- construction ------------------------------------------------------------------------------
 
@@ -230,11 +226,20 @@ class PandaArm:
 
     # -- commands ----------------------------------------------------------------------------------
 
-    def move_to(self, goal: Sequence[float], yaw: float | None = None, speed: float = TRAVEL_SPEED) -> None:
+    def move_to(
+        self,
+        goal: Sequence[float],
+        yaw: float | None = None,
+        speed: float = TRAVEL_SPEED,
+        posture: Sequence[float] | None = None,
+    ) -> None:
         """Head for ``goal`` along a straight line (or round the base: :data:`ARC_NEAR`) at ``speed``
         m/s, from where the waypoint is now, turning the gripper to ``yaw`` (None: as it is) on the
         way; the yaw is taken at the turn the wrist can make there
-        (:func:`rbt_cli.tabletop.reach.arm_yaw`)."""
+        (:func:`rbt_cli.tabletop.reach.arm_yaw`). With ``posture`` (joints), the arm is drawn toward it
+        on the way, the hand on its line (:func:`rbt_cli.tabletop.clearance.track`): the posture that
+        keeps the arm clear of what stands on the table."""
+        self._posture = None if posture is None else tuple(posture)
         goal3 = (float(goal[0]), float(goal[1]), float(goal[2]))
         if goal3 != self._goal:
             self._arc = _passes_near(self._waypoint, goal3, self._base, ARC_NEAR)
@@ -310,7 +315,12 @@ class PandaArm:
             # the start's to the goal's as the arm turns round the base, never past either
             yaw_step = min(yaw_step, abs(dyaw) * f)
         self._yaw = self._goal_yaw if abs(dyaw) <= yaw_step else self._yaw + math.copysign(yaw_step, dyaw)
-        self._joint_targets = self._ik(self._waypoint, self._yaw)
+        if self._posture is None:
+            self._joint_targets = self._ik(self._waypoint, self._yaw)
+        else:
+            self._joint_targets = clearance.track(
+                self._waypoint, self._yaw, self._joint_targets, self._posture, self._origin.tolist()
+            )
         self._command()
 
     # -- internals ---------------------------------------------------------------------------------

@@ -6,8 +6,9 @@ moves it. Every decision reads the world's sensing of the last step, the same th
 parameters are those of :data:`rbt_cli.tabletop.vocabulary.SKILLS`:
 
 - ``pick`` {a}: rise, move above ``a``, open the fingers to its width (plus a margin), descend (a tall
-  object is grasped near its top, so the palm never touches it), close, lift; succeeds on the tick
-  ``{a} picked`` holds. A held other object is dropped first.
+  object is grasped near its top, so the palm never touches it; where every grasp's hand meets a
+  neighbour, from the least higher up that clears them: :func:`_grasp_lift`), close, lift; succeeds on
+  the tick ``{a} picked`` holds. A held other object is dropped first.
 - ``place`` {a} (to its target), ``place_on`` {a, b} (on top of object ``b``), ``place_in`` {a, c} (a
   free spot of container or region ``c`` within reach and the hand's yaw there, chosen together and
   deterministically by :func:`rbt_cli.tabletop.places.spot`; none: fails "full"): rise, move over the
@@ -32,7 +33,10 @@ parameters are those of :data:`rbt_cli.tabletop.vocabulary.SKILLS`:
 
 Travel height: the grasp point moves between places :data:`TRAVEL_CLEARANCE` above the tallest thing
 on the table (objects, container walls, the storage plate) plus what the held object hangs below the
-hand.
+hand. Coming down from it (a pick's descent, a put's lowering), the arm takes a posture that keeps
+every link clear of what stands on the table where the usual one would not
+(:func:`rbt_cli.tabletop.clearance.clear_posture`: the forearm turned away from a tower beside the
+object).
 
 Timeouts (sim seconds from ``start``), per verb (:data:`TIMEOUTS`): ``pick`` 15, ``place`` 15,
 ``place_on`` 20, ``place_in`` 20, ``drop`` 20, ``push`` 40, ``retreat`` 10. A scenario's ``skill_timeout_s``
@@ -59,7 +63,7 @@ from typing import TYPE_CHECKING, ClassVar
 
 from rbt_cli.events import FailureReason
 from rbt_cli.sim import panda
-from rbt_cli.tabletop import geometry, places, vocabulary
+from rbt_cli.tabletop import clearance, geometry, places, vocabulary
 from rbt_cli.tabletop.reach import choose_yaw, reach_problem, reachable, wrist_yaw
 from rbt_cli.worlds.base import RUNNING, SUCCEEDED, SkillInfo, SkillState, SkillStatus, Vec3
 
@@ -146,6 +150,7 @@ class _ArmSkill:
         self._phase_since = 0.0
         self._at_goal_since: float | None = None
         self._goal: Vec3 | None = None
+        self._posture: clearance.Posture | None = None  # the arm's posture the moves are drawn toward
 
     def __repr__(self) -> str:
         if self._status is not None:
@@ -309,7 +314,7 @@ class _ArmSkill:
     def _move(self, goal: Vec3, yaw: float | None, speed: float) -> _Move:
         """Command a move toward ``goal`` and report whether the grasp point has got there."""
         world, arm = self._world, self._world.arm
-        arm.move_to(goal, yaw, speed)
+        arm.move_to(goal, yaw, speed, None if self._posture is None else self._posture.at(arm.waypoint[2]))
         if not arm.waypoint_at_goal():
             self._at_goal_since = None
             return _Move.MOVING
@@ -321,6 +326,16 @@ class _ArmSkill:
         if world.time - self._at_goal_since >= CONVERGE_S:
             return _Move.ARRIVED if error <= UNREACHABLE_TOLERANCE else _Move.UNREACHABLE
         return _Move.MOVING
+
+    def _clear_posture(self, point: Vec3, yaw: float, exclude: str) -> clearance.Posture | None:
+        """The arm's posture for coming straight down from the travel height to a top-down grasp at
+        ``point`` and ``yaw`` with every link of the arm clear of what stands on the table but
+        ``exclude`` (:func:`rbt_cli.tabletop.clearance.clear_posture`); None: the usual posture is."""
+        world = self._world
+        base, top = world.config.robot_base, max(point[2], self._travel_z())
+        return clearance.clear_posture(
+            point, yaw, world.arm.joint_positions(), solids(world, exclude), base, top
+        )
 
     def _lost_grip(self) -> SkillStatus:
         if self._world.slipped(self._obj):
@@ -371,11 +386,39 @@ def _within_reach(world: PandaWorld, name: str, chosen: float, equivalents: list
 
 #: yaws a cylinder may be grasped at, over a half turn (the hand is symmetric under a half turn)
 HAND_TURNS = 12
+#: m of the object's side the finger pads hold at least, when a grasp is raised over a neighbour
+PAD_HOLD = 0.025
+
+
+def _grasp_lift(world: PandaWorld, name: str, width: float, yaw: float) -> float:
+    """How far (m) above :func:`_grasp_height` the hand grasps ``name`` at ``yaw`` so that its palm and
+    fingers pass over the neighbours they would meet (by :data:`~rbt_cli.tabletop.places.HAND_GAP`),
+    the pads still holding :data:`PAD_HOLD` of the object's side; 0 when none is met or rising that
+    far would not clear them all."""
+    s = world.state(name)
+    xy = (s.position[0], s.position[1])
+    grasp_z = _grasp_height(world, name)
+    highest = s.position[2] + geometry.vertical_half(world.object(name), s.orientation)
+    highest += places.FINGER_BELOW - PAD_HOLD
+    hand = places.Hand(yaw, panda.finger_opening(width))
+    lift = 0.0
+    for other, st in world.states().items():
+        if other == name or not st.present or st.held or math.dist(xy, st.position[:2]) > 0.3:
+            continue
+        o = world.object(other)
+        f = geometry.footprint(o, st.position, geometry.yaw_of(st.orientation))
+        top = st.position[2] + geometry.vertical_half(o, st.orientation) + places.HAND_GAP
+        if geometry.gap(hand.palm(xy), f) < places.HAND_GAP:
+            lift = max(lift, top - (grasp_z + places.PALM_LOW))
+        if min(geometry.gap(finger, f) for finger in hand.fingers(xy)) < places.HAND_GAP:
+            lift = max(lift, top - (grasp_z - places.FINGER_BELOW))
+    return lift if grasp_z + lift <= highest else 0.0
 
 
 def _clear_yaw(world: PandaWorld, name: str, width: float, yaws: list[float]) -> float:
     """The first of ``yaws`` at which the hand, come down to grasp ``name``, keeps clear of every
-    neighbour tall enough to meet it; else the one that comes closest to clear."""
+    neighbour tall enough to meet it; else the one at which it clears them from the least higher up
+    (:func:`_grasp_lift`); else the one that comes closest to clear."""
     s = world.state(name)
     xy = (s.position[0], s.position[1])
     grasp_z = _grasp_height(world, name)
@@ -405,7 +448,9 @@ def _clear_yaw(world: PandaWorld, name: str, width: float, yaws: list[float]) ->
             return yaw
         if gap > best_gap:
             best, best_gap = yaw, gap
-    return best
+    # none is clear: the one the hand clears from least higher up, if any does
+    lifts = [(lift, yaw) for yaw in yaws if (lift := _grasp_lift(world, name, width, yaw)) > 0]
+    return min(lifts)[1] if lifts else best
 
 
 def _grasp_height(world: PandaWorld, name: str) -> float:
@@ -430,16 +475,29 @@ class PickSkill(_ArmSkill):
         self._lift_from = 0.0  # grasp point height when the fingers closed
         self._opened = -1.0  # the width the fingers were last opened to
         self._descend_xy = (0.0, 0.0)  # where the object was when the descent began
-        self._chosen = (0.0, 0.0)  # (yaw, width) the descent grasps at
-        self._choice: tuple[tuple[object, ...], tuple[float, float]] | None = None  # (where, _grasp there)
+        self._chosen = (0.0, 0.0, 0.0)  # (yaw, width, height) the descent grasps at
+        self._choice: tuple[tuple[object, ...], tuple[float, float, float]] | None = None  # (where, grasp)
+        self._posture_for: tuple[tuple[float, ...], clearance.Posture | None] | None = None
 
-    def _grasp_choice(self, x: float, y: float, orientation: tuple[float, ...]) -> tuple[float, float]:
-        """:func:`_grasp` for the object where it is now, worked out again only when it has moved or
-        turned (it looks at every neighbour: not once per tick while the arm travels above it)."""
+    def _grasp_choice(self, x: float, y: float, orientation: tuple[float, ...]) -> tuple[float, float, float]:
+        """:func:`_grasp` for the object where it is now, and the grasp point's height (raised over a
+        neighbour the hand would meet there: :func:`_grasp_lift`), worked out again only when it has
+        moved or turned (it looks at every neighbour: not once per tick while the arm travels above it)."""
         key = (round(x, 3), round(y, 3), tuple(round(q, 3) for q in orientation))
         if self._choice is None or self._choice[0] != key:
-            self._choice = (key, _grasp(self._world, self._obj))
+            world = self._world
+            yaw, width = _grasp(world, self._obj)
+            height = _grasp_height(world, self._obj) + _grasp_lift(world, self._obj, width, yaw)
+            self._choice = (key, (yaw, width, height))
         return self._choice[1]
+
+    def _posture_choice(self, x: float, y: float, z: float, yaw: float) -> clearance.Posture | None:
+        """:meth:`_clear_posture` for the grasp at ``(x, y, z)`` and ``yaw``, worked out again only when
+        the object has moved or the grasp turned (it looks at every neighbour)."""
+        key = (round(x, 3), round(y, 3), round(z, 3), round(yaw, 3))
+        if self._posture_for is None or self._posture_for[0] != key:
+            self._posture_for = (key, self._clear_posture((x, y, z), yaw, self._obj))
+        return self._posture_for[1]
 
     def _begin(self) -> None:
         world = self._world
@@ -469,25 +527,30 @@ class PickSkill(_ArmSkill):
             if move is _Move.ARRIVED:
                 self._enter(_Phase.ABOVE)
         elif phase is _Phase.ABOVE:
-            yaw, width = self._grasp_choice(x, y, s.orientation)
-            far = self._unreachable((x, y, _grasp_height(world, self._obj)), self._obj, yaw)
+            yaw, width, height = self._grasp_choice(x, y, s.orientation)
+            far = self._unreachable((x, y, height), self._obj, yaw)
             if far is not None:
                 return self._fail(far.reason, FailureReason.UNREACHABLE)
             if self._opened != width:
                 arm.open_fingers(width)
                 self._opened = width
+            self._posture = self._posture_choice(x, y, height, yaw)
             move = self._move((x, y, self._travel_z()), yaw, panda.TRAVEL_SPEED)
             if move is _Move.ARRIVED:
                 self._enter(_Phase.DESCEND)
                 self._descend_xy = (x, y)
-                self._chosen = (yaw, width)  # kept for the descent: the fingers are open to this width
+                self._chosen = (
+                    yaw,
+                    width,
+                    height,
+                )  # kept for the descent: the fingers are open to this width
         elif phase is _Phase.DESCEND:
             if math.dist(self._descend_xy, (x, y)) > RETRACK_DISTANCE:
                 # A person moved the object while we came down: go up and start over.
                 self._enter(_Phase.RISE)
                 return RUNNING
-            yaw, width = self._chosen
-            move = self._move((x, y, _grasp_height(world, self._obj)), yaw, panda.APPROACH_SPEED)
+            yaw, width, height = self._chosen
+            move = self._move((x, y, height), yaw, panda.APPROACH_SPEED)
             if move is _Move.ARRIVED:
                 world.close_on(self._obj, width)
                 arm.close_fingers()
@@ -602,6 +665,10 @@ class _PutSkill(_ArmSkill):
             move = self._rise()
             if move is _Move.ARRIVED:
                 self._enter(_Phase.OVER)
+                yaw = self._yaw()
+                self._posture = self._clear_posture(
+                    self._grasp_goal(0.0), world.arm.yaw if yaw is None else yaw, self._obj
+                )
         elif phase is _Phase.OVER:
             x, y, _ = self._grasp_goal(0.0)
             z = max(self._travel_z(), self._grasp_goal(LOWER_HEIGHT)[2])
@@ -1073,3 +1140,18 @@ SKILLS: dict[str, type[_ArmSkill]] = {
     "drop": DropSkill,
     "push": PushSkill,
 }
+
+
+def solids(world: PandaWorld, exclude: str) -> list[clearance.Solid]:
+    """What stands on the table for the arm to keep clear of: every present object but ``exclude`` and
+    the held one, and the containers' walls."""
+    table = world.config.table_height
+    out = [clearance.Solid(w.footprint, table, w.top) for w in places.wall_obstacles(world.config)]
+    for n in world.config.names:
+        s = world.state(n)
+        if n == exclude or not s.present or s.held:
+            continue
+        o = world.object(n)
+        f = geometry.footprint(o, s.position, geometry.yaw_of(s.orientation))
+        out.append(clearance.Solid(f, s.position[2] - geometry.vertical_half(o, s.orientation), world.top(n)))
+    return out

@@ -12,7 +12,7 @@ errs inside its boundary by up to one cell).
 
 Coordinates are world coordinates in metres. The robot stands at ``base`` on the table top; ``+x``
 points away from the robot, over the table. Yaws are radians about ``+z``, the gripper's as
-:func:`rbt_cli.sim.panda.down_orientation` has them (the fingers close across it).
+:func:`rbt_cli.tabletop.kinematics.down` has them (the fingers close across it).
 """
 
 from __future__ import annotations
