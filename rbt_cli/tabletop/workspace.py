@@ -1,9 +1,10 @@
 """What the Panda reaches of a tabletop scene, checked before anything is opened (the ``sim`` kind's
 checks, :func:`problems`, and where its random layouts may put objects, :func:`accept`): its
 ``gripper_start`` above the table top and within reach, every object's position and target within
-reach, every container's centre within reach, and room for the smallest object in every container
-and region. The one reach model is :mod:`rbt_cli.tabletop.reach`; free spots are
-:func:`rbt_cli.tabletop.places.spot`'s, the one placement planner."""
+reach, and room for the smallest object in every container and region within reach (a container's
+centre may lie beyond it, as a region's may: the skills use the spots the arm reaches). The one reach
+model is :mod:`rbt_cli.tabletop.reach`; free spots are :func:`rbt_cli.tabletop.places.spot`'s, the one
+placement planner."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import math
 
 from rbt_cli.errors import Problem
 from rbt_cli.tabletop import geometry, places
-from rbt_cli.tabletop.config import WALL, TabletopConfig, tabletop_config
+from rbt_cli.tabletop.config import TabletopConfig, tabletop_config
 from rbt_cli.tabletop.geometry import fmt
 from rbt_cli.tabletop.reach import reach_problem, reachable
 from rbt_cli.worlds.base import Vec3, WorldConfig
@@ -56,18 +57,10 @@ def problems(scene: WorldConfig) -> list[Problem]:
             message = _beyond(p, base)
             if message:
                 problems.append(Problem("", o.name, f"objects[{i}].{field_name}", message))
-    top = config.table_height
+    # a container is within reach where some spot of it is, as a region is: the skills put objects on
+    # free spots within reach, so a bin whose centre lies beyond it may still take them all
     for i, c in enumerate(config.containers):
-        centre = (
-            c.position[0],
-            c.position[1],
-            top + WALL + min((o.height for o in config.objects), default=0.05) / 2,
-        )
-        message = _beyond(centre, base)
-        if message:
-            problems.append(Problem("", c.name, f"containers[{i}].position", f"its centre {message}"))
-        else:
-            problems += _room(config, c.name, f"containers[{i}]")
+        problems += _room(config, c.name, f"containers[{i}]")
     for name in config.regions:
         problems += _room(config, name, f"regions.{name}")
     return problems
@@ -75,7 +68,8 @@ def problems(scene: WorldConfig) -> list[Problem]:
 
 def _room(config: TabletopConfig, place: str, path: str) -> list[Problem]:
     """A problem when ``place``, empty, has no spot (:func:`places.spot`) for the smallest object, saying
-    why: too small (and how big it would have to be) or beyond the Panda's reach (and which limit).
+    why: too small (and how big it would have to be) or beyond the Panda's reach (and which limit; at
+    ``path.position`` for a container: where it stands is what to change).
     (Whether the objects bound for it fit beside those already in it is the subtasks' question:
     :mod:`rbt_cli.tabletop.tasks`, with this kind's reach.)"""
     if not config.objects:
@@ -102,6 +96,8 @@ def _room(config: TabletopConfig, place: str, path: str) -> list[Problem]:
             f"no spot for {smallest.name} (the smallest object) in this {what} within the Panda's reach, "
             f"even empty: the nearest, {fmt(free.centre)}, is {why}"
         )
+        if what == "container":
+            path += ".position"
     return [Problem("", place, path, message)]
 
 

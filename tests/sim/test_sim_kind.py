@@ -63,11 +63,24 @@ def test_a_container_out_of_reach_and_one_without_room() -> None:
     tiny = ContainerConfig("tiny", (0.5, -0.3), (0.07, 0.07, 0.05))  # 5 cm inside: no room even to drop
     got = problems(objects=objects, containers=(far, tiny))
     assert [path for path, _ in got] == ["containers[0].position", "containers[1]"]
-    assert "farther than the arm reaches pointing down" in got[0][1]
+    assert got[0][1] == (
+        "no spot for a (the smallest object) in this container within the Panda's reach, even empty: the "
+        "nearest, [0.890, -0.060, 0.035], is 0.892 m from the base's axis and 0.035 m above the base: a "
+        "top-down grasp there at yaw 0 degrees has no arm pose that reaches it with the hand pointing down"
+    )
     assert got[1][1] == (
         "no room for a (0.050 x 0.050 m, the smallest object) in this container, even empty: its inner floor "
         "is 0.050 x 0.050 m and would have to be at least 0.060 x 0.060 m"
     )
+
+
+def test_a_container_whose_centre_is_beyond_reach_but_its_near_side_is_not() -> None:
+    # the skills put objects on free spots within reach (the nearest first): the centre's reach is
+    # not the question (the agreement benchmark's bins past the boundary reached their goal)
+    objects = (cube("a", 0.45, 0.1),)
+    edge = ContainerConfig("edge", (0.0, 0.86), (0.2, 0.2, 0.06))
+    assert reach_problem((0.0, 0.86, 0.035)) is not None
+    assert problems(objects=objects, containers=(edge,)) == []
 
 
 def test_a_region_whose_reachable_part_is_too_small() -> None:
