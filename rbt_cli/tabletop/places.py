@@ -20,7 +20,7 @@ import math
 from collections.abc import Callable, Iterable, Sequence, Set
 from dataclasses import dataclass
 
-from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop import geometry, unchecked
 from rbt_cli.tabletop import reach as reach_model
 from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig, TabletopObject
 from rbt_cli.worlds.base import Quat, Region, Vec3
@@ -350,7 +350,30 @@ def spot(
             if also is not None and not also((x, y)):
                 continue
             return Placement((x, y, z), yaw, yaw + grip.turn)
+    if not unchecked.CHECKS.room:  # the agreement benchmark's refusals, tried anyway
+        return _anyway(points, shapes, region, edge, z, grip)
     return None
+
+
+def _anyway(
+    points: Sequence[tuple[float, float]],
+    shapes: Sequence[tuple[float, tuple[float, float]]],
+    region: Region,
+    edge: float,
+    z: float,
+    grip: Grip,
+) -> Placement:
+    """With the room check off (:mod:`rbt_cli.tabletop.unchecked`): the spot :func:`spot` gives without
+    its room tests, the first of ``points`` (in its order) whose footprint keeps ``edge`` from the
+    place's edges, the neighbours and the hand aside; else the place's centre."""
+    (x0, y0), (x1, y1) = region.low, region.high
+    for x, y in points:
+        for yaw, (ex, ey) in shapes:
+            inside_x = x0 + edge - 1e-9 <= x - ex and x + ex <= x1 - edge + 1e-9
+            if inside_x and y0 + edge - 1e-9 <= y - ey and y + ey <= y1 - edge + 1e-9:
+                return Placement((x, y, z), yaw, yaw + grip.turn)
+    yaw = shapes[0][0]
+    return Placement(((x0 + x1) / 2, (y0 + y1) / 2, z), yaw, yaw + grip.turn)
 
 
 def pack(

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rbt_cli.tabletop import geometry, kinematics
+from rbt_cli.tabletop import geometry, kinematics, unchecked
 
 #: The map, written by ``python -m rbt_cli.tabletop.reachmap``.
 MAP_FILE = Path(__file__).with_name("reachmap.npz")
@@ -114,6 +114,8 @@ def reach_problem(
         return "not a finite point"
     if yaw is not None and not math.isfinite(yaw):
         return "not a finite yaw"
+    if not unchecked.CHECKS.reach:  # the agreement benchmark's refusals, tried anyway
+        return None
     where = _Where(point, base)
     if where.outside is not None:
         return where.outside
