@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test test-fast lint bench figures clean
+.PHONY: run test test-fast lint bench agreement figures clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -42,6 +42,14 @@ bench: $(STAMP)
 	$(BIN)/rbt bench case1 case2 --mode sim --boxes 3 4 5 --seeds 20 --jobs 2 --format json > bench/sim.json
 	$(BIN)/python -m rbt_cli.bench.overhead > bench/overhead.json
 	$(BIN)/python -m rbt_cli.sweep.throughput > bench/sweep.json
+	$(MAKE) agreement
+
+# The checks against the simulator (rbt_cli/bench/agreement.py): random tabletop tasks of seeds 0-199
+# validated, those accepted run in the simulator and judged from the final poses, 40 refusals for room
+# or reach run with those checks off. About N minutes at nice 10 on 2 shared cores.
+agreement: $(STAMP)
+	@mkdir -p bench
+	nice -n 10 $(BIN)/python -m rbt_cli.bench.agreement --seeds 200 --refusals 40 --jobs 2 -o bench/agreement.json
 
 # The README's other measured figures (rbt_cli/bench/figures.py): the four tasks over 20 seeds, the
 # placement error, the physics and tick rates, validating many objects, rbt report and its page in
