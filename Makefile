@@ -35,7 +35,8 @@ lint: $(STAMP)
 	$(BIN)/lint-imports
 
 # Table I and the instant-mode sweep (the BT stops at the node limit; the RBT goes on to 1,000 boxes),
-# then the same trees in the simulator with a 20-layout success-rate sweep. About 6 minutes on 2 cores.
+# then the same trees in the simulator with a 20-layout success-rate sweep, then the agreement
+# benchmark below. About 14 minutes on 2 cores.
 bench: $(STAMP)
 	@mkdir -p bench
 	$(BIN)/rbt bench case1 case2 --boxes 3 4 5 6 7 10 30 100 300 1000 --format json --plot bench/scaling.png > bench/results.json
@@ -46,7 +47,7 @@ bench: $(STAMP)
 
 # The checks against the simulator (rbt_cli/bench/agreement.py): random tabletop tasks of seeds 0-199
 # validated, those accepted run in the simulator and judged from the final poses, 40 refusals for room
-# or reach run with those checks off. About N minutes at nice 10 on 2 shared cores.
+# or reach run with those checks off. About 8 minutes at nice 10 on 2 shared cores (load average 8).
 agreement: $(STAMP)
 	@mkdir -p bench
 	nice -n 10 $(BIN)/python -m rbt_cli.bench.agreement --seeds 200 --refusals 40 --jobs 2 -o bench/agreement.json
