@@ -63,9 +63,10 @@ WANT_ACCEPTED, WANT_REFUSED = 0.98, 0.90
 # -- the generator -----------------------------------------------------------------------------------
 
 
-def _object(rng: random.Random, name: str, *, cube_only: bool = False) -> dict[str, Any]:
-    """A graspable object: a cube, a brick or a cylinder, 3.5-6 cm across."""
-    shape = "box" if cube_only else rng.choice(("cube", "brick", "cylinder"))
+def _object(rng: random.Random, name: str) -> dict[str, Any]:
+    """A graspable object: a cube, a brick or a cylinder, 3.5-6 cm across (a brick up to 7 cm tall,
+    a cylinder 4-9 cm)."""
+    shape = rng.choice(("cube", "brick", "cylinder"))
     o: dict[str, Any] = {"name": name, "color": rng.choice(COLOURS)}
     if shape == "cylinder":
         o.update(shape="cylinder", radius=_r(rng, 0.018, 0.03), height=_r(rng, 0.04, 0.09))
@@ -97,7 +98,8 @@ def height_of(o: dict[str, Any]) -> float:
 
 
 def _scatter(rng: random.Random, objects: Sequence[dict[str, Any]], area: tuple[Any, Any] = START) -> None:
-    """Give ``objects`` start positions in ``area``, apart (2 cm between their circles) and turned."""
+    """Give ``objects`` start positions in ``area``, apart (2 cm between their circles) and turned; one
+    that finds no such place in 400 draws keeps the last (validate then refuses the overlap)."""
     (x0, y0), (x1, y1) = area
     placed: list[tuple[float, float, float]] = []
     for o in objects:
@@ -261,7 +263,7 @@ def _in_region(rng: random.Random, doc: dict[str, Any]) -> None:
 
 
 def _mixed(rng: random.Random, doc: dict[str, Any]) -> None:
-    """A two-box tower on one side of the table's middle, the rest into a bin."""
+    """A tower of two boxes, and one or two other objects into a bin."""
     world = doc["world"]
     world["containers"] = [_bin(rng, "bin", rng.choice((-1, 1)))]
     base = {"name": "base", "color": rng.choice(COLOURS), "size": _r(rng, 0.055, 0.065), "mass": 0.3}
