@@ -15,6 +15,16 @@ from hypothesis import settings
 settings.register_profile("ci", max_examples=100, derandomize=True, deadline=None, print_blob=True)
 settings.register_profile("dev", max_examples=10, deadline=None, print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+# Hypothesis also draws the literal numbers and strings of every module of this checkout loaded so far
+# (its "local constants"), so a derandomized test's examples would change with what the tests before it,
+# in the same process, happened to import (a pytest-xdist worker's share of them): pinned empty, the
+# examples depend on the test's own strategies alone.
+try:
+    from hypothesis.internal.conjecture import providers as _providers
+
+    _providers._get_local_constants = lambda: _providers._local_constants
+except (ImportError, AttributeError):  # another Hypothesis: its own default
+    pass
 
 ROOT = Path(__file__).resolve().parents[1]
 LTM = ROOT / "ltm"
