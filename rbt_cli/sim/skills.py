@@ -89,10 +89,7 @@ CONVERGE_S = 1.0  # s the waypoint may wait at a goal for the arm to catch up
 CLOSE_S = 1.0  # s for the fingers to close on the object
 RETRACK_DISTANCE = 0.02  # m an object may move during the descent before the pick starts over
 SETTLE_TICKS = 2  # consecutive ticks at rest before a released object counts as settled
-PUSH_HEIGHT = 0.02  # m of the grasp point above the table while pushing (fingertips about 1 cm up)
 PUSH_SPEED = 0.08  # m/s along the push
-PUSH_GAP = 0.03  # m between the fingers and the object where a push comes down
-FINGER_HALF = 0.015  # m: half the closed fingers' thickness along the push
 PUSH_DONE = 0.01  # m: the object's centre is this close to the goal spot
 PUSH_LEAD = 0.03  # m the hand aims ahead of where it touches the object
 PUSH_NEAR = 0.04  # m from the spot: the last stretch of a push
@@ -805,15 +802,6 @@ def hand_floor(world: PandaWorld, xy: tuple[float, float], hand: places.Hand, he
     return places.hand_floor(xy, hand, obstacles)
 
 
-def _support(o_dims: Vec3, shape: str, yaw: float, direction: tuple[float, float]) -> float:
-    """How far object's footprint reaches from its centre along unit ``direction``."""
-    if shape == "cylinder":
-        return o_dims[0] / 2
-    c, s = math.cos(yaw), math.sin(yaw)
-    ux, uy = direction
-    return abs(ux * c + uy * s) * o_dims[0] / 2 + abs(-ux * s + uy * c) * o_dims[1] / 2
-
-
 class PushSkill(_ArmSkill):
     """``push {a} into {r}``: slide the object along the table onto a free spot of region ``r``."""
 
@@ -859,8 +847,10 @@ class PushSkill(_ArmSkill):
 
     def _choose_spot(self) -> tuple[float, float] | None:
         """The spot of the region to push toward: a little deeper in than a place would go, where there
-        is room (a pushed object may slide on once the hand stops), and one the hand can push toward
-        from behind the object within reach, where there is one."""
+        is room (a pushed object may slide on once the hand stops), one the hand can push toward from
+        behind the object within reach, where there is one, and one whose straight push meets nothing
+        else standing (:func:`rbt_cli.tabletop.places.in_the_way`), where there is one (validate
+        refuses a push with none; with its check off, the nearest spot anyway)."""
         world, r = self._world, self._region
 
         def behind(q: tuple[float, float]) -> bool:
@@ -870,7 +860,17 @@ class PushSkill(_ArmSkill):
         occupied = occupants(world, self._obj, r)
         s = world.state(self._obj)
         yaw = geometry.yaw_of(s.orientation)
-        found = places.push_spot(world.config, world.object(self._obj), r, occupied, s.position, yaw, behind)
+        o, at = world.object(self._obj), s.position
+        states = world.states().items()
+        bodies = [
+            (world.object(n), t.position, t.orientation)
+            for n, t in states
+            if n != self._obj and t.present and not t.held
+        ]
+        around = places.standing(world.config, bodies)
+        found = places.push_spot(world.config, o, r, occupied, at, yaw, behind, around=around)
+        if found is None and around:
+            found = places.push_spot(world.config, o, r, occupied, at, yaw, behind)
         return None if found is None else (found.centre[0], found.centre[1])
 
     def _aim(self) -> SkillStatus | None:
@@ -896,14 +896,14 @@ class PushSkill(_ArmSkill):
     def _reach(self, direction: tuple[float, float] | None = None) -> float:
         """How far the object reaches from its centre toward the hand (against the push)."""
         o, s = self._world.object(self._obj), self._world.state(self._obj)
-        return _support(o.dims, o.shape, geometry.yaw_of(s.orientation), direction or self._dir)
+        return places.support(o, geometry.yaw_of(s.orientation), direction or self._dir)
 
     def _start_point(self, direction: tuple[float, float] | None = None) -> Vec3:
         """Where the hand comes down behind the object to push it along ``direction`` (this stroke's)."""
         ux, uy = direction or self._dir
         x, y, _ = self._world.state(self._obj).position
-        back = self._reach((ux, uy)) + FINGER_HALF + PUSH_GAP
-        z = self._world.config.table_height + PUSH_HEIGHT
+        back = self._reach((ux, uy)) + places.FINGER_HALF + places.PUSH_GAP
+        z = self._world.config.table_height + places.PUSH_HEIGHT
         return (x - ux * back, y - uy * back, z)
 
     def _advance(self) -> SkillStatus:
@@ -1007,9 +1007,9 @@ class PushSkill(_ArmSkill):
         # little ahead of where it touches: the object is pushed along the line, and a drift sideways
         # is taken up at once. The last centimetres head for where the hand is with the object there.
         wx, wy = (dx / remaining, dy / remaining) if remaining > 2 * PUSH_DONE else (ux, uy)
-        back = self._reach() + FINGER_HALF
+        back = self._reach() + places.FINGER_HALF
         lead = min(PUSH_LEAD, remaining)
-        z = world.config.table_height + PUSH_HEIGHT
+        z = world.config.table_height + places.PUSH_HEIGHT
         goal = (x + wx * (lead - back), y + wy * (lead - back), z)
         move = self._move(goal, self._yaw, PUSH_SPEED)
         if move is _Move.UNREACHABLE:

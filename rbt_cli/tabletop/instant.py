@@ -122,14 +122,17 @@ class InstantWorld:
         if verb == "push":
             if self.holding is not None:
                 return failed(f"cannot push {name} while holding {self.holding}", FailureReason.OTHER)
-            found = places.push_spot(
-                self.config,
-                self.objects[name],
-                params["r"],
-                self._occupants(name, params["r"]),
-                s.position,
-                geometry.yaw_of(s.orientation),
-                reach=False,
+            bodies = [
+                (self.objects[n], t.position, t.orientation)
+                for n, t in self.states.items()
+                if n != name and t.present and not t.held
+            ]
+            args = (self.config, self.objects[name], params["r"], self._occupants(name, params["r"]))
+            at, yaw = s.position, geometry.yaw_of(s.orientation)
+            around = places.standing(self.config, bodies)
+            # as the push skill chooses: a spot whose straight push meets nothing, else the nearest
+            found = places.push_spot(*args, at, yaw, reach=False, around=around) or places.push_spot(
+                *args, at, yaw, reach=False
             )
             if found is None:
                 return failed(f"no free spot for {name} in {params['r']}", FailureReason.FULL)

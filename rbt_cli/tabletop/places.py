@@ -138,23 +138,24 @@ def walls(c: ContainerConfig) -> list[geometry.Footprint]:
 
 def wall_obstacles(config: TabletopConfig) -> list[Obstacle]:
     """Every container's walls, as obstacles."""
-    return [o for c in config.containers for o in _container_walls(config, c)]
+    return [o for c in config.containers for o in container_walls(config, c)]
 
 
 def _walls_around(config: TabletopConfig, place: str, region: Region) -> list[Obstacle]:
     """Every container's walls but ``place``'s own, and, when ``place`` is a container, walls around
     ``region`` (its inner floor, or a bigger one tried by :func:`needed`) as high as its own."""
-    out = [o for c in config.containers if c.name != place for o in _container_walls(config, c)]
+    out = [o for c in config.containers if c.name != place for o in container_walls(config, c)]
     container = config.container(place)
     if container is not None:
         (x0, y0), (x1, y1) = region.low, region.high
         size = (x1 - x0 + 2 * WALL, y1 - y0 + 2 * WALL, container.size[2])
         around = ContainerConfig(place, ((x0 + x1) / 2, (y0 + y1) / 2), size)
-        out += _container_walls(config, around)
+        out += container_walls(config, around)
     return out
 
 
-def _container_walls(config: TabletopConfig, c: ContainerConfig) -> list[Obstacle]:
+def container_walls(config: TabletopConfig, c: ContainerConfig) -> list[Obstacle]:
+    """``c``'s four walls, as obstacles."""
     return [Obstacle(w, config.table_height + c.size[2]) for w in walls(c)]
 
 
@@ -184,6 +185,18 @@ def occupants(
         f = geometry.footprint(o, position, geometry.yaw_of(q))
         if geometry.inside(region, position) or overlaps(region, f):
             out.append(Obstacle(f, position[2] + geometry.vertical_half(o, q)))
+    return out
+
+
+def standing(
+    config: TabletopConfig, bodies: Iterable[tuple[TabletopObject, Vec3, Quat]]
+) -> list[tuple[str, Obstacle]]:
+    """What a push may meet (:func:`in_the_way`), named: each container's walls (by the container's
+    name), then ``bodies`` (an object, its centre and orientation, as sensed)."""
+    out = [(c.name, w) for c in config.containers for w in container_walls(config, c)]
+    for o, position, q in bodies:
+        f = geometry.footprint(o, position, geometry.yaw_of(q))
+        out.append((o.name, Obstacle(f, position[2] + geometry.vertical_half(o, q))))
     return out
 
 
@@ -457,6 +470,78 @@ PUSH_MARGINS = (0.03, 0.02, 0.01, 0.0)
 PUSH_ROOM = REGION_ROOM + 0.01
 
 
+#: m of the grasp point above the table while pushing (the fingertips about 1 cm up, the palm's bottom
+#: :data:`PALM_LOW` higher: 5.5 cm)
+PUSH_HEIGHT = 0.02
+#: m between the fingers and the object where a push comes down behind it
+PUSH_GAP = 0.03
+#: m: half the closed fingers' thickness along the push
+FINGER_HALF = 0.015
+#: m between the points of a push's path where :func:`in_the_way` looks (under half the smallest
+#: object's side: nothing slips between two of them)
+SWEEP_STEP = 0.01
+
+
+def support(o: TabletopObject, yaw: float, direction: Sequence[float]) -> float:
+    """How far ``o``'s footprint, turned by ``yaw``, reaches from its centre along unit ``direction``."""
+    if o.shape == "cylinder":
+        return o.dims[0] / 2
+    c, s = math.cos(yaw), math.sin(yaw)
+    ux, uy = direction
+    return abs(ux * c + uy * s) * o.dims[0] / 2 + abs(-ux * s + uy * c) * o.dims[1] / 2
+
+
+def in_the_way(
+    config: TabletopConfig,
+    o: TabletopObject,
+    at: Sequence[float],
+    yaw: float,
+    goal: Sequence[float],
+    around: Iterable[tuple[str, Obstacle]],
+) -> list[str]:
+    """The names of ``around`` that a push of ``o`` (centre at ``at``, turned by ``yaw``, as it stays)
+    straight to ``goal`` meets, in their order: the volume it sweeps is the object's footprint along
+    the line, and the hand's behind it (the closed fingers, their tips :data:`FINGER_BELOW` below the
+    grasp point :data:`PUSH_HEIGHT` up, and the palm, :data:`PALM_HALF` across the push and its bottom
+    :data:`PALM_LOW` higher), from where it touches the object to where the object reaches ``goal``
+    (the descent, :data:`PUSH_GAP` further back, is not looked at). An obstacle is met when the
+    object's footprint comes within :data:`HAND_GAP` of its footprint, or the fingers or the palm do
+    and it stands above their bottom. The push skill aims clear of them where it can
+    (:func:`push_spot`); validate refuses a push that cannot (:mod:`rbt_cli.tabletop.tasks`)."""
+    dx, dy = goal[0] - at[0], goal[1] - at[1]
+    length = math.hypot(dx, dy)
+    if length < 1e-9:
+        return []
+    u = (dx / length, dy / length)
+    hand = Hand(math.atan2(u[1], u[0]), 0.0)  # the closed fingers side by side across the push
+    behind = support(o, yaw, u) + FINGER_HALF
+    tips = config.table_height + PUSH_HEIGHT - FINGER_BELOW - HAND_GAP
+    palm_low = config.table_height + PUSH_HEIGHT + PALM_LOW - HAND_GAP
+    # how far the object has gone: where its footprint is looked at, and the hand's (from its descent)
+    along = [min(k * SWEEP_STEP, length) for k in range(1, int(length / SWEEP_STEP) + 2)]
+    grasps = [0.0, *along]
+    far = math.hypot(*PALM_HALF) + behind + length + HAND_GAP  # nothing farther is met
+
+    swept = [geometry.footprint(o, (at[0] + u[0] * t, at[1] + u[1] * t), yaw) for t in along]
+    grasp_points = [(at[0] + u[0] * (t - behind), at[1] + u[1] * (t - behind)) for t in grasps]
+    hands = [(hand.palm(g), hand.fingers(g)) for g in grasp_points]
+
+    def meets(ob: Obstacle) -> bool:
+        f = ob.footprint
+        if math.dist(f.centre, at[:2]) > far + _bound(f):
+            return False
+        if any(_gap(here, f) < HAND_GAP for here in swept):
+            return True
+        for palm, fingers in hands:
+            if ob.top > palm_low and _gap(palm, f) < HAND_GAP:
+                return True
+            if ob.top > tips and any(_gap(p, f) < HAND_GAP for p in fingers):
+                return True
+        return False
+
+    return [name for name, ob in around if meets(ob)]
+
+
 def push_spot(
     config: TabletopConfig,
     o: TabletopObject,
@@ -466,14 +551,31 @@ def push_spot(
     yaw: float,
     also: Callable[[tuple[float, float]], bool] | None = None,
     reach: bool = True,
+    around: Sequence[tuple[str, Obstacle]] = (),
 ) -> Placement | None:
     """Where ``push {a} into {r}`` slides ``o`` (now at ``at``, turned by ``yaw``, as it stays): the spot
     of ``region`` nearest it whose footprint keeps the most of :data:`PUSH_MARGINS` from the edges,
     passing ``also`` where one does (the hand can push toward it from behind), else any; no fingers
-    open around a pushed object."""
+    open around a pushed object. The push goes straight: a spot whose push meets one of ``around``
+    (:func:`in_the_way`) is never chosen."""
     taken = list(occupied)
     grip = Grip(0.0, yaw)  # the object keeps its yaw: a push slides it, never turns it on purpose
-    for test in (also, None) if also is not None else (None,):
+    tests = [also, None] if also is not None else [None]
+    (x0, y0), (x1, y1) = config.regions[region].low, config.regions[region].high
+    farthest = max(math.dist(at[:2], c) for c in ((x0, y0), (x0, y1), (x1, y0), (x1, y1)))
+    far = (
+        farthest
+        + math.hypot(*PALM_HALF)
+        + _bound(geometry.footprint(o, (0.0, 0.0), yaw))
+        + FINGER_HALF
+        + PUSH_GAP
+    )
+    around = [
+        (n, ob) for n, ob in around if math.dist(ob.footprint.centre, at[:2]) <= far + _bound(ob.footprint)
+    ]
+    if around:
+        tests = [_clear_of(config, o, at, yaw, around, t) for t in tests]
+    for test in tests:
         for margin in PUSH_MARGINS:
             room = REGION_ROOM + margin
             near = (at[0], at[1])
@@ -493,6 +595,22 @@ def push_spot(
             if found is not None:
                 return found
     return None
+
+
+def _clear_of(
+    config: TabletopConfig,
+    o: TabletopObject,
+    at: Sequence[float],
+    yaw: float,
+    around: Sequence[tuple[str, Obstacle]],
+    also: Callable[[tuple[float, float]], bool] | None,
+) -> Callable[[tuple[float, float]], bool]:
+    """A spot test: a push of ``o`` from ``at`` to the spot meets none of ``around``, and ``also`` holds."""
+
+    def clear(q: tuple[float, float]) -> bool:
+        return (also is None or also(q)) and not in_the_way(config, o, at, yaw, q, around)
+
+    return clear
 
 
 #: m an area is grown by, each way, while finding how big it would have to be

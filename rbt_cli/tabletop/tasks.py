@@ -91,6 +91,8 @@ class _Tasks:
         self.dropped: dict[str, set[str]] = {c: set() for c in world.places}
         #: region -> the objects a subtask pushes into it (slid in: no room for the hand, more from the edges)
         self.pushed: dict[str, set[str]] = {c: set() for c in world.places}
+        #: (i, subtask, a, r): subtask i's plan pushes a into region r
+        self.pushes: list[tuple[int, SubtaskSpec, str, str]] = []
 
     def err(self, node: str, where: str, message: str) -> None:
         self.errors.append(Problem(self.shown, node, where, message))
@@ -115,6 +117,8 @@ class _Tasks:
             if skill.verb in ("pick", "push"):
                 self.moved.setdefault(params["a"], spec.name)
                 self.own_pre(i, spec, node.name, skill.verb, params["a"], said)
+            if skill.verb == "push" and world.container(params["r"]) is None:
+                self.pushes.append((i, spec, params["a"], params["r"]))
             message = self.action(skill, params, stacks, spec.pre)
             if message is not None and message not in said:
                 said.add(message)
@@ -299,6 +303,53 @@ class _Tasks:
                 message = f"{bound} bound for it ({listed(to_go)}){already}, but only {fit} {said}{reason}"
                 self.err(place, where, message)
 
+    def sweeps(self) -> None:
+        """A push whose straight line from the object's start to every free spot of its region meets
+        something standing (:func:`places.in_the_way`: the object or the hand would carry it along or
+        knock it over): an error at the subtask, naming what is in the way of the nearest spot. What the
+        subtask waits for (its preconditions put it in a place, on another or on its target) is gone by
+        then; walls are named by their container."""
+        world = self.world
+        for i, spec, a, r in self.pushes:
+            o = world.object(a)
+            waited = {
+                m.group("a")
+                for lbl in spec.pre
+                for p in (vocabulary.PLACED, vocabulary.ON, vocabulary.IN)
+                if (m := compile_pattern(p).match(lbl)) is not None
+            }
+            stay = [q for q in world.objects if q.present and q.name != a and q.name not in waited]
+            bodies = [(q.name, places.resting(q, q.position, q.yaw)) for q in stay]
+            around = places.standing(world, ()) + bodies
+            region = world.regions[r]
+            occupied = [
+                ob
+                for q, (_, ob) in zip(stay, bodies, strict=True)
+                if geometry.inside(region, q.position) or places.overlaps(region, ob.footprint)
+            ]
+            args = (world, o, r, occupied, o.position, o.yaw)
+            if places.push_spot(*args, reach=False, around=around) is not None:
+                continue
+            nearest = places.push_spot(*args, reach=False)
+            if nearest is None:
+                continue  # no room at all: the capacity check says so
+            names = list(
+                dict.fromkeys(places.in_the_way(world, o, o.position, o.yaw, nearest.centre, around))
+            )
+            moved = [n for n in names if n in self.moved]
+            hint = (
+                f"make it wait until {listed(moved)} {'has' if len(moved) == 1 else 'have'} been moved "
+                f"('{self.moved[moved[0]]}' moves {moved[0]}: add its postcondition to \"pre\")"
+                if moved
+                else f"move {listed(names)} out of the way, or start '{a}' where its push is clear"
+            )
+            message = (
+                f"pushes '{a}' from {fmt(o.position)} into '{r}', but no free spot there is clear of what "
+                f"stands on the table along a straight push: toward the nearest, {fmt(nearest.centre)}, "
+                f"'{a}' or the hand would meet {listed([repr(n) for n in names])} ({hint})"
+            )
+            self.err(spec.name, f"subtasks[{i}]", message)
+
     def leaves(self, o: TabletopObject, place: str, area: Region, here: set[str]) -> bool:
         """Whether a subtask takes ``o`` (starting in ``place``) out of it: bound for another place, on
         its target outside ``area``, or on an object not in ``place`` (``here``: those starting in it or
@@ -412,5 +463,6 @@ def check_tasks(
                 plan = None
         checker.subtask(i, spec, plan)
     checker.capacity(accept)
+    checker.sweeps()
     checker.blocked_targets()
     return checker.errors
