@@ -560,7 +560,7 @@ def push_spot(
     (:func:`in_the_way`) is never chosen."""
     taken = list(occupied)
     grip = Grip(0.0, yaw)  # the object keeps its yaw: a push slides it, never turns it on purpose
-    tests = [also, None] if also is not None else [None]
+    tests: list[Callable[[tuple[float, float]], bool] | None] = [also, None] if also is not None else [None]
     (x0, y0), (x1, y1) = config.regions[region].low, config.regions[region].high
     farthest = max(math.dist(at[:2], c) for c in ((x0, y0), (x0, y1), (x1, y0), (x1, y1)))
     far = (
@@ -568,13 +568,13 @@ def push_spot(
         + math.hypot(*PALM_HALF)
         + _bound(geometry.footprint(o, (0.0, 0.0), yaw))
         + FINGER_HALF
-        + PUSH_GAP
+        + HAND_GAP
     )
     around = [
         (n, ob) for n, ob in around if math.dist(ob.footprint.centre, at[:2]) <= far + _bound(ob.footprint)
     ]
     if around:
-        tests = [_clear_of(config, o, at, yaw, around, t) for t in tests]
+        tests = [_clear_of(config, o, at, yaw, around, test) for test in tests]
     for test in tests:
         for margin in PUSH_MARGINS:
             room = REGION_ROOM + margin
