@@ -364,7 +364,7 @@ def spot(
                 continue
             return Placement((x, y, z), yaw, yaw + grip.turn)
     if not unchecked.CHECKS.room:  # the agreement benchmark's refusals, tried anyway
-        return _anyway(points, shapes, region, edge, z, grip)
+        return _anyway(points, shapes, region, edge, z, grip, o, taken)
     return None
 
 
@@ -375,16 +375,26 @@ def _anyway(
     edge: float,
     z: float,
     grip: Grip,
+    o: TabletopObject,
+    taken: Sequence[Obstacle],
 ) -> Placement:
-    """With the room check off (:mod:`rbt_cli.tabletop.unchecked`): the spot :func:`spot` gives without
-    its room tests, the first of ``points`` (in its order) whose footprint keeps ``edge`` from the
-    place's edges, the neighbours and the hand aside; else the place's centre."""
+    """With the room check off (:mod:`rbt_cli.tabletop.unchecked`): the best spot :func:`spot` can give
+    without its room tests, of ``points`` and ``shapes`` whose footprint keeps ``edge`` from the
+    place's edges, the one whose footprint keeps the most room from the nearest of ``taken`` (the
+    least overlap, where every spot overlaps one: what a careful hand would choose), the first in
+    ``points``' order among equals; else the place's centre."""
     (x0, y0), (x1, y1) = region.low, region.high
+    best: tuple[float, Placement] | None = None
     for x, y in points:
         for yaw, (ex, ey) in shapes:
             inside_x = x0 + edge - 1e-9 <= x - ex and x + ex <= x1 - edge + 1e-9
             if inside_x and y0 + edge - 1e-9 <= y - ey and y + ey <= y1 - edge + 1e-9:
-                return Placement((x, y, z), yaw, yaw + grip.turn)
+                here = geometry.footprint(o, (x, y), yaw + grip.turn)
+                room = min((geometry.gap(here, ob.footprint) for ob in taken), default=math.inf)
+                if best is None or room > best[0] + 1e-9:
+                    best = (room, Placement((x, y, z), yaw, yaw + grip.turn))
+    if best is not None:
+        return best[1]
     yaw = shapes[0][0]
     return Placement(((x0 + x1) / 2, (y0 + y1) / 2, z), yaw, yaw + grip.turn)
 

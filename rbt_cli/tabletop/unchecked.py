@@ -5,9 +5,10 @@ that task with the check off. Not a user option: no command line, file or enviro
 With ``reach`` off the reach model (:func:`rbt_cli.tabletop.reach.reach_problem`) accepts every finite
 point: validate, random layouts, free spots and the skills' gate all ask it, so the arm is sent there
 and the simulator's own physics decides. With ``room`` off a free spot (:func:`rbt_cli.tabletop.places.spot`)
-that finds none still gives the one it would without its room tests: the first spot of its grid
-clear of the place's edges, the neighbours and the hand aside; else the place's centre. The object
-is set down there (on or against what stands there) and the physics decides.
+that finds none still gives the best it can without its room tests: of the spots of its grid whose
+footprint is inside the place's edges, the one that keeps the most room from its nearest neighbour
+(the least overlap where all overlap one; the hand's room aside); else the place's centre. The
+object is set down there (against or on what stands there, at worst) and the physics decides.
 """
 
 from __future__ import annotations

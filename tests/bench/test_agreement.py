@@ -10,7 +10,7 @@ from typing import Any
 import pytest
 
 from rbt_cli.bench import agreement
-from rbt_cli.tabletop import places, reach, unchecked
+from rbt_cli.tabletop import geometry, places, reach, unchecked
 from rbt_cli.tabletop.config import ContainerConfig, TabletopObject
 from rbt_cli.tabletop.vocabulary import COLORS
 
@@ -101,6 +101,25 @@ def test_with_room_off_a_full_place_still_gives_a_spot() -> None:
     with unchecked.off(room=True):
         found = places.spot(config, cube, "tiny", ())
     assert found is not None and found.centre[:2] == pytest.approx((0.45, -0.3))  # its centre, exactly
+
+
+def test_with_room_off_the_spot_keeps_the_most_room_from_the_neighbours() -> None:
+    """A fair trial: a cube already in one corner of a bin too small for two with the hand's room;
+    with the room check off the second goes 1 cm clear of it, the most room there is (the first such
+    spot of the grid), not onto it (the grid's first spot is the near corner, where it stands)."""
+    from rbt_cli.sim.kind import default_config
+
+    cube = TabletopObject("a", (0.45, 0.1, 0.025), size=0.05, color=COLORS["red"])
+    bin_ = ContainerConfig("bin", (0.45, -0.3), (0.14, 0.14, 0.06))
+    config = default_config(objects=(cube,), containers=(bin_,))
+    taken = [places.resting(cube, (0.42, -0.33, 0.035), 0.0)]  # the corner nearest the robot
+    assert places.spot(config, cube, "bin", taken) is None
+    with unchecked.off(room=True):
+        found = places.spot(config, cube, "bin", taken)
+    assert found is not None and found.centre[:2] == pytest.approx((0.42, -0.27))
+    assert geometry.gap(geometry.footprint(cube, found.centre, 0.0), taken[0].footprint) == pytest.approx(
+        0.01
+    )
 
 
 def _bins_task(tmp_path: Path) -> tuple[dict[str, Any], Any]:
