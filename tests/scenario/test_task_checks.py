@@ -72,7 +72,7 @@ def test_a_pick_of_an_object_too_wide_or_too_tall_is_an_error_at_the_subtask(tmp
         {"name": "wide", "size": [0.1, 0.08, 0.05], "position": [0.3, 0.2], "target": [0.3, -0.3]},
         {"name": "tall", "shape": "cylinder", "radius": 0.02, "height": 0.14, "position": [0.5, 0.25],
          "target": [0.5, -0.3]},
-        {"name": "slab", "size": [0.1, 0.08, 0.05], "position": [0.2, 0.25]},
+        {"name": "slab", "size": [0.1, 0.08, 0.05], "position": [0.18, 0.25]},  # its push clear of wide
     ]  # fmt: skip
     subtasks = [
         task("sort cube", "sort_box_root", box="cube"),
@@ -326,11 +326,52 @@ def test_a_push_needs_a_centimetre_more_from_the_edges_than_a_place(tmp_path: Pa
     dock = {"dock": {"low": [0.40, 0.15], "high": [0.55, 0.30]}}  # 15 cm square
     push = [task("push", "push_into_root", a="box", r="dock")]
     box = {"name": "box", "size": [0.1, 0.1, 0.04], "position": [0.35, -0.2]}
-    assert lines(check(write(tmp_path, [box], push, regions=dock), "sim")) == []  # 10 cm: 2.5 cm a side
+    no_bin: list[dict[str, Any]] = []  # the palm, 21.6 cm across the push, would sweep over BIN's wall
+    assert lines(check(write(tmp_path, [box], push, regions=dock, containers=no_bin), "sim")) == []
     slab = {**box, "size": [0.12, 0.12, 0.04]}  # 1.5 cm a side: a push stops within a centimetre
-    path = write(tmp_path, [slab], push, regions=dock)
+    path = write(tmp_path, [slab], push, regions=dock, containers=no_bin)
     assert lines(check(path, "sim")) == [
         (str(path), "dock", "world.regions.dock",
          "1 object is bound for it (box), but only 0 fit: no room left for box (it is 0.150 x 0.150 m and "
          "would have to be at least 0.160 x 0.160 m)"),
     ]  # fmt: skip
+
+
+# -- a push that would carry something along (issue 25) ----------------------------------------------
+
+SLAB: dict[str, Any] = {"name": "slab", "size": [0.1, 0.08, 0.04], "position": [0.25, 0.1]}
+CAN: dict[str, Any] = {
+    "name": "can",
+    "shape": "cylinder",
+    "radius": 0.02,
+    "height": 0.08,
+    "position": [0.25, 0.22],
+}
+
+
+def test_a_push_whose_every_straight_line_meets_another_object_is_an_error_naming_it(tmp_path: Path) -> None:
+    """zone is 20 cm wide, the palm 21.6 cm across the push: every push into it meets the can."""
+    path = write(tmp_path, [SLAB, CAN], [task("push slab", "push_into_root", a="slab", r="zone")])
+    assert lines(check(path)) == [
+        (str(path), "push slab", "subtasks[0]", PUSH_MEETS + "(move can out of the way, or start 'slab' "
+         "where its push is clear)"),
+    ]  # fmt: skip
+
+
+def test_a_push_meeting_an_object_another_subtask_moves_must_wait_for_it(tmp_path: Path) -> None:
+    push = task("push slab", "push_into_root", a="slab", r="zone")
+    subtasks = [push, task("can into bin", "put_in_root", a="can", c="bin")]
+    path = write(tmp_path, [SLAB, CAN], subtasks)
+    assert lines(check(path)) == [
+        (str(path), "push slab", "subtasks[0]", PUSH_MEETS + "(make it wait until can has been moved "
+         "('can into bin' moves can: add its postcondition to \"pre\"))"),
+    ]  # fmt: skip
+    push["pre"] = ["can in bin"]
+    assert lines(check(write(tmp_path, [SLAB, CAN], subtasks))) == []
+
+
+PUSH_MEETS = (
+    "pushes 'slab' from [0.250, 0.100, 0.020] into 'zone', but no free spot there is clear of what stands on "
+    "the table along a straight push: toward the nearest, [0.250, 0.370, 0.020], 'slab' or the hand would "
+    "meet 'can' "
+)

@@ -116,3 +116,61 @@ def test_a_spot_is_within_reach_at_the_hand_yaw_chosen_with_it() -> None:
     behind = (-0.25, 0.15, 0.045)
     assert reach.reach_problem(behind, config.robot_base, 0.0) is not None
     assert places.reach_problem(config, behind, 0.0) is None
+
+
+# -- what a push sweeps (issue 25: the agreement benchmark's pushes that carried others along) -------
+
+SLAB = TabletopObject("slab", (0.45, 0.0, 0.02), extent=(0.1, 0.08, 0.04))
+
+
+def _standing(*objects: TabletopObject) -> list[tuple[str, places.Obstacle]]:
+    return [(o.name, places.resting(o, o.position, o.yaw)) for o in objects]
+
+
+def _can(name: str, x: float, y: float, height: float) -> TabletopObject:
+    return TabletopObject(name, (x, y, height / 2), shape="cylinder", extent=(0.04, 0.04, height))
+
+
+def test_a_push_meets_what_stands_in_the_objects_path_or_under_the_palm_beside_it() -> None:
+    """Pushed 25 cm along +y: a can ahead on the line; a tall can 9 cm beside it (the object passes
+    it, the palm, 21.6 cm across the push and 5.5 cm up, does not); a 3 cm can there (under the
+    palm); a tall can behind the start, 15 cm beside the line, 30 cm ahead (past the spot)."""
+    config = TabletopConfig((SLAB,))
+    ahead, beside = _can("ahead", 0.45, 0.15, 0.08), _can("beside", 0.54, 0.12, 0.08)
+    low, behind, past = (
+        _can("low", 0.54, 0.12, 0.03),
+        _can("behind", 0.45, -0.15, 0.08),
+        _can("past", 0.45, 0.36, 0.08),
+    )
+    around = _standing(ahead, beside, low, behind, past)
+    assert places.in_the_way(config, SLAB, SLAB.position, 0.0, (0.45, 0.25), around) == ["ahead", "beside"]
+    assert (
+        places.in_the_way(config, SLAB, SLAB.position, 0.0, (0.45, 0.25), _standing(low, behind, past)) == []
+    )
+
+
+def test_a_push_aims_at_a_spot_whose_straight_push_is_clear_where_there_is_one() -> None:
+    """The nearest spot of a wide region lies past a tall can; the push aims beside it instead (as
+    the push skill and the instant push do), and finds none when the region is no wider than the can's
+    shadow."""
+    wide = Region((0.2, 0.2), (0.95, 0.4))
+    config = TabletopConfig((SLAB,), regions={"dock": wide, "narrow": Region((0.35, 0.2), (0.55, 0.4))})
+    around = _standing(_can("can", 0.45, 0.17, 0.08))
+    nearest = places.push_spot(config, SLAB, "dock", [], SLAB.position, 0.0, reach=False)
+    clear = places.push_spot(config, SLAB, "dock", [], SLAB.position, 0.0, reach=False, around=around)
+    assert nearest is not None and clear is not None
+    assert places.in_the_way(config, SLAB, SLAB.position, 0.0, nearest.centre, around) == ["can"]
+    assert places.in_the_way(config, SLAB, SLAB.position, 0.0, clear.centre, around) == []
+    assert (
+        places.push_spot(config, SLAB, "narrow", [], SLAB.position, 0.0, reach=False, around=around) is None
+    )
+
+
+def test_the_instant_push_goes_round_what_stands_in_the_way() -> None:
+    can = _can("can", 0.45, 0.17, 0.08)
+    config = TabletopConfig((SLAB, can), regions={"dock": Region((0.2, 0.2), (0.95, 0.4))})
+    world = InstantWorld(config)
+    assert world.act("push", {"a": "slab", "r": "dock"}).state.value == "succeeded"
+    s = world.states["slab"]
+    assert places.in_the_way(config, SLAB, SLAB.position, 0.0, s.position, _standing(can)) == []
+    assert geometry.within(geometry.footprint(SLAB, s.position, 0.0), config.regions["dock"])
