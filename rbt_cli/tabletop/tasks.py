@@ -9,6 +9,10 @@ of SPEC §5, and its postconditions.
   ``push {a} into {r}``) than fit, where the world kind reaches: packed as the worlds find free spots
   (:func:`geometry.free_spot`); an object that starts there takes its room and needs no spot, unless a
   subtask takes it out (bound for another place, placed on a target outside, or on another object);
+- a ``push {a} into {r}`` none of whose straight pushes to a free spot of ``r`` is clear of what
+  stands on the table (:func:`places.in_the_way`: the object or the hand would carry it along or knock
+  it over): an error at the subtask naming what is in the way, unless its preconditions wait for that
+  to be moved;
 - a target overlapping another object's start position: an error when no subtask picks or pushes
   that object, a warning when one does (it must leave first);
 - conditions inside the plan that name an object on itself, or ``{a} placed`` without a target.
