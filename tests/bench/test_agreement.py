@@ -42,12 +42,12 @@ def test_the_seeds_make_every_kind_of_task() -> None:
 @pytest.mark.slow  # a refusal's message measures how big the bin would have to be: a second or so
 def test_one_task_of_each_kind_checks_as_validate_says(tmp_path: Path) -> None:
     got = {}
-    for seed in ONE_PER_KIND:
+    for seed in (*ONE_PER_KIND, 10):  # 10: a push that validate accepts
         _, report = agreement.check(seed, tmp_path)
-        got[agreement.kind_of(seed)] = sorted({agreement.refusal_kind(p.message) for p in report.errors})
+        got[seed] = sorted({agreement.refusal_kind(p.message) for p in report.errors})
     assert got == {
-        "bins": [], "stack": [], "push": [], "targets": [], "region": [], "mixed": [],
-        "reach": ["reach"], "room": ["room"],
+        0: [], 1: [], 3: [], 4: [], 5: [], 10: [], 6: ["reach"], 7: ["room"],
+        2: ["other"],  # its slab's every push meets o0, which 'o0 into bin' moves: the push must wait
     }  # fmt: skip
 
 
@@ -191,14 +191,15 @@ def test_the_judge_of_a_tower(tmp_path: Path) -> None:
 
 @pytest.mark.sim
 def test_two_seeds_end_to_end() -> None:
-    # seed 0: bins (accepted, run as it is); seed 7: room (refused, run with the checks off)
+    # seed 0: bins (accepted, run as it is); seed 7: room (refused, run with the checks off, where the
+    # five objects set down with the most room between them all fit: an exception, bench/agreement.json)
     doc = agreement.agreement([0, 7], refusals=5, jobs=1, progress=False)
     assert (doc["accepted"], doc["refused"], doc["refused_for_room_or_reach"]) == (1, 1, 1)
     assert doc["accepted_reached_goal"] == 1 and doc["failures"] == []
-    assert doc["refusals_sampled"] == 1 and doc["refusals_failing_with_checks_off"] == 1
-    assert doc["exceptions"] == [] and doc["seeds"] == [0, 7]
+    assert doc["refusals_sampled"] == 1 and doc["refusals_failing_with_checks_off"] == 0
+    assert [e["seed"] for e in doc["exceptions"]] == [7] and doc["seeds"] == [0, 7]
     (run,) = doc["runs"]
     assert run["seed"] == 0 and run["goal"] and run["tree_goal"] and run["unmet"] == []
     (off,) = doc["checks_off_runs"]
-    assert off["seed"] == 7 and off["checks_off"] and not off["goal"] and off["unmet"]
+    assert off["seed"] == 7 and off["checks_off"] and off["goal"] and off["unmet"] == []
     assert off["refused_for"] == ["room"]
