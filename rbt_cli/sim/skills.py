@@ -849,8 +849,8 @@ class PushSkill(_ArmSkill):
         """The spot of the region to push toward: a little deeper in than a place would go, where there
         is room (a pushed object may slide on once the hand stops), one the hand can push toward from
         behind the object within reach, where there is one, and one whose straight push meets nothing
-        else standing (:func:`rbt_cli.tabletop.places.in_the_way`), where there is one (validate
-        refuses a push with none; with its check off, the nearest spot anyway)."""
+        else standing (:func:`rbt_cli.tabletop.places.in_the_way`), where there is one, else the
+        nearest anyway (validate refuses a push with none; what stands may have moved since)."""
         world, r = self._world, self._region
 
         def behind(q: tuple[float, float]) -> bool:
