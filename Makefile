@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test test-fast lint bench figures clean
+.PHONY: run test test-fast lint bench agreement figures clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -36,7 +36,8 @@ lint: $(STAMP)
 
 # Table I and the instant-mode sweep (the BT stops at the node limit; the RBT goes on to 1,000 boxes),
 # then the same trees in the simulator with a 20-layout success-rate sweep; big scenes (validate of
-# 1,000-20,000 crowded objects, the simulator with 3-240 resting ones). About 10 minutes on 2 cores.
+# 1,000-20,000 crowded objects, the simulator with 3-240 resting ones), then the agreement benchmark
+# below. About 20 minutes on 2 cores.
 bench: $(STAMP)
 	@mkdir -p bench
 	$(BIN)/rbt bench case1 case2 --boxes 3 4 5 6 7 10 30 100 300 1000 --format json --plot bench/scaling.png > bench/results.json
@@ -45,6 +46,14 @@ bench: $(STAMP)
 	$(BIN)/python -m rbt_cli.sweep.throughput > bench/sweep.json
 	$(BIN)/python -m rbt_cli.bench.crowd validate > bench/crowd-validate.json
 	$(BIN)/python -m rbt_cli.bench.crowd physics > bench/crowd-physics.json
+	$(MAKE) agreement
+
+# The checks against the simulator (rbt_cli/bench/agreement.py): random tabletop tasks of seeds 0-199
+# validated, those accepted run in the simulator and judged from the final poses, 40 refusals for room
+# or reach run with those checks off. About 8 minutes at nice 10 on 2 shared cores (load average 8).
+agreement: $(STAMP)
+	@mkdir -p bench
+	nice -n 10 $(BIN)/python -m rbt_cli.bench.agreement --seeds 200 --refusals 40 --jobs 2 -o bench/agreement.json
 
 # The README's other measured figures (rbt_cli/bench/figures.py): the four tasks over 20 seeds, the
 # placement error, what bins take, the physics and tick rates, validating many objects, rbt report and
