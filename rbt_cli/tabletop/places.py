@@ -536,16 +536,34 @@ def in_the_way(
     grasp_points = [(at[0] + u[0] * (t - behind), at[1] + u[1] * (t - behind)) for t in grasps]
     hands = [(hand.palm(g), hand.fingers(g)) for g in grasp_points]
 
+    # everything swept lies within this of the line from the hand's start to the goal
+    start = (at[0] - u[0] * behind, at[1] - u[1] * behind)
+    span = length + behind
+    wide = HAND_GAP + max(
+        _bound(geometry.footprint(o, (0.0, 0.0), yaw)),
+        math.hypot(*PALM_HALF),
+        *(math.dist(f.centre, (0.0, 0.0)) + _bound(f) for f in hand.fingers((0.0, 0.0))),
+    )
+
     def meets(ob: Obstacle) -> bool:
         f = ob.footprint
         if math.dist(f.centre, at[:2]) > far + _bound(f):
             return False
-        if any(_gap(here, f) < HAND_GAP for here in swept):
+        ox, oy = f.centre[0] - start[0], f.centre[1] - start[1]
+        t = min(max(ox * u[0] + oy * u[1], 0.0), span)
+        if math.hypot(ox - u[0] * t, oy - u[1] * t) > wide + _bound(f):
+            return False
+        near = wide + _bound(f)  # a footprint or hand farther from the obstacle than this is clear of it
+        if any(math.dist(here.centre, f.centre) <= near and _gap(here, f) < HAND_GAP for here in swept):
             return True
-        for palm, fingers in hands:
+        if ob.top <= tips:
+            return False
+        for g, (palm, fingers) in zip(grasp_points, hands, strict=True):
+            if math.dist(g, f.centre) > near:
+                continue
             if ob.top > palm_low and _gap(palm, f) < HAND_GAP:
                 return True
-            if ob.top > tips and any(_gap(p, f) < HAND_GAP for p in fingers):
+            if any(_gap(p, f) < HAND_GAP for p in fingers):
                 return True
         return False
 
@@ -617,8 +635,14 @@ def _clear_of(
 ) -> Callable[[tuple[float, float]], bool]:
     """A spot test: a push of ``o`` from ``at`` to the spot meets none of ``around``, and ``also`` holds."""
 
+    met: dict[tuple[float, float], bool] = {}  # a spot's answer, the same for every margin tried
+
     def clear(q: tuple[float, float]) -> bool:
-        return (also is None or also(q)) and not in_the_way(config, o, at, yaw, q, around)
+        if also is not None and not also(q):
+            return False
+        if q not in met:
+            met[q] = bool(in_the_way(config, o, at, yaw, q, around))
+        return not met[q]
 
     return clear
 
