@@ -5,9 +5,12 @@ rbt_cli.bench.figures`` all write it."""
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
 import platform
 import subprocess
+from collections.abc import Callable, Mapping
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -81,3 +84,17 @@ def machine_info() -> dict[str, Any]:
         "platform": platform.platform(),
         "rbt": __version__,
     }
+
+
+def figure_main(
+    description: str,
+    measured: Mapping[str, Callable[[], dict[str, Any]]],
+    format_version: int,
+    argv: list[str] | None = None,
+) -> None:
+    """The command line of a module of named figures (``python -m rbt_cli.bench.figures NAME``): measure
+    the one named and print it as JSON under :func:`header`."""
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("figure", choices=list(measured))
+    figure = ap.parse_args(argv).figure
+    print(json.dumps({**header(format_version), "figure": figure, **measured[figure]()}, indent=2))

@@ -16,7 +16,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import random
@@ -25,7 +24,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -230,12 +229,12 @@ def physics(counts: Sequence[int] = RESTING) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    measured: dict[str, Callable[[], dict[str, Any]]] = {"validate": validate, "physics": physics}
-    ap.add_argument("figure", choices=list(measured))
-    figure = ap.parse_args(argv).figure
-    doc = {**provenance.header(FORMAT_VERSION), "figure": figure, **measured[figure]()}
-    print(json.dumps(doc, indent=2))
+    provenance.figure_main(
+        __doc__.splitlines()[0],
+        {"validate": validate, "physics": physics},
+        FORMAT_VERSION,
+        argv,
+    )
 
 
 if __name__ == "__main__":

@@ -24,7 +24,6 @@ one JSON document with the header of :func:`rbt_cli.provenance.header`.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import shutil
@@ -369,15 +368,21 @@ def _chromium(page: Path) -> dict[str, Any] | None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    measured: dict[str, Callable[[], dict[str, Any]]] = {
-        "tasks": tasks, "placement": placement, "capacity": capacity, "rates": rates, "validate": validate,
-        "report": report, "realtime": realtime, "video": video,
-    }  # fmt: skip
-    ap.add_argument("figure", choices=list(measured))
-    figure = ap.parse_args(argv).figure
-    doc = {**provenance.header(FORMAT_VERSION), "figure": figure, **measured[figure]()}
-    print(json.dumps(doc, indent=2))
+    provenance.figure_main(
+        __doc__.splitlines()[0],
+        {
+            "tasks": tasks,
+            "placement": placement,
+            "capacity": capacity,
+            "rates": rates,
+            "validate": validate,
+            "report": report,
+            "realtime": realtime,
+            "video": video,
+        },
+        FORMAT_VERSION,
+        argv,
+    )
 
 
 if __name__ == "__main__":
