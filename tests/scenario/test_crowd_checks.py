@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from test_scenario_fuzz import _paths  # every JSON path of a document: one home, beside the fuzz tests
 
 from rbt_cli.bench.crowd import crowd
 from rbt_cli.builtin import builtin_registry
@@ -142,17 +143,6 @@ def _validator() -> Any:
 
 TRICKY: list[Any] = [None, True, 1, 1.0, 0.5, -1e9, "", "random", [], [0.4], [0.4, 0.1], [0.4, 0.1, 0.02],
                      [True, 0, 0], {}, {"x": 1}, "x" * 200, 7, "blue", [0.1, 0.2, 0.3, 0.4, 0.5]]  # fmt: skip
-
-
-def _paths(doc: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
-    out = [prefix]
-    if isinstance(doc, dict):
-        for k, v in doc.items():
-            out.extend(_paths(v, (*prefix, k)))
-    elif isinstance(doc, list):
-        for i, v in enumerate(doc):
-            out.extend(_paths(v, (*prefix, i)))
-    return out
 
 
 @pytest.mark.parametrize("name", ["case2", "bins", "push", "stack", "disturbance", "clear-table"])
