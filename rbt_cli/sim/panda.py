@@ -3,7 +3,7 @@
 Joint indices of that URDF: 0-6 the arm's revolute joints, 7 and 8 fixed (flange, hand), 9 and 10 the
 prismatic fingers (0-0.04 m each; the URDF's ``mimic`` is ignored by pybullet, so both are driven
 alike), 11 the fixed ``panda_grasptarget`` between the fingertips. Link indices equal joint indices.
-Indices are looked up by name at load time and checked against these.
+Indices are looked up by name at load time and checked against these (:mod:`rbt_cli.sim.bullet`).
 
 :class:`PandaArm` moves the grasp point along straight Cartesian segments at a bounded speed (or round
 the base's axis, on an arc, where the straight line would pass close to it: :data:`ARC_NEAR`): once
@@ -18,11 +18,14 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rbt_cli.tabletop import clearance, geometry, kinematics, places, reach
+
+if TYPE_CHECKING:
+    from rbt_cli.sim.engine import Joints
 
 URDF = "franka_panda/panda.urdf"
 
@@ -111,29 +114,17 @@ class Timing:
 
 
 class PandaArm:
-    """A fixed-base Panda in client ``p``: Cartesian waypoint motion and finger commands.
+    """A fixed-base Panda driven through an engine's :class:`~rbt_cli.sim.engine.Joints`: Cartesian
+    waypoint motion and finger commands.
 
     ``move_to`` sets a goal; :meth:`update` (once per tick) advances the waypoint and commands the motors.
     """
 
-    def __init__(self, p: Any, body: int, tick_period: float, timing: Timing) -> None:
-        self._p = p
-        self.body = body
+    def __init__(self, joints: Joints, tick_period: float, timing: Timing) -> None:
+        self._joints = joints
+        self.body = joints.robot
         self._dt = tick_period
         self._timing = timing
-        names = {p.getJointInfo(body, j)[12].decode(): j for j in range(p.getNumJoints(body))}
-        expected = {
-            HAND_LINK_NAME: HAND_LINK,
-            GRASP_LINK_NAME: GRASP_LINK,
-            FINGER_LINK_NAMES[0]: FINGER_JOINTS[0],
-            FINGER_LINK_NAMES[1]: FINGER_JOINTS[1],
-        }
-        for name, index in expected.items():
-            if names.get(name) != index:
-                raise RuntimeError(f"{URDF}: link {name!r} is at index {names.get(name)}, expected {index}")
-        self.hand_link = HAND_LINK
-        self.grasp_link = GRASP_LINK
-        self.finger_links = FINGER_JOINTS
         self._goal: tuple[float, float, float] | None = None
         self._goal_yaw = 0.0
         self._speed = TRAVEL_SPEED
@@ -141,11 +132,7 @@ class PandaArm:
         self._yaw = 0.0
         self._finger_target = FINGER_OPEN
         self._joint_targets: list[float] = list(REST_POSE)
-        # the base link's frame (pybullet's base pose is its centre of mass's): the kinematics' origin
-        inertial = p.getDynamicsInfo(body, -1)
-        position, _ = p.multiplyTransforms(
-            *p.getBasePositionAndOrientation(body), *p.invertTransform(inertial[3], inertial[4])
-        )
+        position = joints.origin  # the base link's frame: the kinematics' origin
         self._base = (float(position[0]), float(position[1]))
         self._origin = np.array(position, dtype=float)
         self._arc = False  # this move goes round the base's axis
@@ -159,17 +146,12 @@ class PandaArm:
 
     def reset_to(self, position: Sequence[float], yaw: float = 0.0) -> None:
         """Place the arm (by joint reset, construction only) with its grasp point at ``position``."""
-        p, body = self._p, self.body
-        for j, rest in zip(ARM_JOINTS, REST_POSE, strict=True):
-            p.resetJointState(body, j, rest)
-        for j in FINGER_JOINTS:
-            p.resetJointState(body, j, FINGER_OPEN)
+        self._joints.reset_joints(REST_POSE, FINGER_OPEN)
         target = (float(position[0]), float(position[1]), float(position[2]))
         self._repose(target, yaw)
         assert self._rest is not None
         pose = [float(v) for v in self._rest[0]]
-        for j, value in zip(ARM_JOINTS, pose, strict=True):
-            p.resetJointState(body, j, value)
+        self._joints.reset_joints(pose, FINGER_OPEN)
         self._joint_targets = pose
         self._waypoint = target
         self._yaw = yaw
@@ -182,22 +164,19 @@ class PandaArm:
 
     def grasp_pose(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
         """World position and orientation of the grasp point between the fingertips."""
-        state = self._p.getLinkState(self.body, self.grasp_link, computeForwardKinematics=1)
-        pos, orn = state[4], state[5]
-        return (pos[0], pos[1], pos[2]), (orn[0], orn[1], orn[2], orn[3])
+        return self._joints.grasp_pose()
 
     def grasp_position(self) -> tuple[float, float, float]:
         return self.grasp_pose()[0]
 
     def joint_positions(self) -> list[float]:
-        return [s[0] for s in self._p.getJointStates(self.body, ARM_JOINTS)]
+        return self._joints.arm_positions()
 
     def joint_velocities(self) -> list[float]:
-        return [s[1] for s in self._p.getJointStates(self.body, ARM_JOINTS)]
+        return self._joints.arm_velocities()
 
     def finger_positions(self) -> tuple[float, float]:
-        a, b = self._p.getJointStates(self.body, FINGER_JOINTS)
-        return a[0], b[0]
+        return self._joints.finger_positions()
 
     @property
     def goal(self) -> tuple[float, float, float] | None:
@@ -369,22 +348,8 @@ class PandaArm:
         return [float(v) for v in q[0]]
 
     def _command(self) -> None:
-        self._p.setJointMotorControlArray(
-            self.body,
-            ARM_JOINTS,
-            self._p.POSITION_CONTROL,
-            targetPositions=self._joint_targets,
-            forces=ARM_FORCES,
-            positionGains=[POSITION_GAIN] * len(ARM_JOINTS),
-        )
+        self._joints.drive_arm(self._joint_targets)
         self._command_fingers()
 
     def _command_fingers(self) -> None:
-        self._p.setJointMotorControlArray(
-            self.body,
-            FINGER_JOINTS,
-            self._p.POSITION_CONTROL,
-            targetPositions=[self._finger_target] * 2,
-            forces=[FINGER_FORCE] * 2,
-            positionGains=[FINGER_GAIN] * 2,
-        )
+        self._joints.drive_fingers(self._finger_target)

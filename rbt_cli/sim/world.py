@@ -1,6 +1,9 @@
-"""The headless pybullet world: a fixed-base Franka Panda on a table with boxes, cylinders and bins.
+"""The simulated world: a fixed-base Franka Panda on a table with boxes, cylinders and bins.
 
-:class:`PandaWorld` implements :class:`rbt_cli.worlds.base.World`. The runtime drives it once per tick::
+:class:`PandaWorld` implements :class:`rbt_cli.worlds.base.World` over a physics engine, through the
+seam of :mod:`rbt_cli.sim.engine`: pybullet by default (:mod:`rbt_cli.sim.bullet`, headless DIRECT),
+MuJoCo with ``--mode mujoco`` (:mod:`rbt_cli.mujoco`). Everything below is the world's, whichever the
+engine. The runtime drives it once per tick::
 
     obs = world.sense()           # cheap: the cached state of the last step, plus distances
     world.disturb(d)              # sometimes: a person moves, knocks, brings or takes an object
@@ -8,15 +11,15 @@
     world.step()                  # exactly physics_hz / tick_hz physics steps (240 / 30 = 8)
 
 Grasping. Friction-only grasps slip in pybullet, so the world models the gripper: while the fingers are
-commanded closed on an object (a pick names it) and *both* fingertips touch it, a fixed constraint ties
-it to the hand. It is removed when the fingers are commanded open, when a person takes the object (a
+commanded closed on an object (a pick names it) and *both* fingertips touch it, a weld (the engine's
+fixed constraint) ties it to the hand. It is removed when the fingers are commanded open, when a person takes the object (a
 disturbance), or when either finger has lost contact for :data:`SLIP_TICKS` ticks in a row, which is
 reported as "grasp slipped". The fingers still squeeze the object with their motors, so what is seen
 matches what is held. Closed fingers that push an object never grasp it.
 
 Sensing (every tick, from the world, never from skill flags; read at the end of :meth:`step` so that a
 skill's ``poll`` and the tree's conditions see the same state within a tick). Each object's
-:class:`~rbt_cli.tabletop.vocabulary.BodyState` is read from pybullet: its pose, whether it is present and
+:class:`~rbt_cli.tabletop.vocabulary.BodyState` is read from the engine: its pose, whether it is present and
 held, ``lifted`` (the picked latch below), ``at_rest`` (slower than :data:`REST_SPEED` and
 :data:`REST_SPIN`) and ``touches_robot`` (from the robot's contact points with it); what else it
 touches (:meth:`PandaWorld.contacts`, the objects and containers) is read only when a condition needs
@@ -35,7 +38,6 @@ tests).
 
 from __future__ import annotations
 
-import contextlib
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -47,7 +49,7 @@ from typing import TYPE_CHECKING, Any
 
 from rbt_cli.errors import Problem, RbtError, RunError
 from rbt_cli.sim import panda, scene
-from rbt_cli.sim._bullet import divert_c_stdout, import_pybullet, quiet_fds
+from rbt_cli.sim.engine import Engine
 from rbt_cli.sim.png import write_png
 from rbt_cli.sim.settings import SimSettings, ratio_problem
 from rbt_cli.tabletop import geometry, vocabulary
@@ -62,11 +64,6 @@ PICK_CLEARANCE = 0.03  # m between a held object's bottom and the surface below 
 REST_SPEED = 0.01  # m/s: an object slower than this is at rest
 REST_SPIN = 0.2  # rad/s
 SLIP_TICKS = 2  # ticks without contact on one finger before a held object counts as slipped
-CONSTRAINT_FORCE = 200.0  # N, the fixed grasp constraint's strength
-# pybullet's default is 50 solver iterations; 20 holds a fixed-base arm and a 0.1 kg box as well, in
-# about half the physics time (20/20 seeds sorted either way).
-SOLVER_ITERATIONS = 20
-GUI_SETTLE_S = 0.5  # wall seconds the GUI window gets to come up (and say what it says) before the run
 # What the simulator can build (the scenario schema's bounds; graspability is the scenario's check).
 MIN_SIDE, MAX_NARROW, MAX_SIDE, MAX_HEIGHT = 0.02, 0.15, 0.3, 0.15
 MIN_MASS, MAX_MASS = 0.05, 0.5
@@ -127,7 +124,7 @@ class _Body:
 @dataclass
 class _Grasp:
     name: str
-    constraint: int
+    constraint: int  # the engine's weld
     offset: Vec3  # object centre minus grasp point, in world axes, when it was attached
     yaw: float  # the hand's yaw then (the offset turns with the hand)
     lost_ticks: int = 0
@@ -218,14 +215,8 @@ def _check_config(config: TabletopConfig, settings: SimSettings) -> list[Problem
     return problems
 
 
-def _bullet_client(cls: Any, mode: int) -> Any:
-    """A ``BulletClient`` whose ``__del__`` holds if its ``__init__`` never ends: a Ctrl-C landing while
-    it connects leaves it without ``_client``, and its ``__del__`` then asks pybullet for a
-    ``_client`` attribute (AttributeError, said as an exception ignored after rbt's "interrupted")."""
-    client = cls.__new__(cls)
-    client._client = -1  # nothing to disconnect until connect() has answered
-    client.__init__(connection_mode=mode)
-    return client
+#: What makes an engine for a world: ``(config, physics_hz)`` -> the engine holding its scene.
+EngineFactory = Callable[[TabletopConfig, float], Engine]
 
 
 class PandaWorld:
@@ -240,10 +231,12 @@ class PandaWorld:
     Raises :class:`SimError` (naming the field) for an invalid configuration, before connecting.
     """
 
-    def __init__(self, scene: WorldConfig, *, gui: bool = False) -> None:
+    def __init__(self, scene: WorldConfig, *, gui: bool = False, engine: EngineFactory | None = None) -> None:
         """``gui``: show pybullet's own window (needs a display) instead of running headless (DIRECT);
-        the physics is the same."""
+        the physics is the same. ``engine``: what builds the physics (default pybullet's,
+        :class:`~rbt_cli.sim.bullet.BulletEngine`; :mod:`rbt_cli.sim.engine`)."""
         self.gui = gui
+        self._make_engine = engine
         config = tabletop_config(scene)
         settings = SimSettings.of(config.settings)
         problems = _check_config(config, settings)
@@ -257,7 +250,7 @@ class PandaWorld:
         self._physics_steps = 0
         self._ticks = 0
         self._timing = panda.Timing()
-        self._p: Any = None
+        self._engine: Engine | None = None
         self._grasp: _Grasp | None = None
         self._close_on: str | None = None  # the object closing fingers may grasp (a pick's)
         self.grasp_width: float | None = None  # the width across the fingers of the pick that closed them
@@ -267,7 +260,6 @@ class PandaWorld:
         self._states: dict[str, BodyState] = {}
         self._poses: Poses = Poses({})
         self._tallest: dict[str | None, float] = {}
-        self._restore_stdout: Callable[[], None] | None = None  # a GUI run: where C's fd 1 went
         try:
             self._build()
         except BaseException:
@@ -275,32 +267,15 @@ class PandaWorld:
             raise
 
     def _build(self) -> None:
-        pb, data = import_pybullet()
-        if self.gui:  # the window's thread prints its OpenGL details on fd 1 whenever it first draws
-            # (later on a busy machine): for as long as the window is open, C's fd 1 goes to stderr
-            self._restore_stdout = divert_c_stdout()
-        with quiet_fds():
-            from pybullet_utils.bullet_client import BulletClient  # type: ignore[import-untyped]
+        if self._make_engine is None:
+            from rbt_cli.sim.bullet import BulletEngine
 
-            self._p = _bullet_client(BulletClient, pb.GUI if self.gui else pb.DIRECT)
-            p = self._p
-            if self.gui:  # the scene alone, seen as the snapshots see it; no side panels, no shadows
-                p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)
-                p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 0)
-            p.resetSimulation()
-            p.setPhysicsEngineParameter(
-                fixedTimeStep=1.0 / self.settings.physics_hz,
-                numSolverIterations=SOLVER_ITERATIONS,
-                deterministicOverlappingPairs=1,
-            )
-            p.setGravity(0.0, 0.0, -9.81)
-            self.scene = scene.build(p, data.getDataPath(), self.config)
-            if self.gui:
-                scene.aim_window(p, self.config)
-                p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 1)
-                p.getDebugVisualizerCamera()
-                time.sleep(GUI_SETTLE_S)
-        self.arm = panda.PandaArm(p, self.scene.robot, self._tick_period, self._timing)
+            self._engine = BulletEngine(self.config, self.settings.physics_hz, gui=self.gui)
+        else:
+            self._engine = self._make_engine(self.config, self.settings.physics_hz)
+        engine = self._engine
+        self.scene = engine.scene
+        self.arm = panda.PandaArm(engine, self._tick_period, self._timing)
         self.arm.reset_to(self.config.gripper_start)
         error = self.arm.error_to_goal()
         if error > 0.02:
@@ -331,27 +306,26 @@ class PandaWorld:
         self.close()
 
     def close(self) -> None:
-        """Disconnect the pybullet client. Safe to call more than once."""
-        p, self._p = self._p, None
-        if p is not None:
-            # Already gone (e.g. the physics server died): then there is nothing left to release. The
-            # GUI's C code says goodbye on stdout, which a --format json reader must not get.
-            with contextlib.suppress(Exception), quiet_fds():
-                p.disconnect()
-        restore, self._restore_stdout = self._restore_stdout, None
-        if restore is not None:
-            restore()
+        """Release the engine (disconnect pybullet's client). Safe to call more than once."""
+        engine, self._engine = self._engine, None
+        if engine is not None:
+            engine.close()
 
     @property
     def physics(self) -> Any:
-        """The pybullet client, for measurements that query it (:mod:`rbt_cli.bench.audit`); a run never
-        needs it."""
+        """The engine's own client (pybullet's), for measurements that query it
+        (:mod:`rbt_cli.bench.audit`); a run never needs it."""
+        return self._client().client
+
+    @property
+    def engine(self) -> Engine:
+        """The engine the world runs in (:mod:`rbt_cli.sim.engine`)."""
         return self._client()
 
-    def _client(self) -> Any:
-        if self._p is None:
+    def _client(self) -> Engine:
+        if self._engine is None:
             raise SimError("the simulated world is closed")
-        return self._p
+        return self._engine
 
     # -- World protocol ----------------------------------------------------------------------------
 
@@ -384,11 +358,10 @@ class PandaWorld:
 
     def step(self) -> None:
         """Advance one tick: IK and motor commands once, then ``physics_hz / tick_hz`` physics steps."""
-        p = self._client()
+        engine = self._client()
         self.arm.update()
         start = time.perf_counter()
-        for _ in range(self._steps_per_tick):
-            p.stepSimulation()
+        engine.step(self._steps_per_tick)
         self._timing.physics_s += time.perf_counter() - start
         self._physics_steps += self._steps_per_tick
         self._ticks += 1
@@ -434,7 +407,7 @@ class PandaWorld:
         put down stands upright and starts at rest. An object that appears (a spawn) where another one
         is at that moment would be thrown about by the physics: the run fails instead (RunError,
         naming both), before anything moves."""
-        p = self._client()
+        engine = self._client()
         b = self._bodies.get(disturbance.object)
         if b is None:
             raise SimError(f"disturbance names unknown object {disturbance.object!r}")
@@ -452,7 +425,7 @@ class PandaWorld:
         self._wake_around(b)
         if kind == "remove":
             if b.body is not None:
-                p.removeBody(b.body)
+                engine.remove(b.body)
                 del self._names[b.body]
                 self.scene.bodies.pop(b.name, None)
                 b.body = None
@@ -464,17 +437,16 @@ class PandaWorld:
                     f"{kind} {b.name}: cannot put {b.name} at {geometry.fmt(to)}: '{other}' is there (at "
                     f"{geometry.fmt(at)}); a {kind} needs a free spot at that moment"
                 )
-            b.body = scene.make_object(p, o, to, o.yaw)
+            b.body = engine.spawn(o, to, o.yaw)
             self._names[b.body] = b.name
             self.scene.bodies[b.name] = b.body
         else:
             yaw = geometry.yaw_of(b.orientation) if kind == "move" else o.yaw
-            p.resetBasePositionAndOrientation(b.body, to, p.getQuaternionFromEuler((0.0, 0.0, yaw)))
-            p.resetBaseVelocity(b.body, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+            engine.put(b.body, to, yaw)
         self._wake_around(b)  # and what it now stands on or against
         b.picked = False
         # Contact points are otherwise those of the last step, from before the object was moved.
-        p.performCollisionDetection()
+        engine.collide()
         self._refresh()
 
     def _in_the_way(self, o: TabletopObject, at: Vec3) -> tuple[str, Vec3] | None:
@@ -507,13 +479,13 @@ class PandaWorld:
     def positions(self) -> dict[str, Vec3]:
         """Every object's centre, read from the simulator (an absent object: where it was last, or
         will appear)."""
-        p = self._client()
+        engine = self._client()
         out: dict[str, Vec3] = {}
         for name, b in self._bodies.items():
             if b.body is None:
                 out[name] = b.position
                 continue
-            x, y, z = p.getBasePositionAndOrientation(b.body)[0]
+            x, y, z = engine.pose(b.body)[0]
             out[name] = (x, y, z)
         return out
 
@@ -549,7 +521,7 @@ class PandaWorld:
         return image
 
     def _image(self, width: int, height: int) -> Any:
-        return scene.render(self._client(), self.config, width, height)
+        return self._client().image(width, height)
 
     def joint_velocities(self) -> list[float]:
         """The seven arm joints' velocities (rad/s)."""
@@ -604,10 +576,10 @@ class PandaWorld:
             other = False
             if b.body is not None:
                 robot, names = self.arm.body, self._names
-                for c in self._client().getContactPoints(bodyA=b.body):
-                    if c[2] != robot:
+                for touched_body in self._client().touching(b.body):
+                    if touched_body != robot:
                         other = True
-                        n = names.get(c[2])
+                        n = names.get(touched_body)
                         if n is not None:
                             touched.add(n)
             b.others = (other, frozenset(touched) if touched else _NOTHING)
@@ -723,31 +695,14 @@ class PandaWorld:
 
     def _detach(self) -> None:
         if self._grasp is not None:
-            self._client().removeConstraint(self._grasp.constraint)
+            self._client().unweld(self._grasp.constraint)
             self._grasp = None
 
     def _attach(self, b: _Body) -> None:
-        p = self._client()
-        # createConstraint's parent frame is relative to the link's centre of mass (state[0:2]), not to
-        # its URDF frame (state[4:6]); the hand's centre of mass is 4 cm down its axis.
-        hand = p.getLinkState(self.arm.body, self.arm.hand_link, computeForwardKinematics=1)
-        hand_pos, hand_orn = hand[0], hand[1]
-        box_pos, box_orn = p.getBasePositionAndOrientation(b.body)
-        inv_pos, inv_orn = p.invertTransform(hand_pos, hand_orn)
-        rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, box_pos, box_orn)
-        constraint = p.createConstraint(
-            self.arm.body,
-            self.arm.hand_link,
-            b.body,
-            -1,
-            p.JOINT_FIXED,
-            (0.0, 0.0, 0.0),
-            rel_pos,
-            (0.0, 0.0, 0.0),
-            rel_orn,
-            (0.0, 0.0, 0.0, 1.0),
-        )
-        p.changeConstraint(constraint, maxForce=CONSTRAINT_FORCE)
+        engine = self._client()
+        assert b.body is not None
+        constraint = engine.weld(b.body)
+        box_pos = engine.pose(b.body)[0]
         grasp = self.arm.grasp_position()
         offset = (box_pos[0] - grasp[0], box_pos[1] - grasp[1], box_pos[2] - grasp[2])
         self._grasp = _Grasp(b.name, constraint, offset, self.arm.yaw)
@@ -760,18 +715,15 @@ class PandaWorld:
         The grasp model (attach, slip) advances only on ticks, so its slip count is in ticks.
         """
         start = time.perf_counter()
-        p = self._client()
-        robot = self.arm.body
+        engine = self._client()
         # the robot's contacts now (the grasp model needs them every tick), in one query; the others
         # only when asked (what touches what: a few conditions need it, and most ticks none does)
-        touching: dict[int, set[int]] = {}
-        for c in p.getContactPoints(bodyA=robot):
-            touching.setdefault(c[2], set()).add(c[3])
+        touching = engine.robot_contacts()
         held = self._grasp.name if self._grasp is not None else None
         awake = [b for b in self._bodies.values() if b.body is not None and (not b.asleep or not tick)]
         moved = {b.body: self._read(b, touching, held, tick) for b in awake}
         if tick:  # what sleeps near something awake (the arm, or an object that moved) is read too
-            woken = self._near_awake(p, robot, [b for b in awake if moved[b.body]])
+            woken = self._near_awake(engine, [b for b in awake if moved[b.body]])
             for b in self._bodies.values():
                 if b.asleep and (b.body in woken or b.body in touching):
                     self._read(b, touching, held, tick)
@@ -812,20 +764,18 @@ class PandaWorld:
         self._timing.sense_s += time.perf_counter() - start
 
     def _read(self, b: _Body, touching: Mapping[int, set[int]], held: str | None, tick: bool) -> bool:
-        """Read ``b``'s pose, speed and robot contacts from Bullet; whether it is moving (not still).
+        """Read ``b``'s pose, speed and robot contacts from the engine; whether it is moving (not still).
         An object still for :data:`scene.ASLEEP_AFTER_S` (Bullet has put it to sleep) is not read on
         the next ticks; one moving, touching the robot or held is awake again."""
-        p, body = self._p, b.body
+        engine, body = self._client(), b.body
         if body is None:
             return False
-        pos, orn = p.getBasePositionAndOrientation(body)
-        b.position = (pos[0], pos[1], pos[2])
-        b.orientation = (orn[0], orn[1], orn[2], orn[3])
-        lin, ang = p.getBaseVelocity(body)
+        b.position, b.orientation = engine.pose(body)
+        lin, ang = engine.velocity(body)
         speed2, spin2 = lin[0] ** 2 + lin[1] ** 2 + lin[2] ** 2, ang[0] ** 2 + ang[1] ** 2 + ang[2] ** 2
         b.speed, b.spin = math.sqrt(speed2), math.sqrt(spin2)
         links = touching.get(body, _NO_LINKS)
-        left, right = self.arm.finger_links
+        left, right = engine.finger_links
         b.touches_left, b.touches_right = left in links, right in links
         b.touches_robot = bool(links)
         if speed2 + spin2 >= scene.SLEEP_THRESHOLD or links or held == b.name:
@@ -836,31 +786,23 @@ class PandaWorld:
             b.asleep = b.still_s >= scene.ASLEEP_AFTER_S
         return False
 
-    def _near_awake(self, p: Any, robot: int, moving: Sequence[_Body]) -> set[int]:
+    def _near_awake(self, engine: Engine, moving: Sequence[_Body]) -> set[int]:
         """The bodies whose bounding boxes come within :data:`NEAR` of the robot's links or of an object
         that moved this tick: those something awake may have touched."""
-        boxes = [(p.getAABB(robot, link), NEAR) for link in range(-1, p.getNumJoints(robot))]
-        boxes += [(p.getAABB(b.body), NEAR + b.speed * self._tick_period) for b in moving]
-        found: set[int] = set()
-        for (low, high), m in boxes:
-            lo, hi = (low[0] - m, low[1] - m, low[2] - m), (high[0] + m, high[1] + m, high[2] + m)
-            found.update(body for body, _ in p.getOverlappingObjects(lo, hi) or ())
-        return found
+        margins = [(b.body, NEAR + b.speed * self._tick_period) for b in moving if b.body is not None]
+        return engine.near(NEAR, margins)
 
     def _wake_around(self, b: _Body) -> None:
         """Wake ``b`` and what sleeps near it, before a person moves, knocks or removes it: what rests on
         or against it must fall as it would (a sleeping body stays where it is, even in the air, and a
         velocity set on it does nothing, until it is woken)."""
-        p = self._client()
+        engine = self._client()
         if b.body is None:
             return
-        low, high = p.getAABB(b.body)
-        lo = (low[0] - NEAR, low[1] - NEAR, low[2] - NEAR)
-        hi = (high[0] + NEAR, high[1] + NEAR, high[2] + NEAR)
-        near = {body for body, _ in p.getOverlappingObjects(lo, hi) or ()} | {b.body}
+        near = engine.around(b.body, NEAR) | {b.body}
         for other in self._bodies.values():
-            if other.body in near:
-                p.changeDynamics(other.body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP)
+            if other.body is not None and other.body in near:
+                engine.wake(other.body)
                 other.still_s, other.asleep = 0.0, False
 
     def _update_grasp(self) -> None:
@@ -885,5 +827,5 @@ class PandaWorld:
         """Height of the object's lowest point above the surface beneath it."""
         if b.body is None:
             return 0.0
-        low = float(self._client().getAABB(b.body)[0][2])
+        low = self._client().bottom(b.body)
         return low - self.surface_below(b.position, exclude=b.name, below=low + 0.005)

@@ -186,7 +186,7 @@ def test_slipping_grasp_is_reported(make_world: Any, drive: Any, monkeypatch: py
     place = world.skill("place", {"a": "g_box"})
     place.start()
     # A failing gripper: the fingers open while the world still commands them closed.
-    p, arm = world._p, world.arm
+    p, arm = world.physics, world.arm
 
     def fingers_fail() -> None:
         p.setJointMotorControlArray(arm.body, [9, 10], p.POSITION_CONTROL, targetPositions=[0.04, 0.04])

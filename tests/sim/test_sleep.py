@@ -19,7 +19,7 @@ pytestmark = pytest.mark.sim
 
 
 def _bullet_pose(world: Any, name: str) -> tuple[float, ...]:
-    return tuple(world._p.getBasePositionAndOrientation(world._bodies[name].body)[0])
+    return tuple(world.physics.getBasePositionAndOrientation(world._bodies[name].body)[0])
 
 
 def _ticks(world: Any, n: int) -> None:
