@@ -132,6 +132,28 @@ def content_points(config: TabletopConfig) -> list[tuple[float, float]]:
     return points
 
 
+def table_rect(config: TabletopConfig) -> _Rect:
+    """The table top's rectangle (x, y): every :func:`content_points` with :data:`TABLE_MARGIN` around."""
+    return _bounds(content_points(config), TABLE_MARGIN)
+
+
+def storage_plate(config: TabletopConfig) -> tuple[Footprint, float] | None:
+    """The storage plate under the targets: its footprint (its top where the lowest target's object
+    rests) and its thickness; a thickness under 2 mm is a visual-only sheet on the table. None: no
+    object has a target."""
+    top = config.table_height
+    targeted = [o for o in config.objects if o.target is not None]
+    if not targeted:
+        return None
+    margin = max(o.radius for o in targeted) + STORAGE_MARGIN
+    low, high = _bounds([(o.target[0], o.target[1]) for o in targeted if o.target is not None], margin)
+    surface = min(o.target[2] - o.height / 2 for o in targeted if o.target is not None)
+    thickness = surface - top
+    if thickness >= 0.002:
+        return Footprint(low, high, surface), thickness
+    return Footprint(low, high, max(surface, top)), thickness
+
+
 def build(p: Any, data_path: str, config: TabletopConfig) -> Scene:
     """Create the plane, table, storage plate, target markers, containers, regions, Panda and the
     present objects of ``config`` in ``p``."""
@@ -140,7 +162,7 @@ def build(p: Any, data_path: str, config: TabletopConfig) -> Scene:
     plane = int(p.loadURDF("plane.urdf", (0.0, 0.0, top - TABLE_THICKNESS - LEG_LENGTH)))
 
     base = config.robot_base
-    (x0, y0), (x1, y1) = _bounds(content_points(config), TABLE_MARGIN)
+    (x0, y0), (x1, y1) = table_rect(config)
     half = ((x1 - x0) / 2, (y1 - y0) / 2, TABLE_THICKNESS / 2)
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     table = _box(p, half, (cx, cy, top - TABLE_THICKNESS / 2), TABLE_RGBA)
@@ -218,19 +240,27 @@ def make_object(p: Any, o: TabletopObject, position: tuple[float, float, float],
     return body
 
 
-def _container(p: Any, c: ContainerConfig, top: float) -> tuple[int, ...]:
-    """A floor and four walls, fixed, each a body of its own (their ids all name the container)."""
+_Part = tuple[tuple[float, float, float], tuple[float, float, float]]
+
+
+def container_parts(c: ContainerConfig, top: float) -> list[_Part]:
+    """A container's floor and four walls, :data:`~rbt_cli.tabletop.config.WALL` thick, as (half
+    extents, centre) boxes on a table top at ``top``."""
     (x, y), (sx, sy, sz) = c.position, c.size
     wall = WALL
-    parts = [
+    return [
         ((sx / 2, sy / 2, wall / 2), (x, y, top + wall / 2)),  # floor
         ((wall / 2, sy / 2, sz / 2), (x - sx / 2 + wall / 2, y, top + sz / 2)),
         ((wall / 2, sy / 2, sz / 2), (x + sx / 2 - wall / 2, y, top + sz / 2)),
         ((sx / 2 - wall, wall / 2, sz / 2), (x, y - sy / 2 + wall / 2, top + sz / 2)),
         ((sx / 2 - wall, wall / 2, sz / 2), (x, y + sy / 2 - wall / 2, top + sz / 2)),
     ]
+
+
+def _container(p: Any, c: ContainerConfig, top: float) -> tuple[int, ...]:
+    """A floor and four walls, fixed, each a body of its own (their ids all name the container)."""
     bodies = []
-    for half, centre in parts:
+    for half, centre in container_parts(c, top):
         body = _box(p, half, centre, c.color)
         p.changeDynamics(body, -1, lateralFriction=OBJECT_FRICTION, restitution=0.0)
         bodies.append(body)
@@ -246,29 +276,33 @@ def _region(p: Any, r: Region, top: float, rgba: tuple[float, float, float, floa
 
 def _storage(p: Any, config: TabletopConfig) -> tuple[Footprint | None, int | None]:
     top = config.table_height
-    targeted = [o for o in config.objects if o.target is not None]
-    if not targeted:
+    plate = storage_plate(config)
+    if plate is None:
         return None, None
-    margin = max(o.radius for o in targeted) + STORAGE_MARGIN
-    low, high = _bounds([(o.target[0], o.target[1]) for o in targeted if o.target is not None], margin)
-    surface = min(o.target[2] - o.height / 2 for o in targeted if o.target is not None)
-    thickness = surface - top
+    area, thickness = plate
+    low, high = area.low, area.high
     center_xy = ((low[0] + high[0]) / 2, (low[1] + high[1]) / 2)
     half_xy = ((high[0] - low[0]) / 2, (high[1] - low[1]) / 2)
     if thickness >= 0.002:
         body = _box(p, (*half_xy, thickness / 2), (*center_xy, top + thickness / 2), STORAGE_RGBA)
         p.changeDynamics(body, -1, lateralFriction=OBJECT_FRICTION, restitution=0.0)
-        return Footprint(low, high, surface), body
+        return area, body
     # Targets on the table itself: a paper-thin white sheet for the eye only.
     body = _box(p, (*half_xy, 0.0005), (*center_xy, top + 0.0005), STORAGE_RGBA, collide=False)
-    return Footprint(low, high, max(surface, top)), body
+    return area, body
+
+
+def marker_height(o: TabletopObject, surface: float) -> float:
+    """Where the target marker of ``o`` lies: a hair above the plate (``surface``) or its object's
+    bottom at the target, so the renderer does not z-fight with them (markers are visual only)."""
+    assert o.target is not None
+    return min(surface, o.target[2] - o.height / 2) + 0.0008
 
 
 def _marker(p: Any, o: TabletopObject, surface: float) -> int:
     assert o.target is not None
-    tx, ty, tz = o.target
-    # Visual only, a hair above the plate so the renderer does not z-fight with it.
-    z = min(surface, tz - o.height / 2) + 0.0008
+    tx, ty, _ = o.target
+    z = marker_height(o, surface)
     if o.shape == "cylinder":
         visual = p.createVisualShape(
             p.GEOM_CYLINDER, radius=o.dims[0] * MARKER_SCALE / 2, length=0.0012, rgbaColor=o.color

@@ -42,6 +42,7 @@ def tabletop_kind(
     accept: Callable[[WorldConfig, Vec3], bool] | None = None,
     open_window: Callable[[WorldConfig], World] | None = None,
     summary: Callable[[Observation], Mapping[str, Any]] | None = None,
+    requires: Callable[[], None] | None = None,
 ) -> WorldKind:
     """A tabletop world kind: SPEC §5's conditions, values and skills (:mod:`rbt_cli.tabletop.vocabulary`)
     with the kind's own ``check`` of a configuration (e.g. the Panda's reach)."""
@@ -58,6 +59,7 @@ def tabletop_kind(
         accept=accept,
         open_window=open_window,
         summary=summary,
+        requires=requires,
         scenario=TABLETOP,
     )
 

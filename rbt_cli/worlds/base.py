@@ -355,6 +355,10 @@ class WorldKind:
     provider: str = "built-in"
     #: open a world that shows itself in a window (``rbt run --gui``), if the kind can
     open_window: Callable[[WorldConfig], World] | None = None
+    #: raise a usage error (an :class:`~rbt_cli.errors.RbtError` of exit code 2, with the install hint)
+    #: when this machine cannot open a world of the kind (an optional library is not installed);
+    #: called before a world is opened
+    requires: Callable[[], None] | None = None
     #: fields the kind adds to a run's JSON summary, from the run's last observation (the tabletop's
     #: simulator adds ``boxes``, derived from the observation's objects and conditions)
     summary: Callable[[Observation], Mapping[str, Any]] | None = None

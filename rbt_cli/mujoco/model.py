@@ -1,0 +1,151 @@
+"""The Panda as a MuJoCo model, made from the URDF and meshes pybullet_data ships (nothing downloaded).
+
+``python -m rbt_cli.mujoco.model`` writes :data:`MJCF` (committed; a test re-runs it and compares):
+MuJoCo compiles ``franka_panda/panda.urdf`` once its mesh file names are unique (the collision and
+visual folders hold meshes of the same names), with the URDF's fixed links kept as bodies (the hand,
+``panda_grasptarget``) and its ``mimic`` made an equality that couples the two fingers. To that this
+module adds what the URDF has no words for: a position actuator on each of the seven arm joints and
+one on the first finger (the second follows it), force-limited to the URDF's efforts, joint armature,
+and gravity compensation of the arm's links (pybullet's position motors hold the arm without sagging;
+a plain position servo would sag by torque / kp). The model names its meshes by their paths under
+``pybullet_data/franka_panda``; :func:`load_spec` points MuJoCo there.
+
+Only the collision meshes are kept (MuJoCo's default for URDF): they are what the pybullet arm
+collides with too. No ``mujoco`` import at module level: :func:`pybullet_panda` is usable without it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import re
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+#: The committed model, written by :func:`main`.
+MJCF = Path(__file__).with_name("panda.xml")
+URDF = "panda.urdf"
+PROG = "python -m rbt_cli.mujoco.model"
+ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
+FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
+#: Position gains (N·m/rad; the finger's N/m) and the effort limits of the URDF (N·m; N). Stiff enough
+#: that the hand follows a waypoint moving 0.5 m/s within a few millimetres, as pybullet's does; the
+#: damping is critical for a unit inertia (kv = 2 sqrt(kp)).
+ARM_KP = (4500.0, 4500.0, 3500.0, 3500.0, 2000.0, 2000.0, 2000.0)
+ARM_FORCE = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
+FINGER_KP = 1000.0
+FINGER_KV = 40.0
+FINGER_FORCE = 20.0
+ARMATURE = 0.1  # kg·m² of rotor inertia on each arm joint: keeps the stiff wrist servos stable at 240 Hz
+FINGER_ARMATURE = 0.01
+#: Collision bits: the robot's geoms are of type 2 and collide with type 1 (the scene's, MuJoCo's
+#: default), so never with each other (pybullet's arm has no self-collision either).
+ROBOT_CONTYPE, SCENE_CONTYPE = 2, 1
+
+
+def pybullet_panda() -> Path:
+    """The ``franka_panda`` folder of the installed pybullet_data (found without importing it)."""
+    spec = importlib.util.find_spec("pybullet_data")
+    if spec is None or not spec.submodule_search_locations:
+        raise FileNotFoundError("pybullet_data is not installed (it comes with pybullet)")
+    return Path(next(iter(spec.submodule_search_locations))) / "franka_panda"
+
+
+def _unique_meshes(urdf: str) -> tuple[str, dict[str, str]]:
+    """The URDF with each mesh file named ``<folder>_<file>`` (``collision_link1.obj``), and those names
+    -> the original paths under ``franka_panda``; fixed links kept as bodies."""
+    files: dict[str, str] = {}
+
+    def rename(m: re.Match[str]) -> str:
+        path = m.group(1).removeprefix("package://")
+        parts = Path(path)
+        name = f"{parts.parent.name}_{parts.name}"
+        files[name] = path
+        return f'filename="{name}"'
+
+    text = re.sub(r'filename="([^"]+)"', rename, urdf)
+    keep = '<mujoco><compiler fusestatic="false" discardvisual="true"/></mujoco>'
+    text = re.sub(r"(<robot [^>]*>)", lambda m: m.group(1) + keep, text, count=1)
+    return text, files
+
+
+def mjcf(source: Path | None = None) -> str:
+    """The MJCF text of the Panda of ``source`` (default: the installed pybullet_data's franka_panda)."""
+    import mujoco
+
+    source = source or pybullet_panda()
+    text, files = _unique_meshes((source / URDF).read_text(encoding="utf-8"))
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        for name, path in files.items():
+            shutil.copyfile(source / path, folder / name)
+        (folder / URDF).write_text(text, encoding="utf-8")
+        spec = mujoco.MjSpec.from_file(str(folder / URDF))
+        _drives(spec)
+        xml = str(spec.to_xml())  # compiles, reading the meshes
+    # each mesh by its path under franka_panda again (load_spec's meshdir)
+    xml = re.sub(r'file="([^"]+)"', lambda m: f'file="{files[m.group(1)]}"', xml)
+    header = (
+        f"<!-- {MJCF.name}: written by `python -m rbt_cli.mujoco.model` from pybullet_data's {URDF}. -->\n"
+    )
+    return header + xml
+
+
+def _drives(spec: Any) -> None:
+    """The actuators, armature and gravity compensation the URDF has no words for."""
+    spec.modelname = "panda"
+    for body in spec.bodies:
+        if body.name.startswith("panda_"):
+            body.gravcomp = 1.0
+    # the arm collides with the scene (contype 1, MuJoCo's default) but not with itself, as in pybullet
+    for geom in spec.geoms:
+        geom.contype, geom.conaffinity = ROBOT_CONTYPE, SCENE_CONTYPE
+    for joint, kp, force in zip(ARM_JOINTS, ARM_KP, ARM_FORCE, strict=True):
+        spec.joint(joint).armature = ARMATURE
+        _actuator(spec, joint, kp, 2.0 * kp**0.5, force)
+    for joint in FINGER_JOINTS:
+        spec.joint(joint).armature = FINGER_ARMATURE
+    _actuator(spec, FINGER_JOINTS[0], FINGER_KP, FINGER_KV, FINGER_FORCE)
+
+
+def _actuator(spec: Any, joint: str, kp: float, kv: float, force: float) -> None:
+    import mujoco
+
+    actuator = spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    actuator.set_to_position(kp=kp, kv=kv)
+    actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    actuator.forcerange = [-force, force]
+
+
+def load_spec() -> Any:
+    """The committed model as a ``mujoco.MjSpec``, its meshes read from the installed pybullet_data."""
+    import mujoco
+
+    spec = mujoco.MjSpec.from_string(MJCF.read_text(encoding="utf-8"))
+    spec.meshdir = str(pybullet_panda())
+    return spec
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m rbt_cli.mujoco.model", description=__doc__.split("\n")[0]
+    )
+    parser.add_argument(
+        "--check", action="store_true", help="only say whether the committed model is current"
+    )
+    args = parser.parse_args(argv)
+    text = mjcf()
+    if args.check:
+        current = MJCF.is_file() and MJCF.read_text(encoding="utf-8") == text
+        print(f"{MJCF}: {'current' if current else f'out of date: run {PROG}'}")
+        return 0 if current else 1
+    MJCF.write_text(text, encoding="utf-8")
+    print(f"wrote {MJCF}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
