@@ -12,10 +12,10 @@ engine. The runtime drives it once per tick::
 
 Grasping. Friction-only grasps slip in pybullet, so the world models the gripper: while the fingers are
 commanded closed on an object (a pick names it) and *both* fingertips touch it, a weld (the engine's
-fixed constraint) ties it to the hand. It is removed when the fingers are commanded open, when a person takes the object (a
-disturbance), or when either finger has lost contact for :data:`SLIP_TICKS` ticks in a row, which is
-reported as "grasp slipped". The fingers still squeeze the object with their motors, so what is seen
-matches what is held. Closed fingers that push an object never grasp it.
+fixed constraint) ties it to the hand. It is removed when the fingers are commanded open, when a person
+takes the object (a disturbance), or when either finger has lost contact for :data:`SLIP_TICKS` ticks
+in a row, which is reported as "grasp slipped". The fingers still squeeze the object with their motors,
+so what is seen matches what is held. Closed fingers that push an object never grasp it.
 
 Sensing (every tick, from the world, never from skill flags; read at the end of :meth:`step` so that a
 skill's ``poll`` and the tree's conditions see the same state within a tick). Each object's
