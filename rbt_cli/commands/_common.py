@@ -85,7 +85,7 @@ PluginOption = Annotated[
 #: ``--mode``: a world kind. The choices come from the registry, checked after ``--plugin`` modules load.
 MODE_HELP = (
     "The world to run in: sim (pybullet physics, default), mujoco (the same world in MuJoCo: pip install "
-    "'rbt-cli[mujoco]') or instant (every action succeeds at once, the paper's timing protocol); plugins "
+    "'rbt-cli\\[mujoco]') or instant (every action succeeds at once, the paper's timing protocol); plugins "
     "add more (rbt_cli.plugin)."
 )
 

@@ -74,7 +74,7 @@ def run(
         None,
         "--video",
         help="Film the run to FILE.gif or FILE.mp4, in a world that films (sim), with a caption: tick, "
-        "sim time, loaded subtree, top priorities, last event. Needs pip install 'rbt-cli[video]'.",
+        "sim time, loaded subtree, top priorities, last event. Needs pip install 'rbt-cli\\[video]'.",
     ),
     fps: float = typer.Option(10.0, "--fps", min=0.1, help="Video frames per sim second (with --video)."),
     video_size: str = typer.Option(

@@ -19,8 +19,13 @@ After each step the positions, contacts and velocities are those of the state th
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
+
+# MuJoCo picks its OpenGL at import: headless EGL (Mesa's, no display or GPU needed) unless the
+# environment says otherwise (MUJOCO_GL=osmesa, glfw)
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco
 import numpy as np
@@ -28,6 +33,7 @@ import numpy as np
 from rbt_cli.mujoco import model
 from rbt_cli.sim import panda, scene
 from rbt_cli.sim.scene import Footprint, Scene
+from rbt_cli.sim.world import SimError
 from rbt_cli.tabletop.config import TabletopConfig, TabletopObject
 from rbt_cli.worlds.base import Quat, Vec3
 
@@ -35,6 +41,12 @@ from rbt_cli.worlds.base import Quat, Vec3
 #: position servos of the wrist stay stable at 240 Hz.
 INTEGRATOR = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
 FRICTION = (scene.OBJECT_FRICTION, 0.001, 0.0)  # sliding, torsional, rolling: pybullet's
+#: Contacts twice as stiff as MuJoCo's default (time constant 0.02 s), critically damped: a released
+#: object settles within a tick of 30 Hz, as in pybullet (with the default it rebounds off its support
+#: for two more ticks, neither held nor placed); 0.01 s is still over two physics steps at 240 Hz.
+CONTACT_SOLREF = (0.01, 1.0)
+#: The largest picture (width, height) MuJoCo's offscreen buffer is made for.
+MAX_IMAGE = (1920, 1440)
 #: Where parked objects wait (m below the floor), each a metre apart along x.
 PARK_DEPTH = 5.0
 
@@ -56,6 +68,8 @@ class MujocoEngine:
         spec = model.load_spec()
         spec.option.timestep = 1.0 / physics_hz
         spec.option.integrator = INTEGRATOR
+        spec.visual.global_.offwidth, spec.visual.global_.offheight = MAX_IMAGE
+        spec.visual.global_.fovy = scene.FOV
         base = spec.body("panda_link0")
         base.pos = list(config.robot_base)
         self._origin: Vec3 = tuple(float(v) for v in config.robot_base)  # type: ignore[assignment]
@@ -64,6 +78,7 @@ class MujocoEngine:
         self.m = spec.compile()
         self.d = mujoco.MjData(self.m)
         m = self.m
+        m.geom_solref[:] = CONTACT_SOLREF
         ids = {name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name) for name in self._names}
         # the handles in self.scene were spec order; MuJoCo numbers bodies the same way (checked)
         for name, handle in self._names.items():
@@ -82,7 +97,7 @@ class MujocoEngine:
         self._arm_v = [m.jnt_dofadr[m.joint(j).id] for j in model.ARM_JOINTS]
         self._finger_q = [m.jnt_qposadr[m.joint(j).id] for j in model.FINGER_JOINTS]
         self._arm_act = [m.actuator(j).id for j in model.ARM_JOINTS]
-        self._finger_act = m.actuator(model.FINGER_JOINTS[0]).id
+        self._finger_act = [m.actuator(j).id for j in model.FINGER_JOINTS]
         self._free: dict[int, tuple[int, int]] = {}  # object body -> (qpos, qvel) address of its free joint
         self._geoms: dict[int, list[int]] = {}  # object body -> its geoms
         self._welds: dict[int, int] = {}  # object body -> its weld equality
@@ -313,7 +328,8 @@ class MujocoEngine:
             self.d.ctrl[a] = value
 
     def drive_fingers(self, target: float) -> None:
-        self.d.ctrl[self._finger_act] = target
+        for a in self._finger_act:
+            self.d.ctrl[a] = target
 
     # -- the scene -----------------------------------------------------------------------------------
 
@@ -427,7 +443,32 @@ class MujocoEngine:
         return None
 
     def image(self, width: int, height: int) -> Any:
-        raise NotImplementedError("pictures from MuJoCo are not done yet")
+        """The scene from the snapshots' camera (:func:`rbt_cli.sim.scene.camera_pose`), rendered by
+        MuJoCo offscreen (``MUJOCO_GL``, EGL by default)."""
+        if width > MAX_IMAGE[0] or height > MAX_IMAGE[1]:
+            raise ValueError(f"MuJoCo renders at most {MAX_IMAGE[0]}x{MAX_IMAGE[1]}, not {width}x{height}")
+        renderer = self._renderer
+        if renderer is None or (renderer.width, renderer.height) != (width, height):
+            if renderer is not None:
+                renderer.close()
+            try:
+                renderer = self._renderer = mujoco.Renderer(self.m, height, width)
+            except Exception as e:  # no OpenGL of the kind MUJOCO_GL names: say which, and the ways out
+                gl = os.environ.get("MUJOCO_GL", "")
+                raise SimError(
+                    f"MuJoCo cannot render here (MUJOCO_GL={gl!r}, chosen when mujoco was first imported): "
+                    f"{e}; headless, set MUJOCO_GL=egl (Debian's libegl1) or osmesa (libosmesa6)"
+                ) from None
+        eye, target = scene.camera_pose(self._config, width / height)
+        forward = np.subtract(target, eye)
+        distance = float(np.linalg.norm(forward))
+        camera = mujoco.MjvCamera()
+        camera.lookat[:] = target
+        camera.distance = distance
+        camera.azimuth = math.degrees(math.atan2(forward[1], forward[0]))
+        camera.elevation = math.degrees(math.asin(forward[2] / distance))
+        renderer.update_scene(self.d, camera)
+        return np.ascontiguousarray(renderer.render())
 
     # -- internals -----------------------------------------------------------------------------------
 

@@ -106,9 +106,13 @@ def _drives(spec: Any) -> None:
     for joint, kp, force in zip(ARM_JOINTS, ARM_KP, ARM_FORCE, strict=True):
         spec.joint(joint).armature = ARMATURE
         _actuator(spec, joint, kp, 2.0 * kp**0.5, force)
+    # each finger its own drive to the same target, as in pybullet (which ignores the URDF's mimic): a
+    # coupling equality would push a held object sideways by the difference of the two squeezes
+    for equality in list(spec.equalities):
+        spec.delete(equality)
     for joint in FINGER_JOINTS:
         spec.joint(joint).armature = FINGER_ARMATURE
-    _actuator(spec, FINGER_JOINTS[0], FINGER_KP, FINGER_KV, FINGER_FORCE)
+        _actuator(spec, joint, FINGER_KP, FINGER_KV, FINGER_FORCE)
 
 
 def _actuator(spec: Any, joint: str, kp: float, kv: float, force: float) -> None:

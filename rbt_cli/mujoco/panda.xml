@@ -77,10 +77,6 @@
     </body>
   </worldbody>
 
-  <equality>
-    <joint joint1="panda_finger_joint2" joint2="panda_finger_joint1"/>
-  </equality>
-
   <actuator>
     <general name="panda_joint1" joint="panda_joint1" forcelimited="true" forcerange="-87 87" input="pos" biastype="affine" gainprm="4500" biasprm="0 -4500 -134.164"/>
     <general name="panda_joint2" joint="panda_joint2" forcelimited="true" forcerange="-87 87" input="pos" biastype="affine" gainprm="4500" biasprm="0 -4500 -134.164"/>
@@ -90,5 +86,6 @@
     <general name="panda_joint6" joint="panda_joint6" forcelimited="true" forcerange="-12 12" input="pos" biastype="affine" gainprm="2000" biasprm="0 -2000 -89.4427"/>
     <general name="panda_joint7" joint="panda_joint7" forcelimited="true" forcerange="-12 12" input="pos" biastype="affine" gainprm="2000" biasprm="0 -2000 -89.4427"/>
     <general name="panda_finger_joint1" joint="panda_finger_joint1" forcelimited="true" forcerange="-20 20" input="pos" biastype="affine" gainprm="1000" biasprm="0 -1000 -40"/>
+    <general name="panda_finger_joint2" joint="panda_finger_joint2" forcelimited="true" forcerange="-20 20" input="pos" biastype="affine" gainprm="1000" biasprm="0 -1000 -40"/>
   </actuator>
 </mujoco>

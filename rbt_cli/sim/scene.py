@@ -325,7 +325,7 @@ def _marker(p: Any, o: TabletopObject, surface: float) -> int:
 _DEFAULT_TARGET = (0.36, -0.06, 0.24)
 _DEFAULT_EYE = (0.72, -1.32, 1.05)
 DEFAULT_VIEW = Region((-0.25, -0.6), (0.8, 0.45))
-_FOV = 45.0
+FOV = 45.0
 
 
 def camera_matrices(
@@ -341,7 +341,7 @@ def camera_matrices(
     """
     eye, target = camera_pose(config, width / height)
     view = p.computeViewMatrix(cameraEyePosition=eye, cameraTargetPosition=target, cameraUpVector=(0, 0, 1))
-    projection = p.computeProjectionMatrixFOV(fov=_FOV, aspect=width / height, nearVal=0.05, farVal=8.0)
+    projection = p.computeProjectionMatrixFOV(fov=FOV, aspect=width / height, nearVal=0.05, farVal=8.0)
     return tuple(view), tuple(projection)
 
 
@@ -387,7 +387,7 @@ def _framing(
     direction = [e - t for e, t in zip(_DEFAULT_EYE, _DEFAULT_TARGET, strict=True)]
     norm = math.sqrt(sum(d * d for d in direction))
     unit = [d / norm for d in direction]
-    half_v = math.radians(_FOV / 2)
+    half_v = math.radians(FOV / 2)
     tan_half = math.tan(min(half_v, math.atan(math.tan(half_v) * aspect))) * 0.92  # a little margin
     distance = norm
     for q in [(x, y, 0.0) for x, y in points] + [(0.0, 0.0, 0.9)]:  # the arm's top over the base

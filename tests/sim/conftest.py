@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import struct
 import zlib
 from collections.abc import Callable, Iterator
@@ -11,20 +12,44 @@ import pytest
 
 from rbt_cli.worlds.base import Observation, Skill, SkillState, SkillStatus, WorldConfig
 
+# MuJoCo chooses its OpenGL when first imported (importorskip below imports it): headless EGL
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 MakeWorld = Callable[..., Any]
 Drive = Callable[..., tuple[SkillStatus, list[Observation]]]
 
 
+#: The physics engines of the simulated world, as ``--mode`` names them. A module whose tests hold in
+#: every engine says ``pytestmark = [pytest.mark.sim, pytest.mark.parametrize("mode", ["sim",
+#: "mujoco"], indirect=True)]``: one suite, run in each.
+ENGINES = ("sim", "mujoco")
+NO_MUJOCO = "the mujoco extra is not installed (pip install 'rbt-cli[mujoco]')"
+
+
 @pytest.fixture
-def make_world() -> Iterator[MakeWorld]:
-    """``make_world(config=None, **overrides)`` -> a PandaWorld, closed at teardown whatever happens."""
+def mode(request: pytest.FixtureRequest) -> str:
+    """The world kind :func:`make_world` opens: ``sim`` (pybullet) unless the test is parametrised over
+    :data:`ENGINES`; a MuJoCo test is skipped, saying why, where the extra is not installed."""
+    name = str(getattr(request, "param", "sim"))
+    if name == "mujoco":
+        pytest.importorskip("mujoco", reason=NO_MUJOCO)
+    return name
+
+
+@pytest.fixture
+def make_world(mode: str) -> Iterator[MakeWorld]:
+    """``make_world(config=None, **overrides)`` -> a PandaWorld in the engine of ``mode``, opened as
+    ``rbt run --mode`` opens one, closed at teardown whatever happens."""
+    from rbt_cli.builtin import builtin_registry
     from rbt_cli.sim.kind import default_config
     from rbt_cli.sim.world import PandaWorld
 
+    kind = builtin_registry().world_kind(mode)
     worlds: list[PandaWorld] = []
 
     def make(config: WorldConfig | None = None, **overrides: Any) -> PandaWorld:
-        world = PandaWorld(config if config is not None else default_config(**overrides))
+        world = kind.open(config if config is not None else default_config(**overrides))
+        assert isinstance(world, PandaWorld)
         worlds.append(world)
         return world
 

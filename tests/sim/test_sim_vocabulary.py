@@ -1,6 +1,6 @@
-"""The SPEC §5 vocabulary in the pybullet world: shapes and sizes, bins, towers, pushes, objects that come
-and go, full bins, per-verb timeouts. Outcomes are checked from the world's poses and sensed conditions,
-not from the skills' word."""
+"""The SPEC §5 vocabulary in the simulated world, in each engine (pybullet and MuJoCo): shapes and sizes,
+bins, towers, pushes, objects that come and go, full bins, per-verb timeouts. Outcomes are checked from
+the world's poses and sensed conditions, not from the skills' word."""
 
 from __future__ import annotations
 
@@ -16,7 +16,8 @@ from rbt_cli.tabletop.config import WALL, ContainerConfig, TabletopConfig, Table
 from rbt_cli.tabletop.vocabulary import COLORS
 from rbt_cli.worlds.base import Disturbance, Region, SkillState
 
-pytestmark = pytest.mark.sim
+# every test in each engine (tests/sim/conftest.py: ENGINES)
+pytestmark = [pytest.mark.sim, pytest.mark.parametrize("mode", ["sim", "mujoco"], indirect=True)]
 
 SUCCEEDED, FAILED = SkillState.SUCCEEDED, SkillState.FAILED
 BIN = ContainerConfig("bin", (0.5, -0.3), (0.2, 0.2, 0.08), COLORS["gray"])
@@ -294,13 +295,13 @@ def test_pictures_show_bins_and_regions(make_world: Any) -> None:
     assert np.abs(a.astype(int) - b.astype(int)).sum() > 0
 
 
-def test_unbuildable_objects_are_refused() -> None:
-    from rbt_cli.sim.world import PandaWorld, SimError
+def test_unbuildable_objects_are_refused(make_world: Any) -> None:
+    from rbt_cli.sim.world import SimError
 
     with pytest.raises(SimError, match=r"objects\[0\]\.size"):
-        PandaWorld(scene(thing(dims=(0.01, 0.05, 0.05))))
+        make_world(scene(thing(dims=(0.01, 0.05, 0.05))))
     with pytest.raises(SimError, match=r"objects\[0\]\.mass"):
-        PandaWorld(scene(thing(mass=2.0)))
+        make_world(scene(thing(mass=2.0)))
 
 
 def test_same_config_same_observations_for_bins_and_pushes(make_world: Any, drive: Any) -> None:
