@@ -19,8 +19,8 @@ run: $(STAMP)
 # The whole suite, as CI runs it: two workers, then, alone, the few tests that send a signal at a set
 # moment (marked serial: a loaded machine moves their moment).
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 -m "not serial"
-	$(BIN)/python -m pytest -q -m serial
+	MUJOCO_GL=egl $(BIN)/python -m pytest -q -n 2 -m "not serial"
+	MUJOCO_GL=egl $(BIN)/python -m pytest -q -m serial
 
 # No physics, no browser, nothing slow (marked in pyproject.toml [tool.pytest.ini_options]); pybullet's
 # import fails in this lane (tests/no_physics/sitecustomize.py), so an unmarked physics test says so.
@@ -57,8 +57,9 @@ agreement: $(STAMP)
 
 # The README's other measured figures (rbt_cli/bench/figures.py): the four tasks over 20 seeds, the
 # placement error, what bins take, the physics and tick rates, validating many objects, rbt report and
-# its page in Chromium, case 2's real-time factor, filming case 2. Measured at nice 10 on 2 shared
-# cores: tasks 18 minutes, rates 4, the others under 2 each.
+# its page in Chromium, case 2's real-time factor, filming case 2, every shipped task in pybullet beside
+# MuJoCo. Measured at nice 10 on 2 shared cores: tasks 18 minutes, rates 4, engines 2, the others under
+# 2 each.
 figures: $(STAMP)
 	@mkdir -p bench
 	$(BIN)/python -m rbt_cli.bench.figures tasks > bench/tasks.json
@@ -69,6 +70,7 @@ figures: $(STAMP)
 	$(BIN)/python -m rbt_cli.bench.figures report > bench/report.json
 	$(BIN)/python -m rbt_cli.bench.figures realtime > bench/realtime.json
 	$(BIN)/python -m rbt_cli.bench.figures video > bench/video.json
+	$(BIN)/python -m rbt_cli.bench.figures engines > bench/engines.json
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -1,6 +1,6 @@
 """The README's measured figures beyond Table I, each from one command (``make figures`` runs them all):
-``python -m rbt_cli.bench.figures tasks|placement|capacity|rates|validate|report|realtime|video`` prints
-one JSON document with the header of :func:`rbt_cli.provenance.header`.
+``python -m rbt_cli.bench.figures tasks|placement|capacity|rates|validate|report|realtime|video|engines``
+prints one JSON document with the header of :func:`rbt_cli.provenance.header`.
 
 - ``tasks``: the four tasks beyond the paper (stack, bins, push, clear-table) swept over seeds 0-19 in
   the simulator (the local executor, 2 workers): successes with the Wilson interval, median sim time,
@@ -20,6 +20,10 @@ one JSON document with the header of :func:`rbt_cli.provenance.header`.
   real-time factor, and where the wall time goes (physics, IK, sensing, the tree's ticks).
 - ``video``: ``rbt run case2 --video case2.gif --video-size 320x240``: frames, the command's wall time
   beside the same run without a video, and the file's size.
+- ``engines``: every shipped simulator task in pybullet (``--mode sim``) and MuJoCo (``--mode
+  mujoco``), 3 runs each of ``rbt run -f json``, the engines taking turns: outcomes, the order of
+  loads, median sim time, real-time factor, physics and IK wall seconds, tree compute per tick, and
+  MuJoCo's physics speed-up over pybullet's (needs the ``mujoco`` extra).
 """
 
 from __future__ import annotations
@@ -317,6 +321,44 @@ def realtime(runs: int = 5) -> dict[str, Any]:
     }
 
 
+#: The shipped tasks of the simulator (the paper's four, then the four beyond it).
+ENGINE_TASKS = ("case1", "case2", "disturbance", "knocked-off", *TASKS)
+ENGINES = ("sim", "mujoco")
+
+
+def engines(runs: int = 3) -> dict[str, Any]:
+    out: dict[str, Any] = {"runs": runs, "engines": list(ENGINES), "tasks": {}}
+    for name in ENGINE_TASKS:
+        path = str(shipped("scenarios") / f"{name}.json")
+        summaries: dict[str, list[dict[str, Any]]] = {mode: [] for mode in ENGINES}
+        for _ in range(runs):  # the engines take turns, so a change in the machine's load hits both
+            for mode in ENGINES:
+                summaries[mode].append(_run_json(path, "--mode", mode)[0])
+        row: dict[str, Any] = {}
+        for mode, done in summaries.items():
+            median = _median
+            row[mode] = {
+                "goal_reached": sum(bool(s["goal_reached"]) for s in done),
+                "orders": sorted({" ".join(s["order"]) for s in done}),
+                "preemptions": sorted({int(s["preemptions"]) for s in done}),
+                "sim_time_s": median([float(s["sim_time_s"]) for s in done]),
+                "wall_time_s": median([float(s["wall_time_s"]) for s in done]),
+                "realtime_factor": median([float(s["realtime_factor"]) for s in done]),
+                "physics_s": median([float(s["world_time_s"]["physics_s"]) for s in done]),
+                "physics_step_us": median(
+                    [1e6 * s["world_time_s"]["physics_s"] / s["world_time_s"]["physics_steps"] for s in done]
+                ),
+                "ik_s": median([float(s["world_time_s"]["ik_s"]) for s in done]),
+                "sense_s": median([float(s["world_time_s"]["sense_s"]) for s in done]),
+                "tree_ms_per_tick": median([float(s["tick_time_ms"]) / int(s["ticks"]) for s in done]),
+            }
+        sim, mj = row["sim"], row["mujoco"]
+        row["physics_speedup"] = round(sim["physics_step_us"] / mj["physics_step_us"], 2)
+        row["realtime_ratio"] = round(mj["realtime_factor"] / sim["realtime_factor"], 2)
+        out["tasks"][name] = row
+    return out
+
+
 def video() -> dict[str, Any]:
     path = str(shipped("scenarios") / "case2.json")
     with tempfile.TemporaryDirectory() as tmp:
@@ -379,6 +421,7 @@ def main(argv: list[str] | None = None) -> None:
             "report": report,
             "realtime": realtime,
             "video": video,
+            "engines": engines,
         },
         FORMAT_VERSION,
         argv,
