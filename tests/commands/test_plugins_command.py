@@ -22,17 +22,18 @@ def test_plugins_json_lists_everything_with_its_provider() -> None:
     assert [(w["name"], w["provider"], w["settings"]) for w in doc["worlds"]] == [
         ("sim", "built-in", ["physics_hz", "skill_timeout_s"]),
         ("instant", "built-in", []),
+        ("mujoco", "built-in", ["physics_hz", "skill_timeout_s"]),
         ("rail", str(RAIL), ["rail_speed"]),
     ]
     by_pattern = {(p["kind"], p["pattern"]): p for p in doc["patterns"]}
     assert by_pattern[("action", "pick {a}")] | {"description": ""} == {
         "kind": "action", "pattern": "pick {a}", "params": ["a"], "provider": "built-in",
-        "origin": "skill", "worlds": ["sim", "instant"], "description": "",
+        "origin": "skill", "worlds": ["sim", "instant", "mujoco"], "description": "",
     }  # fmt: skip
     assert by_pattern[("action", "slide {tok}")]["provider"] == str(RAIL)
     assert by_pattern[("condition", "{tok} home")]["worlds"] == ["rail"]
     assert by_pattern[("condition", "d({a}) <= d({b})")]["params"] == ["a", "b"]
-    assert by_pattern[("value", "distance {a}")]["worlds"] == ["sim", "instant"]
+    assert by_pattern[("value", "distance {a}")]["worlds"] == ["sim", "instant", "mujoco"]
     assert {s["name"] for s in doc["stimuli"]} == {"gripper_distance", "goal_distance", "none", "value"}
     assert doc["priority_functions"] == [{"name": "eps", "provider": "built-in"}]
 

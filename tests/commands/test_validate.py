@@ -209,7 +209,7 @@ def test_validate_mode_names_a_world_kind(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     result = runner.invoke(app, ["validate", str(ROOT / "scenarios/case1.json"), "--mode", "simm"])
     assert result.exit_code == 2, result.output
-    message = "error: --mode: unknown world 'simm' (did you mean 'sim'?) (known: instant, sim)"
+    message = "error: --mode: unknown world 'simm' (did you mean 'sim'?) (known: instant, mujoco, sim)"
     assert result.stderr.strip() == message
 
 

@@ -27,7 +27,7 @@ def plugin(tmp_path: Path, body: str, name: str = "my_plugin.py") -> Path:
 
 def test_the_built_ins_are_credited_to_rbt() -> None:
     reg = builtin_registry()
-    assert sorted(reg.worlds) == ["instant", "sim"]
+    assert sorted(reg.worlds) == ["instant", "mujoco", "sim"]
     assert {e.provider for kind in ("action", "condition") for e in reg.entries(kind)} == {"built-in"}
     assert reg.priorities["eps"].provider == "built-in"
     assert sorted(reg.stimuli) == ["goal_distance", "gripper_distance", "none", "value"]

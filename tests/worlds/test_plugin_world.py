@@ -69,7 +69,7 @@ def test_the_plugin_worlds_skills_are_its_own(scenario: Path) -> None:
 def test_without_the_plugin_the_mode_is_unknown(scenario: Path) -> None:
     result = runner.invoke(app, ["run", str(scenario), "--mode", "rail"])
     assert result.exit_code == 2, result.output
-    assert result.stderr.strip() == "error: --mode: unknown world 'rail' (known: instant, sim)"
+    assert result.stderr.strip() == "error: --mode: unknown world 'rail' (known: instant, mujoco, sim)"
 
 
 def test_the_registry_remembers_who_provided_each_world() -> None:
@@ -79,6 +79,7 @@ def test_the_registry_remembers_who_provided_each_world() -> None:
     assert {k: v.provider for k, v in registry.worlds.items()} == {
         "sim": "built-in",
         "instant": "built-in",
+        "mujoco": "built-in",
         "rail": str(PLUGIN),
     }
     assert {e.pattern: e.provider for e in registry.entries("action")}["handle priority"] == "built-in"
