@@ -55,6 +55,26 @@ def _xyzw(q: Any) -> Quat:
     return (float(q[1]), float(q[2]), float(q[3]), float(q[0]))
 
 
+TABLE, STORAGE = "scene table", "scene storage"
+
+
+def _object(name: str) -> str:
+    """The MuJoCo name of object ``name``'s body, free joint and grasp weld."""
+    return f"object {name}"
+
+
+def _container(name: str) -> str:
+    return f"container {name}"
+
+
+def _region(name: str) -> str:
+    return f"region {name}"
+
+
+def _marker(name: str) -> str:
+    return f"marker {name}"
+
+
 def _yaw_quat(yaw: float) -> list[float]:
     return [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
 
@@ -73,26 +93,42 @@ class MujocoEngine:
         base = spec.body("panda_link0")
         base.pos = list(config.robot_base)
         self._origin: Vec3 = tuple(float(v) for v in config.robot_base)  # type: ignore[assignment]
-        self._objects = [o for o in config.objects]
-        self.scene = self._build(spec)
+        self._objects = list(config.objects)
+        storage_area = self._build(spec)
         self.m = spec.compile()
         self.d = mujoco.MjData(self.m)
         m = self.m
         m.geom_solref[:] = CONTACT_SOLREF
-        ids = {name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name) for name in self._names}
-        # the handles in self.scene were spec order; MuJoCo numbers bodies the same way (checked)
-        for name, handle in self._names.items():
-            if ids[name] != handle:
-                raise RuntimeError(f"MuJoCo numbered body {name!r} {ids[name]}, expected {handle}")
-        self.robot = ids["panda_link0"]
+
+        def ids(names: dict[str, str]) -> dict[str, int]:
+            return {key: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body) for key, body in names.items()}
+
+        robot = ids({name: name for name in ("panda_link0", panda.HAND_LINK_NAME, panda.GRASP_LINK_NAME,
+                                              *panda.FINGER_LINK_NAMES)})  # fmt: skip
+        objects = ids({o.name: _object(o.name) for o in self._objects})
+        self.scene = Scene(
+            plane=0,  # the floor is the world body's
+            table=ids({"": TABLE})[""],
+            storage=None if storage_area is None else ids({"": STORAGE})[""],
+            robot=robot["panda_link0"],
+            bodies={o.name: objects[o.name] for o in self._objects if o.present},
+            markers=ids({o.name: _marker(o.name) for o in self._objects if o.target is not None}),
+            table_area=Footprint(*scene.table_rect(config), config.table_height),
+            storage_area=storage_area,
+            containers={
+                n: (b,) for n, b in ids({c.name: _container(c.name) for c in config.containers}).items()
+            },
+            regions=ids({name: _region(name) for name in config.regions}),
+        )
+        self.robot = robot["panda_link0"]
         self._robot_bodies = {
             b
             for b in range(m.nbody)
             if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b).startswith("panda_")
         }
-        self.finger_links = (ids[panda.FINGER_LINK_NAMES[0]], ids[panda.FINGER_LINK_NAMES[1]])
-        self._hand = ids[panda.HAND_LINK_NAME]
-        self._grasp = ids[panda.GRASP_LINK_NAME]
+        self.finger_links = (robot[panda.FINGER_LINK_NAMES[0]], robot[panda.FINGER_LINK_NAMES[1]])
+        self._hand = robot[panda.HAND_LINK_NAME]
+        self._grasp = robot[panda.GRASP_LINK_NAME]
         self._arm_q = [m.jnt_qposadr[m.joint(j).id] for j in model.ARM_JOINTS]
         self._arm_v = [m.jnt_dofadr[m.joint(j).id] for j in model.ARM_JOINTS]
         self._finger_q = [m.jnt_qposadr[m.joint(j).id] for j in model.FINGER_JOINTS]
@@ -101,15 +137,16 @@ class MujocoEngine:
         self._free: dict[int, tuple[int, int]] = {}  # object body -> (qpos, qvel) address of its free joint
         self._geoms: dict[int, list[int]] = {}  # object body -> its geoms
         self._welds: dict[int, int] = {}  # object body -> its weld equality
+        self._bodies = objects
         for o in self._objects:
-            body = ids[o.name]
+            body = objects[o.name]
             joint = m.body_jntadr[body]
             self._free[body] = (int(m.jnt_qposadr[joint]), int(m.jnt_dofadr[joint]))
             self._geoms[body] = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body]
-            self._welds[body] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"grasp {o.name}")
-        self._present = {ids[o.name] for o in self._objects if o.present}
+            self._welds[body] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, _object(o.name))
+        self._present = {objects[o.name] for o in self._objects if o.present}
         for i, o in enumerate(self._objects):
-            body = ids[o.name]
+            body = objects[o.name]
             if o.present:
                 self._set_pose(body, o.position, o.yaw)
             else:
@@ -118,18 +155,15 @@ class MujocoEngine:
 
     # -- building ------------------------------------------------------------------------------------
 
-    def _build(self, spec: Any) -> Scene:
+    def _build(self, spec: Any) -> Footprint | None:
+        """Add the scene's bodies to ``spec`` (named by :func:`_object` and its kin, so no object's
+        name meets one of the Panda's); the storage plate's footprint, if there is one."""
         config = self._config
         top = config.table_height
         world = spec.worldbody
-        self._names: dict[str, int] = {}
-        counter = [len(spec.bodies)]  # the world and the Panda's bodies come first
 
-        def body(name: str, pos: Sequence[float] = (0.0, 0.0, 0.0), yaw: float = 0.0) -> Any:
-            b = world.add_body(name=name, pos=list(pos), quat=_yaw_quat(yaw))
-            self._names[name] = counter[0]
-            counter[0] += 1
-            return b
+        def body(name: str) -> Any:
+            return world.add_body(name=name)
 
         def box(
             parent: Any,
@@ -161,13 +195,10 @@ class MujocoEngine:
         spec.worldbody.add_light(
             pos=[0.0, 0.0, top + 3.0], dir=[0.0, 0.0, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
         )
-        self._names["panda_link0"] = [b.name for b in spec.bodies].index("panda_link0")
-        for name in (panda.HAND_LINK_NAME, panda.GRASP_LINK_NAME, *panda.FINGER_LINK_NAMES):
-            self._names[name] = [b.name for b in spec.bodies].index(name)
 
         (x0, y0), (x1, y1) = scene.table_rect(config)
         cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-        table = body("table")
+        table = body(TABLE)
         box(
             table,
             ((x1 - x0) / 2, (y1 - y0) / 2, scene.TABLE_THICKNESS / 2),
@@ -185,35 +216,30 @@ class MujocoEngine:
                     collide=False,
                 )
 
-        regions: dict[str, int] = {}
         for i, (name, r) in enumerate(config.regions.items()):
             (rx0, ry0), (rx1, ry1) = r.low, r.high
-            b = body(f"region {name}")
+            b = body(_region(name))
             half = (max((rx1 - rx0) / 2, 0.0005), max((ry1 - ry0) / 2, 0.0005), 0.0004)
             rgba = scene.REGION_RGBA[i % len(scene.REGION_RGBA)]
             box(b, half, ((rx0 + rx1) / 2, (ry0 + ry1) / 2, top + 0.0004), rgba, collide=False)
-            regions[name] = self._names[f"region {name}"]
 
         plate = scene.storage_plate(config)
         storage_area: Footprint | None = None
-        storage: int | None = None
         if plate is not None:
             storage_area, thickness = plate
             (sx0, sy0), (sx1, sy1) = storage_area.low, storage_area.high
-            b = body("storage")
+            b = body(STORAGE)
             half_xy = ((sx1 - sx0) / 2, (sy1 - sy0) / 2)
             centre = ((sx0 + sx1) / 2, (sy0 + sy1) / 2)
             if thickness >= 0.002:
                 box(b, (*half_xy, thickness / 2), (*centre, top + thickness / 2), scene.STORAGE_RGBA)
             else:
                 box(b, (*half_xy, 0.0005), (*centre, top + 0.0005), scene.STORAGE_RGBA, collide=False)
-            storage = self._names["storage"]
-        markers: dict[str, int] = {}
         surface = storage_area.top if storage_area is not None else top
         for o in config.objects:
             if o.target is None:
                 continue
-            b = body(f"marker {o.name}")
+            b = body(_marker(o.name))
             tx, ty, _ = o.target
             z = scene.marker_height(o, surface)
             if o.shape == "cylinder":
@@ -235,19 +261,15 @@ class MujocoEngine:
                     collide=False,
                     yaw=o.yaw,
                 )
-            markers[o.name] = self._names[f"marker {o.name}"]
 
-        containers: dict[str, tuple[int, ...]] = {}
         for c in config.containers:
-            b = body(f"container {c.name}")
+            b = body(_container(c.name))
             for part, middle in scene.container_parts(c, top):
                 box(b, part, middle, c.color)
-            containers[c.name] = (self._names[f"container {c.name}"],)
 
-        bodies: dict[str, int] = {}
         for o in self._objects:
-            b = body(o.name)
-            b.add_freejoint(name=o.name)
+            b = body(_object(o.name))
+            b.add_freejoint(name=_object(o.name))
             if o.shape == "cylinder":
                 b.add_geom(
                     type=mujoco.mjtGeom.mjGEOM_CYLINDER,
@@ -265,25 +287,15 @@ class MujocoEngine:
                     rgba=list(o.color),
                     friction=list(FRICTION),
                 )
-            if o.present:
-                bodies[o.name] = self._names[o.name]
             weld = spec.add_equality(
-                name=f"grasp {o.name}", type=mujoco.mjtEq.mjEQ_WELD, name1=panda.HAND_LINK_NAME, name2=o.name
+                name=_object(o.name),
+                type=mujoco.mjtEq.mjEQ_WELD,
+                name1=panda.HAND_LINK_NAME,
+                name2=_object(o.name),
             )
             weld.objtype = mujoco.mjtObj.mjOBJ_BODY
             weld.active = False
-        return Scene(
-            plane=0,
-            table=self._names["table"],
-            storage=storage,
-            robot=self._names["panda_link0"],
-            bodies=bodies,
-            markers=markers,
-            table_area=Footprint((x0, y0), (x1, y1), top),
-            storage_area=storage_area,
-            containers=containers,
-            regions=regions,
-        )
+        return storage_area
 
     @property
     def client(self) -> Any:
@@ -414,7 +426,7 @@ class MujocoEngine:
         self.d.eq_active[weld] = 0
 
     def spawn(self, o: TabletopObject, position: Vec3, yaw: float) -> int:
-        body = self._names[o.name]
+        body = self._bodies[o.name]
         for g in self._geoms[body]:
             self.m.geom_contype[g] = self.m.geom_conaffinity[g] = 1
         self.m.body_gravcomp[body] = 0.0
@@ -424,7 +436,7 @@ class MujocoEngine:
 
     def remove(self, body: int) -> None:
         self._present.discard(body)
-        index = [self._names[o.name] for o in self._objects].index(body)
+        index = [self._bodies[o.name] for o in self._objects].index(body)
         self._park(body, index)
 
     def put(self, body: int, position: Vec3, yaw: float) -> None:

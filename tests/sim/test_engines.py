@@ -64,3 +64,16 @@ def test_case1_loads_its_subtrees_in_the_papers_order(mode: str) -> None:
     assert summary["mode"] == mode and summary["outcome"] == "goal"
     assert summary["order"] == ["b_box", "g_box", "r_box"] and summary["preemptions"] == 0
     assert all(box["placed"] for box in summary["boxes"].values())
+
+
+def test_objects_may_be_named_as_the_scene_and_the_robot_are(make_world: Any) -> None:
+    names = ("table", "panda_hand", "storage")
+    world = make_world(
+        TabletopConfig(objects=tuple(_object(n, (0.40 + 0.1 * i, 0.1)) for i, n in enumerate(names)))
+    )
+    assert set(world.scene.bodies) == set(names)
+    for _ in range(10):
+        world.step()
+    obs = world.sense()
+    assert all(obs.conditions[f"{n} present"] and world.state(n).at_rest for n in names)
+    assert not any(world.state(n).touches_robot for n in names)
