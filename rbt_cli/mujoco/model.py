@@ -25,20 +25,22 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from rbt_cli.sim import panda
+
 #: The committed model, written by :func:`main`.
 MJCF = Path(__file__).with_name("panda.xml")
 URDF = "panda.urdf"
 PROG = "python -m rbt_cli.mujoco.model"
 ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
-#: Position gains (N·m/rad; the finger's N/m) and the effort limits of the URDF (N·m; N). Stiff enough
-#: that the hand follows a waypoint moving 0.5 m/s within a few millimetres, as pybullet's does; the
-#: damping is critical for a unit inertia (kv = 2 sqrt(kp)).
+#: Position gains (N·m/rad; the finger's N/m), with damping kv = 2 sqrt(kp), force-limited to the
+#: URDF's efforts (:data:`rbt_cli.sim.panda.ARM_FORCES`). The hand follows a pick's waypoint within
+#: 2.9 mm (median; at most 9.3 mm; pybullet's arm 0.4 mm, at most 2.2 mm), a pick taking two ticks
+#: more than pybullet's. Four times stiffer follows within 1.3 mm but holds the arm less steadily and
+#: tilts a held object against its support, which then flops when let go: not these.
 ARM_KP = (4500.0, 4500.0, 3500.0, 3500.0, 2000.0, 2000.0, 2000.0)
-ARM_FORCE = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 FINGER_KP = 1000.0
 FINGER_KV = 40.0
-FINGER_FORCE = 20.0
 ARMATURE = 0.1  # kg·m² of rotor inertia on each arm joint: keeps the stiff wrist servos stable at 240 Hz
 FINGER_ARMATURE = 0.01
 #: Collision bits: the robot's geoms are of type 2 and collide with type 1 (the scene's, MuJoCo's
@@ -103,7 +105,7 @@ def _drives(spec: Any) -> None:
     # the arm collides with the scene (contype 1, MuJoCo's default) but not with itself, as in pybullet
     for geom in spec.geoms:
         geom.contype, geom.conaffinity = ROBOT_CONTYPE, SCENE_CONTYPE
-    for joint, kp, force in zip(ARM_JOINTS, ARM_KP, ARM_FORCE, strict=True):
+    for joint, kp, force in zip(ARM_JOINTS, ARM_KP, panda.ARM_FORCES, strict=True):
         spec.joint(joint).armature = ARMATURE
         _actuator(spec, joint, kp, 2.0 * kp**0.5, force)
     # each finger its own drive to the same target, as in pybullet (which ignores the URDF's mimic): a
@@ -112,7 +114,7 @@ def _drives(spec: Any) -> None:
         spec.delete(equality)
     for joint in FINGER_JOINTS:
         spec.joint(joint).armature = FINGER_ARMATURE
-        _actuator(spec, joint, FINGER_KP, FINGER_KV, FINGER_FORCE)
+        _actuator(spec, joint, FINGER_KP, FINGER_KV, panda.FINGER_FORCE)
 
 
 def _actuator(spec: Any, joint: str, kp: float, kv: float, force: float) -> None:
