@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 from rbt_cli.bench.options import DEFAULT_REPEAT, MIN_REPEAT, TIME_BUDGET_S, BenchOptions, Progress
 from rbt_cli.bench.results import BenchReport, Row, Stats, machine_info
-from rbt_cli.bench.scenes import CASE1_MAX_BOXES, bench_index, scenario
+from rbt_cli.bench.scenes import CASE1_MAX_BOXES, PHYSICS, bench_index, scenario
 from rbt_cli.bench.seeds import sweep_seeds
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.errors import RbtError, RunError
@@ -60,7 +60,7 @@ def _finish(cfg: _Config) -> None:
     row.time_ms = Stats.of([r.tick_time_ms for r in runs])
     row.tick_us = Stats.of([sum(r.tick_ns) / r.ticks / 1e3 for r in runs])
     row.instantiation_ms = statistics.median(r.instantiation_ns / 1e6 for r in runs)
-    if row.mode == "sim":
+    if row.mode in PHYSICS:
         row.success_rate = sum(r.goal_reached for r in runs) / len(runs)
         row.outcomes = dict(
             sorted(

@@ -10,6 +10,7 @@ from rbt_cli.bench.scenes import (
     CASES,
     METHODS,
     PAPER_BOXES,
+    PHYSICS,
     SIM_MAX_BOXES,
     SIM_SPACING,
     Method,
@@ -18,7 +19,7 @@ from rbt_cli.errors import UsageError
 from rbt_cli.tree.baselines import Case
 
 #: Default repetitions: instant runs are milliseconds, sim runs about a second of wall time each.
-DEFAULT_REPEAT: dict[str, int] = {"instant": 100, "sim": 5}
+DEFAULT_REPEAT: dict[str, int] = {"instant": 100, "sim": 5, "mujoco": 5}
 #: With the default repeat, a configuration whose runs are slow gets at most this many seconds of
 #: repetitions (but never fewer than MIN_REPEAT); an explicit --repeat is always honoured.
 TIME_BUDGET_S = 4.0
@@ -54,8 +55,9 @@ class BenchOptions:
             raise UsageError(f"--repeat must be at least 1, got {self.repeat}")
         if self.seeds < 0 or self.jobs < 1:
             raise UsageError("--seeds must be >= 0 and --jobs >= 1")
-        if self.mode == "sim" and max(self.boxes) > SIM_MAX_BOXES:
+        if self.mode in PHYSICS and max(self.boxes) > SIM_MAX_BOXES:
             raise UsageError(
-                f"sim mode fits at most {SIM_MAX_BOXES} boxes on the table, {SIM_SPACING * 100:.0f} cm "
-                f"apart; got --boxes {max(self.boxes)}. Larger sweeps are instant mode only."
+                f"{self.mode} mode fits at most {SIM_MAX_BOXES} boxes on the table, "
+                f"{SIM_SPACING * 100:.0f} cm apart; got --boxes {max(self.boxes)}. Larger sweeps are "
+                "instant mode only."
             )

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from rbt_cli import provenance
-from rbt_cli.bench.scenes import PAPER_BOXES, Method
+from rbt_cli.bench.scenes import PAPER_BOXES, PHYSICS, Method
 from rbt_cli.tree.baselines import Case
 
 #: The version of the ``rbt bench --format json`` document; bump it when its shape changes.
@@ -93,7 +93,7 @@ class Row:
         }
         if self.instantiation_ms is not None:
             out["instantiation_ms"] = round(self.instantiation_ms, 4)
-        if self.mode == "sim" and not self.skipped:
+        if self.mode in PHYSICS and not self.skipped:
             out["success_rate"] = self.success_rate
             out["outcomes"] = self.outcomes
             out["sim_time_s"] = self.sim_time_s

@@ -46,6 +46,9 @@ PAPER_LAYOUT: dict[str, tuple[Vec3, Vec3, str]] = {
 }
 PALETTE = ("blue", "green", "red", "yellow", "orange", "purple", "cyan", "magenta", "white", "black")
 #: Boxes 10 cm apart on the table and targets 7.5 cm apart fit the sim up to this many boxes.
+#: The world kinds with physics (pybullet's, MuJoCo's): a run may miss its goal, so their rows get a
+#: success rate and the sim time; the instant world's never does.
+PHYSICS = frozenset({"sim", "mujoco"})
 SIM_MAX_BOXES = 6
 SIM_SPACING = 0.10
 
@@ -122,7 +125,7 @@ def scenario(
     world = TabletopConfig(objects=objects, gripper_start=GRIPPER_START, seed=seed or 0)
     budget = (
         Budget(ticks=max(20_000, 4 * n + 10), sim_time_s=20.0 * n + 20.0)
-        if mode == "sim"
+        if mode in PHYSICS
         else Budget(ticks=max(20_000, 4 * n + 10))
     )
     label = f"{method.lower()}-case{case}-{n}-boxes" + (f"-seed{seed}" if seed is not None else "")

@@ -7,7 +7,7 @@ from typing import Any
 
 from rbt_cli.bench.options import BenchOptions, Progress
 from rbt_cli.bench.results import Row, Stats
-from rbt_cli.bench.scenes import bench_index, scenario
+from rbt_cli.bench.scenes import PHYSICS, bench_index, scenario
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.runtime import RunOptions, run_scenario
 from rbt_cli.sweep.executors import run_tasks
@@ -67,7 +67,7 @@ def sweep_seeds(options: BenchOptions, rows: list[Row], progress: Progress | Non
             "jobs": options.jobs,
             "success_rate": round(len(ok) / len(mine), 4) if mine else None,
             "sim_time_s": Stats.of([x["sim_time_s"] for x in ok]).as_dict(3)
-            if ok and r.mode == "sim"
+            if ok and r.mode in PHYSICS
             else None,
             "ticks": Stats.of([float(x["ticks"]) for x in ok]).as_dict(1) if ok else None,
             "failures": [

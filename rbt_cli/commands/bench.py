@@ -37,10 +37,11 @@ class BenchFormat(str, Enum):
 
 
 class BenchMode(str, Enum):
-    """The paper's protocol (instant) or the same trees on the simulated Panda (sim)."""
+    """The paper's protocol (instant) or the same trees on the simulated Panda (sim: pybullet; mujoco)."""
 
     instant = "instant"
     sim = "sim"
+    mujoco = "mujoco"
 
 
 CASE_WORDS: dict[str, Case] = {"case1": 1, "case2": 2}
@@ -140,7 +141,8 @@ def bench(
             "--mode",
             "-m",
             help="instant: every action succeeds at once; time = sum of tick times until the goal (the "
-            "paper's protocol). sim: the same trees drive the pybullet Panda; only tick compute is summed.",
+            "paper's protocol). sim: the same trees drive the pybullet Panda; only tick compute is summed. "
+            "mujoco: as sim, in MuJoCo (pip install 'rbt-cli\\[mujoco]').",
         ),
     ] = BenchMode.instant,
     boxes: Annotated[
@@ -275,8 +277,10 @@ LEGEND_SIM = "; Goal: share of repeats reaching the goal (under it: of seeds / s
 def render(report: BenchReport, console: Console) -> None:
     """The results table (fits 80 columns: quartiles and seeds are folded under their cell), a legend of
     its columns, the RBT/BT ratios, and what was not run and why."""
+    from rbt_cli.bench.scenes import PHYSICS
+
     rows = [r for r in report.rows if not r.skipped]
-    sim = any(r.mode == "sim" for r in rows)
+    sim = any(r.mode in PHYSICS for r in rows)
     mode = rows[0].mode if rows else "instant"
     table = Table(
         title=f"rbt bench ({mode} mode)",

@@ -154,6 +154,7 @@ def run(
         check_video(video)  # a bad suffix or a missing library fails before anything opens
     registry = registry_with(plugin)
     kind = registry.world_kind(mode)  # after the plugins: they may add worlds
+    kind.require()  # its library installed, before any work
     report = check_scenario(scenario, registry, kind=kind.name, seed=seed, ltm_override=ltm)
     sc, index = report.loaded()
     for warning in report.warnings:  # said before the run, not lost (e.g. an object no subtask moves)

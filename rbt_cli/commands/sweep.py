@@ -192,6 +192,7 @@ def sweep(
         raise UsageError("--scheduler is for --executor dask")
     registry = registry_with(plugin)
     kind = registry.world_kind(mode)
+    kind.require()  # its library installed, before any run
     report = check_scenario(scenario, registry, kind=kind.name, ltm_override=ltm)  # fail before any run
     if report.errors:
         from rbt_cli.errors import ScenarioError

@@ -59,8 +59,7 @@ def open_world(scenario: Scenario, registry: Registry, *, window: bool = False) 
     """Open a world of the scenario's kind (``window``: one that shows itself, ``rbt run --gui``); its
     configuration errors point into the scenario's ``world``."""
     kind = registry.world_kind(scenario.kind)
-    if kind.requires is not None:
-        kind.requires()  # bad usage on this machine: not a problem of the scenario's world
+    kind.require()  # bad usage on this machine: not a problem of the scenario's world
     opener = kind.open
     if window:
         if kind.open_window is None:

@@ -367,6 +367,13 @@ class WorldKind:
     #: None: the generic reading (``rbt_cli.scenario.world.GENERIC``: no tabletop fields)
     scenario: Any = None
 
+    def require(self) -> None:
+        """Raise the kind's usage error (:attr:`requires`: an optional library it needs is not
+        installed) when this machine cannot open a world of the kind; the commands that open worlds
+        ask before any work."""
+        if self.requires is not None:
+            self.requires()
+
     def vocabulary_for(self, config: WorldConfig) -> Vocabulary:
         """What a world of this kind with ``config`` senses and serves."""
         if self.vocabulary is not None:

@@ -41,3 +41,16 @@ def test_a_paper_scenario_runs_in_mujoco_as_in_pybullet(name: str) -> None:
     assert {n: b["placed"] for n, b in mujoco["boxes"].items()} == {
         n: b["placed"] for n, b in pybullet["boxes"].items()
     }
+
+
+def test_rbt_bench_runs_the_rbt_and_the_bt_in_mujoco() -> None:
+    result = CliRunner().invoke(
+        app, ["bench", "case1", "--mode", "mujoco", "--repeat", "1", "--format", "json"]
+    )
+    assert result.exit_code == 0, result.output
+    rows = json.loads(result.stdout)["results"]
+    assert [(r["method"], r["mode"], r["success_rate"]) for r in rows] == [
+        ("RBT", "mujoco", 1.0),
+        ("BT", "mujoco", 1.0),
+    ]
+    assert all(r["sim_time_s"] > 10 for r in rows)
