@@ -36,8 +36,9 @@ lint: $(STAMP)
 
 # Table I and the instant-mode sweep (the BT stops at the node limit; the RBT goes on to 1,000 boxes),
 # then the same trees in the simulator with a 20-layout success-rate sweep; big scenes (validate of
-# 1,000-20,000 crowded objects, the simulator with 3-240 resting ones), then the agreement benchmark
-# below. About 20 minutes on 2 cores.
+# 1,000-20,000 crowded objects, the simulator with 3-240 resting ones), every shipped task over 20
+# seeds in pybullet beside MuJoCo (bench/engines.json, the mujoco extra), then the agreement benchmark
+# below. About 30 minutes on 2 cores.
 bench: $(STAMP)
 	@mkdir -p bench
 	$(BIN)/rbt bench case1 case2 --boxes 3 4 5 6 7 10 30 100 300 1000 --format json --plot bench/scaling.png > bench/results.json
@@ -46,6 +47,7 @@ bench: $(STAMP)
 	$(BIN)/python -m rbt_cli.sweep.throughput > bench/sweep.json
 	$(BIN)/python -m rbt_cli.bench.crowd validate > bench/crowd-validate.json
 	$(BIN)/python -m rbt_cli.bench.crowd physics > bench/crowd-physics.json
+	$(BIN)/python -m rbt_cli.bench.figures engines > bench/engines.json
 	$(MAKE) agreement
 
 # The checks against the simulator (rbt_cli/bench/agreement.py): random tabletop tasks of seeds 0-199
@@ -57,9 +59,8 @@ agreement: $(STAMP)
 
 # The README's other measured figures (rbt_cli/bench/figures.py): the four tasks over 20 seeds, the
 # placement error, what bins take, the physics and tick rates, validating many objects, rbt report and
-# its page in Chromium, case 2's real-time factor, filming case 2, every shipped task in pybullet beside
-# MuJoCo. Measured at nice 10 on 2 shared cores: tasks 18 minutes, rates 4, engines 2, the others under
-# 2 each.
+# its page in Chromium, case 2's real-time factor, filming case 2. Measured at nice 10 on 2 shared
+# cores: tasks 18 minutes, rates 4, the others under 2 each.
 figures: $(STAMP)
 	@mkdir -p bench
 	$(BIN)/python -m rbt_cli.bench.figures tasks > bench/tasks.json
@@ -70,7 +71,6 @@ figures: $(STAMP)
 	$(BIN)/python -m rbt_cli.bench.figures report > bench/report.json
 	$(BIN)/python -m rbt_cli.bench.figures realtime > bench/realtime.json
 	$(BIN)/python -m rbt_cli.bench.figures video > bench/video.json
-	$(BIN)/python -m rbt_cli.bench.figures engines > bench/engines.json
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -20,10 +20,12 @@ prints one JSON document with the header of :func:`rbt_cli.provenance.header`.
   real-time factor, and where the wall time goes (physics, IK, sensing, the tree's ticks).
 - ``video``: ``rbt run case2 --video case2.gif --video-size 320x240``: frames, the command's wall time
   beside the same run without a video, and the file's size.
-- ``engines``: every shipped simulator task in pybullet (``--mode sim``) and MuJoCo (``--mode
-  mujoco``), 3 runs each of ``rbt run -f json``, the engines taking turns: outcomes, the order of
-  loads, median sim time, real-time factor, physics and IK wall seconds, tree compute per tick, and
-  MuJoCo's physics speed-up over pybullet's (needs the ``mujoco`` extra).
+- ``engines``: every shipped simulator task swept over seeds 0-19 in pybullet (``--mode sim``) and in
+  MuJoCo (``--mode mujoco``), one engine after the other per task (the local executor, 2 workers):
+  successes, how many seeds load their subtrees in the same order in both (and the others' orders),
+  median loads and preemptions, median sim time, real-time factor, physics per step, IK and
+  sensing seconds, tree compute per tick, the failures, and MuJoCo's physics speed-up over pybullet's
+  (needs the ``mujoco`` extra).
 """
 
 from __future__ import annotations
@@ -326,37 +328,66 @@ ENGINE_TASKS = ("case1", "case2", "disturbance", "knocked-off", *TASKS)
 ENGINES = ("sim", "mujoco")
 
 
-def engines(runs: int = 3) -> dict[str, Any]:
-    out: dict[str, Any] = {"runs": runs, "engines": list(ENGINES), "tasks": {}}
-    for name in ENGINE_TASKS:
-        path = str(shipped("scenarios") / f"{name}.json")
-        summaries: dict[str, list[dict[str, Any]]] = {mode: [] for mode in ENGINES}
-        for _ in range(runs):  # the engines take turns, so a change in the machine's load hits both
+def engines(seeds: int = 20, jobs: int = 2) -> dict[str, Any]:
+    out: dict[str, Any] = {"seeds": seeds, "jobs": jobs, "engines": list(ENGINES), "tasks": {}}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in ENGINE_TASKS:  # per task, one engine's sweep after the other's: the same machine load
+            row: dict[str, Any] = {}
+            runs: dict[str, dict[int, dict[str, Any]]] = {}
             for mode in ENGINES:
-                summaries[mode].append(_run_json(path, "--mode", mode)[0])
-        row: dict[str, Any] = {}
-        for mode, done in summaries.items():
-            median = _median
-            row[mode] = {
-                "goal_reached": sum(bool(s["goal_reached"]) for s in done),
-                "orders": sorted({" ".join(s["order"]) for s in done}),
-                "preemptions": sorted({int(s["preemptions"]) for s in done}),
-                "sim_time_s": median([float(s["sim_time_s"]) for s in done]),
-                "wall_time_s": median([float(s["wall_time_s"]) for s in done]),
-                "realtime_factor": median([float(s["realtime_factor"]) for s in done]),
-                "physics_s": median([float(s["world_time_s"]["physics_s"]) for s in done]),
-                "physics_step_us": median(
-                    [1e6 * s["world_time_s"]["physics_s"] / s["world_time_s"]["physics_steps"] for s in done]
-                ),
-                "ik_s": median([float(s["world_time_s"]["ik_s"]) for s in done]),
-                "sense_s": median([float(s["world_time_s"]["sense_s"]) for s in done]),
-                "tree_ms_per_tick": median([float(s["tick_time_ms"]) / int(s["ticks"]) for s in done]),
-            }
-        sim, mj = row["sim"], row["mujoco"]
-        row["physics_speedup"] = round(sim["physics_step_us"] / mj["physics_step_us"], 2)
-        row["realtime_ratio"] = round(mj["realtime_factor"] / sim["realtime_factor"], 2)
-        out["tasks"][name] = row
+                job = SweepJob(str(shipped("scenarios") / f"{name}.json"), mode)
+                results = Path(tmp) / f"{name}-{mode}.sqlite"
+                run_sweep(job, range(seeds), SweepOptions(results, executor="local", jobs=jobs))
+                done = _summaries(results)
+                runs[mode] = {s["seed"]: s for s in done}
+                row[mode] = _engine_row(done)
+            pairs = [(runs["sim"][k], runs["mujoco"][k]) for k in sorted(runs["sim"]) if k in runs["mujoco"]]
+            row["same_outcome"] = sum(a["outcome"] == b["outcome"] for a, b in pairs)
+            row["same_order"] = sum(a["order"] == b["order"] for a, b in pairs)
+            row["other_orders"] = [
+                {"seed": a["seed"], "sim": " ".join(a["order"]), "mujoco": " ".join(b["order"])}
+                for a, b in pairs
+                if a["order"] != b["order"]
+            ]
+            sim, mj = row["sim"], row["mujoco"]
+            row["physics_speedup"] = round(sim["physics_step_us"] / mj["physics_step_us"], 2)
+            row["realtime_ratio"] = round(mj["realtime_factor"] / sim["realtime_factor"], 2)
+            out["tasks"][name] = row
     return out
+
+
+def _summaries(path: Path) -> list[dict[str, Any]]:
+    """Each run's JSON summary of a sweep's results file (with its ``seed``), by seed."""
+    import sqlite3
+
+    db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+    try:
+        query = "select seed, summary from runs where summary is not null order by seed"
+        return [{**json.loads(summary), "seed": seed} for seed, summary in db.execute(query)]
+    finally:
+        db.close()
+
+
+def _engine_row(done: list[dict[str, Any]]) -> dict[str, Any]:
+    ok = [s for s in done if s["goal_reached"]]
+    return {
+        "runs": len(done),
+        "succeeded": len(ok),
+        "loads_median": _median([float(len(s["order"])) for s in done]),
+        "preemptions_median": _median([float(s["preemptions"]) for s in done]),
+        "sim_time_s": _median([float(s["sim_time_s"]) for s in ok]),
+        "realtime_factor": _median([float(s["realtime_factor"]) for s in done]),
+        "physics_step_us": _median(
+            [1e6 * s["world_time_s"]["physics_s"] / s["world_time_s"]["physics_steps"] for s in done]
+        ),
+        "physics_s": _median([float(s["world_time_s"]["physics_s"]) for s in done]),
+        "ik_s": _median([float(s["world_time_s"]["ik_s"]) for s in done]),
+        "sense_s": _median([float(s["world_time_s"]["sense_s"]) for s in done]),
+        "tree_ms_per_tick": _median([float(s["tick_time_ms"]) / int(s["ticks"]) for s in done]),
+        "failures": [
+            {"seed": i, "message": s["message"]} for i, s in enumerate(done) if not s["goal_reached"]
+        ],
+    }
 
 
 def video() -> dict[str, Any]:
