@@ -31,10 +31,9 @@ from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord
 
 if TYPE_CHECKING:
-    from rbt_cli.ltm.model import LtmIndex
+    from rbt_cli.scenario.check import CompiledScenario
     from rbt_cli.scenario.model import Scenario
     from rbt_cli.tree.instantiate import PlanNode
-    from rbt_cli.tree.registry import Registry
 
 STYLE = {"SUCCESS": "green", "FAILURE": "red", "RUNNING": "yellow"}
 BAR = 20
@@ -112,22 +111,23 @@ class LiveView(Observer):
     def __init__(
         self,
         console: Console,
-        index: LtmIndex,
-        registry: Registry,
+        compiled: CompiledScenario,
         *,
         refresh_hz: float = 10.0,
         events: int = 6,
     ) -> None:
-        self.console, self.index, self.registry = console, index, registry
+        """``compiled``: the scenario the run runs, whose plans (compiled once) it draws each frame."""
+        self.console, self.index = console, compiled.index
+        rbt = compiled.rbt
         self.period = 1.0 / min(10.0, max(0.1, refresh_hz))
         self.events: deque[str] = deque(maxlen=events)
         self.live: Live | None = None
         self.last: TickRecord | None = None
         self.drawn_at = float("-inf")
         self.frames = 0
-        self.task = ""
-        self.static: PlanNode | None = None
-        self.plans: dict[str, PlanNode] = {}
+        self.task = compiled.scenario.task
+        self.static: PlanNode = rbt.plan.root
+        self.plans: dict[str, PlanNode] = {st.name: st.plan for st in rbt.subtasks}
         self.title = ""
 
     @property
@@ -135,12 +135,6 @@ class LiveView(Observer):
         return self.console.is_terminal and not self.console.is_dumb_terminal
 
     def started(self, scenario: Scenario) -> None:
-        from rbt_cli.scenario import build_rbt
-
-        rbt = build_rbt(scenario, self.index, self.registry)  # for its plans: compiled once, drawn each frame
-        self.task = scenario.task
-        self.static = rbt.plan.root
-        self.plans = {st.name: st.plan for st in rbt.subtasks}
         self.title = f"{scenario.path.name} · {scenario.kind}"
         if self.interactive:
             self.live = Live(console=self.console, auto_refresh=False, transient=False)

@@ -41,7 +41,7 @@ from rbt_cli import provenance
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.data import shipped
 from rbt_cli.errors import RbtError
-from rbt_cli.runtime import RunOptions, run_scenario
+from rbt_cli.runtime import RunOptions, run_compiled, run_scenario
 from rbt_cli.scenario import check_scenario, load_scenario
 from rbt_cli.sweep.job import SweepJob
 from rbt_cli.sweep.run import SweepOptions, run_sweep
@@ -104,8 +104,10 @@ def placement(seeds: int = 20) -> dict[str, Any]:
     errors: list[float] = []
     unplaced = 0
     for seed in range(seeds):
-        sc, index = load_scenario(shipped("scenarios") / "case2.json", registry, kind="sim", seed=seed)
-        summary = run_scenario(sc, index, registry, RunOptions()).summary()
+        path = shipped("scenarios") / "case2.json"
+        compiled = check_scenario(path, registry, kind="sim", seed=seed).require()
+        sc = compiled.scenario
+        summary = run_compiled(compiled, RunOptions()).summary()
         for obj in sc.world.objects:
             pos = summary["objects"][obj.name]["position"]
             if obj.target is None or pos is None or not summary["boxes"][obj.name]["placed"]:
@@ -193,8 +195,9 @@ def capacity() -> dict[str, Any]:
 def rates() -> dict[str, Any]:
     """Each task at seed 0 with the rates set on its loaded scenario: past the checks that refuse the
     rates outside the measured ones (that is what is measured here)."""
+    from rbt_cli.sim.world import PandaWorld
+
     registry = builtin_registry()
-    kind = registry.world_kind("sim")
     out: dict[str, Any] = {"seed": 0, "physics_hz_at_30_ticks": {}, "tick_hz_at_240_physics": {}}
 
     def run(name: str, tick_hz: float, physics_hz: float) -> str:
@@ -202,8 +205,8 @@ def rates() -> dict[str, Any]:
         settings = {**sc.world.settings, "physics_hz": physics_hz}
         world = replace(sc.world, tick_hz=tick_hz, settings=settings)
         sc = replace(sc, world=world)
-        try:
-            result = run_scenario(sc, index, registry, RunOptions(), world=kind.open(world))
+        try:  # the world built directly: it checks what no scenario check passed
+            result = run_scenario(sc, index, registry, RunOptions(), world=PandaWorld(world))
         except RbtError as e:  # the world itself refuses the rate
             return f"refused: {e.problems[0].message}"
         summary = result.summary()

@@ -24,7 +24,7 @@ from rbt_cli import provenance
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.data import shipped
 from rbt_cli.ltm.loader import load_ltm
-from rbt_cli.scenario import build_rbt, load_scenario
+from rbt_cli.scenario import check_scenario
 from rbt_cli.tabletop.instant import InstantWorld
 from rbt_cli.tree.leaves import LeanBehaviour
 from rbt_cli.tree.slot import LoadSubtree
@@ -99,9 +99,9 @@ def py_trees_leaf(name: str, status: Status) -> py_trees.behaviour.Behaviour:
 def measure(n: int) -> dict[str, Any]:
     """The figures, with ``n`` timed ticks each (reconfigurations: ``max(1000, n // 10)``)."""
     registry = builtin_registry()
-    sc, index = load_scenario(shipped("scenarios") / "case2.json", registry, kind="instant")
-    rbt = build_rbt(sc, index, registry)
-    rbt.attach(_Hold(sc.world))
+    compiled = check_scenario(shipped("scenarios") / "case2.json", registry, kind="instant").require()
+    rbt = compiled.rbt
+    rbt.attach(_Hold(compiled.scenario.world))
     for _ in range(3):
         rbt.sense()
         rbt.tick()

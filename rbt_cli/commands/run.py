@@ -141,7 +141,7 @@ def run(
     reader of its output left (`rbt run ... | head -1`).
     """
     from rbt_cli.report import TraceLines, outcome_line, summary_tables
-    from rbt_cli.runtime import Observer, RunOptions, run_scenario
+    from rbt_cli.runtime import Observer, RunOptions, run_compiled
     from rbt_cli.scenario import check_scenario
 
     scenario = scenario_path(scenario)  # a shipped scenario by name: rbt run case2
@@ -154,8 +154,16 @@ def run(
         check_video(video)  # a bad suffix or a missing library fails before anything opens
     registry = registry_with(plugin)
     kind = registry.world_kind(mode)  # after the plugins: they may add worlds
-    report = check_scenario(scenario, registry, kind=kind.name, seed=seed, ltm_override=ltm)
-    sc, index = report.loaded()
+    report = check_scenario(
+        scenario,
+        registry,
+        kind=kind.name,
+        seed=seed,
+        ltm_override=ltm,
+        preemption=preemption.value if preemption else None,
+    )
+    compiled = report.require()  # read, checked and compiled once: what the run takes
+    sc = compiled.scenario
     for warning in report.warnings:  # said before the run, not lost (e.g. an object no subtask moves)
         err_console.print(f"[yellow]warning:[/] {plain(warning.render())}", highlight=False)
     folders = (("--snapshots", snapshots), ("--trace", trace.parent if trace else None),
@@ -176,7 +184,6 @@ def run(
             video=video,
             video_fps=fps,
             video_size=size,
-            preemption=preemption.value if preemption else None,
             window=gui,
         )
         from rbt_cli.runtime.pacing import Pacer
@@ -187,13 +194,13 @@ def run(
         if live and text:
             from rbt_cli.live import LiveView
 
-            observers.append(LiveView(out, index, registry))  # it draws the lines itself: no spinner
-            result = run_scenario(sc, index, registry, opts, observers=observers)
+            observers.append(LiveView(out, compiled))  # it draws the lines itself: no spinner
+            result = run_compiled(compiled, opts, observers=observers)
         elif err_console.is_terminal:
             with progress:
-                result = run_scenario(sc, index, registry, opts, observers=[*observers, lines])
+                result = run_compiled(compiled, opts, observers=[*observers, lines])
         else:
-            result = run_scenario(sc, index, registry, opts, observers=[*observers, lines])
+            result = run_compiled(compiled, opts, observers=[*observers, lines])
         if text:
             summary_tables(result, out)
             out.print(outcome_line(result))

@@ -303,8 +303,7 @@ def _emit(data: str | bytes, output: Path | None) -> None:
 
 def _subtask_plans(scenario: Path, ltms: tuple[Path, ...], plugins: list[str]) -> dict[str, Any]:
     """The plan of every subtask of ``scenario``, built the way ``rbt run`` builds them."""
-    from rbt_cli.scenario import build_rbt, load_scenario
+    from rbt_cli.scenario import check_scenario
 
-    registry = registry_with(plugins)
-    sc, index = load_scenario(scenario, registry, ltm_override=ltms)
-    return {st.name: st.plan for st in build_rbt(sc, index, registry).subtasks}
+    compiled = check_scenario(scenario, registry_with(plugins), ltm_override=ltms).require()
+    return {st.name: st.plan for st in compiled.rbt.subtasks}

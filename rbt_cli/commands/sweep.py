@@ -192,18 +192,15 @@ def sweep(
         raise UsageError("--scheduler is for --executor dask")
     registry = registry_with(plugin)
     kind = registry.world_kind(mode)
-    report = check_scenario(scenario, registry, kind=kind.name, ltm_override=ltm)  # fail before any run
-    if report.errors:
-        from rbt_cli.errors import ScenarioError
-
-        raise ScenarioError(report.errors, hint=report.hint)
+    # fail before any run (each run checks and compiles its own seed's scenario)
+    compiled = check_scenario(scenario, registry, kind=kind.name, ltm_override=ltm).require()
     if plot is not None:
         from rbt_cli.sweep.plot import check_target
 
         check_target(plot)
     job = SweepJob(str(scenario), kind.name, tuple(plugin), tuple(str(p) for p in ltm), max_ticks)
     target = out or Path(f"{scenario.stem}.sweep.sqlite")
-    inputs: list[str | Path] = [scenario, *ltm, *(report.scenario.ltm if report.scenario is not None else ())]
+    inputs: list[str | Path] = [scenario, *ltm, *compiled.scenario.ltm]
     refuse_overwrite("--out", target, inputs, registry)
     refuse_overwrite("--plot", plot, [*inputs, target], registry)
     options = SweepOptions(

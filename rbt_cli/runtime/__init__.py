@@ -1,7 +1,7 @@
 """Running a scenario: the tick loop (``loop``), the decision when a run ends (``outcome``), what a run
 records and returns (``records``), and the observers that watch it (``observers``). Returns plain data."""
 
-from rbt_cli.runtime.loop import RunOptions, open_world, run_scenario
+from rbt_cli.runtime.loop import RunOptions, open_world, run_compiled, run_scenario
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import FORMAT_VERSION, RunResult, SubtaskSummary, TickRecord
 
@@ -13,5 +13,6 @@ __all__ = [
     "SubtaskSummary",
     "TickRecord",
     "open_world",
+    "run_compiled",
     "run_scenario",
 ]

@@ -33,7 +33,7 @@ from rbt_cli.runtime.observers import Observer, SnapshotWriter
 from rbt_cli.runtime.progress import ProgressWatch
 from rbt_cli.runtime.records import RunResult, SubtaskSummary, TickRecord
 from rbt_cli.runtime.trace import TraceWriter
-from rbt_cli.scenario.check import build_rbt
+from rbt_cli.scenario.check import CompiledScenario, compile_scenario
 from rbt_cli.scenario.model import Scenario
 from rbt_cli.tree.rbt import Rbt
 from rbt_cli.tree.registry import Registry
@@ -86,12 +86,29 @@ def run_scenario(
     world: World | None = None,
     observers: Sequence[Observer] = (),
 ) -> RunResult:
-    """Run ``scenario`` to its end and return the result. ``world``: run in this world (it is closed
-    afterwards); default: open one of the scenario's kind. ``observers`` see every tick record."""
+    """Compile ``scenario`` (built in code, or loaded) and run it: :func:`run_compiled`. With
+    ``options.preemption``, that policy in place of the scenario's."""
     if options.preemption is not None:
         policy = replace(scenario.preemption, policy=options.preemption)
         scenario = replace(scenario, preemption=policy)
-    rbt = build_rbt(scenario, index, registry)
+    compiled = compile_scenario(scenario, index, registry)
+    return run_compiled(compiled, replace(options, preemption=None), world=world, observers=observers)
+
+
+def run_compiled(
+    compiled: CompiledScenario,
+    options: RunOptions = RunOptions(),
+    *,
+    world: World | None = None,
+    observers: Sequence[Observer] = (),
+) -> RunResult:
+    """Run a compiled scenario to its end and return the result; it takes the compiled tree (an RBT
+    runs once). ``world``: run in this world (it is closed afterwards); default: open one of the
+    scenario's kind. ``observers`` see every tick record. ``options.preemption`` must be None here: a
+    policy is compiled into the tree (``check_scenario(..., preemption=...)``)."""
+    if options.preemption is not None and options.preemption != compiled.scenario.preemption.policy:
+        raise ValueError("the preemption policy is compiled into the tree: give it to check_scenario")
+    scenario, registry, rbt = compiled.scenario, compiled.registry, compiled.rbt
     for option, path in (("--trace", options.trace), ("--video", options.video)):
         if path is not None:
             _refuse_input(option, path, scenario, registry)

@@ -1,13 +1,14 @@
 """Checking a scenario before any physics starts, and the one way to build its RBT.
 
 :func:`check_scenario` reads the file, checks it against the schema, builds the world configuration
-for the chosen world kind, checks subtasks and disturbances against the LTM and the world's
-vocabulary, checks what the subtasks ask of the world's objects (the kind's own ``scenario`` checks:
-the tabletop's are ``rbt_cli.tabletop.checks``; a kind without them is read by
-``rbt_cli.scenario.world.GENERIC``), and
-compiles the whole RBT against the registry (so an unknown action, condition, stimulus or priority
-function is found now). :func:`build_rbt` is how validate, run, show and bench all build
-the tree of a scenario.
+for the chosen world kind (checked there once: the world opened from it trusts it), checks subtasks
+and disturbances against the LTM and the world's vocabulary, compiles each subtask's plan once,
+checks what those plans ask of the world's objects (the kind's own ``scenario`` checks: the
+tabletop's are ``rbt_cli.tabletop.checks``; a kind without them is read by
+``rbt_cli.scenario.world.GENERIC``), and builds the whole RBT from them against the registry (so an
+unknown action, condition, stimulus or priority function is found now). What it gives when the
+scenario is valid, a :class:`CompiledScenario`, is what run, validate, show, bench and sweep take;
+:func:`compile_scenario` makes one of a scenario built in code.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from rbt_cli.data import default_ltm
-from rbt_cli.errors import PluginFault, Problem, RbtError, ScenarioError, shorten
+from rbt_cli.errors import InstantiationError, PluginFault, Problem, RbtError, ScenarioError, shorten
 from rbt_cli.files import unnameable
 from rbt_cli.ltm.loader import SHIPPED, check_ltms
 from rbt_cli.ltm.model import LtmIndex
@@ -29,18 +30,32 @@ from rbt_cli.scenario import document
 from rbt_cli.scenario.model import Budget, Scenario, ScenarioChecks
 from rbt_cli.scenario.subtasks import task_problem
 from rbt_cli.scenario.world import GENERIC
-from rbt_cli.tree.rbt import Rbt
+from rbt_cli.tree.instantiate import Plan
+from rbt_cli.tree.rbt import Rbt, compile_subtasks
 from rbt_cli.tree.registry import Registry, SensedKind
-from rbt_cli.tree.spec import Preemption, SubtaskSpec
+from rbt_cli.tree.spec import Preemption, PreemptionPolicyName, SubtaskSpec
 from rbt_cli.worlds.base import Disturbance, WorldConfig
 
 #: The world kind a scenario is checked for when none is named (what ``rbt run`` uses by default).
 DEFAULT_KIND = "sim"
 
 
+@dataclass(frozen=True)
+class CompiledScenario:
+    """A scenario read, checked and compiled once: what ``rbt run``, ``validate``, ``show``, ``bench``
+    and ``sweep`` take. ``rbt``: its tree, compiled and never ticked; one run takes it (an RBT runs
+    once: another run compiles the scenario again, :func:`compile_scenario`). ``scenario.world`` passed
+    the world kind's checks: the world opened from it trusts it."""
+
+    scenario: Scenario
+    index: LtmIndex
+    registry: Registry
+    rbt: Rbt
+
+
 @dataclass
 class ScenarioReport:
-    """The result of checking a scenario (never raises for a bad scenario)."""
+    """The result of checking a scenario (never raises for a bad scenario); ``compiled`` when valid."""
 
     path: str
     scenario: Scenario | None
@@ -58,13 +73,19 @@ class ScenarioReport:
 
     #: what may fix the errors when it is not in the file (a plugin that was not loaded), or None
     hint: str | None = None
+    compiled: CompiledScenario | None = None
+
+    def require(self) -> CompiledScenario:
+        """The compiled scenario; ScenarioError with every problem if it is not valid."""
+        if self.errors or self.compiled is None:
+            problems = self.errors or [Problem(self.path, message="invalid scenario")]
+            raise ScenarioError(problems, hint=self.hint)
+        return self.compiled
 
     def loaded(self) -> tuple[Scenario, LtmIndex]:
         """The checked scenario and its LTMs; ScenarioError with every problem if it is not valid."""
-        if self.errors or self.scenario is None or self.index is None:
-            problems = self.errors or [Problem(self.path, message="invalid scenario")]
-            raise ScenarioError(problems, hint=self.hint)
-        return self.scenario, self.index
+        compiled = self.require()
+        return compiled.scenario, compiled.index
 
 
 #: the openings of the problems that name what no loaded code provides (a condition, an action, a
@@ -104,9 +125,16 @@ def plugin_hint(path: Path, problems: Sequence[Problem], loaded: Iterable[str]) 
     return f"a plugin may be missing: beside the scenario {verb} {files} (load it with --plugin {beside[0]})"
 
 
-def build_rbt(scenario: Scenario, index: LtmIndex, registry: Registry) -> Rbt:
+def build_rbt(
+    scenario: Scenario,
+    index: LtmIndex,
+    registry: Registry,
+    *,
+    plans: Sequence[Plan | InstantiationError] | None = None,
+) -> Rbt:
     """The RBT of ``scenario``: its task and subtasks compiled against ``registry`` and the vocabulary
-    of the scenario's world kind. World-free: attach a world to run it (``Rbt.attach``)."""
+    of the scenario's world kind (``plans``: the subtasks already compiled, :func:`compile_subtasks`).
+    World-free: attach a world to run it (``Rbt.attach``)."""
     kind = registry.world_kind(scenario.kind)
     return Rbt(
         index,
@@ -121,7 +149,14 @@ def build_rbt(scenario: Scenario, index: LtmIndex, registry: Registry) -> Rbt:
         sensed=[d.when for d in scenario.disturbances if d.when],
         presence_changes=any(d.kind in ("spawn", "remove") for d in scenario.disturbances)
         or not all(o.present for o in scenario.world.objects),
+        plans=plans,
     )
+
+
+def compile_scenario(scenario: Scenario, index: LtmIndex, registry: Registry) -> CompiledScenario:
+    """A scenario built in code (a benchmark's scene, a test's), compiled as it is: no scenario checks
+    run (they read a file; :func:`check_scenario`), so its world configuration is the caller's word."""
+    return CompiledScenario(scenario, index, registry, build_rbt(scenario, index, registry))
 
 
 def _ltm_paths(
@@ -212,10 +247,12 @@ def check_scenario(
     seed: int | None = None,
     ltm_override: Sequence[str | Path] = (),
     index: LtmIndex | None = None,
+    preemption: PreemptionPolicyName | None = None,
 ) -> ScenarioReport:
     """Check a scenario file for world kind ``kind`` (default :data:`DEFAULT_KIND`), its LTMs (or those
-    of ``ltm_override``), and its whole RBT against ``registry``. Runs nothing. ``index``: the LTMs,
-    already loaded and checked (a sweep's worker loads them once for all its seeds)."""
+    of ``ltm_override``), and its whole RBT against ``registry``, compiling it once (the report's
+    ``compiled``). Runs nothing. ``index``: the LTMs, already loaded and checked (a sweep's worker
+    loads them once for all its seeds). ``preemption``: a policy in place of the scenario's."""
     path = Path(path)
     shown = str(path)
     report = ScenarioReport(shown, None, None)
@@ -259,7 +296,9 @@ def check_scenario(
             shown, data["subtasks"], index, vocabulary, senses, world=config, patterns=patterns, task=task
         )
         report.errors.extend(problems)
-        for problem in checks.check_tasks(shown, config, subtasks, index, world_kind.accept):
+        plans = compile_subtasks(index, subtasks) if index is not None else None
+        shapes = [p.root if isinstance(p, Plan) else None for p in plans or [None] * len(subtasks)]
+        for problem in checks.check_tasks(shown, config, subtasks, shapes, world_kind.accept):
             (report.warnings if problem.severity == "warning" else report.errors).append(problem)
         disturbances, problems = checks.parse_disturbances(
             shown,
@@ -280,9 +319,12 @@ def check_scenario(
         report.warnings.extend(warnings)
         report.warnings.extend(_unmentioned(shown, config, subtasks))
         scenario = _scenario(path, data, ltm, task, config, subtasks, disturbances, world_kind.name)
+        if preemption is not None:
+            scenario = replace(scenario, preemption=replace(scenario.preemption, policy=preemption))
         if not report.errors and index is not None:
-            try:
-                build_rbt(scenario, index, registry)  # unknown leaves, stimuli, priority functions: now
+            try:  # unknown leaves, stimuli, priority functions: now
+                rbt = build_rbt(scenario, index, registry, plans=plans)
+                report.compiled = CompiledScenario(scenario, index, registry, rbt)
             except RbtError as e:
                 report.errors.extend(replace(p, file=p.file or shown) for p in e.problems)
     except PluginFault as e:

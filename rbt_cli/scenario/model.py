@@ -10,6 +10,7 @@ from typing import Any, Protocol
 
 from rbt_cli.errors import Problem
 from rbt_cli.ltm.model import LtmIndex
+from rbt_cli.tree.instantiate import PlanNode
 from rbt_cli.tree.registry import SensedKind
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
 from rbt_cli.worlds.base import Disturbance, Region, Vec3, Vocabulary, WorldConfig, WorldKind
@@ -46,7 +47,7 @@ class ScenarioChecks(Protocol):
         shown: str,
         world: WorldConfig,
         subtasks: Sequence[SubtaskSpec],
-        index: LtmIndex | None,
+        plans: Sequence[PlanNode | None],
         accept: Callable[[WorldConfig, Vec3], bool] | None = None,
     ) -> list[Problem]: ...
     def region_of(self, world: Mapping[str, Any]) -> Region | None: ...

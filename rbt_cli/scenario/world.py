@@ -14,9 +14,9 @@ from types import MappingProxyType
 from typing import Any
 
 from rbt_cli.errors import Problem
-from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.scenario import subtasks as generic
 from rbt_cli.scenario.random_draws import region_of
+from rbt_cli.tree.instantiate import PlanNode
 from rbt_cli.tree.spec import SubtaskSpec
 from rbt_cli.worlds.base import Disturbance, ObjectConfig, Vec3, WorldConfig, WorldKind
 
@@ -95,7 +95,7 @@ class GenericChecks:
         shown: str,
         world: WorldConfig,
         subtasks: Sequence[SubtaskSpec],
-        index: LtmIndex | None,
+        plans: Sequence[PlanNode | None],
         accept: Callable[[WorldConfig, Vec3], bool] | None = None,
     ) -> list[Problem]:
         return []

@@ -45,15 +45,16 @@ def open_window(config: WorldConfig) -> World:
         from rbt_cli.sim.world import PandaWorld
     except ImportError as e:
         raise RunError(f"the simulator is not available: {e}") from None
-    return PandaWorld(config, gui=True)
+    return PandaWorld(config, gui=True, checked=True)
 
 
 def open_world(config: WorldConfig) -> World:
+    """The simulated world, headless, of a configuration the scenario checks passed (it trusts them)."""
     try:
         from rbt_cli.sim.world import PandaWorld
     except ImportError as e:
         raise RunError(f"the simulator is not available: {e}") from None
-    return PandaWorld(config)
+    return PandaWorld(config, checked=True)
 
 
 KIND = tabletop_kind(

@@ -240,13 +240,14 @@ class PandaWorld:
     Raises :class:`SimError` (naming the field) for an invalid configuration, before connecting.
     """
 
-    def __init__(self, scene: WorldConfig, *, gui: bool = False) -> None:
+    def __init__(self, scene: WorldConfig, *, gui: bool = False, checked: bool = False) -> None:
         """``gui``: show pybullet's own window (needs a display) instead of running headless (DIRECT);
-        the physics is the same."""
+        the physics is the same. ``checked``: the scenario checks passed ``scene`` (the ``sim`` kind
+        opens what they passed): trusted, not checked again; else checked here."""
         self.gui = gui
         config = tabletop_config(scene)
         settings = SimSettings.of(config.settings)
-        problems = _check_config(config, settings)
+        problems = [] if checked else _check_config(config, settings)
         if problems:
             raise SimError(problems)
         self.config: TabletopConfig = config

@@ -5,6 +5,7 @@ depend on the seed), which takes about a millisecond."""
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -12,9 +13,12 @@ import time
 from dataclasses import dataclass, field, replace
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rbt_cli.errors import Interrupted, Problem, RbtError, ScenarioError
+
+if TYPE_CHECKING:
+    from rbt_cli.scenario.check import CompiledScenario
 
 
 @dataclass(frozen=True)
@@ -49,7 +53,8 @@ def inputs(job: SweepJob) -> list[list[str]]:
     value in place of a digest). ``key`` is what stays the same from another folder (a resolved path)."""
     from rbt_cli.ltm.loader import open_source, resolve
 
-    registry, _, ltm = _prepared(job)
+    prepared = _prepared(job)
+    registry, ltm = prepared.registry, prepared.scenario.ltm
     out = [["scenario", os.path.realpath(job.scenario), job.scenario, _sha256(job.scenario)]]
     for given in ltm:
         for doc in open_source(resolve(given)).documents():
@@ -83,7 +88,7 @@ def bundled(job: SweepJob) -> SweepJob:
 
     from rbt_cli.ltm.loader import SHIPPED, open_source
 
-    _, _, ltm = _prepared(job)
+    ltm = _prepared(job).scenario.ltm
     manifest: dict[str, Any] = {"scenario": os.path.basename(job.scenario), "ltm": [], "plugins": []}
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
@@ -144,49 +149,45 @@ def unbundled(job: SweepJob) -> SweepJob:
 
 
 @cache
-def _prepared(job: SweepJob) -> tuple[Any, Any, tuple[Path, ...]]:
-    """The registry, the LTM index and the LTM paths of ``job``, once per process."""
+def _prepared(job: SweepJob) -> CompiledScenario:
+    """``job``'s scenario at its own seed, checked and compiled once per process: its registry
+    (plugins), LTM index and LTM paths are every seed's."""
     from rbt_cli.builtin import make_registry
     from rbt_cli.scenario import check_scenario
 
     registry = make_registry(job.plugins)
-    report = check_scenario(job.scenario, registry, kind=job.kind, ltm_override=job.ltm)
-    if report.errors or report.index is None or report.scenario is None:
-        raise ScenarioError(report.errors or [Problem(job.scenario, message="invalid scenario")])
-    return registry, report.index, report.scenario.ltm
+    return check_scenario(job.scenario, registry, kind=job.kind, ltm_override=job.ltm).require()
 
 
 def warm(job: SweepJob) -> None:
     """Load once, in this worker process, what every run of ``job`` needs: the registry (plugins), the
     LTM, and the world's code (pybullet for the simulator: a throwaway world is opened and closed)."""
     from rbt_cli.runtime import open_world
-    from rbt_cli.scenario import load_scenario
 
     job = unbundled(job)
-    registry, index, _ = _prepared(job)
-    try:
-        sc, _ = load_scenario(job.scenario, registry, kind=job.kind, ltm_override=job.ltm, index=index)
-        open_world(sc, registry).close()
-    except RbtError:  # a plugin world that cannot open: each run says so in its row, not a dead worker
-        pass
+    prepared = _prepared(job)
+    # a plugin world that cannot open: each run says so in its row, not a dead worker
+    with contextlib.suppress(RbtError):
+        open_world(prepared.scenario, prepared.registry).close()
 
 
 def run_seed(job: SweepJob, seed: int) -> dict[str, Any]:
     """Run ``job`` with ``seed`` (exactly ``rbt run SCENARIO --seed SEED``) and return its row. A seed
     whose scenario is invalid (say, a layout that does not fit) gives a row with outcome "error"."""
-    from rbt_cli.runtime import RunOptions, run_scenario
-    from rbt_cli.scenario import load_scenario
+    from rbt_cli.runtime import RunOptions, run_compiled
+    from rbt_cli.scenario import check_scenario
 
     given, job = job.scenario, unbundled(job)
-    registry, index, _ = _prepared(job)
+    prepared = _prepared(job)
+    registry, index = prepared.registry, prepared.index
     t0 = time.perf_counter()
     try:
-        sc, _ = load_scenario(
+        compiled = check_scenario(
             job.scenario, registry, kind=job.kind, seed=seed, ltm_override=job.ltm, index=index
-        )
+        ).require()
         # a row names the scenario as the sweep was given it, wherever this worker keeps its copy
-        sc = replace(sc, path=Path(given))
-        result = run_scenario(sc, index, registry, RunOptions(max_ticks=job.max_ticks))
+        compiled = replace(compiled, scenario=replace(compiled.scenario, path=Path(given)))
+        result = run_compiled(compiled, RunOptions(max_ticks=job.max_ticks))
     except RbtError as e:
         message = "; ".join(p.render() for p in e.problems).replace(job.scenario, given)
         return {

@@ -25,8 +25,7 @@ import math
 from collections.abc import Callable, Iterator, Sequence
 from collections.abc import Set as AbstractSet
 
-from rbt_cli.errors import InstantiationError, Problem
-from rbt_cli.ltm.model import LtmIndex
+from rbt_cli.errors import Problem
 from rbt_cli.ltm.template import compile_pattern
 from rbt_cli.scenario.subtasks import listed
 from rbt_cli.tabletop import geometry, places, vocabulary
@@ -34,7 +33,7 @@ from rbt_cli.tabletop.config import WALL, TabletopConfig, TabletopObject
 from rbt_cli.tabletop.geometry import fmt
 from rbt_cli.tabletop.scene import MAX_NAMED, Near, resting_problem
 from rbt_cli.tabletop.subtasks import condition_problem
-from rbt_cli.tree.instantiate import Instantiator, PlanNode
+from rbt_cli.tree.instantiate import PlanNode
 from rbt_cli.tree.spec import SubtaskSpec
 from rbt_cli.worlds.base import Region, SkillPattern, Vec3
 
@@ -485,22 +484,16 @@ def check_tasks(
     shown: str,
     world: TabletopConfig,
     subtasks: Sequence[SubtaskSpec],
-    index: LtmIndex | None,
+    plans: Sequence[PlanNode | None],
     accept: Callable[[TabletopConfig, Vec3], bool] | None = None,
 ) -> list[Problem]:
     """Every problem of what the subtasks ask of ``world`` (see the module's text), located at the
     subtask (``subtasks[i]``) or at the container or region; warnings have severity "warning".
-    ``accept``: the world kind's reach (free spots only where it holds). A subtask whose template does
-    not compile is skipped here (building the RBT reports it)."""
+    ``plans``: each subtask's compiled plan, None where its template does not compile (building the
+    RBT reports it: it is skipped here). ``accept``: the world kind's reach (free spots only where it
+    holds)."""
     checker = _Tasks(shown, world)
-    inst = Instantiator(index) if index is not None else None
-    for i, spec in enumerate(subtasks):
-        plan = None
-        if inst is not None and spec.template in inst.index.nodes:
-            try:
-                plan = inst.compile(spec.template, dict(spec.bindings)).root
-            except InstantiationError:
-                plan = None
+    for i, (spec, plan) in enumerate(zip(subtasks, plans, strict=True)):
         checker.subtask(i, spec, plan)
     checker.capacity(accept)
     checker.sweeps()

@@ -10,7 +10,9 @@ For each schema, child i becomes a subtree (SPEC §2):
 
 All composites are memoryless. Compilation is split in two so that reconfiguration stays cheap:
 :meth:`Instantiator.compile` resolves a task once into a :class:`Plan` (labels bound, leaves resolved
-to factories, node count known), and :meth:`Plan.build` only constructs fresh py_trees objects.
+to factories, node count known), and :meth:`Plan.build` only constructs fresh py_trees objects. With
+no resolver, ``compile`` leaves the leaves unresolved (the plan's shape, what the scenario checks read)
+and :meth:`Instantiator.resolve` resolves them later, without compiling again.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import py_trees
@@ -40,6 +42,7 @@ LeafKind = Literal["action", "condition"]
 LeafFactory = Callable[[], Behaviour]
 #: Resolves a bound leaf label to a factory of fresh behaviours, or raises InstantiationError.
 LeafResolver = Callable[[LeafKind, str], LeafFactory]
+_LEAVES = ("action", "condition")
 
 Composite = Literal["sequence", "fallback", "parallel", "decorator"]
 
@@ -56,6 +59,8 @@ class PlanNode:
     decorator: DecoratorSpec | None = None
     origin: str = ""  # LTM node name the composite came from; "" for wrappers and leaves
     clock: Callable[[], float] | None = None  # sim-time clock, for timeout decorators
+    #: a leaf's place in the LTM, (node, field), where a problem resolving it is reported
+    site: tuple[str, str] = field(default=("", ""), compare=False, repr=False)
 
     def build(self) -> Behaviour:
         """Construct a fresh, never-ticked py_trees subtree for this plan node."""
@@ -135,14 +140,15 @@ class Instantiator:
     """Builds trees from a warm :class:`LtmIndex`; never re-reads or re-validates files.
 
     ``resolver`` maps each bound leaf label to a factory (the action/condition registries at run time,
-    :func:`display_resolver` for ``rbt show``). With ``partial=True`` unbound placeholders are kept as
-    text instead of being an error (for showing templates).
+    :func:`display_resolver` for ``rbt show``); None leaves every leaf unresolved, for :meth:`resolve`.
+    With ``partial=True`` unbound placeholders are kept as text instead of being an error (for showing
+    templates).
     """
 
     def __init__(
         self,
         index: LtmIndex,
-        resolver: LeafResolver = display_resolver,
+        resolver: LeafResolver | None = display_resolver,
         *,
         partial: bool = False,
         clock: Callable[[], float] | None = None,
@@ -221,6 +227,25 @@ class Instantiator:
             raise InstantiationError(list(dict.fromkeys(problems)))
         return Plan(root, nodes, task, tuple(sorted(bindings.items())))
 
+    def resolve(self, plan: Plan) -> Plan:
+        """``plan``, compiled with no resolver, with its leaves resolved and its timeouts on this
+        instantiator's clock: what :meth:`compile` with this resolver gives, without compiling again.
+        Raises InstantiationError naming every leaf that cannot be resolved."""
+        self._problems = []
+        root = self._resolved(plan.root)
+        problems, self._problems = self._problems, []
+        if problems:
+            raise InstantiationError(list(dict.fromkeys(problems)))
+        return dataclasses.replace(plan, root=root)
+
+    def _resolved(self, node: PlanNode) -> PlanNode:
+        if node.kind in _LEAVES:
+            name, path = node.site
+            return self._leaf(node.kind, node.name, self._schema(name), path)  # type: ignore[arg-type]
+        kids = tuple(self._resolved(c) for c in node.children)
+        clock = self.clock if node.origin else node.clock  # as compiling sets it: on LTM nodes only
+        return dataclasses.replace(node, children=kids, clock=clock)
+
     def _check_bindings(self, task: str, bindings: Mapping[str, str]) -> None:
         schema = self._schema(task)
         unknown = sorted(set(bindings) - set(self.parameters(task)))
@@ -282,13 +307,15 @@ class Instantiator:
             ) from None
 
     def _leaf(self, kind: LeafKind, label: str, where: NodeSchema, path: str) -> PlanNode:
+        if self.resolver is None:
+            return PlanNode(kind, label, site=(where.name, path))
         try:
             factory = self.resolver(kind, label)
         except InstantiationError as e:  # point at the LTM node and field that holds the leaf
             file = where.location.file or self.index.source
             self._problems.extend(Problem(file, where.name, path, p.message) for p in e.problems)
             return PlanNode(kind, label)  # compiling goes on, to find every other unknown leaf too
-        return PlanNode(kind, label, factory=factory)
+        return PlanNode(kind, label, factory=factory, site=(where.name, path))
 
     def _conditions(
         self, labels: tuple[str, ...], bindings: Mapping[str, str], where: NodeSchema, child: int, kind: str

@@ -26,6 +26,21 @@ from rbt_cli.tree.spec import Preemption, SubtaskSpec
 from rbt_cli.worlds.base import Focuses, Observation, Vocabulary, World
 
 
+def compile_subtasks(
+    index: LtmIndex, subtasks: Sequence[SubtaskSpec]
+) -> tuple[Plan | InstantiationError, ...]:
+    """Each subtask's template compiled with its bindings, its leaves not yet resolved (:class:`Rbt`
+    resolves them): the one compile of a scenario's subtasks, or the error where one does not compile."""
+    inst = Instantiator(index, None)
+    out: list[Plan | InstantiationError] = []
+    for spec in subtasks:
+        try:
+            out.append(inst.compile(spec.template, dict(spec.bindings)))
+        except InstantiationError as e:
+            out.append(e)
+    return tuple(out)
+
+
 class Rbt:
     """A Reconfigurable Behavior Tree for one task. Build once, :meth:`attach` a world, then
     :meth:`sense` and :meth:`tick` once per tick.
@@ -49,20 +64,27 @@ class Rbt:
         where: str = "",
         sensed: Sequence[str] = (),
         presence_changes: bool = True,
+        plans: Sequence[Plan | InstantiationError] | None = None,
     ) -> None:
         """``sensed``: condition labels to sense every tick even if no leaf reads them (a disturbance's
         ``when``). ``presence_changes``: objects may come and go (a spawn or a removal, or an object
-        not present at the start): subtasks are then inactive while an object they bind is absent."""
+        not present at the start): subtasks are then inactive while an object they bind is absent.
+        ``plans``: the subtasks as :func:`compile_subtasks` compiled them (the scenario checks read
+        them first); their leaves are resolved here, nothing is compiled again. Default: compiled here."""
         self.registry = registry
         self.presence_changes = presence_changes
         self.bb = Blackboard()
         function = registry.priority_function(priority, where)
         self.ctx = RunContext(self.bb, vocabulary, mode, index.source, preemption, function)
         inst = Instantiator(index, self._resolve, clock=lambda: self.bb.time)
+        if plans is None:
+            plans = compile_subtasks(index, subtasks)
         problems: list[Problem] = []
-        for i, spec in enumerate(subtasks):
+        for i, (spec, compiled) in enumerate(zip(subtasks, plans, strict=True)):
             try:
-                self.ctx.subtasks.append(self._compile_subtask(inst, spec, i))
+                if isinstance(compiled, InstantiationError):
+                    raise compiled
+                self.ctx.subtasks.append(self._compile_subtask(inst, spec, i, compiled))
             except PluginFault as e:  # a plugin's check or stimulus factory failed: say where
                 problems.append(Problem(where, spec.name, e.path or f"subtasks[{i}]", e.problems[0].message))
             except InstantiationError as e:
@@ -107,8 +129,8 @@ class Rbt:
     def _resolve(self, kind: LeafKind, label: str) -> Callable[[], Behaviour]:
         return self.registry.resolve(kind, label, self.ctx)
 
-    def _compile_subtask(self, inst: Instantiator, spec: SubtaskSpec, i: int) -> SubtaskState:
-        plan: Plan = inst.compile(spec.template, dict(spec.bindings))
+    def _compile_subtask(self, inst: Instantiator, spec: SubtaskSpec, i: int, compiled: Plan) -> SubtaskState:
+        plan = inst.resolve(compiled)
         root, nodes = plan.root, plan.nodes
         factories = {label: self._resolve("condition", label) for label in (*spec.pre, *spec.post)}
         if spec.pre:  # case study 1's dashed sequence: Sequence(C_11, C_12, ..., sort box)
@@ -161,7 +183,10 @@ class Rbt:
     # -- running --------------------------------------------------------------------------------------
     def attach(self, world: World) -> None:
         """The world this RBT senses and whose skills its actions drive. A world that
-        :class:`~rbt_cli.worlds.base.Focuses` is told which of its labels the tree reads."""
+        :class:`~rbt_cli.worlds.base.Focuses` is told which of its labels the tree reads. An RBT runs
+        once: a second run needs a tree compiled afresh."""
+        if self.ctx.world is not None:
+            raise RuntimeError("this RBT ran already (attached to a world): compile the scenario again")
         self.ctx.world = world
         if isinstance(world, Focuses):
             world.focus(frozenset(self.ctx.reads_conditions), frozenset(self.ctx.reads_values))

@@ -336,7 +336,8 @@ class WorldKind:
     function), known before anything is opened, so ``rbt validate`` needs no world.
 
     ``check(config)``: the kind's own checks of a configuration, as problems whose ``path`` is relative
-    to the scenario's ``world`` (``"objects[0].target"``); run before anything is opened.
+    to the scenario's ``world`` (``"objects[0].target"``); run before anything is opened, once: ``open``
+    is given a configuration the scenario checks (schema, reading, ``check``) passed, and trusts it.
     ``settings``: JSON Schema ``properties`` of the world settings only this kind reads (they arrive in
     ``WorldConfig.settings``). ``accept(config, point)``: where a random layout may put an object (e.g.
     the arm's reach); None accepts every point of the region.

@@ -11,15 +11,17 @@ from rich.console import Console
 
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.live import LiveView
-from rbt_cli.runtime import RunOptions, run_scenario
+from rbt_cli.runtime import RunOptions, run_compiled, run_scenario
 from rbt_cli.runtime.pacing import Pacer
+from rbt_cli.scenario import compile_scenario
 
 
 def _run(load_shipped, console: Console, **kw):  # type: ignore[no-untyped-def]
     registry = builtin_registry()
     sc, index = load_shipped("case2", kind="instant")
-    view = LiveView(console, index, registry, **kw)
-    result = run_scenario(sc, index, registry, RunOptions(trace_statuses=True), observers=[view])
+    compiled = compile_scenario(sc, index, registry)
+    view = LiveView(console, compiled, **kw)
+    result = run_compiled(compiled, RunOptions(trace_statuses=True), observers=[view])
     return view, result
 
 
@@ -92,8 +94,9 @@ def test_the_view_fits_an_80_by_30_terminal_with_its_events_and_the_slot_label(l
     registry = builtin_registry()
     sc, index = load_shipped("bins", kind="instant")
     console = Console(file=io.StringIO(), force_terminal=True, width=80, height=30)
-    view = LiveView(console, index, registry, refresh_hz=1000)
-    result = run_scenario(sc, index, registry, RunOptions(trace_statuses=True), observers=[view])
+    compiled = compile_scenario(sc, index, registry)
+    view = LiveView(console, compiled, refresh_hz=1000)
+    result = run_compiled(compiled, RunOptions(trace_statuses=True), observers=[view])
     record = next(r for r in result.records if r.loaded and r.tick > 5)
     shown = io.StringIO()
     Console(file=shown, width=80, height=30).print(view.render(record))

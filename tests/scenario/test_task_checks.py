@@ -15,6 +15,8 @@ from rbt_cli.scenario import ScenarioReport, check_scenario
 from rbt_cli.tabletop.checks import TABLETOP
 from rbt_cli.tabletop.scene import parse_world
 from rbt_cli.tabletop.tasks import check_tasks
+from rbt_cli.tree.instantiate import Plan
+from rbt_cli.tree.rbt import compile_subtasks
 from rbt_cli.tree.spec import Stimulus, SubtaskSpec
 from rbt_cli.worlds.base import Disturbance
 
@@ -59,7 +61,8 @@ def parsed(path: Path) -> tuple[tuple[SubtaskSpec, ...], list[Problem]]:
         str(path), data["subtasks"], index, vocabulary,
         lambda k, label: registry.senses(k, label, vocabulary), world=world,
     )  # fmt: skip
-    return specs, errors + more + check_tasks(str(path), world, specs, index)
+    plans = [p.root if isinstance(p, Plan) else None for p in compile_subtasks(index, specs)]
+    return specs, errors + more + check_tasks(str(path), world, specs, plans)
 
 
 def lines(report: ScenarioReport) -> list[tuple[str, str, str, str]]:
