@@ -20,9 +20,9 @@ class SchemaKind(str, Enum):
 
 
 def _shipped(name: str) -> Any:
-    from importlib.resources import files
+    from rbt_cli import schemas
 
-    return json.loads(files("rbt_cli.schemas").joinpath(name).read_text(encoding="utf-8"))
+    return schemas.load(name)
 
 
 def register(app: typer.Typer) -> None:

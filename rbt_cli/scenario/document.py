@@ -15,10 +15,10 @@ import copy
 import json
 import re
 from collections.abc import Callable, Mapping
-from functools import cache
 from pathlib import Path
 from typing import Any
 
+from rbt_cli import schemas
 from rbt_cli.errors import Problem, shorten
 from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.worlds.base import WorldKind
@@ -27,11 +27,10 @@ SCHEMA_FILE = Path(__file__).resolve().parents[1] / "schemas" / "scenario.schema
 MAX_BYTES = 10 * 1024 * 1024
 
 
-@cache
 def base_schema() -> dict[str, Any]:
-    """The scenario schema as shipped: the fields every world kind reads."""
-    data: dict[str, Any] = json.loads(SCHEMA_FILE.read_text(encoding="utf-8"))
-    return data
+    """The scenario schema as shipped: the fields every world kind reads (the one parse of the file,
+    :func:`rbt_cli.schemas.load`: the tabletop's bounds are read from it too)."""
+    return schemas.load(SCHEMA_FILE.name)
 
 
 def scenario_schema(kinds: Mapping[str, WorldKind]) -> dict[str, Any]:

@@ -51,6 +51,7 @@ from rbt_cli.sim._bullet import divert_c_stdout, import_pybullet, quiet_fds
 from rbt_cli.sim.png import write_png
 from rbt_cli.sim.settings import SimSettings, ratio_problem
 from rbt_cli.tabletop import geometry, vocabulary
+from rbt_cli.tabletop.bounds import OBJECT
 from rbt_cli.tabletop.config import SHAPES, WALL, TabletopConfig, TabletopObject, tabletop_config
 from rbt_cli.tabletop.vocabulary import BodyState
 from rbt_cli.worlds.base import Disturbance, Observation, Poses, Quat, Skill, Vec3, WorldConfig
@@ -68,8 +69,8 @@ CONSTRAINT_FORCE = 200.0  # N, the fixed grasp constraint's strength
 SOLVER_ITERATIONS = 20
 GUI_SETTLE_S = 0.5  # wall seconds the GUI window gets to come up (and say what it says) before the run
 # What the simulator can build (the scenario schema's bounds; graspability is the scenario's check).
-MIN_SIDE, MAX_NARROW, MAX_SIDE, MAX_HEIGHT = 0.02, 0.15, 0.3, 0.15
-MIN_MASS, MAX_MASS = 0.05, 0.5
+MIN_SIDE, MAX_NARROW, MAX_SIDE = OBJECT.min_side, OBJECT.max_narrow, OBJECT.max_side
+MAX_HEIGHT, MIN_MASS, MAX_MASS = OBJECT.max_height, OBJECT.min_mass, OBJECT.max_mass
 
 
 class SimError(RbtError):

@@ -15,6 +15,7 @@ import numpy as np
 
 from rbt_cli.errors import Problem
 from rbt_cli.tabletop import geometry
+from rbt_cli.tabletop.bounds import OBJECT
 from rbt_cli.tabletop.config import GRIPPER_START, WALL, ContainerConfig, TabletopConfig, TabletopObject
 from rbt_cli.tabletop.geometry import fmt
 from rbt_cli.tabletop.layout import random_layout, scatter
@@ -22,7 +23,7 @@ from rbt_cli.tabletop.vocabulary import COLORS, HEIGHT_TOLERANCE
 from rbt_cli.worlds.base import Disturbance, Region, Vec3, WorldKind
 
 #: The narrowest horizontal side an object may have at most (m): wider ones cannot be pushed stably.
-MAX_WIDTH = 0.15
+MAX_WIDTH = OBJECT.max_narrow
 #: Slack (m) for the geometric checks: touching is not overlapping, floats are floats.
 EPS = 1e-6
 
