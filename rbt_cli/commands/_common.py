@@ -14,6 +14,7 @@ import signal
 import sys
 import threading
 from collections.abc import Callable, Iterable, Iterator
+from contextvars import ContextVar
 from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, TypeVar
@@ -89,9 +90,9 @@ MODE_HELP = (
 )
 
 
-#: the plugin host of the command running now (:func:`guarded` makes one per command): the plugins its
-#: registries load, and the stop signals that come while it runs
-_hosts: list[PluginHost] = []
+#: the plugin host of the command running in this context (:func:`guarded` makes one per command): the
+#: plugins its registries load, and the stop signals that come while it runs
+_HOST: ContextVar[PluginHost | None] = ContextVar("rbt_command_host", default=None)
 #: the stop signals that came while the commands of this process ran (the console script's end reads
 #: them: a command that was stopped said so itself)
 signalled: list[int] = []
@@ -100,8 +101,9 @@ signalled: list[int] = []
 def command_host() -> PluginHost:
     """The plugin host of the running command; outside :func:`guarded`, a new one that knows the stop
     signals that came while the commands before ran."""
-    if _hosts:
-        return _hosts[-1]
+    running = _HOST.get()
+    if running is not None:
+        return running
     host = PluginHost()
     host.signals.extend(signalled)
     return host
@@ -144,14 +146,15 @@ class _ToStderr(io.TextIOBase):
         return False
 
 
-#: the command's stdout, as it was when the command started: where a JSON document goes, whatever
-#: plugin code did to sys.stdout (with --format json, sys.stdout is stderr while the command runs)
-_stdout: list[Any] = []
+#: the running command's stdout, as it was when the command started: where a JSON document goes,
+#: whatever plugin code did to sys.stdout (with --format json, sys.stdout is stderr while it runs)
+_STDOUT: ContextVar[Any] = ContextVar("rbt_command_stdout", default=None)
 
 
 def machine_stdout() -> Any:
     """Where ``--format json`` output goes: the real stdout (see :func:`guarded`)."""
-    return _stdout[-1] if _stdout else sys.stdout
+    out = _STDOUT.get()
+    return out if out is not None else sys.stdout
 
 
 def echo_json(text: str) -> None:
@@ -201,11 +204,11 @@ def _recording_signals(host: PluginHost) -> Iterator[None]:
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
             if signal.getsignal(sig) is not signal.SIG_IGN:
                 previous[sig] = signal.signal(sig, on_signal)
-    _hosts.append(host)
+    token = _HOST.set(host)
     try:
         yield
     finally:
-        _hosts.pop()
+        _HOST.reset(token)
         signalled.extend(host.signals)
         for number, handler in previous.items():
             signal.signal(number, handler)
@@ -246,7 +249,7 @@ def guarded(func: F) -> F:
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        _stdout.append(sys.stdout)
+        stdout = _STDOUT.set(sys.stdout)
         host = PluginHost()
         redirect: contextlib.AbstractContextManager[Any] = (
             contextlib.redirect_stdout(_ToStderr()) if _wants_json(func, kwargs) else contextlib.nullcontext()
@@ -294,7 +297,7 @@ def guarded(func: F) -> F:
             )
             raise typer.Exit(1) from None
         finally:
-            _stdout.pop()
+            _STDOUT.reset(stdout)
 
     return wrapper  # type: ignore[return-value]
 
