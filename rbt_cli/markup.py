@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from rich.markup import escape as _markup_escape
 
-from rbt_cli.errors import escape
+from rbt_cli.text import escape
 
 
 def plain(text: str) -> str:

@@ -22,11 +22,12 @@ from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 import typer
 from rich.console import Console
 
-from rbt_cli.errors import Abort, Interrupted, Problem, RbtError, UsageError, shorten
+from rbt_cli.errors import Abort, Interrupted, Problem, RbtError, UsageError
 from rbt_cli.files import overwrites, plugin_code
 from rbt_cli.host import PluginHost
 from rbt_cli.host.attribution import fault_text
 from rbt_cli.markup import plain
+from rbt_cli.text import shorten
 
 if TYPE_CHECKING:
     from rbt_cli.tree.registry import Registry

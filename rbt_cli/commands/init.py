@@ -13,8 +13,9 @@ from pathlib import Path
 import typer
 
 from rbt_cli.commands._common import err_console, guarded
-from rbt_cli.errors import Problem, RbtError, UsageError, escape
+from rbt_cli.errors import Problem, RbtError, UsageError
 from rbt_cli.markup import plain
+from rbt_cli.text import escape
 
 #: What ``rbt init`` writes, relative to DIR, and its source in the package ``rbt_cli.scaffold``.
 FILES = {

@@ -7,8 +7,8 @@ from pathlib import Path
 import typer
 
 from rbt_cli.commands._common import err_console, guarded, refuse_overwrite, say
-from rbt_cli.errors import escape
 from rbt_cli.markup import plain
+from rbt_cli.text import escape
 
 ltm_app = typer.Typer(
     name="ltm",

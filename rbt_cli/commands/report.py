@@ -7,9 +7,10 @@ from pathlib import Path
 import typer
 
 from rbt_cli.commands._common import err_console, guarded, say
-from rbt_cli.errors import UsageError, escape
+from rbt_cli.errors import UsageError
 from rbt_cli.files import is_special, is_stdout
 from rbt_cli.markup import plain
+from rbt_cli.text import escape
 
 
 def register(app: typer.Typer) -> None:

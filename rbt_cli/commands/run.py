@@ -22,10 +22,11 @@ from rbt_cli.commands._common import (
     registry_with,
 )
 from rbt_cli.data import scenario_path
-from rbt_cli.errors import UsageError, escape
+from rbt_cli.errors import UsageError
 from rbt_cli.events import Outcome
 from rbt_cli.files import not_regular
 from rbt_cli.markup import plain
+from rbt_cli.text import escape
 
 
 class PolicyChoice(str, Enum):

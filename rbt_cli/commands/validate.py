@@ -19,10 +19,11 @@ from rbt_cli.commands._common import (
     say,
 )
 from rbt_cli.data import scenario_path
-from rbt_cli.errors import LtmError, Problem, UsageError, escape
+from rbt_cli.errors import LtmError, Problem, UsageError
 from rbt_cli.ltm.jsontext import parse_document
 from rbt_cli.ltm.loader import check_ltms
 from rbt_cli.ltm.source import display_folder, read_regular_file
+from rbt_cli.text import escape
 
 
 class Report(Protocol):

@@ -7,7 +7,8 @@ import os
 from collections.abc import Mapping
 from types import CodeType, TracebackType
 
-from rbt_cli.errors import PluginFault, RbtError, escape, short_value, shorten
+from rbt_cli.errors import PluginFault, RbtError
+from rbt_cli.text import escape, short_value, shorten
 
 #: the longest exception text a fault line quotes (shortened in the middle: its end survives)
 MAX_TEXT = 300

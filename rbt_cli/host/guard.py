@@ -32,9 +32,10 @@ from typing import TYPE_CHECKING, Any, NoReturn
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
-from rbt_cli.errors import PluginFault, Problem, RbtError, escape, short_value, shorten
+from rbt_cli.errors import PluginFault, Problem, RbtError
 from rbt_cli.events import FailureReason
 from rbt_cli.host.attribution import MAX_TEXT, fault_text, function_hook
+from rbt_cli.text import escape, short_value, shorten
 from rbt_cli.worlds.base import (
     Focuses,
     ObjectState,

@@ -11,9 +11,9 @@ import sys
 import threading
 from collections.abc import Callable
 
-from rbt_cli.errors import escape
 from rbt_cli.host import PluginHost
 from rbt_cli.host.attribution import fault_text
+from rbt_cli.text import escape
 
 
 def install(host_of: Callable[[], PluginHost]) -> None:

@@ -21,9 +21,10 @@ from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING, Any, Protocol
 
-from rbt_cli.errors import RbtError, RunError, escape
+from rbt_cli.errors import RbtError, RunError
 from rbt_cli.host import API_VERSION
 from rbt_cli.host.attribution import fault_text
+from rbt_cli.text import escape
 from rbt_cli.worlds.base import WorldKind
 
 if TYPE_CHECKING:

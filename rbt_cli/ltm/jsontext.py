@@ -13,8 +13,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from rbt_cli.errors import Problem, escape
+from rbt_cli.errors import Problem
 from rbt_cli.ltm.syntax import quote
+from rbt_cli.text import escape
 
 LISTING_HINT = (
     "this is several JSON values one after another, not one: wrap the node objects in [ ] to make "

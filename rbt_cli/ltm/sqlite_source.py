@@ -32,8 +32,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from rbt_cli.errors import LtmError, Problem, short_value
+from rbt_cli.errors import LtmError, Problem
 from rbt_cli.ltm.source import MAX_FILE_BYTES, Document, FolderSource, display_folder
+from rbt_cli.text import short_value
 
 SCHEMA_VERSION = 1
 _BUSY_TIMEOUT_S = 10.0

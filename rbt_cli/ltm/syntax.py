@@ -23,9 +23,10 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
-from rbt_cli.errors import LtmError, Problem, escape
+from rbt_cli.errors import LtmError, Problem
 from rbt_cli.ltm.model import ActionRef, ChildRef, NodeRef
 from rbt_cli.ltm.template import IDENT, PLACEHOLDER
+from rbt_cli.text import escape
 
 ROOT_WORD = "root"
 _ROOT_SPLIT = re.compile(r"[_\- ]")

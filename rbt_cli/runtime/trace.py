@@ -53,12 +53,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
-from rbt_cli.errors import Problem, RbtError, RunError, shorten
+from rbt_cli.errors import Problem, RbtError, RunError
 from rbt_cli.files import destination, is_descriptor, open_output, refusal
 from rbt_cli.ltm.jsontext import TOO_DEEP, too_deep
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.runtime.records import RunResult, TickRecord
 from rbt_cli.scenario.model import Scenario
+from rbt_cli.text import shorten
 from rbt_cli.tree.instantiate import PlanNode, find_slot, replace_at
 from rbt_cli.worlds.base import Observation
 

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from rbt_cli.data import default_ltm
-from rbt_cli.errors import InstantiationError, PluginFault, Problem, RbtError, ScenarioError, shorten
+from rbt_cli.errors import InstantiationError, PluginFault, Problem, RbtError, ScenarioError
 from rbt_cli.files import unnameable
 from rbt_cli.ltm.loader import SHIPPED, check_ltms
 from rbt_cli.ltm.model import LtmIndex
@@ -30,6 +30,7 @@ from rbt_cli.scenario import document
 from rbt_cli.scenario.model import Budget, Scenario, ScenarioChecks
 from rbt_cli.scenario.subtasks import task_problem
 from rbt_cli.scenario.world import GENERIC
+from rbt_cli.text import shorten
 from rbt_cli.tree.instantiate import Plan
 from rbt_cli.tree.rbt import Rbt, compile_subtasks
 from rbt_cli.tree.registry import Registry, SensedKind

@@ -19,8 +19,9 @@ from pathlib import Path
 from typing import Any
 
 from rbt_cli import schemas
-from rbt_cli.errors import Problem, shorten
+from rbt_cli.errors import Problem
 from rbt_cli.ltm.syntax import did_you_mean
+from rbt_cli.text import shorten
 from rbt_cli.worlds.base import WorldKind
 
 SCHEMA_FILE = Path(__file__).resolve().parents[1] / "schemas" / "scenario.schema.json"

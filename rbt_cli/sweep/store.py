@@ -29,10 +29,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
-from rbt_cli.errors import Problem, RbtError, short_value
+from rbt_cli.errors import Problem, RbtError
 from rbt_cli.events import FailureReason, Outcome
 from rbt_cli.files import not_regular, unwritable
 from rbt_cli.ltm.jsontext import parse_document
+from rbt_cli.text import short_value
 
 FORMAT = "rbt-sweep"
 #: 2: ``meta.inputs`` holds the sha256 of every input file (version 1 fingerprinted the LTMs' names only)

@@ -11,10 +11,10 @@ from typing import TYPE_CHECKING
 
 from py_trees.behaviour import Behaviour
 
-from rbt_cli.errors import escape, short_value, shorten
 from rbt_cli.events import Event, FailureReason
 from rbt_cli.host import guard
 from rbt_cli.host.attribution import MAX_TEXT
+from rbt_cli.text import escape, short_value, shorten
 from rbt_cli.tree.blackboard import Blackboard
 from rbt_cli.tree.spec import Preemption, SubtaskSpec
 from rbt_cli.worlds.base import Observation, Skill, Vocabulary, World

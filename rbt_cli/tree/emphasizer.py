@@ -7,9 +7,10 @@ from __future__ import annotations
 
 from py_trees.common import Status
 
-from rbt_cli.errors import PriorityFault, short_value
+from rbt_cli.errors import PriorityFault
 from rbt_cli.events import Event, EventKind
 from rbt_cli.host.guard import is_real
+from rbt_cli.text import short_value
 from rbt_cli.tree.context import PriorityFunction, RunContext, SubtaskState
 from rbt_cli.tree.leaves import LeanBehaviour
 from rbt_cli.tree.spec import Preemption

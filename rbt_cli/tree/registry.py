@@ -23,11 +23,12 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from py_trees.behaviour import Behaviour
 
-from rbt_cli.errors import InstantiationError, Problem, UsageError, short_value
+from rbt_cli.errors import InstantiationError, Problem, UsageError
 from rbt_cli.host import PluginHost, guard
 from rbt_cli.host.attribution import function_hook
 from rbt_cli.ltm.syntax import did_you_mean
 from rbt_cli.ltm.template import PLACEHOLDER, compile_pattern, placeholders
+from rbt_cli.text import short_value
 from rbt_cli.tree.context import LeafContext, PriorityFunction, RunContext
 from rbt_cli.tree.spec import Stimulus
 from rbt_cli.worlds.base import SkillPattern, Vocabulary, WorldKind
