@@ -67,11 +67,10 @@ def main() -> None:
     # (`>&-`) is an error, as for a shell tool: the results would be lost and the exit code say success
     if sys.stderr is None:
         sys.stderr = open(os.devnull, "w", encoding="utf-8")  # noqa: SIM115 -- for the process
-    if sys.stdout is None:
-        sys.stderr.write(
-            "error: stdout is closed: the output would be lost (redirect it: > FILE or > /dev/null)\n"
-        )
-        raise SystemExit(1)
+    if sys.stdout is None:  # said at the edge (rbt_cli.edge), as every error
+        from rbt_cli.errors import RunError
+
+        raise RunError("stdout is closed: the output would be lost (redirect it: > FILE or > /dev/null)")
     for stream in (sys.stdout, sys.stderr):
         _escape_what_cannot_be_encoded(stream)
     if not os.environ.get("RBT_DEBUG"):  # a plugin's __del__ or thread that raises: one line, no traceback

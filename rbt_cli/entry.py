@@ -2,19 +2,20 @@
 to its last: importing the CLI (typer, rich, the commands) takes a moment, and so does the interpreter's
 end (it waits for threads and child processes); a Ctrl-C or a full disk then would otherwise end in a
 Python traceback, a warning about an ignored KeyboardInterrupt, or a process killed by SIGINT (CPython
-ends so when a KeyboardInterrupt reaches the top). A command takes the signals over while it runs
-(``rbt_cli.commands._common.guarded``); everything else is :func:`rbt_cli.cli.main`'s."""
+ends so when a KeyboardInterrupt reaches the top). The stop signals' one handler and the one turning of an
+exception into an exit code and a message are :mod:`rbt_cli.edge`'s, here as in every command."""
 
 from __future__ import annotations
 
 import contextlib
-import errno
 import os
 import sys
 
+from rbt_cli import edge  # cheap: the stop signals are handled before anything heavy is imported
+
 
 def main() -> None:
-    _end_on_signals()
+    edge.install()
     try:
         _main()
     finally:
@@ -31,42 +32,17 @@ def _main() -> None:
             _leave_stray_threads(e.code if isinstance(e.code, int) else 1)
             raise
         _leave_stray_threads(0)
-    except KeyboardInterrupt:  # before a command's own handling is in place (it says the same)
-        _say("interrupted")
-        raise SystemExit(130) from None
-    except BrokenPipeError:  # `rbt --help | head -1`: the reader left
-        _quiet_stdout()
-        raise SystemExit(141) from None
-    except OSError as e:  # `rbt --version > /dev/full`: typer's own output, outside any command
-        if e.errno not in (errno.ENOSPC, errno.EIO, errno.EBADF):
+    except SystemExit:
+        raise
+    except BaseException as e:  # outside a command (importing the CLI, typer's own output): as in one
+        end = edge.ending(e, None)
+        if end is None:
             raise
-        _quiet_stdout()
-        _say(f"error: cannot write the output: {e.strerror}")
-        raise SystemExit(1) from None
-
-
-def _end_on_signals() -> None:
-    """Outside a command's own handling (importing, ending), Ctrl-C, SIGTERM and SIGHUP end the
-    process at once with 128 + the signal: nothing is under way that a stop would have to finish (no
-    run, no open results file, no worker). An inherited "ignore" stays."""
-    import signal
-
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        if signal.getsignal(sig) is not signal.SIG_IGN:
-            signal.signal(sig, _end_now)
-
-
-def _end_now(signum: int, frame: object) -> None:
-    common = sys.modules.get("rbt_cli.commands._common")
-    if not getattr(common, "signalled", None):  # the first stop signal: say it (a command said its own)
-        import signal
-
-        by = "" if signum == signal.SIGINT else f" by {signal.Signals(signum).name}"
-        _say(f"interrupted{by}")
-    for stream in (sys.stdout, sys.stderr):  # what was printed reaches its reader
-        with contextlib.suppress(OSError, ValueError, AttributeError):
-            stream.flush()
-    os._exit(128 + signum)
+        if end.quiet_stdout:
+            edge.quiet_stdout()
+        for line in edge.plain_lines(end):
+            edge.say(line)
+        raise SystemExit(end.code) from None
 
 
 def _forget_keyboard_interrupts() -> None:
@@ -94,19 +70,9 @@ def _leave_stray_threads(code: int) -> None:
     if not stray:
         return
     names = ", ".join(f"'{t.name}'" for t in stray[:3])
-    _say(f"warning: a thread still runs ({names}), started by plugin code: rbt exits without waiting for it")
+    edge.say(
+        f"warning: a thread still runs ({names}), started by plugin code: rbt exits without waiting for it"
+    )
     with contextlib.suppress(OSError, ValueError, AttributeError):
         sys.stdout.flush()
     os._exit(code)
-
-
-def _say(line: str) -> None:
-    with contextlib.suppress(OSError, ValueError, AttributeError):
-        sys.stderr.write(line + "\n")
-        sys.stderr.flush()
-
-
-def _quiet_stdout() -> None:
-    """Point fd 1 at /dev/null, so the interpreter's own flush at exit does not fail again."""
-    with contextlib.suppress(OSError, ValueError, AttributeError):
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

@@ -4,16 +4,12 @@ from __future__ import annotations
 
 import codecs
 import contextlib
-import errno
 import functools
 import io
 import json
-import os
 import re
-import signal
 import sys
-import threading
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable
 from contextvars import ContextVar
 from enum import Enum
 from pathlib import Path
@@ -22,12 +18,11 @@ from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 import typer
 from rich.console import Console
 
-from rbt_cli.errors import Abort, Interrupted, Problem, RbtError, UsageError
+from rbt_cli import edge
+from rbt_cli.errors import Problem, UsageError
 from rbt_cli.files import overwrites, plugin_code
 from rbt_cli.host import PluginHost
-from rbt_cli.host.attribution import fault_text
 from rbt_cli.markup import plain
-from rbt_cli.text import shorten
 
 if TYPE_CHECKING:
     from rbt_cli.tree.registry import Registry
@@ -91,22 +86,14 @@ MODE_HELP = (
 )
 
 
-#: the plugin host of the command running in this context (:func:`guarded` makes one per command): the
-#: plugins its registries load, and the stop signals that come while it runs
-_HOST: ContextVar[PluginHost | None] = ContextVar("rbt_command_host", default=None)
-#: the stop signals that came while the commands of this process ran (the console script's end reads
-#: them: a command that was stopped said so itself)
-signalled: list[int] = []
-
-
 def command_host() -> PluginHost:
     """The plugin host of the running command; outside :func:`guarded`, a new one that knows the stop
     signals that came while the commands before ran."""
-    running = _HOST.get()
+    running = edge.running()
     if running is not None:
         return running
     host = PluginHost()
-    host.signals.extend(signalled)
+    host.signals.extend(edge.signalled)
     return host
 
 
@@ -186,35 +173,6 @@ def json_stdout(func: F) -> F:
     return func
 
 
-@contextlib.contextmanager
-def _recording_signals(host: PluginHost) -> Iterator[None]:
-    """The command's one signal handler: a real Ctrl-C is recorded in ``host`` before it raises
-    KeyboardInterrupt, so one raised by plugin code (no signal came) is told apart
-    (:meth:`~rbt_cli.host.PluginHost.not_a_fault`); SIGTERM and SIGHUP end the command as Ctrl-C
-    does. An inherited "ignore" stays. (A run takes the signals over while it ticks.)"""
-    previous: dict[int, Any] = {}
-
-    def on_signal(signum: int, frame: Any) -> None:
-        host.note_signal(signum)
-        signalled.append(signum)
-        if signum == signal.SIGINT:
-            raise KeyboardInterrupt
-        raise Interrupted(signum)  # outside a run's ticks; inside them the run's own handler takes it
-
-    if threading.current_thread() is threading.main_thread():
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-            if signal.getsignal(sig) is not signal.SIG_IGN:
-                previous[sig] = signal.signal(sig, on_signal)
-    token = _HOST.set(host)
-    try:
-        yield
-    finally:
-        _HOST.reset(token)
-        signalled.extend(host.signals)
-        for number, handler in previous.items():
-            signal.signal(number, handler)
-
-
 def refuse_overwrite(
     option: str, output: Path | None, inputs: Iterable[str | Path | None], registry: Registry | None = None
 ) -> None:
@@ -230,22 +188,31 @@ def refuse_overwrite(
         )
 
 
-def print_error(error: RbtError) -> None:
-    """Each problem on a line of its own, then the hint; their text is never read as rich markup
-    (``pip install 'rbt-cli[plot]'`` keeps its brackets)."""
-    for p in error.problems:
-        err_console.print(f"[bold red]error:[/] {plain(p.render())}", highlight=False, emoji=False)
-    if error.hint:
-        err_console.print(f"[dim]hint: {plain(error.hint)}[/]", highlight=False, emoji=False)
+#: how :func:`guarded` shows each label of an ending's lines (:class:`rbt_cli.edge.Ending`)
+_LABELS = {
+    "error": "[bold red]error:[/] ",
+    "internal error": "[bold red]internal error:[/] ",
+    "hint": "[dim]hint: ",
+    "note": "[dim]",
+}
+
+
+def _say_ending(end: edge.Ending) -> None:
+    """An ending's lines on stderr; their text is never read as rich markup (``pip install
+    'rbt-cli[plot]'`` keeps its brackets)."""
+    for label, text in end.said:
+        close = "[/]" if label in ("hint", "note") else ""
+        err_console.print(f"{_LABELS.get(label, '')}{plain(text)}{close}", highlight=False, emoji=False)
 
 
 def guarded(func: F) -> F:
-    """Turn RbtError into located one-line messages and an exit code; never show a traceback.
-
-    What plugin code raised, whatever it is (SystemExit, KeyboardInterrupt with no Ctrl-C, any
-    BaseException), is said as that plugin's fault, exit 1; rbt's own SystemExit and typer.Exit pass.
-    With ``--format json`` whatever is printed to sys.stdout goes to stderr, and the document to the
-    real stdout (:func:`echo_json`). Set RBT_DEBUG=1 to see the traceback of an unexpected error.
+    """Run a command at the CLI's edge (:mod:`rbt_cli.edge`): with its own plugin host, which hears the
+    stop signals while it runs, and every exception turned into located one-line messages and an exit
+    code; never a traceback. What plugin code raised, whatever it is (SystemExit, KeyboardInterrupt
+    with no Ctrl-C, any BaseException), is said as that plugin's fault, exit 1; rbt's own SystemExit
+    and typer.Exit pass. With ``--format json`` whatever is printed to sys.stdout goes to stderr, and
+    the document to the real stdout (:func:`echo_json`). Set RBT_DEBUG=1 to see the traceback of an
+    unexpected error.
     """
 
     @functools.wraps(func)
@@ -256,47 +223,18 @@ def guarded(func: F) -> F:
             contextlib.redirect_stdout(_ToStderr()) if _wants_json(func, kwargs) else contextlib.nullcontext()
         )
         try:
-            with _recording_signals(host), redirect:
+            with edge.command(host), redirect:
                 return func(*args, **kwargs)
-        except RbtError as e:
-            print_error(e)
-            raise typer.Exit(e.exit_code) from None
-        except BrokenPipeError:  # e.g. `rbt run ... | head`: the reader left; not a failure of ours
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-            raise typer.Exit(141) from None
         except (typer.Exit, typer.Abort):
             raise
         except BaseException as e:
-            line = host.fault_line(e)
-            if line is not None:  # plugin code raised it (SystemExit too: never exit 0 for a plugin)
-                err_console.print(f"[bold red]error:[/] {plain(line)}", highlight=False, emoji=False)
-                raise typer.Exit(1) from None
-            if isinstance(e, (KeyboardInterrupt, Abort)):
-                signum: int = getattr(e, "signum", None) or signal.SIGINT
-                if not host.signals:  # a sweep's stop, which its executor deferred and raised itself
-                    signalled.append(signum)
-                by = "" if signum == signal.SIGINT else f" by {signal.Signals(signum).name}"
-                err_console.print(f"interrupted{by}")
-                raise typer.Exit(128 + signum) from None
-            if isinstance(e, SystemExit):  # rbt's own (or click's)
+            end = edge.ending(e, host)
+            if end is None:
                 raise
-            if isinstance(e, OSError):  # the system refused (a name too long, a full disk): say what
-                where = f"{shorten(str(e.filename), 200)}: " if e.filename else ""
-                if not where and e.errno == errno.ENOSPC:
-                    where = "cannot write the output: "
-                err_console.print(f"[bold red]error:[/] {plain(where + (e.strerror or str(e)))}")
-                raise typer.Exit(1) from None
-            if not isinstance(e, Exception):
-                raise
-            if os.environ.get("RBT_DEBUG"):  # a bug: say so plainly, keep the traceback for RBT_DEBUG=1
-                raise
-            err_console.print(
-                f"[bold red]internal error:[/] {plain(fault_text(e))}\n"
-                "[dim]This is a bug in rbt. Re-run with RBT_DEBUG=1 for the traceback.[/]",
-                highlight=False,
-                emoji=False,
-            )
-            raise typer.Exit(1) from None
+            if end.quiet_stdout:
+                edge.quiet_stdout()
+            _say_ending(end)
+            raise typer.Exit(end.code) from None
         finally:
             _STDOUT.reset(stdout)
 
