@@ -22,10 +22,11 @@ from rbt_cli.commands._common import (
     registry_with,
 )
 from rbt_cli.data import scenario_path
-from rbt_cli.errors import UsageError, escape
+from rbt_cli.errors import UsageError
 from rbt_cli.events import Outcome
 from rbt_cli.files import not_regular
 from rbt_cli.markup import plain
+from rbt_cli.text import escape
 
 
 class PolicyChoice(str, Enum):
@@ -141,7 +142,7 @@ def run(
     reader of its output left (`rbt run ... | head -1`).
     """
     from rbt_cli.report import TraceLines, outcome_line, summary_tables
-    from rbt_cli.runtime import Observer, RunOptions, run_scenario
+    from rbt_cli.runtime import Observer, RunOptions, run_compiled
     from rbt_cli.scenario import check_scenario
 
     scenario = scenario_path(scenario)  # a shipped scenario by name: rbt run case2
@@ -155,8 +156,16 @@ def run(
     registry = registry_with(plugin)
     kind = registry.world_kind(mode)  # after the plugins: they may add worlds
     kind.require()  # its library installed, before any work
-    report = check_scenario(scenario, registry, kind=kind.name, seed=seed, ltm_override=ltm)
-    sc, index = report.loaded()
+    report = check_scenario(
+        scenario,
+        registry,
+        kind=kind.name,
+        seed=seed,
+        ltm_override=ltm,
+        preemption=preemption.value if preemption else None,
+    )
+    compiled = report.require()  # read, checked and compiled once: what the run takes
+    sc = compiled.scenario
     for warning in report.warnings:  # said before the run, not lost (e.g. an object no subtask moves)
         err_console.print(f"[yellow]warning:[/] {plain(warning.render())}", highlight=False)
     folders = (("--snapshots", snapshots), ("--trace", trace.parent if trace else None),
@@ -177,7 +186,6 @@ def run(
             video=video,
             video_fps=fps,
             video_size=size,
-            preemption=preemption.value if preemption else None,
             window=gui,
         )
         from rbt_cli.runtime.pacing import Pacer
@@ -188,13 +196,13 @@ def run(
         if live and text:
             from rbt_cli.live import LiveView
 
-            observers.append(LiveView(out, index, registry))  # it draws the lines itself: no spinner
-            result = run_scenario(sc, index, registry, opts, observers=observers)
+            observers.append(LiveView(out, compiled))  # it draws the lines itself: no spinner
+            result = run_compiled(compiled, opts, observers=observers)
         elif err_console.is_terminal:
             with progress:
-                result = run_scenario(sc, index, registry, opts, observers=[*observers, lines])
+                result = run_compiled(compiled, opts, observers=[*observers, lines])
         else:
-            result = run_scenario(sc, index, registry, opts, observers=[*observers, lines])
+            result = run_compiled(compiled, opts, observers=[*observers, lines])
         if text:
             summary_tables(result, out)
             out.print(outcome_line(result))

@@ -23,11 +23,13 @@ def require() -> None:
 
 
 def open_world(config: WorldConfig) -> World:
+    """The simulated world in MuJoCo, headless, of a configuration the scenario checks passed (it
+    trusts them, as the ``sim`` kind does)."""
     require()
     from rbt_cli.mujoco.engine import MujocoEngine
     from rbt_cli.sim.world import PandaWorld
 
-    return PandaWorld(config, engine=MujocoEngine)
+    return PandaWorld(config, checked=True, engine=MujocoEngine)
 
 
 KIND = tabletop_kind(

@@ -53,6 +53,7 @@ from rbt_cli.sim.engine import Engine
 from rbt_cli.sim.png import write_png
 from rbt_cli.sim.settings import SimSettings, ratio_problem
 from rbt_cli.tabletop import geometry, vocabulary
+from rbt_cli.tabletop.bounds import OBJECT
 from rbt_cli.tabletop.config import SHAPES, WALL, TabletopConfig, TabletopObject, tabletop_config
 from rbt_cli.tabletop.vocabulary import BodyState
 from rbt_cli.worlds.base import Disturbance, Observation, Poses, Quat, Skill, Vec3, WorldConfig
@@ -65,8 +66,8 @@ REST_SPEED = 0.01  # m/s: an object slower than this is at rest
 REST_SPIN = 0.2  # rad/s
 SLIP_TICKS = 2  # ticks without contact on one finger before a held object counts as slipped
 # What the simulator can build (the scenario schema's bounds; graspability is the scenario's check).
-MIN_SIDE, MAX_NARROW, MAX_SIDE, MAX_HEIGHT = 0.02, 0.15, 0.3, 0.15
-MIN_MASS, MAX_MASS = 0.05, 0.5
+MIN_SIDE, MAX_NARROW, MAX_SIDE = OBJECT.min_side, OBJECT.max_narrow, OBJECT.max_side
+MAX_HEIGHT, MIN_MASS, MAX_MASS = OBJECT.max_height, OBJECT.min_mass, OBJECT.max_mass
 
 
 class SimError(RbtError):
@@ -231,15 +232,24 @@ class PandaWorld:
     Raises :class:`SimError` (naming the field) for an invalid configuration, before connecting.
     """
 
-    def __init__(self, scene: WorldConfig, *, gui: bool = False, engine: EngineFactory | None = None) -> None:
+    def __init__(
+        self,
+        scene: WorldConfig,
+        *,
+        gui: bool = False,
+        checked: bool = False,
+        engine: EngineFactory | None = None,
+    ) -> None:
         """``gui``: show pybullet's own window (needs a display) instead of running headless (DIRECT);
-        the physics is the same. ``engine``: what builds the physics (default pybullet's,
-        :class:`~rbt_cli.sim.bullet.BulletEngine`; :mod:`rbt_cli.sim.engine`)."""
+        the physics is the same. ``checked``: the scenario checks passed ``scene`` (the ``sim`` kind
+        opens what they passed): trusted, not checked again; else checked here. ``engine``: what builds
+        the physics (default pybullet's, :class:`~rbt_cli.sim.bullet.BulletEngine`;
+        :mod:`rbt_cli.sim.engine`)."""
         self.gui = gui
         self._make_engine = engine
         config = tabletop_config(scene)
         settings = SimSettings.of(config.settings)
-        problems = _check_config(config, settings)
+        problems = [] if checked else _check_config(config, settings)
         if problems:
             raise SimError(problems)
         self.config: TabletopConfig = config
