@@ -29,12 +29,17 @@ from rbt_cli.worlds.base import Region
 
 OBJECT_FRICTION = 1.0
 #: An object sleeps (Bullet stops integrating it, until something awake touches it or it is woken) once
-#: its speed² + spin² has stayed below this for Bullet's 2 s: well under the world's "at rest"
-#: (1 cm/s), so a resting crowd costs the physics next to nothing and nothing moving is frozen.
+#: its speed² + spin² has stayed below this (1 cm/s, the world's "at rest") for :data:`ASLEEP_AFTER_S`,
+#: so a resting crowd costs the physics next to nothing.
 SLEEP_THRESHOLD = 1e-4
-#: Sim seconds the world sees an object that still (speed² + spin² below :data:`SLEEP_THRESHOLD`)
-#: before it stops reading it each tick: longer than Bullet's 2 s, so Bullet sleeps it first.
-ASLEEP_AFTER_S = 2.5
+#: Sim seconds an object is still (speed² + spin² below :data:`SLEEP_THRESHOLD`, read each tick) before
+#: the world puts it to sleep in Bullet and stops reading it each tick. Bullet's own wait is 2 s
+#: (``btMultiBody``'s sleep timeout, which pybullet does not expose): objects put down at rest would cost
+#: their full physics for the first 2 s of every run. Its island still decides: Bullet stops an object
+#: only when every body of its island sleeps (``buildIslands``), so nothing that touches something awake
+#: is frozen. What falls or tips is past the threshold within a tick of 1/30 s: a fall after 1 ms, a 5 cm
+#: cube whose centre is 0.1 mm past its support's edge after 17 ms (g·0.1 mm / (2/3 · (5 cm)²) · t).
+ASLEEP_AFTER_S = 0.1
 TABLE_THICKNESS = 0.04
 TABLE_MARGIN = 0.2
 LEG_LENGTH = 0.72
@@ -102,6 +107,22 @@ def _box(
     )
 
 
+#: The table's, the storage plate's and the bins' contact with what rests on them.
+SURFACE = {"lateralFriction": OBJECT_FRICTION, "restitution": 0.0}
+
+
+def _fixed(p: Any, body: int, **dynamics: float) -> int:
+    """``body``, fixed, with ``dynamics`` set, asleep from the start. pybullet makes bodies that may not
+    sleep (URDF2Bullet.cpp: ``canSleep`` only with ``URDF_ENABLE_SLEEPING``), and an awake fixed body
+    makes Bullet compute its contacts with every sleeping object on it, every step: it skips a pair only
+    when neither is active (``btCollisionDispatcher::needsCollision``), and a fixed body that sleeps is
+    not (``FIXED_BASE_MULTI_BODY``). It never moves, so it never wakes; an object awake on it is
+    simulated as before."""
+    p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING, **dynamics)
+    p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_SLEEP)
+    return body
+
+
 _Rect = tuple[tuple[float, float], tuple[float, float]]
 
 
@@ -137,14 +158,13 @@ def build(p: Any, data_path: str, config: TabletopConfig) -> Scene:
     present objects of ``config`` in ``p``."""
     top = config.table_height
     p.setAdditionalSearchPath(data_path)
-    plane = int(p.loadURDF("plane.urdf", (0.0, 0.0, top - TABLE_THICKNESS - LEG_LENGTH)))
+    plane = _fixed(p, int(p.loadURDF("plane.urdf", (0.0, 0.0, top - TABLE_THICKNESS - LEG_LENGTH))))
 
     base = config.robot_base
     (x0, y0), (x1, y1) = _bounds(content_points(config), TABLE_MARGIN)
     half = ((x1 - x0) / 2, (y1 - y0) / 2, TABLE_THICKNESS / 2)
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    table = _box(p, half, (cx, cy, top - TABLE_THICKNESS / 2), TABLE_RGBA)
-    p.changeDynamics(table, -1, lateralFriction=OBJECT_FRICTION, restitution=0.0)
+    table = _fixed(p, _box(p, half, (cx, cy, top - TABLE_THICKNESS / 2), TABLE_RGBA), **SURFACE)
     leg_half = (0.03, 0.03, LEG_LENGTH / 2)
     leg_z = top - TABLE_THICKNESS - LEG_LENGTH / 2
     for lx in (x0 + 0.06, x1 - 0.06):
@@ -231,9 +251,7 @@ def _container(p: Any, c: ContainerConfig, top: float) -> tuple[int, ...]:
     ]
     bodies = []
     for half, centre in parts:
-        body = _box(p, half, centre, c.color)
-        p.changeDynamics(body, -1, lateralFriction=OBJECT_FRICTION, restitution=0.0)
-        bodies.append(body)
+        bodies.append(_fixed(p, _box(p, half, centre, c.color), **SURFACE))
     return tuple(bodies)
 
 
@@ -256,8 +274,9 @@ def _storage(p: Any, config: TabletopConfig) -> tuple[Footprint | None, int | No
     center_xy = ((low[0] + high[0]) / 2, (low[1] + high[1]) / 2)
     half_xy = ((high[0] - low[0]) / 2, (high[1] - low[1]) / 2)
     if thickness >= 0.002:
-        body = _box(p, (*half_xy, thickness / 2), (*center_xy, top + thickness / 2), STORAGE_RGBA)
-        p.changeDynamics(body, -1, lateralFriction=OBJECT_FRICTION, restitution=0.0)
+        body = _fixed(
+            p, _box(p, (*half_xy, thickness / 2), (*center_xy, top + thickness / 2), STORAGE_RGBA), **SURFACE
+        )
         return Footprint(low, high, surface), body
     # Targets on the table itself: a paper-thin white sheet for the eye only.
     body = _box(p, (*half_xy, 0.0005), (*center_xy, top + 0.0005), STORAGE_RGBA, collide=False)

@@ -66,6 +66,15 @@ CONSTRAINT_FORCE = 200.0  # N, the fixed grasp constraint's strength
 # pybullet's default is 50 solver iterations; 20 holds a fixed-base arm and a 0.1 kg box as well, in
 # about half the physics time (20/20 seeds sorted either way).
 SOLVER_ITERATIONS = 20
+#: m: Bullet's contact breaking threshold (pybullet's default 0.02): how far a contact point may drift
+#: before it is dropped, and how much every body's bounding box is grown (``btCollisionWorld::
+#: updateSingleAabb``). Bullet's islands, the sets of bodies that sleep and wake together, join every two
+#: bodies whose grown boxes overlap (``btSimulationIslandManager::findUnions``), touching or not, and an
+#: island sleeps only when all of it is still (``buildIslands``). At 0.02 every object within 4 cm of
+#: another was in one island with it: a crowd 3 cm apart was one island, and the moving arm kept all of it
+#: awake. At 0.01, objects 2 cm apart are islands of their own. The shipped tasks run the same ticks,
+#: orders and outcomes at either (final poses within 0.1 mm).
+CONTACT_DISTANCE = 0.01
 GUI_SETTLE_S = 0.5  # wall seconds the GUI window gets to come up (and say what it says) before the run
 # What the simulator can build (the scenario schema's bounds; graspability is the scenario's check).
 MIN_SIDE, MAX_NARROW, MAX_SIDE, MAX_HEIGHT = 0.02, 0.15, 0.3, 0.15
@@ -114,8 +123,9 @@ class _Body:
     # last refresh (PandaWorld._others reads it when asked)
     others: tuple[bool, frozenset[str]] | None = None
     picked: bool = False
-    # sim seconds it has been still (scene.SLEEP_THRESHOLD); asleep: Bullet sleeps it, so it is not read
-    # each tick until something awake comes near it or it is woken
+    # sim seconds it has been still (scene.SLEEP_THRESHOLD); asleep: Bullet sleeps it (the world asks it
+    # to after scene.ASLEEP_AFTER_S), so it is not read each tick until something awake comes near it or
+    # it is woken
     still_s: float = 0.0
     asleep: bool = False
 
@@ -292,6 +302,7 @@ class PandaWorld:
                 fixedTimeStep=1.0 / self.settings.physics_hz,
                 numSolverIterations=SOLVER_ITERATIONS,
                 deterministicOverlappingPairs=1,
+                contactBreakingThreshold=CONTACT_DISTANCE,
             )
             p.setGravity(0.0, 0.0, -9.81)
             self.scene = scene.build(p, data.getDataPath(), self.config)
@@ -813,8 +824,10 @@ class PandaWorld:
 
     def _read(self, b: _Body, touching: Mapping[int, set[int]], held: str | None, tick: bool) -> bool:
         """Read ``b``'s pose, speed and robot contacts from Bullet; whether it is moving (not still).
-        An object still for :data:`scene.ASLEEP_AFTER_S` (Bullet has put it to sleep) is not read on
-        the next ticks; one moving, touching the robot or held is awake again."""
+        An object still for :data:`scene.ASLEEP_AFTER_S` is put to sleep in Bullet, and once Bullet
+        sleeps it (``btMultiBodyDynamicsWorld::integrateMultiBodyTransforms`` zeroes the velocities of
+        a sleeping body every step) it is not read on the next ticks; one moving, touching the robot or
+        held is awake again."""
         p, body = self._p, b.body
         if body is None:
             return False
@@ -831,9 +844,13 @@ class PandaWorld:
         if speed2 + spin2 >= scene.SLEEP_THRESHOLD or links or held == b.name:
             b.still_s, b.asleep = 0.0, False
             return True
-        if tick:
+        if tick and not b.asleep:
             b.still_s += self._tick_period
-            b.asleep = b.still_s >= scene.ASLEEP_AFTER_S
+            if b.still_s >= scene.ASLEEP_AFTER_S - 1e-9:  # (a sum of tick periods)
+                if speed2 + spin2 == 0.0:  # Bullet sleeps it: it zeroes a sleeping body's velocities
+                    b.asleep = True
+                else:  # until its island sleeps, Bullet still moves it: it is read on
+                    p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_SLEEP)
         return False
 
     def _near_awake(self, p: Any, robot: int, moving: Sequence[_Body]) -> set[int]:

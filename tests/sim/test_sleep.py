@@ -22,6 +22,12 @@ def _bullet_pose(world: Any, name: str) -> tuple[float, ...]:
     return tuple(world._p.getBasePositionAndOrientation(world._bodies[name].body)[0])
 
 
+def _asleep_in_bullet(world: Any, name: str) -> bool:
+    """Bullet zeroes a sleeping body's velocities every step (``integrateMultiBodyTransforms``); one it
+    simulates, even at rest on the table, keeps a residue."""
+    return bool(world._p.getBaseVelocity(world._bodies[name].body) == ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+
+
 def _ticks(world: Any, n: int) -> None:
     for _ in range(n):
         world.step()
@@ -47,7 +53,7 @@ def test_objects_fall_asleep_once_still_and_the_hand_still_picks_one(make_world:
 
 def test_a_stack_sleeps_once_still_and_falls_when_a_person_takes_its_base(make_world: Any) -> None:
     base = TabletopObject("base", (0.45, 0.1, 0.025))
-    top = TabletopObject("top", (0.45, 0.1, 0.075))
+    top = TabletopObject("top", (0.485, 0.1, 0.075))
     world = make_world(TabletopConfig((base, top)))
     _ticks(world, 100)  # over 3 s: still, so asleep
     assert world._bodies["top"].asleep and world._bodies["base"].asleep
@@ -100,4 +106,75 @@ def test_the_hand_pushes_a_sleeping_object_and_it_pushes_the_next(make_world: An
     drive(world, world.skill("push", {"a": "first", "r": "dock"}), max_ticks=600)
     assert world.state("first").position[1] > 0.05  # pushed toward the dock
     assert math.dist(world.state("second").position, start) > 0.01  # pushed on by the first
+    _sensed_is_bullets(world)
+
+
+def test_objects_put_down_at_rest_sleep_in_bullet_after_a_tenth_of_a_second(make_world: Any) -> None:
+    world = make_world()
+    _ticks(world, 2)
+    assert not any(_asleep_in_bullet(world, name) for name in world._bodies)
+    _ticks(world, 3)  # still for 0.1 s (scene.ASLEEP_AFTER_S), then asleep at the next step
+    assert all(_asleep_in_bullet(world, name) and world._bodies[name].asleep for name in world._bodies)
+    _sensed_is_bullets(world)
+
+
+def _tipped(make_world: Any) -> tuple[float, ...]:
+    """Where ``top``, put down at rest with its centre 1 cm past ``base``'s edge, ends."""
+    base = TabletopObject("base", (0.45, 0.1, 0.025))
+    top = TabletopObject("top", (0.485, 0.1, 0.075))
+    world = make_world(TabletopConfig((base, top)))
+    _ticks(world, 60)
+    _sensed_is_bullets(world)
+    return (*world.state("top").position, *world.state("base").position)
+
+
+def test_an_object_put_down_over_an_edge_tips_off_as_it_would_awake(
+    make_world: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    tipped = _tipped(make_world)
+    assert tipped[2] < 0.04  # off the base, down on the table
+    from rbt_cli.sim import scene
+
+    make = scene.make_object
+
+    def never_asleep(p: Any, *args: Any) -> int:
+        body = make(p, *args)
+        p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING)
+        return body
+
+    monkeypatch.setattr(scene, "make_object", never_asleep)
+    assert math.dist(tipped, _tipped(make_world)) < 0.001
+
+
+def test_bullet_computes_no_contacts_between_the_table_and_a_sleeping_object_on_it(make_world: Any) -> None:
+    world = make_world(TabletopConfig((TabletopObject("a", (0.45, 0.1, 0.025)),)))
+    _ticks(world, 10)
+    p, body, table = world._p, world._bodies["a"].body, world.scene.table
+    assert _asleep_in_bullet(world, "a")
+    p.resetBasePositionAndOrientation(body, (0.45, 0.1, 0.028), (0.0, 0.0, 0.0, 1.0))  # 3 mm up; still asleep
+    p.stepSimulation()
+    # the contact points are those from before it was lifted: the pair was not computed
+    assert [round(c[8], 4) for c in p.getContactPoints(body, table)] == [0.0] * 4
+    assert _asleep_in_bullet(world, "a")
+
+
+def test_a_crowd_3_cm_apart_sleeps_on_while_the_hand_picks_beside_it(make_world: Any) -> None:
+    g = TabletopObject("g", (0.45, 0.0, 0.025))
+    rows = [
+        [TabletopObject(f"c{i}{j}", (0.29 + 0.08 * i, 0.12 + 0.08 * j, 0.025)) for i in range(5)]
+        for j in range(2)
+    ]
+    world = make_world(TabletopConfig((g, *rows[0], *rows[1])))
+    _ticks(world, 10)
+    skill = world.skill("pick", {"a": "g"})
+    skill.start()
+    for _ in range(200):
+        world.sense()
+        if skill.poll().state is not SkillState.RUNNING:
+            break
+        world.step()
+        # the hand passes within 3 cm of the first row; the second row, 3 cm beyond, is not disturbed
+        assert all(_asleep_in_bullet(world, c.name) for c in rows[1])
+    assert skill.poll().state is SkillState.SUCCEEDED
+    assert world.state("g").position[2] > 0.05  # lifted
     _sensed_is_bullets(world)
