@@ -9,9 +9,9 @@
   subtask. The command's wall time less its start-up (the same command on a one-object crowd), and
   the ratio of 5,000 to 1,000 objects: linear checks give about 5.
 - ``physics``: ``sort o0`` among 3, 60 and 240 resting 5 cm cubes (:func:`resting`), run one after
-  the other in this process: the run's real-time factor, the mean cost of a physics step and of a
-  tick's sensing; then the same world idle once its objects have settled (3 s), and the ratios to
-  3 objects.
+  the other in this process: the run's real-time factor, the mean cost of a physics step, of a
+  tick's sensing and of its IK (the arm's, whatever the count); then the same world idle once its
+  objects have settled (3 s), and the ratios to 3 objects.
 """
 
 from __future__ import annotations
@@ -186,7 +186,8 @@ def _settled(n: int, settle_ticks: int = 90, ticks: int = 150) -> dict[str, Any]
 
 def physics(counts: Sequence[int] = RESTING) -> dict[str, Any]:
     """Each :func:`resting` run in this process, one after the other: its outcome, real-time factor
-    (sim time over the loop's wall time), and the cost of a physics step and of sensing a tick."""
+    (sim time over the loop's wall time), and the cost of a physics step, of sensing a tick and of
+    its IK."""
     from rbt_cli.builtin import builtin_registry
     from rbt_cli.ltm.loader import check_ltms
     from rbt_cli.runtime import RunOptions, run_scenario
@@ -207,6 +208,7 @@ def physics(counts: Sequence[int] = RESTING) -> dict[str, Any]:
             "realtime_factor": summary["realtime_factor"],
             "physics_step_ms": round(spent["physics_s"] / spent["physics_steps"] * 1000, 4),
             "sense_ms_per_tick": round(spent["sense_s"] / summary["ticks"] * 1000, 4),
+            "ik_ms_per_tick": round(spent["ik_s"] / summary["ticks"] * 1000, 4),
             "settled": _settled(n),
         }
     first, last = str(counts[0]), str(counts[-1])
