@@ -178,3 +178,39 @@ def test_a_crowd_3_cm_apart_sleeps_on_while_the_hand_picks_beside_it(make_world:
     assert skill.poll().state is SkillState.SUCCEEDED
     assert world.state("g").position[2] > 0.05  # lifted
     _sensed_is_bullets(world)
+
+
+def _pushed(make_world: Any, drive: Any) -> tuple[float, ...]:
+    """Where ``first`` and ``second`` (3 cm beyond it: an island of its own while both sleep) end when
+    the hand pushes ``first`` into it."""
+    from rbt_cli.worlds.base import Region
+
+    first = TabletopObject("first", (0.40, 0.0, 0.025))
+    second = TabletopObject("second", (0.40, 0.08, 0.025))
+    config = TabletopConfig((first, second), regions={"dock": Region((0.3, 0.2), (0.5, 0.35))})
+    world = make_world(config)
+    _ticks(world, 10)
+    drive(world, world.skill("push", {"a": "first", "r": "dock"}), max_ticks=600)
+    _sensed_is_bullets(world)
+    return (*world.state("first").position, *world.state("second").position)
+
+
+def test_an_object_pushed_into_a_sleeping_one_3_cm_away_pushes_it_as_an_awake_one(
+    make_world: Any, drive: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from rbt_cli.sim import scene
+
+    asleep = _pushed(make_world, drive)
+    make = scene.make_object
+
+    def never_asleep(p: Any, *args: Any) -> int:
+        body = make(p, *args)
+        p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING)
+        return body
+
+    monkeypatch.setattr(scene, "make_object", never_asleep)
+    awake = _pushed(make_world, drive)
+    # A push is chaotic (10 µm at the start moves where they end by 2 cm): compared by outcome. Both end
+    # in the dock's band, the second ahead of the first.
+    for first_y, second_y in ((asleep[1], asleep[4]), (awake[1], awake[4])):
+        assert 0.2 < first_y < second_y < 0.35
