@@ -451,6 +451,9 @@ class MujocoEngine:
     def around(self, body: int, margin: float) -> set[int]:
         return set(self._present)
 
+    def sleep(self, body: int) -> None:
+        return None
+
     def wake(self, body: int) -> None:
         return None
 

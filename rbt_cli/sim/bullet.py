@@ -22,6 +22,15 @@ CONSTRAINT_FORCE = 200.0  # N, the fixed grasp constraint's strength
 # pybullet's default is 50 solver iterations; 20 holds a fixed-base arm and a 0.1 kg box as well, in
 # about half the physics time (20/20 seeds sorted either way).
 SOLVER_ITERATIONS = 20
+#: m: Bullet's contact breaking threshold (pybullet's default 0.02): how far a contact point may drift
+#: before it is dropped, and how much every body's bounding box is grown (``btCollisionWorld::
+#: updateSingleAabb``). Bullet's islands, the sets of bodies that sleep and wake together, join every two
+#: bodies whose grown boxes overlap (``btSimulationIslandManager::findUnions``), touching or not, and an
+#: island sleeps only when all of it is still (``buildIslands``). At 0.02 every object within 4 cm of
+#: another was in one island with it: a crowd 3 cm apart was one island, and the moving arm kept all of it
+#: awake. At 0.01, objects 2 cm apart are islands of their own. The shipped tasks run the same ticks,
+#: orders and outcomes at either (final poses within 0.1 mm).
+CONTACT_DISTANCE = 0.01
 GUI_SETTLE_S = 0.5  # wall seconds the GUI window gets to come up (and say what it says) before the run
 
 
@@ -67,6 +76,7 @@ class BulletEngine:
                 fixedTimeStep=1.0 / physics_hz,
                 numSolverIterations=SOLVER_ITERATIONS,
                 deterministicOverlappingPairs=1,
+                contactBreakingThreshold=CONTACT_DISTANCE,
             )
             p.setGravity(0.0, 0.0, -9.81)
             self.scene = scene.build(p, data.getDataPath(), self._config)
@@ -246,6 +256,9 @@ class BulletEngine:
     def _overlapping(self, low: Sequence[float], high: Sequence[float], m: float) -> set[int]:
         lo, hi = (low[0] - m, low[1] - m, low[2] - m), (high[0] + m, high[1] + m, high[2] + m)
         return {body for body, _ in self._p.getOverlappingObjects(lo, hi) or ()}
+
+    def sleep(self, body: int) -> None:
+        self._p.changeDynamics(body, -1, activationState=self._p.ACTIVATION_STATE_SLEEP)
 
     def wake(self, body: int) -> None:
         self._p.changeDynamics(body, -1, activationState=self._p.ACTIVATION_STATE_WAKE_UP)

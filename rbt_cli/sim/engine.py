@@ -12,9 +12,10 @@ Bodies are named by opaque integer handles the engine gives out (:class:`~rbt_cl
 holds those of the built scene, :meth:`Engine.spawn` one more); links of the robot too (the hand's,
 the fingers'). What the world reads of a body is its pose, its velocity, what it touches and its lowest
 point; what it does to one is weld it to the hand, put it somewhere at rest, take it out or bring it in.
-An engine that lets resting bodies sleep says which bodies are near something awake
+An engine that lets resting bodies sleep puts the still ones to sleep (:meth:`Engine.sleep`; a
+sleeping body's velocities read zero), says which bodies are near something awake
 (:meth:`Engine.near`, :meth:`Engine.around`) and wakes them (:meth:`Engine.wake`); one that does not
-answers every body (each is then read every tick) and wakes nothing.
+sleeps and wakes nothing and answers every body as near (each is then read every tick).
 """
 
 from __future__ import annotations
@@ -126,6 +127,10 @@ class Engine(Joints, Protocol):
 
     def around(self, body: int, margin: float) -> set[int]:
         """The bodies within ``margin`` of ``body``."""
+        ...
+
+    def sleep(self, body: int) -> None:
+        """Let a still body sleep (as soon as what it touches sleeps too, in Bullet's islands)."""
         ...
 
     def wake(self, body: int) -> None:

@@ -112,8 +112,9 @@ class _Body:
     # last refresh (PandaWorld._others reads it when asked)
     others: tuple[bool, frozenset[str]] | None = None
     picked: bool = False
-    # sim seconds it has been still (scene.SLEEP_THRESHOLD); asleep: Bullet sleeps it, so it is not read
-    # each tick until something awake comes near it or it is woken
+    # sim seconds it has been still (scene.SLEEP_THRESHOLD); asleep: Bullet sleeps it (the world asks it
+    # to after scene.ASLEEP_AFTER_S), so it is not read each tick until something awake comes near it or
+    # it is woken
     still_s: float = 0.0
     asleep: bool = False
 
@@ -775,8 +776,10 @@ class PandaWorld:
 
     def _read(self, b: _Body, touching: Mapping[int, set[int]], held: str | None, tick: bool) -> bool:
         """Read ``b``'s pose, speed and robot contacts from the engine; whether it is moving (not still).
-        An object still for :data:`scene.ASLEEP_AFTER_S` (Bullet has put it to sleep) is not read on
-        the next ticks; one moving, touching the robot or held is awake again."""
+        An object still for :data:`scene.ASLEEP_AFTER_S` is put to sleep in the engine, and once the
+        engine sleeps it (its velocities are then zero: Bullet's
+        ``btMultiBodyDynamicsWorld::integrateMultiBodyTransforms`` zeroes those of a sleeping body every
+        step) it is not read on the next ticks; one moving, touching the robot or held is awake again."""
         engine, body = self._client(), b.body
         if body is None:
             return False
@@ -791,9 +794,13 @@ class PandaWorld:
         if speed2 + spin2 >= scene.SLEEP_THRESHOLD or links or held == b.name:
             b.still_s, b.asleep = 0.0, False
             return True
-        if tick:
+        if tick and not b.asleep:
             b.still_s += self._tick_period
-            b.asleep = b.still_s >= scene.ASLEEP_AFTER_S
+            if b.still_s >= scene.ASLEEP_AFTER_S - 1e-9:  # (a sum of tick periods)
+                if speed2 + spin2 == 0.0:  # Bullet sleeps it: it zeroes a sleeping body's velocities
+                    b.asleep = True
+                else:  # until its island sleeps, Bullet still moves it: it is read on
+                    engine.sleep(body)
         return False
 
     def _near_awake(self, engine: Engine, moving: Sequence[_Body]) -> set[int]:
