@@ -37,6 +37,16 @@ def mode(request: pytest.FixtureRequest) -> str:
 
 
 @pytest.fixture
+def engine(mode: str) -> Any:
+    """The engine factory of ``mode`` for ``PandaWorld(config, engine=...)`` (None: pybullet's)."""
+    if mode == "mujoco":
+        from rbt_cli.mujoco.engine import MujocoEngine
+
+        return MujocoEngine
+    return None
+
+
+@pytest.fixture
 def make_world(mode: str) -> Iterator[MakeWorld]:
     """``make_world(config=None, **overrides)`` -> a PandaWorld in the engine of ``mode``, opened as
     ``rbt run --mode`` opens one, closed at teardown whatever happens."""

@@ -295,13 +295,13 @@ def test_pictures_show_bins_and_regions(make_world: Any) -> None:
     assert np.abs(a.astype(int) - b.astype(int)).sum() > 0
 
 
-def test_unbuildable_objects_are_refused(make_world: Any) -> None:
-    from rbt_cli.sim.world import SimError
+def test_unbuildable_objects_are_refused(engine: Any) -> None:
+    from rbt_cli.sim.world import PandaWorld, SimError
 
     with pytest.raises(SimError, match=r"objects\[0\]\.size"):
-        make_world(scene(thing(dims=(0.01, 0.05, 0.05))))
+        PandaWorld(scene(thing(dims=(0.01, 0.05, 0.05))), engine=engine)
     with pytest.raises(SimError, match=r"objects\[0\]\.mass"):
-        make_world(scene(thing(mass=2.0)))
+        PandaWorld(scene(thing(mass=2.0)), engine=engine)
 
 
 def test_same_config_same_observations_for_bins_and_pushes(make_world: Any, drive: Any) -> None:
