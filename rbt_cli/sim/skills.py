@@ -64,7 +64,7 @@ from typing import TYPE_CHECKING, ClassVar
 from rbt_cli.events import FailureReason
 from rbt_cli.sim import panda
 from rbt_cli.tabletop import clearance, geometry, places, vocabulary
-from rbt_cli.tabletop.reach import choose_yaw, reach_problem, reachable, wrist_yaw
+from rbt_cli.tabletop.reach import APPROACH, choose_yaw, reach_problem, reachable, wrist_yaw
 from rbt_cli.worlds.base import RUNNING, SUCCEEDED, SkillInfo, SkillState, SkillStatus, Vec3
 
 if TYPE_CHECKING:
@@ -81,7 +81,7 @@ TIMEOUTS: dict[str, float] = {
     "retreat": 10.0,
 }
 
-TRAVEL_CLEARANCE = 0.10  # m of the grasp point (or the held object's bottom) above the tallest thing
+TRAVEL_CLEARANCE = APPROACH  # m of the grasp point (or the held object's bottom) above the tallest thing
 LIFT_HEIGHT = 0.06  # m a picked object is lifted; picked needs PICK_CLEARANCE (3 cm) of it
 GRASP_DEPTH = places.GRASP_DEPTH  # m at most between an object's top and the grasp point
 TIP_CLEARANCE = places.TIP_CLEARANCE  # m at least between the grasp point and the support

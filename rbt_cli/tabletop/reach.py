@@ -8,7 +8,8 @@ the base, whether the arm holds the hand there pointing down with every joint wi
 the hand clear of the robot and the table, and else why not. The arm's first joint turns the whole
 arm round the base, so a point's angle round the base only adds to it (and must stay within that
 joint's limits). A point is within reach when the map holds at every corner of its cell (so the model
-errs inside its boundary by up to one cell).
+errs inside its boundary by up to one cell); close to the base, where the arm folds, it must also
+hold all the way up to :data:`APPROACH` above the point, which the hand comes straight down from.
 
 Coordinates are world coordinates in metres. The robot stands at ``base`` on the table top; ``+x``
 points away from the robot, over the table. Yaws are radians about ``+z``, the gripper's as
@@ -107,6 +108,13 @@ SEEDS = (
 )
 #: Seeds from the fourth on are tried only this close (m) to the base's axis.
 SIDEWAYS_WITHIN = 0.45
+#: m above a top-down grasp that the hand comes straight down from, at the least (the skills' travel
+#: clearance, :data:`rbt_cli.sim.skills.TRAVEL_CLEARANCE`). Close to the base
+#: (:data:`SIDEWAYS_WITHIN`) the arm folds, and the posture that holds at a low grasp need not be the
+#: one the arm can turn to from the posture above it, coming down: there a point is within reach only
+#: where the map holds all the way up this far above it too. Farther out the arm stretches one way
+#: only, and comes down into reach from a point above it just out of reach.
+APPROACH = 0.10
 #: Iterations of the inverse kinematics per seed.
 ITERATIONS = 100
 #: :func:`search` tries every seed at once for up to this many rows (points times seeds).
@@ -182,6 +190,22 @@ def _map() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     with np.load(MAP_FILE) as data:
         code, lo, hi, q7 = (data[k] for k in ("code", "q1lo", "q1hi", "q7"))
         return code, lo.astype(float) / 1000, hi.astype(float) / 1000, q7.astype(float) / 1000
+
+
+@functools.cache
+def _approach() -> np.ndarray:
+    """The map's code per cell for coming straight down to it (:data:`APPROACH`): close to the base, the
+    code of the lowest cell above it, up to :data:`APPROACH` (the map's top at most), that does not
+    hold; else, and wherever the whole way holds, the cell's own."""
+    code = _map()[0]
+    out = code.copy()
+    near = GRID_R < SIDEWAYS_WITHIN
+    for k in range(round(APPROACH / float(GRID_Z[1] - GRID_Z[0])), 0, -1):  # the lowest failing wins
+        above = np.zeros_like(code)
+        above[:, :-k] = code[:, k:]
+        fails = near[:, None, None] & (code == 0) & (above != 0)
+        out[fails] = above[fails]
+    return out
 
 
 def reachable(
@@ -280,12 +304,13 @@ class _Where:
         return slice(self._ri, self._ri + 2), slice(self._zi, self._zi + 2), sorted({i0, i1})
 
     def held(self) -> np.ndarray:
-        """Per yaw slice: whether the map holds at every corner of this point's cell, and joint 1 can
-        turn the arm round to it."""
-        code, lo, hi, _ = _map()
+        """Per yaw slice: whether the map holds at every corner of this point's cell (and, close to the
+        base, on the way down to it: :data:`APPROACH`), and joint 1 can turn the arm round to it."""
+        _, lo, hi, _ = _map()
         cell = (slice(self._ri, self._ri + 2), slice(self._zi, self._zi + 2))
         turn = self._least_turn(lo[cell], hi[cell]).max(axis=(0, 1))
-        result: np.ndarray = (code[cell] == 0).all(axis=(0, 1)) & (turn <= kinematics.UPPER[0] - JOINT_MARGIN)
+        way = (_approach()[cell] == 0).all(axis=(0, 1))
+        result: np.ndarray = way & (turn <= kinematics.UPPER[0] - JOINT_MARGIN)
         return result
 
     def _least_turn(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -295,23 +320,30 @@ class _Where:
 
     def problem(self, i0: int, i1: int) -> str:
         """Why the map does not hold at every corner of this point's cell in slices ``i0`` and ``i1``
-        (the nearest corner's reason), or why joint 1 cannot turn the arm round to it; None when it holds."""
+        (the nearest corner's reason), or why joint 1 cannot turn the arm round to it, or else why the
+        way down to it does not hold (:data:`APPROACH`)."""
         code, lo, hi, _ = _map()
         at = self.cells(i0, i1)
-        corners = code[at]
-        if corners.any():
-            step = float(GRID_R[1] - GRID_R[0])
-            weights = np.abs(self._ri + np.arange(2) - self.r / step)[:, None, None]
-            weights = weights + np.abs(self._zi + np.arange(2) - self.z / step)[None, :, None]
-            failing = np.where(corners != 0, np.broadcast_to(weights, corners.shape), np.inf)
-            return _reason(int(corners.flat[int(np.argmin(failing))]))
+        if code[at].any():
+            return _reason(self._nearest(code[at]))
         worst = float(self._least_turn(lo[at], hi[at]).max())
         if worst > kinematics.UPPER[0] - JOINT_MARGIN:
             return (
                 f"({math.degrees(self.theta):.0f} degrees round the base from +x) needs joint 1 "
                 f"({JOINT_NAMES[0]}) to turn {worst:.2f} rad, past its limit of {kinematics.UPPER[0]:.2f} rad"
             )
-        return "holds"  # not reached: held() said it does not
+        return (
+            f"holds, but the arm comes down to it from {APPROACH:.2f} m above, close to the base, where a "
+            f"top-down grasp {_reason(self._nearest(_approach()[at]))}"
+        )
+
+    def _nearest(self, corners: np.ndarray) -> int:
+        """The code of the failing corner (of :meth:`cells`) nearest this point."""
+        step = float(GRID_R[1] - GRID_R[0])
+        weights = np.abs(self._ri + np.arange(2) - self.r / step)[:, None, None]
+        weights = weights + np.abs(self._zi + np.arange(2) - self.z / step)[None, :, None]
+        failing = np.where(corners != 0, np.broadcast_to(weights, corners.shape), np.inf)
+        return int(corners.flat[int(np.argmin(failing))])
 
 
 def _reason(code: int) -> str:

@@ -102,15 +102,17 @@ def test_a_spot_is_within_reach_at_the_hand_yaw_chosen_with_it() -> None:
     whose two hand yaws (0 and 90 degrees, each with its half turn) the wrist cannot make, is refused,
     and the message names the yaw."""
     cube = TabletopObject("c", (0.45, 0.1, 0.025))
-    region = Region((0.145, -0.185), (0.215, -0.115))  # room for one spot: its centre (0.18, -0.15)
+    # room for one spot: its centre (0.22, -0.1) (not (0.18, -0.15): the way down to it is out of reach
+    # at every yaw, rbt_cli.tabletop.reach.APPROACH)
+    region = Region((0.185, -0.135), (0.255, -0.065))
     config = TabletopConfig((cube,), regions={"r": region})
     free = places.spot(config, cube, "r", (), hand=False, reach=False)
-    assert free is not None and free.centre[:2] == pytest.approx((0.18, -0.15))
+    assert free is not None and free.centre[:2] == pytest.approx((0.22, -0.1))
     assert reach.reachable(free.centre, config.robot_base)  # at some yaw: not at the cube's
     assert places.spot(config, cube, "r", (), hand=False) is None
     assert places.reach_problem(config, free.centre, free.yaw) == (
-        "0.234 m from the base's axis and 0.025 m above the base: a top-down grasp there at yaw 0 degrees "
-        "(-40 degrees round the base from +x) needs joint 1 (the base) to turn 3.32 rad, past its limit "
+        "0.242 m from the base's axis and 0.025 m above the base: a top-down grasp there at yaw 0 degrees "
+        "(-24 degrees round the base from +x) needs joint 1 (the base) to turn 3.05 rad, past its limit "
         "of 2.97 rad"
     )
     assert places.reach_problem(config, free.centre, None) is None

@@ -152,3 +152,26 @@ def test_search_behind_the_robot_holds_the_base_joint_inside_its_limit() -> None
     code, q = reach.search(point, np.array([angle]))
     assert code[0] == 0
     assert k.UPPER[0] - q[0, 0] >= reach.JOINT_MARGIN
+
+
+#: Close to the base and low, where the map holds at the grasp but not above it (bench/reach.json at
+#: b91a188: the simulator came down from the travel height with joints 2 and 4 at their limits, 32 cm
+#: short, though the model accepted the points; the first 1.25 cm inside the boundary).
+NEAR_BASE_LOW = (((0.1972, -0.0476, 0.0214), 2.3084), ((-0.2191, -0.0205, 0.0383), -2.5425))
+
+
+def test_close_to_the_base_a_grasp_needs_the_way_down_to_it_within_reach() -> None:
+    (point, yaw), _ = NEAR_BASE_LOW
+    assert reach_problem(point, ORIGIN, yaw) == (
+        "0.203 m from the base's axis and 0.021 m above the base: a top-down grasp there at yaw 132 degrees "
+        "holds, but the arm comes down to it from 0.10 m above, close to the base, where a top-down grasp "
+        "puts joint 2 (the shoulder) at its lower limit (-1.83 rad)"
+    )
+    for p, y in NEAR_BASE_LOW:
+        code, _ = reach.search(np.array([p]), np.array([y]))
+        assert code[0] == 0  # the grasp itself holds
+        assert not reachable(p, ORIGIN, y)
+    # farther out the arm stretches one way only: a point whose way down starts out of reach is in reach
+    far = (0.79, 0.0, 0.26)
+    assert not reachable((far[0], far[1], far[2] + reach.APPROACH), ORIGIN, 0.0)
+    assert reachable(far, ORIGIN, 0.0)
