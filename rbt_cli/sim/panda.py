@@ -238,7 +238,8 @@ class PandaArm:
         way; the yaw is taken at the turn the wrist can make there
         (:func:`rbt_cli.tabletop.reach.arm_yaw`). With ``posture`` (joints), the arm is drawn toward it
         on the way, the hand on its line (:func:`rbt_cli.tabletop.clearance.track`): the posture that
-        keeps the arm clear of what stands on the table."""
+        keeps the arm clear of what stands on the table; else toward the reach model's arm pose at the
+        goal (:func:`rbt_cli.tabletop.reach.search`)."""
         self._posture = None if posture is None else tuple(posture)
         goal3 = (float(goal[0]), float(goal[1]), float(goal[2]))
         if goal3 != self._goal:
@@ -249,7 +250,9 @@ class PandaArm:
         self._goal_yaw = reach.arm_yaw(goal3, self._base, self._goal_yaw if yaw is None else yaw)
         self._speed = speed
         last = self._rest_for
-        if (
+        # the model's pose at the goal draws the arm only when no posture does (it depends on the goal and
+        # yaw alone: a later move without a posture finds it again for its own goal)
+        if posture is None and (
             last is None
             or math.dist(last[:3], goal3) > REPOSE_MOVE
             or abs(last[3] - self._goal_yaw) > REPOSE_MOVE

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from rbt_cli.tabletop import geometry, kinematics
+from rbt_cli.tabletop import geometry, kinematics, reach
 
 Array = NDArray[np.float64]
 
@@ -106,6 +106,9 @@ ARM_FRAMES = (1, 2, 3, 4, 5, 6)
 MARGIN = 0.01
 #: Turns (rad) of joint 7 from the usual posture's that :func:`clear_posture` tries, nearest first.
 TURNS = tuple(sorted((math.radians(d) for d in range(-120, 121, 10)), key=abs))
+#: rad joint 7's turn may change from one height of the descent to the next (:data:`STEPS`), where
+#: no one turn keeps the arm clear all the way down.
+TURN_STEP = math.radians(30)
 #: Heights (m) above the grasp point, up to the way's top, at which the descent is checked.
 STEPS = (0.0, 0.03, 0.06, 0.1, 0.15, 0.2)
 #: A posture holds when the inverse kinematics puts the grasp point this close (m, rad) to the goal,
@@ -213,9 +216,12 @@ def clear_posture(
 ) -> Posture | None:
     """The posture for coming straight down to a top-down grasp at ``point`` (world) at ``yaw`` from
     ``top`` (its height; the point's when None), from the arm's ``joints`` now: None when the usual
-    posture (the inverse kinematics from ``joints``) keeps every link :data:`MARGIN` clear of
+    posture (the reach model's pose at the grasp, :func:`rbt_cli.tabletop.reach.search`, which the arm
+    is drawn to without a posture; the IK from ``joints`` where the model has none) keeps every link
+    :data:`MARGIN` clear of
     ``solids`` all the way down; else the turn of joint 7 (:data:`TURNS`, nearest first) that does, or,
-    when none does, the one that keeps the arm clearest, if it is clearer than the usual one."""
+    when none does, the way down that keeps the arm clearest, its turn changing on the way
+    (:func:`_clearest_way`), if it is clearer than the usual one."""
     if not solids:
         return None
     b = np.asarray(base, dtype=float)
@@ -224,7 +230,11 @@ def clear_posture(
     heights = [h for h in STEPS if h <= rise] + ([rise] if rise > STEPS[-1] else [])
     goals = np.array([(x, y, z + h) for h in heights])
     yaws = np.full(len(heights), yaw)
-    seed = np.repeat(np.asarray(joints, dtype=float)[None], len(heights), axis=0)
+    # the arm's usual posture: the reach model's pose at the grasp, which the arm is drawn to on its way
+    # there (rbt_cli.sim.panda.PandaArm), else as the inverse kinematics has it from ``joints``
+    code, model = reach.search(goals[:1], yaws[:1])
+    start = model[0] if code[0] == 0 else np.asarray(joints, dtype=float)
+    seed = np.repeat(start[None], len(heights), axis=0)
     usual, position, orientation = kinematics.solve(goals, yaws, seed)
     if not _holds(usual[:1], position[:1], orientation[:1])[0]:
         return None  # the reach model's business, not this one's
@@ -238,20 +248,48 @@ def clear_posture(
         np.tile(goals, (len(TURNS), 1)), np.tile(yaws, len(TURNS)), seeds, iterations=60, pinned=(6,)
     )
     near = np.abs(q - usual[:1]).max(axis=1) <= MAX_SWING
-    ok = (_holds(q, position, orientation) & near).reshape(len(TURNS), len(heights)).all(axis=1)
-    clear = gaps(q, solids, b).reshape(len(TURNS), len(heights)).min(axis=1)
-    turns = [i for i in range(len(TURNS)) if ok[i]]
-    if not turns:
+    ok = (_holds(q, position, orientation) & near).reshape(len(TURNS), len(heights))
+    clear = np.where(ok, gaps(q, solids, b).reshape(len(TURNS), len(heights)), -np.inf)
+    whole = [i for i in range(len(TURNS)) if ok[i].all()]
+    enough = [i for i in whole if clear[i].min() >= MARGIN]
+    if enough:  # one turn all the way down: the nearest
+        path = [enough[0]] * len(heights)
+    else:  # the turn may change on the way down (the clearest way, TURN_STEP at a time)
+        way_down = _clearest_way(clear)
+        if way_down is None:
+            return None
+        path = way_down
+    gap = float(min(clear[i, h] for h, i in enumerate(path)))
+    if gap <= before:
         return None
-    enough = [i for i in turns if clear[i] >= MARGIN]
-    best = enough[0] if enough else max(turns, key=lambda i: clear[i])
-    if clear[best] <= before:
-        return None
-    rows = q[best * len(heights) : (best + 1) * len(heights)]
+    rows = [q[i * len(heights) + h] for h, i in enumerate(path)]
     way = tuple(
         (float(point[2]) + h, tuple(float(v) for v in row)) for h, row in zip(heights, rows, strict=True)
     )
-    return Posture(way[0][1], float(clear[best]), way)
+    return Posture(way[0][1], gap, way)
+
+
+def _clearest_way(clear: Array) -> list[int] | None:
+    """The turns (indices of :data:`TURNS`), one per height of ``clear`` ``(turns, heights)`` (the
+    arm's clearance at each, ``-inf`` where the turn does not hold), whose least clearance is the
+    greatest, going from one height to the next by at most :data:`TURN_STEP`; None when every way
+    meets a turn that does not hold."""
+    turns = np.array(TURNS)
+    step = np.abs(turns[:, None] - turns[None, :]) <= TURN_STEP + 1e-9  # [from, to]
+    best = clear[:, 0].copy()  # the way's least clearance, ending at each turn
+    came: list[NDArray[np.intp]] = []
+    for h in range(1, clear.shape[1]):
+        options = np.where(step, best[:, None], -np.inf)
+        came.append(np.argmax(options, axis=0))
+        best = np.minimum(options.max(axis=0), clear[:, h])
+    if not np.isfinite(best.max()):
+        return None
+    # the clearest, and among as clear ones the nearest the usual turn at the top
+    end = int(np.flatnonzero(best >= best.max() - 1e-9)[0])
+    path = [end]
+    for back in reversed(came):
+        path.append(int(back[path[-1]]))
+    return path[::-1]
 
 
 def track(
