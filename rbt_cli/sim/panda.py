@@ -154,6 +154,9 @@ class PandaArm:
         self._rest_for: tuple[float, float, float, float] | None = None
         # the arm's posture this move is drawn toward (rbt_cli.tabletop.clearance), None: as the IK has it
         self._posture: tuple[float, ...] | None = None
+        # where (x, y) and on which posture the arm last moved with one, for a rise the same way
+        # (rbt_cli.sim.skills): kept across skills, as the arm's own pose is
+        self.came_down: tuple[tuple[float, float], clearance.Posture] | None = None
 
     # -- construction ------------------------------------------------------------------------------
 

@@ -36,7 +36,7 @@ on the table (objects, container walls, the storage plate) plus what the held ob
 hand. Coming down from it (a pick's descent, a put's lowering), the arm takes a posture that keeps
 every link clear of what stands on the table where the usual one would not
 (:func:`rbt_cli.tabletop.clearance.clear_posture`: the forearm turned away from a tower beside the
-object).
+object), and a rise from there goes up the same way, in the next skill too (:data:`RISE_ON_WAY`).
 
 Timeouts (sim seconds from ``start``), per verb (:data:`TIMEOUTS`): ``pick`` 15, ``place`` 15,
 ``place_on`` 20, ``place_in`` 20, ``drop`` 20, ``push`` 40, ``retreat`` 10. A scenario's ``skill_timeout_s``
@@ -81,6 +81,8 @@ TIMEOUTS: dict[str, float] = {
     "retreat": 10.0,
 }
 
+#: m from where the arm last came down with a posture within which a rise goes up the same way
+RISE_ON_WAY = 0.01
 TRAVEL_CLEARANCE = APPROACH  # m of the grasp point (or the held object's bottom) above the tallest thing
 LIFT_HEIGHT = 0.06  # m a picked object is lifted; picked needs PICK_CLEARANCE (3 cm) of it
 GRASP_DEPTH = places.GRASP_DEPTH  # m at most between an object's top and the grasp point
@@ -303,15 +305,29 @@ class _ArmSkill:
         ``height``)."""
         if self._goal is None and self._world.letting_go():
             return _Move.MOVING  # the fingers open off what they let go of before the hand rises
+        arm = self._world.arm
         if self._goal is None:
-            x, y, z = self._world.arm.waypoint
+            x, y, z = arm.waypoint
             self._goal = (x, y, max(z, self._travel_z() if height is None else height))
+            came = arm.came_down
+            if self._posture is None and came is not None and math.dist(came[0], (x, y)) <= RISE_ON_WAY:
+                # up the way the arm came down (a pick's, for the place after it): clear of what stands
+                # beside it, where the reach model's pose up there, which the arm would be drawn to,
+                # may bring the forearm onto a tower while the hand is still low
+                self._posture = came[1]
         return self._move(self._goal, None, panda.TRAVEL_SPEED)
 
     def _move(self, goal: Vec3, yaw: float | None, speed: float) -> _Move:
         """Command a move toward ``goal`` and report whether the grasp point has got there."""
         world, arm = self._world, self._world.arm
-        arm.move_to(goal, yaw, speed, None if self._posture is None else self._posture.at(arm.waypoint[2]))
+        if self._posture is None:
+            arm.move_to(goal, yaw, speed)
+            came = arm.came_down
+            if came is not None and math.dist(came[0], goal[:2]) > RISE_ON_WAY:
+                arm.came_down = None  # gone elsewhere: that way is not this move's
+        else:
+            arm.move_to(goal, yaw, speed, self._posture.at(arm.waypoint[2]))
+            arm.came_down = ((goal[0], goal[1]), self._posture)
         if not arm.waypoint_at_goal():
             self._at_goal_since = None
             return _Move.MOVING

@@ -14,6 +14,7 @@ from rbt_cli.sim.skills import RetreatSkill, _Move
 
 class _Arm:
     waypoint = (0.5, 0.0, 0.05)
+    came_down = None
 
     def __init__(self) -> None:
         self.goals: list[Any] = []
