@@ -88,24 +88,26 @@ def _origin(xyz: tuple[float, float, float], rpy: tuple[float, float, float]) ->
 _JOINTS = np.stack([_origin(*o) for o in JOINT_ORIGINS])
 _TO_HAND = _origin(*FLANGE_ORIGIN) @ _origin(*HAND_ORIGIN)
 _HAND_TO_GRASP = _origin(*GRASP_ORIGIN)
+# the joint origins' columns, as :func:`links` turns them (x, y) or keeps them (z, translation)
+_JOINT_X, _JOINT_Y, _JOINT_ZT = _JOINTS[None, :, :, 0], _JOINTS[None, :, :, 1], _JOINTS[None, :, :, 2:]
 
 
 def links(q: Array) -> Array:
     """World transforms ``(n, 9, 4, 4)`` of links 1-7 (after their joints), the hand and the grasp
     frame, for joint vectors ``q`` of shape ``(n, 7)``, the base at the origin."""
     n = q.shape[0]
-    c, s = np.cos(q), np.sin(q)
+    c, s = np.cos(q)[:, :, None], np.sin(q)[:, :, None]
     # each joint's origin, then its turn about its own z axis: the origin's first two columns rotate
-    local = np.broadcast_to(_JOINTS, (n, 7, 4, 4)).copy()
-    x, y = _JOINTS[None, :, :, 0], _JOINTS[None, :, :, 1]
-    local[:, :, :, 0] = x * c[:, :, None] + y * s[:, :, None]
-    local[:, :, :, 1] = y * c[:, :, None] - x * s[:, :, None]
+    local = np.empty((n, 7, 4, 4))
+    local[:, :, :, 0] = _JOINT_X * c + _JOINT_Y * s
+    local[:, :, :, 1] = _JOINT_Y * c - _JOINT_X * s
+    local[:, :, :, 2:] = _JOINT_ZT
     out = np.empty((n, 9, 4, 4))
     out[:, 0] = local[:, 0]
     for i in range(1, 7):
-        out[:, i] = out[:, i - 1] @ local[:, i]
-    out[:, 7] = out[:, 6] @ _TO_HAND
-    out[:, 8] = out[:, 7] @ _HAND_TO_GRASP
+        np.matmul(out[:, i - 1], local[:, i], out=out[:, i])
+    np.matmul(out[:, 6], _TO_HAND, out=out[:, 7])
+    np.matmul(out[:, 7], _HAND_TO_GRASP, out=out[:, 8])
     return out
 
 
@@ -141,7 +143,11 @@ def _jacobian(frames: Array) -> Array:
 def _rotation_error(r: Array, goal: Array) -> Array:
     """The axis-angle vectors ``(n, 3)`` (world frame) turning ``r`` toward ``goal`` (small angles)."""
     e = goal @ r.transpose(0, 2, 1)
-    return 0.5 * np.stack([e[:, 2, 1] - e[:, 1, 2], e[:, 0, 2] - e[:, 2, 0], e[:, 1, 0] - e[:, 0, 1]], axis=1)
+    out = np.empty((len(e), 3))
+    out[:, 0] = e[:, 2, 1] - e[:, 1, 2]
+    out[:, 1] = e[:, 0, 2] - e[:, 2, 0]
+    out[:, 2] = e[:, 1, 0] - e[:, 0, 1]
+    return 0.5 * out
 
 
 def solve(
@@ -163,26 +169,29 @@ def solve(
     Returns ``(q, position error m, orientation error rad)``, each per point.
     """
     lo, hi = np.array(LOWER), np.array(UPPER)
-    q = np.clip(seeds.astype(float).copy(), lo, hi)
+    q = np.minimum(np.maximum(seeds.astype(float), lo), hi)
     goal = down(yaws)
     eye = np.eye(6) * damping**2
-    # the rows still moving (without a rest pose, a row stops once its errors are all below CONVERGED)
-    active = np.arange(len(q))
+    # the rows still moving (without a rest pose, a row stops once its errors are all below CONVERGED);
+    # a slice while that is all of them (indexing by one copies nothing)
+    active: slice | NDArray[np.intp] = slice(None)
     for _ in range(iterations):
         frames = links(q[active])
         g = frames[:, 8]
-        err = np.concatenate(
-            [points[active] - g[:, :3, 3], _rotation_error(g[:, :3, :3], goal[active])], axis=1
-        )
+        err = np.empty((len(frames), 6))
+        err[:, :3] = points[active] - g[:, :3, 3]
+        err[:, 3:] = _rotation_error(g[:, :3, :3], goal[active])
         if rest is None:
             moving = np.abs(err).max(axis=1) >= CONVERGED
             if not moving.all():
-                active, frames, err = active[moving], frames[moving], err[moving]
-                if not len(active):
+                if not moving.any():
                     break
-        step = np.clip(err, -0.1, 0.1)
+                active = np.arange(len(q))[active][moving]
+                frames, err = frames[moving], err[moving]
+        step = np.minimum(np.maximum(err, -0.1), 0.1)
         j = _jacobian(frames)
-        j[:, :, list(pinned)] = 0.0
+        if pinned:
+            j[:, :, list(pinned)] = 0.0
         jt = j.transpose(0, 2, 1)
         # the damped pseudo-inverse J^T (J J^T + damping^2 I)^-1
         pinv = jt @ np.linalg.inv(j @ jt + eye)
@@ -190,7 +199,7 @@ def solve(
         if rest is not None:
             pull = rest_gain * (rest[active] - q[active])
             dq += pull - (pinv @ (j @ pull[:, :, None]))[:, :, 0]
-        q[active] = np.clip(q[active] + dq, lo, hi)
+        q[active] = np.minimum(np.maximum(q[active] + dq, lo), hi)
     g = grasp_frame(q)
     position = np.linalg.norm(points - g[:, :3, 3], axis=1)
     orientation = np.linalg.norm(_rotation_error(g[:, :3, :3], goal), axis=1)
