@@ -14,7 +14,8 @@ time). ``python -m rbt_cli.bench.audit reach|contacts|towers -o FILE``:
 - ``contacts``: every robot link touching an object it does not hold, over runs of the shipped tasks
   and seeds. Holding counts from the first finger contact of a ``pick`` (its descent) until the
   release; the ticks of the release (a place's ``settle``, the fingers opening off the object) and
-  those of a ``push`` are counted apart.
+  those of a ``push`` at the object it pushes are counted apart (a push that meets anything else
+  touches what it does not hold).
 - ``towers``: towers of N 5 cm cubes from random starts, per seed: the outcome, and the contacts as
   ``contacts`` counts them.
 """
@@ -35,14 +36,17 @@ import numpy as np
 
 from rbt_cli import provenance
 from rbt_cli.builtin import builtin_registry
-from rbt_cli.runtime import RunOptions, run_scenario
+from rbt_cli.ltm.model import LtmIndex
+from rbt_cli.runtime import RunOptions, RunResult, run_scenario
 from rbt_cli.runtime.observers import Observer
 from rbt_cli.scenario.check import load_scenario
+from rbt_cli.scenario.model import Scenario
 from rbt_cli.sim import panda, skills
 from rbt_cli.sim.kind import default_config
 from rbt_cli.sim.world import PandaWorld
 from rbt_cli.tabletop import reach
 from rbt_cli.tabletop.config import TabletopConfig, TabletopObject
+from rbt_cli.tree.registry import Registry
 from rbt_cli.worlds.base import Vec3
 
 FORMAT_VERSION = 1
@@ -232,8 +236,8 @@ class ContactWatch:
             if not links:
                 continue
             kind = "other"
-            # a push, and the hand still at what it pushed on the ticks after the tree ended it
-            if verb == "push" or (obs_skill is None and name == self._pushed):
+            # what a push pushes, and the hand still at it on the ticks after the tree ended the push
+            if (verb == "push" and mine) or (obs_skill is None and name == self._pushed):
                 kind = "push"
             elif mine and verb in PUTS and phase == "settle":
                 kind = "release"
@@ -248,6 +252,22 @@ def watched_run(path: Path, seed: int) -> dict[str, Any]:
     """Run the scenario at ``path`` with ``seed`` in the simulator, watching its contacts."""
     registry = builtin_registry()
     scenario, index = load_scenario(path, registry, kind="sim", seed=seed)
+    result, contacts = run_watched(scenario, index, registry)
+    return {
+        "seed": seed,
+        "outcome": result.outcome.value,
+        "goal": result.goal_reached,
+        "ticks": result.ticks,
+        "message": result.message,
+        "contacts": contacts,
+    }
+
+
+def run_watched(
+    scenario: Scenario, index: LtmIndex, registry: Registry
+) -> tuple[RunResult, list[dict[str, Any]]]:
+    """Run loaded ``scenario`` in a simulator world of its own with :class:`ContactWatch` watching
+    every tick: the run's result and the watch's events."""
     world = PandaWorld(scenario.world)
     watch = ContactWatch(world)
 
@@ -256,14 +276,7 @@ def watched_run(path: Path, seed: int) -> dict[str, Any]:
             watch()
 
     result = run_scenario(scenario, index, registry, RunOptions(), world=world, observers=[_Watcher()])
-    return {
-        "seed": seed,
-        "outcome": result.outcome.value,
-        "goal": result.goal_reached,
-        "ticks": result.ticks,
-        "message": result.message,
-        "contacts": watch.events,
-    }
+    return result, watch.events
 
 
 def tower_scenario(n: int, size: float = 0.05) -> dict[str, Any]:

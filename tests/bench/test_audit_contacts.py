@@ -66,3 +66,17 @@ def test_the_hand_at_what_it_pushed_after_the_push_ends_is_the_push() -> None:
         ("other", "box"),
         ("other", "slab"),
     ]
+
+
+def test_a_push_meeting_anything_but_what_it_pushes_touches_what_it_does_not_hold() -> None:
+    """The agreement benchmark's seed 50: the hand coming down behind the slab knocked a can off the
+    table. A push has only the object it pushes to itself."""
+    world = _World()
+    watch = ContactWatch(world)  # type: ignore[arg-type]
+    world.skill = SkillInfo("push", (("a", "slab"), ("r", "goal")), "descend")
+    world.physics.touching = {2: [10], 3: [9]}
+    watch()
+    assert [(e["kind"], e["object"], e["phase"]) for e in watch.events] == [
+        ("push", "slab", "descend"),
+        ("other", "box", "descend"),
+    ]
