@@ -6,8 +6,10 @@ the object's real footprint (a box its rectangle at the yaw the hand turns it to
 circle) clear of the walls and the neighbours, the two finger pads on the grasp axis, opened as they
 open at the release (:func:`opening`), clear of them too, and the palm (21 cm along the closing
 axis) clear of whatever stands higher than its bottom there (:func:`hand_floor`), within the Panda's
-reach. A box's grasps repeat every 90 degrees, so the hand may set it down turned by quarter turns;
-a cylinder may be set down at any yaw. The checks (:mod:`rbt_cli.tabletop.tasks`,
+reach; in a container where no spot has room for the hand to come down, the first where it lets go
+over the walls or the neighbours no higher than ``drop`` would (:func:`release_ceiling`). A box's
+grasps repeat every 90 degrees, so the hand may set it down turned by quarter turns; a cylinder may
+be set down at any yaw. The checks (:mod:`rbt_cli.tabletop.tasks`,
 :mod:`rbt_cli.tabletop.workspace`), the instant world and the simulator's skills all ask :func:`spot`
 (or :func:`pack`, its answer for several objects one after another), so what validate promises is
 what the worlds do.
@@ -263,10 +265,17 @@ def hand_floor(
     return z
 
 
-def _hand_clear(xy: Sequence[float], hand: Hand, obstacles: Iterable[Obstacle], low: float) -> bool:
+def _hand_clear(
+    xy: Sequence[float], hand: Hand, obstacles: Iterable[Obstacle], low: float, high: float | None = None
+) -> bool:
     """Whether ``hand``, letting go with its grasp point at ``low`` over ``xy``, has its fingers clear of
     every obstacle whose top is above their tips, and its palm clear of those above its bottom, or
-    over them if it may let go at most :data:`MAX_LIFT` higher (the fingers never stand on anything)."""
+    over them if it may let go at most :data:`MAX_LIFT` higher (the fingers never stand on anything:
+    a tall cuboid let go a centimetre up by a wall leans on the finger). Given ``high``: whether the
+    hand, standing on whatever is under it, lets go no higher than that (the object falls the rest,
+    as a drop's does: :func:`release_ceiling`)."""
+    if high is not None:
+        return hand_floor(xy, hand, obstacles, high) <= high
     tips = low - FINGER_BELOW
     pads = hand.fingers(xy)
     for ob in obstacles:
@@ -274,6 +283,20 @@ def _hand_clear(xy: Sequence[float], hand: Hand, obstacles: Iterable[Obstacle], 
         if ob.top > tips - HAND_GAP and any(_near(g, f) and _gap(g, f) < HAND_GAP for g in pads):
             return False
     return hand_floor(xy, hand, obstacles, low + MAX_LIFT) <= low + MAX_LIFT
+
+
+def release_ceiling(
+    config: TabletopConfig, o: TabletopObject, place: str, low: float, rest: float
+) -> float | None:
+    """The highest the grasp point of a hand putting ``o`` into container ``place`` may let go at where
+    it cannot come down beside it (``low``: with ``o`` at ``rest``, its centre's height there): as
+    high as ``drop {a} into {c}`` lets go (:func:`drop_point`: its bottom :data:`DROP_CLEARANCE` over
+    the rim), where the checks already trust a drop to land. None for a region (nothing there keeps
+    a fallen object from rolling off: the hand comes down within :data:`MAX_LIFT`)."""
+    container = config.container(place)
+    if container is None:
+        return None
+    return drop_point(config, o, container, (0.0, 0.0, rest))[2] - (rest - low)
 
 
 def _near(a: geometry.Footprint, b: geometry.Footprint) -> bool:
@@ -318,8 +341,10 @@ def spot(
     keeps ``room`` from the place's edges (default: :func:`area`'s) and :data:`OBJECT_GAP` from every
     ``occupied`` footprint, the hand (``hand``; held with ``grip``, default :func:`grip_of`) comes
     down to let it go at most :data:`MAX_LIFT` above its rest, the centre is within reach (``reach``)
-    and passes ``also``. ``inside``: search this area instead of the place's; ``near``: the grid's
-    points nearest this one first (a push's least travel); ``keep_yaw``: the object keeps its yaw
+    and passes ``also``; in a container with no such spot, the first where the hand, stopped by the
+    walls or the neighbours under it, lets go no higher than a drop would (:func:`release_ceiling`).
+    ``inside``: search this area instead of the place's; ``near``: the grid's points nearest this one
+    first (a push's least travel); ``keep_yaw``: the object keeps its yaw
     (``grip.turn``, a pushed one). Deterministic: the same scene gives the same spot."""
     region, floor, edge = area(config, place)
     region = inside or region
@@ -327,6 +352,7 @@ def spot(
     grip = grip or grip_of(o)
     z = floor + o.height / 2
     low = grasp_height(z, o.height / 2)
+    high = release_ceiling(config, o, place, low, z) if hand else None
     width = opening(grip.across)
     taken = list(occupied)
     obstacles = taken + _walls_around(config, place, region) if hand else []
@@ -341,6 +367,7 @@ def spot(
     points = [(lo_x + i * step, lo_y + j * step) for i in range(max(nx, 0)) for j in range(max(ny, 0))]
     if near is not None:
         points.sort(key=lambda q: round(math.dist(q, near), 9))  # stable: grid order among equals
+    dropped: Placement | None = None  # the first spot where the hand lets go above its rest, as a drop
     for x, y in points:
         for yaw, (ex, ey) in shapes:
             if x - ex < x0 + edge - 1e-9 or x + ex > x1 - edge + 1e-9:
@@ -355,14 +382,23 @@ def spot(
                 for ob in taken
             ):
                 continue
-            if hand and not _hand_clear((x, y), Hand(yaw, width), obstacles, low):
+            gentle = not hand or _hand_clear((x, y), Hand(yaw, width), obstacles, low)
+            if not gentle and (
+                dropped is not None
+                or high is None
+                or not _hand_clear((x, y), Hand(yaw, width), obstacles, low, high)
+            ):
                 continue
             # a pushed object's spot has no hand yaw: the push chooses its own
             if reach and reach_problem(config, (x, y, z), None if keep_yaw else yaw) is not None:
                 continue
             if also is not None and not also((x, y)):
                 continue
-            return Placement((x, y, z), yaw, yaw + grip.turn)
+            if gentle:
+                return Placement((x, y, z), yaw, yaw + grip.turn)
+            dropped = Placement((x, y, z), yaw, yaw + grip.turn)
+    if dropped is not None:
+        return dropped
     if not unchecked.CHECKS.room:  # the agreement benchmark's refusals, tried anyway
         return _anyway(points, shapes, region, edge, z, grip, o, taken)
     return None
@@ -513,8 +549,8 @@ def in_the_way(
     straight to ``goal`` meets, in their order: the volume it sweeps is the object's footprint along
     the line, and the hand's behind it (the closed fingers, their tips :data:`FINGER_BELOW` below the
     grasp point :data:`PUSH_HEIGHT` up, and the palm, :data:`PALM_HALF` across the push and its bottom
-    :data:`PALM_LOW` higher), from where it touches the object to where the object reaches ``goal``
-    (the descent, :data:`PUSH_GAP` further back, is not looked at). An obstacle is met when the
+    :data:`PALM_LOW` higher), from where it comes down (:data:`PUSH_GAP` behind the object, straight
+    down through every height) to where the object reaches ``goal``. An obstacle is met when the
     object's footprint comes within :data:`HAND_GAP` of its footprint, or the fingers or the palm do
     and it stands above their bottom. The push skill aims clear of them where it can
     (:func:`push_spot`); validate refuses a push that cannot (:mod:`rbt_cli.tabletop.tasks`)."""
@@ -527,18 +563,20 @@ def in_the_way(
     behind = support(o, yaw, u) + FINGER_HALF
     tips = config.table_height + PUSH_HEIGHT - FINGER_BELOW - HAND_GAP
     palm_low = config.table_height + PUSH_HEIGHT + PALM_LOW - HAND_GAP
-    # how far the object has gone: where its footprint is looked at, and the hand's (from its descent)
+    # how far the object has gone: where its footprint is looked at, and the hand's (from its descent,
+    # PUSH_GAP short of touching the object)
     along = [min(k * SWEEP_STEP, length) for k in range(1, int(length / SWEEP_STEP) + 2)]
-    grasps = [0.0, *along]
-    far = math.hypot(*PALM_HALF) + behind + length + HAND_GAP  # nothing farther is met
+    descent = [-PUSH_GAP + k * SWEEP_STEP for k in range(math.ceil(PUSH_GAP / SWEEP_STEP - 1e-9))]
+    grasps = [*descent, 0.0, *along]
+    far = math.hypot(*PALM_HALF) + behind + PUSH_GAP + length + HAND_GAP  # nothing farther is met
 
     swept = [geometry.footprint(o, (at[0] + u[0] * t, at[1] + u[1] * t), yaw) for t in along]
     grasp_points = [(at[0] + u[0] * (t - behind), at[1] + u[1] * (t - behind)) for t in grasps]
     hands = [(hand.palm(g), hand.fingers(g)) for g in grasp_points]
 
     # everything swept lies within this of the line from the hand's start to the goal
-    start = (at[0] - u[0] * behind, at[1] - u[1] * behind)
-    span = length + behind
+    start = (at[0] - u[0] * (behind + PUSH_GAP), at[1] - u[1] * (behind + PUSH_GAP))
+    span = length + behind + PUSH_GAP
     wide = HAND_GAP + max(
         _bound(geometry.footprint(o, (0.0, 0.0), yaw)),
         math.hypot(*PALM_HALF),
@@ -596,6 +634,7 @@ def push_spot(
         + math.hypot(*PALM_HALF)
         + _bound(geometry.footprint(o, (0.0, 0.0), yaw))
         + FINGER_HALF
+        + PUSH_GAP
         + HAND_GAP
     )
     around = [

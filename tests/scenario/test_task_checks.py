@@ -142,11 +142,11 @@ def test_placing_an_object_without_a_target_is_an_error_twice_located(tmp_path: 
 def test_more_objects_bound_for_a_container_or_region_than_fit(tmp_path: Path) -> None:
     objects = [
         {"name": f"c{i}", "position": [0.3 + 0.07 * i, 0.2], "target": [0.3 + 0.07 * i, -0.3]}
-        for i in range(7)
+        for i in range(8)
     ]
-    subtasks = [task(f"bin c{i}", "put_in_root", a=f"c{i}", c="bin") for i in range(4)]
+    subtasks = [task(f"bin c{i}", "put_in_root", a=f"c{i}", c="bin") for i in range(5)]
     subtasks += [
-        {"name": "zone c4", "template": "sort_box_root", "bind": {"box": "c4"}, "post": ["c4 in zone"]}
+        {"name": "zone c5", "template": "sort_box_root", "bind": {"box": "c5"}, "post": ["c5 in zone"]}
     ]
     subtasks += [
         {
@@ -155,7 +155,7 @@ def test_more_objects_bound_for_a_container_or_region_than_fit(tmp_path: Path) -
             "bind": {"box": f"c{i}"},
             "post": [f"c{i} in zone"],
         }
-        for i in (5, 6)
+        for i in (6, 7)
     ]
     path = write(tmp_path, objects, subtasks)
     s = str(path)
@@ -164,13 +164,17 @@ def test_more_objects_bound_for_a_container_or_region_than_fit(tmp_path: Path) -
             s,
             "bin",
             "world.containers[0]",
-            "4 objects are bound for it (c0, c1, c2, c3), but only 3 fit: no room left for c3 (its inner "
-            "floor is 0.180 x 0.180 m and would have to be at least 0.200 x 0.200 m, a container of size "
-            "[0.220, 0.220, 0.080], with room for the fingers and the palm)",
+            "5 objects are bound for it (c0, c1, c2, c3, c4), but only 4 fit: no room left for c4 (its "
+            "inner floor is 0.180 x 0.180 m and would have to be at least 0.210 x 0.210 m, a container of "
+            "size [0.230, 0.230, 0.080], with room for the fingers and the palm)",
         ),
     ]  # the 0.20 x 0.15 m zone takes its three: nothing is lowered between walls there
+    # four fit the bin: the fourth let go over its neighbours as a drop (the simulator fits four too:
+    # bench/capacity.json); before, the fingers had to come down between them and only three fitted
+    path = write(tmp_path, objects, subtasks[:4])
+    assert lines(check(path)) == []
     # two fit the bin, two the zone
-    path = write(tmp_path, objects, subtasks[:2] + subtasks[4:6])
+    path = write(tmp_path, objects, subtasks[:2] + subtasks[5:7])
     assert parsed(path)[1] == []
 
 
@@ -308,14 +312,15 @@ def test_an_object_a_subtask_takes_out_frees_its_room_and_one_that_stays_is_name
 
 def test_a_bin_partly_beyond_reach_names_the_limit_not_its_size(tmp_path: Path) -> None:
     cubes = [{"name": f"c{i}", "position": [0.35 + 0.07 * i, 0.2]} for i in range(3)]
-    far_bin = {"name": "bin", "position": [0.36, -0.74], "size": [0.2, 0.2, 0.06]}
+    # 2 cm farther than it was: at [0.36, -0.74] the third cube now fits, let go over its neighbours
+    far_bin = {"name": "bin", "position": [0.36, -0.76], "size": [0.2, 0.2, 0.06]}
     subtasks = [task(f"bin c{i}", "put_in_root", a=f"c{i}", c="bin") for i in range(3)]
     path = write(tmp_path, cubes, subtasks, containers=[far_bin])
     room = [line for line in lines(check(path, "sim")) if line[2] == "world.containers[0]"]
     assert room == [
         (str(path), "bin", "world.containers[0]",
          "3 objects are bound for it (c0, c1, c2), but only 2 fit within the robot's reach: no room left for "
-         "c2 (where c2 would go, [0.390, -0.760, 0.035], is 0.854 m from the base's axis and 0.035 m above "
+         "c2 (where c2 would go, [0.390, -0.780, 0.035], is 0.872 m from the base's axis and 0.035 m above "
          "the base: a top-down grasp there at yaw 0 degrees has no arm pose that reaches it with the hand "
          "pointing down)"),
     ]  # fmt: skip
@@ -375,3 +380,18 @@ PUSH_MEETS = (
     "the table along a straight push: toward the nearest, [0.250, 0.370, 0.020], 'slab' or the hand would "
     "meet 'can' "
 )
+
+
+def test_a_push_whose_hand_would_come_down_on_an_object_is_an_error_naming_it(tmp_path: Path) -> None:
+    """The hand comes down 3 cm behind the slab (the agreement benchmark's seed 50 knocked a can off the
+    table there): a tall can 13 cm behind the slab's centre is under the palm then, though clear of it
+    once the fingers touch the slab. 2 cm farther back it is clear all the way."""
+    behind = {**CAN, "position": [0.25, -0.03]}
+    push = [task("push slab", "push_into_root", a="slab", r="zone")]
+    path = write(tmp_path, [SLAB, behind], push)
+    assert lines(check(path)) == [
+        (str(path), "push slab", "subtasks[0]", PUSH_MEETS + "(move can out of the way, or start 'slab' "
+         "where its push is clear)"),
+    ]  # fmt: skip
+    farther = {**CAN, "position": [0.25, -0.05]}
+    assert lines(check(write(tmp_path, [SLAB, farther], push))) == []

@@ -35,7 +35,7 @@ def test_the_fingers_open_to_the_width_plus_a_centimetre_a_side_within_8_cm() ->
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("size", "cubes", "cans"), [(0.20, 3, 4), (0.28, 8, 11)])
+@pytest.mark.parametrize(("size", "cubes", "cans"), [(0.20, 4, 6), (0.28, 10, 12)])
 def test_what_the_readme_bins_take(size: float, cubes: int, cans: int) -> None:
     """validate's figures, allowing each put object to settle a few millimetres off its spot (the
     simulator's, measured: the same)."""
@@ -70,8 +70,8 @@ def test_a_cuboid_is_set_down_at_a_quarter_turn_of_its_grasp() -> None:
 
 
 def test_an_area_too_small_says_how_big_it_would_have_to_be() -> None:
-    config, objects = _scene(0.20, 4)
-    assert places.needed(config, objects, "bin") == pytest.approx((0.20, 0.20))  # inner: the bin 0.22 m
+    config, objects = _scene(0.20, 5)
+    assert places.needed(config, objects, "bin") == pytest.approx((0.21, 0.21))  # inner: the bin 0.23 m
 
 
 def test_the_instant_world_puts_things_where_validate_packs_them() -> None:
@@ -176,3 +176,32 @@ def test_the_instant_push_goes_round_what_stands_in_the_way() -> None:
     s = world.states["slab"]
     assert places.in_the_way(config, SLAB, SLAB.position, 0.0, s.position, _standing(can)) == []
     assert geometry.within(geometry.footprint(SLAB, s.position, 0.0), config.regions["dock"])
+
+
+def test_the_hand_comes_down_behind_the_object_and_that_descent_is_swept_too() -> None:
+    """The agreement benchmark's seed 50: a can beside where the hand came down, 3 cm behind the slab,
+    was knocked off the table. A tall can 8.5 cm behind the slab's centre is under the palm at the
+    descent (it reaches 12 cm back) though clear of it once the fingers touch the slab (9 cm back)."""
+    config = TabletopConfig((SLAB,))
+    behind = _can("behind", 0.45, -0.125, 0.08)
+    assert places.in_the_way(config, SLAB, SLAB.position, 0.0, (0.45, 0.25), _standing(behind)) == ["behind"]
+    farther = _can("farther", 0.45, -0.15, 0.08)  # the palm at the descent reaches 12.1 cm back
+    assert places.in_the_way(config, SLAB, SLAB.position, 0.0, (0.45, 0.25), _standing(farther)) == []
+
+
+def test_where_the_fingers_cannot_come_down_in_a_bin_the_hand_lets_go_over_the_walls_as_a_drop() -> None:
+    """A 4 cm cube and a bin 10 cm inside: the open fingers span 12.1 cm, so no spot lets the hand come
+    down between the walls; the spot is the first where it lets go over them no higher than a drop (its
+    bottom 2 cm over the rim). A region has no walls to catch a fallen object: no such spot there."""
+    cube = TabletopObject("c", (0.35, 0.1, 0.02), extent=(0.04, 0.04, 0.04))
+    narrow = ContainerConfig("bin", BIN_AT, (0.12, 0.12, 0.06))
+    config = TabletopConfig((cube,), containers=(narrow,), regions={"zone": Region((0.3, 0.2), (0.4, 0.3))})
+    found = places.spot(config, cube, "bin", [])
+    assert found is not None
+    low = places.grasp_height(found.centre[2], 0.02)
+    hand = places.Hand(found.yaw, places.opening(0.04))
+    let_go = places.hand_floor(found.centre[:2], hand, places.wall_obstacles(config))
+    ceiling = places.release_ceiling(config, cube, "bin", low, found.centre[2])
+    assert ceiling == pytest.approx(config.table_height + 0.06 + places.DROP_CLEARANCE + 0.02)
+    assert low + places.MAX_LIFT < let_go <= ceiling
+    assert places.release_ceiling(config, cube, "zone", low, found.centre[2]) is None
