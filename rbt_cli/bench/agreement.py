@@ -38,10 +38,10 @@ from pathlib import Path
 from typing import Any
 
 from rbt_cli import provenance
+from rbt_cli.bench import audit
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.ltm.loader import check_ltms
 from rbt_cli.ltm.model import LtmIndex
-from rbt_cli.runtime import RunOptions, run_scenario
 from rbt_cli.scenario import check_scenario
 from rbt_cli.scenario.model import Scenario
 from rbt_cli.sweep.executors import run_tasks
@@ -58,6 +58,15 @@ KINDS = ("bins", "stack", "push", "targets", "region", "mixed", "reach", "room")
 START = ((0.34, -0.13), (0.60, 0.13))
 COLOURS = ("red", "green", "blue", "yellow", "orange", "purple", "cyan", "magenta", "white", "gray")
 WANT_ACCEPTED, WANT_REFUSED = 0.98, 0.90
+#: What a run in the simulator is judged by, both reported side by side: ``goal``, the goal reached
+#: (from the final poses); ``goal_and_clean``, that and the robot touching nothing it did not hold on
+#: the way (the rule of issue 24 that the room check exists for).
+DEFINITIONS = {
+    "goal": "the goal reached, judged from the final poses",
+    "goal_and_clean": "the goal reached, and the robot touched no object it did not hold (holding from the "
+    "first finger contact of a pick to the release; a push at what it pushes aside): the contacts audit's "
+    "watch, rbt_cli.bench.audit.ContactWatch",
+}
 
 
 # -- the generator -----------------------------------------------------------------------------------
@@ -447,18 +456,32 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
         scenario, index = report.loaded()
         started = time.perf_counter()
         with unchecked.off(reach=off, room=off):
-            result = run_scenario(scenario, index, builtin_registry(), RunOptions())
+            result, contacts = audit.run_watched(scenario, index, builtin_registry())
         unmet = judge(scenario, result.objects, removed_objects(doc))
+    touched = touches(contacts)
     row.update(
         outcome=result.outcome.value,
         tree_goal=result.goal_reached,
         goal=not unmet,
         unmet=unmet,
+        touched=touched,
+        clean=not unmet and not touched,
         message=result.message,
         sim_time_s=round(result.sim_time_s, 2),
         wall_time_s=round(time.perf_counter() - started, 2),
     )
     return row
+
+
+def touches(contacts: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The first tick at which the robot touched each object it did not hold (the contacts audit's
+    ``"other"`` events, :class:`rbt_cli.bench.audit.ContactWatch`), in the order they happened."""
+    first: dict[str, dict[str, Any]] = {}
+    for c in contacts:
+        if c["kind"] == "other" and c["object"] not in first:
+            keep = ("time", "object", "links", "hand", "skill", "phase", "a")
+            first[c["object"]] = {k: c[k] for k in keep}
+    return list(first.values())
 
 
 def _describe(doc: dict[str, Any]) -> str:
@@ -509,9 +532,26 @@ def agreement(seeds: Sequence[int], refusals: int, jobs: int, progress: bool = T
     off_runs = [{**checked[s], **rows[(s, True)]} for s in sampled]
     named = ("seed", "kind", "task", "outcome", "message")
     failures = [{**{k: r[k] for k in named}, "unmet": r["unmet"]} for r in runs if not r["goal"]]
-    exceptions = [{**{k: r[k] for k in named}, "refused_for": r["errors"]} for r in off_runs if r["goal"]]
-    reached = len(runs) - len(failures)
-    true_refusals = len(off_runs) - len(exceptions)
+    touching = [
+        {**{k: r[k] for k in named}, "touched": r["touched"]} for r in runs if r["goal"] and r["touched"]
+    ]
+    exceptions = [
+        {**{k: r[k] for k in named}, "touched": r["touched"], "refused_for": r["errors"]}
+        for r in off_runs
+        if r["goal"]
+    ]
+    figures = {
+        definition: {
+            "accepted_reached_goal": sum(1 for r in runs if r[field]),
+            "accepted": len(runs),
+            "accepted_success_rate": _rate(sum(1 for r in runs if r[field]), len(runs)),
+            "refusals_failing_with_checks_off": sum(1 for r in off_runs if not r[field]),
+            "refusals_sampled": len(off_runs),
+            "refusal_true_rate": _rate(sum(1 for r in off_runs if not r[field]), len(off_runs)),
+        }
+        for definition, field in (("goal", "goal"), ("goal_and_clean", "clean"))
+    }
+    goal = figures["goal"]
     return {
         **provenance.header(FORMAT_VERSION),
         "figure": "agreement",
@@ -524,15 +564,18 @@ def agreement(seeds: Sequence[int], refusals: int, jobs: int, progress: bool = T
         "accepted": len(runs),
         "refused": len(checked) - len(runs),
         "refused_for_room_or_reach": len(room_reach),
-        "accepted_reached_goal": reached,
-        "accepted_success_rate": round(reached / len(runs), 4) if runs else None,
+        "definitions": DEFINITIONS,
+        "figures": figures,
+        "accepted_reached_goal": goal["accepted_reached_goal"],
+        "accepted_success_rate": goal["accepted_success_rate"],
         "accepted_success_wanted": WANT_ACCEPTED,
         "tree_and_judge_disagree": [r["seed"] for r in runs if r["tree_goal"] != r["goal"]],
         "refusals_sampled": len(off_runs),
-        "refusals_failing_with_checks_off": true_refusals,
-        "refusal_true_rate": round(true_refusals / len(off_runs), 4) if off_runs else None,
+        "refusals_failing_with_checks_off": goal["refusals_failing_with_checks_off"],
+        "refusal_true_rate": goal["refusal_true_rate"],
         "refusal_true_wanted": WANT_REFUSED,
         "failures": failures,
+        "accepted_touching": touching,
         "exceptions": exceptions,
         "refused_other": [
             {"seed": c["seed"], "kind": c["kind"], "errors": c["errors"]}
@@ -542,6 +585,29 @@ def agreement(seeds: Sequence[int], refusals: int, jobs: int, progress: bool = T
         "runs": runs,
         "checks_off_runs": off_runs,
     }
+
+
+def _rate(part: int, whole: int) -> float | None:
+    return round(part / whole, 4) if whole else None
+
+
+def table(result: dict[str, Any]) -> str:
+    """The two figures under both definitions (:data:`DEFINITIONS`), side by side, as text."""
+    rows: list[tuple[str, ...]] = [("", "goal", "goal and clean", "wanted")]
+    for what, part, whole, rate, wanted in (
+        ("accepted tasks reaching their goal", "accepted_reached_goal", "accepted", "accepted_success_rate",
+         WANT_ACCEPTED),
+        ("refusals failing with the checks off", "refusals_failing_with_checks_off", "refusals_sampled",
+         "refusal_true_rate", WANT_REFUSED),
+    ):  # fmt: skip
+        cells = []
+        for definition in ("goal", "goal_and_clean"):
+            f = result["figures"][definition]
+            share = "-" if f[rate] is None else f"{f[rate] * 100:.1f} %"
+            cells.append(f"{f[part]}/{f[whole]} = {share}")
+        rows.append((what, *cells, f">= {wanted * 100:.0f} %"))
+    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in rows)
 
 
 def _span(seeds: Sequence[int]) -> str | list[int]:
@@ -566,8 +632,13 @@ def main(argv: list[str] | None = None) -> int:
         ["python -m rbt_cli.bench.agreement", *(argv if argv is not None else sys.argv[1:])]
     )
     args.output.write_text(json.dumps(result, indent=1) + "\n")
-    summary = {k: v for k, v in result.items() if k not in ("runs", "checks_off_runs", "protocol", "machine")}
+    summary = {
+        k: v
+        for k, v in result.items()
+        if k not in ("runs", "checks_off_runs", "protocol", "machine", "definitions")
+    }
     print(json.dumps(summary, indent=1))
+    print(table(result))
     return 0
 
 

@@ -42,11 +42,11 @@ def test_the_seeds_make_every_kind_of_task() -> None:
 @pytest.mark.slow  # a refusal's message measures how big the bin would have to be: a second or so
 def test_one_task_of_each_kind_checks_as_validate_says(tmp_path: Path) -> None:
     got = {}
-    for seed in (*ONE_PER_KIND, 10):  # 10: a push that validate accepts
+    for seed in (*ONE_PER_KIND, 50):  # 50: a push that validate accepts (clear of o0 as it comes down)
         _, report = agreement.check(seed, tmp_path)
         got[seed] = sorted({agreement.refusal_kind(p.message) for p in report.errors})
     assert got == {
-        0: [], 1: [], 3: [], 4: [], 5: [], 10: [], 6: ["reach"], 7: ["room"],
+        0: [], 1: [], 3: [], 4: [], 5: [], 50: [], 6: ["reach"], 7: ["room"],
         2: ["other"],  # its slab's every push meets o0, which 'o0 into bin' moves: the push must wait
     }  # fmt: skip
 
@@ -104,21 +104,22 @@ def test_with_room_off_a_full_place_still_gives_a_spot() -> None:
 
 
 def test_with_room_off_the_spot_keeps_the_most_room_from_the_neighbours() -> None:
-    """A fair trial: a cube already in one corner of a bin too small for two with the hand's room;
-    with the room check off the second goes 1 cm clear of it, the most room there is (the first such
-    spot of the grid), not onto it (the grid's first spot is the near corner, where it stands)."""
+    """A fair trial: a cube already in one corner of a bin too small for two (11 cm inside: not even
+    let go over the walls as a drop); with the room check off the second goes against it, the most
+    room there is (the first such spot of the grid), not onto it (the grid's first spot is the near
+    corner, where it stands)."""
     from rbt_cli.sim.kind import default_config
 
     cube = TabletopObject("a", (0.45, 0.1, 0.025), size=0.05, color=COLORS["red"])
-    bin_ = ContainerConfig("bin", (0.45, -0.3), (0.14, 0.14, 0.06))
+    bin_ = ContainerConfig("bin", (0.45, -0.3), (0.13, 0.13, 0.06))
     config = default_config(objects=(cube,), containers=(bin_,))
-    taken = [places.resting(cube, (0.42, -0.33, 0.035), 0.0)]  # the corner nearest the robot
+    taken = [places.resting(cube, (0.425, -0.325, 0.035), 0.0)]  # the corner nearest the robot
     assert places.spot(config, cube, "bin", taken) is None
     with unchecked.off(room=True):
         found = places.spot(config, cube, "bin", taken)
-    assert found is not None and found.centre[:2] == pytest.approx((0.42, -0.27))
+    assert found is not None and found.centre[:2] == pytest.approx((0.425, -0.275))
     assert geometry.gap(geometry.footprint(cube, found.centre, 0.0), taken[0].footprint) == pytest.approx(
-        0.01
+        0.0, abs=1e-9
     )
 
 
@@ -203,3 +204,31 @@ def test_two_seeds_end_to_end() -> None:
     (off,) = doc["checks_off_runs"]
     assert off["seed"] == 7 and off["checks_off"] and off["goal"] and off["unmet"] == []
     assert off["refused_for"] == ["room"]
+
+
+def test_a_run_is_clean_when_the_robot_touched_nothing_it_did_not_hold() -> None:
+    """The contacts audit's events (rbt_cli.bench.audit.ContactWatch): only ``other`` ones count, the
+    first of each object, in the order they happened."""
+
+    def event(t: float, name: str, kind: str) -> dict[str, Any]:
+        return {"time": t, "object": name, "links": [10], "kind": kind, "hand": True, "skill": "push",
+                "phase": "descend", "a": "slab"}  # fmt: skip
+
+    contacts = [event(1.0, "slab", "push"), event(1.5, "can", "other"), event(1.6, "can", "other"),
+                event(2.0, "box", "release"), event(3.0, "cube", "other")]  # fmt: skip
+    assert [(t["object"], t["time"]) for t in agreement.touches(contacts)] == [("can", 1.5), ("cube", 3.0)]
+    assert agreement.touches(contacts[:1] + contacts[3:4]) == []
+
+
+def test_the_table_shows_both_definitions_side_by_side() -> None:
+    def figures(a: int, r: int) -> dict[str, Any]:
+        return {"accepted_reached_goal": a, "accepted": 10, "accepted_success_rate": a / 10,
+                "refusals_failing_with_checks_off": r, "refusals_sampled": 4,
+                "refusal_true_rate": r / 4}  # fmt: skip
+
+    text = agreement.table({"figures": {"goal": figures(10, 3), "goal_and_clean": figures(9, 4)}})
+    assert text.splitlines() == [
+        "                                      goal             goal and clean  wanted",
+        "accepted tasks reaching their goal    10/10 = 100.0 %  9/10 = 90.0 %   >= 98 %",
+        "refusals failing with the checks off  3/4 = 75.0 %     4/4 = 100.0 %   >= 90 %",
+    ]
