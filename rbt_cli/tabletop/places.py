@@ -523,8 +523,8 @@ PUSH_HEIGHT = 0.02
 PUSH_GAP = 0.03
 #: m: half the closed fingers' thickness along the push
 FINGER_HALF = 0.015
-#: m between the points of a push's path where :func:`in_the_way` looks (under half the smallest
-#: object's side: nothing slips between two of them)
+#: m between the points of a push's path where :func:`in_the_way` looks at the object's footprint
+#: (under half the smallest object's side: nothing slips between two of them)
 SWEEP_STEP = 0.01
 
 
@@ -563,16 +563,19 @@ def in_the_way(
     behind = support(o, yaw, u) + FINGER_HALF
     tips = config.table_height + PUSH_HEIGHT - FINGER_BELOW - HAND_GAP
     palm_low = config.table_height + PUSH_HEIGHT + PALM_LOW - HAND_GAP
-    # how far the object has gone: where its footprint is looked at, and the hand's (from its descent,
-    # PUSH_GAP short of touching the object)
+    # how far the object has gone: where its footprint is looked at
     along = [min(k * SWEEP_STEP, length) for k in range(1, int(length / SWEEP_STEP) + 2)]
-    descent = [-PUSH_GAP + k * SWEEP_STEP for k in range(math.ceil(PUSH_GAP / SWEEP_STEP - 1e-9))]
-    grasps = [*descent, 0.0, *along]
-    far = math.hypot(*PALM_HALF) + behind + PUSH_GAP + length + HAND_GAP  # nothing farther is met
-
     swept = [geometry.footprint(o, (at[0] + u[0] * t, at[1] + u[1] * t), yaw) for t in along]
-    grasp_points = [(at[0] + u[0] * (t - behind), at[1] + u[1] * (t - behind)) for t in grasps]
-    hands = [(hand.palm(g), hand.fingers(g)) for g in grasp_points]
+    # the hand keeps its yaw along the push, so the palm and each finger sweep a rectangle: from the
+    # descent, PUSH_GAP short of touching the object, to where the object reaches the goal
+    travel = length + PUSH_GAP
+    mid = (length - PUSH_GAP) / 2 - behind  # the sweep's middle, from the object's start along u
+    g = (at[0] + u[0] * mid, at[1] + u[1] * mid)
+    hand_swept = [
+        geometry.Footprint(f.centre, (f.half[0] + travel / 2, f.half[1]), f.yaw)
+        for f in (hand.palm(g), *hand.fingers(g))
+    ]
+    far = math.hypot(*PALM_HALF) + behind + PUSH_GAP + length + HAND_GAP  # nothing farther is met
 
     # everything swept lies within this of the line from the hand's start to the goal
     start = (at[0] - u[0] * (behind + PUSH_GAP), at[1] - u[1] * (behind + PUSH_GAP))
@@ -591,19 +594,15 @@ def in_the_way(
         t = min(max(ox * u[0] + oy * u[1], 0.0), span)
         if math.hypot(ox - u[0] * t, oy - u[1] * t) > wide + _bound(f):
             return False
-        near = wide + _bound(f)  # a footprint or hand farther from the obstacle than this is clear of it
+        near = wide + _bound(f)  # a footprint farther from the obstacle than this is clear of it
         if any(math.dist(here.centre, f.centre) <= near and _gap(here, f) < HAND_GAP for here in swept):
             return True
         if ob.top <= tips:
             return False
-        for g, (palm, fingers) in zip(grasp_points, hands, strict=True):
-            if math.dist(g, f.centre) > near:
-                continue
-            if ob.top > palm_low and _gap(palm, f) < HAND_GAP:
-                return True
-            if any(_gap(p, f) < HAND_GAP for p in fingers):
-                return True
-        return False
+        palm, *fingers = hand_swept
+        if ob.top > palm_low and _gap(palm, f) < HAND_GAP:
+            return True
+        return any(_gap(p, f) < HAND_GAP for p in fingers)
 
     return [name for name, ob in around if meets(ob)]
 
