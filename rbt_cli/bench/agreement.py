@@ -19,9 +19,14 @@ Protocol:
 - Of the tasks refused for room or reach alone (every error is one of those), the first ``M`` by
   seed run again with those checks switched off (:func:`rbt_cli.tabletop.unchecked.off`: validate
   then accepts them, the skills try anyway): a refusal is true when the judge finds the goal missed.
+- Every run is watched by the contacts audit's watch (:func:`rbt_cli.bench.audit.run_watched`): a run
+  is clean when it reached its goal and the robot touched no object it did not hold on the way (what
+  the room check is for: issue 24's rule). Each figure is given by both definitions
+  (:data:`DEFINITIONS`), side by side.
 
 Figures: the share of accepted tasks that reach their goal (wanted at least 98 %) and the share of
-the sampled refusals that also fail (wanted at least 90 %), each failure and exception named.
+the sampled refusals that also fail (wanted at least 90 %), each failure and exception named, by
+the goal alone and by the goal reached cleanly.
 """
 
 from __future__ import annotations
