@@ -204,6 +204,11 @@ def test_two_seeds_end_to_end() -> None:
     (off,) = doc["checks_off_runs"]
     assert off["seed"] == 7 and off["checks_off"] and off["goal"] and off["unmet"] == []
     assert off["refused_for"] == ["room"]
+    # and cleanly: the robot touched nothing it did not hold, in either run
+    assert run["touched"] == [] and run["clean"] and off["touched"] == [] and off["clean"]
+    assert doc["accepted_touching"] == [] and doc["exceptions"][0]["touched"] == []
+    clean = doc["figures"]["goal_and_clean"]
+    assert (clean["accepted_reached_goal"], clean["refusals_failing_with_checks_off"]) == (1, 0)
 
 
 def test_a_run_is_clean_when_the_robot_touched_nothing_it_did_not_hold() -> None:
