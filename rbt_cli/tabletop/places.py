@@ -544,6 +544,7 @@ def in_the_way(
     yaw: float,
     goal: Sequence[float],
     around: Iterable[tuple[str, Obstacle]],
+    first: bool = False,
 ) -> list[str]:
     """The names of ``around`` that a push of ``o`` (centre at ``at``, turned by ``yaw``, as it stays)
     straight to ``goal`` meets, in their order: the volume it sweeps is the object's footprint along
@@ -553,7 +554,8 @@ def in_the_way(
     down through every height) to where the object reaches ``goal``. An obstacle is met when the
     object's footprint comes within :data:`HAND_GAP` of its footprint, or the fingers or the palm do
     and it stands above their bottom. The push skill aims clear of them where it can
-    (:func:`push_spot`); validate refuses a push that cannot (:mod:`rbt_cli.tabletop.tasks`)."""
+    (:func:`push_spot`); validate refuses a push that cannot (:mod:`rbt_cli.tabletop.tasks`).
+    ``first``: only the first met, if any (whether the push is clear)."""
     dx, dy = goal[0] - at[0], goal[1] - at[1]
     length = math.hypot(dx, dy)
     if length < 1e-9:
@@ -604,6 +606,8 @@ def in_the_way(
             return True
         return any(_gap(p, f) < HAND_GAP for p in fingers)
 
+    if first:
+        return next(([name] for name, ob in around if meets(ob)), [])
     return [name for name, ob in around if meets(ob)]
 
 
@@ -679,7 +683,7 @@ def _clear_of(
         if also is not None and not also(q):
             return False
         if q not in met:
-            met[q] = bool(in_the_way(config, o, at, yaw, q, around))
+            met[q] = bool(in_the_way(config, o, at, yaw, q, around, first=True))
         return not met[q]
 
     return clear

@@ -205,3 +205,12 @@ def test_where_the_fingers_cannot_come_down_in_a_bin_the_hand_lets_go_over_the_w
     assert ceiling == pytest.approx(config.table_height + 0.06 + places.DROP_CLEARANCE + 0.02)
     assert low + places.MAX_LIFT < let_go <= ceiling
     assert places.release_ceiling(config, cube, "zone", low, found.centre[2]) is None
+
+
+def test_asked_only_whether_a_push_is_clear_the_sweep_names_the_first_it_meets() -> None:
+    config = TabletopConfig((SLAB,))
+    ahead, beside = _can("ahead", 0.45, 0.15, 0.08), _can("beside", 0.54, 0.12, 0.08)
+    around = _standing(beside, ahead)
+    assert places.in_the_way(config, SLAB, SLAB.position, 0.0, (0.45, 0.25), around) == ["beside", "ahead"]
+    assert places.in_the_way(config, SLAB, SLAB.position, 0.0, (0.45, 0.25), around, first=True) == ["beside"]
+    assert places.in_the_way(config, SLAB, SLAB.position, 0.0, (0.45, 0.25), [], first=True) == []
