@@ -334,11 +334,12 @@ def test_room_messages_are_true_and_a_goal_that_holds_at_start_is_not_refused(tm
     subtasks[0] = task("slab in bin", "put_in_root", a="slab", c="bin")
     path = write(tmp_path, [slab, *cubes], subtasks, world=world)
     room = [e for e in errors(check(path)) if e[2] == "world.containers[0]"]
+    # 0.190: the cubes are let go over the slab or the walls where the hand cannot come down
     assert room == [
         (str(path), "bin", "world.containers[0]",
          "3 objects are bound for it (slab, cube_a, cube_b), but only 1 fits: no room left for cube_a, "
-         "cube_b (its inner floor is 0.180 x 0.180 m and would have to be at least 0.200 x 0.200 m, a "
-         "container of size [0.220, 0.220, 0.080], with room for the fingers and the palm)"),
+         "cube_b (its inner floor is 0.180 x 0.180 m and would have to be at least 0.190 x 0.190 m, a "
+         "container of size [0.210, 0.210, 0.080], with room for the fingers and the palm)"),
     ]  # fmt: skip
 
 
