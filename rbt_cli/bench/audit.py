@@ -36,6 +36,7 @@ import numpy as np
 
 from rbt_cli import provenance
 from rbt_cli.builtin import builtin_registry
+from rbt_cli.errors import ScenarioError
 from rbt_cli.ltm.model import LtmIndex
 from rbt_cli.runtime import RunOptions, RunResult, run_scenario
 from rbt_cli.runtime.observers import Observer
@@ -251,7 +252,12 @@ class ContactWatch:
 def watched_run(path: Path, seed: int) -> dict[str, Any]:
     """Run the scenario at ``path`` with ``seed`` in the simulator, watching its contacts."""
     registry = builtin_registry()
-    scenario, index = load_scenario(path, registry, kind="sim", seed=seed)
+    try:
+        scenario, index = load_scenario(path, registry, kind="sim", seed=seed)
+    except ScenarioError as e:  # this seed's draws make a task validate refuses: a finding, not a crash
+        problems = [p.render() for p in e.problems]
+        return {"seed": seed, "outcome": "refused", "goal": False, "ticks": 0, "message": "; ".join(problems),
+                "contacts": []}  # fmt: skip
     result, contacts = run_watched(scenario, index, registry)
     return {
         "seed": seed,

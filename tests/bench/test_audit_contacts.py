@@ -4,10 +4,12 @@ it does not hold (push seed 12: the fingers at the slab for one tick). No physic
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
-from rbt_cli.bench.audit import ContactWatch
+from rbt_cli.bench.audit import ContactWatch, watched_run
 from rbt_cli.worlds.base import SkillInfo
 
 
@@ -80,3 +82,17 @@ def test_a_push_meeting_anything_but_what_it_pushes_touches_what_it_does_not_hol
         ("push", "slab", "descend"),
         ("other", "box", "descend"),
     ]
+
+
+def test_a_seed_whose_draws_validate_refuses_is_a_refused_row_not_a_crash(tmp_path: Path) -> None:
+    """The audit runs shipped tasks over seeds it does not choose: a seed whose random draws make the
+    task invalid is reported as such (with validate's located message), and the survey goes on."""
+    root = Path(__file__).resolve().parents[2]
+    doc = json.loads((root / "scenarios" / "push.json").read_text())
+    doc["ltm"] = str(root / "ltm")
+    doc["world"]["region"] = {"low": [0.34, -0.145], "high": [0.62, -0.14]}  # cubes where the push comes down
+    path = tmp_path / "push.json"
+    path.write_text(json.dumps(doc))
+    row = watched_run(path, 1)
+    assert (row["outcome"], row["goal"], row["ticks"], row["contacts"]) == ("refused", False, 0, [])
+    assert row["message"].startswith(f"{path}: node 'push slab into dock': subtasks[0]: pushes 'slab'")
