@@ -204,11 +204,17 @@ def test_two_seeds_end_to_end() -> None:
     (off,) = doc["checks_off_runs"]
     assert off["seed"] == 7 and off["checks_off"] and off["goal"] and off["unmet"] == []
     assert off["refused_for"] == ["room"]
-    # and cleanly: the robot touched nothing it did not hold, in either run
-    assert run["touched"] == [] and run["clean"] and off["touched"] == [] and off["clean"]
-    assert doc["accepted_touching"] == [] and doc["exceptions"][0]["touched"] == []
+    # and whether cleanly: seed 7's unchecked run touched nothing it did not hold; seed 0's let go of o2
+    # in bin0 and, on the tick the tree moved on to o0 (the place cancelled before its retreat), a
+    # finger was still at o2 and nudged it ("o2 in bin0" false for two ticks, o2's subtree loaded
+    # again). Since the contact breaking threshold went from 2 cm to 1 cm (resting objects sleeping in
+    # islands of their own, rbt_cli.sim.bullet.CONTACT_DISTANCE); with 2 cm the run is clean. The
+    # benchmark counts it: an accepted task that reached its goal, but not cleanly.
+    assert off["touched"] == [] and off["clean"] and doc["exceptions"][0]["touched"] == []
+    assert [(t["object"], t["time"], t["skill"]) for t in run["touched"]] == [("o2", 4.4, "")]
+    assert not run["clean"] and [r["seed"] for r in doc["accepted_touching"]] == [0]
     clean = doc["figures"]["goal_and_clean"]
-    assert (clean["accepted_reached_goal"], clean["refusals_failing_with_checks_off"]) == (1, 0)
+    assert (clean["accepted_reached_goal"], clean["refusals_failing_with_checks_off"]) == (0, 0)
 
 
 def test_a_run_is_clean_when_the_robot_touched_nothing_it_did_not_hold() -> None:
