@@ -92,6 +92,8 @@ def test_one_handler_takes_the_stop_signals_inside_and_outside_a_command() -> No
         seen.append([signal.getsignal(sig) for sig in edge.STOP_SIGNALS])
 
     with _signals_kept():
+        for sig in edge.STOP_SIGNALS:  # as a terminal leaves them (nohup or `&` would ignore some)
+            signal.signal(sig, signal.SIG_DFL)
         before = [signal.getsignal(sig) for sig in edge.STOP_SIGNALS]
         command()  # called in-process (as tests do): the handler for the command's time only
         assert seen == [[edge.on_stop] * 3]
@@ -100,6 +102,26 @@ def test_one_handler_takes_the_stop_signals_inside_and_outside_a_command() -> No
         command()
         assert seen[-1] == [edge.on_stop] * 3
         assert [signal.getsignal(sig) for sig in edge.STOP_SIGNALS] == [edge.on_stop] * 3
+
+
+def test_an_inherited_ignore_stays_ignored_inside_and_outside_a_command() -> None:
+    """Started under ``nohup`` (SIGHUP ignored) or as a background job of a script (SIGINT ignored),
+    rbt keeps those ignored, in a command and from the console script's start: as a sweep's workers
+    do."""
+    seen: list[Any] = []
+
+    @guarded
+    def command() -> None:
+        seen.append([signal.getsignal(sig) for sig in edge.STOP_SIGNALS])
+
+    with _signals_kept():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)
+        command()
+        edge.install()
+        command()
+        assert seen == [[signal.SIG_IGN, edge.on_stop, signal.SIG_IGN]] * 2
 
 
 def test_a_stop_signal_in_a_command_is_noted_in_its_host_and_ends_it_as_ctrl_c(
