@@ -1,6 +1,6 @@
 """The README's measured figures beyond Table I, each from one command (``make figures`` runs them all):
-``python -m rbt_cli.bench.figures tasks|placement|capacity|rates|validate|report|realtime|video|engines``
-prints one JSON document with the header of :func:`rbt_cli.provenance.header`.
+``python -m rbt_cli.bench.figures tasks|placement|capacity|rates|validate|report|realtime|video|engines|
+breakdown`` prints one JSON document with the header of :func:`rbt_cli.provenance.header`.
 
 - ``tasks``: the four tasks beyond the paper (stack, bins, push, clear-table) swept over seeds 0-19 in
   the simulator (the local executor, 2 workers): successes with the Wilson interval, median sim time,
@@ -26,6 +26,13 @@ prints one JSON document with the header of :func:`rbt_cli.provenance.header`.
   median loads and preemptions, median sim time, real-time factor, physics per step, IK and
   sensing seconds, tree compute per tick, the failures, and MuJoCo's physics speed-up over pybullet's
   (needs the ``mujoco`` extra).
+- ``breakdown``: what the engines' speed ratio is made of. The physics step's wall time in each engine
+  (the world's own timing) in case 1 (seed 0) with the arm alone, with its boxes at rest, and holding
+  a box, with the contacts per step (and MuJoCo's solver iterations); pybullet also with its solver
+  iterations and contact breaking threshold lowered from what rbt sets, MuJoCo also with its CG solver
+  for Newton. Then case 1 and case 2, 3 runs of ``rbt run -f json`` per engine: the wall time per tick
+  split into the engine's (physics, sensing) and what both share (the IK, the tree, the loop), with
+  the IK's and the tree's own figures (needs the ``mujoco`` extra).
 """
 
 from __future__ import annotations
@@ -47,10 +54,11 @@ from rbt_cli import provenance
 from rbt_cli.builtin import builtin_registry
 from rbt_cli.data import shipped
 from rbt_cli.errors import RbtError
-from rbt_cli.runtime import RunOptions, run_compiled, run_scenario
+from rbt_cli.runtime import RunOptions, open_world, run_compiled, run_scenario
 from rbt_cli.scenario import check_scenario, load_scenario
 from rbt_cli.sweep.job import SweepJob
 from rbt_cli.sweep.run import SweepOptions, run_sweep
+from rbt_cli.worlds.base import SkillState
 
 #: the version of the JSON documents this module prints
 FORMAT_VERSION = 1
@@ -359,6 +367,121 @@ def engines(seeds: int = 20, jobs: int = 2) -> dict[str, Any]:
     return out
 
 
+#: The scenes whose physics step is timed, of case 1 (seed 0): without its objects, as it starts (the arm
+#: still, the boxes at rest on the table), and holding its first box (a pick, done: the fingers closed on
+#: it, the box lifted).
+COST_SCENES = ("arm alone", "objects at rest", "holding a box")
+#: ticks each scene is timed over, after as many to let it settle
+COST_TICKS = 150
+#: pybullet's solver iterations and contact breaking threshold, lowered from what rbt sets
+#: (:data:`rbt_cli.sim.bullet.SOLVER_ITERATIONS` 20, :data:`~rbt_cli.sim.bullet.CONTACT_DISTANCE` 1 cm)
+BULLET_LOWERED = {
+    "iterations 5": {"numSolverIterations": 5},
+    "threshold 1 mm": {"contactBreakingThreshold": 0.001},
+}
+#: ``mujoco.mjtSolver.mjSOL_CG`` (the scene runs MuJoCo's default, Newton; mujoco is imported only in
+#: rbt_cli/mujoco/)
+MJ_SOLVER_CG = 1
+#: the shipped tasks whose runs' wall time per tick is split
+BREAKDOWN_TASKS = ("case1", "case2")
+
+
+def breakdown(runs: int = 3) -> dict[str, Any]:
+    out: dict[str, Any] = {"scenario": "case1.json", "seed": 0, "ticks": COST_TICKS, "step": {}}
+    for mode in ENGINES:
+        variants: dict[str, Any] = {"as set": None, **(BULLET_LOWERED if mode == "sim" else {"CG": "CG"})}
+        out["step"][mode] = {
+            label: {where: _step_cost(mode, where, variant) for where in COST_SCENES}
+            for label, variant in variants.items()
+        }
+    out["runs"] = runs
+    out["per_tick_ms"] = {}
+    for name in BREAKDOWN_TASKS:
+        path = str(shipped("scenarios") / f"{name}.json")
+        out["per_tick_ms"][name] = {
+            mode: _tick_split([_run_json(path, "--mode", mode)[0] for _ in range(runs)]) for mode in ENGINES
+        }
+    return out
+
+
+def _step_cost(mode: str, where: str, variant: Any) -> dict[str, Any]:
+    """The physics step's wall time (us, from the world's own timing) over :data:`COST_TICKS` ticks of
+    case 1 (seed 0) in scene ``where`` (:data:`COST_SCENES`), the engine's settings changed by
+    ``variant`` (pybullet's parameters; MuJoCo's solver), and the contacts per step (MuJoCo's
+    ``ncon``, with its solver's iterations; pybullet's contact points)."""
+    from rbt_cli.sim.world import PandaWorld
+
+    registry = builtin_registry()
+    scenario = (
+        check_scenario(shipped("scenarios") / "case1.json", registry, kind=mode, seed=0).require().scenario
+    )
+    if where == "arm alone":
+        scenario = replace(scenario, world=replace(scenario.world, objects=()))
+    world = open_world(scenario, registry)
+    if not isinstance(world, PandaWorld):
+        raise RbtError(f"--mode {mode} did not open the simulator's world")
+    with world:
+        client = world.engine.client
+        if variant == "CG":
+            client[0].opt.solver = MJ_SOLVER_CG
+        elif variant is not None:
+            client.setPhysicsEngineParameter(**variant)
+        if where == "holding a box":
+            name = scenario.world.objects[0].name
+            skill = world.skill("pick", {"a": name})
+            skill.start()
+            while skill.poll().state is SkillState.RUNNING:
+                world.sense()
+                world.step()
+            if world.holding != name:
+                raise RbtError(f"--mode {mode}: the pick of {name} did not hold it")
+        for _ in range(COST_TICKS):
+            world.sense()
+            world.step()
+        before = world.stats
+        contacts, iterations = [], []
+        for _ in range(COST_TICKS):
+            world.sense()
+            world.step()
+            if mode == "mujoco":
+                contacts.append(float(client[1].ncon))
+                iterations.append(float(client[1].solver_niter[0]))
+            else:
+                contacts.append(float(len(client.getContactPoints())))
+        after = world.stats
+    steps = after.physics_steps - before.physics_steps
+    row = {
+        "step_us": round(1e6 * (after.physics_s - before.physics_s) / steps, 1),
+        "contacts": _median(contacts),
+    }
+    if iterations:
+        row["solver_iterations"] = _median(iterations)
+    return row
+
+
+def _tick_split(summaries: list[dict[str, Any]]) -> dict[str, Any]:
+    """Where a run's wall time per tick goes (ms, the median over ``summaries`` of each part): the
+    engine's (physics; sensing, the state and contact reads) and the rest, which both engines share
+    (``shared``: the IK, the tree's ticks with the skills' polls, the loop and its records). Of the
+    shared part, ``ik`` and ``tree`` as the run counts them: they overlap, since a skill's poll inside
+    the tree's tick starts the IK's reach search for each new goal."""
+
+    def per_tick(s: dict[str, Any], part: str) -> float:
+        t = s["world_time_s"]
+        seconds = {
+            "wall": s["wall_time_s"],
+            "physics": t["physics_s"],
+            "sense": t["sense_s"],
+            "shared": s["wall_time_s"] - t["physics_s"] - t["sense_s"],
+            "ik": t["ik_s"],
+            "tree": s["tick_time_ms"] / 1000,
+        }
+        return 1000 * float(seconds[part]) / int(s["ticks"])
+
+    parts = ("wall", "physics", "sense", "shared", "ik", "tree")
+    return {p: _median([per_tick(s, p) for s in summaries]) for p in parts}
+
+
 def _summaries(path: Path) -> list[dict[str, Any]]:
     """Each run's JSON summary of a sweep's results file (with its ``seed``), by seed."""
     import sqlite3
@@ -456,6 +579,7 @@ def main(argv: list[str] | None = None) -> None:
             "realtime": realtime,
             "video": video,
             "engines": engines,
+            "breakdown": breakdown,
         },
         FORMAT_VERSION,
         argv,
