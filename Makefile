@@ -37,8 +37,8 @@ lint: $(STAMP)
 # Table I and the instant-mode sweep (the BT stops at the node limit; the RBT goes on to 1,000 boxes),
 # then the same trees in the simulator with a 20-layout success-rate sweep; big scenes (validate of
 # 1,000-20,000 crowded objects, the simulator with 3-240 resting ones), every shipped task over 20
-# seeds in pybullet beside MuJoCo (bench/engines.json, the mujoco extra), then the agreement benchmark
-# below. About 30 minutes on 2 cores.
+# seeds in pybullet beside MuJoCo (bench/engines.json, the mujoco extra) and what each engine's tick is
+# made of (bench/breakdown.json), then the agreement benchmark below. About 30 minutes on 2 cores.
 bench: $(STAMP)
 	@mkdir -p bench
 	$(BIN)/rbt bench case1 case2 --boxes 3 4 5 6 7 10 30 100 300 1000 --format json --plot bench/scaling.png > bench/results.json
@@ -48,6 +48,7 @@ bench: $(STAMP)
 	$(BIN)/python -m rbt_cli.bench.crowd validate > bench/crowd-validate.json
 	$(BIN)/python -m rbt_cli.bench.crowd physics > bench/crowd-physics.json
 	$(BIN)/python -m rbt_cli.bench.figures engines > bench/engines.json
+	$(BIN)/python -m rbt_cli.bench.figures breakdown > bench/breakdown.json
 	$(MAKE) agreement
 
 # The checks against the simulator (rbt_cli/bench/agreement.py): random tabletop tasks of seeds 0-199

@@ -1,4 +1,5 @@
-"""The README's measured figures beyond Table I, each from one command (``make figures`` runs them all):
+"""The README's measured figures beyond Table I, each from one command (``make figures`` runs them;
+``make bench`` the two of the engines, ``engines`` and ``breakdown``):
 ``python -m rbt_cli.bench.figures tasks|placement|capacity|rates|validate|report|realtime|video|engines|
 breakdown`` prints one JSON document with the header of :func:`rbt_cli.provenance.header`.
 
