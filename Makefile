@@ -15,7 +15,6 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/rbt run scenarios/case2.json --snapshots out/snapshots
 
-# The whole suite, what CI runs: on two processes (pytest-xdist; every test is safe in parallel).
 # The whole suite, as CI runs it: two workers, then, alone, the few tests that send a signal at a set
 # moment (marked serial: a loaded machine moves their moment).
 test: $(STAMP)
