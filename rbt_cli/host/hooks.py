@@ -32,8 +32,23 @@ def _ignored(host_of: Callable[[], PluginHost], unraisable: object) -> None:
     if isinstance(e, KeyboardInterrupt) and host.not_a_fault(e):
         signal.raise_signal(host.last_signal() or signal.SIGINT)
         return
+    if isinstance(e, OSError) and host.signals and _of_the_pools(getattr(unraisable, "object", None)):
+        return  # a stop closed the pipe first (see _of_the_pools): nothing the user can act on
     what = fault_text(e) if isinstance(e, BaseException) else "an exception"
     _warn(f"warning: an exception was ignored ({what})")
+
+
+#: the standard library's process pools, whose finalisers may meet a pipe a stop already closed
+_POOLS = ("concurrent.futures", "multiprocessing")
+
+
+def _of_the_pools(obj: object) -> bool:
+    """Whether ``obj`` (what raised the ignored exception: a finaliser, a method) is the standard
+    library's process pools'. When a stop ends a parallel sweep, ``ProcessPoolExecutor``'s wakeup
+    pipe can be closed by one of its threads while its finaliser closes it again (an ``OSError``,
+    EBADF, that Python can only ignore: CPython 3.11's ``_ThreadWakeup``); said only after a stop."""
+    module = getattr(obj, "__module__", None) or type(obj).__module__
+    return isinstance(module, str) and any(module == p or module.startswith(p + ".") for p in _POOLS)
 
 
 def _thread_raised(args: object) -> None:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 import rbt_cli.errors
 from rbt_cli import plugin
 from rbt_cli.builtin import builtin_registry, make_registry
@@ -47,3 +49,34 @@ def test_there_is_one_registry_and_one_builtin_registry() -> None:
         for name in found.findall(path.read_text(encoding="utf-8"))
     ]
     assert sorted(defined) == ["builtin.py:builtin_registry", "tree/registry.py:Registry"]
+
+
+def test_after_a_stop_the_process_pools_ignored_pipe_errors_are_not_said(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """A stop ending a parallel sweep can leave ProcessPoolExecutor's finaliser closing a pipe one of
+    its threads closed (EBADF, which Python can only ignore): nothing for the user after a Ctrl-C. The
+    same error without a stop, or from a plugin's finaliser after one, is said."""
+    import errno
+    from multiprocessing.connection import Connection
+    from types import SimpleNamespace
+
+    from rbt_cli.host import hooks
+
+    def ignored(host: PluginHost, obj: object, e: BaseException) -> str:
+        hooks._ignored(lambda: host, SimpleNamespace(exc_value=e, object=obj))
+        return capsys.readouterr().err
+
+    class PluginObject:
+        def __del__(self) -> None: ...
+
+    stopped, calm = PluginHost(), PluginHost()
+    stopped.note_signal(2)
+    ebadf = OSError(errno.EBADF, "Bad file descriptor")
+    assert ignored(stopped, Connection.__del__, ebadf) == ""
+    said = "warning: an exception was ignored (OSError: [Errno 9] Bad file descriptor)\n"
+    assert ignored(calm, Connection.__del__, ebadf) == said
+    assert ignored(stopped, PluginObject.__del__, ebadf) == said
+    assert ignored(stopped, Connection.__del__, ValueError("x")) == (
+        "warning: an exception was ignored (ValueError: x)\n"
+    )
