@@ -34,6 +34,7 @@ from rbt_cli.mujoco import model
 from rbt_cli.sim import panda, scene
 from rbt_cli.sim.scene import Footprint, Scene
 from rbt_cli.sim.world import SimError
+from rbt_cli.tabletop import geometry
 from rbt_cli.tabletop.config import TabletopConfig, TabletopObject
 from rbt_cli.worlds.base import Quat, Vec3
 
@@ -138,6 +139,7 @@ class MujocoEngine:
         self._geoms: dict[int, list[int]] = {}  # object body -> its geoms
         self._welds: dict[int, int] = {}  # object body -> its weld equality
         self._bodies = objects
+        self._object_at = {objects[o.name]: o for o in self._objects}  # object body -> its object
         for o in self._objects:
             body = objects[o.name]
             joint = m.body_jntadr[body]
@@ -391,18 +393,9 @@ class MujocoEngine:
                 yield self.robot if b in robot else b
 
     def bottom(self, body: int) -> float:
-        m, d = self.m, self.d
-        low = math.inf
-        for g in self._geoms[body]:
-            r = d.geom_xmat[g].reshape(3, 3)
-            size = m.geom_size[g]
-            z = float(d.geom_xpos[g][2])
-            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CYLINDER:
-                reach = size[0] * math.hypot(r[2, 0], r[2, 1]) + size[1] * abs(r[2, 2])
-            else:
-                reach = sum(abs(r[2, i]) * size[i] for i in range(3))
-            low = min(low, z - reach)
-        return low
+        # an object is one box or cylinder at its body's origin: its lowest point is the tabletop's
+        position, orientation = self.pose(body)
+        return position[2] - geometry.vertical_half(self._object_at[body], orientation)
 
     def weld(self, body: int) -> int:
         m, d = self.m, self.d
