@@ -9,18 +9,16 @@ from pathlib import Path
 import pytest
 
 from rbt_cli.builtin import builtin_registry
+from rbt_cli.data import shipped_scenarios
 from rbt_cli.scenario.check import check_scenario
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
-SHIPPED = ("case1", "case2", "disturbance", "knocked-off", "stack", "bins", "push", "clear-table")
 
-
-@pytest.mark.parametrize("name", SHIPPED)
-def test_every_seed_of_a_shipped_scenario_is_valid_in_the_simulator(name: str) -> None:
+@pytest.mark.parametrize("path", shipped_scenarios(), ids=lambda p: p.stem)
+def test_every_seed_of_a_shipped_scenario_is_valid_in_the_simulator(path: Path) -> None:
     registry = builtin_registry()
     refused = {}
     for seed in range(20):
-        report = check_scenario(SCENARIOS / f"{name}.json", registry, kind="sim", seed=seed)
+        report = check_scenario(path, registry, kind="sim", seed=seed)
         if report.errors:
             refused[seed] = [p.message for p in report.errors]
     assert refused == {}

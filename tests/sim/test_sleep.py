@@ -51,10 +51,15 @@ def test_objects_fall_asleep_once_still_and_the_hand_still_picks_one(make_world:
     _sensed_is_bullets(world)
 
 
-def test_a_stack_sleeps_once_still_and_falls_when_a_person_takes_its_base(make_world: Any) -> None:
+def _stack(make_world: Any) -> Any:
+    """A world with ``top`` put down on ``base``, its centre 1 cm past ``base``'s edge."""
     base = TabletopObject("base", (0.45, 0.1, 0.025))
     top = TabletopObject("top", (0.485, 0.1, 0.075))
-    world = make_world(TabletopConfig((base, top)))
+    return make_world(TabletopConfig((base, top)))
+
+
+def test_a_stack_sleeps_once_still_and_falls_when_a_person_takes_its_base(make_world: Any) -> None:
+    world = _stack(make_world)
     _ticks(world, 100)  # over 3 s: still, so asleep
     assert world._bodies["top"].asleep and world._bodies["base"].asleep
     world.disturb(Disturbance("move", "base", (0.45, 0.3, 0.025)))
@@ -120,9 +125,7 @@ def test_objects_put_down_at_rest_sleep_in_bullet_after_a_tenth_of_a_second(make
 
 def _tipped(make_world: Any) -> tuple[float, ...]:
     """Where ``top``, put down at rest with its centre 1 cm past ``base``'s edge, ends."""
-    base = TabletopObject("base", (0.45, 0.1, 0.025))
-    top = TabletopObject("top", (0.485, 0.1, 0.075))
-    world = make_world(TabletopConfig((base, top)))
+    world = _stack(make_world)
     _ticks(world, 60)
     _sensed_is_bullets(world)
     return (*world.state("top").position, *world.state("base").position)
